@@ -1,0 +1,46 @@
+"""The ``quixote`` command line.
+
+Each package of the pipeline contributes its subcommands through a ``register(subparsers)``
+function in its own ``cli`` module; this module only gathers them, in pipeline order. Heavy
+imports happen inside the subcommands, so ``quixote --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from quixote import __version__
+
+# Pipeline order: world and agents, then replays, the study, and the analysis.
+SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli", "analysis.cli")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the parser with every package's subcommands registered."""
+    parser = argparse.ArgumentParser(
+        prog="quixote",
+        description="Quixote Study: train agents from stories and test them with people.",
+    )
+    parser.add_argument("--version", action="version", version=f"quixote-study {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module_name in SUBCOMMAND_MODULES:
+        importlib.import_module(module_name).register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"quixote {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
