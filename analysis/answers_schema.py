@@ -1,0 +1,80 @@
+"""The columns of a study answer: the one place that the study server's export and the
+analysis both use.
+
+One row per answer a participant gave to one comparison (a Quixote replay against another
+agent's, under one condition). The study server writes these columns to CSV and JSON; the
+analysis reads them (and refuses a file that lacks a required column).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "ANSWER_COLUMNS",
+    "AnswerColumn",
+    "CHOICES",
+    "COMPARISONS",
+    "CONDITIONS",
+    "RAW_ANSWERS",
+    "REQUIRED_COLUMNS",
+    "column_names",
+]
+
+CONDITIONS = ("C1", "C2", "C3")
+"""C1: every examination succeeds; C2: the first fails; C3: every one fails."""
+COMPARISONS = ("baseline", "human")
+"""The agent Quixote is compared against."""
+CHOICES = ("quixote", "other", "both")
+"""Which agent the participant found more humanlike (``both``: equally)."""
+RAW_ANSWERS = ("first", "second", "both")
+"""The button the participant pressed, before un-blinding."""
+
+
+@dataclass(frozen=True)
+class AnswerColumn:
+    """One column of the answers table."""
+
+    name: str
+    dtype: str
+    """``str``, ``int``, ``float``, ``bool`` or ``datetime`` (ISO 8601, UTC)."""
+    required: bool
+    description: str
+
+
+ANSWER_COLUMNS: tuple[AnswerColumn, ...] = (
+    AnswerColumn("answer_id", "str", True, "unique id of the answer"),
+    AnswerColumn("participant", "str", True,
+                 "pseudonymised participant id (a keyed hash of PROLIFIC_PID, or of the "
+                 "session when there is none); never the raw id"),
+    AnswerColumn("session_id", "str", False, "the participant's study session"),
+    AnswerColumn("preview", "bool", False,
+                 "true for the researcher's preview sessions, which do not count"),
+    AnswerColumn("condition", "str", True, "C1, C2 or C3"),
+    AnswerColumn("comparison", "str", True, "the other agent: baseline or human"),
+    AnswerColumn("quixote_position", "int", False,
+                 "1 when Quixote's replay was shown first, 2 when second; empty if unknown"),
+    AnswerColumn("answer", "str", False, "the button pressed: first, second or both"),
+    AnswerColumn("choice", "str", True, "un-blinded answer: quixote, other or both"),
+    AnswerColumn("comparison_index", "int", False,
+                 "1-3: the comparison's place in the participant's sequence"),
+    AnswerColumn("answered_at", "datetime", False, "when the answer was stored"),
+    AnswerColumn("first_replay_sha256", "str", False, "hash of the first replay shown"),
+    AnswerColumn("second_replay_sha256", "str", False, "hash of the second replay shown"),
+    AnswerColumn("first_watch_seconds", "float", False, "time the first replay played"),
+    AnswerColumn("second_watch_seconds", "float", False, "time the second replay played"),
+    AnswerColumn("design_sha256", "str", False, "hash of the study design file"),
+    AnswerColumn("consent_version", "str", False, "version of the consent text agreed to"),
+    AnswerColumn("assignment", "str", False, "random or balanced"),
+    AnswerColumn("stimulus_layout", "str", False, "side_by_side or sequential"),
+    AnswerColumn("playback_speed", "float", False, "steps per second of the replays"),
+    AnswerColumn("captions", "bool", False, "whether action captions were shown"),
+    AnswerColumn("rewatch", "bool", False, "whether a replay could be watched again"),
+)
+
+REQUIRED_COLUMNS = tuple(c.name for c in ANSWER_COLUMNS if c.required)
+
+
+def column_names() -> tuple[str, ...]:
+    """Every column, in export order."""
+    return tuple(c.name for c in ANSWER_COLUMNS)
