@@ -1,5 +1,34 @@
 """Replays: each agent's rollout under each condition, recorded in a versioned JSON format,
 rendered (frames, GIF, MP4, storyboard, HTML player) and exported.
 
-Second stage of the pipeline: policies x conditions -> replays -> the study server.
+Second stage of the pipeline: policies x conditions -> replays -> the study server. The
+browser player shared by the HTML export and the study server is ``replays/static/player.js``
+(:func:`player_script_path`).
 """
+
+from replays.participant import PARTICIPANT_FORMAT, PARTICIPANT_VERSION, participant_view
+from replays.replay_format import (
+    REPLAY_FORMAT,
+    REPLAY_VERSION,
+    InvalidReplayError,
+    load_replay,
+    read_schema,
+    validate_replay,
+    write_replay,
+)
+from replays.static_assets import player_script, player_script_path
+
+__all__ = [
+    "InvalidReplayError",
+    "PARTICIPANT_FORMAT",
+    "PARTICIPANT_VERSION",
+    "REPLAY_FORMAT",
+    "REPLAY_VERSION",
+    "load_replay",
+    "participant_view",
+    "player_script",
+    "player_script_path",
+    "read_schema",
+    "validate_replay",
+    "write_replay",
+]

@@ -1,0 +1,185 @@
+"""The replay file format (version 1): building records, writing, loading and validating.
+
+A replay is a JSON object described by ``replays/replay.schema.json``: ``metadata`` (agent,
+condition, seed, map, policy hash, package version, creation time), ``steps`` (one record per
+time step; step 0 is the start, before any action; step ``t`` holds the action taken at time
+``t`` and the state after it) and ``summary`` (events, acceptable, return, steps).
+
+Loading validates in three layers, each refusal a :class:`InvalidReplayError` (a
+``ValueError``) naming the step and the field: the format and version, the JSON Schema, then
+a re-simulation of every step through :func:`agents.rules.transition`
+(:mod:`replays.resimulation`), so a move through a wall or an item from nowhere is caught.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from agents.rules import Drug, Request, WorldState
+from agents.world_map import Building
+
+__all__ = [
+    "REPLAY_FORMAT",
+    "REPLAY_VERSION",
+    "InvalidReplayError",
+    "created_at_now",
+    "load_replay",
+    "map_record",
+    "read_schema",
+    "replay_bytes",
+    "state_fields",
+    "step_record",
+    "validate_replay",
+    "write_replay",
+]
+
+REPLAY_FORMAT = "quixote-replay"
+REPLAY_VERSION = 1
+
+_DRUG_NAMES = {Drug.NONE: None, Drug.STRONG: "strong", Drug.WEAK: "weak"}
+_REQUEST_NAMES = {Request.NONE: None, Request.MONEY: "money",
+                  Request.STRONG_DRUGS: "strong drugs", Request.WEAK_DRUGS: "weak drugs"}
+
+
+class InvalidReplayError(ValueError):
+    """A replay that is refused; ``step`` (or None) and ``field`` say where."""
+
+    def __init__(self, message: str, *, step: int | None = None, field: str = "") -> None:
+        where = ", ".join(part for part in (
+            f"step {step}" if step is not None else "", f"field {field!r}" if field else ""
+        ) if part)
+        super().__init__(f"{where}: {message}" if where else message)
+        self.step = step
+        self.field = field
+
+
+@cache
+def _schema_text(name: str) -> str:
+    return (resources.files("replays") / name).read_text(encoding="utf-8")
+
+
+def read_schema(name: str = "replay.schema.json") -> dict[str, Any]:
+    """A JSON Schema shipped in ``replays/`` (a fresh copy each call)."""
+    return json.loads(_schema_text(name))
+
+
+def state_fields(state: WorldState) -> dict[str, Any]:
+    """The state as a step record writes it: position, building, inventory, request."""
+    return {
+        "x": int(state.x),
+        "y": int(state.y),
+        "inside": None if state.inside < 0 else Building(state.inside).title,
+        "inventory": {
+            "money": bool(state.money),
+            "prescription": bool(state.prescription),
+            "drug": _DRUG_NAMES[Drug(state.drug)],
+        },
+        "request": _REQUEST_NAMES[Request(state.request)],
+    }
+
+
+def step_record(t: int, state: WorldState, action: str | None = None,
+                events: tuple[str, ...] | list[str] = (), reward: float | None = None,
+                examination: str | None = None) -> dict[str, Any]:
+    """One step's record: time ``t``, the state after the action, and the action's details."""
+    return {"t": int(t), **state_fields(state), "action": action, "events": list(events),
+            "reward": None if reward is None else float(reward), "examination": examination}
+
+
+def map_record(map_text: str) -> dict[str, str]:
+    """The metadata's ``map``: the map file's text and its SHA-256."""
+    return {"text": map_text, "sha256": hashlib.sha256(map_text.encode("utf-8")).hexdigest()}
+
+
+def created_at_now() -> str:
+    """UTC now as ``YYYY-MM-DDTHH:MM:SSZ``, or ``SOURCE_DATE_EPOCH`` when that is set."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    if epoch is not None:
+        try:
+            seconds = int(epoch)
+        except ValueError:
+            raise ValueError(
+                f"SOURCE_DATE_EPOCH={epoch!r} is not a whole number of seconds") from None
+    else:
+        seconds = int(time.time())
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(seconds))
+
+
+def _path_text(path) -> str:
+    return ".".join(str(part) for part in path)
+
+
+def _check_schema(replay: Any) -> None:
+    from jsonschema import Draft202012Validator
+
+    if not isinstance(replay, dict):
+        raise InvalidReplayError(
+            f"a replay is a JSON object, got {type(replay).__name__}")
+    if replay.get("format") != REPLAY_FORMAT:
+        raise InvalidReplayError(
+            f"format {replay.get('format')!r} is not a replay; expected {REPLAY_FORMAT!r}",
+            field="format")
+    if replay.get("version") != REPLAY_VERSION:
+        raise InvalidReplayError(
+            f"version {replay.get('version')!r} is not supported; expected {REPLAY_VERSION}",
+            field="version")
+    validator = Draft202012Validator(read_schema())
+    errors = sorted(validator.iter_errors(replay), key=lambda e: list(map(str, e.absolute_path)))
+    if not errors:
+        return
+    error = errors[0]
+    path = list(error.absolute_path)
+    if error.validator == "required":
+        missing = next((name for name in error.validator_value if name not in error.instance),
+                       "")
+        path.append(missing)
+    step = None
+    if len(path) >= 2 and path[0] == "steps" and isinstance(path[1], int):
+        step, path = path[1], path[2:]
+    raise InvalidReplayError(error.message, step=step, field=_path_text(path) or "(top level)")
+
+
+def validate_replay(replay: Any) -> dict[str, Any]:
+    """Check ``replay`` fully (version, schema, re-simulation, summary); return it unchanged."""
+    from replays.resimulation import check_consistency
+
+    _check_schema(replay)
+    check_consistency(replay)
+    return replay
+
+
+def replay_bytes(replay: dict[str, Any]) -> bytes:
+    """The exact bytes written for ``replay`` (stable, so files hash the same every run)."""
+    return (json.dumps(replay, indent=1, ensure_ascii=False) + "\n").encode("utf-8")
+
+
+def write_replay(replay: dict[str, Any], path: str | Path) -> Path:
+    """Validate ``replay`` and write it to ``path``; return the path."""
+    validate_replay(replay)
+    path = Path(path)
+    path.write_bytes(replay_bytes(replay))
+    return path
+
+
+def load_replay(path: str | Path) -> dict[str, Any]:
+    """Read a replay file and validate it; refuse a bad one naming the step and the field."""
+    path = Path(path)
+    try:
+        replay = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise InvalidReplayError(
+            f"{path}: not JSON (line {error.lineno}, column {error.colno}: {error.msg})"
+        ) from None
+    try:
+        return validate_replay(replay)
+    except InvalidReplayError as error:
+        located = InvalidReplayError(f"{path}: {error}")
+        located.step, located.field = error.step, error.field
+        raise located from None
