@@ -1,0 +1,162 @@
+"""The three agents behind one interface, and policy directories on disk.
+
+A policy chooses an action from the state of the MDP it acts in (``mdp``): the product state
+number and the world state. Quixote and the baseline read their learned Q-table greedily
+(ties within 1e-6 go to the lowest action number); the scripted human reads the world state.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from agents.human import HumanScript
+from agents.product import ProductMDP
+from agents.qlearning import QLearningConfig, greedy_action, train_q_learning
+from agents.rules import Action, WorldState
+from agents.scenario import Scenario
+from agents.solver import solve_exactly
+
+__all__ = [
+    "AGENTS",
+    "HumanPolicy",
+    "Policy",
+    "TabularPolicy",
+    "load_policy",
+    "save_policy",
+    "train_policy",
+]
+
+AGENTS = ("quixote", "baseline", "human")
+POLICY_FORMAT = "quixote-policy"
+POLICY_VERSION = 1
+
+
+class Policy(Protocol):
+    """What a rollout needs of an agent."""
+
+    agent: str
+    mdp: ProductMDP
+
+    def act(self, state: int, world_state: WorldState) -> Action:
+        """The action in product state ``state`` (whose world state is ``world_state``)."""
+        ...
+
+
+@dataclass(eq=False)
+class TabularPolicy:
+    """A greedy policy over a Q-table (learned, or exact from value iteration)."""
+
+    agent: str
+    mdp: ProductMDP
+    q: np.ndarray
+    metadata: dict
+
+    def act(self, state: int, world_state: WorldState) -> Action:
+        """The greedy action, ties to the lowest action number."""
+        return Action(greedy_action(self.q[state], self.mdp.mask[state]))
+
+
+@dataclass(eq=False)
+class HumanPolicy:
+    """The scripted human, scored on Quixote's story reward."""
+
+    mdp: ProductMDP
+    agent: str = "human"
+
+    def __post_init__(self) -> None:
+        self._script = HumanScript(self.mdp.world.world)
+
+    def act(self, state: int, world_state: WorldState) -> Action:
+        """The script's action."""
+        return self._script.act(world_state)
+
+
+def train_policy(scenario: Scenario, agent: str, config: QLearningConfig = QLearningConfig(),
+                 solver: str = "q-learning", progress: bool = False) -> TabularPolicy:
+    """Train Quixote or the baseline (``solver`` "q-learning", or "exact" value iteration)."""
+    if agent not in ("quixote", "baseline"):
+        raise ValueError(f"only quixote and baseline are trained, got agent {agent!r}")
+    if solver not in ("q-learning", "exact"):
+        raise ValueError(f"unknown solver {solver!r}; expected q-learning or exact")
+    started = time.perf_counter()
+    mdp = scenario.mdp_for(agent)
+    compiled = time.perf_counter()
+    if solver == "exact":
+        solution = solve_exactly(mdp, gamma=config.gamma)
+        q, stats = solution.q_values, {"sweeps": solution.sweeps}
+    else:
+        q, stats = train_q_learning(mdp, config, progress=progress)
+    finished = time.perf_counter()
+    from quixote import __version__
+
+    metadata = {
+        "format": POLICY_FORMAT,
+        "version": POLICY_VERSION,
+        "package_version": __version__,
+        "agent": agent,
+        "solver": solver,
+        "q_learning": config.to_dict(),
+        "scenario": scenario.describe(),
+        "states": mdp.n_states,
+        "tree_nodes": mdp.tree.n_nodes if mdp.tree is not None else 0,
+        "statistics": stats,
+        "seconds": {"build_tables": round(compiled - started, 4),
+                    "learn": round(finished - compiled, 4)},
+        "created_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    return TabularPolicy(agent, mdp, q, metadata)
+
+
+def save_policy(policy: TabularPolicy, directory: str | Path) -> Path:
+    """Write ``q.npy``, ``states.npy`` (world state and node of each row) and ``metadata.json``."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    np.save(directory / "q.npy", policy.q)
+    np.save(directory / "states.npy", np.stack([policy.mdp.world_state, policy.mdp.node]))
+    metadata = {**policy.metadata, "q_sha256": _array_sha256(policy.q)}
+    (directory / "metadata.json").write_text(json.dumps(metadata, indent=2) + "\n")
+    return directory
+
+
+def load_policy(directory: str | Path, scenario: Scenario | None = None) -> TabularPolicy:
+    """Read a policy directory; its MDP is rebuilt from the recorded inputs and checked."""
+    directory = Path(directory)
+    meta_path = directory / "metadata.json"
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{directory} is not a policy directory (no metadata.json)")
+    metadata = json.loads(meta_path.read_text())
+    if metadata.get("format") != POLICY_FORMAT or metadata.get("version") != POLICY_VERSION:
+        raise ValueError(f"{meta_path}: format {metadata.get('format')!r} version "
+                         f"{metadata.get('version')!r}; expected {POLICY_FORMAT!r} "
+                         f"version {POLICY_VERSION}")
+    if scenario is None:
+        recorded = metadata["scenario"]
+        scenario = Scenario(
+            map_path=recorded["map"]["path"], stories_path=recorded["stories"]["path"],
+            mapping_path=recorded["mapping"]["path"],
+            failure_probability=recorded["failure_probability"],
+        )
+        for key in ("map", "stories", "mapping"):
+            if scenario.describe()[key]["sha256"] != recorded[key]["sha256"]:
+                raise ValueError(f"{meta_path}: the {key} file {recorded[key]['path']} changed "
+                                 f"since this policy was trained; retrain it")
+    mdp = scenario.mdp_for(metadata["agent"])
+    q = np.load(directory / "q.npy")
+    states = np.load(directory / "states.npy")
+    if (q.shape != mdp.mask.shape or not np.array_equal(states[0], mdp.world_state)
+            or not np.array_equal(states[1], mdp.node)):
+        raise ValueError(f"{directory}: the Q-table does not match the rebuilt MDP "
+                         f"({q.shape} vs {mdp.mask.shape})")
+    return TabularPolicy(metadata["agent"], mdp, q, metadata)
+
+
+def _array_sha256(array: np.ndarray) -> str:
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()

@@ -1,0 +1,168 @@
+"""The plot graph: scenes, their constraints, and how many storytellers told each ordering.
+
+The file format is documented in ``agents/data/plot_graph.toml`` itself. A *legal ordering*
+is a sequence of distinct scenes that contains every required scene, at most one of each
+exclusive group, exactly one of each ``exactly_one`` group, only scenes whose conditions
+hold, and respects every precedence whenever both scenes occur.
+"""
+
+from __future__ import annotations
+
+import itertools
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+__all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph"]
+
+
+@dataclass(frozen=True)
+class Telling:
+    """One ordering of scenes and how many storytellers told it."""
+
+    order: tuple[str, ...]
+    storytellers: int
+
+
+@dataclass(frozen=True)
+class PlotGraph:
+    """A parsed plot graph."""
+
+    scenes: dict[str, tuple[tuple[str, str], ...]]
+    """Scene name -> its (event, sentence) pairs in order."""
+    required: frozenset[str]
+    exclusive: tuple[frozenset[str], ...]
+    exactly_one: tuple[frozenset[str], ...]
+    conditions: tuple[tuple[str, str, frozenset[str]], ...]
+    """(scene, "all" | "any", scenes)."""
+    precedence: frozenset[tuple[str, str]]
+    """(before, after) pairs."""
+    optional_events: frozenset[str]
+    skip_share: float
+    fully_told_share: float
+    seed: int
+    tellings: tuple[Telling, ...]
+
+    def is_legal(self, order: tuple[str, ...]) -> bool:
+        """Whether ``order`` is a legal ordering of scenes."""
+        present = set(order)
+        if len(present) != len(order) or not self.required <= present:
+            return False
+        if any(len(group & present) > 1 for group in self.exclusive):
+            return False
+        if any(len(group & present) != 1 for group in self.exactly_one):
+            return False
+        for scene, kind, needed in self.conditions:
+            if scene in present:
+                hold = needed <= present if kind == "all" else bool(needed & present)
+                if not hold:
+                    return False
+        position = {scene: i for i, scene in enumerate(order)}
+        return all(
+            position[b] < position[a]
+            for b, a in self.precedence
+            if b in position and a in position
+        )
+
+    def legal_orderings(self) -> list[tuple[str, ...]]:
+        """Every legal ordering, sorted (brute force: the graph has a handful of scenes)."""
+        names = sorted(self.scenes)
+        found = []
+        for size in range(1, len(names) + 1):
+            for subset in itertools.combinations(names, size):
+                for order in itertools.permutations(subset):
+                    if self.is_legal(order):
+                        found.append(order)
+        return sorted(found)
+
+    def events_of(self, order: tuple[str, ...]) -> list[tuple[str, str]]:
+        """The (event, sentence) pairs of a fully told ordering."""
+        return [pair for scene in order for pair in self.scenes[scene]]
+
+
+def default_plot_graph_path() -> Path:
+    """The plot graph of the paper's case study, shipped with the package."""
+    return Path(str(resources.files("agents") / "data" / "plot_graph.toml"))
+
+
+def _names(value, field: str, scenes) -> frozenset[str]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ValueError(f"plot graph: {field} must be a list of scene names, got {value!r}")
+    unknown = [v for v in value if v not in scenes]
+    if unknown:
+        raise ValueError(f"plot graph: {field} names unknown scene(s) {unknown}; "
+                         f"known scenes are {sorted(scenes)}")
+    return frozenset(value)
+
+
+def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
+    """Read and validate a plot graph file; every telling must be a legal ordering."""
+    path = Path(path) if path is not None else default_plot_graph_path()
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: not valid TOML: {error}") from None
+    scenes = {}
+    for name, scene in data.get("scenes", {}).items():
+        events = scene.get("events")
+        if (not isinstance(events, list) or not events
+                or not all(isinstance(e, list) and len(e) == 2 for e in events)):
+            raise ValueError(f"{path}: scenes.{name}.events must be a non-empty list of "
+                             f"[event, sentence] pairs, got {events!r}")
+        scenes[name] = tuple((str(e), str(s)) for e, s in events)
+    if not scenes:
+        raise ValueError(f"{path}: the plot graph has no [scenes.*] tables")
+    c = data.get("constraints", {})
+    precedence = set()
+    for rule in c.get("precedence", []):
+        before = _names([rule.get("before")], "constraints.precedence.before", scenes)
+        for after in _names(rule.get("after", []), "constraints.precedence.after", scenes):
+            precedence.add((next(iter(before)), after))
+    conditions = []
+    for rule in c.get("conditions", []):
+        kind = "all" if "all" in rule else "any"
+        scene = rule.get("scene")
+        _names([scene], "constraints.conditions.scene", scenes)
+        conditions.append((scene, kind, _names(rule.get(kind), f"constraints.conditions.{kind}",
+                                               scenes)))
+    optional = data.get("optional", {})
+    graph = PlotGraph(
+        scenes=scenes,
+        required=_names(c.get("required", []), "constraints.required", scenes),
+        exclusive=tuple(_names(g, "constraints.exclusive", scenes) for g in c.get("exclusive", [])),
+        exactly_one=tuple(_names(g, "constraints.exactly_one", scenes)
+                          for g in c.get("exactly_one", [])),
+        conditions=tuple(conditions),
+        precedence=frozenset(precedence),
+        optional_events=frozenset(optional.get("events", [])),
+        skip_share=float(optional.get("skip_share", 0.0)),
+        fully_told_share=float(optional.get("fully_told_share", 1.0)),
+        seed=int(optional.get("seed", 0)),
+        tellings=tuple(
+            Telling(tuple(t.get("order", [])), int(t.get("storytellers", 0)))
+            for t in data.get("tellings", [])
+        ),
+    )
+    if not 0.0 <= graph.skip_share <= 1.0 - graph.fully_told_share <= 1.0:
+        raise ValueError(
+            f"{path}: optional.skip_share ({graph.skip_share}) must lie between 0 and "
+            f"1 - fully_told_share ({1.0 - graph.fully_told_share})"
+        )
+    legal = set(graph.legal_orderings())
+    told = {}
+    for number, telling in enumerate(graph.tellings, start=1):
+        if telling.order not in legal:
+            raise ValueError(f"{path}: tellings #{number} {list(telling.order)} is not a legal "
+                             f"ordering of the plot graph")
+        if telling.order in told:
+            raise ValueError(f"{path}: tellings #{number} repeats tellings #{told[telling.order]}")
+        if telling.storytellers < 1:
+            raise ValueError(f"{path}: tellings #{number} has storytellers = "
+                             f"{telling.storytellers}; expected a positive count")
+        told[telling.order] = number
+    untold = sorted(legal - set(told))
+    if untold:
+        raise ValueError(f"{path}: legal ordering(s) with no tellings entry: "
+                         f"{[list(o) for o in untold]}")
+    return graph

@@ -1,0 +1,125 @@
+"""The trajectory tree (paper 4.2): every story of the corpus as a path from the root.
+
+Built exactly as the paper says: for each story, walk from the root; an event found among the
+current node's children moves there, else it is added as a new child and becomes the current
+node. Every root-to-node path is a prefix of some story. Event importance is the share of
+stories in the corpus that contain the event.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+__all__ = ["TrajectoryTree", "event_importance"]
+
+ROOT = 0
+
+
+def event_importance(stories: Iterable[Sequence[str]]) -> dict[str, float]:
+    """The share of stories that contain each event (repeats within a story count once)."""
+    stories = [tuple(s) for s in stories]
+    if not stories:
+        raise ValueError("event importance needs at least one story, got none")
+    counts: dict[str, int] = {}
+    for story in stories:
+        for event in set(story):
+            counts[event] = counts.get(event, 0) + 1
+    return {event: counts[event] / len(stories) for event in sorted(counts)}
+
+
+@dataclass
+class TrajectoryTree:
+    """A rooted tree of story events; node 0 is the root (no event)."""
+
+    events: list[str | None] = field(default_factory=lambda: [None])
+    parents: list[int] = field(default_factory=lambda: [-1])
+    children: list[list[int]] = field(default_factory=lambda: [[]])
+    importance: dict[str, float] = field(default_factory=dict)
+    """Event -> share of the original corpus's stories containing it."""
+
+    @classmethod
+    def from_stories(cls, stories: Iterable[Sequence[str]]) -> TrajectoryTree:
+        """Build the tree of a corpus (each story a sequence of event names)."""
+        stories = [tuple(s) for s in stories]
+        tree = cls(importance=event_importance(stories))
+        for story in stories:
+            node = ROOT
+            for event in story:
+                found = tree.child(node, event)
+                node = found if found is not None else tree.add_child(node, event)
+        return tree
+
+    def add_child(self, parent: int, event: str) -> int:
+        """Append a new child of ``parent`` for ``event``; return its number."""
+        self.events.append(event)
+        self.parents.append(parent)
+        self.children.append([])
+        self.children[parent].append(len(self.events) - 1)
+        return len(self.events) - 1
+
+    def child(self, node: int, event: str) -> int | None:
+        """The child of ``node`` whose event is ``event``, if any."""
+        for c in self.children[node]:
+            if self.events[c] == event:
+                return c
+        return None
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodes, the root not counted."""
+        return len(self.events) - 1
+
+    def is_leaf(self, node: int) -> bool:
+        """Whether ``node`` has no children."""
+        return not self.children[node]
+
+    def path(self, node: int) -> list[str]:
+        """The events from the root to ``node``."""
+        out = []
+        while node != ROOT:
+            out.append(self.events[node])
+            node = self.parents[node]
+        return out[::-1]
+
+    def follow(self, events: Iterable[str]) -> int | None:
+        """The node reached by following ``events`` from the root, or None if it leaves the tree."""
+        node = ROOT
+        for event in events:
+            found = self.child(node, event)
+            if found is None:
+                return None
+            node = found
+        return node
+
+    def is_story(self, events: Iterable[str]) -> bool:
+        """Whether ``events`` is a root-to-leaf path."""
+        node = self.follow(events)
+        return node is not None and node != ROOT and self.is_leaf(node)
+
+    def leaves(self) -> list[int]:
+        """Every leaf, in node order."""
+        return [n for n in range(1, len(self.events)) if self.is_leaf(n)]
+
+    def to_dict(self) -> dict:
+        """A JSON-ready nested form: ``{"event", "children": [...]}`` from the root."""
+        def build(node: int) -> dict:
+            return {"node": node, "event": self.events[node],
+                    "children": [build(c) for c in self.children[node]]}
+        return {"nodes": self.n_nodes, "importance": self.importance, "root": build(ROOT)}
+
+    def to_json(self) -> str:
+        """The tree as JSON text."""
+        return json.dumps(self.to_dict(), indent=1)
+
+    def to_dot(self) -> str:
+        """The tree in Graphviz DOT."""
+        lines = ["digraph trajectory_tree {", "  node [shape=box, fontsize=10];",
+                 '  n0 [label="(start)"];']
+        for node in range(1, len(self.events)):
+            label = str(self.events[node]).replace('"', '\\"')
+            lines.append(f'  n{node} [label="{label}"];')
+            lines.append(f"  n{self.parents[node]} -> n{node};")
+        lines.append("}")
+        return "\n".join(lines) + "\n"
