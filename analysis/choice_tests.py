@@ -1,0 +1,169 @@
+"""The family of six tests (2 comparisons x 3 conditions), each with what a careful reviewer
+asks for beside the paper's chi-square p-value.
+
+Per comparison and condition, :func:`choice_tests` runs the paper's chi-square test against
+uniform and adds the exact multinomial p-value, Cohen's w, Goodman's simultaneous 95%
+intervals for the three shares, and the Holm-corrected p-value over the family of six
+chi-square tests. The result is an immutable :class:`ChoiceTests`, one :class:`ChoiceTest`
+per cell, that becomes a DataFrame with :meth:`ChoiceTests.to_frame`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
+from analysis.exact_multinomial import exact_multinomial_pvalue
+from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
+from analysis.intervals import ShareInterval, goodman_intervals
+from analysis.tables import check_counts
+
+__all__ = ["ChoiceTest", "ChoiceTests", "choice_tests", "holm_adjust"]
+
+
+@dataclass(frozen=True)
+class ChoiceTest:
+    """The tests of one comparison under one condition."""
+
+    comparison: str
+    """The agent Quixote was compared against: ``baseline`` or ``human``."""
+    condition: str
+    """``C1``, ``C2`` or ``C3``."""
+    chisquare: ChiSquareResult
+    """The paper's test: chi-square goodness of fit against uniform."""
+    exact_pvalue: float
+    """The exact multinomial p-value (outcomes ordered by probability)."""
+    cohens_w: float
+    """Effect size of the departure from uniform."""
+    intervals: tuple[ShareInterval, ...]
+    """Goodman's simultaneous intervals for the Quixote, other and both shares."""
+    holm_pvalue: float
+    """The chi-square p-value, Holm-corrected over the family of tests it was run with."""
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Answers per choice: ``{"quixote": ..., "other": ..., "both": ...}``."""
+        return dict(zip(CHOICES, self.chisquare.observed, strict=True))
+
+    @property
+    def leaning(self) -> str | None:
+        """The choice with the most answers, or ``None`` when two or more tie for most."""
+        observed = self.chisquare.observed
+        top = max(observed)
+        if observed.count(top) > 1:
+            return None
+        return CHOICES[observed.index(top)]
+
+    def row(self) -> dict[str, object]:
+        """This test as one flat record (the columns of :meth:`ChoiceTests.to_frame`)."""
+        record: dict[str, object] = {"comparison": self.comparison, "condition": self.condition,
+                                     "n": self.chisquare.n}
+        record.update(self.counts)
+        record.update(statistic=self.chisquare.statistic, dof=self.chisquare.dof,
+                      pvalue=self.chisquare.pvalue, holm_pvalue=self.holm_pvalue,
+                      exact_pvalue=self.exact_pvalue, cohens_w=self.cohens_w,
+                      expected=self.chisquare.expected[0])
+        for interval in self.intervals:
+            record[f"{interval.category}_share"] = interval.share
+            record[f"{interval.category}_low"] = interval.low
+            record[f"{interval.category}_high"] = interval.high
+        return record
+
+    def to_json(self) -> dict[str, object]:
+        """The JSON record of ``quixote analyze --json`` (SPEC section 9, plus extra fields)."""
+        return {
+            "comparison": self.comparison, "condition": self.condition, "counts": self.counts,
+            "statistic": self.chisquare.statistic, "pvalue": self.chisquare.pvalue,
+            "dof": self.chisquare.dof, "n": self.chisquare.n,
+            "holm_pvalue": self.holm_pvalue, "exact_pvalue": self.exact_pvalue,
+            "cohens_w": self.cohens_w,
+            "intervals": {i.category: {"share": i.share, "low": i.low, "high": i.high}
+                          for i in self.intervals},
+        }
+
+
+@dataclass(frozen=True)
+class ChoiceTests:
+    """The family of tests, in comparison then condition order."""
+
+    tests: tuple[ChoiceTest, ...]
+    confidence: float
+    """The simultaneous confidence level of the intervals."""
+
+    def __iter__(self) -> Iterator[ChoiceTest]:
+        return iter(self.tests)
+
+    def __len__(self) -> int:
+        return len(self.tests)
+
+    def get(self, comparison: str, condition: str) -> ChoiceTest:
+        """The test of one comparison and condition."""
+        for test in self.tests:
+            if (test.comparison, test.condition) == (comparison, condition):
+                return test
+        raise KeyError(f"no test for comparison {comparison!r}, condition {condition!r}")
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per test; see :meth:`ChoiceTest.row` for the columns."""
+        return pd.DataFrame([test.row() for test in self.tests])
+
+
+def holm_adjust(pvalues: Sequence[float]) -> tuple[float, ...]:
+    """Holm's step-down adjusted p-values, in the order given.
+
+    The i-th smallest p-value (from 0) is multiplied by (m - i), made non-decreasing along
+    the sorted order and capped at 1.
+
+    Examples
+    --------
+    >>> [round(p, 6) for p in holm_adjust([0.01, 0.04, 0.03])]
+    [0.03, 0.06, 0.06]
+    """
+    values = np.asarray(pvalues, dtype=float)
+    if values.ndim != 1 or np.any(~np.isfinite(values)) or np.any((values < 0) | (values > 1)):
+        raise ValueError(f"expected p-values between 0 and 1, got {pvalues!r}")
+    m = values.size
+    order = np.argsort(values, kind="stable")
+    stepped = np.maximum.accumulate(values[order] * (m - np.arange(m)))
+    adjusted = np.empty(m)
+    adjusted[order] = np.minimum(stepped, 1.0)
+    return tuple(float(p) for p in adjusted)
+
+
+def choice_tests(counts: pd.DataFrame, confidence: float = 0.95) -> ChoiceTests:
+    """Run the family of tests on a tidy counts frame (:mod:`analysis.tables`).
+
+    Cells with no answers are left out of the family (nothing to test); a warning is issued
+    for any cell whose expected count is under 5.
+
+    Examples
+    --------
+    >>> from analysis.paper import paper_counts
+    >>> tests = choice_tests(paper_counts())
+    >>> f"{tests.get('human', 'C2').chisquare.pvalue:.3g}"
+    '0.0478'
+    """
+    counts = check_counts(counts)
+    cells = []
+    for comparison in COMPARISONS:
+        for condition in CONDITIONS:
+            cell = counts[(counts["comparison"] == comparison)
+                          & (counts["condition"] == condition)].set_index("choice")["count"]
+            observed = [int(cell[choice]) for choice in CHOICES]
+            if sum(observed) > 0:
+                cells.append((comparison, condition, observed))
+    results = [chisquare_uniform(observed) for _, _, observed in cells]
+    holm = holm_adjust([r.pvalue for r in results])
+    tests = tuple(
+        ChoiceTest(comparison=comparison, condition=condition, chisquare=result,
+                   exact_pvalue=exact_multinomial_pvalue(observed),
+                   cohens_w=cohens_w(observed),
+                   intervals=goodman_intervals(observed, CHOICES, confidence),
+                   holm_pvalue=adjusted)
+        for (comparison, condition, observed), result, adjusted in zip(cells, results, holm,
+                                                                       strict=True))
+    return ChoiceTests(tests=tests, confidence=float(confidence))

@@ -1,0 +1,325 @@
+"""Reading the study's answers, from its export files or its database, and refusing bad ones.
+
+Three sources give the same validated table (one row per answer, the columns of
+:mod:`analysis.answers_schema`, typed):
+
+- a CSV export: one header line with the column names, then one line per answer;
+- a JSON export: a list of objects keyed by column name, or an object whose ``"answers"``
+  member is such a list;
+- the study server's database, through :func:`load_answers_from_db`.
+
+The database contract, which the study server provides
+---------------------------------------------------------
+``load_answers_from_db(url)`` opens ``url`` with SQLAlchemy (any dialect SQLAlchemy
+supports: ``sqlite:///study.db``, ``postgresql+psycopg://...``) and runs one query::
+
+    SELECT <the answer columns> FROM answers_export
+
+``answers_export`` is a table or a view holding exactly the columns of
+:data:`analysis.answers_schema.ANSWER_COLUMNS`, with the same names and one row per stored
+answer, preview answers included (their ``preview`` column is true; the analysis leaves them
+out). Optional columns may be absent or NULL; every required column must be present. Values
+may use the database's native types (integers, booleans or 0/1, timestamps) or their text
+form, exactly as in the CSV export.
+
+Validation
+----------
+A missing required column, an unknown condition, comparison agent, choice or button, a value
+of the wrong type, a duplicate ``answer_id``, a participant answering one condition twice,
+and a button that contradicts the un-blinded choice are each refused with a ``ValueError``
+that names the row (counted from 1, the header not counted) and quotes the value. Columns
+outside the schema are ignored.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping, Sequence
+from datetime import date, datetime
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from analysis.answers_schema import (
+    ANSWER_COLUMNS,
+    CHOICES,
+    COMPARISONS,
+    CONDITIONS,
+    RAW_ANSWERS,
+    REQUIRED_COLUMNS,
+    AnswerColumn,
+    column_names,
+)
+
+__all__ = [
+    "EXPORT_VIEW",
+    "load_answers",
+    "load_answers_from_db",
+    "read_answers_file",
+    "validate_answers",
+    "without_preview",
+]
+
+EXPORT_VIEW = "answers_export"
+"""The table or view of the study database that :func:`load_answers_from_db` reads."""
+
+_TRUE = frozenset({"true", "1", "yes", "t", "y"})
+_FALSE = frozenset({"false", "0", "no", "f", "n"})
+_CHOSEN_BY_POSITION = {
+    # (quixote_position, button) -> the un-blinded choice it means
+    (1, "first"): "quixote", (1, "second"): "other",
+    (2, "first"): "other", (2, "second"): "quixote",
+}
+
+
+def load_answers(path: str | Path) -> pd.DataFrame:
+    """Read and validate an answers export (``.csv`` or ``.json``).
+
+    Parameters
+    ----------
+    path
+        The export file written by the study server.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every answer (preview ones included), typed; see :func:`validate_answers`.
+
+    Examples
+    --------
+    >>> answers = load_answers("answers.csv")  # doctest: +SKIP
+    >>> without_preview(answers).groupby("comparison").size()  # doctest: +SKIP
+    """
+    return validate_answers(read_answers_file(path))
+
+
+def read_answers_file(path: str | Path) -> pd.DataFrame:
+    """Read an export file into an untyped frame (every cell as written), without checking."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return pd.read_csv(path, dtype=object, keep_default_na=False, comment=None)
+    if suffix == ".json":
+        document = json.loads(path.read_text(encoding="utf-8"))
+        if isinstance(document, Mapping) and "answers" in document:
+            document = document["answers"]
+        if not isinstance(document, list) or not all(isinstance(r, Mapping) for r in document):
+            raise ValueError(f"{path}: expected a JSON list of answer objects (or an object "
+                             f"with an 'answers' list), got {type(document).__name__}")
+        return pd.DataFrame.from_records(document, columns=_columns_in(document))
+    raise ValueError(f"unknown answers file type {path.suffix!r} of {str(path)!r}; "
+                     "expected .csv or .json")
+
+
+def load_answers_from_db(url: str) -> pd.DataFrame:
+    """Read and validate every answer stored in the study database at ``url``.
+
+    Queries the table or view ``answers_export`` (see the module docstring for the
+    contract) through SQLAlchemy Core.
+
+    Examples
+    --------
+    >>> answers = load_answers_from_db("sqlite:///study.db")  # doctest: +SKIP
+    """
+    import sqlalchemy as sa
+
+    safe_url = sa.engine.make_url(url).render_as_string(hide_password=True)
+    engine = sa.create_engine(url)
+    try:
+        with engine.connect() as connection:
+            inspector = sa.inspect(connection)
+            if not (inspector.has_table(EXPORT_VIEW) or EXPORT_VIEW in inspector.get_view_names()):
+                raise ValueError(f"database {safe_url!r} has no table or view {EXPORT_VIEW!r}; "
+                                 "expected the study server's answers export")
+            present = {c["name"] for c in inspector.get_columns(EXPORT_VIEW)}
+            wanted = [name for name in column_names() if name in present]
+            query = sa.select(*(sa.column(n) for n in wanted)).select_from(sa.table(EXPORT_VIEW))
+            rows = connection.execute(query).fetchall()
+    finally:
+        engine.dispose()
+    frame = pd.DataFrame.from_records([tuple(r) for r in rows], columns=wanted)
+    return validate_answers(frame)
+
+
+def validate_answers(frame: pd.DataFrame) -> pd.DataFrame:
+    """Check and type an untyped answers frame; refuse the first bad row with a ``ValueError``.
+
+    Returns a new frame with every schema column, in export order: text columns as strings,
+    ``int`` columns as nullable ``Int64``, ``bool`` as nullable ``boolean`` (``preview``
+    missing counts as false), ``float`` as ``float64`` and ``datetime`` as UTC timestamps.
+
+    Examples
+    --------
+    >>> raw = pd.DataFrame({"answer_id": ["a1"], "participant": ["p1"], "condition": ["C1"],
+    ...                     "comparison": ["baseline"], "choice": ["quixote"]})
+    >>> validate_answers(raw)[["condition", "choice", "preview"]].iloc[0].tolist()
+    ['C1', 'quixote', False]
+    """
+    if not isinstance(frame, pd.DataFrame):
+        raise TypeError(f"expected a pandas DataFrame of answers, got {type(frame).__name__}")
+    missing = [name for name in REQUIRED_COLUMNS if name not in frame.columns]
+    if missing:
+        raise ValueError(f"missing column {missing[0]!r}; the answers need the columns "
+                         f"{', '.join(REQUIRED_COLUMNS)} (see analysis.answers_schema)")
+    records = frame.to_dict(orient="records")
+    typed = {column.name: [_parse_cell(column, record.get(column.name), row)
+                           for row, record in enumerate(records, start=1)]
+             for column in ANSWER_COLUMNS}
+    answers = pd.DataFrame({column.name: pd.Series(typed[column.name], dtype=_PANDAS_DTYPES[
+        column.dtype], index=range(len(records))) for column in ANSWER_COLUMNS})
+    answers["preview"] = answers["preview"].fillna(False)
+    _check_domains(answers)
+    _check_consistency(answers)
+    _check_duplicates(answers)
+    return answers
+
+
+def without_preview(answers: pd.DataFrame) -> pd.DataFrame:
+    """The answers that count: those not given in the researcher's preview sessions."""
+    if "preview" not in answers.columns:
+        return answers
+    return answers[~answers["preview"].fillna(False).astype(bool)]
+
+
+# --- parsing one cell ------------------------------------------------------------------------
+
+_PANDAS_DTYPES = {"str": object, "int": "Int64", "float": "float64", "bool": "boolean",
+                  "datetime": "datetime64[ns, UTC]"}
+
+
+def _columns_in(records: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Every key of the records, in first-seen order."""
+    return list(dict.fromkeys(key for record in records for key in record))
+
+
+def _is_empty(value: Any) -> bool:
+    if value is None or value is pd.NA or value is pd.NaT:
+        return True
+    if isinstance(value, float) and math.isnan(value):
+        return True
+    return isinstance(value, str) and value.strip() == ""
+
+
+def _parse_cell(column: AnswerColumn, value: Any, row: int) -> Any:
+    """One cell, converted to the column's type, or a ``ValueError`` naming row and value."""
+    if _is_empty(value):
+        if column.required:
+            raise ValueError(f"row {row}: empty {column.name!r}; it is required")
+        return None
+    try:
+        return _PARSERS[column.dtype](value)
+    except (TypeError, ValueError):
+        raise ValueError(f"row {row}: {column.name} {value!r} is not a valid {column.dtype}"
+                         f" ({column.description})") from None
+
+
+def _parse_str(value: Any) -> str:
+    if isinstance(value, bool | float | dict | list):
+        raise TypeError(value)
+    return str(value).strip()
+
+
+def _parse_int(value: Any) -> int:
+    if isinstance(value, bool):
+        raise TypeError(value)
+    if isinstance(value, float):
+        if not value.is_integer():
+            raise ValueError(value)
+        return int(value)
+    return int(str(value).strip())
+
+
+def _parse_float(value: Any) -> float:
+    if isinstance(value, bool):
+        raise TypeError(value)
+    return float(str(value).strip()) if isinstance(value, str) else float(value)
+
+
+def _parse_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int) and value in (0, 1):
+        return bool(value)
+    text = str(value).strip().lower()
+    if text in _TRUE:
+        return True
+    if text in _FALSE:
+        return False
+    raise ValueError(value)
+
+
+def _parse_datetime(value: Any) -> pd.Timestamp:
+    if not isinstance(value, str | datetime | date):
+        raise TypeError(value)
+    stamp = pd.Timestamp(value)
+    return stamp.tz_localize("UTC") if stamp.tzinfo is None else stamp.tz_convert("UTC")
+
+
+_PARSERS: dict[str, Callable[[Any], Any]] = {
+    "str": _parse_str, "int": _parse_int, "float": _parse_float, "bool": _parse_bool,
+    "datetime": _parse_datetime,
+}
+
+
+# --- checks across cells and rows ------------------------------------------------------------
+
+def _row_label(answers: pd.DataFrame, index: int) -> str:
+    return f"row {index + 1} (answer_id {answers.at[index, 'answer_id']!r})"
+
+
+def _check_domains(answers: pd.DataFrame) -> None:
+    allowed: dict[str, tuple[Any, ...]] = {
+        "condition": CONDITIONS, "comparison": COMPARISONS, "choice": CHOICES,
+        "answer": RAW_ANSWERS, "quixote_position": (1, 2), "comparison_index": (1, 2, 3),
+    }
+    what = {"condition": "condition", "comparison": "comparison agent", "choice": "choice",
+            "answer": "button", "quixote_position": "Quixote position",
+            "comparison_index": "comparison index"}
+    for name, values in allowed.items():
+        column = answers[name]
+        bad = column.notna() & ~column.isin(values)
+        if bad.any():
+            index = int(bad.to_numpy().nonzero()[0][0])
+            raise ValueError(f"{_row_label(answers, index)}: unknown {what[name]} "
+                             f"{column.iat[index]!r}; expected one of "
+                             f"{', '.join(str(v) for v in values)}")
+
+
+def _check_consistency(answers: pd.DataFrame) -> None:
+    """The button pressed, where Quixote was shown, and the un-blinded choice must agree."""
+    for index, (position, button, choice) in enumerate(zip(
+            answers["quixote_position"], answers["answer"], answers["choice"], strict=True)):
+        if button is None or pd.isna(button):
+            continue
+        if button == "both":
+            expected = "both"
+        elif position is pd.NA or pd.isna(position):
+            continue
+        else:
+            expected = _CHOSEN_BY_POSITION[(int(position), button)]
+        if choice != expected:
+            raise ValueError(f"{_row_label(answers, index)}: choice {choice!r} contradicts "
+                             f"answer {button!r} with Quixote at position "
+                             f"{position}; expected choice {expected!r}")
+
+
+def _check_duplicates(answers: pd.DataFrame) -> None:
+    repeated = answers["answer_id"].duplicated()
+    if repeated.any():
+        index = int(repeated.to_numpy().nonzero()[0][0])
+        first = int((answers["answer_id"] == answers.at[index, "answer_id"]).to_numpy()
+                    .nonzero()[0][0])
+        raise ValueError(f"row {index + 1}: duplicate answer_id "
+                         f"{answers.at[index, 'answer_id']!r} (first seen in row {first + 1})")
+    counted = answers[~answers["preview"].astype(bool)]
+    twice = counted.duplicated(subset=["participant", "condition"])
+    if twice.any():
+        index = int(counted.index[twice.to_numpy()][0])
+        participant, condition = answers.at[index, "participant"], answers.at[index, "condition"]
+        first = int(counted.index[((counted["participant"] == participant)
+                                   & (counted["condition"] == condition)).to_numpy()][0])
+        raise ValueError(f"{_row_label(answers, index)}: participant {participant!r} answered "
+                         f"condition {condition!r} twice (first in row {first + 1}); expected "
+                         "one answer per participant and condition")

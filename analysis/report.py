@@ -1,0 +1,230 @@
+"""Reports: ``report.md`` (tables, tests, one plain sentence per test), the tables as CSV
+and LaTeX, and the figures as PNG and SVG.
+
+Numbers are rounded here and only here, when written. Files written by
+:func:`write_report` into the output directory:
+
+- ``report.md``;
+- ``table1.csv``, ``table2.csv``, ``table3.csv`` (tidy, one row per cell), ``counts.csv``,
+  ``tests.csv`` (every statistic, unrounded), ``order_effect.csv``;
+- ``table1.tex``, ``table2.tex``, ``table3.tex``, ``tests.tex`` (booktabs tables laid out
+  as the paper prints them);
+- ``shares_baseline.png`` / ``.svg`` and ``shares_human.png`` / ``.svg``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from analysis.answers_schema import COMPARISONS
+from analysis.choice_tests import ChoiceTest
+from analysis.figures import plot_shares, save_figure
+from analysis.order_effect import order_effect_frame
+from analysis.study_analysis import StudyAnalysis
+from analysis.tables import AGENT_NAMES, as_printed, table1, table2, table3
+
+__all__ = [
+    "latex_table",
+    "markdown_table",
+    "render_report",
+    "result_sentence",
+    "results_table",
+    "write_report",
+]
+
+TABLE_CAPTIONS = {
+    "table1": "Number of responses for each comparison and condition.",
+    "table2": "Comparison of the Quixote agent and the baseline agent: answers to which agent "
+              "was more humanlike.",
+    "table3": "Comparison of the Quixote agent and the human agent: answers to which agent "
+              "was more humanlike.",
+    "tests": "Chi-square goodness of fit against uniform per comparison and condition, with "
+             "Holm-corrected and exact multinomial p-values and Cohen's w.",
+}
+_LATEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+                  "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+                  "^": r"\textasciicircum{}"}
+
+
+def _p(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def _leaning_phrase(test: ChoiceTest) -> str:
+    other = f"the {AGENT_NAMES[test.comparison].lower()} agent"
+    return {"quixote": "the Quixote agent", "other": other,
+            "both": "both agents being equally humanlike",
+            None: "no single answer (two answers tie for most)"}[test.leaning]
+
+
+def result_sentence(test: ChoiceTest, alpha: float = 0.05) -> str:
+    """One plain sentence in the paper's manner: which way the answers lean, and whether
+    significantly.
+
+    Examples
+    --------
+    >>> from analysis.study_analysis import analyze_paper
+    >>> result_sentence(analyze_paper().tests.get("human", "C1"))[:74]
+    'Quixote vs Human, C1: the answers were significantly (p < 0.05) skewed tow'
+    """
+    n = test.chisquare.n
+    top = max(test.chisquare.observed)
+    lead = (f"Quixote vs {AGENT_NAMES[test.comparison]}, {test.condition}: ")
+    statistic = (f"chi-square({test.chisquare.dof}, n = {n}) = {test.chisquare.statistic:.2f}, "
+                 f"p = {_p(test.chisquare.pvalue)}")
+    if test.chisquare.pvalue < alpha:
+        holm = ("it stays significant after Holm's correction over the "
+                if test.holm_pvalue < alpha else "it is not significant after Holm's "
+                "correction over the ")
+        share = "" if test.leaning is None else f", {top} of {n} answers"
+        return (f"{lead}the answers were significantly (p < {alpha:g}) skewed towards "
+                f"{_leaning_phrase(test)} ({statistic}{share}); {holm}"
+                f"family of tests (p = {_p(test.holm_pvalue)}).")
+    return (f"{lead}the answers were not significantly different from uniform ({statistic}); "
+            f"the most common answer was {_leaning_phrase(test)}"
+            + ("" if test.leaning is None else f" ({top} of {n})") + ".")
+
+
+def results_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
+    """The tests laid out for reading, numbers formatted (3 significant figures)."""
+    return pd.DataFrame([{
+        "Comparison": f"Quixote vs {AGENT_NAMES[t.comparison]}", "Condition": t.condition,
+        "n": t.chisquare.n, "Quixote": t.counts["quixote"], "Other": t.counts["other"],
+        "Both": t.counts["both"], "chi-square": f"{t.chisquare.statistic:.2f}",
+        "p": _p(t.chisquare.pvalue), "p (Holm)": _p(t.holm_pvalue),
+        "p (exact)": _p(t.exact_pvalue), "Cohen's w": f"{t.cohens_w:.2f}",
+    } for t in tests])
+
+
+def _intervals_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
+    rows = []
+    for t in tests:
+        row = {"Comparison": f"Quixote vs {AGENT_NAMES[t.comparison]}", "Condition": t.condition}
+        for interval in t.intervals:
+            name = (AGENT_NAMES[t.comparison] if interval.category == "other"
+                    else AGENT_NAMES[interval.category])
+            row[name if interval.category != "other" else "Other"] = (
+                f"{interval.share:.2f} [{interval.low:.2f}, {interval.high:.2f}]")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def markdown_table(frame: pd.DataFrame, index: bool = False) -> str:
+    """A GitHub-flavoured Markdown table of ``frame`` (cells as ``str``)."""
+    table = frame.reset_index() if index else frame
+    if index and table.columns[0] == "index":
+        table = table.rename(columns={"index": ""})
+    header = [str(c) for c in table.columns]
+    lines = ["| " + " | ".join(header) + " |",
+             "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|"]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |"
+              for row in table.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def _latex_escape(text: str) -> str:
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
+def latex_table(frame: pd.DataFrame, caption: str, label: str, index: bool = True) -> str:
+    """A booktabs LaTeX table of ``frame``, caption and label included."""
+    table = frame.reset_index() if index else frame
+    header = [_latex_escape(str(c)) for c in table.columns]
+    if index:
+        header[0] = ""
+    spec = "l" * (2 if "Condition" in frame.columns and not index else 1)
+    spec += "r" * (len(header) - len(spec))
+    lines = [r"\begin{table}[ht]", r"\centering", rf"\begin{{tabular}}{{{spec}}}", r"\toprule",
+             " & ".join(header) + r" \\", r"\midrule"]
+    lines += [" & ".join(_latex_escape(str(v)) for v in row) + r" \\"
+              for row in table.itertuples(index=False)]
+    lines += [r"\bottomrule", r"\end{tabular}", rf"\caption{{{_latex_escape(caption)}}}",
+              rf"\label{{{label}}}", r"\end{table}", ""]
+    return "\n".join(lines)
+
+
+def _printed_tables(analysis: StudyAnalysis) -> dict[str, pd.DataFrame]:
+    counts = analysis.counts
+    return {"table1": as_printed(table1(counts)),
+            "table2": as_printed(table2(counts), "baseline"),
+            "table3": as_printed(table3(counts), "human")}
+
+
+def render_report(analysis: StudyAnalysis, figure_names: Sequence[str] = ()) -> str:
+    """The Markdown report: source, tables, tests, sentences, order effect, checks."""
+    printed = _printed_tables(analysis)
+    parts = [
+        "# Quixote study: analysis of the answers", "",
+        f"Source: {analysis.source}. Answers counted: {analysis.evaluations}"
+        + (f" from {analysis.participants} participants" if analysis.participants else "")
+        + (f"; {analysis.preview_left_out} preview answers left out"
+           if analysis.preview_left_out else "") + ".", "",
+        "## Table 1: responses per comparison and condition", "",
+        markdown_table(printed["table1"], index=True), "",
+        "## Table 2: Quixote vs Baseline", "", markdown_table(printed["table2"], index=True), "",
+        "## Table 3: Quixote vs Human", "", markdown_table(printed["table3"], index=True), "",
+        "## Tests", "",
+        "Chi-square goodness of fit against the uniform distribution (scipy.stats.chisquare), "
+        "per comparison and condition; p (Holm) is corrected over the family of "
+        f"{len(analysis.tests)} tests; p (exact) is the exact multinomial p-value (outcomes "
+        "ordered by probability); Cohen's w is the effect size (0.1 small, 0.3 medium, "
+        "0.5 large).", "",
+        markdown_table(results_table(analysis.tests)), "",
+        f"Shares of answers with Goodman's simultaneous {analysis.tests.confidence:.0%} "
+        "confidence intervals:", "",
+        markdown_table(_intervals_table(analysis.tests)), "",
+        "## What the tests say", "",
+    ]
+    parts += [f"- {result_sentence(t, analysis.alpha)}" for t in analysis.tests] + [""]
+    parts += ["## Order effect", "",
+              "Did participants favour the replay shown first? Answers of 'both' left out; "
+              "two-sided exact binomial test against 1/2.", ""]
+    for effect in analysis.order_effects:
+        scope = "all answers" if effect.scope == "all" else f"Quixote vs {effect.scope}"
+        if effect.skipped:
+            parts.append(f"- {scope}: skipped ({effect.skipped}).")
+        else:
+            parts.append(f"- {scope}: {effect.first} chose the first replay, {effect.second} "
+                         f"the second ({effect.ties} ties, {effect.unknown} unknown left out); "
+                         f"p = {_p(effect.pvalue)}.")
+    parts += ["", "## Checks on the data", ""] + [f"- {c}" for c in analysis.checks]
+    if any(t.chisquare.expected[0] < 5 for t in analysis.tests):
+        parts.append("- Some expected counts are under 5: read the exact p-values there.")
+    if figure_names:
+        parts += ["", "## Figures", ""] + [f"![{name}]({name})" for name in figure_names]
+    return "\n".join(parts) + "\n"
+
+
+def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
+    """Write the report, tables and figures into ``out_dir``; return the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+
+    def write(name: str, text: str) -> None:
+        path = out / name
+        path.write_text(text, encoding="utf-8")
+        written.append(path)
+
+    counts = analysis.counts
+    for name, frame in {"counts": counts, "table1": table1(counts), "table2": table2(counts),
+                        "table3": table3(counts), "tests": analysis.tests.to_frame(),
+                        "order_effect": order_effect_frame(analysis.order_effects)}.items():
+        write(f"{name}.csv", frame.to_csv(index=False))
+    for name, frame in _printed_tables(analysis).items():
+        write(f"{name}.tex", latex_table(frame, TABLE_CAPTIONS[name], f"tab:{name}"))
+    write("tests.tex", latex_table(results_table(analysis.tests), TABLE_CAPTIONS["tests"],
+                                   "tab:tests", index=False))
+    figures = []
+    for comparison in COMPARISONS:
+        if not any(t.comparison == comparison for t in analysis.tests):
+            continue
+        ax = plot_shares(analysis.tests, comparison)
+        paths = save_figure(ax.figure, out / f"shares_{comparison}")
+        written += paths
+        figures.append(paths[0].name)
+    write("report.md", render_report(analysis, figures))
+    return written
