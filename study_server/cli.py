@@ -1,11 +1,89 @@
-"""Subcommands of ``quixote`` contributed by the ``study_server`` package."""
+"""Subcommands of ``quixote`` contributed by the ``study_server`` package: ``serve`` (a study
+design, with waitress) and ``demo`` (the default study on freshly made replays)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 __all__ = ["register"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's subcommands to the ``quixote`` parser."""
+    serve = subparsers.add_parser(
+        "serve", help="serve a study (waitress, 127.0.0.1:5000 by default)",
+        description="Serve the user study of a design file with a production WSGI server.",
+    )
+    serve.add_argument("--config", metavar="FILE", help="study design (default: shipped)")
+    serve.add_argument("--db", metavar="URL", help="SQLAlchemy database URL (default: the "
+                       "design's, else an SQLite file in the instance folder)")
+    serve.add_argument("--replays", metavar="DIR", help="replay folder with manifest.json")
+    _server_arguments(serve)
+    serve.set_defaults(handler=_serve)
+
+    demo = subparsers.add_parser(
+        "demo", help="make the replays if needed and serve the default study",
+        description="Make the replays with `quixote replays --out DIR` unless DIR has them, "
+                    "then serve the default study and print the participant and researcher "
+                    "URLs.",
+    )
+    demo.add_argument("--replays", metavar="DIR", help="replay folder (default: the "
+                      "instance folder's replays/)")
+    _server_arguments(demo)
+    demo.set_defaults(handler=_demo)
+
+
+def _server_arguments(parser: argparse.ArgumentParser) -> None:
+    from study_server.serve import DEFAULT_HOST, DEFAULT_PORT
+
+    parser.add_argument("--host", default=DEFAULT_HOST)
+    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="0 picks a free port")
+    parser.add_argument("--instance", metavar="DIR", help="instance folder (keys, SQLite "
+                        "database; default $QUIXOTE_INSTANCE, else ./instance)")
+    parser.add_argument("--threads", type=int, default=8, help="server threads")
+
+
+def _announce(urls: dict[str, str]) -> None:
+    print(f"participant URL: {urls['participant']}", flush=True)
+    print(f"researcher URL:  {urls['researcher']}", flush=True)
+
+
+def _run(args: argparse.Namespace, config: dict) -> int:
+    from study_server.app import create_app
+    from study_server.serve import serve
+
+    config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
+    app = create_app(config)
+    serve(app, args.host, args.port, args.threads, announce=_announce)
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> int:
+    config = {"DESIGN": args.config}
+    if args.db:
+        config["DATABASE_URL"] = args.db
+    if args.replays:
+        config["REPLAYS"] = args.replays
+    return _run(args, config)
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from quixote.cli import build_parser, main
+    from study_server.stimuli import MANIFEST_NAME
+
+    instance = Path(args.instance or "instance").resolve()
+    replays = Path(args.replays).resolve() if args.replays else instance / "replays"
+    if not (replays / MANIFEST_NAME).is_file():
+        commands = build_parser()._subparsers._group_actions[0].choices
+        if "replays" not in commands:
+            raise ValueError("this installation has no `quixote replays` subcommand to make "
+                             "the replays; give a folder that has them with --replays DIR")
+        print(f"making the replays in {replays} (quixote replays --out {replays})", flush=True)
+        status = main(["replays", "--out", str(replays)])
+        if status != 0:
+            print(f"quixote demo: `quixote replays` failed (exit {status})", file=sys.stderr)
+            return status
+    args.instance = str(instance)
+    return _run(args, {"REPLAYS": str(replays)})

@@ -1,0 +1,84 @@
+"""The application factory.
+
+``create_app(config)`` reads the study design, opens (and creates or migrates) the
+database, loads and redacts the replays, and registers the participant and researcher
+blueprints. Keys of ``config`` (all optional):
+
+``DESIGN``         a design file path or a :class:`StudyDesign` (default: the shipped one)
+``DATABASE_URL``   overrides the design's ``storage.database_url``
+``REPLAYS``        overrides the design's ``storage.replays`` folder
+``INSTANCE_PATH``  the instance folder (default ``$QUIXOTE_INSTANCE``, else Flask's)
+``PLAYER_JS``      the replay player script (default: ``replays/static/player.js``)
+``SECRET_KEY``, ``RESEARCHER_TOKEN``  (default: environment, else the instance folder)
+and any Flask setting.
+"""
+
+from __future__ import annotations
+
+import os
+from datetime import timedelta
+from pathlib import Path
+from typing import Any
+
+from flask import Flask
+
+from replays import player_script_path
+from study_server import participant, researcher
+from study_server.db import create_study_engine, init_db, sqlite_url
+from study_server.design import AGENTS, StudyDesign, load_design
+from study_server.journey import Journey
+from study_server.security import install_security, instance_secret
+from study_server.stimuli import load_stimuli
+
+__all__ = ["MAX_BODY_BYTES", "create_app"]
+
+MAX_BODY_BYTES = 16 * 1024
+"""Largest request body accepted; anything larger is a 413."""
+
+
+def _resolve(path: str, base: Path) -> Path:
+    candidate = Path(path).expanduser()
+    return candidate if candidate.is_absolute() else base / candidate
+
+
+def create_app(config: dict[str, Any] | None = None) -> Flask:
+    """A ready study server (a WSGI application) for one study design."""
+    config = dict(config or {})
+    instance = config.pop("INSTANCE_PATH", None) or os.environ.get("QUIXOTE_INSTANCE")
+    app = Flask(__name__, instance_path=str(Path(instance).resolve()) if instance else None,
+                instance_relative_config=True)
+    instance_path = Path(app.instance_path)
+    instance_path.mkdir(parents=True, exist_ok=True)
+    design = config.pop("DESIGN", None)
+    if not isinstance(design, StudyDesign):
+        design = load_design(design)
+    app.config.update(
+        MAX_CONTENT_LENGTH=MAX_BODY_BYTES,
+        SESSION_COOKIE_NAME="quixote_session",
+        SESSION_COOKIE_HTTPONLY=True,
+        SESSION_COOKIE_SAMESITE="Lax",
+        PERMANENT_SESSION_LIFETIME=timedelta(days=30),
+        PLAYER_JS=str(player_script_path()),
+    )
+    app.config.update(config)
+    if not app.config.get("SECRET_KEY"):
+        app.config["SECRET_KEY"] = instance_secret(instance_path, "secret_key",
+                                                   "QUIXOTE_SECRET_KEY")
+    if not app.config.get("RESEARCHER_TOKEN"):
+        app.config["RESEARCHER_TOKEN"] = instance_secret(instance_path, "researcher_token",
+                                                         "QUIXOTE_RESEARCHER_TOKEN")
+    if not Path(app.config["PLAYER_JS"]).is_file():
+        raise FileNotFoundError(f"replay player {app.config['PLAYER_JS']!r} does not exist")
+    url = (app.config.get("DATABASE_URL") or design.database_url
+           or sqlite_url(instance_path / "study.sqlite3"))
+    replays = _resolve(app.config.get("REPLAYS") or design.replays, instance_path)
+    stimuli = load_stimuli(replays, AGENTS, design.conditions)
+    engine = create_study_engine(url)
+    init_db(engine)
+    key = app.config["SECRET_KEY"]
+    app.extensions["quixote"] = Journey(design, stimuli, engine,
+                                        key.encode() if isinstance(key, str) else key)
+    install_security(app)
+    app.register_blueprint(participant.bp)
+    app.register_blueprint(researcher.bp)
+    return app

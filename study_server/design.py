@@ -1,0 +1,235 @@
+"""The study design: a TOML file, validated field by field.
+
+The shipped default (``default_study.toml`` beside this module) is the paper's study except
+that assignment is ``balanced``. A bad file is refused with one line per bad field, each
+naming the field, quoting the bad value and saying what was expected.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from analysis.answers_schema import COMPARISONS, CONDITIONS
+
+__all__ = [
+    "AGENTS",
+    "DEFAULT_DESIGN_NAME",
+    "DesignError",
+    "StudyDesign",
+    "load_design",
+    "parse_design",
+]
+
+AGENTS = ("quixote", *COMPARISONS)
+"""The study's three agents."""
+DEFAULT_DESIGN_NAME = "default_study.toml"
+"""The shipped design file, inside this package."""
+
+
+class DesignError(ValueError):
+    """A study design file with one or more bad fields (one line each)."""
+
+
+@dataclass(frozen=True)
+class StudyDesign:
+    """A validated study design; field names are ``section.key`` of the TOML file."""
+
+    title: str
+    focal_agent: str
+    comparison_agents: tuple[str, ...]
+    conditions: tuple[str, ...]
+    condition_order: str
+    pair_order: str
+    assignment: str
+    abandon_after_minutes: float
+    question: str
+    answer_labels: dict[str, str]
+    """Button text for ``first``, ``second`` and ``both``."""
+    consent_version: str
+    consent_text: str
+    instructions_text: str
+    layout: str
+    playback_speed: float
+    captions: bool
+    rewatch: bool
+    completion_code: str
+    early_code: str
+    redirect_url: str
+    database_url: str
+    replays: str
+    sha256: str
+    """SHA-256 of the design file's bytes, stored with every answer."""
+    source: str
+    """Where the design was read from (a path, or ``<string>``)."""
+
+    def completion_url(self, code: str) -> str | None:
+        """The redirect after the study with ``code`` filled in, or None to show the code."""
+        return self.redirect_url.replace("{code}", code) if self.redirect_url else None
+
+
+def _text(value: Any) -> bool:
+    return isinstance(value, str) and value.strip() != ""
+
+
+def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
+    return (lambda value: value in options), "one of " + ", ".join(repr(o) for o in options)
+
+
+def _agent_list(value: Any) -> bool:
+    return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
+            and all(v in COMPARISONS for v in value))
+
+
+def _condition_list(value: Any) -> bool:
+    return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
+            and all(v in CONDITIONS for v in value))
+
+
+def _positive_number(value: Any) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0)
+
+
+def _boolean(value: Any) -> bool:
+    return isinstance(value, bool)
+
+
+def _string(value: Any) -> bool:
+    return isinstance(value, str)
+
+
+def _redirect(value: Any) -> bool:
+    return isinstance(value, str) and (value == "" or (
+        value.startswith(("https://", "http://")) and "{code}" in value))
+
+
+_FIELDS: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
+    "study": {
+        "title": (_text, "a non-empty string"),
+        "focal_agent": _choice("quixote"),
+        "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
+                              + ", ".join(repr(c) for c in COMPARISONS)),
+        "conditions": (_condition_list, "a non-empty list of distinct conditions from "
+                       + ", ".join(repr(c) for c in CONDITIONS)),
+        "condition_order": _choice("random", "fixed"),
+        "pair_order": _choice("random", "focal_first", "focal_second"),
+        "assignment": _choice("random", "balanced"),
+        "abandon_after_minutes": (_positive_number, "a positive number of minutes"),
+    },
+    "question": {
+        "text": (_text, "a non-empty string"),
+        "first": (_text, "a non-empty string"),
+        "second": (_text, "a non-empty string"),
+        "both": (_text, "a non-empty string"),
+    },
+    "consent": {
+        "version": (_text, "a non-empty string"),
+        "text": (_text, "a non-empty string"),
+    },
+    "instructions": {"text": (_text, "a non-empty string")},
+    "stimulus": {
+        "layout": _choice("side_by_side", "sequential"),
+        "playback_speed": (_positive_number, "a positive number of steps per second"),
+        "captions": (_boolean, "true or false"),
+        "rewatch": (_boolean, "true or false"),
+    },
+    "completion": {
+        "code": (_text, "a non-empty string"),
+        "early_code": (_text, "a non-empty string"),
+        "redirect_url": (_redirect, "empty, or an http(s) URL containing '{code}'"),
+    },
+    "storage": {
+        "database_url": (_string, "a string (empty: SQLite in the instance folder)"),
+        "replays": (_text, "a folder path"),
+    },
+}
+
+
+def _default_table() -> dict[str, Any]:
+    text = resources.files(__package__).joinpath(DEFAULT_DESIGN_NAME).read_text("utf-8")
+    return tomllib.loads(text)
+
+
+def _check(table: dict[str, Any], defaults: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """Merge ``table`` over ``defaults`` field by field; return the values and the errors."""
+    errors: list[str] = []
+    values: dict[str, Any] = {}
+    for section in table:
+        if section not in _FIELDS:
+            errors.append(f"[{section}]: unknown section; expected one of "
+                          + ", ".join(_FIELDS))
+        elif not isinstance(table[section], dict):
+            errors.append(f"[{section}]: {table[section]!r} is not a table")
+    for section, fields in _FIELDS.items():
+        given = table.get(section, {})
+        given = given if isinstance(given, dict) else {}
+        for key in given:
+            if key not in fields:
+                errors.append(f"{section}.{key}: unknown field; expected one of "
+                              + ", ".join(fields))
+        for key, (valid, expected) in fields.items():
+            value = given.get(key, defaults[section][key])
+            if not valid(value):
+                errors.append(f"{section}.{key}: {value!r} is not valid; expected {expected}")
+            values[f"{section}.{key}"] = value
+    if values["completion.code"] == values["completion.early_code"]:
+        errors.append(f"completion.early_code: {values['completion.early_code']!r} equals "
+                      "completion.code; expected a different code, so early ends can be told")
+    return values, errors
+
+
+def parse_design(text: str, source: str = "<string>") -> StudyDesign:
+    """Validate a design's TOML text (fields it omits take the default's values)."""
+    if not isinstance(text, str):
+        raise TypeError(f"design text must be a str, not {type(text).__name__}")
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise DesignError(f"{source}: not valid TOML: {error}") from None
+    values, errors = _check(table, _default_table())
+    if errors:
+        raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))
+    return StudyDesign(
+        title=values["study.title"],
+        focal_agent=values["study.focal_agent"],
+        comparison_agents=tuple(values["study.comparison_agents"]),
+        conditions=tuple(values["study.conditions"]),
+        condition_order=values["study.condition_order"],
+        pair_order=values["study.pair_order"],
+        assignment=values["study.assignment"],
+        abandon_after_minutes=float(values["study.abandon_after_minutes"]),
+        question=values["question.text"].strip(),
+        answer_labels={k: values[f"question.{k}"] for k in ("first", "second", "both")},
+        consent_version=values["consent.version"],
+        consent_text=values["consent.text"].strip(),
+        instructions_text=values["instructions.text"].strip(),
+        layout=values["stimulus.layout"],
+        playback_speed=float(values["stimulus.playback_speed"]),
+        captions=values["stimulus.captions"],
+        rewatch=values["stimulus.rewatch"],
+        completion_code=values["completion.code"],
+        early_code=values["completion.early_code"],
+        redirect_url=values["completion.redirect_url"],
+        database_url=values["storage.database_url"],
+        replays=values["storage.replays"],
+        sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+        source=source,
+    )
+
+
+def load_design(path: str | Path | None = None) -> StudyDesign:
+    """Read and validate a design file; ``None`` reads the shipped default."""
+    if path is None:
+        text = resources.files(__package__).joinpath(DEFAULT_DESIGN_NAME).read_text("utf-8")
+        return parse_design(text, DEFAULT_DESIGN_NAME)
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"study design {str(path)!r} does not exist")
+    return parse_design(path.read_text("utf-8"), str(path))

@@ -1,0 +1,281 @@
+"""A participant's journey, kept on the server: consent -> instructions -> comparing ->
+completed, or ended early (with its own completion code), or consent declined.
+
+Every step is one write transaction that reads the session, checks the step is allowed
+from its state, and writes; nothing is acknowledged before it is committed. A request that
+is not allowed raises :class:`Refused` (an HTTP status and a message) and changes nothing.
+An answer is accepted only after both replays of its comparison were reported ended;
+sending the same answer again is acknowledged without storing it twice, a different one is
+refused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import math
+import random
+import secrets
+import uuid
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import Connection, Engine, Row, func, select
+from sqlalchemy.exc import IntegrityError
+
+from analysis.answers_schema import RAW_ANSWERS
+from study_server.assignment import assign
+from study_server.db import now_iso, read_transaction, write_transaction
+from study_server.design import StudyDesign
+from study_server.schema import answers, comparisons, sessions
+from study_server.stimuli import Stimulus
+
+__all__ = ["Journey", "Refused", "unblind"]
+
+_MAX_WATCH_SECONDS = 3600.0
+
+
+class Refused(Exception):
+    """A participant's request that is not allowed: nothing was changed."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+def unblind(answer: str, quixote_position: int) -> str:
+    """The button pressed (first/second/both) -> the choice (quixote/other/both)."""
+    if answer not in RAW_ANSWERS:
+        raise ValueError(f"answer {answer!r} is not one of {RAW_ANSWERS!r}")
+    if answer == "both":
+        return "both"
+    return "quixote" if (answer == "first") == (quixote_position == 1) else "other"
+
+
+@dataclass(frozen=True)
+class Journey:
+    """The study's participant state machine over one database."""
+
+    design: StudyDesign
+    stimuli: dict[tuple[str, str], Stimulus]
+    engine: Engine
+    pseudonym_key: bytes
+    """Key of the keyed hash that pseudonymises PROLIFIC_PID."""
+
+    def pseudonym(self, kind: str, value: str) -> str:
+        """A keyed hash of ``value``: stable for one key, useless without it."""
+        message = f"{kind}:{value}".encode()
+        return hmac.new(self.pseudonym_key, message, hashlib.sha256).hexdigest()
+
+    # -- entering -------------------------------------------------------------------------
+    def enter(self, prolific_pid: str | None = None, study_id: str | None = None,
+              prolific_session_id: str | None = None, preview: bool = False) -> str:
+        """The session id for a visitor: the PROLIFIC_PID's own session, else a new one."""
+        key = self.pseudonym("prolific", prolific_pid) if prolific_pid else None
+        try:
+            with write_transaction(self.engine) as connection:
+                if key is not None:
+                    found = connection.scalar(
+                        select(sessions.c.id).where(sessions.c.prolific_key == key))
+                    if found is not None:
+                        return found
+                session_id = secrets.token_urlsafe(16)
+                now = now_iso()
+                connection.execute(sessions.insert().values(
+                    id=session_id, participant=key or self.pseudonym("session", session_id),
+                    prolific_key=key, study_id=study_id,
+                    prolific_session_id=prolific_session_id, preview=preview,
+                    state="consent", created_at=now, updated_at=now,
+                    design_sha256=self.design.sha256))
+                return session_id
+        except IntegrityError:  # the same PROLIFIC_PID arrived twice at once
+            with read_transaction(self.engine) as connection:
+                return connection.scalar(
+                    select(sessions.c.id).where(sessions.c.prolific_key == key))
+
+    def exists(self, session_id: str) -> bool:
+        """Whether ``session_id`` names a session."""
+        with read_transaction(self.engine) as connection:
+            return connection.scalar(
+                select(func.count()).where(sessions.c.id == session_id)) == 1
+
+    # -- reading --------------------------------------------------------------------------
+    def state(self, session_id: str) -> dict[str, Any]:
+        """Where the participant is (no agent, condition or hash: participants see this)."""
+        with read_transaction(self.engine) as connection:
+            session = self._session(connection, session_id, lock=False)
+            rows = self._comparisons(connection, session_id)
+        answered = sum(1 for row in rows if row.answer is not None)
+        current = next((row for row in rows if row.answer is None), None)
+        code = {"completed": self.design.completion_code,
+                "ended_early": self.design.early_code}.get(session.state)
+        comparing = session.state == "comparing" and current is not None
+        return {
+            "state": session.state,
+            "preview": bool(session.preview),
+            "comparison": current.token if comparing else None,
+            "index": current.position if comparing else None,
+            "total": len(rows) or len(self.design.conditions),
+            "answered": answered,
+            "code": code,
+            "redirect": self.design.completion_url(code) if code else None,
+        }
+
+    def comparison(self, session_id: str, token: str) -> dict[str, Any]:
+        """A comparison's blinded payload: the two redacted replays and the question."""
+        with write_transaction(self.engine) as connection:
+            session = self._session(connection, session_id)
+            row = self._owned(connection, session, token)
+            if row.shown_at is None:
+                connection.execute(comparisons.update().where(
+                    comparisons.c.token == token).values(shown_at=now_iso()))
+        quixote = self.stimuli[(self.design.focal_agent, row.condition)]
+        other = self.stimuli[(row.other_agent, row.condition)]
+        shown = (quixote, other) if row.quixote_position == 1 else (other, quixote)
+        return {
+            "comparison": token,
+            "index": row.position,
+            "total": len(self.design.conditions),
+            "question": self.design.question,
+            "labels": dict(self.design.answer_labels),
+            "stimulus": {"layout": self.design.layout, "speed": self.design.playback_speed,
+                         "captions": self.design.captions, "rewatch": self.design.rewatch},
+            "replays": [stimulus.view for stimulus in shown],
+            "ended": [row.first_ended_at is not None, row.second_ended_at is not None],
+            "answer": row.answer,
+        }
+
+    # -- steps ----------------------------------------------------------------------------
+    def consent(self, session_id: str, agree: bool) -> None:
+        """consent -> instructions (agreed) or declined."""
+        with write_transaction(self.engine) as connection:
+            session = self._session(connection, session_id)
+            self._require(session, "consent")
+            self._set(connection, session_id, state="instructions" if agree else "declined",
+                      consent_version=self.design.consent_version if agree else None)
+
+    def begin(self, session_id: str) -> None:
+        """instructions -> comparing: the pairs are assigned now, under the lock."""
+        with write_transaction(self.engine) as connection:
+            session = self._session(connection, session_id)
+            self._require(session, "instructions")
+            chosen = assign(connection, self.design, random.SystemRandom(),
+                            preview=bool(session.preview))
+            for position, pair in enumerate(chosen, start=1):
+                quixote = self.stimuli[(self.design.focal_agent, pair.condition)].sha256
+                other = self.stimuli[(pair.other_agent, pair.condition)].sha256
+                first, second = (quixote, other) if pair.quixote_position == 1 else (
+                    other, quixote)
+                connection.execute(comparisons.insert().values(
+                    token=secrets.token_urlsafe(16), session_id=session_id, position=position,
+                    condition=pair.condition, other_agent=pair.other_agent,
+                    quixote_position=pair.quixote_position, first_sha256=first,
+                    second_sha256=second))
+            self._set(connection, session_id, state="comparing")
+
+    def replay_ended(self, session_id: str, token: str, replay: Any,
+                     watch_seconds: Any) -> list[bool]:
+        """Record that replay 1 or 2 played to the end, after ``watch_seconds``."""
+        if isinstance(replay, bool) or replay not in (1, 2):
+            raise Refused(400, f"replay {replay!r} is not valid; expected 1 or 2")
+        if (isinstance(watch_seconds, bool) or not isinstance(watch_seconds, int | float)
+                or not math.isfinite(watch_seconds)
+                or not 0 <= watch_seconds <= _MAX_WATCH_SECONDS):
+            raise Refused(400, f"watch_seconds {watch_seconds!r} is not valid; expected a "
+                               f"number of seconds from 0 to {_MAX_WATCH_SECONDS:g}")
+        side = "first" if replay == 1 else "second"
+        with write_transaction(self.engine) as connection:
+            session = self._session(connection, session_id)
+            row = self._owned(connection, session, token)
+            if row.answer is None:
+                self._require(session, "comparing")
+            if getattr(row, f"{side}_ended_at") is None:
+                connection.execute(comparisons.update().where(comparisons.c.token == token)
+                                   .values({f"{side}_ended_at": now_iso(),
+                                            f"{side}_watch_seconds": float(watch_seconds)}))
+                self._set(connection, session_id)
+            ended = {"first": row.first_ended_at is not None,
+                     "second": row.second_ended_at is not None, side: True}
+        return [ended["first"], ended["second"]]
+
+    def answer(self, session_id: str, token: str, answer: Any) -> dict[str, Any]:
+        """Store the answer to a comparison (committed before this returns)."""
+        if answer not in RAW_ANSWERS:
+            raise Refused(400, f"answer {answer!r} is not valid; expected one of "
+                               + ", ".join(RAW_ANSWERS))
+        with write_transaction(self.engine) as connection:
+            session = self._session(connection, session_id)
+            row = self._owned(connection, session, token)
+            if row.answer is not None:
+                if row.answer != answer:
+                    raise Refused(409, f"comparison already answered {row.answer!r}; a "
+                                       f"different answer {answer!r} is refused")
+                return {"stored": True, "repeated": True, "done": session.state != "comparing"}
+            self._require(session, "comparing")
+            pending = [r for r in self._comparisons(connection, session_id) if r.answer is None]
+            if pending[0].token != token:
+                raise Refused(409, "this comparison is not the current one; answer "
+                                   f"comparison {pending[0].position} first")
+            if row.first_ended_at is None or row.second_ended_at is None:
+                raise Refused(409, "both replays must play to the end before answering")
+            design = self.design
+            connection.execute(answers.insert().values(
+                id=uuid.uuid4().hex, comparison_token=token, answer=answer,
+                choice=unblind(answer, row.quixote_position), answered_at=now_iso(),
+                design_sha256=design.sha256, consent_version=session.consent_version,
+                assignment=design.assignment, stimulus_layout=design.layout,
+                playback_speed=design.playback_speed, captions=design.captions,
+                rewatch=design.rewatch))
+            done = len(pending) == 1
+            self._set(connection, session_id, **({"state": "completed"} if done else {}))
+        return {"stored": True, "repeated": False, "done": done}
+
+    def leave(self, session_id: str) -> None:
+        """End the study early: what was answered counts; the early code is shown."""
+        with write_transaction(self.engine) as connection:
+            session = self._session(connection, session_id)
+            self._require(session, "instructions", "comparing")
+            self._set(connection, session_id, state="ended_early")
+
+    # -- helpers --------------------------------------------------------------------------
+    @staticmethod
+    def _session(connection: Connection, session_id: str, lock: bool = True) -> Row:
+        query = select(sessions).where(sessions.c.id == session_id)
+        row = connection.execute(query.with_for_update() if lock else query).first()
+        if row is None:
+            raise Refused(404, "unknown session; start again from the study link")
+        return row
+
+    @staticmethod
+    def _comparisons(connection: Connection, session_id: str) -> list[Row]:
+        query = (select(comparisons, answers.c.answer)
+                 .outerjoin(answers, answers.c.comparison_token == comparisons.c.token)
+                 .where(comparisons.c.session_id == session_id)
+                 .order_by(comparisons.c.position))
+        return list(connection.execute(query))
+
+    @staticmethod
+    def _owned(connection: Connection, session: Row, token: Any) -> Row:
+        if not isinstance(token, str) or not 1 <= len(token) <= 64:
+            raise Refused(400, f"comparison token {token!r} is not valid")
+        query = (select(comparisons, answers.c.answer)
+                 .outerjoin(answers, answers.c.comparison_token == comparisons.c.token)
+                 .where(comparisons.c.token == token))
+        row = connection.execute(query).first()
+        if row is None:
+            raise Refused(404, f"unknown comparison {token!r}")
+        if row.session_id != session.id:
+            raise Refused(403, f"comparison {token!r} belongs to another participant")
+        return row
+
+    @staticmethod
+    def _require(session: Row, *states: str) -> None:
+        if session.state not in states:
+            raise Refused(409, f"not allowed in state {session.state!r}; expected "
+                               + " or ".join(repr(s) for s in states))
+
+    @staticmethod
+    def _set(connection: Connection, session_id: str, **values: Any) -> None:
+        connection.execute(sessions.update().where(sessions.c.id == session_id)
+                           .values(updated_at=now_iso(), **values))

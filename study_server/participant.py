@@ -1,0 +1,178 @@
+"""The participant's pages and JSON: what a study participant's browser may reach.
+
+Everything here is blind: a page or response names a comparison only by its opaque
+token and carries only the redacted participant view of each replay.
+
+Routes: ``GET /`` (the study link, with Prolific's ``PROLIFIC_PID``, ``STUDY_ID`` and
+``SESSION_ID``), ``GET /study`` (the page for the current state), ``POST /consent``,
+``POST /begin``, ``POST /leave`` (forms), ``GET /api/state``,
+``GET /api/comparisons/<token>``, ``POST /api/comparisons/<token>/ended`` and
+``POST /api/comparisons/<token>/answer`` (JSON).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from flask import (
+    Blueprint,
+    abort,
+    current_app,
+    g,
+    jsonify,
+    redirect,
+    render_template,
+    request,
+    send_file,
+    session,
+    url_for,
+)
+
+from study_server.journey import Journey, Refused
+from study_server.security import csrf_token, require_csrf
+
+__all__ = ["bp"]
+
+bp = Blueprint("participant", __name__)
+
+_PROLIFIC_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
+_PROLIFIC_PARAMETERS = {"PROLIFIC_PID": "pid", "STUDY_ID": "study", "SESSION_ID": "session"}
+
+
+def journey() -> Journey:
+    """The study's journey, for this request."""
+    if "journey" not in g:
+        g.journey = current_app.extensions["quixote"]
+    return g.journey
+
+
+def _session_id() -> str:
+    """The participant's session, or 400 when the browser has none."""
+    session_id = session.get("sid")
+    if not isinstance(session_id, str):
+        abort(400, description="no study session in this browser; open the study link")
+    return session_id
+
+
+def _json_body() -> dict[str, Any]:
+    body = request.get_json(silent=True)
+    if not request.is_json or not isinstance(body, dict):
+        abort(400, description="the body must be a JSON object (Content-Type: "
+                               "application/json)")
+    return body
+
+
+@bp.errorhandler(Refused)
+def _refused(error: Refused):
+    return jsonify(error=error.message, status=error.status), error.status
+
+
+@bp.get("/")
+def start():
+    """The study link: join (or return to) a session, then show the current page."""
+    given = {}
+    for parameter, name in _PROLIFIC_PARAMETERS.items():
+        value = request.args.get(parameter)
+        if value is not None and not _PROLIFIC_ID.fullmatch(value):
+            abort(400, description=f"{parameter} {value!r} is not valid; expected 1-64 "
+                                   "letters, digits, '-' or '_'")
+        given[name] = value
+    current = session.get("sid")
+    if given["pid"] is None and isinstance(current, str) and journey().exists(current):
+        return redirect(url_for(".study"), 303)
+    session_id = journey().enter(given["pid"], given["study"], given["session"])
+    if current != session_id:
+        session.clear()
+    session["sid"] = session_id
+    session.permanent = True
+    csrf_token()
+    return redirect(url_for(".study"), 303)
+
+
+@bp.get("/study")
+def study():
+    """The page for the participant's state (a refresh resumes where they were)."""
+    session_id = session.get("sid")
+    if not isinstance(session_id, str) or not journey().exists(session_id):
+        return redirect(url_for(".start"), 303)
+    state = journey().state(session_id)
+    if state["redirect"] and state["code"]:
+        return redirect(state["redirect"], 303)
+    design = journey().design
+    page = {"consent": "consent.html", "instructions": "instructions.html",
+            "comparing": "comparison.html"}.get(state["state"], "done.html")
+    return render_template(page, design=design, state=state, csrf=csrf_token())
+
+
+def _form_step(step) -> Any:
+    require_csrf()
+    step(_session_id())
+    return redirect(url_for(".study"), 303)
+
+
+@bp.post("/consent")
+def consent():
+    """Agree (``choice=agree``) or decline (``choice=decline``)."""
+    choice = request.form.get("choice")
+    if choice not in ("agree", "decline"):
+        require_csrf()
+        abort(400, description=f"choice {choice!r} is not valid; expected 'agree' or "
+                               "'decline'")
+    return _form_step(lambda sid: journey().consent(sid, choice == "agree"))
+
+
+@bp.post("/begin")
+def begin():
+    """From the instructions to the first comparison."""
+    return _form_step(journey().begin)
+
+
+@bp.post("/leave")
+def leave():
+    """End the study now; the early completion code is shown."""
+    return _form_step(journey().leave)
+
+
+@bp.get("/api/state")
+def api_state():
+    """Where the participant is, as JSON."""
+    return jsonify(journey().state(_session_id()))
+
+
+@bp.get("/api/comparisons/<token>")
+def api_comparison(token: str):
+    """The two redacted replays of a comparison and how to show them."""
+    return jsonify(journey().comparison(_session_id(), token))
+
+
+@bp.post("/api/comparisons/<token>/ended")
+def api_ended(token: str):
+    """The player reports ``{"replay": 1|2, "watch_seconds": s}`` played to the end."""
+    require_csrf()
+    body = _json_body()
+    ended = journey().replay_ended(_session_id(), token, body.get("replay"),
+                                   body.get("watch_seconds"))
+    return jsonify(ended=ended)
+
+
+@bp.post("/api/comparisons/<token>/answer")
+def api_answer(token: str):
+    """``{"answer": "first"|"second"|"both"}``; 200 only once it is stored."""
+    require_csrf()
+    body = _json_body()
+    result = journey().answer(_session_id(), token, body.get("answer"))
+    return jsonify({**result, "next": url_for(".study")})
+
+
+@bp.get("/assets/player.js")
+def player_script():
+    """The replay player shipped by the replays package."""
+    return send_file(current_app.config["PLAYER_JS"], mimetype="text/javascript",
+                     max_age=300)
+
+
+@bp.get("/healthz")
+def health():
+    """A bare endpoint for load balancers (no database)."""
+    return "ok\n", 200, {"Content-Type": "text/plain"}

@@ -1,0 +1,123 @@
+"""The researcher's view, behind a token: live Table 1, participants and their states,
+exports (CSV and JSON in the analysis's columns) and the preview walk-through.
+
+The token comes from ``QUIXOTE_RESEARCHER_TOKEN`` or the instance folder's
+``researcher_token``; it is presented once at ``/researcher/login?token=...`` (which marks
+the browser session) or on every request as ``Authorization: Bearer <token>`` (scripts),
+and always compared in constant time.
+"""
+
+from __future__ import annotations
+
+from functools import wraps
+
+from flask import (
+    Blueprint,
+    Response,
+    abort,
+    current_app,
+    jsonify,
+    redirect,
+    render_template,
+    request,
+    session,
+    url_for,
+)
+
+from study_server.db import read_transaction
+from study_server.export import answer_rows, answers_csv, answers_json, participant_rows, table1
+from study_server.participant import journey
+from study_server.security import csrf_token, require_csrf, tokens_match
+
+__all__ = ["bp"]
+
+bp = Blueprint("researcher", __name__, url_prefix="/researcher")
+
+
+def _authorised() -> bool:
+    if session.get("researcher") is True:
+        return True
+    scheme, _, given = request.headers.get("Authorization", "").partition(" ")
+    return scheme == "Bearer" and tokens_match(given, current_app.config["RESEARCHER_TOKEN"])
+
+
+def researcher_only(view):
+    """403 unless the request comes from the researcher."""
+    @wraps(view)
+    def guarded(*args, **kwargs):
+        if not _authorised():
+            abort(403, description="researcher token required (open the researcher URL)")
+        return view(*args, **kwargs)
+    return guarded
+
+
+@bp.get("/login")
+def login():
+    """Present the token once; the browser session is then the researcher's."""
+    if not tokens_match(request.args.get("token"), current_app.config["RESEARCHER_TOKEN"]):
+        abort(403, description="wrong or missing researcher token")
+    session.clear()
+    session["researcher"] = True
+    csrf_token()
+    return redirect(url_for(".overview"), 303)
+
+
+@bp.get("/")
+@researcher_only
+def overview():
+    """Table 1, the participants, the export links and the preview button."""
+    design = journey().design
+    with read_transaction(journey().engine) as connection:
+        table = table1(connection, design)
+        people = participant_rows(connection, design)
+    return render_template("researcher.html", design=design, table=table, people=people,
+                           csrf=csrf_token())
+
+
+@bp.get("/table1.json")
+@researcher_only
+def table1_json():
+    """Answers per comparison agent x condition (preview sessions excluded)."""
+    with read_transaction(journey().engine) as connection:
+        return jsonify(table1(connection, journey().design))
+
+
+@bp.get("/participants.json")
+@researcher_only
+def participants_json():
+    """Every session and its state."""
+    with read_transaction(journey().engine) as connection:
+        return jsonify(participants=participant_rows(connection, journey().design))
+
+
+def _download(body: str, mimetype: str, name: str) -> Response:
+    return Response(body, mimetype=mimetype,
+                    headers={"Content-Disposition": f'attachment; filename="{name}"'})
+
+
+@bp.get("/answers.csv")
+@researcher_only
+def answers_csv_export():
+    """All answers as CSV in the analysis's columns (``preview`` marks walk-throughs)."""
+    with read_transaction(journey().engine) as connection:
+        rows = answer_rows(connection)
+    return _download(answers_csv(rows), "text/csv", "answers.csv")
+
+
+@bp.get("/answers.json")
+@researcher_only
+def answers_json_export():
+    """All answers as a JSON array of objects in the analysis's columns."""
+    with read_transaction(journey().engine) as connection:
+        rows = answer_rows(connection)
+    return _download(answers_json(rows), "application/json", "answers.json")
+
+
+@bp.post("/preview")
+@researcher_only
+def preview():
+    """Walk the study as a participant would; the answers are marked and do not count."""
+    require_csrf()
+    session_id = journey().enter(preview=True)
+    session["sid"] = session_id
+    return redirect(url_for("participant.study"), 303)

@@ -1,0 +1,150 @@
+"""The study's database schema, in SQLAlchemy Core metadata (no dialect's SQL), versioned.
+
+Tables: ``schema_version`` (one row per applied version), ``assignment_lock`` (the row a
+balanced assignment locks on PostgreSQL), ``sessions`` (one participant's journey),
+``comparisons`` (one pair shown to one participant) and ``answers`` (at most one per
+comparison). The view ``answers_export`` has exactly the columns of
+``analysis.answers_schema`` and is what the analysis reads: ``SELECT * FROM answers_export``.
+
+Times are ISO 8601 UTC text (``2024-05-01T12:00:00.000000Z``): it sorts as time does and
+reads back the same on every database.
+"""
+
+from __future__ import annotations
+
+from sqlalchemy import (
+    Boolean,
+    Column,
+    Float,
+    ForeignKey,
+    Integer,
+    MetaData,
+    Select,
+    String,
+    Table,
+    UniqueConstraint,
+    select,
+)
+
+from analysis.answers_schema import column_names
+
+__all__ = [
+    "ACTIVE_STATES",
+    "SCHEMA_VERSION",
+    "STATES",
+    "answers",
+    "answers_export_query",
+    "assignment_lock",
+    "comparisons",
+    "metadata",
+    "schema_version",
+    "sessions",
+]
+
+SCHEMA_VERSION = 1
+"""Bump with a migration in ``db.py`` whenever a table changes."""
+STATES = ("consent", "instructions", "comparing", "completed", "ended_early", "declined")
+"""A participant's journey: consent -> instructions -> comparing -> completed (or left)."""
+ACTIVE_STATES = ("consent", "instructions", "comparing")
+"""States of a session that may still change."""
+
+metadata = MetaData()
+
+schema_version = Table(
+    "schema_version", metadata,
+    Column("version", Integer, primary_key=True),
+    Column("applied_at", String(32), nullable=False),
+)
+
+assignment_lock = Table(
+    "assignment_lock", metadata,
+    Column("name", String(32), primary_key=True),
+)
+
+sessions = Table(
+    "sessions", metadata,
+    Column("id", String(32), primary_key=True),
+    Column("participant", String(64), nullable=False,
+           doc="keyed hash of PROLIFIC_PID, or of the session id when there is none"),
+    Column("prolific_key", String(64), unique=True, nullable=True,
+           doc="keyed hash of PROLIFIC_PID, to return a participant to their session"),
+    Column("study_id", String(64), nullable=True),
+    Column("prolific_session_id", String(64), nullable=True),
+    Column("preview", Boolean, nullable=False),
+    Column("state", String(16), nullable=False),
+    Column("created_at", String(32), nullable=False),
+    Column("updated_at", String(32), nullable=False, index=True),
+    Column("consent_version", String(64), nullable=True),
+    Column("design_sha256", String(64), nullable=False),
+)
+
+comparisons = Table(
+    "comparisons", metadata,
+    Column("token", String(32), primary_key=True),
+    Column("session_id", String(32), ForeignKey("sessions.id"), nullable=False),
+    Column("position", Integer, nullable=False, doc="1-based place in the sequence"),
+    Column("condition", String(2), nullable=False, index=True),
+    Column("other_agent", String(16), nullable=False),
+    Column("quixote_position", Integer, nullable=False),
+    Column("first_sha256", String(64), nullable=False),
+    Column("second_sha256", String(64), nullable=False),
+    Column("shown_at", String(32), nullable=True),
+    Column("first_ended_at", String(32), nullable=True),
+    Column("second_ended_at", String(32), nullable=True),
+    Column("first_watch_seconds", Float, nullable=True),
+    Column("second_watch_seconds", Float, nullable=True),
+    UniqueConstraint("session_id", "position"),
+)
+
+answers = Table(
+    "answers", metadata,
+    Column("id", String(32), primary_key=True),
+    Column("comparison_token", String(32), ForeignKey("comparisons.token"), nullable=False,
+           unique=True),
+    Column("answer", String(8), nullable=False),
+    Column("choice", String(8), nullable=False),
+    Column("answered_at", String(32), nullable=False),
+    Column("design_sha256", String(64), nullable=False),
+    Column("consent_version", String(64), nullable=False),
+    Column("assignment", String(16), nullable=False),
+    Column("stimulus_layout", String(16), nullable=False),
+    Column("playback_speed", Float, nullable=False),
+    Column("captions", Boolean, nullable=False),
+    Column("rewatch", Boolean, nullable=False),
+)
+
+
+def answers_export_query() -> Select:
+    """Every answer in the columns of ``analysis.answers_schema``, in that order."""
+    s, c, a = sessions.c, comparisons.c, answers.c
+    columns = {
+        "answer_id": a.id,
+        "participant": s.participant,
+        "session_id": s.id,
+        "preview": s.preview,
+        "condition": c.condition,
+        "comparison": c.other_agent,
+        "quixote_position": c.quixote_position,
+        "answer": a.answer,
+        "choice": a.choice,
+        "comparison_index": c.position,
+        "answered_at": a.answered_at,
+        "first_replay_sha256": c.first_sha256,
+        "second_replay_sha256": c.second_sha256,
+        "first_watch_seconds": c.first_watch_seconds,
+        "second_watch_seconds": c.second_watch_seconds,
+        "design_sha256": a.design_sha256,
+        "consent_version": a.consent_version,
+        "assignment": a.assignment,
+        "stimulus_layout": a.stimulus_layout,
+        "playback_speed": a.playback_speed,
+        "captions": a.captions,
+        "rewatch": a.rewatch,
+    }
+    if tuple(columns) != column_names():
+        raise ValueError(f"export columns {tuple(columns)!r} differ from the answers schema's "
+                         f"{column_names()!r}")
+    joined = answers.join(comparisons, a.comparison_token == c.token).join(
+        sessions, c.session_id == s.id)
+    return (select(*(col.label(name) for name, col in columns.items()))
+            .select_from(joined).order_by(a.answered_at, a.id))

@@ -1,0 +1,109 @@
+"""Keys, CSRF, security headers and JSON errors.
+
+The secret key (which signs the session cookie and keys the pseudonyms) and the
+researcher's token come from an environment variable, else from a file in the instance
+folder, generated once (atomically, so several servers of one study started together
+agree on it). Every error a client can cause is a 4xx with a JSON body ``{"error": why}``.
+"""
+
+from __future__ import annotations
+
+import hmac
+import os
+import secrets
+from pathlib import Path
+
+from flask import Flask, Response, abort, jsonify, request, session
+from werkzeug.exceptions import HTTPException
+
+__all__ = [
+    "CONTENT_SECURITY_POLICY",
+    "CSRF_FIELD",
+    "CSRF_HEADER",
+    "csrf_token",
+    "install_security",
+    "instance_secret",
+    "require_csrf",
+    "tokens_match",
+]
+
+CONTENT_SECURITY_POLICY = (
+    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+    "connect-src 'self'; form-action 'self'; base-uri 'none'; frame-ancestors 'none'"
+)
+"""No inline script, no inline style, nothing from elsewhere."""
+CSRF_FIELD = "csrf_token"
+"""Form field carrying the CSRF token."""
+CSRF_HEADER = "X-CSRF-Token"
+"""Header carrying the CSRF token on JSON requests."""
+_HEADERS = {
+    "Content-Security-Policy": CONTENT_SECURITY_POLICY,
+    "X-Content-Type-Options": "nosniff",
+    "X-Frame-Options": "DENY",
+    "Referrer-Policy": "no-referrer",
+    "Cross-Origin-Opener-Policy": "same-origin",
+    "Permissions-Policy": "camera=(), microphone=(), geolocation=()",
+}
+
+
+def instance_secret(instance: Path, name: str, env: str) -> str:
+    """``$env`` if set, else the contents of ``instance/name``, created once if missing."""
+    value = os.environ.get(env, "").strip()
+    if value:
+        return value
+    path = instance / name
+    instance.mkdir(parents=True, exist_ok=True)
+    try:
+        descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(descriptor, "w") as handle:
+            handle.write(secrets.token_urlsafe(32) + "\n")
+            handle.flush()
+            os.fsync(handle.fileno())
+    for _attempt in range(50):  # another process may be writing it this instant
+        value = path.read_text().strip()
+        if value:
+            return value
+        os.sched_yield()
+    raise ValueError(f"{path} is empty; expected a secret (delete the file to regenerate)")
+
+
+def tokens_match(given: object, expected: str) -> bool:
+    """Constant-time comparison of a presented token with the expected one."""
+    return isinstance(given, str) and hmac.compare_digest(given.encode(), expected.encode())
+
+
+def csrf_token() -> str:
+    """This browser session's CSRF token (created on first use)."""
+    if CSRF_FIELD not in session:
+        session[CSRF_FIELD] = secrets.token_urlsafe(24)
+    return session[CSRF_FIELD]
+
+
+def require_csrf() -> None:
+    """Abort with 403 unless the request carries this session's CSRF token."""
+    given = request.headers.get(CSRF_HEADER) or request.form.get(CSRF_FIELD)
+    expected = session.get(CSRF_FIELD)
+    if not expected or not tokens_match(given, expected):
+        abort(403, description="missing or wrong CSRF token")
+
+
+def _json_error(error: HTTPException) -> tuple[Response, int]:
+    response = jsonify(error=error.description or error.name, status=error.code)
+    return response, error.code or 500
+
+
+def _headers(response: Response) -> Response:
+    for name, value in _HEADERS.items():
+        response.headers.setdefault(name, value)
+    if not request.path.startswith("/static/"):
+        response.headers["Cache-Control"] = "no-store"
+    return response
+
+
+def install_security(app: Flask) -> None:
+    """Security headers on every response, JSON bodies on every HTTP error."""
+    app.after_request(_headers)
+    app.register_error_handler(HTTPException, _json_error)

@@ -1,0 +1,46 @@
+"""Serving the study with waitress, a production WSGI server (never Flask's debug server).
+
+Why waitress rather than gunicorn: it is pure Python and runs the same on Linux, macOS and
+Windows (a researcher's laptop as much as a server); it serves from threads in one process,
+so the application, its database engine and its connection pool are built once and shared
+(answers to SQLite are serialised by the database's write lock anyway, so worker processes
+would add nothing but contention); it buffers request bodies and enforces a size limit
+before the application sees them; and it needs no reverse proxy to be safe on a loopback
+address.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import waitress
+from flask import Flask
+
+from study_server.app import MAX_BODY_BYTES
+
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "serve", "study_urls"]
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 5000
+
+
+def study_urls(app: Flask, base: str) -> dict[str, str]:
+    """The participant's and the researcher's URLs under ``base`` (``http://host:port``)."""
+    token = app.config["RESEARCHER_TOKEN"]
+    return {"participant": f"{base}/", "researcher": f"{base}/researcher/login?token={token}"}
+
+
+def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, threads: int = 8,
+          announce: Callable[[dict[str, str]], None] | None = None) -> None:
+    """Serve ``app`` until interrupted; ``announce`` receives the URLs once listening.
+
+    ``port=0`` picks a free port (the announced URLs carry the real one).
+    """
+    if not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ValueError(f"port {port!r} is not valid; expected 0-65535")
+    server = waitress.create_server(app, host=host, port=port, threads=threads,
+                                    max_request_body_size=4 * MAX_BODY_BYTES,
+                                    ident="quixote-study", clear_untrusted_proxy_headers=True)
+    if announce is not None:
+        announce(study_urls(app, f"http://{host}:{server.effective_port}"))
+    server.run()

@@ -1,0 +1,222 @@
+"""Fixtures of the study server's tests: real replays of the three agents, an application
+on a temporary SQLite database, scripted participants, and a server process on loopback."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from agents.policies import HumanPolicy, train_policy
+from agents.rollout import rollout
+from agents.scenario import Scenario
+from replays.recording import replay_from_rollout
+from replays.replay_format import write_replay
+from study_server import create_app
+
+CONDITIONS = ("C1", "C2", "C3")
+SECRET = "test-secret-key-0123456789"
+TOKEN = "test-researcher-token"
+
+
+@pytest.fixture(scope="session")
+def replay_dir(tmp_path_factory) -> Path:
+    """Real replays of every agent x condition (exact solutions, the scripted human)."""
+    scenario = Scenario()
+    policies = {
+        "quixote": train_policy(scenario, "quixote", solver="exact"),
+        "baseline": train_policy(scenario, "baseline", solver="exact"),
+        "human": HumanPolicy(scenario.story_mdp),
+    }
+    folder = tmp_path_factory.mktemp("replays")
+    entries = []
+    for agent, policy in policies.items():
+        for condition in CONDITIONS:
+            run = rollout(policy, condition, scenario.tree, scenario.mapping)
+            replay = replay_from_rollout(run, scenario.world_map, seed=None if agent == "human"
+                                         else 0, policy_hash=None, created_at=
+                                         "2026-01-01T00:00:00Z")
+            name = f"{agent}-{condition}.json"
+            path = write_replay(replay, folder / name)
+            entries.append({"agent": agent, "condition": condition, "file": name,
+                            "sha256": hashlib.sha256(path.read_bytes()).hexdigest()})
+    (folder / "manifest.json").write_text(json.dumps(
+        {"format": "quixote-replay-manifest", "version": 1, "replays": entries}))
+    return folder
+
+
+@pytest.fixture(scope="session")
+def replay_files(replay_dir) -> dict[tuple[str, str], dict]:
+    """``{(agent, condition): manifest entry}`` of the replay folder."""
+    manifest = json.loads((replay_dir / "manifest.json").read_text())
+    return {(e["agent"], e["condition"]): e for e in manifest["replays"]}
+
+
+def write_design(folder: Path, **sections: dict) -> Path:
+    """A design file overriding some fields of the shipped default."""
+    lines = []
+    for section, values in sections.items():
+        lines.append(f"[{section}]")
+        lines += [f"{key} = {json.dumps(value)}" for key, value in values.items()]
+    path = folder / "design.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture
+def make_app(tmp_path, replay_dir):
+    """Build an application on a fresh instance folder; keyword arguments go to the design."""
+    def build(**sections):
+        design = write_design(tmp_path, **sections) if sections else None
+        return create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
+                           "REPLAYS": str(replay_dir), "SECRET_KEY": SECRET,
+                           "RESEARCHER_TOKEN": TOKEN, "TESTING": True})
+    return build
+
+
+@pytest.fixture
+def app(make_app):
+    """The default study (balanced assignment) on a fresh SQLite database."""
+    return make_app()
+
+
+def csrf_of(html: str) -> str:
+    """The CSRF token a page carries."""
+    return re.search(r'name="csrf-token" content="([^"]+)"', html).group(1)
+
+
+class Participant:
+    """A scripted participant driving the study through a Flask test client."""
+
+    def __init__(self, client, query: str = ""):
+        self.client = client
+        response = client.get("/" + query)
+        assert response.status_code == 303, response.data
+        self.csrf = csrf_of(client.get("/study").get_data(as_text=True))
+
+    def form(self, path: str, **fields):
+        return self.client.post(path, data={"csrf_token": self.csrf, **fields})
+
+    def post_json(self, path: str, body):
+        return self.client.post(path, json=body, headers={"X-CSRF-Token": self.csrf})
+
+    def state(self) -> dict:
+        return self.client.get("/api/state").get_json()
+
+    def to_comparisons(self):
+        assert self.form("/consent", choice="agree").status_code == 303
+        assert self.form("/begin").status_code == 303
+
+    def watch(self, token: str, seconds: float = 4.0):
+        for replay in (1, 2):
+            response = self.post_json(f"/api/comparisons/{token}/ended",
+                                      {"replay": replay, "watch_seconds": seconds})
+            assert response.status_code == 200, response.data
+
+    def answer(self, token: str, answer: str):
+        return self.post_json(f"/api/comparisons/{token}/answer", {"answer": answer})
+
+
+def free_port() -> int:
+    """A port that was free a moment ago on 127.0.0.1."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class ServerProcess:
+    """``quixote serve`` in a subprocess on 127.0.0.1, on a given SQLite file."""
+
+    def __init__(self, folder: Path, replay_dir: Path, database: Path, threads: int = 8):
+        self.folder, self.replay_dir, self.database = folder, replay_dir, database
+        self.threads = threads
+        self.process = None
+        self.port = None
+
+    def start(self) -> ServerProcess:
+        env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET,
+               "QUIXOTE_RESEARCHER_TOKEN": TOKEN}
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
+             str(self.folder / "instance"), "--replays", str(self.replay_dir),
+             "--db", f"sqlite:///{self.database}", "--threads", str(self.threads)],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+        deadline = time.monotonic() + 60
+        for line in self.process.stdout:
+            found = re.search(r"participant URL: http://127\.0\.0\.1:(\d+)/", line)
+            if found:
+                self.port = int(found.group(1))
+                break
+            if time.monotonic() > deadline:
+                break
+        if self.port is None:
+            self.process.kill()
+            raise RuntimeError("the server did not start: " + self.process.stdout.read())
+        self._drain = subprocess.Popen(["cat"], stdin=self.process.stdout,
+                                       stdout=subprocess.DEVNULL)
+        return self
+
+    def kill(self, sig=9) -> None:
+        self.process.send_signal(sig)
+        self.process.wait(timeout=30)
+        self._drain.wait(timeout=30)
+
+    def stop(self) -> None:
+        if self.process and self.process.poll() is None:
+            self.kill(15)
+
+
+@pytest.fixture
+def server_process(tmp_path, replay_dir):
+    """Start servers on the test's folder; every one is stopped at the end."""
+    started = []
+
+    def start(database: Path | None = None, threads: int = 8) -> ServerProcess:
+        server = ServerProcess(tmp_path, replay_dir, database or tmp_path / "study.sqlite3",
+                               threads).start()
+        started.append(server)
+        return server
+
+    yield start
+    for server in started:
+        server.stop()
+
+
+@pytest.fixture(scope="session")
+def postgres_url(tmp_path_factory):
+    """A throwaway PostgreSQL on loopback (Debian's postgresql), or a skip saying why."""
+    initdb, pg_ctl = shutil.which("initdb"), shutil.which("pg_ctl")
+    if not (initdb and pg_ctl):
+        pytest.skip("PostgreSQL's initdb/pg_ctl are not installed (apt-get install postgresql)")
+    try:
+        import psycopg  # noqa: F401
+    except ImportError:
+        pytest.skip("psycopg is not installed (the project's postgres extra)")
+    folder = tmp_path_factory.mktemp("postgres")
+    data = folder / "data"
+    run_as: list[str] = []
+    if os.geteuid() == 0:  # PostgreSQL refuses to run as root
+        if shutil.which("runuser") is None:
+            pytest.skip("running as root without runuser to start PostgreSQL as postgres")
+        run_as = ["runuser", "-u", "postgres", "--"]
+        shutil.chown(folder, "postgres")
+    port = free_port()
+    subprocess.run([*run_as, initdb, "-D", str(data), "-A", "trust", "-U", "postgres"],
+                   check=True, capture_output=True)
+    subprocess.run([*run_as, pg_ctl, "-D", str(data), "-l", str(folder / "log"), "-w", "-o",
+                    f"-h 127.0.0.1 -p {port} -k {folder} -c fsync=on", "start"],
+                   check=True, capture_output=True)
+    try:
+        yield f"postgresql+psycopg://postgres@127.0.0.1:{port}/postgres"
+    finally:
+        subprocess.run([*run_as, pg_ctl, "-D", str(data), "-m", "immediate", "stop"],
+                       capture_output=True)
