@@ -1,8 +1,12 @@
-"""Subcommands of ``quixote`` contributed by the ``agents`` package."""
+"""Subcommands of ``quixote`` contributed by the ``agents`` package: the world, the stories,
+the tree, training and rollouts."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import time
+from pathlib import Path
 
 __all__ = ["register"]
 
@@ -16,6 +20,73 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     world.add_argument("--map", metavar="FILE", help="a map file (default: the paper's layout)")
     world.add_argument("--png", metavar="FILE", help="also write a picture of the map")
     world.set_defaults(handler=_world)
+
+    stories = subparsers.add_parser(
+        "stories", help="regenerate the story corpus from the plot graph",
+        description="Enumerate the plot graph's legal orderings and write the clean corpus "
+                    "(deterministic: the graph file holds its seed).",
+    )
+    stories.add_argument("--plot-graph", metavar="FILE", help="plot graph (default: shipped)")
+    stories.add_argument("--out", metavar="FILE", help="corpus file to write "
+                         "(default: the shipped agents/data/stories.jsonl)")
+    stories.set_defaults(handler=_stories)
+
+    tree = subparsers.add_parser(
+        "tree", help="build the trajectory tree of a story corpus",
+        description="Build the trajectory tree; print its size and event importances.",
+    )
+    tree.add_argument("--stories", metavar="FILE", help="story corpus (default: shipped)")
+    tree.add_argument("--json", action="store_true", help="print {stories, nodes, importance}")
+    tree.add_argument("--dot", metavar="FILE", help="also write the tree in Graphviz DOT")
+    tree.add_argument("--tree-json", metavar="FILE", help="also write the whole tree as JSON")
+    tree.set_defaults(handler=_tree)
+
+    train = subparsers.add_parser(
+        "train", help="train Quixote or the baseline",
+        description="Train an agent with Q-learning (the paper's settings by default) or solve "
+                    "its MDP exactly; write a policy directory (q.npy, metadata.json).",
+    )
+    train.add_argument("--agent", choices=("quixote", "baseline"), required=True)
+    train.add_argument("--out", metavar="DIR", required=True, help="policy directory to write")
+    train.add_argument("--episodes", type=int, default=200_000)
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--alpha", type=float, default=0.5)
+    train.add_argument("--alpha-end", type=float, default=None,
+                       help="decay alpha linearly to this value (off by default)")
+    train.add_argument("--solver", choices=("q-learning", "exact"), default="q-learning",
+                       help="'exact': value iteration instead of learning")
+    _scenario_arguments(train)
+    train.set_defaults(handler=_train)
+
+    roll = subparsers.add_parser(
+        "rollout", help="roll a policy out under a condition",
+        description="Roll out a trained policy (or the scripted human) with the examinations "
+                    "forced by a condition, and judge it against the full tree.",
+    )
+    source = roll.add_mutually_exclusive_group(required=True)
+    source.add_argument("--policy", metavar="DIR", help="a policy directory from quixote train")
+    source.add_argument("--agent", choices=("human",), help="the scripted human agent")
+    roll.add_argument("--condition", choices=("C1", "C2", "C3"), required=True)
+    roll.add_argument("--json", action="store_true", help="print the rollout as JSON")
+    _scenario_arguments(roll)
+    roll.set_defaults(handler=_rollout)
+
+
+def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--map", metavar="FILE", help="map file (default: shipped)")
+    parser.add_argument("--stories", metavar="FILE", help="story corpus (default: shipped)")
+    parser.add_argument("--failure-probability", type=float, default=0.25)
+
+
+def _scenario(args: argparse.Namespace):
+    from agents.scenario import Scenario
+
+    kwargs = {"failure_probability": args.failure_probability}
+    if args.map:
+        kwargs["map_path"] = Path(args.map)
+    if args.stories:
+        kwargs["stories_path"] = Path(args.stories)
+    return Scenario(**kwargs)
 
 
 def _world(args: argparse.Namespace) -> int:
@@ -49,3 +120,90 @@ def _world(args: argparse.Namespace) -> int:
         save_map_png(world, args.png)
         print(f"\nwrote {args.png}")
     return 0
+
+
+def _stories(args: argparse.Namespace) -> int:
+    from agents.stories import default_corpus_path, generate_corpus, load_plot_graph, write_corpus
+    from agents.tree import TrajectoryTree
+
+    graph = load_plot_graph(args.plot_graph)
+    stories = generate_corpus(graph)
+    out = Path(args.out) if args.out else default_corpus_path()
+    write_corpus(stories, out)
+    tree = TrajectoryTree.from_stories([s.names for s in stories])
+    distinct = len({s.names for s in stories})
+    print(f"{len(graph.legal_orderings())} legal orderings, {len(stories)} stories "
+          f"({distinct} distinct), {tree.n_nodes} tree nodes -> {out}")
+    return 0
+
+
+def _tree(args: argparse.Namespace) -> int:
+    from agents.stories import load_corpus
+    from agents.tree import TrajectoryTree
+
+    stories = load_corpus(args.stories)
+    tree = TrajectoryTree.from_stories([s.names for s in stories])
+    if args.dot:
+        Path(args.dot).write_text(tree.to_dot())
+    if args.tree_json:
+        Path(args.tree_json).write_text(tree.to_json())
+    if args.json:
+        print(json.dumps({"stories": len(stories), "nodes": tree.n_nodes,
+                          "importance": tree.importance}, indent=2))
+        return 0
+    print(f"{len(stories)} stories, {tree.n_nodes} nodes, {len(tree.leaves())} leaves")
+    print("event importance (share of stories containing the event):")
+    for event, share in sorted(tree.importance.items(), key=lambda kv: -kv[1]):
+        print(f"  {event:<26} {share:.3f}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from agents.policies import save_policy, train_policy
+    from agents.qlearning import QLearningConfig
+
+    started = time.perf_counter()
+    config = QLearningConfig(episodes=args.episodes, seed=args.seed, alpha=args.alpha,
+                             alpha_end=args.alpha_end)
+    policy = train_policy(_scenario(args), args.agent, config, solver=args.solver,
+                          progress=True)
+    policy.metadata["seconds"]["total_process"] = round(time.perf_counter() - started, 4)
+    save_policy(policy, args.out)
+    seconds = policy.metadata["seconds"]
+    print(f"{args.agent}: {policy.mdp.n_states} states, tables {seconds['build_tables']:.2f} s, "
+          f"{args.solver} {seconds['learn']:.2f} s -> {args.out}")
+    return 0
+
+
+def _rollout(args: argparse.Namespace) -> int:
+    from agents.policies import HumanPolicy, load_policy
+    from agents.rollout import rollout
+
+    if args.policy:
+        policy = load_policy(args.policy)
+        scenario_tree, mapping = _judging_inputs(args, policy)
+    else:
+        scenario = _scenario(args)
+        policy = HumanPolicy(scenario.story_mdp)
+        scenario_tree, mapping = scenario.tree, scenario.mapping
+    result = rollout(policy, args.condition, scenario_tree, mapping)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0
+    print(f"{result.agent} in {result.condition.label} ({result.condition.description}): "
+          f"{len(result.steps)} steps, return {result.total_return:.2f}, "
+          f"{'acceptable' if result.acceptable else 'NOT acceptable: ' + result.problem}")
+    for i, step in enumerate(result.steps, start=1):
+        events = f"  [{', '.join(step.events)}]" if step.events else ""
+        print(f"  {i:>3} {step.label}{events}")
+    return 0
+
+
+def _judging_inputs(args: argparse.Namespace, policy):
+    """The full tree and hand-made mapping a rollout is judged against."""
+    from agents.scenario import Scenario
+
+    recorded = policy.metadata["scenario"]
+    scenario = Scenario(map_path=recorded["map"]["path"],
+                        stories_path=args.stories or recorded["stories"]["path"])
+    return scenario.tree, scenario.mapping

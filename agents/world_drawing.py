@@ -19,6 +19,8 @@ BUILDING_COLOURS = {
     Building.PHARMACY: "#b07cc6",
 }
 _GROUND, _WALL, _GRIDLINE, _AGENT = "#f4f1ea", "#5b5b5b", "#d8d2c4", "#222222"
+_MARGIN, _CAPTION_BAND, _INVENTORY_BAND = 0.12, 0.75, 1.15
+"""Space around the grid, in cells: at the sides, above it (caption), below it (inventory)."""
 
 
 class WorldFigure:
@@ -34,11 +36,17 @@ class WorldFigure:
 
         self.world = world
         w, h = world.width, world.height
-        self.figure = Figure(figsize=(w * cell_inches, (h + 2.2) * cell_inches), dpi=dpi)
-        ax = self.figure.add_axes((0.02, 0.02, 0.96, 0.96))
+        # The axes fill the figure and the figure has the data's aspect ratio, so nothing is
+        # clipped: a margin of _MARGIN cells at the sides, the caption band above the grid
+        # and the two inventory lines below it.
+        left, right = -0.5 - _MARGIN, w - 0.5 + _MARGIN
+        top, bottom = -0.5 - _CAPTION_BAND, h - 0.5 + _INVENTORY_BAND
+        self.figure = Figure(figsize=((right - left) * cell_inches, (bottom - top) * cell_inches),
+                             dpi=dpi)
+        ax = self.figure.add_axes((0.0, 0.0, 1.0, 1.0))
         self.axes = ax
-        ax.set_xlim(-0.5, w - 0.5)
-        ax.set_ylim(h + 1.7, -1.0)  # y down like the map; room for the caption and inventory
+        ax.set_xlim(left, right)
+        ax.set_ylim(bottom, top)  # y down like the map
         ax.set_aspect("equal")
         ax.axis("off")
         ax.add_patch(Rectangle((-0.5, -0.5), w, h, facecolor=_GROUND, edgecolor=_GRIDLINE))
@@ -51,20 +59,21 @@ class WorldFigure:
         self._building_patches = {}
         for building in Building:
             bx, by = world.buildings[building]
-            patch = Rectangle((bx - 0.46, by - 0.46), 0.92, 0.92, facecolor=BUILDING_COLOURS[building],
-                              edgecolor="#333333", lw=1.0)
+            patch = Rectangle((bx - 0.46, by - 0.46), 0.92, 0.92,
+                              facecolor=BUILDING_COLOURS[building], edgecolor="#333333", lw=1.0)
             ax.add_patch(patch)
             self._building_patches[building] = patch
             name = building.title.replace("Doctor's office", "Doctor's\noffice")
-            ax.text(bx, by, name, ha="center", va="center", fontsize=6.5, color="#1b1b1b",
-                    weight="bold")
+            ax.text(bx, by - 0.08, name, ha="center", va="center", fontsize=6.5,
+                    color="#1b1b1b", weight="bold")
         self._agent = Circle((0, 0), 0.28, facecolor=_AGENT, edgecolor="white", lw=1.5, zorder=5)
         ax.add_patch(self._agent)
-        self._caption = ax.text(-0.4, -0.75, "", ha="left", va="center", fontsize=10,
+        caption_y = -0.5 - _CAPTION_BAND / 2
+        self._caption = ax.text(-0.45, caption_y, "", ha="left", va="center", fontsize=10,
                                 weight="bold", color="#1b1b1b")
-        self._step = ax.text(w - 0.6, -0.75, "", ha="right", va="center", fontsize=8,
+        self._step = ax.text(w - 0.55, caption_y, "", ha="right", va="center", fontsize=8,
                              color="#555555")
-        self._inventory = ax.text(-0.4, h + 0.25, "", ha="left", va="top", fontsize=8.5,
+        self._inventory = ax.text(-0.45, h - 0.5 + 0.15, "", ha="left", va="top", fontsize=8.5,
                                   color="#1b1b1b", linespacing=1.5)
 
     def show(self, state: WorldState | None, caption: str = "", step_text: str = "") -> None:
@@ -77,9 +86,17 @@ class WorldFigure:
         else:
             self._agent.set_visible(True)
             inside = state.inside >= 0
-            # Inside a building the agent shrinks into its corner, so the name stays legible.
-            self._agent.center = (state.x + 0.3, state.y + 0.3) if inside else (state.x, state.y)
-            self._agent.set_radius(0.16 if inside else 0.28)
+            at_door = not inside and self.world.building_at(state.x, state.y) is not None
+            # On a building's cell the agent moves to a corner, so the name stays legible:
+            # small in the lower right when inside, larger in the lower left at the door.
+            if inside:
+                centre, radius = (state.x + 0.27, state.y + 0.27), 0.15
+            elif at_door:
+                centre, radius = (state.x - 0.24, state.y + 0.24), 0.2
+            else:
+                centre, radius = (state.x, state.y), 0.28
+            self._agent.center = centre
+            self._agent.set_radius(radius)
             where = (f"inside the {Building(state.inside).title}" if inside
                      else f"outside at ({state.x}, {state.y})")
             self._inventory.set_text(f"Where: {where}\nCarrying: {inventory_text(state)}")
