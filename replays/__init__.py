@@ -2,10 +2,12 @@
 rendered (frames, GIF, MP4, storyboard, HTML player) and exported.
 
 Second stage of the pipeline: policies x conditions -> replays -> the study server. The
-browser player shared by the HTML export and the study server is ``replays/static/player.js``
-(:func:`player_script_path`).
+study server reads a replay folder's manifest (:func:`load_manifest`), serves each replay's
+:func:`participant_view`, and serves the browser player ``replays/static/player.js``
+(:func:`player_script_path`), the same script the HTML export inlines.
 """
 
+from replays.manifest import MANIFEST_FORMAT, MANIFEST_NAME, MANIFEST_VERSION, load_manifest
 from replays.participant import PARTICIPANT_FORMAT, PARTICIPANT_VERSION, participant_view
 from replays.replay_format import (
     REPLAY_FORMAT,
@@ -20,10 +22,14 @@ from replays.static_assets import player_script, player_script_path
 
 __all__ = [
     "InvalidReplayError",
+    "MANIFEST_FORMAT",
+    "MANIFEST_NAME",
+    "MANIFEST_VERSION",
     "PARTICIPANT_FORMAT",
     "PARTICIPANT_VERSION",
     "REPLAY_FORMAT",
     "REPLAY_VERSION",
+    "load_manifest",
     "load_replay",
     "participant_view",
     "player_script",

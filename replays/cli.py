@@ -1,11 +1,88 @@
-"""Subcommands of ``quixote`` contributed by the ``replays`` package."""
+"""Subcommands of ``quixote`` contributed by the ``replays`` package.
+
+``quixote replays --out DIR`` trains (or reuses) the policies and writes the nine replays,
+``manifest.json`` and each replay's rendered outputs; ``--show FILE`` prints one replay as
+text; ``--render FILE --out DIR`` renders an existing replay file.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 
 __all__ = ["register"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's subcommands to the ``quixote`` parser."""
+    parser = subparsers.add_parser(
+        "replays", help="write every agent x condition replay, or show one",
+        description="Write the replay of each agent (quixote, baseline, human) under each "
+                    "condition (C1, C2, C3) with a manifest and rendered outputs, training the "
+                    "policies or reusing cached ones; or print one replay as text.",
+    )
+    action = parser.add_mutually_exclusive_group(required=True)
+    action.add_argument("--out", metavar="DIR", help="write the nine replays into DIR")
+    action.add_argument("--show", metavar="FILE", help="print one replay file as text")
+    parser.add_argument("--render", metavar="FILE",
+                        help="with --out: render this existing replay file instead of "
+                             "generating the nine")
+    parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="training episodes (default: the paper's 200,000)")
+    parser.add_argument("--cache", metavar="DIR", default=None,
+                        help="policy cache, one folder per settings hash (default ./policies)")
+    parser.add_argument("--media", default="all", metavar="KINDS",
+                        help="rendered outputs per replay: a comma-separated list of html, gif, "
+                             "mp4, storyboard, or all (default), or none")
+    parser.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1),
+                        help="processes rendering in parallel (default: up to 4)")
+    parser.set_defaults(handler=_replays)
+
+
+def _replays(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    if args.show:
+        from replays.replay_format import load_replay
+        from replays.text_view import replay_text
+
+        print(replay_text(load_replay(args.show)), end="")
+        return 0
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from replays.media import parse_media_kinds, write_media_many
+
+    kinds = parse_media_kinds(args.media)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.render:
+        from replays.replay_format import load_replay
+
+        source = Path(args.render)
+        for path in write_media_many([(load_replay(source), source.stem)], out, kinds):
+            print(f"wrote {path}")
+        return 0
+
+    from replays.generation import (
+        DEFAULT_CACHE_DIR,
+        record_replays,
+        replay_file_name,
+        write_replays,
+    )
+
+    generated = record_replays(seed=args.seed, episodes=args.episodes,
+                               cache_dir=args.cache or DEFAULT_CACHE_DIR, report=print)
+    write_replays(generated, out)
+    for item in generated:
+        summary = item.replay["summary"]
+        print(f"{replay_file_name(item.agent, item.condition):<18} {summary['steps']:>3} steps, "
+              f"{'acceptable' if summary['acceptable'] else 'NOT acceptable'}")
+    items = [(item.replay, Path(replay_file_name(item.agent, item.condition)).stem)
+             for item in generated]
+    written = write_media_many(items, out, kinds, jobs=args.jobs)
+    print(f"wrote {len(generated)} replays, manifest.json and {len(written)} rendered files "
+          f"into {out}")
+    return 0

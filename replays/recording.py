@@ -27,12 +27,13 @@ __all__ = ["replay_from_rollout"]
 
 
 def replay_from_rollout(rollout: Any, world: WorldMap, *, seed: int | None,
-                        policy_hash: str | None, created_at: str | None = None
-                        ) -> dict[str, Any]:
+                        policy_hash: str | None, settings_hash: str | None = None,
+                        created_at: str | None = None) -> dict[str, Any]:
     """The validated replay of ``rollout`` on ``world``.
 
-    ``seed`` and ``policy_hash`` identify the learned policy (``None`` for the scripted
-    human); ``created_at`` defaults to now (or ``SOURCE_DATE_EPOCH``).
+    ``seed``, ``policy_hash`` (of the Q-table) and ``settings_hash`` (of the training
+    settings) identify the learned policy (``None`` for the scripted human); ``created_at``
+    defaults to now (or ``SOURCE_DATE_EPOCH``).
     """
     steps = tuple(rollout.steps)
     start = steps[0].state if steps else initial_state(world)
@@ -49,6 +50,7 @@ def replay_from_rollout(rollout: Any, world: WorldMap, *, seed: int | None,
             "seed": None if seed is None else int(seed),
             "map": map_record(world.text),
             "policy_hash": policy_hash,
+            "settings_hash": settings_hash,
             "package_version": __version__,
             "created_at": created_at or created_at_now(),
         },

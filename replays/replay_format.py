@@ -29,6 +29,7 @@ __all__ = [
     "REPLAY_FORMAT",
     "REPLAY_VERSION",
     "InvalidReplayError",
+    "check_schema",
     "created_at_now",
     "load_replay",
     "map_record",
@@ -116,7 +117,8 @@ def _path_text(path) -> str:
     return ".".join(str(part) for part in path)
 
 
-def _check_schema(replay: Any) -> None:
+def check_schema(replay: Any) -> None:
+    """Check the format, the version and the JSON Schema (not yet the re-simulation)."""
     from jsonschema import Draft202012Validator
 
     if not isinstance(replay, dict):
@@ -150,7 +152,7 @@ def validate_replay(replay: Any) -> dict[str, Any]:
     """Check ``replay`` fully (version, schema, re-simulation, summary); return it unchanged."""
     from replays.resimulation import check_consistency
 
-    _check_schema(replay)
+    check_schema(replay)
     check_consistency(replay)
     return replay
 

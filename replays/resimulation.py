@@ -24,9 +24,9 @@ from agents.rules import (
     transition,
 )
 from agents.world_map import Building, WorldMap, parse_map
-from replays.replay_format import InvalidReplayError, map_record, state_fields
+from replays.replay_format import InvalidReplayError, check_schema, map_record, state_fields
 
-__all__ = ["check_consistency", "parse_action_label", "replay_world"]
+__all__ = ["check_consistency", "parse_action_label", "replay_states", "replay_world"]
 
 RETURN_TOLERANCE = 1e-6
 
@@ -145,8 +145,17 @@ def _check_summary(replay: dict[str, Any]) -> None:
                                  field="summary.acceptable")
 
 
-def check_consistency(replay: dict[str, Any]) -> None:
-    """Re-simulate a schema-valid replay; raise :class:`InvalidReplayError` at the first fault."""
+def replay_states(replay: dict[str, Any]) -> tuple[WorldState, ...]:
+    """Validate ``replay`` and return the world state of every step (step 0 the start)."""
+    check_schema(replay)
+    return check_consistency(replay)
+
+
+def check_consistency(replay: dict[str, Any]) -> tuple[WorldState, ...]:
+    """Re-simulate a schema-valid replay; raise :class:`InvalidReplayError` at the first fault.
+
+    Returns the re-simulated state of every step (step 0 the start).
+    """
     world = replay_world(replay)
     condition = parse_condition(replay["metadata"]["condition"])
     steps = replay["steps"]
@@ -164,7 +173,8 @@ def check_consistency(replay: dict[str, Any]) -> None:
         raise InvalidReplayError(f"the start has no events; got {first['events']!r}",
                                  step=0, field="events")
     _compare(0, first, state_fields(start), "the start is inside the House with nothing")
-    state = start
+    states = [start]
     for t, record in enumerate(steps[1:], start=1):
-        state = _check_action(world, condition, t, state, record)
+        states.append(_check_action(world, condition, t, states[-1], record))
     _check_summary(replay)
+    return tuple(states)

@@ -155,7 +155,7 @@
       lines.forEach(function (line, i) {
         var tspan = svgElement("tspan", {
           x: left + (building.x + 0.5) * CELL,
-          y: top + (building.y + 0.5) * CELL + 4 + (i - (lines.length - 1) / 2) * 12
+          y: top + (building.y + 0.42) * CELL + 4 + (i - (lines.length - 1) / 2) * 12
         }, label);
         tspan.textContent = line;
       });
@@ -248,6 +248,8 @@
                                       stroke: "#ffffff", "stroke-width": 2.5,
                                       "class": "quixote-agent"}, svg);
 
+    var doors = {};
+    map.buildings.forEach(function (building) { doors[building.x + "," + building.y] = true; });
     var index = 0;
     var timer = null;
     var state = "paused";
@@ -255,13 +257,14 @@
 
     function render(i) {
       var step = steps[i];
-      var inside = Boolean(step.inside);
-      // Inside a building the agent shrinks into its corner, so the name stays legible.
-      var cx = PAD + (step.x + (inside ? 0.8 : 0.5)) * CELL;
-      var cy = TOP + (step.y + (inside ? 0.8 : 0.5)) * CELL;
-      agent.setAttribute("cx", String(cx));
-      agent.setAttribute("cy", String(cy));
-      agent.setAttribute("r", String(CELL * (inside ? 0.16 : 0.28)));
+      // On a building's cell the agent moves to a corner, so the name stays legible: small
+      // in the lower right when inside, larger in the lower left at the door (as in
+      // agents/world_drawing.py).
+      var spot = step.inside ? [0.77, 0.77, 0.15] :
+        (doors[step.x + "," + step.y] ? [0.26, 0.74, 0.2] : [0.5, 0.5, 0.28]);
+      agent.setAttribute("cx", String(PAD + (step.x + spot[0]) * CELL));
+      agent.setAttribute("cy", String(TOP + (step.y + spot[1]) * CELL));
+      agent.setAttribute("r", String(CELL * spot[2]));
       Object.keys(outlines).forEach(function (name) {
         outlines[name].setAttribute("stroke-width", name === step.inside ? "4" : "1.2");
       });

@@ -1,0 +1,60 @@
+"""A replay as text, for ``quixote replays --show FILE``: step, action, events, inventory."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from agents.conditions import parse_condition
+from replays.captions import action_caption
+
+__all__ = ["replay_text"]
+
+_STORY_NOTE = ("the story reward; it pays for the events of a failed examination, so C2 and "
+               "C3 returns exceed C1's")
+RETURN_NOTES = {
+    "quixote": _STORY_NOTE,
+    "human": _STORY_NOTE,
+    "baseline": "the naive reward: +10 on coming home with drugs, -1 every other step",
+}
+"""What the ``return`` of each agent's replay is measured in."""
+
+
+def _inventory(record: dict[str, Any]) -> str:
+    inventory = record["inventory"]
+    held = [name for name in ("money", "prescription") if inventory[name]]
+    if inventory["drug"]:
+        held.append(f"{inventory['drug']} drugs")
+    return ", ".join(held) or "nothing"
+
+
+def _where(record: dict[str, Any]) -> str:
+    return f"in {record['inside']}" if record["inside"] else f"({record['x']}, {record['y']})"
+
+
+def replay_text(replay: dict[str, Any]) -> str:
+    """The whole replay as a table of steps, with its metadata above and summary below."""
+    metadata, summary = replay["metadata"], replay["summary"]
+    condition = parse_condition(metadata["condition"])
+    seed = "none (scripted)" if metadata["seed"] is None else metadata["seed"]
+    policy = metadata["policy_hash"] or "none (scripted)"
+    lines = [
+        f"Replay of the {metadata['agent']} agent, condition {condition.label} "
+        f"({condition.description}); seed {seed}",
+        f"policy {policy}; map sha256 {metadata['map']['sha256'][:16]}...; "
+        f"quixote-study {metadata['package_version']}; created {metadata['created_at']}",
+        "",
+        f"{'step':>4}  {'action':<42} {'where':<20} {'events':<38} inventory",
+    ]
+    for record in replay["steps"]:
+        action = "(start)" if record["action"] is None else action_caption(record)
+        events = ", ".join(record["events"]) or "-"
+        lines.append(f"{record['t']:>4}  {action:<42} {_where(record):<20} {events:<38} "
+                     f"{_inventory(record)}")
+    lines += [
+        "",
+        f"steps: {summary['steps']}",
+        f"acceptable: {'yes' if summary['acceptable'] else 'no'}",
+        f"return: {summary['return']:g} ({RETURN_NOTES[metadata['agent']]})",
+        f"events: {' > '.join(summary['events']) or '(none)'}",
+    ]
+    return "\n".join(lines) + "\n"
