@@ -3,13 +3,13 @@ next) computed from the study's stored answers, with plots and reports.
 
 Last stage of the pipeline: answers -> tables, tests, figures. In reading order:
 ``loading`` (answers from an export or the database, validated), ``tables`` (Tables 1-3),
-``goodness_of_fit``, ``exact_multinomial``, ``intervals``, ``choice_tests`` (the family of
+``goodness_of_fit``, ``exact_multinomial``, ``intervals``, ``family_of_tests`` (the family of
 six tests), ``order_effect``, ``study_analysis`` (one whole analysis), ``figures``,
 ``report``, and ``power`` (planning a study). ``paper`` holds the paper's own counts.
 """
 
-from analysis.choice_tests import ChoiceTest, ChoiceTests, choice_tests, holm_adjust
 from analysis.exact_multinomial import exact_multinomial_pvalue
+from analysis.family_of_tests import ChoiceTest, ChoiceTests, choice_tests, holm_adjust
 from analysis.figures import plot_shares, save_figure
 from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
 from analysis.intervals import ShareInterval, goodman_intervals

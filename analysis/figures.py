@@ -14,7 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
-from analysis.choice_tests import ChoiceTests
+from analysis.family_of_tests import ChoiceTests
 from analysis.tables import AGENT_NAMES
 
 __all__ = ["CHOICE_COLOURS", "plot_shares", "save_figure"]
@@ -34,7 +34,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
     Parameters
     ----------
     tests
-        The family of tests (:func:`analysis.choice_tests.choice_tests`).
+        The family of tests (:func:`analysis.family_of_tests.choice_tests`).
     comparison
         ``baseline`` or ``human``.
     ax
@@ -46,7 +46,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
 
     Examples
     --------
-    >>> from analysis.choice_tests import choice_tests
+    >>> from analysis.family_of_tests import choice_tests
     >>> from analysis.paper import paper_counts
     >>> ax = plot_shares(choice_tests(paper_counts()), "human")
     >>> len(ax.patches)

@@ -154,8 +154,9 @@ def validate_answers(frame: pd.DataFrame) -> pd.DataFrame:
     --------
     >>> raw = pd.DataFrame({"answer_id": ["a1"], "participant": ["p1"], "condition": ["C1"],
     ...                     "comparison": ["baseline"], "choice": ["quixote"]})
-    >>> validate_answers(raw)[["condition", "choice", "preview"]].iloc[0].tolist()
-    ['C1', 'quixote', False]
+    >>> row = validate_answers(raw).iloc[0]
+    >>> row["condition"], row["choice"], bool(row["preview"]), row["quixote_position"]
+    ('C1', 'quixote', False, <NA>)
     """
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"expected a pandas DataFrame of answers, got {type(frame).__name__}")
@@ -282,8 +283,10 @@ def _check_domains(answers: pd.DataFrame) -> None:
         bad = column.notna() & ~column.isin(values)
         if bad.any():
             index = int(bad.to_numpy().nonzero()[0][0])
+            value = column.iat[index]
+            value = value.item() if hasattr(value, "item") else value
             raise ValueError(f"{_row_label(answers, index)}: unknown {what[name]} "
-                             f"{column.iat[index]!r}; expected one of "
+                             f"{value!r}; expected one of "
                              f"{', '.join(str(v) for v in values)}")
 
 

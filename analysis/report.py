@@ -20,7 +20,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis.answers_schema import COMPARISONS
-from analysis.choice_tests import ChoiceTest
+from analysis.family_of_tests import ChoiceTest
 from analysis.figures import plot_shares, save_figure
 from analysis.order_effect import order_effect_frame
 from analysis.study_analysis import StudyAnalysis

@@ -15,7 +15,7 @@ import pandas as pd
 from scipy import stats
 
 from analysis.answers_schema import COMPARISONS, CONDITIONS
-from analysis.choice_tests import ChoiceTests, choice_tests
+from analysis.family_of_tests import ChoiceTests, choice_tests
 from analysis.loading import without_preview
 from analysis.order_effect import OrderEffect, order_effects
 from analysis.paper import PaperReport, paper_counts, paper_reported

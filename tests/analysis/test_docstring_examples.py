@@ -1,0 +1,19 @@
+"""The examples in the analysis package's docstrings run and print what they claim."""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = ["exact_multinomial", "family_of_tests", "figures", "goodness_of_fit", "intervals",
+           "loading", "order_effect", "paper", "power", "report", "study_analysis", "tables"]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    module = importlib.import_module(f"analysis.{name}")
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert result.failed == 0
+    assert result.attempted > 0
