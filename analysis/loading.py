@@ -100,7 +100,7 @@ def read_answers_file(path: str | Path) -> pd.DataFrame:
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        return pd.read_csv(path, dtype=object, keep_default_na=False, comment=None)
+        return pd.read_csv(path, dtype=object, keep_default_na=False)
     if suffix == ".json":
         document = json.loads(path.read_text(encoding="utf-8"))
         if isinstance(document, Mapping) and "answers" in document:

@@ -12,6 +12,10 @@ participants under the paper's design: each participant answers each condition o
 the baseline or the human agent with equal chance, so a cell of ``n`` answers needs about
 ``2 n`` participants who answer every condition (more when some stop early: divide by the
 completion rate, answers per participant / 3; the paper's was 2.4 / 3 = 0.8).
+
+Below 15 answers per cell the expected count under the null is under 5, where the analysis
+warns that the chi-square p-value is unreliable; a plan that lands there is better checked
+with the exact multinomial p-value, or given a few more participants.
 """
 
 from __future__ import annotations
@@ -121,7 +125,8 @@ def required_answers(shares: Sequence[float], target_power: float = 0.8, alpha: 
     generator = np.random.default_rng(seed)
     curve = []
     found: tuple[int, float] | None = None
-    for n in tqdm(range(min_n, max_n + 1), desc="power", unit="n", disable=not progress,
+    for n in tqdm(range(min_n, max_n + 1), desc="power", unit="n",
+                  disable=None if progress else True,
                   leave=False):
         power = simulated_power(shares, n, simulations, alpha, generator)
         curve.append((n, power))
