@@ -13,7 +13,7 @@ import os
 import secrets
 from pathlib import Path
 
-from flask import Flask, Response, abort, jsonify, request, session
+from flask import Flask, Response, abort, current_app, jsonify, request, session
 from werkzeug.exceptions import HTTPException
 
 __all__ = [
@@ -91,7 +91,11 @@ def require_csrf() -> None:
 
 
 def _json_error(error: HTTPException) -> tuple[Response, int]:
-    response = jsonify(error=error.description or error.name, status=error.code)
+    message = error.description or error.name
+    if error.code == 413:
+        message = (f"request body too large; expected at most "
+                   f"{current_app.config['MAX_CONTENT_LENGTH']} bytes")
+    response = jsonify(error=message, status=error.code)
     return response, error.code or 500
 
 

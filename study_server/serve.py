@@ -40,7 +40,7 @@ def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, thread
         raise ValueError(f"port {port!r} is not valid; expected 0-65535")
     server = waitress.create_server(app, host=host, port=port, threads=threads,
                                     max_request_body_size=4 * MAX_BODY_BYTES,
-                                    ident="quixote-study", clear_untrusted_proxy_headers=True)
+                                    ident="study-server", clear_untrusted_proxy_headers=True)
     if announce is not None:
         announce(study_urls(app, f"http://{host}:{server.effective_port}"))
     server.run()

@@ -75,12 +75,19 @@ def write_design(folder: Path, **sections: dict) -> Path:
 @pytest.fixture
 def make_app(tmp_path, replay_dir):
     """Build an application on a fresh instance folder; keyword arguments go to the design."""
+    built = []
+
     def build(**sections):
         design = write_design(tmp_path, **sections) if sections else None
-        return create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
-                           "REPLAYS": str(replay_dir), "SECRET_KEY": SECRET,
-                           "RESEARCHER_TOKEN": TOKEN, "TESTING": True})
-    return build
+        app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
+                          "REPLAYS": str(replay_dir), "SECRET_KEY": SECRET,
+                          "RESEARCHER_TOKEN": TOKEN, "TESTING": True})
+        built.append(app)
+        return app
+
+    yield build
+    for app in built:
+        app.extensions["quixote"].engine.dispose()
 
 
 @pytest.fixture
@@ -192,7 +199,7 @@ def server_process(tmp_path, replay_dir):
 
 
 @pytest.fixture(scope="session")
-def postgres_url(tmp_path_factory):
+def postgres_url():
     """A throwaway PostgreSQL on loopback (Debian's postgresql), or a skip saying why."""
     initdb, pg_ctl = shutil.which("initdb"), shutil.which("pg_ctl")
     if not (initdb and pg_ctl):
@@ -201,7 +208,9 @@ def postgres_url(tmp_path_factory):
         import psycopg  # noqa: F401
     except ImportError:
         pytest.skip("psycopg is not installed (the project's postgres extra)")
-    folder = tmp_path_factory.mktemp("postgres")
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="quixote-pg-"))  # pytest's folders are root-only
     data = folder / "data"
     run_as: list[str] = []
     if os.geteuid() == 0:  # PostgreSQL refuses to run as root
@@ -220,3 +229,46 @@ def postgres_url(tmp_path_factory):
     finally:
         subprocess.run([*run_as, pg_ctl, "-D", str(data), "-m", "immediate", "stop"],
                        capture_output=True)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def db_snapshot(app) -> dict[str, list[tuple]]:
+    """Every row of every table, to show that a refused request changed nothing."""
+    from sqlalchemy import select
+
+    from study_server.schema import metadata
+
+    engine = app.extensions["quixote"].engine
+    with engine.connect() as connection:
+        return {name: sorted(map(tuple, connection.execute(select(table))), key=repr)
+                for name, table in metadata.tables.items()}
+
+
+def db_rows(app, query) -> list:
+    """Rows of a Core query on the app's database."""
+    engine = app.extensions["quixote"].engine
+    with engine.connect() as connection:
+        return list(connection.execute(query))
+
+
+def walk(participant: Participant, answers=("first", "second", "both")) -> list[str]:
+    """Answer one comparison per given answer; return the tokens answered."""
+    tokens = []
+    for answer in answers:
+        token = participant.state()["comparison"]
+        participant.client.get(f"/api/comparisons/{token}")
+        participant.watch(token)
+        response = participant.answer(token, answer)
+        assert response.status_code == 200, response.data
+        tokens.append(token)
+    return tokens
+
+
+@pytest.fixture(scope="session")
+def kit():
+    """The helpers above, for test modules (test folders are not importable packages)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(Participant=Participant, snapshot=db_snapshot, rows=db_rows,
+                           walk=walk, csrf_of=csrf_of, write_design=write_design,
+                           SECRET=SECRET, TOKEN=TOKEN)

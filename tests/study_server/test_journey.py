@@ -1,0 +1,167 @@
+"""Every step of the participant's journey through the Flask test client."""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+
+from sqlalchemy import select
+
+from study_server.journey import unblind
+from study_server.schema import answers, comparisons, sessions
+
+
+def test_consent_instructions_comparisons_completed(app, kit):
+    client = app.test_client()
+    person = kit.Participant(client, "?PROLIFIC_PID=5f1a2b3c4d&STUDY_ID=s1&SESSION_ID=x9")
+    assert person.state()["state"] == "consent"
+    assert "I agree to take part" in client.get("/study").get_data(as_text=True)
+    assert person.form("/consent", choice="agree").headers["Location"] == "/study"
+    assert person.state()["state"] == "instructions"
+    assert "Start the first comparison" in client.get("/study").get_data(as_text=True)
+    person.form("/begin")
+    state = person.state()
+    assert (state["state"], state["index"], state["total"], state["answered"]) == (
+        "comparing", 1, 3, 0)
+    page = client.get("/study").get_data(as_text=True)
+    assert f'data-token="{state["comparison"]}"' in page
+    tokens = kit.walk(person, ("first", "second", "both"))
+    state = person.state()
+    assert (state["state"], state["answered"], state["comparison"]) == ("completed", 3, None)
+    assert state["code"] == app.extensions["quixote"].design.completion_code
+    assert state["code"] in client.get("/study").get_data(as_text=True)
+    rows = kit.rows(app, select(comparisons, answers.c.answer, answers.c.choice).join(
+        answers, answers.c.comparison_token == comparisons.c.token)
+        .order_by(comparisons.c.position))
+    assert [row.token for row in rows] == tokens
+    assert sorted(row.condition for row in rows) == ["C1", "C2", "C3"]
+    for row in rows:  # the stored choice is the button un-blinded by Quixote's place
+        if row.answer == "both":
+            assert row.choice == "both"
+        else:
+            shown_first = "quixote" if row.quixote_position == 1 else "other"
+            assert row.choice == (shown_first if row.answer == "first" else
+                                  {"quixote": "other", "other": "quixote"}[shown_first])
+        assert row.first_watch_seconds == row.second_watch_seconds == 4.0
+        assert row.shown_at <= row.first_ended_at
+
+
+def test_the_stored_hashes_are_of_the_replays_in_the_order_shown(app, kit, replay_files):
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    token = person.state()["comparison"]
+    shown = person.client.get(f"/api/comparisons/{token}").get_json()["replays"]
+    (row,) = kit.rows(app, select(comparisons).where(comparisons.c.token == token))
+    order = ["quixote", row.other_agent][:: 1 if row.quixote_position == 1 else -1]
+    assert row.first_sha256 == replay_files[(order[0], row.condition)]["sha256"]
+    assert row.second_sha256 == replay_files[(order[1], row.condition)]["sha256"]
+    journey = app.extensions["quixote"]
+    assert shown == [journey.stimuli[(agent, row.condition)].view for agent in order]
+
+
+def test_a_refresh_resumes_at_the_same_comparison(app, kit):
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    kit.walk(person, ("first",))
+    second = person.state()["comparison"]
+    person.post_json(f"/api/comparisons/{second}/ended", {"replay": 1, "watch_seconds": 2})
+    for _ in range(2):  # reload the page, and come back through the study link
+        assert f'data-token="{second}"' in person.client.get("/study").get_data(as_text=True)
+        person.client.get("/")
+    payload = person.client.get(f"/api/comparisons/{second}").get_json()
+    assert (payload["index"], payload["ended"], payload["answer"]) == (2, [True, False], None)
+
+
+def test_the_same_prolific_pid_returns_to_its_session(app, kit):
+    first = kit.Participant(app.test_client(), "?PROLIFIC_PID=abc123")
+    first.to_comparisons()
+    token = first.state()["comparison"]
+    again = kit.Participant(app.test_client(), "?PROLIFIC_PID=abc123")  # a new browser
+    assert again.state()["comparison"] == token
+    other = kit.Participant(app.test_client(), "?PROLIFIC_PID=zzz999")
+    assert other.state()["state"] == "consent"
+    rows = kit.rows(app, select(sessions.c.participant, sessions.c.prolific_key))
+    assert len(rows) == 2
+    expected = hmac.new(kit.SECRET.encode(), b"prolific:abc123", hashlib.sha256).hexdigest()
+    assert expected in {row.participant for row in rows}
+    assert all("abc123" not in str(tuple(row)) for row in rows)  # the raw id is not stored
+
+
+def test_declining_consent_ends_without_a_code(app, kit):
+    person = kit.Participant(app.test_client())
+    person.form("/consent", choice="decline")
+    state = person.state()
+    assert (state["state"], state["code"]) == ("declined", None)
+    assert "chose not to take part" in person.client.get("/study").get_data(as_text=True)
+    assert kit.rows(app, select(comparisons)) == []
+
+
+def test_leaving_early_keeps_the_answers_and_gives_the_early_code(app, kit):
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    kit.walk(person, ("second",))
+    assert person.form("/leave").status_code == 303
+    state = person.state()
+    design = app.extensions["quixote"].design
+    assert (state["state"], state["code"], state["answered"]) == ("ended_early", design.early_code, 1)
+    assert design.early_code in person.client.get("/study").get_data(as_text=True)
+    assert len(kit.rows(app, select(answers))) == 1
+
+
+def test_leaving_from_the_instructions_also_gives_the_early_code(app, kit):
+    person = kit.Participant(app.test_client())
+    person.form("/consent", choice="agree")
+    person.form("/leave")
+    assert person.state()["code"] == app.extensions["quixote"].design.early_code
+
+
+def test_completion_redirects_to_prolific_only_after_the_last_answer(make_app, kit):
+    app = make_app(completion={"redirect_url": "https://example.org/done?cc={code}"})
+    person = kit.Participant(app.test_client(), "?PROLIFIC_PID=p1")
+    person.to_comparisons()
+    kit.walk(person, ("first", "first"))
+    assert person.client.get("/study").status_code == 200  # one comparison left
+    kit.walk(person, ("first",))
+    response = person.client.get("/study")
+    assert response.status_code == 303
+    assert response.headers["Location"] == "https://example.org/done?cc=PHARMACY-DONE"
+
+
+def test_preview_is_walked_marked_and_not_counted(app, kit):
+    researcher = app.test_client()
+    researcher.get(f"/researcher/login?token={kit.TOKEN}")
+    page = researcher.get("/researcher/").get_data(as_text=True)
+    response = researcher.post("/researcher/preview", data={"csrf_token": kit.csrf_of(page)})
+    assert response.headers["Location"] == "/study"
+    assert "Preview: these answers are marked" in researcher.get("/study").get_data(as_text=True)
+    person = kit.Participant.__new__(kit.Participant)
+    person.client, person.csrf = researcher, kit.csrf_of(researcher.get("/study").get_data(
+        as_text=True))
+    person.to_comparisons()
+    kit.walk(person, ("first", "second", "both"))
+    assert person.state()["state"] == "completed"
+    table = researcher.get("/researcher/table1.json").get_json()
+    assert sum(sum(row.values()) for row in table["counts"].values()) == 0
+    exported = researcher.get("/researcher/answers.json").get_json()
+    assert len(exported) == 3 and all(row["preview"] for row in exported)
+
+
+def test_sequential_layout_and_stimulus_settings_reach_the_page_and_the_answer(make_app, kit):
+    app = make_app(stimulus={"layout": "sequential", "playback_speed": 6, "captions": False,
+                             "rewatch": False})
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    token = person.state()["comparison"]
+    assert person.client.get(f"/api/comparisons/{token}").get_json()["stimulus"] == {
+        "layout": "sequential", "speed": 6.0, "captions": False, "rewatch": False}
+    assert 'class="comparison sequential"' in person.client.get("/study").get_data(as_text=True)
+    kit.walk(person, ("both",))
+    (row,) = kit.rows(app, select(answers))
+    assert (row.stimulus_layout, row.playback_speed, row.captions, row.rewatch) == (
+        "sequential", 6.0, False, False)
+
+
+def test_unblind_is_the_inverse_of_the_position():
+    assert unblind("first", 1) == unblind("second", 2) == "quixote"
+    assert unblind("second", 1) == unblind("first", 2) == "other"
+    assert unblind("both", 1) == unblind("both", 2) == "both"

@@ -1,0 +1,179 @@
+"""Every bad request is a 4xx with a JSON error that changes nothing; headers and keys."""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+
+import pytest
+from sqlalchemy import select
+
+from study_server.app import MAX_BODY_BYTES
+from study_server.schema import answers
+
+
+@pytest.fixture
+def ready(app, kit):
+    """A participant at comparison 1 with both replays ended, and another participant."""
+    person = kit.Participant(app.test_client(), "?PROLIFIC_PID=me")
+    person.to_comparisons()
+    token = person.state()["comparison"]
+    person.watch(token)
+    other = kit.Participant(app.test_client(), "?PROLIFIC_PID=someone_else")
+    other.to_comparisons()
+    return person, token, other
+
+
+def refused(app, kit, send, status: int, message: str) -> None:
+    """``send()`` gets ``status`` with a JSON error containing ``message``; nothing changes."""
+    before = kit.snapshot(app)
+    response = send()
+    assert response.status_code == status, response.data
+    assert response.is_json and message in response.get_json()["error"], response.data
+    assert kit.snapshot(app) == before
+
+
+def test_bad_answers_and_tokens(app, kit, ready):
+    person, token, other = ready
+    url = f"/api/comparisons/{token}/answer"
+    cases = [
+        (lambda: person.post_json(url, {"answer": "quixote"}), 400, "answer 'quixote' is not"),
+        (lambda: person.post_json(url, {"answer": 1}), 400, "answer 1 is not valid"),
+        (lambda: person.post_json(url, {}), 400, "answer None is not valid"),
+        (lambda: person.post_json(url, ["first"]), 400, "must be a JSON object"),
+        (lambda: person.client.post(url, data="answer=first", headers={
+            "X-CSRF-Token": person.csrf, "Content-Type": "text/plain"}), 400, "JSON object"),
+        (lambda: person.answer("no-such-token", "first"), 404, "unknown comparison"),
+        (lambda: person.answer("x" * 200, "first"), 400, "is not valid"),
+        (lambda: other.answer(token, "first"), 403, "belongs to another participant"),
+        (lambda: person.client.post(url, json={"answer": "first"}), 403, "CSRF"),
+        (lambda: person.client.post(url, json={"answer": "first"},
+                                    headers={"X-CSRF-Token": "forged"}), 403, "CSRF"),
+        (lambda: person.post_json(url, {"answer": "first", "pad": "x" * MAX_BODY_BYTES}),
+         413, "request body too large; expected at most 16384 bytes"),
+        (lambda: app.test_client().post(url, json={"answer": "first"}), 403, "CSRF"),
+    ]
+    for send, status, message in cases:
+        refused(app, kit, send, status, message)
+
+
+def test_answers_out_of_turn_or_before_the_replays_ended(app, kit, ready):
+    person, token, other = ready
+    other_token = other.state()["comparison"]
+    refused(app, kit, lambda: other.answer(other_token, "first"), 409,
+            "both replays must play to the end")
+    other.post_json(f"/api/comparisons/{other_token}/ended", {"replay": 2, "watch_seconds": 1})
+    refused(app, kit, lambda: other.answer(other_token, "first"), 409, "both replays")
+    assert person.answer(token, "first").status_code == 200
+    refused(app, kit, lambda: person.answer(token, "second"), 409,
+            "a different answer 'second' is refused")
+
+
+def test_a_retried_answer_is_stored_once(app, kit, ready):
+    person, token, _ = ready
+    first = person.answer(token, "both")
+    retry = person.answer(token, "both")
+    assert first.status_code == retry.status_code == 200
+    assert (first.get_json()["repeated"], retry.get_json()["repeated"]) == (False, True)
+    assert len(kit.rows(app, select(answers))) == 1
+
+
+def test_a_later_comparison_cannot_be_answered_first(app, kit, ready):
+    person, token, _ = ready
+    from study_server.schema import comparisons
+
+    later = kit.rows(app, select(comparisons.c.token).where(
+        comparisons.c.position == 2, comparisons.c.session_id == kit.rows(
+            app, select(comparisons.c.session_id).where(comparisons.c.token == token))[0][0]))
+    later_token = later[0][0]
+    person.watch(later_token)
+    refused(app, kit, lambda: person.answer(later_token, "first"), 409, "not the current one")
+
+
+def test_bad_ended_reports(app, kit, ready):
+    person, token, other = ready
+    url = f"/api/comparisons/{token}/ended"
+    for body, message in [({"replay": 3, "watch_seconds": 1}, "replay 3 is not valid"),
+                          ({"replay": True, "watch_seconds": 1}, "replay True is not valid"),
+                          ({"replay": 1, "watch_seconds": -1}, "watch_seconds -1"),
+                          ({"replay": 1, "watch_seconds": "long"}, "watch_seconds 'long'"),
+                          ({"replay": 1, "watch_seconds": 1e9}, "watch_seconds 1000000000.0")]:
+        refused(app, kit, lambda b=body: person.post_json(url, b), 400, message)
+    refused(app, kit, lambda: other.post_json(url, {"replay": 1, "watch_seconds": 1}), 403,
+            "another participant")
+
+
+def test_steps_from_the_wrong_state_and_bad_forms(app, kit):
+    person = kit.Participant(app.test_client(), "?PROLIFIC_PID=form_tester")
+    refused(app, kit, lambda: person.form("/begin"), 409, "not allowed in state 'consent'")
+    refused(app, kit, lambda: person.form("/leave"), 409, "not allowed in state 'consent'")
+    refused(app, kit, lambda: person.form("/consent", choice="maybe"), 400,
+            "choice 'maybe' is not valid")
+    refused(app, kit, lambda: person.client.post("/consent", data={"choice": "agree"}), 403,
+            "CSRF")
+    person.form("/consent", choice="agree")
+    refused(app, kit, lambda: person.form("/consent", choice="agree"), 409,
+            "not allowed in state 'instructions'")
+    refused(app, kit, lambda: app.test_client().post("/begin"), 403, "CSRF")
+    refused(app, kit, lambda: app.test_client().get("/api/state"), 400, "no study session")
+    refused(app, kit, lambda: app.test_client().get("/?PROLIFIC_PID=<script>"), 400,
+            "PROLIFIC_PID '<script>' is not valid")
+    refused(app, kit, lambda: person.client.put("/consent"), 405, "not allowed")
+    refused(app, kit, lambda: person.client.get("/nowhere"), 404, "not found")
+
+
+def test_security_headers_and_no_inline_script(app, kit):
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    response = person.client.get("/study")
+    csp = response.headers["Content-Security-Policy"]
+    assert "script-src 'self'" in csp and "unsafe-inline" not in csp
+    assert "default-src 'none'" in csp and "frame-ancestors 'none'" in csp
+    assert response.headers["X-Content-Type-Options"] == "nosniff"
+    assert response.headers["X-Frame-Options"] == "DENY"
+    assert response.headers["Referrer-Policy"] == "no-referrer"
+    assert response.headers["Cache-Control"] == "no-store"
+    templates = resources.files("study_server").joinpath("templates")
+    for template in templates.iterdir():
+        text = template.read_text()
+        assert not re.search(r"<script(?![^>]*\bsrc=)", text), template.name
+        assert not re.search(r"\son[a-z]+=", text), template.name  # no inline handlers
+        assert "style=" not in text, template.name
+
+
+def test_session_cookie_is_http_only_and_same_site(app):
+    response = app.test_client().get("/")
+    cookie = response.headers["Set-Cookie"]
+    assert "HttpOnly" in cookie and "SameSite=Lax" in cookie
+
+
+def test_secret_key_and_token_are_generated_once_into_the_instance(tmp_path, replay_dir,
+                                                                   monkeypatch):
+    from study_server import create_app
+
+    monkeypatch.delenv("QUIXOTE_SECRET_KEY", raising=False)
+    monkeypatch.delenv("QUIXOTE_RESEARCHER_TOKEN", raising=False)
+    config = {"INSTANCE_PATH": tmp_path / "inst", "REPLAYS": str(replay_dir)}
+    first = create_app(dict(config))
+    second = create_app(dict(config))
+    key = (tmp_path / "inst" / "secret_key").read_text().strip()
+    assert len(key) >= 40 and first.config["SECRET_KEY"] == second.config["SECRET_KEY"] == key
+    assert first.config["RESEARCHER_TOKEN"] == second.config["RESEARCHER_TOKEN"] != key
+    assert (tmp_path / "inst" / "secret_key").stat().st_mode & 0o077 == 0
+    monkeypatch.setenv("QUIXOTE_SECRET_KEY", "from-the-environment")
+    assert create_app(dict(config)).config["SECRET_KEY"] == "from-the-environment"
+
+
+def test_researcher_pages_need_the_token(app, kit):
+    client = app.test_client()
+    for path in ("/researcher/", "/researcher/table1.json", "/researcher/answers.csv",
+                 "/researcher/answers.json", "/researcher/participants.json"):
+        refused(app, kit, lambda p=path: client.get(p), 403, "researcher token required")
+        refused(app, kit, lambda p=path: client.get(
+            p, headers={"Authorization": "Bearer wrong"}), 403, "researcher token required")
+        authorised = client.get(path, headers={"Authorization": f"Bearer {kit.TOKEN}"})
+        assert authorised.status_code == 200, path
+    refused(app, kit, lambda: client.get("/researcher/login?token=nope"), 403, "wrong")
+    refused(app, kit, lambda: client.post("/researcher/preview"), 403, "researcher token")
+    client.get(f"/researcher/login?token={kit.TOKEN}")
+    refused(app, kit, lambda: client.post("/researcher/preview"), 403, "CSRF")
