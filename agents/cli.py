@@ -71,6 +71,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _scenario_arguments(roll)
     roll.set_defaults(handler=_rollout)
 
+    experiments = subparsers.add_parser(
+        "experiments", help="the robustness experiments of the paper's section 6",
+        description="Sweeps of training jobs: 'missing' removes events (or nodes) from the tree, "
+                    "'ambiguous' maps events to actions by word vectors. Jobs run in local "
+                    "processes (--jobs) or on a Dask cluster (--scheduler).",
+    )
+    experiments.add_argument("experiment", choices=("missing", "ambiguous"))
+    experiments.add_argument("--out", metavar="DIR", required=True, help="report folder")
+    experiments.add_argument("--jobs", type=int, default=1, help="local worker processes")
+    experiments.add_argument("--scheduler", metavar="ADDRESS",
+                             help="a Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    experiments.add_argument("--episodes", type=int, default=200_000)
+    experiments.add_argument("--seeds", type=int, default=3,
+                             help="Q-learning seeds per variant (beside value iteration)")
+    experiments.add_argument("--nodes", metavar="all|N", default=None,
+                             help="missing: remove single nodes instead of events: all of them, "
+                                  "or a seeded sample of N (long: opt-in)")
+    experiments.add_argument("--sample-seed", type=int, default=0)
+    experiments.add_argument("--vectors", choices=("glove", "lexical"), default="glove",
+                             help="ambiguous: GloVe 6B 50d (optional extra) or the lexical "
+                                  "fallback")
+    experiments.add_argument("--thresholds", default="0.90,0.92,0.94,0.95,0.96",
+                             help="ambiguous: comma-separated cosine thresholds")
+    experiments.add_argument("--centre", action="store_true",
+                             help="ambiguous: mean-centre the phrase vectors")
+    experiments.set_defaults(handler=_experiments)
+
 
 def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", metavar="FILE", help="map file (default: shipped)")
@@ -207,3 +234,45 @@ def _judging_inputs(args: argparse.Namespace, policy):
     scenario = Scenario(map_path=recorded["map"]["path"],
                         stories_path=args.stories or recorded["stories"]["path"])
     return scenario.tree, scenario.mapping
+
+
+def _experiments(args: argparse.Namespace) -> int:
+    from agents.experiments import make_executor, run_sweep
+
+    seeds = tuple(range(args.seeds))
+    if args.experiment == "missing":
+        from agents.experiments.missing import (
+            missing_event_jobs,
+            missing_node_jobs,
+            write_missing_report,
+        )
+        from agents.scenario import Scenario
+
+        tree = Scenario().tree
+        if args.nodes is None:
+            jobs = missing_event_jobs(sorted(tree.importance), seeds, args.episodes)
+        else:
+            sample = None if args.nodes == "all" else int(args.nodes)
+            jobs = missing_node_jobs(tree.n_nodes, sample, args.sample_seed, seeds,
+                                     args.episodes)
+        with make_executor(args.jobs, args.scheduler) as executor:
+            results = run_sweep(jobs, executor)
+        summary = write_missing_report(results, args.out)
+        print(Path(args.out, "missing.md").read_text())
+        return 0 if not summary["failed_jobs"] else 1
+
+    from agents.experiments.ambiguous import plan_ambiguous, write_ambiguous_report
+    from agents.experiments.vectors import vectors_by_name
+
+    try:
+        thresholds = tuple(float(t) for t in args.thresholds.split(","))
+    except ValueError:
+        raise ValueError(f"--thresholds {args.thresholds!r}: expected numbers separated by "
+                         f"commas, e.g. 0.9,0.95") from None
+    plan = plan_ambiguous(vectors_by_name(args.vectors), thresholds, seeds=seeds,
+                          episodes=args.episodes, centre=args.centre)
+    with make_executor(args.jobs, args.scheduler) as executor:
+        results = run_sweep(plan.jobs, executor)
+    summary = write_ambiguous_report(plan, results, args.out, args.vectors)
+    print(Path(args.out, "ambiguous.md").read_text())
+    return 0 if not summary["failed_jobs"] else 1

@@ -57,10 +57,14 @@ def trigger_name(trigger: int) -> str:
 
 @dataclass(frozen=True)
 class Trigger:
-    """One trigger an event corresponds to, and the weight of that correspondence."""
+    """One trigger an event corresponds to, and how strongly."""
 
     trigger: int
     weight: float = 1.0
+    """Multiplies the event's reward (1 for the hand-made mapping; a match's confidence
+    when rewards are weighted)."""
+    similarity: float = 1.0
+    """When one trigger matches several children of a node, the most similar child wins."""
 
 
 def _all_labels() -> dict[str, list[int]]:

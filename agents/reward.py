@@ -2,7 +2,8 @@
 
 The tree node is part of the agent's state. When an action advances the story to a child of
 the current node, the agent earns ``event_reward`` x that event's importance (x the weight of
-the event-to-action correspondence, 1 for the hand-made mapping). One action may report
+the event-to-action correspondence, 1 for the hand-made mapping). When one trigger matches
+several children, the child of highest similarity wins (ties by tree order). One action may report
 several triggers in order (``Get examined`` reports the examination, then its outcome): take
 them in order, advance through each that matches a child of the current node, skip one that
 does not, and pay the sum. A step that advances pays no step cost; a step that advances
@@ -72,13 +73,14 @@ def advance_story(
     """The rule: the node after ``triggers`` and the reward paid for them."""
     total, advanced = 0.0, False
     for trigger in triggers:
-        best, best_weight = None, 0.0
+        best, best_match = None, None
         for child in tree.children[node]:  # tree order breaks ties
             for t in triggers_of_node[child]:
-                if t.trigger == trigger and t.weight > best_weight:
-                    best, best_weight = child, t.weight
+                if t.trigger == trigger and (best_match is None
+                                             or t.similarity > best_match.similarity):
+                    best, best_match = child, t
         if best is not None:
-            total += reward.event_reward * tree.importance[tree.events[best]] * best_weight
+            total += reward.event_reward * tree.importance[tree.events[best]] * best_match.weight
             node, advanced = best, True
     return node, (total if advanced else reward.step_reward)
 

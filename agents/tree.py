@@ -102,6 +102,44 @@ class TrajectoryTree:
         """Every leaf, in node order."""
         return [n for n in range(1, len(self.events)) if self.is_leaf(n)]
 
+    def node_paths(self) -> list[list[int]]:
+        """Every root-to-leaf path as node numbers (root excluded), in tree order."""
+        out, stack = [], [(ROOT, [])]
+        while stack:
+            node, path = stack.pop()
+            if node != ROOT and self.is_leaf(node):
+                out.append(path)
+            stack.extend((c, [*path, c]) for c in reversed(self.children[node]))
+        return out
+
+    def without_event(self, event: str) -> TrajectoryTree:
+        """The tree with every node of ``event`` removed (paper 6.1).
+
+        A removed node's children join its parent; siblings that then share an event merge,
+        recursively. Importance stays that of the original corpus.
+        """
+        return self._rebuilt(lambda node: self.events[node] == event)
+
+    def without_node(self, node: int) -> TrajectoryTree:
+        """The tree with one node removed, its children joined to its parent and merged."""
+        if not 1 <= node < len(self.events):
+            raise ValueError(f"node {node} is not a node of this tree (1-{self.n_nodes})")
+        return self._rebuilt(lambda n: n == node)
+
+    def _rebuilt(self, removed) -> TrajectoryTree:
+        # Re-inserting every root-to-leaf path without the removed nodes joins children to
+        # their grandparent and merges same-event siblings at every depth in one pass.
+        tree = TrajectoryTree(importance=dict(self.importance))
+        for path in self.node_paths():
+            node = ROOT
+            for n in path:
+                if removed(n):
+                    continue
+                event = self.events[n]
+                found = tree.child(node, event)
+                node = found if found is not None else tree.add_child(node, event)
+        return tree
+
     def to_dict(self) -> dict:
         """A JSON-ready nested form: ``{"event", "children": [...]}`` from the root."""
         def build(node: int) -> dict:
