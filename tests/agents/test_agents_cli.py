@@ -59,3 +59,19 @@ def test_stories_regenerates_the_corpus(tmp_path, capsys):
 def test_missing_policy_is_a_clean_error(tmp_path, capsys):
     assert main(["rollout", "--policy", str(tmp_path), "--condition", "C1"]) == 2
     assert "is not a policy directory" in capsys.readouterr().err
+
+
+def test_obtain_policies_trains_once_then_reuses(tmp_path, scenario):
+    from agents.policies import obtain_policies
+
+    first = obtain_policies(scenario, seed=5, episodes=3000, cache_dir=tmp_path)
+    assert set(first) == {"quixote", "baseline", "human"}
+    cached = sorted(p.name for p in tmp_path.iterdir())
+    assert len(cached) == 2 and cached[0].startswith("baseline-")
+    again = obtain_policies(scenario, seed=5, episodes=3000, cache_dir=tmp_path)
+    import numpy as np
+
+    np.testing.assert_array_equal(first["quixote"].q, again["quixote"].q)
+    assert sorted(p.name for p in tmp_path.iterdir()) == cached
+    obtain_policies(scenario, seed=6, episodes=3000, cache_dir=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 4  # another seed, another key
