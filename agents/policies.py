@@ -28,6 +28,7 @@ __all__ = [
     "Policy",
     "TabularPolicy",
     "load_policy",
+    "obtain_policies",
     "save_policy",
     "train_policy",
 ]
@@ -154,6 +155,45 @@ def load_policy(directory: str | Path, scenario: Scenario | None = None) -> Tabu
         raise ValueError(f"{directory}: the Q-table does not match the rebuilt MDP "
                          f"({q.shape} vs {mdp.mask.shape})")
     return TabularPolicy(metadata["agent"], mdp, q, metadata)
+
+
+def settings_sha256(scenario: Scenario, agent: str, config: QLearningConfig,
+                    solver: str = "q-learning") -> str:
+    """A hash of everything a trained policy depends on: the cache key of its directory."""
+    import hashlib
+
+    from quixote import __version__
+
+    described = scenario.describe()
+    for key in ("map", "stories", "mapping"):
+        described[key] = described[key]["sha256"]  # the content counts, not where it lies
+    key = json.dumps({"agent": agent, "solver": solver, "config": config.to_dict(),
+                      "scenario": described, "version": __version__}, sort_keys=True)
+    return hashlib.sha256(key.encode()).hexdigest()[:16]
+
+
+def obtain_policies(scenario: Scenario | None = None, seed: int = 0, episodes: int = 200_000,
+                    cache_dir: str | Path | None = None,
+                    progress: bool = False) -> dict[str, Policy]:
+    """The study's three agents: Quixote and the baseline trained (or reused from
+    ``cache_dir``, keyed by a hash of every setting and input), and the scripted human."""
+    scenario = scenario or Scenario()
+    config = QLearningConfig(episodes=episodes, seed=seed)
+    policies: dict[str, Policy] = {}
+    for agent in ("quixote", "baseline"):
+        directory = None
+        if cache_dir is not None:
+            directory = Path(cache_dir) / f"{agent}-{settings_sha256(scenario, agent, config)}"
+        if directory is not None and (directory / "metadata.json").is_file():
+            policies[agent] = load_policy(directory, scenario)
+            continue
+        policy = train_policy(scenario, agent, config, progress=progress)
+        if directory is not None:
+            save_policy(policy, directory)
+            policy.metadata["directory"] = str(directory)
+        policies[agent] = policy
+    policies["human"] = HumanPolicy(scenario.story_mdp)
+    return policies
 
 
 def _array_sha256(array: np.ndarray) -> str:
