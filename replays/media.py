@@ -13,7 +13,7 @@ from typing import Any
 
 from agents.conditions import parse_condition
 from replays.html_export import export_html
-from replays.rendering import save_gif, save_mp4, save_storyboard
+from replays.rendering import rendered_frames, save_gif, save_mp4, save_storyboard
 
 __all__ = ["MEDIA_KINDS", "parse_media_kinds", "write_media", "write_media_many"]
 
@@ -49,13 +49,15 @@ def write_media(replay: dict[str, Any], directory: str | Path, stem: str,
     written: list[Path | None] = []
     if "html" in kinds:
         written.append(export_html(replay, directory / f"{stem}.html"))
+    # The frames are drawn once and shared by the GIF, the MP4 and the storyboard.
+    drawn = rendered_frames(replay) if {"gif", "mp4", "storyboard"} & set(kinds) else None
     if "gif" in kinds:
-        written.append(save_gif(replay, directory / f"{stem}.gif"))
+        written.append(save_gif(replay, directory / f"{stem}.gif", rendered=drawn))
     if "mp4" in kinds:
-        written.append(save_mp4(replay, directory / f"{stem}.mp4"))
+        written.append(save_mp4(replay, directory / f"{stem}.mp4", rendered=drawn))
     if "storyboard" in kinds:
         written.append(save_storyboard(replay, directory / f"{stem}-storyboard.png",
-                                       title=_storyboard_title(replay)))
+                                       title=_storyboard_title(replay), rendered=drawn))
     return [path for path in written if path is not None]
 
 

@@ -28,8 +28,10 @@ __all__ = [
     "DEFAULT_STEPS_PER_SECOND",
     "HOLD_SECONDS",
     "Frame",
+    "RenderedFrames",
     "frame_images",
     "key_frame_indices",
+    "rendered_frames",
     "replay_frames",
     "save_gif",
     "save_mp4",
@@ -85,13 +87,41 @@ def frame_images(replay: dict[str, Any], frames: tuple[Frame, ...] | None = None
         yield figure.to_array()
 
 
+@dataclass(frozen=True)
+class RenderedFrames:
+    """The frames of a replay and their RGB images, in order."""
+
+    frames: tuple[Frame, ...]
+    images: tuple[np.ndarray, ...]
+
+
+def rendered_frames(replay: dict[str, Any],
+                    steps_per_second: float = DEFAULT_STEPS_PER_SECOND) -> RenderedFrames:
+    """Every frame of ``replay`` with its image, drawn once for several outputs to share."""
+    frames = replay_frames(replay, steps_per_second)
+    return RenderedFrames(frames, tuple(frame_images(replay, frames)))
+
+
+def _rendered(replay: dict[str, Any], steps_per_second: float,
+              rendered: RenderedFrames | None) -> RenderedFrames:
+    if rendered is None:
+        return rendered_frames(replay, steps_per_second)
+    seconds = 1.0 / _check_speed(steps_per_second)
+    if any(frame.seconds != seconds for frame in rendered.frames[1:-1]):
+        raise ValueError(f"the rendered frames were timed for another speed than "
+                         f"{steps_per_second!r} steps per second")
+    return rendered
+
+
 def save_gif(replay: dict[str, Any], path: str | Path,
-             steps_per_second: float = DEFAULT_STEPS_PER_SECOND) -> Path:
+             steps_per_second: float = DEFAULT_STEPS_PER_SECOND,
+             rendered: RenderedFrames | None = None) -> Path:
     """Write the animated GIF (one frame per frame of :func:`replay_frames`, looping)."""
     from PIL import Image
 
-    frames = replay_frames(replay, steps_per_second)
-    pictures = [Image.fromarray(image) for image in frame_images(replay, frames)]
+    rendered = _rendered(replay, steps_per_second, rendered)
+    frames = rendered.frames
+    pictures = [Image.fromarray(image) for image in rendered.images]
     # One palette for every frame (from the first), without dithering: flat colours stay flat.
     palette = pictures[0].quantize(colors=96, method=Image.Quantize.MEDIANCUT)
     indexed = [picture.quantize(palette=palette, dither=Image.Dither.NONE)
@@ -104,17 +134,15 @@ def save_gif(replay: dict[str, Any], path: str | Path,
 
 def save_mp4(replay: dict[str, Any], path: str | Path,
              steps_per_second: float = DEFAULT_STEPS_PER_SECOND,
-             ffmpeg: str | None = None) -> Path | None:
+             rendered: RenderedFrames | None = None, ffmpeg: str | None = None) -> Path | None:
     """Write an H.264 MP4 through ffmpeg; return None (writing nothing) when ffmpeg is absent."""
     ffmpeg = ffmpeg or shutil.which("ffmpeg")
     if ffmpeg is None:
         return None
     rate = _check_speed(steps_per_second)
-    frames = replay_frames(replay, rate)
-    repeats = [max(1, round(frame.seconds * rate)) for frame in frames]
-    images = frame_images(replay, frames)
-    first = next(images)
-    height, width = first.shape[:2]
+    rendered = _rendered(replay, rate, rendered)
+    repeats = [max(1, round(frame.seconds * rate)) for frame in rendered.frames]
+    height, width = rendered.images[0].shape[:2]
     path = Path(path)
     command = [ffmpeg, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo",
                "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", f"{rate:g}", "-i", "-",
@@ -122,7 +150,7 @@ def save_mp4(replay: dict[str, Any], path: str | Path,
                "-pix_fmt", "yuv420p", "-movflags", "+faststart", str(path)]
     with subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE) as process:
         try:
-            for image, count in zip([first, *images], repeats, strict=True):
+            for image, count in zip(rendered.images, repeats, strict=True):
                 process.stdin.write(image.tobytes() * count)
             process.stdin.close()
         except BrokenPipeError:
@@ -144,16 +172,19 @@ def key_frame_indices(frames: tuple[Frame, ...], replay: dict[str, Any]) -> list
 
 
 def save_storyboard(replay: dict[str, Any], path: str | Path, columns: int = 5,
-                    title: str | None = None) -> Path:
+                    title: str | None = None, rendered: RenderedFrames | None = None) -> Path:
     """Write a PNG of the key frames in a grid, ``columns`` wide, with an optional title."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     if not isinstance(columns, int) or columns < 1:
         raise ValueError(f"columns must be a positive whole number, got {columns!r}")
-    frames = replay_frames(replay)
-    chosen = tuple(frames[i] for i in key_frame_indices(frames, replay))
-    images = list(frame_images(replay, chosen))
+    if rendered is None:
+        frames = replay_frames(replay)
+        chosen = tuple(frames[i] for i in key_frame_indices(frames, replay))
+        images = list(frame_images(replay, chosen))
+    else:
+        images = [rendered.images[i] for i in key_frame_indices(rendered.frames, replay)]
     rows = -(-len(images) // columns)
     height, width = images[0].shape[:2]
     panel = 2.3

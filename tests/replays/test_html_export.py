@@ -59,8 +59,12 @@ def test_plays_to_the_end_from_file_with_no_network(page, quixote_c1_replay, tmp
         rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)])
         assert (np.abs(shot - rgb).max(axis=2) <= 2).sum() > 500, colour
 
-    page.click("button[data-control=restart]")
-    assert stage.get_attribute("data-step") == "0"
-    assert stage.get_attribute("data-state") == "playing"
-    page.click("button[data-control=toggle]")
-    assert stage.get_attribute("data-state") == "paused"
+    # Click and read back in the same task, before any timer can fire.
+    clicked = page.evaluate("""() => {
+        const stage = document.getElementById("player");
+        document.querySelector("button[data-control=restart]").click();
+        const restarted = [stage.dataset.step, stage.dataset.state];
+        document.querySelector("button[data-control=toggle]").click();
+        return [...restarted, stage.dataset.state];
+    }""")
+    assert clicked == ["0", "playing", "paused"]

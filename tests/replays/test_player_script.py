@@ -68,8 +68,8 @@ def test_plays_to_the_end_under_a_strict_csp(page, served):
     names = page.locator("g.quixote-building").evaluate_all(
         "nodes => nodes.map(n => n.getAttribute('data-name'))")
     assert names == ["House", "Clinic", "Bank", "Doctor's office", "Pharmacy"]
-    page.evaluate("player.play()")
-    assert stage.get_attribute("data-state") == "playing"
+    assert page.evaluate("player.play(); document.getElementById('stage').dataset.state") == (
+        "playing")
     page.wait_for_selector("#stage[data-state=ended]", timeout=10_000)
     assert page.evaluate("window.replayEnded") == 1
     last = len(view["steps"]) - 1
@@ -92,13 +92,13 @@ def test_pause_restart_speed_and_bad_speed(page, served):
     page.wait_for_timeout(700)
     assert page.evaluate("player.step()") == paused_at
     assert page.locator("text.quixote-caption").text_content() == view["steps"][paused_at]["caption"]
-    page.evaluate("player.setSpeed(80); player.restart()")
-    assert page.evaluate("player.step()") == 0
+    # Read back in the same task, before any timer can fire.
+    assert page.evaluate("player.setSpeed(80); player.restart(); player.step()") == 0
     page.wait_for_selector("#stage[data-state=ended]", timeout=10_000)
     error = page.evaluate("() => { try { player.setSpeed(-1); } catch (e) { return e.message; } }")
     assert "positive number" in error and "-1" in error
-    page.evaluate("player.play()")  # after the end, play starts over
-    assert page.evaluate("player.step()") == 0
+    # After the end, play starts over.
+    assert page.evaluate("player.play(); [player.step(), player.state()]") == [0, "playing"]
     assert page.problems == []
 
 

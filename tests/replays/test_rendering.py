@@ -130,3 +130,15 @@ def test_no_ffmpeg_means_no_mp4(quixote_c1_replay, tmp_path, monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     assert save_mp4(quixote_c1_replay, tmp_path / "replay.mp4") is None
     assert not (tmp_path / "replay.mp4").exists()
+
+
+def test_shared_frames_give_the_same_gif(quixote_c1_replay, tmp_path):
+    from replays.rendering import rendered_frames
+
+    drawn = rendered_frames(quixote_c1_replay, steps_per_second=2)
+    alone = save_gif(quixote_c1_replay, tmp_path / "alone.gif", steps_per_second=2)
+    shared = save_gif(quixote_c1_replay, tmp_path / "shared.gif", steps_per_second=2,
+                      rendered=drawn)
+    assert alone.read_bytes() == shared.read_bytes()
+    with pytest.raises(ValueError, match="another speed than 4"):
+        save_gif(quixote_c1_replay, tmp_path / "x.gif", steps_per_second=4, rendered=drawn)
