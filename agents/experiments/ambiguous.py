@@ -30,7 +30,7 @@ from agents.experiments.matching import (
     matched_mapping,
     similarity_matrix,
 )
-from agents.experiments.missing import mark, summarize
+from agents.experiments.missing import describe_problems, mark, summarize
 from agents.mapping import OUTCOME_SUCCESS, EventMapping, load_mapping
 
 __all__ = ["AmbiguousPlan", "plan_ambiguous", "write_ambiguous_report"]
@@ -141,7 +141,7 @@ def write_ambiguous_report(plan: AmbiguousPlan, results: Sequence[JobResult], ou
         exact = " ".join(mark(v.exact.get(c)) for c in CONDITIONS)
         learned = " ".join(f"{mark(v.learned.get(c))} ({v.seeds_acceptable[c]})"
                            for c in CONDITIONS)
-        wrong = "; ".join(f"{c}: {p}" for c, p in v.problems.items() if p)
+        wrong = describe_problems(v)
         lines.append(f"| {v.variant} | {', '.join(plan.unmatched[v.variant]) or '-'} | {exact} "
                      f"| {learned} | {wrong} |")
     lines += ["", "## Matches", ""]
@@ -188,6 +188,14 @@ def _findings(by_variant: dict, plan: AmbiguousPlan) -> list[str]:
         "Raw cosines as weights " + ("do not" if not steal["cosine"] else "do") + " prevent "
         "stealing: the two cosines differ by a few hundredths, worth less than the one step "
         "the purchase costs more; the confidence stretches that difference.")
+    disagree = [v.variant for v in by_variant.values() if v.learned and not v.agree]
+    if disagree:
+        why = ("weighting by confidence shrinks the event rewards, so the branches' values lie "
+               "close together and the learned values, noisy at alpha 0.5, rank them wrongly"
+               if all("confidence" in v for v in disagree) else
+               "the learned values there had not converged to the exact ones")
+        findings.append("Q-learning (majority of seeds) and value iteration disagree on: "
+                        + "; ".join(disagree) + f"; {why}.")
     sweep = [v for v in by_variant if not v.startswith("case")]
     good = [v for v in sweep if ok(v)]
     findings.append(

@@ -23,6 +23,7 @@ __all__ = [
     "PAPER_STEALING_EVENTS",
     "RemovalVerdict",
     "missing_event_jobs",
+    "describe_problems",
     "mark",
     "missing_node_jobs",
     "summarize",
@@ -73,7 +74,9 @@ class RemovalVerdict:
     seeds_acceptable: dict[str, str]
     """Condition -> e.g. ``3/3``."""
     problems: dict[str, str]
-    """Condition -> what went wrong (the exact policy's first unacceptable action)."""
+    """Condition -> what went wrong for value iteration's policy."""
+    learned_problems: dict[str, str]
+    """Condition -> what went wrong for the first unacceptable Q-learning seed."""
     failed_jobs: int
 
     @property
@@ -102,11 +105,22 @@ def summarize(results: Sequence[JobResult]) -> list[RemovalVerdict]:
                      for c in CONDITIONS} if learned else {},
             seeds_acceptable={c: f"{sum(r.conditions[c]['acceptable'] for r in learned)}/"
                                  f"{len(learned)}" for c in CONDITIONS},
-            problems={c: (exact or learned or [None])[0].conditions[c]["problem"]
-                      if (exact or learned) else "" for c in CONDITIONS},
+            problems={c: exact[0].conditions[c]["problem"] if exact else ""
+                      for c in CONDITIONS},
+            learned_problems={c: next((f"seed {r.job.seed}: {r.conditions[c]['problem']}"
+                                       for r in learned if not r.conditions[c]["acceptable"]),
+                                      "") for c in CONDITIONS},
             failed_jobs=len(group) - len(done),
         ))
     return verdicts
+
+
+def describe_problems(v: RemovalVerdict) -> str:
+    """What went wrong, by value iteration, and by Q-learning where that differs."""
+    parts = [f"{c}: {p}" for c, p in v.problems.items() if p]
+    parts += [f"{c} Q-learning {p}" for c, p in v.learned_problems.items()
+              if p and p.split(": ", 1)[1] != v.problems[c]]
+    return "; ".join(parts)
 
 
 def mark(ok: bool | None) -> str:
@@ -146,7 +160,7 @@ def write_missing_report(results: Sequence[JobResult], out: str | Path) -> dict:
         "|---|---|---|---|---|---|---|---|",
     ]
     for v in verdicts:
-        wrong = "; ".join(f"{c}: {p}" for c, p in v.problems.items() if p) or ""
+        wrong = describe_problems(v)
         lines.append(
             f"| {v.variant.removeprefix('without ')} | "
             + " | ".join(mark(v.exact.get(c)) for c in CONDITIONS) + " | "
