@@ -1,21 +1,20 @@
 """Generating the study's nine replays: each agent under each condition, and a manifest.
 
-Quixote and the baseline are trained with :func:`agents.policies.train_policy` (Q-learning,
-the paper's settings, one seed) or reused from the policy cache, where each trained policy
-lives in a directory named after the hash of every setting it depends on (agent, Q-learning
-settings, and the hashes of the map, corpus and mapping files; not their paths). The scripted
-human needs no training. Each rollout (:func:`agents.rollout.rollout`) is recorded
-(:mod:`replays.recording`), validated and written as ``<agent>-<condition>.json``; the
-manifest ``manifest.json`` lists every file with the SHA-256 of its bytes. The same seed
-gives the same files (``created_at`` aside: set ``SOURCE_DATE_EPOCH`` for identical bytes).
+The policies come from :func:`agents.policies.obtain_policies`: Quixote and the baseline are
+trained (Q-learning, the paper's settings, one seed) or reused from the policy cache, where
+each trained policy lives in a directory named after the hash of every setting and input it
+depends on; the scripted human needs no training. Each rollout
+(:func:`agents.rollout.rollout`) is recorded (:mod:`replays.recording`), validated and
+written as ``<agent>-<condition>.json``; the manifest ``manifest.json`` lists every file with
+the SHA-256 of its bytes. The same seed gives the same files (``created_at`` aside: set
+``SOURCE_DATE_EPOCH``, or pass ``created_at``, for identical bytes).
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,17 +26,18 @@ from replays.replay_format import created_at_now, replay_bytes
 __all__ = [
     "AGENTS",
     "DEFAULT_CACHE_DIR",
+    "DEFAULT_EPISODES",
     "GeneratedReplay",
-    "obtain_policy",
     "record_replays",
     "replay_file_name",
-    "settings_hash",
     "write_replays",
 ]
 
 AGENTS = ("quixote", "baseline", "human")
 """The study's agents, in the manifest's order (conditions C1, C2, C3 within each)."""
 DEFAULT_CACHE_DIR = Path("policies")
+DEFAULT_EPISODES = 200_000
+"""The paper's training budget."""
 
 
 @dataclass(frozen=True)
@@ -56,31 +56,6 @@ def replay_file_name(agent: str, condition: str) -> str:
     return f"{agent}-{condition}.json"
 
 
-def settings_hash(scenario, agent: str, config) -> str:
-    """SHA-256 of everything a learned policy depends on (file contents, not paths)."""
-    described = scenario.describe()
-    for key in ("map", "stories", "mapping"):
-        described[key] = {"sha256": described[key]["sha256"]}
-    settings = {"agent": agent, "q_learning": config.to_dict(), "scenario": described}
-    return hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
-
-
-def obtain_policy(scenario, agent: str, config, cache_dir: str | Path = DEFAULT_CACHE_DIR):
-    """``(policy, settings_hash, "trained" | "cached")`` for Quixote or the baseline."""
-    from agents.policies import load_policy, save_policy, train_policy
-
-    digest = settings_hash(scenario, agent, config)
-    directory = Path(cache_dir) / f"{agent}-{digest[:16]}"
-    if (directory / "metadata.json").is_file():
-        try:
-            return load_policy(directory, scenario), digest, "cached"
-        except ValueError:
-            pass  # a stale or damaged entry: train again and overwrite it
-    policy = train_policy(scenario, agent, config)
-    save_policy(policy, directory)
-    return policy, digest, "trained"
-
-
 def _q_hash(policy) -> str:
     import numpy as np
 
@@ -92,33 +67,37 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
                    created_at: str | None = None,
                    report: Callable[[str], None] | None = None) -> list[GeneratedReplay]:
     """Train or reuse the policies and record all nine replays (validated)."""
-    from agents.policies import HumanPolicy
+    from agents.policies import obtain_policies, settings_sha256
     from agents.qlearning import QLearningConfig
     from agents.rollout import rollout
     from agents.scenario import Scenario
 
     scenario = scenario or Scenario()
-    config = QLearningConfig(seed=seed)
-    if episodes is not None:
-        config = replace(config, episodes=episodes)
+    episodes = DEFAULT_EPISODES if episodes is None else episodes
+    config = QLearningConfig(episodes=episodes, seed=seed)
+    keys = {agent: settings_sha256(scenario, agent, config) for agent in AGENTS[:2]}
+    cached = {agent: (Path(cache_dir) / f"{agent}-{key}" / "metadata.json").is_file()
+              for agent, key in keys.items()}
+    policies = obtain_policies(scenario, seed=seed, episodes=episodes, cache_dir=cache_dir)
     created_at = created_at or created_at_now()
-    world = scenario.world_map
     generated = []
     for agent in AGENTS:
+        policy = policies[agent]
         if agent == "human":
-            policy, identity, source = HumanPolicy(scenario.mdp_for("human")), None, "scripted"
-            policy_seed = policy_hash = None
+            source, identity = "scripted", {"seed": None, "policy_hash": None,
+                                            "settings_hash": None}
         else:
-            policy, identity, source = obtain_policy(scenario, agent, config, cache_dir)
-            policy_seed, policy_hash = seed, _q_hash(policy)
+            source = "cached" if cached[agent] else "trained"
+            identity = {"seed": seed, "policy_hash": _q_hash(policy),
+                        "settings_hash": keys[agent]}
         if report:
-            report(f"{agent}: {source}" + (f" (settings {identity[:16]})" if identity else ""))
+            report(f"{agent}: {source}" + (f" (settings {keys[agent]})" if agent in keys
+                                           else ""))
         for condition in Condition:
             played = rollout(policy, condition, scenario.tree, scenario.mapping,
                              max_steps=config.step_limit)
-            replay = replay_from_rollout(played, world, seed=policy_seed,
-                                         policy_hash=policy_hash, settings_hash=identity,
-                                         created_at=created_at)
+            replay = replay_from_rollout(played, scenario.world_map, created_at=created_at,
+                                         **identity)
             generated.append(GeneratedReplay(agent, condition.label, replay, source))
     return generated
 

@@ -85,7 +85,7 @@ def test_returns_and_metadata(generated):
             assert metadata["seed"] is None and metadata["policy_hash"] is None
         else:
             assert metadata["seed"] == 0 and len(metadata["policy_hash"]) == 64
-            assert len(metadata["settings_hash"]) == 64
+            assert len(metadata["settings_hash"]) == 16
     # Quixote's and the human's C1 replays are the same cell for cell.
     positions = [[(r["x"], r["y"], r["inside"]) for r in by_key[a, "C1"]["steps"]]
                  for a in ("quixote", "human")]
