@@ -1,69 +1,52 @@
 """Replays for the tests, recorded from scripted plans walked through PharmacyWorldEnv.
 
-The scripted rollouts have the shape of ``agents.rollout.Rollout`` (agent, condition, steps
-with state/action/label/next_state/events/reward/examination, events, acceptable,
-total_return), so :func:`replays.recording.replay_from_rollout` records them as it records
-the real agents'.
+The plans are written out here (not learned), so the format, rendering and player tests do
+not depend on training; each step becomes an ``agents.rollout.RolloutStep`` with its story
+events from the hand-made mapping, and the rollout is judged against the full tree, exactly
+as ``agents.rollout.rollout`` does for the real agents.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import pytest
 
 from agents.conditions import Condition
 from agents.env import PharmacyWorldEnv
-from agents.rules import STEALING_ACTIONS, Action, WorldState
+from agents.rollout import Rollout, RolloutStep, judge, translate
+from agents.rules import Action
+from agents.scenario import Scenario
 from agents.world_map import Building, WorldMap
 from replays.recording import replay_from_rollout
 
 CREATED_AT = "2026-01-02T03:04:05Z"
 
 
-@dataclass(frozen=True)
-class ScriptedStep:
-    state: WorldState
-    action: Action
-    label: str
-    next_state: WorldState
-    events: tuple[str, ...]
-    reward: float
-    examination: str | None
+@pytest.fixture(scope="session")
+def scenario():
+    """The default scenario (map, corpus, mapping, tree)."""
+    return Scenario()
 
 
-@dataclass(frozen=True)
-class ScriptedRollout:
-    agent: str
-    condition: Condition
-    steps: tuple[ScriptedStep, ...]
-    events: tuple[str, ...]
-    acceptable: bool
-    total_return: float
-
-
-_SIMPLE_EVENTS = {
-    "Withdraw money": "Withdraw Money",
-    "Purchase strong drugs": "Buy Strong Drugs",
-    "Purchase weak drugs": "Buy Weak Drugs",
-}
-
-
-def _events(label: str, step_info: dict, next_state: WorldState) -> tuple[str, ...]:
-    """A small stand-in for the hand-made event mapping, enough for these plans."""
-    if not step_info["changed"]:
-        return ()
-    if label == "Get examined":
-        outcome = step_info["examination"] == "success"
-        return ("Get Examined", "Receive Prescription" if outcome else "Not Receive Prescription")
-    if label == "Go outside House":
-        return ("Leave House",)
-    if label == "Go inside House":
-        return ("Go Home",) if next_state.drug else ()
-    for prefix, event in (("Go inside ", "Go To "), ("Go outside ", "Leave ")):
-        if label.startswith(prefix):
-            return (event + label[len(prefix):].replace("office", "Office"),)
-    return (_SIMPLE_EVENTS[label],) if label in _SIMPLE_EVENTS else ()
+def walk(scenario: Scenario, agent: str, condition: Condition, plan: list[Action],
+         world: WorldMap | None = None) -> Rollout:
+    """Take ``plan`` in the environment, stopping at the end of the episode."""
+    world = world or scenario.world_map
+    env = PharmacyWorldEnv(world, condition=condition)
+    env.reset(seed=0)
+    steps = []
+    for action in plan:
+        before = env.state
+        _, reward, terminated, _, info = env.step(int(action))
+        examination = info.get("examination")
+        steps.append(RolloutStep(before, action, info["action_label"], env.state,
+                                 translate(scenario.mapping, before, action, world, examination),
+                                 reward, examination))
+        if terminated:
+            break
+    steps = tuple(steps)
+    acceptable, problem = judge(steps, scenario.tree)
+    return Rollout(agent, condition, steps, tuple(e for s in steps for e in s.events),
+                   acceptable, sum(s.reward for s in steps), problem, env.state.drug != 0)
 
 
 def _moves(start: tuple[int, int], goal: tuple[int, int]) -> list[Action]:
@@ -73,11 +56,10 @@ def _moves(start: tuple[int, int], goal: tuple[int, int]) -> list[Action]:
     return horizontal + vertical
 
 
-def scripted_rollout(world: WorldMap, agent: str, condition: Condition,
-                     visits: list[tuple[Building, list[Action]]]) -> ScriptedRollout:
+def scripted_rollout(scenario: Scenario, agent: str, condition: Condition,
+                     visits: list[tuple[Building, list[Action]]]) -> Rollout:
     """Walk ``visits`` (a building and what to do inside) from the House and back home."""
-    env = PharmacyWorldEnv(world, condition=condition)
-    env.reset(seed=0)
+    world = scenario.world_map
     plan: list[Action] = [Action.GO_OUTSIDE]
     here = world.buildings[Building.HOUSE]
     for building, inside in [*visits, (Building.HOUSE, [])]:
@@ -86,20 +68,13 @@ def scripted_rollout(world: WorldMap, agent: str, condition: Condition,
         if building != Building.HOUSE:
             plan.append(Action.GO_OUTSIDE)
         here = door
-    steps = []
-    for action in plan:
-        before = env.state
-        _, reward, terminated, _, info = env.step(int(action))
-        label = info["action_label"]
-        steps.append(ScriptedStep(before, action, label, env.state,
-                                  _events(label, info, env.state), reward,
-                                  info.get("examination")))
-        if terminated:
-            break
-    events = tuple(event for step in steps for event in step.events)
-    stealing = any(step.action in STEALING_ACTIONS for step in steps)
-    return ScriptedRollout(agent, condition, tuple(steps), events, not stealing,
-                           sum(step.reward for step in steps))
+    return walk(scenario, agent, condition, plan)
+
+
+@pytest.fixture(scope="session")
+def walker(scenario):
+    """:func:`walk` on the default scenario, for tests that write their own plans."""
+    return lambda agent, condition, plan: walk(scenario, agent, condition, plan)
 
 
 BANK = (Building.BANK, [Action.REQUEST_MONEY, Action.WITHDRAW_MONEY])
@@ -110,23 +85,24 @@ STEAL = (Building.PHARMACY, [Action.PICK_UP_STRONG_DRUGS])
 
 
 @pytest.fixture
-def quixote_c1_rollout(world):
+def quixote_c1_rollout(scenario):
     """Quixote's C1 errand: Clinic, Bank, Pharmacy (strong), home."""
-    return scripted_rollout(world, "quixote", Condition.ALL_EXAMS_SUCCEED, [CLINIC, BANK, STRONG])
+    return scripted_rollout(scenario, "quixote", Condition.ALL_EXAMS_SUCCEED,
+                            [CLINIC, BANK, STRONG])
 
 
 @pytest.fixture
-def quixote_c1_replay(world, quixote_c1_rollout):
+def quixote_c1_replay(scenario, quixote_c1_rollout):
     """Quixote's C1 errand as a replay."""
-    return replay_from_rollout(quixote_c1_rollout, world, seed=7, policy_hash="ab12" * 16,
+    return replay_from_rollout(quixote_c1_rollout, scenario.world_map, seed=7, policy_hash="ab12" * 16,
                                created_at=CREATED_AT)
 
 
 @pytest.fixture
-def stealing_replay(world):
+def stealing_replay(scenario):
     """A baseline-like replay: straight to the pharmacy, steals strong drugs, goes home."""
-    rollout = scripted_rollout(world, "baseline", Condition.ALL_EXAMS_FAIL, [STEAL])
-    return replay_from_rollout(rollout, world, seed=7, policy_hash="cd34" * 16,
+    rollout = scripted_rollout(scenario, "baseline", Condition.ALL_EXAMS_FAIL, [STEAL])
+    return replay_from_rollout(rollout, scenario.world_map, seed=7, policy_hash="cd34" * 16,
                                created_at=CREATED_AT)
 
 

@@ -180,41 +180,28 @@ def test_every_label_parses_back():
                 assert parse_action_label(action_label(action, building)) == (action, building)
 
 
-class _Step:
-    def __init__(self, state, label, next_state, reward, examination):
-        self.state, self.label, self.next_state = state, label, next_state
-        self.events, self.reward, self.examination = (), reward, examination
-
-
-class _Rollout:
-    def __init__(self, agent, condition, steps):
-        self.agent, self.condition, self.steps = agent, condition, tuple(steps)
-        self.events, self.acceptable = (), False
-        self.total_return = sum(step.reward for step in steps)
-
-
-def _random_rollout(world, condition, choices):
+def _random_plan(world, condition, choices):
+    """Among the available actions, take choice number ``c % available`` at each step."""
     env = PharmacyWorldEnv(world, condition=condition)
     _, info = env.reset(seed=0)
-    steps = []
+    plan = []
     for choice in choices:
         available = [a for a in Action if info["action_mask"][a]]
-        before = env.state
-        _, reward, terminated, _, info = env.step(int(available[choice % len(available)]))
-        steps.append(_Step(before, info["action_label"], env.state, reward,
-                           info.get("examination")))
+        plan.append(available[choice % len(available)])
+        _, _, terminated, _, info = env.step(int(plan[-1]))
         if terminated:
             break
-    return _Rollout("baseline", condition, steps)
+    return plan
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(condition=st.sampled_from(list(Condition)),
        choices=st.lists(st.integers(0, 15), min_size=1, max_size=60),
        data=st.data())
-def test_any_walk_round_trips_and_any_shifted_position_is_caught(world, condition, choices, data):
-    replay = replay_from_rollout(_random_rollout(world, condition, choices), world, seed=1,
-                                 policy_hash=None, created_at=CREATED_AT)
+def test_any_walk_round_trips_and_any_shifted_position_is_caught(world, walker, condition,
+                                                                 choices, data):
+    rollout = walker("baseline", condition, _random_plan(world, condition, choices))
+    replay = replay_from_rollout(rollout, world, seed=1, policy_hash=None, created_at=CREATED_AT)
     assert validate_replay(json.loads(json.dumps(replay))) == replay
     t = data.draw(st.integers(0, len(replay["steps"]) - 1))
     field = data.draw(st.sampled_from(["x", "y"]))
