@@ -10,6 +10,7 @@ SQLAlchemy; there, what must not change under a transaction is locked explicitly
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime, timedelta
@@ -81,10 +82,25 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
                 cursor.execute(pragma)
             cursor.close()
 
+        # SQLite's busy handler sleeps in steps of up to 100 ms while another connection
+        # writes, so threads of this process queue on a lock instead (woken at once); the
+        # busy timeout still arbitrates between processes. Released when the connection
+        # goes back to the pool, after its commit or rollback.
+        write_lock = threading.Lock()
+
         @event.listens_for(engine, "begin")
         def _begin(connection) -> None:
-            write = connection.get_execution_options().get(_WRITE_OPTION, False)
-            connection.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+            if not connection.get_execution_options().get(_WRITE_OPTION, False):
+                connection.exec_driver_sql("BEGIN")
+                return
+            write_lock.acquire()
+            connection.info[_WRITE_OPTION] = True
+            connection.exec_driver_sql("BEGIN IMMEDIATE")
+
+        @event.listens_for(engine, "checkin")
+        def _checkin(_dbapi_connection, record) -> None:
+            if record.info.pop(_WRITE_OPTION, False):
+                write_lock.release()
 
         return engine
     if backend == "postgresql":

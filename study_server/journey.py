@@ -11,6 +11,7 @@ refused.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import hmac
 import math
@@ -18,9 +19,9 @@ import random
 import secrets
 import uuid
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
-from sqlalchemy import Connection, Engine, Row, func, select
+from sqlalchemy import Connection, Engine, Insert, Row, Select, Update, bindparam, func, select
 from sqlalchemy.exc import IntegrityError
 
 from analysis.answers_schema import RAW_ANSWERS
@@ -206,21 +207,22 @@ class Journey:
                                + ", ".join(RAW_ANSWERS))
         with write_transaction(self.engine) as connection:
             session = self._session(connection, session_id)
-            row = self._owned(connection, session, token)
+            rows = self._comparisons(connection, session_id)
+            row = self._owned(connection, session, token, rows)
             if row.answer is not None:
                 if row.answer != answer:
                     raise Refused(409, f"comparison already answered {row.answer!r}; a "
                                        f"different answer {answer!r} is refused")
                 return {"stored": True, "repeated": True, "done": session.state != "comparing"}
             self._require(session, "comparing")
-            pending = [r for r in self._comparisons(connection, session_id) if r.answer is None]
+            pending = [r for r in rows if r.answer is None]
             if pending[0].token != token:
                 raise Refused(409, "this comparison is not the current one; answer "
                                    f"comparison {pending[0].position} first")
             if row.first_ended_at is None or row.second_ended_at is None:
                 raise Refused(409, "both replays must play to the end before answering")
             design = self.design
-            connection.execute(answers.insert().values(
+            connection.execute(_statements().insert_answer, dict(
                 id=uuid.uuid4().hex, comparison_token=token, answer=answer,
                 choice=unblind(answer, row.quixote_position), answered_at=now_iso(),
                 design_sha256=design.sha256, consent_version=session.consent_version,
@@ -241,28 +243,26 @@ class Journey:
     # -- helpers --------------------------------------------------------------------------
     @staticmethod
     def _session(connection: Connection, session_id: str, lock: bool = True) -> Row:
-        query = select(sessions).where(sessions.c.id == session_id)
-        row = connection.execute(query.with_for_update() if lock else query).first()
+        query = _statements().session_locked if lock else _statements().session
+        row = connection.execute(query, {"session_id": session_id}).first()
         if row is None:
             raise Refused(404, "unknown session; start again from the study link")
         return row
 
     @staticmethod
     def _comparisons(connection: Connection, session_id: str) -> list[Row]:
-        query = (select(comparisons, answers.c.answer)
-                 .outerjoin(answers, answers.c.comparison_token == comparisons.c.token)
-                 .where(comparisons.c.session_id == session_id)
-                 .order_by(comparisons.c.position))
-        return list(connection.execute(query))
+        return list(connection.execute(_statements().session_comparisons,
+                                       {"session_id": session_id}))
 
     @staticmethod
-    def _owned(connection: Connection, session: Row, token: Any) -> Row:
+    def _owned(connection: Connection, session: Row, token: Any,
+               known: list[Row] | None = None) -> Row:
+        """The comparison ``token`` of ``session`` (looked up in ``known`` rows first)."""
         if not isinstance(token, str) or not 1 <= len(token) <= 64:
             raise Refused(400, f"comparison token {token!r} is not valid")
-        query = (select(comparisons, answers.c.answer)
-                 .outerjoin(answers, answers.c.comparison_token == comparisons.c.token)
-                 .where(comparisons.c.token == token))
-        row = connection.execute(query).first()
+        row = next((r for r in known or () if r.token == token), None)
+        if row is None:
+            row = connection.execute(_statements().comparison, {"token": token}).first()
         if row is None:
             raise Refused(404, f"unknown comparison {token!r}")
         if row.session_id != session.id:
@@ -277,5 +277,38 @@ class Journey:
 
     @staticmethod
     def _set(connection: Connection, session_id: str, **values: Any) -> None:
-        connection.execute(sessions.update().where(sessions.c.id == session_id)
-                           .values(updated_at=now_iso(), **values))
+        connection.execute(_session_update(tuple(sorted(values))),
+                           {"session_id": session_id, "updated_at": now_iso(), **values})
+
+
+class _Statements(NamedTuple):
+    session: Select
+    session_locked: Select
+    session_comparisons: Select
+    comparison: Select
+    insert_answer: Insert
+
+
+@functools.cache
+def _session_update(names: tuple[str, ...]) -> Update:
+    """``UPDATE sessions SET updated_at, <names> WHERE id = :session_id``, built once."""
+    return sessions.update().where(sessions.c.id == bindparam("session_id")).values(
+        {name: bindparam(name) for name in ("updated_at", *names)})
+
+
+@functools.cache
+def _statements() -> _Statements:
+    """The journey's queries, built once (building a Core statement costs more than running
+    it on SQLite)."""
+    with_answer = select(comparisons, answers.c.answer).outerjoin(
+        answers, answers.c.comparison_token == comparisons.c.token)
+    session = select(sessions).where(sessions.c.id == bindparam("session_id"))
+    return _Statements(
+        session=session,
+        session_locked=session.with_for_update(),
+        session_comparisons=with_answer.where(
+            comparisons.c.session_id == bindparam("session_id"))
+        .order_by(comparisons.c.position),
+        comparison=with_answer.where(comparisons.c.token == bindparam("token")),
+        insert_answer=answers.insert(),
+    )

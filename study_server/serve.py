@@ -18,10 +18,12 @@ from flask import Flask
 
 from study_server.app import MAX_BODY_BYTES
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "serve", "study_urls"]
+__all__ = ["CONNECTION_LIMIT", "DEFAULT_HOST", "DEFAULT_PORT", "serve", "study_urls"]
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 5000
+CONNECTION_LIMIT = 500
+"""Open connections at once (browsers keep several alive; waitress's default is 100)."""
 
 
 def study_urls(app: Flask, base: str) -> dict[str, str]:
@@ -40,7 +42,8 @@ def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, thread
         raise ValueError(f"port {port!r} is not valid; expected 0-65535")
     server = waitress.create_server(app, host=host, port=port, threads=threads,
                                     max_request_body_size=4 * MAX_BODY_BYTES,
-                                    ident="study-server", clear_untrusted_proxy_headers=True)
+                                    ident="study-server", clear_untrusted_proxy_headers=True,
+                                    connection_limit=CONNECTION_LIMIT, channel_timeout=60)
     if announce is not None:
         announce(study_urls(app, f"http://{host}:{server.effective_port}"))
     server.run()

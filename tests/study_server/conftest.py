@@ -170,6 +170,7 @@ class ServerProcess:
             raise RuntimeError("the server did not start: " + self.process.stdout.read())
         self._drain = subprocess.Popen(["cat"], stdin=self.process.stdout,
                                        stdout=subprocess.DEVNULL)
+        self.process.stdout.close()  # the drain holds its own copy
         return self
 
     def kill(self, sig=9) -> None:
@@ -272,3 +273,89 @@ def kit():
     return SimpleNamespace(Participant=Participant, snapshot=db_snapshot, rows=db_rows,
                            walk=walk, csrf_of=csrf_of, write_design=write_design,
                            SECRET=SECRET, TOKEN=TOKEN)
+
+
+class HttpParticipant:
+    """A scripted participant over real HTTP (one keep-alive connection, its own cookie)."""
+
+    def __init__(self, port: int, pid: str, seed: int = 0):
+        import http.client
+        import random
+
+        self.connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+        self.pid, self.cookie, self.csrf = pid, None, None
+        self.rng = random.Random(seed)
+
+    def reconnect(self, port: int) -> None:
+        """Talk to another server (a restarted one), keeping the cookie."""
+        import http.client
+
+        self.connection.close()
+        self.connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+
+    def request(self, method: str, path: str, json_body=None, form=None):
+        from urllib.parse import urlencode
+
+        headers = {"Cookie": self.cookie} if self.cookie else {}
+        body = None
+        if json_body is not None:
+            body = json.dumps(json_body)
+            headers.update({"Content-Type": "application/json", "X-CSRF-Token": self.csrf})
+        elif form is not None:
+            body = urlencode({"csrf_token": self.csrf, **form})
+            headers["Content-Type"] = "application/x-www-form-urlencoded"
+        self.connection.request(method, path, body=body, headers=headers)
+        response = self.connection.getresponse()
+        data = response.read()
+        cookie = response.getheader("Set-Cookie")
+        if cookie:
+            self.cookie = cookie.split(";")[0]
+        return response.status, data
+
+    def start(self) -> None:
+        assert self.request("GET", f"/?PROLIFIC_PID={self.pid}")[0] == 303
+        status, page = self.request("GET", "/study")
+        assert status == 200
+        self.csrf = csrf_of(page.decode())
+
+    def state(self) -> dict:
+        status, data = self.request("GET", "/api/state")
+        assert status == 200, data
+        return json.loads(data)
+
+    def run(self, acknowledged: list, retry_last: bool = False) -> None:
+        """Consent, begin, and answer every comparison; record each acknowledged answer."""
+        self.start()
+        assert self.request("POST", "/consent", form={"choice": "agree"})[0] == 303
+        assert self.request("POST", "/begin", form={})[0] == 303
+        try:
+            self.finish(acknowledged, retry_last)
+        finally:
+            self.connection.close()
+
+    def finish(self, acknowledged: list, retry_last: bool = False) -> None:
+        """Answer what is left."""
+        mine = []
+        while (token := self.state()["comparison"]) is not None:
+            assert self.request("GET", f"/api/comparisons/{token}")[0] == 200
+            for replay in (1, 2):
+                status, data = self.request("POST", f"/api/comparisons/{token}/ended",
+                                            {"replay": replay, "watch_seconds": 1.5})
+                assert status == 200, data
+            answer = self.rng.choice(("first", "second", "both"))
+            status, data = self.request("POST", f"/api/comparisons/{token}/answer",
+                                        {"answer": answer})
+            assert status == 200, data
+            acknowledged.append((token, answer))
+            mine.append((token, answer))
+        if retry_last and mine:
+            token, answer = mine[-1]
+            status, data = self.request("POST", f"/api/comparisons/{token}/answer",
+                                        {"answer": answer})
+            assert status == 200 and json.loads(data)["repeated"], data
+
+
+@pytest.fixture(scope="session")
+def http_participant():
+    """The class of scripted HTTP participants."""
+    return HttpParticipant

@@ -1,0 +1,183 @@
+"""Speed of the study server: the answer endpoint at 32 concurrent clients on loopback, with
+full durability (SQLite WAL, synchronous=FULL, one committed transaction per answer), and the
+same server's bare ``/healthz`` endpoint in the same run.
+
+    python benchmarks/serve.py [--clients 32] [--answers-per-client 150] [--threads 8]
+
+Sessions ready to answer (consented, pairs assigned, both replays reported ended) are
+written straight into the database first; the timed part is only HTTP requests to a real
+``quixote serve`` process, each answer acknowledged after its commit. Clients are separate
+processes, each with one keep-alive connection, sending one request after another.
+"""
+
+from __future__ import annotations
+
+import argparse
+import http.client
+import json
+import multiprocessing
+import os
+import re
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SECRET = "benchmark-secret-key"
+TOKEN = "benchmark-researcher-token"
+
+
+def make_replays(folder: Path) -> Path:
+    """The nine replays, from short training runs (their quality does not matter here)."""
+    out = folder / "replays"
+    subprocess.run([sys.executable, "-m", "quixote", "replays", "--out", str(out), "--media",
+                    "none", "--episodes", "20000", "--cache", str(folder / "policies")],
+                   check=True, capture_output=True)
+    return out
+
+
+def prepare_sessions(folder: Path, replays: Path, database: Path, count: int) -> list[dict]:
+    """``count`` sessions at their first comparison with both replays ended; their cookies."""
+    from study_server import create_app
+    from study_server.db import now_iso, write_transaction
+    from study_server.schema import comparisons, sessions
+
+    app = create_app({"INSTANCE_PATH": folder / "instance", "REPLAYS": str(replays),
+                      "DATABASE_URL": f"sqlite:///{database}", "SECRET_KEY": SECRET,
+                      "RESEARCHER_TOKEN": TOKEN})
+    journey = app.extensions["quixote"]
+    signer = app.session_interface.get_signing_serializer(app)
+    now = now_iso()
+    clients = []
+    with write_transaction(journey.engine) as connection:
+        for n in range(count):
+            sid, csrf = f"bench{n:06d}", f"csrf{n:06d}"
+            connection.execute(sessions.insert().values(
+                id=sid, participant=sid, preview=False, state="comparing", created_at=now,
+                updated_at=now, consent_version="1", design_sha256=journey.design.sha256))
+            for position, condition in enumerate(("C1", "C2", "C3"), start=1):
+                connection.execute(comparisons.insert().values(
+                    token=f"{sid}-{position}", session_id=sid, position=position,
+                    condition=condition, other_agent="human", quixote_position=1,
+                    first_sha256="0" * 64, second_sha256="0" * 64, shown_at=now,
+                    first_ended_at=now, second_ended_at=now, first_watch_seconds=1.0,
+                    second_watch_seconds=1.0))
+            clients.append({"cookie": "study_session=" + signer.dumps(
+                {"sid": sid, "csrf_token": csrf}), "csrf": csrf, "sid": sid})
+    journey.engine.dispose()
+    return clients
+
+
+def start_server(folder: Path, replays: Path, database: Path, threads: int):
+    """``quixote serve`` on a free loopback port; its output goes to a log file."""
+    env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET, "QUIXOTE_RESEARCHER_TOKEN": TOKEN}
+    log = folder / "server.log"
+    with log.open("w") as output:
+        process = subprocess.Popen(
+            [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
+             str(folder / "instance"), "--replays", str(replays), "--db",
+             f"sqlite:///{database}", "--threads", str(threads)],
+            stdout=output, stderr=subprocess.STDOUT, env=env)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None:
+        found = re.search(r"participant URL: http://127\.0\.0\.1:(\d+)/", log.read_text())
+        if found:
+            return process, int(found.group(1))
+        time.sleep(0.05)
+    process.kill()
+    raise RuntimeError("the server did not start: " + log.read_text())
+
+
+def _client(job) -> list[float]:
+    """One client: its requests one after another; the latency of each, in seconds."""
+    port, requests, start_at = job
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    while time.time() < start_at:
+        time.sleep(0.001)
+    latencies = []
+    for method, path, body, headers in requests:
+        began = time.perf_counter()
+        connection.request(method, path, body=body, headers=headers)
+        response = connection.getresponse()
+        response.read()
+        latencies.append(time.perf_counter() - began)
+        if response.status != 200:
+            raise RuntimeError(f"{method} {path}: HTTP {response.status}")
+    connection.close()
+    return latencies
+
+
+def run_phase(pool, port: int, per_client: list[list]) -> tuple[float, list[float]]:
+    """All clients at once; return the wall time and every latency."""
+    start_at = time.time() + 0.5
+    began = time.perf_counter()
+    results = pool.map(_client, [(port, requests, start_at) for requests in per_client])
+    elapsed = time.perf_counter() - began - max(0.0, start_at - time.time())
+    latencies = sorted(x for result in results for x in result)
+    return elapsed - 0.5, latencies
+
+
+def percentile(sorted_values: list[float], q: float) -> float:
+    return sorted_values[min(len(sorted_values) - 1, int(q * len(sorted_values)))]
+
+
+def answer_requests(clients: list[dict]) -> list:
+    """Three answers per session, in order."""
+    requests = []
+    for client in clients:
+        headers = {"Cookie": client["cookie"], "X-CSRF-Token": client["csrf"],
+                   "Content-Type": "application/json"}
+        for position in (1, 2, 3):
+            requests.append(("POST", f"/api/comparisons/{client['sid']}-{position}/answer",
+                             json.dumps({"answer": "both"}), headers))
+    return requests
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--clients", type=int, default=32)
+    parser.add_argument("--answers-per-client", type=int, default=150)
+    parser.add_argument("--threads", type=int, default=8, help="server threads")
+    args = parser.parse_args()
+    # Run as a script, this folder comes first on sys.path, and its own replays.py would
+    # hide the replays package: put the project first instead.
+    sys.path[0] = str(Path(__file__).resolve().parents[1])
+    sessions_per_client = -(-args.answers_per_client // 3)
+    with tempfile.TemporaryDirectory(dir=Path.cwd()) as tmp:  # on the project's disk
+        folder = Path(tmp)
+        database = folder / "bench.sqlite3"
+        replays = make_replays(folder)
+        clients = prepare_sessions(folder, replays, database,
+                                   args.clients * sessions_per_client)
+        process, port = start_server(folder, replays, database, args.threads)
+        try:
+            with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
+                per_client = [answer_requests(clients[i::args.clients])
+                              for i in range(args.clients)]
+                answer_time, answer_lat = run_phase(pool, port, per_client)
+                hello = [[("GET", "/healthz", None, {})] * len(r) for r in per_client]
+                hello_time, hello_lat = run_phase(pool, port, hello)
+        finally:
+            process.terminate()
+            process.wait(timeout=30)
+        with sqlite3.connect(database) as connection:
+            stored = connection.execute("SELECT count(*) FROM answers").fetchone()[0]
+            mode = connection.execute("PRAGMA journal_mode").fetchone()[0]
+    answers_rate = len(answer_lat) / answer_time
+    hello_rate = len(hello_lat) / hello_time
+    print(f"server: waitress, {args.threads} threads; SQLite {mode}, synchronous=FULL; "
+          f"{args.clients} concurrent clients on 127.0.0.1")
+    print(f"answers stored: {stored} of {len(answer_lat)} acknowledged")
+    print(f"answer endpoint:  {answers_rate:8.0f} answers/s  p50 "
+          f"{percentile(answer_lat, 0.5) * 1e3:6.2f} ms  p99 "
+          f"{percentile(answer_lat, 0.99) * 1e3:6.2f} ms")
+    print(f"hello endpoint:   {hello_rate:8.0f} requests/s p50 "
+          f"{percentile(hello_lat, 0.5) * 1e3:6.2f} ms  p99 "
+          f"{percentile(hello_lat, 0.99) * 1e3:6.2f} ms")
+    print(f"answers / hello: {answers_rate / hello_rate:.2f}")
+
+
+if __name__ == "__main__":
+    main()
