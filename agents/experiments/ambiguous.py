@@ -21,7 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.experiments.jobs import CONDITIONS, JobResult, MappingSpec, TrainingJob
+from agents.experiments.jobs import (
+    CONDITIONS,
+    JobResult,
+    MappingSpec,
+    TrainingJob,
+    variant_jobs,
+)
 from agents.experiments.matching import (
     EventMatch,
     action_labels,
@@ -75,11 +81,8 @@ class AmbiguousPlan:
         spec = _spec(mapping)
         self.matches[variant] = describe_matches(matches)
         self.unmatched[variant] = unmatched
-        removed = tuple(unmatched)
-        self.jobs.append(TrainingJob("ambiguous", variant, solver="exact",
-                                     removed_events=removed, mapping=spec))
-        self.jobs.extend(TrainingJob("ambiguous", variant, seed=s, episodes=episodes,
-                                     removed_events=removed, mapping=spec) for s in seeds)
+        self.jobs += variant_jobs("ambiguous", variant, seeds, episodes,
+                                  removed_events=tuple(unmatched), mapping=spec)
 
 
 def plan_ambiguous(vectors, thresholds: Sequence[float] = DEFAULT_THRESHOLDS,

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 
-__all__ = ["JobResult", "TrainingJob", "make_executor", "run_job", "run_sweep"]
+__all__ = ["JobResult", "TrainingJob", "make_executor", "run_job", "run_sweep", "variant_jobs"]
 
 CONDITIONS = ("C1", "C2", "C3")
 
@@ -53,6 +53,14 @@ class TrainingJob:
         data["mapping"] = None if self.mapping is None else {
             event: [list(t) for t in triggers] for event, triggers in self.mapping}
         return data
+
+
+def variant_jobs(experiment: str, variant: str, seeds: Sequence[int], episodes: int,
+                 **changes) -> list[TrainingJob]:
+    """One variant's jobs: value iteration, then Q-learning on each seed."""
+    return [TrainingJob(experiment, variant, solver="exact", **changes),
+            *(TrainingJob(experiment, variant, seed=s, episodes=episodes, **changes)
+              for s in seeds)]
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.experiments.jobs import CONDITIONS, JobResult, TrainingJob
+from agents.experiments.jobs import CONDITIONS, JobResult, TrainingJob, variant_jobs
 
 __all__ = [
     "PAPER_STEALING_EVENTS",
@@ -37,13 +37,9 @@ PAPER_STEALING_EVENTS = ("Withdraw Money", "Buy Strong Drugs", "Buy Weak Drugs")
 def missing_event_jobs(events: Sequence[str], seeds: Sequence[int] = (0, 1, 2),
                        episodes: int = 200_000) -> list[TrainingJob]:
     """For each event: one exact job and one Q-learning job per seed."""
-    jobs = []
-    for event in events:
-        variant = f"without {event}"
-        jobs.append(TrainingJob("missing", variant, solver="exact", removed_events=(event,)))
-        jobs.extend(TrainingJob("missing", variant, seed=s, episodes=episodes,
-                                removed_events=(event,)) for s in seeds)
-    return jobs
+    return [job for event in events
+            for job in variant_jobs("missing", f"without {event}", seeds, episodes,
+                                    removed_events=(event,))]
 
 
 def missing_node_jobs(n_nodes: int, sample: int | None = None, sample_seed: int = 0,
@@ -53,13 +49,9 @@ def missing_node_jobs(n_nodes: int, sample: int | None = None, sample_seed: int 
     nodes = list(range(1, n_nodes + 1))
     if sample is not None:
         nodes = sorted(random.Random(sample_seed).sample(nodes, min(sample, len(nodes))))
-    jobs = []
-    for node in nodes:
-        variant = f"without node {node}"
-        jobs.append(TrainingJob("missing", variant, solver="exact", removed_nodes=(node,)))
-        jobs.extend(TrainingJob("missing", variant, seed=s, episodes=episodes,
-                                removed_nodes=(node,)) for s in seeds)
-    return jobs
+    return [job for node in nodes
+            for job in variant_jobs("missing", f"without node {node}", seeds, episodes,
+                                    removed_nodes=(node,))]
 
 
 @dataclass(frozen=True)
