@@ -18,6 +18,7 @@ import json
 import multiprocessing
 import os
 import re
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -90,10 +91,19 @@ def start_server(folder: Path, replays: Path, database: Path, threads: int):
     raise RuntimeError("the server did not start: " + log.read_text())
 
 
+class NoDelayConnection(http.client.HTTPConnection):
+    """http.client writes a POST's headers and body separately: without TCP_NODELAY, Nagle
+    and delayed ACKs would add about 40 ms to each POST (a browser does not do this)."""
+
+    def connect(self) -> None:
+        super().connect()
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+
 def _client(job) -> list[float]:
     """One client: its requests one after another; the latency of each, in seconds."""
     port, requests, start_at = job
-    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    connection = NoDelayConnection("127.0.0.1", port, timeout=60)
     while time.time() < start_at:
         time.sleep(0.001)
     latencies = []

@@ -108,6 +108,7 @@
       choice.addEventListener("click", () => answer(choice.dataset.answer));
     }
     refresh();
+    main.dataset.ready = "true";
   }
 
   load().catch((error) => showError(error.message));

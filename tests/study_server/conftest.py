@@ -4,6 +4,7 @@ on a temporary SQLite database, scripted participants, and a server process on l
 from __future__ import annotations
 
 import hashlib
+import http.client
 import json
 import os
 import re
@@ -143,9 +144,10 @@ def free_port() -> int:
 class ServerProcess:
     """``quixote serve`` in a subprocess on 127.0.0.1, on a given SQLite file."""
 
-    def __init__(self, folder: Path, replay_dir: Path, database: Path, threads: int = 8):
+    def __init__(self, folder: Path, replay_dir: Path, database: Path, threads: int = 8,
+                 design: Path | None = None):
         self.folder, self.replay_dir, self.database = folder, replay_dir, database
-        self.threads = threads
+        self.threads, self.design = threads, design
         self.process = None
         self.port = None
 
@@ -155,7 +157,8 @@ class ServerProcess:
         self.process = subprocess.Popen(
             [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
              str(self.folder / "instance"), "--replays", str(self.replay_dir),
-             "--db", f"sqlite:///{self.database}", "--threads", str(self.threads)],
+             "--db", f"sqlite:///{self.database}", "--threads", str(self.threads),
+             *(["--config", str(self.design)] if self.design else [])],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
         deadline = time.monotonic() + 60
         for line in self.process.stdout:
@@ -188,9 +191,10 @@ def server_process(tmp_path, replay_dir):
     """Start servers on the test's folder; every one is stopped at the end."""
     started = []
 
-    def start(database: Path | None = None, threads: int = 8) -> ServerProcess:
+    def start(database: Path | None = None, threads: int = 8,
+              design: Path | None = None) -> ServerProcess:
         server = ServerProcess(tmp_path, replay_dir, database or tmp_path / "study.sqlite3",
-                               threads).start()
+                               threads, design).start()
         started.append(server)
         return server
 
@@ -275,23 +279,29 @@ def kit():
                            SECRET=SECRET, TOKEN=TOKEN)
 
 
+class NoDelayConnection(http.client.HTTPConnection):
+    """http.client sends a POST's headers and body in two writes; without TCP_NODELAY, Nagle
+    and delayed ACKs stall each POST by about 40 ms (a browser does not do this)."""
+
+    def connect(self) -> None:
+        super().connect()
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+
 class HttpParticipant:
     """A scripted participant over real HTTP (one keep-alive connection, its own cookie)."""
 
     def __init__(self, port: int, pid: str, seed: int = 0):
-        import http.client
         import random
 
-        self.connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+        self.connection = NoDelayConnection("127.0.0.1", port, timeout=60)
         self.pid, self.cookie, self.csrf = pid, None, None
         self.rng = random.Random(seed)
 
     def reconnect(self, port: int) -> None:
         """Talk to another server (a restarted one), keeping the cookie."""
-        import http.client
-
         self.connection.close()
-        self.connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+        self.connection = NoDelayConnection("127.0.0.1", port, timeout=60)
 
     def request(self, method: str, path: str, json_body=None, form=None):
         from urllib.parse import urlencode

@@ -1,0 +1,73 @@
+"""``quixote serve`` and ``quixote demo`` as a researcher runs them."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import urllib.request
+
+
+def run_until_urls(args, env=None):
+    """Start ``quixote ARGS``, read the two URL lines, fetch both, stop the server."""
+    process = subprocess.Popen([sys.executable, "-m", "quixote", *args],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               env={**os.environ, **(env or {})})
+    try:
+        lines = []
+        for line in process.stdout:
+            lines.append(line)
+            if line.startswith("researcher URL:"):
+                break
+        urls = {line.split(":", 1)[0]: line.split(":", 1)[1].strip() for line in lines
+                if " URL:" in line}
+        pages = []
+        for name in ("participant URL", "researcher URL"):  # each its own browser
+            browser = urllib.request.build_opener(urllib.request.HTTPCookieProcessor())
+            with browser.open(urls[name], timeout=10) as response:
+                pages.append(response.read().decode())
+        page, overview = pages
+        return lines, urls, page, overview
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
+        process.stdout.close()
+
+
+def test_demo_serves_the_default_study_and_prints_both_urls(tmp_path, replay_dir):
+    lines, urls, page, overview = run_until_urls(
+        ["demo", "--replays", str(replay_dir), "--port", "0", "--instance", str(tmp_path)],
+        env={"QUIXOTE_RESEARCHER_TOKEN": ""})
+    assert urls["participant URL"].startswith("http://127.0.0.1:")
+    token = (tmp_path / "researcher_token").read_text().strip()
+    assert urls["researcher URL"].endswith(f"/researcher/login?token={token}")
+    assert "I agree to take part" in page
+    assert "Table 1" in overview
+    assert (tmp_path / "study.sqlite3").is_file()  # the default database: the instance's
+
+
+def test_serve_takes_a_design_and_a_database_url(tmp_path, replay_dir, kit):
+    design = kit.write_design(tmp_path, study={"title": "A custom study"})
+    database = tmp_path / "custom.sqlite3"
+    _, _, page, _ = run_until_urls(
+        ["serve", "--config", str(design), "--db", f"sqlite:///{database}", "--replays",
+         str(replay_dir), "--port", "0", "--instance", str(tmp_path / "i")])
+    assert "A custom study" in page and database.is_file()
+
+
+def test_a_bad_design_is_refused_before_serving(tmp_path, replay_dir, kit):
+    design = kit.write_design(tmp_path, stimulus={"layout": "grid"})
+    result = subprocess.run(
+        [sys.executable, "-m", "quixote", "serve", "--config", str(design), "--replays",
+         str(replay_dir), "--instance", str(tmp_path / "i")],
+        capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert "stimulus.layout: 'grid' is not valid; expected one of" in result.stderr
+
+
+def test_serve_without_replays_says_how_to_make_them(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "quixote", "serve", "--replays", str(tmp_path / "none"),
+         "--instance", str(tmp_path / "i")], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert "has no manifest.json; make one with `quixote replays --out DIR`" in result.stderr
