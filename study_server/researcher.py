@@ -90,27 +90,21 @@ def participants_json():
         return jsonify(participants=participant_rows(connection, journey().design))
 
 
-def _download(body: str, mimetype: str, name: str) -> Response:
-    return Response(body, mimetype=mimetype,
-                    headers={"Content-Disposition": f'attachment; filename="{name}"'})
+_EXPORTS = {"csv": (answers_csv, "text/csv"), "json": (answers_json, "application/json")}
 
 
-@bp.get("/answers.csv")
+@bp.get("/answers.<kind>")
 @researcher_only
-def answers_csv_export():
-    """All answers as CSV in the analysis's columns (``preview`` marks walk-throughs)."""
+def answers_export(kind: str):
+    """All answers as CSV or as a JSON array of objects, in the analysis's columns
+    (``preview`` marks the researcher's walk-throughs)."""
+    if kind not in _EXPORTS:
+        abort(404, description=f"no export {kind!r}; expected answers.csv or answers.json")
+    write, mimetype = _EXPORTS[kind]
     with read_transaction(journey().engine) as connection:
         rows = answer_rows(connection)
-    return _download(answers_csv(rows), "text/csv", "answers.csv")
-
-
-@bp.get("/answers.json")
-@researcher_only
-def answers_json_export():
-    """All answers as a JSON array of objects in the analysis's columns."""
-    with read_transaction(journey().engine) as connection:
-        rows = answer_rows(connection)
-    return _download(answers_json(rows), "application/json", "answers.json")
+    return Response(write(rows), mimetype=mimetype, headers={
+        "Content-Disposition": f'attachment; filename="answers.{kind}"'})
 
 
 @bp.post("/preview")

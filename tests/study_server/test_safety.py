@@ -173,6 +173,8 @@ def test_researcher_pages_need_the_token(app, kit):
             p, headers={"Authorization": "Bearer wrong"}), 403, "researcher token required")
         authorised = client.get(path, headers={"Authorization": f"Bearer {kit.TOKEN}"})
         assert authorised.status_code == 200, path
+    refused(app, kit, lambda: client.get("/researcher/answers.xml", headers={
+        "Authorization": f"Bearer {kit.TOKEN}"}), 404, "no export 'xml'")
     refused(app, kit, lambda: client.get("/researcher/login?token=nope"), 403, "wrong")
     refused(app, kit, lambda: client.post("/researcher/preview"), 403, "researcher token")
     client.get(f"/researcher/login?token={kit.TOKEN}")
