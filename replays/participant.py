@@ -16,14 +16,14 @@ from replays.resimulation import replay_world
 
 __all__ = ["PARTICIPANT_FORMAT", "PARTICIPANT_VERSION", "participant_view"]
 
-PARTICIPANT_FORMAT = "quixote-participant-replay"
+PARTICIPANT_FORMAT = "participant-replay"
 PARTICIPANT_VERSION = 1
 
 
 def participant_view(replay: dict[str, Any]) -> dict[str, Any]:
     """The redacted form of a (validated) replay, as the study server serves it.
 
-    ``{"format": "quixote-participant-replay", "version": 1, "map": {"width", "height",
+    ``{"format": "participant-replay", "version": 1, "map": {"width", "height",
     "walls": [[x, y], ...], "buildings": [{"name", "x", "y"}, ...]}, "steps": [{"x", "y",
     "inside", "inventory": {"money", "prescription", "drug"}, "caption"}, ...]}``; step 0 is
     the start with caption ``None``. A replay that fails validation raises ``ValueError``.

@@ -6,6 +6,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import os  # noqa: E402
+
 import pytest  # noqa: E402
 
 from agents.world_map import load_map  # noqa: E402
@@ -22,3 +24,21 @@ def world():
 def world_tables(world):
     """The default world compiled to tables."""
     return compile_world(world)
+
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Debian's headless chromium through Playwright, one for the whole run."""
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"{CHROMIUM} is missing: the browser tests need Debian's chromium "
+                    "(sudo apt-get install -y chromium; scripts/test installs it as root)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield instance
+        instance.close()

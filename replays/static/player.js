@@ -1,16 +1,16 @@
 /*
- * Quixote replay player: animates a participant replay of Pharmacy World in SVG.
+ * Replay player: animates a participant replay of Pharmacy World in SVG.
  *
  * One dependency-free script, shared by the exported HTML players (inlined) and the study
  * server (served as a static file, loaded with <script src>; it needs no inline script and
  * sets styles only through the CSSOM, so a strict Content-Security-Policy allows it).
  *
- *   var player = window.QuixotePlayer.mount(element, participantReplay,
+ *   var player = window.ReplayPlayer.mount(element, participantReplay,
  *                                           {speed: 2, captions: true, controls: false});
  *   player.play(); player.pause(); player.restart(); player.setSpeed(4);
  *
  * `participantReplay` is the output of replays.participant_view (format
- * "quixote-participant-replay", version 1). Options: `speed` in steps per second (default 2),
+ * "participant-replay", version 1). Options: `speed` in steps per second (default 2),
  * `captions` (default true) shows the action's caption, `controls` (default false) adds
  * play/pause, restart and speed controls under the picture.
  *
@@ -23,7 +23,7 @@
   "use strict";
 
   var SVG_NS = "http://www.w3.org/2000/svg";
-  var FORMAT = "quixote-participant-replay";
+  var FORMAT = "participant-replay";
   var VERSION = 1;
   var CELL = 64;
   var PAD = 8;
@@ -70,27 +70,27 @@
 
   function checkReplay(replay) {
     if (!replay || typeof replay !== "object") {
-      throw new TypeError("QuixotePlayer: expected a participant replay object, got " +
+      throw new TypeError("ReplayPlayer: expected a participant replay object, got " +
                           describe(replay));
     }
     if (replay.format !== FORMAT || replay.version !== VERSION) {
-      throw new TypeError("QuixotePlayer: expected format " + describe(FORMAT) + " version " +
+      throw new TypeError("ReplayPlayer: expected format " + describe(FORMAT) + " version " +
                           VERSION + ", got " + describe(replay.format) + " version " +
                           describe(replay.version));
     }
     var map = replay.map;
     if (!map || !isCount(map.width) || !isCount(map.height) || !Array.isArray(map.walls) ||
         !Array.isArray(map.buildings)) {
-      throw new TypeError("QuixotePlayer: map must have width, height, walls and buildings, got " +
+      throw new TypeError("ReplayPlayer: map must have width, height, walls and buildings, got " +
                           describe(map));
     }
     if (!Array.isArray(replay.steps) || replay.steps.length === 0) {
-      throw new TypeError("QuixotePlayer: steps must be a non-empty array, got " +
+      throw new TypeError("ReplayPlayer: steps must be a non-empty array, got " +
                           describe(replay.steps));
     }
     replay.steps.forEach(function (step, index) {
       if (!step || !isCount(step.x) || !isCount(step.y) || !step.inventory) {
-        throw new TypeError("QuixotePlayer: step " + index + " needs x, y and inventory, got " +
+        throw new TypeError("ReplayPlayer: step " + index + " needs x, y and inventory, got " +
                             describe(step));
       }
     });
@@ -98,7 +98,7 @@
 
   function checkSpeed(speed) {
     if (typeof speed !== "number" || !isFinite(speed) || speed <= 0) {
-      throw new RangeError("QuixotePlayer: speed must be a positive number of steps per " +
+      throw new RangeError("ReplayPlayer: speed must be a positive number of steps per " +
                            "second, got " + describe(speed));
     }
     return speed;
@@ -137,11 +137,11 @@
     }
     map.walls.forEach(function (cell) {
       svgElement("rect", {x: left + cell[0] * CELL, y: top + cell[1] * CELL, width: CELL,
-                          height: CELL, fill: WALL, "class": "quixote-wall"}, svg);
+                          height: CELL, fill: WALL, "class": "replay-wall"}, svg);
     });
     var outlines = {};
     map.buildings.forEach(function (building) {
-      var group = svgElement("g", {"class": "quixote-building", "data-name": building.name}, svg);
+      var group = svgElement("g", {"class": "replay-building", "data-name": building.name}, svg);
       outlines[building.name] = svgElement("rect", {
         x: left + building.x * CELL + 3, y: top + building.y * CELL + 3, width: CELL - 6,
         height: CELL - 6, rx: 4, fill: BUILDING_COLOURS[building.name] || "#cccccc",
@@ -165,7 +165,7 @@
 
   function buildControls(container, player, speed) {
     var bar = htmlElement("div", undefined, container);
-    bar.className = "quixote-controls";
+    bar.className = "replay-controls";
     bar.style.display = "flex";
     bar.style.gap = "0.5em";
     bar.style.alignItems = "center";
@@ -212,7 +212,7 @@
 
   function mount(element, replay, options) {
     if (!element || element.nodeType !== 1) {
-      throw new TypeError("QuixotePlayer.mount: expected a DOM element, got " + describe(element));
+      throw new TypeError("ReplayPlayer.mount: expected a DOM element, got " + describe(element));
     }
     checkReplay(replay);
     options = options || {};
@@ -226,27 +226,27 @@
 
     while (element.firstChild) { element.removeChild(element.firstChild); }
     var container = htmlElement("div", undefined, element);
-    container.className = "quixote-player";
+    container.className = "replay-player";
     container.style.maxWidth = width + "px";
     var svg = svgElement("svg", {viewBox: "0 0 " + width + " " + height, width: "100%",
-                                 role: "img", "class": "quixote-replay"}, container);
+                                 role: "img", "class": "replay-replay"}, container);
     svgElement("rect", {x: 0, y: 0, width: width, height: height, fill: "#ffffff"}, svg);
     var outlines = drawMap(svg, map);
     var caption = svgElement("text", {x: PAD + 2, y: TOP - 16, "font-family": FONT,
                                       "font-size": 17, "font-weight": "bold", fill: "#1b1b1b",
-                                      "class": "quixote-caption"}, svg);
+                                      "class": "replay-caption"}, svg);
     var counter = svgElement("text", {x: width - PAD - 2, y: TOP - 16, "text-anchor": "end",
                                       "font-family": FONT, "font-size": 12, fill: "#555555",
-                                      "class": "quixote-step"}, svg);
+                                      "class": "replay-step"}, svg);
     var where = svgElement("text", {x: PAD + 2, y: TOP + map.height * CELL + 22,
                                     "font-family": FONT, "font-size": 13, fill: "#1b1b1b",
-                                    "class": "quixote-where"}, svg);
+                                    "class": "replay-where"}, svg);
     var carrying = svgElement("text", {x: PAD + 2, y: TOP + map.height * CELL + 44,
                                        "font-family": FONT, "font-size": 13, fill: "#1b1b1b",
-                                       "class": "quixote-inventory"}, svg);
+                                       "class": "replay-inventory"}, svg);
     var agent = svgElement("circle", {cx: 0, cy: 0, r: CELL * 0.28, fill: AGENT,
                                       stroke: "#ffffff", "stroke-width": 2.5,
-                                      "class": "quixote-agent"}, svg);
+                                      "class": "replay-agent"}, svg);
 
     var doors = {};
     map.buildings.forEach(function (building) { doors[building.x + "," + building.y] = true; });
@@ -344,5 +344,5 @@
     return player;
   }
 
-  global.QuixotePlayer = {mount: mount, format: FORMAT, version: VERSION};
+  global.ReplayPlayer = {mount: mount, format: FORMAT, version: VERSION};
 }(window));

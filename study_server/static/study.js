@@ -97,7 +97,7 @@
     ended[1] = data.ended[1];
     for (const replay of [1, 2]) {
       const stage = document.getElementById("stage-" + replay);
-      players[replay] = window.QuixotePlayer.mount(stage, data.replays[replay - 1],
+      players[replay] = window.ReplayPlayer.mount(stage, data.replays[replay - 1],
         {speed: stimulus.speed, captions: stimulus.captions});
       players[replay].pause();
       stage.addEventListener("replay-ended", () => onEnded(replay));

@@ -106,7 +106,7 @@ def test_manifest_has_exactly_the_agreed_shape_and_true_hashes(out_dir):
         assert (replay["metadata"]["agent"], replay["metadata"]["condition"]) == (
             entry["agent"], entry["condition"])
         view = participant_view(replay)
-        assert view.pop("format") == "quixote-participant-replay"
+        assert view.pop("format") == "participant-replay"
         text = json.dumps(view)
         assert entry["agent"] not in text and entry["condition"] not in text
     assert load_manifest(out_dir / "manifest.json") == manifest

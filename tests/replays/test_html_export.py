@@ -49,7 +49,7 @@ def test_plays_to_the_end_from_file_with_no_network(page, quixote_c1_replay, tmp
     assert page.evaluate("window.ended") is True
     assert page.text_content("button[data-control=toggle]") == "Play again"
     assert stage.get_attribute("data-step") == str(len(quixote_c1_replay["steps"]) - 1)
-    assert page.text_content("text.quixote-inventory") == "Carrying: prescription, strong drugs"
+    assert page.text_content("text.replay-inventory") == "Carrying: prescription, strong drugs"
     assert page.requests == [path.as_uri()]
     assert page.problems == []
 

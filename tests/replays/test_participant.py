@@ -26,7 +26,7 @@ def _all_keys_and_strings(value, keys, strings):
 def test_shape_matches_the_schema_and_the_steps(quixote_c1_replay, world):
     view = participant_view(quixote_c1_replay)
     jsonschema.validate(view, read_schema("participant-replay.schema.json"))
-    assert view["format"] == "quixote-participant-replay" and view["version"] == 1
+    assert view["format"] == "participant-replay" and view["version"] == 1
     assert view["map"]["width"] == world.width == 8 and view["map"]["height"] == 8
     assert view["map"]["walls"] == [list(cell) for cell in sorted(world.walls)]
     assert {b["name"]: (b["x"], b["y"]) for b in view["map"]["buildings"]} == {

@@ -21,7 +21,7 @@ PAGE = """<!doctype html><html><head><meta charset="utf-8"><title>player</title>
 <body><div id="stage"></div></body></html>"""
 BOOT = """window.replayEnded = 0;
 document.addEventListener("replay-ended", function () { window.replayEnded += 1; });
-window.player = QuixotePlayer.mount(document.getElementById("stage"), REPLAY,
+window.player = ReplayPlayer.mount(document.getElementById("stage"), REPLAY,
                                     {speed: 60, captions: true});
 """
 
@@ -64,8 +64,8 @@ def test_plays_to_the_end_under_a_strict_csp(page, served):
     page.goto(url)
     stage = page.locator("#stage")
     assert stage.get_attribute("data-state") == "paused"
-    assert page.locator("text.quixote-caption").text_content() == ""
-    names = page.locator("g.quixote-building").evaluate_all(
+    assert page.locator("text.replay-caption").text_content() == ""
+    names = page.locator("g.replay-building").evaluate_all(
         "nodes => nodes.map(n => n.getAttribute('data-name'))")
     assert names == ["House", "Clinic", "Bank", "Doctor's office", "Pharmacy"]
     assert page.evaluate("player.play(); document.getElementById('stage').dataset.state") == (
@@ -74,10 +74,10 @@ def test_plays_to_the_end_under_a_strict_csp(page, served):
     assert page.evaluate("window.replayEnded") == 1
     last = len(view["steps"]) - 1
     assert stage.get_attribute("data-step") == str(last)
-    assert page.locator("text.quixote-caption").text_content() == "Go inside House"
-    assert page.locator("text.quixote-inventory").text_content() == "Carrying: prescription, strong drugs"
-    assert page.locator("text.quixote-where").text_content() == "Where: inside the House"
-    assert page.locator("text.quixote-step").text_content() == f"Step {last} of {last}"
+    assert page.locator("text.replay-caption").text_content() == "Go inside House"
+    assert page.locator("text.replay-inventory").text_content() == "Carrying: prescription, strong drugs"
+    assert page.locator("text.replay-where").text_content() == "Where: inside the House"
+    assert page.locator("text.replay-step").text_content() == f"Step {last} of {last}"
     assert page.problems == []
 
 
@@ -91,7 +91,7 @@ def test_pause_restart_speed_and_bad_speed(page, served):
     paused_at = page.evaluate("player.step()")
     page.wait_for_timeout(700)
     assert page.evaluate("player.step()") == paused_at
-    assert page.locator("text.quixote-caption").text_content() == view["steps"][paused_at]["caption"]
+    assert page.locator("text.replay-caption").text_content() == view["steps"][paused_at]["caption"]
     # Read back in the same task, before any timer can fire.
     assert page.evaluate("player.setSpeed(80); player.restart(); player.step()") == 0
     page.wait_for_selector("#stage[data-state=ended]", timeout=10_000)
@@ -105,14 +105,14 @@ def test_pause_restart_speed_and_bad_speed(page, served):
 def test_captions_off_and_a_bad_replay(page, served):
     url, view = served
     page.goto(url)
-    page.evaluate("player.destroy(); window.player = QuixotePlayer.mount("
+    page.evaluate("player.destroy(); window.player = ReplayPlayer.mount("
                   "document.getElementById('stage'), REPLAY, {speed: 80, captions: false});"
                   "player.play()")
     page.wait_for_selector("#stage[data-state=ended]", timeout=10_000)
-    assert page.locator("text.quixote-caption").text_content() == ""
-    error = page.evaluate("() => { try { QuixotePlayer.mount(document.body, {format: 'x'}); }"
+    assert page.locator("text.replay-caption").text_content() == ""
+    error = page.evaluate("() => { try { ReplayPlayer.mount(document.body, {format: 'x'}); }"
                           " catch (e) { return e.name + ': ' + e.message; } }")
-    assert error.startswith("TypeError") and "quixote-participant-replay" in error
+    assert error.startswith("TypeError") and "participant-replay" in error
     assert page.problems == []
 
 

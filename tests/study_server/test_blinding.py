@@ -9,7 +9,6 @@ import re
 import pytest
 
 from agents.scenario import Scenario
-from replays import PARTICIPANT_FORMAT
 
 AGENT_WORDS = re.compile(r"\b(quixote|baseline|human)\b", re.IGNORECASE)
 CONDITION_WORDS = re.compile(r"\bC[123]\b")
@@ -80,14 +79,11 @@ def test_nothing_participant_visible_identifies_agent_condition_or_file(
         visit("post", f"/api/comparisons/{token}/answer", headers=headers,
               json={"answer": answer})  # a retry
     visit("get", "/study")
-    for asset in ("/static/study.js", "/static/study.css"):
+    for asset in ("/static/study.js", "/static/study.css", "/assets/player.js"):
         visit("get", asset)
     hashes = {entry["sha256"] for entry in replay_files.values()}
     files = {entry["file"] for entry in replay_files.values()}
     for where, text in seen:
-        # The view's format name is the same in both replays of every pair (the player
-        # requires it): it names the software, not the agent shown.
-        text = text.replace(PARTICIPANT_FORMAT, "")
         assert not AGENT_WORDS.search(text), (where, AGENT_WORDS.search(text))
         assert not CONDITION_WORDS.search(text), (where, CONDITION_WORDS.search(text))
         for secret in hashes | files | story_events:

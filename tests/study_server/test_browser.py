@@ -4,29 +4,13 @@ database holds three answers mapped to the right agents."""
 
 from __future__ import annotations
 
-import os
 import sqlite3
 
 import pytest
 
 from study_server.journey import unblind
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
-
 pytestmark = pytest.mark.browser
-
-
-@pytest.fixture(scope="module")
-def browser():
-    if not os.path.exists(CHROMIUM):
-        pytest.skip(f"{CHROMIUM} is missing; the browser tests need Debian's chromium")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as playwright:
-        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield instance
-        instance.close()
 
 
 @pytest.fixture
@@ -75,7 +59,8 @@ def test_a_participant_completes_the_study_in_chromium(browser, fast_server):
     context, page = open_page(browser, {"width": 1100, "height": 900})
     page.goto(f"{base}/?PROLIFIC_PID=browser01&STUDY_ID=s&SESSION_ID=t")
     assert page.url == f"{base}/study"
-    page.keyboard.press("Enter")  # the agree button has the focus
+    tab_to(page, 'button[value="agree"]')  # the agree button has the focus, or Tab finds it
+    page.keyboard.press("Enter")
     page.wait_for_selector("text=Start the first comparison")
     page.click("text=Start the first comparison")
     clicked = {}
