@@ -70,16 +70,12 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from quixote.cli import build_parser, main
+    from quixote.cli import main
     from study_server.stimuli import MANIFEST_NAME
 
     instance = Path(args.instance or "instance").resolve()
     replays = Path(args.replays).resolve() if args.replays else instance / "replays"
     if not (replays / MANIFEST_NAME).is_file():
-        commands = build_parser()._subparsers._group_actions[0].choices
-        if "replays" not in commands:
-            raise ValueError("this installation has no `quixote replays` subcommand to make "
-                             "the replays; give a folder that has them with --replays DIR")
         print(f"making the replays in {replays} (quixote replays --out {replays})", flush=True)
         status = main(["replays", "--out", str(replays)])
         if status != 0:

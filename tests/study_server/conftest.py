@@ -203,12 +203,23 @@ def server_process(tmp_path, replay_dir):
         server.stop()
 
 
+def postgres_tool(name: str) -> str | None:
+    """A PostgreSQL server program: on PATH, else where Debian puts it (newest version)."""
+    found = shutil.which(name)
+    if found:
+        return found
+    candidates = sorted(Path("/usr/lib/postgresql").glob(f"*/bin/{name}"),
+                        key=lambda p: int(p.parts[-3]) if p.parts[-3].isdigit() else 0)
+    return str(candidates[-1]) if candidates else None
+
+
 @pytest.fixture(scope="session")
 def postgres_url():
     """A throwaway PostgreSQL on loopback (Debian's postgresql), or a skip saying why."""
-    initdb, pg_ctl = shutil.which("initdb"), shutil.which("pg_ctl")
+    initdb, pg_ctl = postgres_tool("initdb"), postgres_tool("pg_ctl")
     if not (initdb and pg_ctl):
-        pytest.skip("PostgreSQL's initdb/pg_ctl are not installed (apt-get install postgresql)")
+        pytest.skip("PostgreSQL's initdb/pg_ctl are not installed (apt-get install postgresql; "
+                    "scripts/test installs it as root)")
     try:
         import psycopg  # noqa: F401
     except ImportError:
