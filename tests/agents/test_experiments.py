@@ -210,3 +210,17 @@ def test_local_pool_and_dask_give_identical_results():
         remote = run_sweep(jobs, executor, progress=False)
     assert [r.conditions for r in local] == [r.conditions for r in remote]
     assert all(r.ok for r in local)
+
+
+def test_single_node_removal_jobs_are_a_seeded_sample(scenario):
+    from agents.experiments.missing import missing_node_jobs
+
+    jobs = missing_node_jobs(scenario.tree.n_nodes, sample=4, sample_seed=3, seeds=(0, 1))
+    again = missing_node_jobs(scenario.tree.n_nodes, sample=4, sample_seed=3, seeds=(0, 1))
+    assert jobs == again and len(jobs) == 4 * 3
+    assert len({j.removed_nodes for j in jobs}) == 4
+    withdraw = next(n for n in range(1, len(scenario.tree.events))
+                    if scenario.tree.events[n] == "Withdraw Money")
+    result = run_job(TrainingJob("missing", "one node", solver="exact",
+                                 removed_nodes=(withdraw,)))
+    assert result.ok and len(result.conditions) == 3
