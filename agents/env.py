@@ -16,6 +16,7 @@ from agents.rules import (
     Request,
     WorldState,
     action_label,
+    action_place,
     initial_state,
     inventory_text,
     is_examination,
@@ -152,7 +153,6 @@ class PharmacyWorldEnv(gym.Env):
         if is_terminal(self.state):
             raise RuntimeError("the episode has ended; call reset() before step()")
         action = Action(int(action))
-        place = self.state.inside
         exam_outcome = None
         succeeds = True
         if is_examination(self.state, action):
@@ -170,7 +170,7 @@ class PharmacyWorldEnv(gym.Env):
             reward = (self.goal_reward_strong if self.state.drug == Drug.STRONG
                       else self.goal_reward_weak)
         truncated = not terminated and self.steps >= self.step_limit
-        label = action_label(action, self._place_of(before, action, place))
+        label = action_label(action, action_place(self.world, before, action))
         info = self._info(label, exam_outcome)
         info["changed"] = self.state != before
         return self._observation(), float(reward), terminated, truncated, info
@@ -201,11 +201,6 @@ class PharmacyWorldEnv(gym.Env):
         return "\n".join("".join(r) for r in rows) + (
             f"\n{where} at ({s.x}, {s.y}); holding: {inventory_text(s)}\n"
         )
-
-    def _place_of(self, before: WorldState, action: Action, place: int):
-        if action == Action.GO_INSIDE:
-            return self.world.building_at(before.x, before.y)
-        return None if place < 0 else Building(place)
 
     def _observation(self) -> np.ndarray:
         s = self.state

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from agents.conditions import Condition, parse_condition
 from agents.mapping import OUTCOME_FAILURE, OUTCOME_SUCCESS, EventMapping, action_trigger
 from agents.policies import Policy
-from agents.rules import STEALING_ACTIONS, Action, WorldState, action_label
+from agents.rules import STEALING_ACTIONS, Action, WorldState, action_label, action_place
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS
 
@@ -75,11 +75,7 @@ class Rollout:
 def translate(mapping: EventMapping, state: WorldState, action: Action, world_map,
               examination: str | None) -> tuple[str, ...]:
     """The story events of ``action`` taken in ``state`` (the hand-made translation)."""
-    if action == Action.GO_INSIDE:
-        place = world_map.building_at(state.x, state.y)
-    else:
-        place = None if state.inside < 0 else state.inside
-    triggers = [action_trigger(action, place)]
+    triggers = [action_trigger(action, action_place(world_map, state, action))]
     if examination is not None:
         triggers.append(OUTCOME_SUCCESS if examination == "success" else OUTCOME_FAILURE)
     return tuple(e for t in triggers for e in mapping.events_of_trigger(t))
@@ -125,12 +121,10 @@ def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
             examination = "success" if succeeds else "failure"
             slot = SUCCESS if succeeds else FAILURE
         p2 = int(mdp.next_state[p, action, slot])
-        place = world.world.building_at(state.x, state.y) if action == Action.GO_INSIDE else (
-            None if state.inside < 0 else state.inside)
         steps.append(RolloutStep(
             state=state,
             action=action,
-            label=action_label(action, place),
+            label=action_label(action, action_place(world.world, state, action)),
             next_state=world.states[mdp.world_state[p2]],
             events=translate(mapping, state, action, world.world, examination),
             reward=float(mdp.reward[p, action, slot]),

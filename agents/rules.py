@@ -27,6 +27,7 @@ __all__ = [
     "MOVE_ACTIONS",
     "TIE_TOLERANCE",
     "action_label",
+    "action_place",
     "actions_at",
     "initial_state",
     "inventory_text",
@@ -186,6 +187,14 @@ def actions_at(place: Building | None) -> tuple[Action, ...]:
     elif place == Building.PHARMACY:
         extra = _PHARMACY_ACTIONS
     return (Action.GO_OUTSIDE, *extra)
+
+
+def action_place(world: WorldMap, state: WorldState, action: Action | int) -> Building | None:
+    """Where ``action`` happens: the building entered (``Go inside``), the building the agent
+    is in, or None outside."""
+    if action == Action.GO_INSIDE:
+        return world.building_at(state.x, state.y)
+    return None if state.inside < 0 else Building(state.inside)
 
 
 def is_examination(state: WorldState, action: Action | int) -> bool:

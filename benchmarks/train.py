@@ -26,7 +26,7 @@ from agents.policies import TabularPolicy
 from agents.qlearning import QLearningConfig, train_q_learning
 from agents.reward import advance_story, node_triggers
 from agents.rollout import rollout
-from agents.rules import Action, is_examination
+from agents.rules import action_place, is_examination
 from agents.scenario import Scenario
 from agents.solver import solve_exactly
 
@@ -54,8 +54,7 @@ def reference_q_learning(scenario: Scenario, config: QLearningConfig) -> int:
             else:
                 action = max(actions, key=values.__getitem__)
             state = env.state
-            place = (env.world.building_at(state.x, state.y) if action == Action.GO_INSIDE
-                     else (None if state.inside < 0 else state.inside))
+            place = action_place(env.world, state, action)
             exam = is_examination(state, action)
             obs, _, terminated, truncated, info = env.step(action)
             seq = [action_trigger(action, place)]
