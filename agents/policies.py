@@ -29,6 +29,8 @@ __all__ = [
     "TabularPolicy",
     "load_policy",
     "obtain_policies",
+    "q_table_sha256",
+    "settings_sha256",
     "save_policy",
     "train_policy",
 ]
@@ -120,7 +122,7 @@ def save_policy(policy: TabularPolicy, directory: str | Path) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     np.save(directory / "q.npy", policy.q)
     np.save(directory / "states.npy", np.stack([policy.mdp.world_state, policy.mdp.node]))
-    metadata = {**policy.metadata, "q_sha256": _array_sha256(policy.q)}
+    metadata = {**policy.metadata, "q_sha256": q_table_sha256(policy.q)}
     (directory / "metadata.json").write_text(json.dumps(metadata, indent=2) + "\n")
     return directory
 
@@ -196,7 +198,8 @@ def obtain_policies(scenario: Scenario | None = None, seed: int = 0, episodes: i
     return policies
 
 
-def _array_sha256(array: np.ndarray) -> str:
+def q_table_sha256(q: np.ndarray) -> str:
+    """Hash of a Q-table's bytes: the ``policy_hash`` that replays record."""
     import hashlib
 
-    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
+    return hashlib.sha256(np.ascontiguousarray(q).tobytes()).hexdigest()

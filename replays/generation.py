@@ -12,7 +12,6 @@ the SHA-256 of its bytes. The same seed gives the same files (``created_at`` asi
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,18 +55,12 @@ def replay_file_name(agent: str, condition: str) -> str:
     return f"{agent}-{condition}.json"
 
 
-def _q_hash(policy) -> str:
-    import numpy as np
-
-    return hashlib.sha256(np.ascontiguousarray(policy.q).tobytes()).hexdigest()
-
-
 def record_replays(*, seed: int = 0, episodes: int | None = None,
                    cache_dir: str | Path = DEFAULT_CACHE_DIR, scenario=None,
                    created_at: str | None = None,
                    report: Callable[[str], None] | None = None) -> list[GeneratedReplay]:
     """Train or reuse the policies and record all nine replays (validated)."""
-    from agents.policies import obtain_policies, settings_sha256
+    from agents.policies import obtain_policies, q_table_sha256, settings_sha256
     from agents.qlearning import QLearningConfig
     from agents.rollout import rollout
     from agents.scenario import Scenario
@@ -88,7 +81,7 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
                                             "settings_hash": None}
         else:
             source = "cached" if cached[agent] else "trained"
-            identity = {"seed": seed, "policy_hash": _q_hash(policy),
+            identity = {"seed": seed, "policy_hash": q_table_sha256(policy.q),
                         "settings_hash": keys[agent]}
         if report:
             report(f"{agent}: {source}" + (f" (settings {keys[agent]})" if agent in keys
