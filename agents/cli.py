@@ -220,6 +220,9 @@ def _rollout(args: argparse.Namespace) -> int:
     print(f"{result.agent} in {result.condition.label} ({result.condition.description}): "
           f"{len(result.steps)} steps, return {result.total_return:.2f}, "
           f"{'acceptable' if result.acceptable else 'NOT acceptable: ' + result.problem}")
+    if result.agent != "baseline":
+        print("  (the story reward pays for every event: a failed examination adds events, so "
+              "returns under C2 and C3 exceed C1's)")
     for i, step in enumerate(result.steps, start=1):
         events = f"  [{', '.join(step.events)}]" if step.events else ""
         print(f"  {i:>3} {step.label}{events}")
