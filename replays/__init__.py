@@ -7,7 +7,13 @@ study server reads a replay folder's manifest (:func:`load_manifest`), serves ea
 (:func:`player_script_path`), the same script the HTML export inlines.
 """
 
-from replays.manifest import MANIFEST_FORMAT, MANIFEST_NAME, MANIFEST_VERSION, load_manifest
+from replays.manifest import (
+    MANIFEST_FORMAT,
+    MANIFEST_NAME,
+    MANIFEST_VERSION,
+    load_manifest,
+    manifest_replays,
+)
 from replays.participant import PARTICIPANT_FORMAT, PARTICIPANT_VERSION, participant_view
 from replays.replay_format import (
     REPLAY_FORMAT,
@@ -30,6 +36,7 @@ __all__ = [
     "REPLAY_FORMAT",
     "REPLAY_VERSION",
     "load_manifest",
+    "manifest_replays",
     "load_replay",
     "participant_view",
     "player_script",

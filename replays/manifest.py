@@ -20,6 +20,7 @@ __all__ = [
     "MANIFEST_VERSION",
     "load_manifest",
     "manifest_entry",
+    "manifest_replays",
     "write_manifest",
 ]
 
@@ -62,22 +63,39 @@ def _check(manifest: Any, source: str) -> None:
 
 def load_manifest(path: str | Path, *, check_files: bool = True) -> dict[str, Any]:
     """Read a manifest; with ``check_files``, every replay's hash and contents are checked too."""
+    manifest, _ = _read(path, check_files)
+    return manifest
+
+
+def manifest_replays(path: str | Path) -> list[tuple[dict[str, str], dict[str, Any]]]:
+    """Every replay a manifest lists, checked, as ``(entry, replay)`` pairs: the hash of its bytes, its validity (:func:`~replays.replay_format.load_replay`,
+    which re-simulates it) and its agent and condition against the entry."""
+    _, replays = _read(path, True)
+    return replays
+
+
+def _read(path: str | Path, check_files: bool):
     path = Path(path)
     try:
         manifest = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not JSON ({error.msg}, line {error.lineno})") from None
     _check(manifest, str(path))
-    if check_files:
-        for entry in manifest["replays"]:
-            replay_path = path.parent / entry["file"]
-            digest = hashlib.sha256(replay_path.read_bytes()).hexdigest()
-            if digest != entry["sha256"]:
-                raise ValueError(f"{replay_path}: sha256 {digest} differs from the manifest's "
-                                 f"{entry['sha256']}; the file changed after it was listed")
-            metadata = load_replay(replay_path)["metadata"]
-            if (metadata["agent"], metadata["condition"]) != (entry["agent"], entry["condition"]):
-                raise ValueError(
-                    f"{replay_path}: holds {metadata['agent']} under {metadata['condition']}, "
-                    f"but the manifest lists {entry['agent']} under {entry['condition']}")
-    return manifest
+    replays = []
+    for entry in manifest["replays"] if check_files else ():
+        replay_path = path.parent / entry["file"]
+        if replay_path.resolve().parent != path.parent.resolve():
+            raise ValueError(f"{path}: file {entry['file']!r} is outside the manifest's folder")
+        data = replay_path.read_bytes()
+        digest = hashlib.sha256(data).hexdigest()
+        if digest != entry["sha256"]:
+            raise ValueError(f"{replay_path}: sha256 {digest} differs from the manifest's "
+                             f"{entry['sha256']}; the file changed after it was listed")
+        replay = load_replay(replay_path)
+        metadata = replay["metadata"]
+        if (metadata["agent"], metadata["condition"]) != (entry["agent"], entry["condition"]):
+            raise ValueError(
+                f"{replay_path}: holds {metadata['agent']} under {metadata['condition']}, "
+                f"but the manifest lists {entry['agent']} under {entry['condition']}")
+        replays.append((entry, replay))
+    return manifest, replays

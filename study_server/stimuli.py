@@ -1,7 +1,8 @@
 """The replays a study shows: read from a replay folder's manifest, checked, and redacted.
 
 A replay folder is what ``quixote replays --out DIR`` writes: ``manifest.json`` naming one
-replay file per agent x condition with the SHA-256 of its bytes. Each replay is turned into
+replay file per agent x condition with the SHA-256 of its bytes, read and checked by
+:func:`replays.manifest_replays`. Each replay is turned into
 the participant view (``replays.participant_view``) once, at start-up, and the view is
 checked against a whitelist of keys, so that nothing but positions, buildings, inventory and captions can reach a
 participant whatever the replay file holds.
@@ -9,18 +10,15 @@ participant whatever the replay file holds.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from replays import PARTICIPANT_FORMAT, participant_view
+from replays import MANIFEST_NAME, PARTICIPANT_FORMAT, manifest_replays, participant_view
 
 __all__ = ["MANIFEST_NAME", "Stimulus", "load_stimuli"]
 
-MANIFEST_NAME = "manifest.json"
 _VIEW_KEYS = {"format", "version", "map", "steps"}
 _MAP_KEYS = {"width", "height", "walls", "buildings"}
 _BUILDING_KEYS = {"name", "x", "y"}
@@ -75,31 +73,20 @@ def load_stimuli(directory: str | Path, agents: Iterable[str],
                  conditions: Iterable[str]) -> dict[tuple[str, str], Stimulus]:
     """Read ``directory``'s manifest; return ``{(agent, condition): Stimulus}``.
 
-    Every agent x condition asked for must be there, and every file's bytes must match the
-    manifest's hash.
+    The replays package checks the manifest and every replay (hashes, validity, agent and
+    condition); every agent x condition asked for must be there.
     """
     directory = Path(directory)
     manifest_path = directory / MANIFEST_NAME
     if not manifest_path.is_file():
         raise FileNotFoundError(f"replay folder {str(directory)!r} has no {MANIFEST_NAME}; "
                                 "make one with `quixote replays --out DIR`")
-    manifest = json.loads(manifest_path.read_text("utf-8"))
-    if (manifest.get("format"), manifest.get("version")) != ("quixote-replay-manifest", 1):
-        raise ValueError(f"{manifest_path}: format {manifest.get('format')!r} version "
-                         f"{manifest.get('version')!r}; expected quixote-replay-manifest 1")
-    stimuli: dict[tuple[str, str], Stimulus] = {}
-    for entry in manifest["replays"]:
-        path = directory / entry["file"]
-        if path.resolve().parent != directory.resolve():
-            raise ValueError(f"{manifest_path}: file {entry['file']!r} is outside the folder")
-        data = path.read_bytes()
-        digest = hashlib.sha256(data).hexdigest()
-        if digest != entry["sha256"]:
-            raise ValueError(f"{path}: sha256 {digest} does not match the manifest's "
-                             f"{entry['sha256']!r}")
-        key = (entry["agent"], entry["condition"])
-        stimuli[key] = Stimulus(entry["agent"], entry["condition"], digest,
-                                _redact(json.loads(data), path))
+    stimuli = {
+        (entry["agent"], entry["condition"]): Stimulus(
+            entry["agent"], entry["condition"], entry["sha256"],
+            _redact(replay, directory / entry["file"]))
+        for entry, replay in manifest_replays(manifest_path)
+    }
     missing = [f"{a} {c}" for a in agents for c in conditions if (a, c) not in stimuli]
     if missing:
         raise ValueError(f"{manifest_path}: no replay for {', '.join(missing)}; expected "

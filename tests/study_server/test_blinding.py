@@ -130,7 +130,7 @@ def test_a_replay_that_does_not_match_its_manifest_hash_is_refused(tmp_path, rep
     manifest = json.loads((folder / "manifest.json").read_text())
     target = folder / manifest["replays"][0]["file"]
     target.write_bytes(target.read_bytes() + b" ")
-    with pytest.raises(ValueError, match="does not match the manifest"):
+    with pytest.raises(ValueError, match="differs from the manifest"):
         load_stimuli(folder, ["quixote"], ["C1", "C2", "C3"])
     manifest["replays"] = manifest["replays"][1:]
     (folder / "manifest.json").write_text(json.dumps(manifest))
