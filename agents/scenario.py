@@ -88,12 +88,11 @@ class Scenario:
 
     def describe(self) -> dict:
         """Every input with its hash, for ``metadata.json``."""
+        files = {"map": self.map_path, "stories": self.stories_path,
+                 "mapping": self.mapping_path}
         return {
-            "map": {"path": str(self.map_path), "sha256": file_sha256(self.map_path)},
-            "stories": {"path": str(self.stories_path),
-                        "sha256": file_sha256(self.stories_path)},
-            "mapping": {"path": str(self.mapping_path),
-                        "sha256": file_sha256(self.mapping_path)},
+            **{key: {"path": str(path), "sha256": file_sha256(path)}
+               for key, path in files.items()},
             "failure_probability": self.failure_probability,
             "story_reward": vars(self.story_reward),
             "naive_reward": vars(self.naive_reward),

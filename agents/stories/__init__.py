@@ -3,7 +3,6 @@
 from agents.stories.corpus import (
     Story,
     StoryEvent,
-    corpus_sha256,
     default_corpus_path,
     generate_corpus,
     load_corpus,
@@ -15,7 +14,6 @@ __all__ = [
     "PlotGraph",
     "Story",
     "StoryEvent",
-    "corpus_sha256",
     "default_corpus_path",
     "default_plot_graph_path",
     "generate_corpus",

@@ -8,7 +8,6 @@ told by several storytellers appear once per storyteller.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import random
 from collections.abc import Iterable
@@ -21,7 +20,6 @@ from agents.stories.plot_graph import PlotGraph
 __all__ = [
     "Story",
     "StoryEvent",
-    "corpus_sha256",
     "default_corpus_path",
     "generate_corpus",
     "load_corpus",
@@ -134,9 +132,3 @@ def load_corpus(path: str | Path | None = None,
     if not stories:
         raise ValueError(f"{path}: the file holds no stories")
     return stories
-
-
-def corpus_sha256(path: str | Path | None = None) -> str:
-    """Hash of a story file's bytes, recorded with every policy trained on it."""
-    path = Path(path) if path is not None else default_corpus_path()
-    return hashlib.sha256(path.read_bytes()).hexdigest()
