@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import http.client
 import sqlite3
 import threading
 import time
@@ -61,7 +62,9 @@ def test_kill_9_under_load_loses_no_acknowledged_answer(tmp_path, server_process
     people = [http_participant(server.port, f"crash{n}", seed=n) for n in range(80)]
 
     def participate(person):
-        with contextlib.suppress(OSError, AssertionError):  # the server died under it
+        # The server dies under it: a refused or reset connection (OSError), a response
+        # cut off mid-body (http.client.HTTPException) or a failed status check.
+        with contextlib.suppress(OSError, http.client.HTTPException, AssertionError):
             person.run(acknowledged)
 
     threads = [threading.Thread(target=participate, args=(p,)) for p in people]
