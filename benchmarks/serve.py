@@ -1,5 +1,6 @@
 """Speed of the study server: the answer endpoint at 32 concurrent clients on loopback, with
-full durability (SQLite WAL, synchronous=FULL, one committed transaction per answer), and the
+full durability (SQLite WAL, synchronous=FULL, every answer committed before it is
+acknowledged, several answers sharing one commit under load: group commit), and the
 same server's bare ``/healthz`` endpoint in the same run.
 
     python benchmarks/serve.py [--clients 32] [--answers-per-client 150] [--threads 8]
@@ -7,13 +8,14 @@ same server's bare ``/healthz`` endpoint in the same run.
 Sessions ready to answer (consented, pairs assigned, both replays reported ended) are
 written straight into the database first; the timed part is only HTTP requests to a real
 ``quixote serve`` process, each answer acknowledged after its commit. Clients are separate
-processes, each with one keep-alive connection, sending one request after another.
+processes, each with one keep-alive connection, sending one request after another; they
+send pre-encoded bytes and read each response with a few lines of parsing, so that on a
+small machine the clients' CPU goes to the server rather than to ``http.client``.
 """
 
 from __future__ import annotations
 
 import argparse
-import http.client
 import json
 import multiprocessing
 import os
@@ -91,31 +93,53 @@ def start_server(folder: Path, replays: Path, database: Path, threads: int):
     raise RuntimeError("the server did not start: " + log.read_text())
 
 
-class NoDelayConnection(http.client.HTTPConnection):
-    """http.client writes a POST's headers and body separately: without TCP_NODELAY, Nagle
-    and delayed ACKs would add about 40 ms to each POST (a browser does not do this)."""
+def encode_request(method: str, path: str, body: str | None, headers: dict) -> bytes:
+    """One HTTP/1.1 request as the bytes a keep-alive client sends."""
+    data = body.encode() if body is not None else b""
+    lines = [f"{method} {path} HTTP/1.1", "Host: 127.0.0.1",
+             *(f"{name}: {value}" for name, value in headers.items())]
+    if body is not None:
+        lines.append(f"Content-Length: {len(data)}")
+    return ("\r\n".join(lines) + "\r\n\r\n").encode() + data
 
-    def connect(self) -> None:
-        super().connect()
-        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+def read_response(sock: socket.socket, buffer: bytes) -> tuple[int, bytes]:
+    """Read one response (the server always sends Content-Length); its status and whatever
+    arrived after it."""
+    while b"\r\n\r\n" not in buffer:
+        chunk = sock.recv(65536)
+        if not chunk:
+            raise RuntimeError("the server closed the connection")
+        buffer += chunk
+    head, _, rest = buffer.partition(b"\r\n\r\n")
+    length = re.search(rb"(?im)^content-length: *(\d+)", head)
+    if length is None:
+        raise RuntimeError(f"a response without Content-Length: {head[:200]!r}")
+    while len(rest) < int(length.group(1)):
+        chunk = sock.recv(65536)
+        if not chunk:
+            raise RuntimeError("the server closed the connection mid-response")
+        rest += chunk
+    return int(head.split(b" ", 2)[1]), rest[int(length.group(1)):]
 
 
 def _client(job) -> list[float]:
     """One client: its requests one after another; the latency of each, in seconds."""
     port, requests, start_at = job
-    connection = NoDelayConnection("127.0.0.1", port, timeout=60)
+    encoded = [encode_request(*request) for request in requests]
+    sock = socket.create_connection(("127.0.0.1", port), timeout=60)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     while time.time() < start_at:
         time.sleep(0.001)
-    latencies = []
-    for method, path, body, headers in requests:
+    latencies, buffer = [], b""
+    for raw, (method, path, _, _) in zip(encoded, requests, strict=True):
         began = time.perf_counter()
-        connection.request(method, path, body=body, headers=headers)
-        response = connection.getresponse()
-        response.read()
+        sock.sendall(raw)
+        status, buffer = read_response(sock, buffer)
         latencies.append(time.perf_counter() - began)
-        if response.status != 200:
-            raise RuntimeError(f"{method} {path}: HTTP {response.status}")
-    connection.close()
+        if status != 200:
+            raise RuntimeError(f"{method} {path}: HTTP {status}")
+    sock.close()
     return latencies
 
 
