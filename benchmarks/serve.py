@@ -3,7 +3,7 @@ full durability (SQLite WAL, synchronous=FULL, every answer committed before it 
 acknowledged, several answers sharing one commit under load: group commit), and the
 same server's bare ``/healthz`` endpoint in the same run.
 
-    python benchmarks/serve.py [--clients 32] [--answers-per-client 150] [--threads 8]
+    python benchmarks/serve.py [--clients 32] [--answers-per-client 150] [--threads 32]
 
 Sessions ready to answer (consented, pairs assigned, both replays reported ended) are
 written straight into the database first; the timed part is only HTTP requests to a real
@@ -173,7 +173,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=32)
     parser.add_argument("--answers-per-client", type=int, default=150)
-    parser.add_argument("--threads", type=int, default=8, help="server threads")
+    parser.add_argument("--threads", type=int, default=32, help="server threads")
     args = parser.parse_args()
     # Run as a script, this folder comes first on sys.path, and its own replays.py would
     # hide the replays package: put the project first instead.

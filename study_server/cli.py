@@ -36,13 +36,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _server_arguments(parser: argparse.ArgumentParser) -> None:
-    from study_server.serve import DEFAULT_HOST, DEFAULT_PORT
+    from study_server.serve import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS
 
     parser.add_argument("--host", default=DEFAULT_HOST)
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="0 picks a free port")
     parser.add_argument("--instance", metavar="DIR", help="instance folder (keys, SQLite "
                         "database; default $QUIXOTE_INSTANCE, else ./instance)")
-    parser.add_argument("--threads", type=int, default=8, help="server threads")
+    parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="server threads "
+                        f"(default {DEFAULT_THREADS})")
 
 
 def _announce(urls: dict[str, str]) -> None:

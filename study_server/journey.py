@@ -1,12 +1,13 @@
 """A participant's journey, kept on the server: consent -> instructions -> comparing ->
 completed, or ended early (with its own completion code), or consent declined.
 
-Every step is one write transaction that reads the session, checks the step is allowed
-from its state, and writes; nothing is acknowledged before it is committed. A request that
-is not allowed raises :class:`Refused` (an HTTP status and a message) and changes nothing.
-An answer is accepted only after both replays of its comparison were reported ended;
-sending the same answer again is acknowledged without storing it twice, a different one is
-refused.
+Every step is one write that reads the session, checks the step is allowed from its state,
+and writes; nothing is acknowledged before it is committed. Under load the steps of several
+requests are committed in one transaction (:mod:`study_server.group_commit`), each in its
+own savepoint, so each still succeeds or is refused alone. A request that is not allowed
+raises :class:`Refused` (an HTTP status and a message) and changes nothing. An answer is
+accepted only after both replays of its comparison were reported ended; sending the same
+answer again is acknowledged without storing it twice, a different one is refused.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ import math
 import random
 import secrets
 import uuid
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple, TypeVar
 
 from sqlalchemy import Connection, Engine, Insert, Row, Select, Update, bindparam, func, select
 from sqlalchemy.exc import IntegrityError
@@ -28,12 +30,14 @@ from analysis.answers_schema import RAW_ANSWERS
 from study_server.assignment import assign
 from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import StudyDesign
+from study_server.group_commit import GroupCommit
 from study_server.schema import answers, comparisons, sessions
 from study_server.stimuli import Stimulus
 
 __all__ = ["Journey", "Refused", "unblind"]
 
 _MAX_WATCH_SECONDS = 3600.0
+T = TypeVar("T")
 
 
 class Refused(Exception):
@@ -63,6 +67,15 @@ class Journey:
     engine: Engine
     pseudonym_key: bytes
     """Key of the keyed hash that pseudonymises PROLIFIC_PID."""
+    writes: GroupCommit = field(init=False, repr=False, compare=False)
+    """Commits the steps' writes, several requests' in one transaction under load."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "writes", GroupCommit(self.engine))
+
+    def _write(self, step: Callable[[Connection], T]) -> T:
+        """Run ``step`` in a write transaction; its result once committed."""
+        return self.writes.run(step)
 
     def pseudonym(self, kind: str, value: str) -> str:
         """A keyed hash of ``value``: stable for one key, useless without it."""
@@ -125,12 +138,15 @@ class Journey:
 
     def comparison(self, session_id: str, token: str) -> dict[str, Any]:
         """A comparison's blinded payload: the two redacted replays and the question."""
-        with write_transaction(self.engine) as connection:
+        def show(connection: Connection) -> Row:
             session = self._session(connection, session_id)
             row = self._owned(connection, session, token)
             if row.shown_at is None:
                 connection.execute(comparisons.update().where(
                     comparisons.c.token == token).values(shown_at=now_iso()))
+            return row
+
+        row = self._write(show)
         quixote = self.stimuli[(self.design.focal_agent, row.condition)]
         other = self.stimuli[(row.other_agent, row.condition)]
         shown = (quixote, other) if row.quixote_position == 1 else (other, quixote)
@@ -150,15 +166,17 @@ class Journey:
     # -- steps ----------------------------------------------------------------------------
     def consent(self, session_id: str, agree: bool) -> None:
         """consent -> instructions (agreed) or declined."""
-        with write_transaction(self.engine) as connection:
+        def store(connection: Connection) -> None:
             session = self._session(connection, session_id)
             self._require(session, "consent")
             self._set(connection, session_id, state="instructions" if agree else "declined",
                       consent_version=self.design.consent_version if agree else None)
 
+        self._write(store)
+
     def begin(self, session_id: str) -> None:
         """instructions -> comparing: the pairs are assigned now, under the lock."""
-        with write_transaction(self.engine) as connection:
+        def store(connection: Connection) -> None:
             session = self._session(connection, session_id)
             self._require(session, "instructions")
             chosen = assign(connection, self.design, random.SystemRandom(),
@@ -175,6 +193,8 @@ class Journey:
                     second_sha256=second))
             self._set(connection, session_id, state="comparing")
 
+        self._write(store)
+
     def replay_ended(self, session_id: str, token: str, replay: Any,
                      watch_seconds: Any) -> list[bool]:
         """Record that replay 1 or 2 played to the end, after ``watch_seconds``."""
@@ -186,7 +206,7 @@ class Journey:
             raise Refused(400, f"watch_seconds {watch_seconds!r} is not valid; expected a "
                                f"number of seconds from 0 to {_MAX_WATCH_SECONDS:g}")
         side = "first" if replay == 1 else "second"
-        with write_transaction(self.engine) as connection:
+        def store(connection: Connection) -> list[bool]:
             session = self._session(connection, session_id)
             row = self._owned(connection, session, token)
             if row.answer is None:
@@ -198,14 +218,16 @@ class Journey:
                 self._set(connection, session_id)
             ended = {"first": row.first_ended_at is not None,
                      "second": row.second_ended_at is not None, side: True}
-        return [ended["first"], ended["second"]]
+            return [ended["first"], ended["second"]]
+
+        return self._write(store)
 
     def answer(self, session_id: str, token: str, answer: Any) -> dict[str, Any]:
         """Store the answer to a comparison (committed before this returns)."""
         if answer not in RAW_ANSWERS:
             raise Refused(400, f"answer {answer!r} is not valid; expected one of "
                                + ", ".join(RAW_ANSWERS))
-        with write_transaction(self.engine) as connection:
+        def store(connection: Connection) -> dict[str, Any]:
             session = self._session(connection, session_id)
             rows = self._comparisons(connection, session_id)
             row = self._owned(connection, session, token, rows)
@@ -231,14 +253,18 @@ class Journey:
                 rewatch=design.rewatch))
             done = len(pending) == 1
             self._set(connection, session_id, **({"state": "completed"} if done else {}))
-        return {"stored": True, "repeated": False, "done": done}
+            return {"stored": True, "repeated": False, "done": done}
+
+        return self._write(store)
 
     def leave(self, session_id: str) -> None:
         """End the study early: what was answered counts; the early code is shown."""
-        with write_transaction(self.engine) as connection:
+        def store(connection: Connection) -> None:
             session = self._session(connection, session_id)
             self._require(session, "instructions", "comparing")
             self._set(connection, session_id, state="ended_early")
+
+        self._write(store)
 
     # -- helpers --------------------------------------------------------------------------
     @staticmethod

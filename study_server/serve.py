@@ -18,10 +18,15 @@ from flask import Flask
 
 from study_server.app import MAX_BODY_BYTES
 
-__all__ = ["CONNECTION_LIMIT", "DEFAULT_HOST", "DEFAULT_PORT", "serve", "study_urls"]
+__all__ = ["CONNECTION_LIMIT", "DEFAULT_HOST", "DEFAULT_PORT", "DEFAULT_THREADS", "serve",
+           "study_urls"]
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 5000
+DEFAULT_THREADS = 32
+"""Requests served at once. A thread whose write waits for the group commit costs little,
+and more waiting writes make bigger batches: 32 threads stored about 30% more answers per
+second than 8 in ``benchmarks/serve.py``."""
 CONNECTION_LIMIT = 500
 """Open connections at once (browsers keep several alive; waitress's default is 100)."""
 
@@ -32,7 +37,8 @@ def study_urls(app: Flask, base: str) -> dict[str, str]:
     return {"participant": f"{base}/", "researcher": f"{base}/researcher/login?token={token}"}
 
 
-def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, threads: int = 8,
+def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
+          threads: int = DEFAULT_THREADS,
           announce: Callable[[dict[str, str]], None] | None = None) -> None:
     """Serve ``app`` until interrupted; ``announce`` receives the URLs once listening.
 

@@ -1,0 +1,101 @@
+"""Group commit: the write transactions of many request threads, committed together.
+
+A database accepts one writer at a time, so under load request threads queue for the write
+lock, and each of them pays for a whole transaction (``BEGIN``, the commit's flush to disk)
+for a few small statements. :class:`GroupCommit` gives a process one writer thread instead:
+a request hands it its work (a function of a connection) and waits; the writer takes every
+piece of work waiting, runs each in its own savepoint inside one write transaction, commits
+once, and only then answers each request with its own result or its own error. So:
+
+- nothing is acknowledged before the commit that stores it (a failed commit fails every
+  request of the batch, and none of them was acknowledged);
+- a piece of work that raises is rolled back to its savepoint and raises in its own
+  request only; the others of the batch are committed;
+- the pieces of one batch run one after another in the order they arrived, each seeing
+  what the earlier ones wrote, exactly as if each had been a transaction of its own.
+
+With no load a batch is one piece of work, and the cost is one hand-over between threads.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import TypeVar
+
+from sqlalchemy import Connection, Engine
+
+from study_server.db import write_transaction
+
+__all__ = ["MAX_BATCH", "GroupCommit"]
+
+T = TypeVar("T")
+
+MAX_BATCH = 64
+"""Most pieces of work committed in one transaction."""
+
+
+class GroupCommit:
+    """One writer thread for ``engine`` that commits queued work in batches.
+
+    The thread starts with the first piece of work (nothing runs at construction) and is a
+    daemon: work already acknowledged is committed, and work still queued when the process
+    ends was never acknowledged.
+    """
+
+    def __init__(self, engine: Engine, max_batch: int = MAX_BATCH) -> None:
+        if not isinstance(max_batch, int) or max_batch < 1:
+            raise ValueError(f"max_batch {max_batch!r} is not valid; expected an int >= 1")
+        self.engine = engine
+        self.max_batch = max_batch
+        self._queue: queue.SimpleQueue[tuple[Callable[[Connection], object], Future]] = (
+            queue.SimpleQueue())
+        self._start = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def run(self, work: Callable[[Connection], T]) -> T:
+        """Run ``work(connection)`` in a write transaction; return its result once committed.
+
+        An exception raised by ``work`` (or by the commit) is raised here.
+        """
+        if self._thread is None:
+            with self._start:
+                if self._thread is None:
+                    self._thread = threading.Thread(target=self._write_forever, daemon=True,
+                                                    name="group-commit")
+                    self._thread.start()
+        future: Future = Future()
+        self._queue.put((work, future))
+        return future.result()
+
+    def _write_forever(self) -> None:
+        while True:
+            batch = [self._queue.get()]
+            while len(batch) < self.max_batch:
+                try:
+                    batch.append(self._queue.get_nowait())
+                except queue.Empty:
+                    break
+            self._write(batch)
+
+    def _write(self, batch: list[tuple[Callable[[Connection], object], Future]]) -> None:
+        outcomes: list[tuple[Future, object, BaseException | None]] = []
+        try:
+            with write_transaction(self.engine) as connection:
+                for work, future in batch:
+                    try:
+                        with connection.begin_nested():
+                            outcomes.append((future, work(connection), None))
+                    except Exception as error:  # noqa: BLE001 (it is the request's to raise)
+                        outcomes.append((future, None, error))
+        except BaseException as error:  # noqa: BLE001 (the commit failed: nothing is stored)
+            for _, future in batch:
+                future.set_exception(error)
+            return
+        for future, result, error in outcomes:
+            if error is None:
+                future.set_result(result)
+            else:
+                future.set_exception(error)

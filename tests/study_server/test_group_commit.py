@@ -1,0 +1,148 @@
+"""Group commit: queued writes share one transaction, yet each succeeds or fails alone, and
+nothing is acknowledged before its commit. On SQLite and on a real PostgreSQL."""
+
+from __future__ import annotations
+
+import secrets
+import threading
+import time
+
+import pytest
+from sqlalchemy import event, text
+from sqlalchemy.exc import IntegrityError
+
+from study_server.db import create_study_engine, read_transaction, sqlite_url
+from study_server.group_commit import GroupCommit
+
+QUEUED = 10
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def engine_and_table(request, tmp_path):
+    """An engine and a fresh one-column table on it."""
+    if request.param == "sqlite":
+        engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
+    else:
+        engine = create_study_engine(request.getfixturevalue("postgres_url"))
+    table = f"group_commit_{secrets.token_hex(4)}"
+    with engine.begin() as connection:
+        connection.execute(text(f"CREATE TABLE {table} (k TEXT PRIMARY KEY)"))
+    yield engine, table
+    engine.dispose()
+
+
+def rows(engine, table) -> set[str]:
+    with read_transaction(engine) as connection:
+        return {k for (k,) in connection.execute(text(f"SELECT k FROM {table}"))}
+
+
+def insert(table: str, key: str, fail: bool = False):
+    """A piece of work that inserts ``key`` (and then raises, if ``fail``)."""
+    def work(connection):
+        connection.execute(text(f"INSERT INTO {table} (k) VALUES (:k)"), {"k": key})
+        if fail:
+            raise LookupError(f"refused {key}")
+        return key
+    return work
+
+
+def run_queued_behind_a_blocker(writes: GroupCommit, table: str, works: list,
+                                blocker_key: str = "blocker") -> list:
+    """Hold the writer in a first piece of work (inserting ``blocker_key``) until ``works``
+    are all queued behind it; return each one's result or exception, in order."""
+    running, release = threading.Event(), threading.Event()
+
+    def blocker(connection):
+        running.set()
+        release.wait(30)
+        return insert(table, blocker_key)(connection)
+
+    first = threading.Thread(target=writes.run, args=(blocker,))
+    first.start()
+    assert running.wait(30)
+    outcomes: list = [None] * len(works)
+
+    def submit(n):
+        try:
+            outcomes[n] = writes.run(works[n])
+        except Exception as error:  # noqa: BLE001
+            outcomes[n] = error
+
+    threads = [threading.Thread(target=submit, args=(n,)) for n in range(len(works))]
+    for thread in threads:
+        thread.start()
+    deadline = time.monotonic() + 30
+    while writes._queue.qsize() < len(works) and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert writes._queue.qsize() == len(works)
+    release.set()
+    for thread in (first, *threads):
+        thread.join(30)
+    return outcomes
+
+
+def test_queued_writes_share_one_commit_and_each_gets_its_own_result(engine_and_table):
+    engine, table = engine_and_table
+    commits = []
+    event.listen(engine, "commit", lambda connection: commits.append(1))
+    writes = GroupCommit(engine)
+    keys = [f"k{n}" for n in range(QUEUED)]
+    outcomes = run_queued_behind_a_blocker(writes, table, [insert(table, k) for k in keys])
+    assert outcomes == keys
+    assert len(commits) == 2  # the blocker's batch, then all ten together
+    assert rows(engine, table) == {"blocker", *keys}
+
+
+def test_a_failing_write_is_rolled_back_alone_and_raises_only_in_its_own_request(
+        engine_and_table):
+    engine, table = engine_and_table
+    writes = GroupCommit(engine)
+    works = [insert(table, f"k{n}", fail=n in (3, 7)) for n in range(QUEUED)]
+    outcomes = run_queued_behind_a_blocker(writes, table, works)
+    for n, outcome in enumerate(outcomes):
+        if n in (3, 7):
+            assert isinstance(outcome, LookupError) and str(outcome) == f"refused k{n}"
+        else:
+            assert outcome == f"k{n}"
+    assert rows(engine, table) == {"blocker"} | {f"k{n}" for n in range(QUEUED)
+                                                 if n not in (3, 7)}
+    # a later piece of work sees what the earlier ones of its batch wrote
+    duplicate = run_queued_behind_a_blocker(
+        writes, table, [insert(table, "d"), insert(table, "d")], blocker_key="blocker 2")
+    assert duplicate[0] == "d" and isinstance(duplicate[1], IntegrityError)
+    assert "d" in rows(engine, table)
+
+
+def test_a_failed_commit_fails_every_write_of_its_batch_and_stores_none(engine_and_table):
+    engine, table = engine_and_table
+    writes = GroupCommit(engine)
+    assert writes.run(insert(table, "before")) == "before"
+    failing = {"on": True}
+
+    def refuse_commit(connection):
+        if failing["on"]:
+            raise OSError("disk full")
+
+    event.listen(engine, "commit", refuse_commit)
+    with pytest.raises(OSError, match="disk full"):
+        writes.run(insert(table, "lost"))
+    failing["on"] = False
+    assert writes.run(insert(table, "after")) == "after"  # the writer goes on
+    assert rows(engine, table) == {"before", "after"}
+
+
+def test_batches_are_capped_and_the_cap_is_validated(tmp_path):
+    engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
+    with engine.begin() as connection:
+        connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
+    commits = []
+    event.listen(engine, "commit", lambda connection: commits.append(1))
+    writes = GroupCommit(engine, max_batch=4)
+    outcomes = run_queued_behind_a_blocker(writes, "t",
+                                           [insert("t", f"k{n}") for n in range(QUEUED)])
+    assert outcomes == [f"k{n}" for n in range(QUEUED)]
+    assert len(commits) == 1 + 3  # the blocker, then 4 + 4 + 2
+    assert len(rows(engine, "t")) == 1 + QUEUED
+    for bad in (0, -1, 2.5, "8"):
+        with pytest.raises(ValueError, match="max_batch"):
+            GroupCommit(engine, max_batch=bad)
