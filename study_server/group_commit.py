@@ -29,30 +29,38 @@ from sqlalchemy import Connection, Engine
 
 from study_server.db import write_transaction
 
-__all__ = ["MAX_BATCH", "GroupCommit"]
+__all__ = ["IDLE_SECONDS", "MAX_BATCH", "GroupCommit"]
 
 T = TypeVar("T")
 
 MAX_BATCH = 64
 """Most pieces of work committed in one transaction."""
+IDLE_SECONDS = 5.0
+"""How long the writer thread waits for work before it ends."""
 
 
 class GroupCommit:
     """One writer thread for ``engine`` that commits queued work in batches.
 
-    The thread starts with the first piece of work (nothing runs at construction) and is a
-    daemon: work already acknowledged is committed, and work still queued when the process
-    ends was never acknowledged.
+    The thread starts with the first piece of work (nothing runs at construction), ends
+    after ``idle_seconds`` without work (so an unused instance holds no thread) and starts
+    again with the next. It is a daemon: what was acknowledged is committed, and work still
+    queued when the process ends was never acknowledged.
     """
 
-    def __init__(self, engine: Engine, max_batch: int = MAX_BATCH) -> None:
-        if not isinstance(max_batch, int) or max_batch < 1:
+    def __init__(self, engine: Engine, max_batch: int = MAX_BATCH,
+                 idle_seconds: float = IDLE_SECONDS) -> None:
+        if isinstance(max_batch, bool) or not isinstance(max_batch, int) or max_batch < 1:
             raise ValueError(f"max_batch {max_batch!r} is not valid; expected an int >= 1")
+        if not isinstance(idle_seconds, int | float) or not idle_seconds > 0:
+            raise ValueError(f"idle_seconds {idle_seconds!r} is not valid; expected a "
+                             "number > 0")
         self.engine = engine
         self.max_batch = max_batch
+        self.idle_seconds = idle_seconds
         self._queue: queue.SimpleQueue[tuple[Callable[[Connection], object], Future]] = (
             queue.SimpleQueue())
-        self._start = threading.Lock()
+        self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
 
     def run(self, work: Callable[[Connection], T]) -> T:
@@ -60,19 +68,25 @@ class GroupCommit:
 
         An exception raised by ``work`` (or by the commit) is raised here.
         """
-        if self._thread is None:
-            with self._start:
-                if self._thread is None:
-                    self._thread = threading.Thread(target=self._write_forever, daemon=True,
-                                                    name="group-commit")
-                    self._thread.start()
         future: Future = Future()
-        self._queue.put((work, future))
+        self._queue.put((work, future))  # queued first: a writer ending now still sees it
+        with self._lock:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._write_until_idle, daemon=True,
+                                                name="group-commit")
+                self._thread.start()
         return future.result()
 
-    def _write_forever(self) -> None:
+    def _write_until_idle(self) -> None:
         while True:
-            batch = [self._queue.get()]
+            try:
+                batch = [self._queue.get(timeout=self.idle_seconds)]
+            except queue.Empty:
+                with self._lock:
+                    if self._queue.empty():
+                        self._thread = None
+                        return
+                continue
             while len(batch) < self.max_batch:
                 try:
                     batch.append(self._queue.get_nowait())

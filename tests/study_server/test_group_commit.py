@@ -143,6 +143,50 @@ def test_batches_are_capped_and_the_cap_is_validated(tmp_path):
     assert outcomes == [f"k{n}" for n in range(QUEUED)]
     assert len(commits) == 1 + 3  # the blocker, then 4 + 4 + 2
     assert len(rows(engine, "t")) == 1 + QUEUED
-    for bad in (0, -1, 2.5, "8"):
+    for bad in (0, -1, 2.5, "8", True):
         with pytest.raises(ValueError, match="max_batch"):
             GroupCommit(engine, max_batch=bad)
+    for bad in (0, -1.0, "1", None):
+        with pytest.raises(ValueError, match="idle_seconds"):
+            GroupCommit(engine, idle_seconds=bad)
+
+
+def test_the_writer_thread_ends_when_idle_and_comes_back_with_work(tmp_path):
+    engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
+    with engine.begin() as connection:
+        connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
+    writes = GroupCommit(engine, idle_seconds=0.05)
+    assert writes._thread is None  # nothing runs at construction
+    for round_ in range(3):
+        assert writes.run(insert("t", f"k{round_}")) == f"k{round_}"
+        thread = writes._thread
+        deadline = time.monotonic() + 10
+        while writes._thread is not None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert writes._thread is None
+        if thread is not None:
+            thread.join(5)
+            assert not thread.is_alive()
+    assert rows(engine, "t") == {"k0", "k1", "k2"}
+
+
+def test_work_arriving_as_the_writer_ends_is_never_lost(tmp_path):
+    engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
+    with engine.begin() as connection:
+        connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
+    writes = GroupCommit(engine, idle_seconds=0.001)  # ends between almost every write
+    done: list[str] = []
+
+    def writer(name):
+        for n in range(50):
+            done.append(writes.run(insert("t", f"{name}-{n}")))
+            time.sleep(0.0005 * (n % 4))
+
+    threads = [threading.Thread(target=writer, args=(name,), daemon=True) for name in "abcd"]
+    for thread in threads:
+        thread.start()
+    deadline = time.monotonic() + 30
+    for thread in threads:
+        thread.join(max(0.0, deadline - time.monotonic()))
+    assert not any(thread.is_alive() for thread in threads), "a write was never committed"
+    assert len(done) == 200 and rows(engine, "t") == set(done)
