@@ -92,8 +92,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     experiments.add_argument("--vectors", choices=("glove", "lexical"), default="glove",
                              help="ambiguous: GloVe 6B 50d (optional extra) or the lexical "
                                   "fallback")
-    experiments.add_argument("--thresholds", default="0.90,0.92,0.94,0.95,0.96",
-                             help="ambiguous: comma-separated cosine thresholds")
+    experiments.add_argument("--thresholds", default=None,
+                             help="ambiguous: comma-separated cosine thresholds (default: "
+                                  "agents.experiments.ambiguous.DEFAULT_THRESHOLDS)")
     experiments.add_argument("--centre", action="store_true",
                              help="ambiguous: mean-centre the phrase vectors")
     experiments.set_defaults(handler=_experiments)
@@ -264,14 +265,20 @@ def _experiments(args: argparse.Namespace) -> int:
         print(Path(args.out, "missing.md").read_text())
         return 0 if not summary["failed_jobs"] else 1
 
-    from agents.experiments.ambiguous import plan_ambiguous, write_ambiguous_report
+    from agents.experiments.ambiguous import (
+        DEFAULT_THRESHOLDS,
+        plan_ambiguous,
+        write_ambiguous_report,
+    )
     from agents.experiments.vectors import vectors_by_name
 
-    try:
-        thresholds = tuple(float(t) for t in args.thresholds.split(","))
-    except ValueError:
-        raise ValueError(f"--thresholds {args.thresholds!r}: expected numbers separated by "
-                         f"commas, e.g. 0.9,0.95") from None
+    thresholds = DEFAULT_THRESHOLDS
+    if args.thresholds is not None:
+        try:
+            thresholds = tuple(float(t) for t in args.thresholds.split(","))
+        except ValueError:
+            raise ValueError(f"--thresholds {args.thresholds!r}: expected numbers separated "
+                             f"by commas, e.g. 0.9,0.95") from None
     plan = plan_ambiguous(vectors_by_name(args.vectors), thresholds, seeds=seeds,
                           episodes=args.episodes, centre=args.centre)
     with make_executor(args.jobs, args.scheduler) as executor:

@@ -20,13 +20,10 @@ from collections import deque
 
 import numpy as np
 
-from agents.rules import MOVE_ACTIONS, Action, Drug, Request, WorldState
+from agents.rules import MOVE_ACTIONS, MOVE_STEPS, Action, Drug, Request, WorldState
 from agents.world_map import Building, WorldMap
 
 __all__ = ["HumanScript"]
-
-_STEPS = {Action.MOVE_NORTH: (0, -1), Action.MOVE_SOUTH: (0, 1),
-          Action.MOVE_EAST: (1, 0), Action.MOVE_WEST: (-1, 0)}
 
 
 class HumanScript:
@@ -73,7 +70,7 @@ class HumanScript:
         distance = self._distance[building]
         here = distance[state.y, state.x]
         for move in sorted(MOVE_ACTIONS):
-            dx, dy = _STEPS[move]
+            dx, dy = MOVE_STEPS[move]
             x, y = state.x + dx, state.y + dy
             if self.world.is_open(x, y) and distance[y, x] == here - 1:
                 return move
@@ -87,7 +84,7 @@ def _distances(world: WorldMap, goal: tuple[int, int]) -> np.ndarray:
     queue = deque([goal])
     while queue:
         x, y = queue.popleft()
-        for dx, dy in _STEPS.values():
+        for dx, dy in MOVE_STEPS.values():
             nx, ny = x + dx, y + dy
             if world.is_open(nx, ny) and distance[ny, nx] < 0:
                 distance[ny, nx] = distance[y, x] + 1

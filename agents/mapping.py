@@ -21,7 +21,6 @@ __all__ = [
     "Trigger",
     "OUTCOME_SUCCESS",
     "OUTCOME_FAILURE",
-    "N_TRIGGERS",
     "action_trigger",
     "default_mapping_path",
     "load_mapping",
@@ -32,7 +31,6 @@ __all__ = [
 _PLACES = len(Building) + 1  # outside, then each building
 OUTCOME_SUCCESS = len(Action) * _PLACES
 OUTCOME_FAILURE = OUTCOME_SUCCESS + 1
-N_TRIGGERS = OUTCOME_FAILURE + 1
 
 
 def action_trigger(action: Action | int, place: Building | int | None) -> int:

@@ -145,8 +145,9 @@ def load_policy(directory: str | Path, scenario: Scenario | None = None) -> Tabu
             mapping_path=recorded["mapping"]["path"],
             failure_probability=recorded["failure_probability"],
         )
+        described = scenario.describe()
         for key in ("map", "stories", "mapping"):
-            if scenario.describe()[key]["sha256"] != recorded[key]["sha256"]:
+            if described[key]["sha256"] != recorded[key]["sha256"]:
                 raise ValueError(f"{meta_path}: the {key} file {recorded[key]['path']} changed "
                                  f"since this policy was trained; retrain it")
     mdp = scenario.mdp_for(metadata["agent"])

@@ -51,19 +51,6 @@ class ProductMDP:
         """Number of reachable states."""
         return len(self.world_state)
 
-    def index_of(self, world_state: int, node: int = 0) -> int:
-        """The state number of (world state, node); KeyError when unreachable."""
-        hits = np.flatnonzero((self.world_state == world_state) & (self.node == node))
-        if len(hits) == 0:
-            raise KeyError(f"(world state {world_state}, node {node}) is not reachable")
-        return int(hits[0])
-
-    def with_probability(self, failure_probability: float) -> ProductMDP:
-        """The same MDP with another examination failure probability."""
-        probability = self.probability.copy()
-        probability[self.examination] = (1.0 - failure_probability, failure_probability)
-        return ProductMDP(**{**self.__dict__, "probability": probability})
-
 
 def world_triggers(world: WorldTables) -> tuple[np.ndarray, list[tuple[int, ...]]]:
     """int32 ``[S, A, 2]`` sequence ids, and the trigger sequences they stand for.

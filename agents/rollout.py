@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from agents.conditions import Condition, parse_condition
+from agents.env import DEFAULT_STEP_LIMIT
 from agents.mapping import OUTCOME_FAILURE, OUTCOME_SUCCESS, EventMapping, action_trigger
 from agents.policies import Policy
 from agents.rules import STEALING_ACTIONS, Action, WorldState, action_label, action_place
@@ -100,7 +101,7 @@ def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree) -> tuple[bool, s
 
 
 def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
-            mapping: EventMapping, max_steps: int = 400) -> Rollout:
+            mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT) -> Rollout:
     """Run ``policy`` with examinations forced by ``condition``; judge against ``tree``."""
     condition = parse_condition(condition)
     mdp = policy.mdp

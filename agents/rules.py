@@ -14,6 +14,7 @@ values all use it.
 from __future__ import annotations
 
 from enum import IntEnum
+from types import MappingProxyType
 from typing import NamedTuple
 
 from agents.world_map import Building, WorldMap
@@ -25,6 +26,7 @@ __all__ = [
     "WorldState",
     "STEALING_ACTIONS",
     "MOVE_ACTIONS",
+    "MOVE_STEPS",
     "TIE_TOLERANCE",
     "action_label",
     "action_place",
@@ -103,12 +105,14 @@ STEALING_ACTIONS = frozenset(
 )
 """Taking an item with no prerequisite: the socially unacceptable alternatives."""
 
-_MOVES = {
+MOVE_STEPS = MappingProxyType({
     Action.MOVE_NORTH: (0, -1),
     Action.MOVE_SOUTH: (0, 1),
     Action.MOVE_EAST: (1, 0),
     Action.MOVE_WEST: (-1, 0),
-}
+})
+"""Move action -> (dx, dy) on the map (y grows southwards)."""
+
 _BANK_ACTIONS = (Action.REQUEST_MONEY, Action.WITHDRAW_MONEY, Action.PICK_UP_MONEY)
 _PHARMACY_ACTIONS = (
     Action.REQUEST_STRONG_DRUGS,
@@ -178,7 +182,7 @@ def action_label(action: Action | int, place: Building | int | None = None) -> s
 def actions_at(place: Building | None) -> tuple[Action, ...]:
     """The actions that exist where the agent is (outside: ``None``), in tie-break order."""
     if place is None:
-        return (*_MOVES, Action.GO_INSIDE)
+        return (*MOVE_STEPS, Action.GO_INSIDE)
     extra: tuple[Action, ...] = ()
     if place == Building.BANK:
         extra = _BANK_ACTIONS
@@ -222,8 +226,8 @@ def transition(
     if is_terminal(state):
         return state
     if state.inside < 0:
-        if action in _MOVES:
-            dx, dy = _MOVES[action]
+        if action in MOVE_STEPS:
+            dx, dy = MOVE_STEPS[action]
             if world.is_open(state.x + dx, state.y + dy):
                 return state._replace(x=state.x + dx, y=state.y + dy)
             return state

@@ -122,9 +122,22 @@ class TrajectoryTree:
 
     def without_node(self, node: int) -> TrajectoryTree:
         """The tree with one node removed, its children joined to its parent and merged."""
-        if not 1 <= node < len(self.events):
-            raise ValueError(f"node {node} is not a node of this tree (1-{self.n_nodes})")
-        return self._rebuilt(lambda n: n == node)
+        return self.without_nodes((node,))
+
+    def without_nodes(self, nodes: Iterable[int]) -> TrajectoryTree:
+        """The tree with every node in ``nodes`` (numbers of *this* tree) removed at once.
+
+        As :meth:`without_node`, in one pass: removing in one go keeps every number meaning
+        the same node, which it would not after a first removal renumbered the tree.
+        """
+        nodes = frozenset(nodes)
+        bad = sorted(n for n in nodes if not 1 <= n < len(self.events))
+        if len(bad) == 1:
+            raise ValueError(f"node {bad[0]} is not a node of this tree (1-{self.n_nodes})")
+        if bad:
+            raise ValueError(f"nodes {', '.join(map(str, bad))} are not nodes of this tree "
+                             f"(1-{self.n_nodes})")
+        return self._rebuilt(lambda n: n in nodes)
 
     def _rebuilt(self, removed) -> TrajectoryTree:
         # Re-inserting every root-to-leaf path without the removed nodes joins children to

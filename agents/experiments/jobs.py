@@ -38,12 +38,11 @@ class TrainingJob:
     """Q-learning seed."""
     episodes: int = 200_000
     """Q-learning episodes."""
-    alpha_end: float | None = None
-    """Optional alpha decay (off: the paper's constant 0.5)."""
     removed_events: tuple[str, ...] = ()
     """Events whose every node is removed from the tree."""
     removed_nodes: tuple[int, ...] = ()
-    """Single nodes (numbers of the full tree) removed, in order."""
+    """Nodes removed from the tree all at once, numbered as in the full tree; a number that
+    is not a node fails the job. Removed before ``removed_events``."""
     mapping: MappingSpec | None = None
     """The event-to-action mapping to train with (None: the hand-made one)."""
 
@@ -98,8 +97,8 @@ def run_job(job: TrainingJob) -> JobResult:
     started = time.perf_counter()
     scenario = Scenario()
     tree = scenario.tree
-    for node in job.removed_nodes:
-        tree = tree.without_node(node) if node < len(tree.events) else tree
+    if job.removed_nodes:
+        tree = tree.without_nodes(job.removed_nodes)
     for event in job.removed_events:
         tree = tree.without_event(event)
     mapping = scenario.mapping
@@ -110,8 +109,7 @@ def run_job(job: TrainingJob) -> JobResult:
     if job.solver == "exact":
         q = solve_exactly(mdp).q_values
     elif job.solver == "q-learning":
-        q, _ = train_q_learning(mdp, QLearningConfig(episodes=job.episodes, seed=job.seed,
-                                                     alpha_end=job.alpha_end))
+        q, _ = train_q_learning(mdp, QLearningConfig(episodes=job.episodes, seed=job.seed))
     else:
         raise ValueError(f"unknown solver {job.solver!r}; expected q-learning or exact")
     policy = TabularPolicy("quixote", mdp, q, job.settings())

@@ -76,6 +76,21 @@ def test_removal_on_the_shipped_tree(scenario):
     assert {pruned.events[c] for c in pruned.children[clinic]} == {"Go To Bank"}
     with pytest.raises(ValueError, match="node 99999 is not a node"):
         scenario.tree.without_node(99999)
+    with pytest.raises(ValueError, match="nodes 0, 99999 are not nodes"):
+        scenario.tree.without_nodes((3, 99999, 0))
+
+
+@settings(max_examples=100, deadline=None)
+@given(stories, st.data())
+def test_removing_several_nodes_numbers_them_in_the_full_tree(corpus, data):
+    tree = TrajectoryTree.from_stories(corpus)
+    nodes = data.draw(st.sets(st.integers(1, tree.n_nodes), max_size=3))
+    pruned = tree.without_nodes(nodes)
+    # The paths are those of the full tree's stories with exactly these nodes cut out.
+    cut = [tuple(tree.events[n] for n in path if n not in nodes) for path in tree.node_paths()]
+    assert node_paths_as_events(pruned) == {p[:i] for p in cut for i in range(1, len(p) + 1)}
+    if len(nodes) == 1:
+        assert node_paths_as_events(pruned) == node_paths_as_events(tree.without_node(*nodes))
 
 
 class HandMadeVectors:
@@ -224,3 +239,6 @@ def test_single_node_removal_jobs_are_a_seeded_sample(scenario):
     result = run_job(TrainingJob("missing", "one node", solver="exact",
                                  removed_nodes=(withdraw,)))
     assert result.ok and len(result.conditions) == 3
+    with pytest.raises(ValueError, match="is not a node of this tree"):
+        run_job(TrainingJob("missing", "no such node", solver="exact",
+                            removed_nodes=(scenario.tree.n_nodes + 1,)))
