@@ -18,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from agents.conditions import Condition
+from agents.policies import AGENTS as POLICY_AGENTS
+from agents.qlearning import QLearningConfig
 from replays.manifest import manifest_entry, write_manifest
 from replays.recording import replay_from_rollout
 from replays.replay_format import created_at_now, replay_bytes
@@ -32,11 +34,12 @@ __all__ = [
     "write_replays",
 ]
 
-AGENTS = ("quixote", "baseline", "human")
-"""The study's agents, in the manifest's order (conditions C1, C2, C3 within each)."""
+AGENTS = POLICY_AGENTS
+"""The study's agents (:data:`agents.policies.AGENTS`), in the manifest's order (conditions
+C1, C2, C3 within each)."""
 DEFAULT_CACHE_DIR = Path("policies")
-DEFAULT_EPISODES = 200_000
-"""The paper's training budget."""
+DEFAULT_EPISODES = QLearningConfig().episodes
+"""The paper's training budget (the default of :class:`agents.qlearning.QLearningConfig`)."""
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,6 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
                    report: Callable[[str], None] | None = None) -> list[GeneratedReplay]:
     """Train or reuse the policies and record all nine replays (validated)."""
     from agents.policies import obtain_policies, q_table_sha256, settings_sha256
-    from agents.qlearning import QLearningConfig
     from agents.rollout import rollout
     from agents.scenario import Scenario
 

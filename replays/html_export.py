@@ -16,6 +16,7 @@ from typing import Any
 
 from agents.conditions import parse_condition
 from replays.participant import participant_view
+from replays.rendering import _check_speed
 from replays.static_assets import player_script
 
 __all__ = ["export_html", "replay_html"]
@@ -35,8 +36,7 @@ def _script_safe(text: str) -> str:
 def replay_html(replay: dict[str, Any], *, speed: float = 2.0, captions: bool = True,
                 blind: bool = False) -> str:
     """The player page of ``replay`` (validated) as text."""
-    if not isinstance(speed, int | float) or not speed > 0:
-        raise ValueError(f"speed must be a positive number of steps per second, got {speed!r}")
+    speed = _check_speed(speed, "speed")
     view = participant_view(replay)
     script = player_script()
     if "</script" in script.lower():
@@ -50,7 +50,7 @@ def replay_html(replay: dict[str, Any], *, speed: float = 2.0, captions: bool = 
         about = (f"Condition {condition.label}: {condition.description}. "
                  f"{summary['steps']} steps; "
                  f"{'acceptable' if summary['acceptable'] else 'not acceptable'} by the stories.")
-    options = {"speed": float(speed), "captions": bool(captions), "controls": True}
+    options = {"speed": speed, "captions": bool(captions), "controls": True}
     values = {
         "TITLE": html.escape(title),
         "ABOUT": html.escape(about),

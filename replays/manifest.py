@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from replays.replay_format import load_replay, read_schema
+from replays.replay_format import loads_replay, read_schema
 
 __all__ = [
     "MANIFEST_FORMAT",
@@ -91,7 +91,7 @@ def _read(path: str | Path, check_files: bool):
         if digest != entry["sha256"]:
             raise ValueError(f"{replay_path}: sha256 {digest} differs from the manifest's "
                              f"{entry['sha256']}; the file changed after it was listed")
-        replay = load_replay(replay_path)
+        replay = loads_replay(data, replay_path)  # the bytes hashed, not a second read
         metadata = replay["metadata"]
         if (metadata["agent"], metadata["condition"]) != (entry["agent"], entry["condition"]):
             raise ValueError(

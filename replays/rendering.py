@@ -55,10 +55,11 @@ class Frame:
     """The replay step the frame shows (the end frame shows the last step again)."""
 
 
-def _check_speed(steps_per_second: float) -> float:
+def _check_speed(steps_per_second: float, name: str = "steps_per_second") -> float:
+    """``steps_per_second`` as a float; ValueError (naming the argument ``name``) unless it is
+    a positive number."""
     if not isinstance(steps_per_second, int | float) or not steps_per_second > 0:
-        raise ValueError(
-            f"steps_per_second must be a positive number, got {steps_per_second!r}")
+        raise ValueError(f"{name} must be a positive number, got {steps_per_second!r}")
     return float(steps_per_second)
 
 

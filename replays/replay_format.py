@@ -32,6 +32,7 @@ __all__ = [
     "check_schema",
     "created_at_now",
     "load_replay",
+    "loads_replay",
     "map_record",
     "read_schema",
     "replay_bytes",
@@ -173,15 +174,23 @@ def write_replay(replay: dict[str, Any], path: str | Path) -> Path:
 def load_replay(path: str | Path) -> dict[str, Any]:
     """Read a replay file and validate it; refuse a bad one naming the step and the field."""
     path = Path(path)
+    return loads_replay(path.read_text(encoding="utf-8"), path)
+
+
+def loads_replay(text: str | bytes, source: str | Path = "<replay>") -> dict[str, Any]:
+    """Parse a replay's JSON text (or its UTF-8 bytes) and validate it like :func:`load_replay`;
+    ``source`` names it in the refusals."""
+    if isinstance(text, bytes):
+        text = text.decode("utf-8")
     try:
-        replay = json.loads(path.read_text(encoding="utf-8"))
+        replay = json.loads(text)
     except json.JSONDecodeError as error:
         raise InvalidReplayError(
-            f"{path}: not JSON (line {error.lineno}, column {error.colno}: {error.msg})"
+            f"{source}: not JSON (line {error.lineno}, column {error.colno}: {error.msg})"
         ) from None
     try:
         return validate_replay(replay)
     except InvalidReplayError as error:
-        located = InvalidReplayError(f"{path}: {error}")
+        located = InvalidReplayError(f"{source}: {error}")
         located.step, located.field = error.step, error.field
         raise located from None

@@ -18,6 +18,7 @@ from agents.rules import (
     Action,
     WorldState,
     action_label,
+    action_place,
     initial_state,
     is_examination,
     is_terminal,
@@ -56,14 +57,6 @@ def replay_world(replay: dict[str, Any]) -> WorldMap:
         raise InvalidReplayError(str(error), field="metadata.map.text") from None
 
 
-def _expected_label(world: WorldMap, before: WorldState, action: Action) -> str:
-    if action == Action.GO_INSIDE:
-        return action_label(action, world.building_at(before.x, before.y))
-    if action == Action.GO_OUTSIDE and before.inside >= 0:
-        return action_label(action, before.inside)
-    return action_label(action)
-
-
 def _where(state: WorldState) -> str:
     if state.inside >= 0:
         return f"inside the {Building(state.inside).title}"
@@ -98,7 +91,7 @@ def _check_action(world: WorldMap, condition, t: int, before: WorldState,
         action, _ = parse_action_label(label)
     except ValueError as error:
         raise InvalidReplayError(str(error), step=t, field="action") from None
-    expected_label = _expected_label(world, before, action)
+    expected_label = action_label(action, action_place(world, before, action))
     if label != expected_label:
         raise InvalidReplayError(
             f"{label!r} is impossible {_where(before)}; the label there is {expected_label!r}",

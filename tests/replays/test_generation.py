@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+from pathlib import Path
 
 import pytest
 
-from replays import load_manifest, load_replay, participant_view
+from replays import load_manifest, load_replay, manifest_replays, participant_view
 from replays.generation import record_replays, write_replays
 
 CREATED_AT = "2026-01-02T03:04:05Z"
@@ -121,6 +122,22 @@ def test_a_changed_replay_file_fails_the_manifest(out_dir, tmp_path):
     path.write_bytes(path.read_bytes().replace(b'"reward": -1.0', b'"reward": -1.00', 1))
     with pytest.raises(ValueError, match=r"human-C2.json: sha256 [0-9a-f]{64} differs"):
         load_manifest(copy / "manifest.json")
+
+
+def test_the_manifest_parses_the_bytes_it_hashed(out_dir, monkeypatch):
+    entries = json.loads((out_dir / "manifest.json").read_text())["replays"]
+    expected = [load_replay(out_dir / entry["file"]) for entry in entries]
+    read_text = Path.read_text
+
+    def only_the_manifest(self, *args, **kwargs):
+        # A replay read a second time (after hashing its bytes) is what this refuses.
+        assert self.parent != out_dir or self.name == "manifest.json", f"{self} read again"
+        return read_text(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "read_text", only_the_manifest)
+    pairs = manifest_replays(out_dir / "manifest.json")
+    assert [entry for entry, _ in pairs] == entries
+    assert [replay for _, replay in pairs] == expected
 
 
 def test_the_cache_is_reused_and_the_output_is_deterministic(generated, out_dir, policy_cache,
