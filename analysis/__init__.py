@@ -8,24 +8,51 @@ six tests), ``order_effect``, ``study_analysis`` (one whole analysis), ``figures
 ``report``, and ``power`` (planning a study). ``paper`` holds the paper's own counts.
 """
 
-from analysis.exact_multinomial import exact_multinomial_pvalue
-from analysis.family_of_tests import ChoiceTest, ChoiceTests, choice_tests, holm_adjust
-from analysis.figures import plot_shares, save_figure
-from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
-from analysis.intervals import ShareInterval, goodman_intervals
-from analysis.loading import (
-    EXPORT_VIEW,
-    load_answers,
-    load_answers_from_db,
-    validate_answers,
-    without_preview,
-)
-from analysis.order_effect import OrderEffect, order_effects
-from analysis.paper import PaperReport, paper_counts, paper_reported
-from analysis.power import SampleSize, participants_needed, required_answers, simulated_power
-from analysis.report import render_report, write_report
-from analysis.study_analysis import StudyAnalysis, analyze_answers, analyze_paper
-from analysis.tables import count_choices, table1, table2, table3
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+# Each public name -> the submodule that defines it. Submodules import pandas, scipy and
+# matplotlib, so they load on first access (PEP 562), not on ``import analysis``: the
+# study server imports ``analysis.answers_schema`` and must not pay for them.
+_EXPORTS = {
+    "EXPORT_VIEW": "loading",
+    "ChiSquareResult": "goodness_of_fit",
+    "ChoiceTest": "family_of_tests",
+    "ChoiceTests": "family_of_tests",
+    "OrderEffect": "order_effect",
+    "PaperReport": "paper",
+    "SampleSize": "power",
+    "ShareInterval": "intervals",
+    "StudyAnalysis": "study_analysis",
+    "analyze_answers": "study_analysis",
+    "analyze_paper": "study_analysis",
+    "chisquare_uniform": "goodness_of_fit",
+    "choice_tests": "family_of_tests",
+    "cohens_w": "goodness_of_fit",
+    "count_choices": "tables",
+    "exact_multinomial_pvalue": "exact_multinomial",
+    "goodman_intervals": "intervals",
+    "holm_adjust": "family_of_tests",
+    "load_answers": "loading",
+    "load_answers_from_db": "loading",
+    "order_effects": "order_effect",
+    "paper_counts": "paper",
+    "paper_reported": "paper",
+    "participants_needed": "power",
+    "plot_shares": "figures",
+    "render_report": "report",
+    "required_answers": "power",
+    "save_figure": "figures",
+    "simulated_power": "power",
+    "table1": "tables",
+    "table2": "tables",
+    "table3": "tables",
+    "validate_answers": "loading",
+    "without_preview": "loading",
+    "write_report": "report",
+}
 
 __all__ = [
     "EXPORT_VIEW",
@@ -64,3 +91,17 @@ __all__ = [
     "without_preview",
     "write_report",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import the submodule defining ``name`` on first access and cache the attribute."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -66,7 +66,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
                      for c in conditions]
         shares = np.array([i.share for i in intervals])
         errors = np.array([[i.share - i.low for i in intervals],
-                           [i.high - i.share for i in intervals]]).reshape(2, len(intervals))
+                           [i.high - i.share for i in intervals]])
         label = AGENT_NAMES[comparison] if choice == "other" else AGENT_NAMES[choice]
         ax.bar(positions + (offset - 1) * width, shares, width, yerr=errors, capsize=3,
                color=CHOICE_COLOURS[choice], label=label,

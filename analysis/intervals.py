@@ -14,15 +14,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 from scipy import stats
 
 from analysis.goodness_of_fit import check_observed
 
-__all__ = ["ShareInterval", "goodman_intervals", "intervals_frame"]
+__all__ = ["ShareInterval", "goodman_intervals"]
 
 
 @dataclass(frozen=True)
@@ -80,8 +79,3 @@ def goodman_intervals(observed: Sequence[int] | np.ndarray,
             high=min(1.0, (a + 2 * count + half) / (2 * (n + a))),
             confidence=float(confidence)))
     return tuple(result)
-
-
-def intervals_frame(intervals: Sequence[ShareInterval]) -> pd.DataFrame:
-    """Intervals as a DataFrame, one row per category."""
-    return pd.DataFrame([asdict(i) for i in intervals])

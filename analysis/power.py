@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -61,12 +61,6 @@ class SampleSize:
     """The simulated power at that ``n``."""
     curve: tuple[tuple[int, float], ...]
     """Every ``(n, power)`` scanned."""
-
-    def to_frame(self) -> pd.DataFrame:
-        """This result as a one-row DataFrame (without the curve)."""
-        record = asdict(self)
-        record.pop("curve")
-        return pd.DataFrame([record])
 
 
 def _check_shares(shares: Sequence[float]) -> np.ndarray:

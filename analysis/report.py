@@ -104,10 +104,8 @@ def _intervals_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     for t in tests:
         row = {"Comparison": f"Quixote vs {AGENT_NAMES[t.comparison]}", "Condition": t.condition}
         for interval in t.intervals:
-            name = (AGENT_NAMES[t.comparison] if interval.category == "other"
-                    else AGENT_NAMES[interval.category])
-            row[name if interval.category != "other" else "Other"] = (
-                f"{interval.share:.2f} [{interval.low:.2f}, {interval.high:.2f}]")
+            column = "Other" if interval.category == "other" else AGENT_NAMES[interval.category]
+            row[column] = f"{interval.share:.2f} [{interval.low:.2f}, {interval.high:.2f}]"
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -146,16 +144,25 @@ def latex_table(frame: pd.DataFrame, caption: str, label: str, index: bool = Tru
     return "\n".join(lines)
 
 
-def _printed_tables(analysis: StudyAnalysis) -> dict[str, pd.DataFrame]:
+def _tidy_tables(analysis: StudyAnalysis) -> dict[str, pd.DataFrame]:
     counts = analysis.counts
-    return {"table1": as_printed(table1(counts)),
-            "table2": as_printed(table2(counts), "baseline"),
-            "table3": as_printed(table3(counts), "human")}
+    return {"table1": table1(counts), "table2": table2(counts), "table3": table3(counts)}
+
+
+def _printed_tables(tidy: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
+    return {"table1": as_printed(tidy["table1"]),
+            "table2": as_printed(tidy["table2"], "baseline"),
+            "table3": as_printed(tidy["table3"], "human")}
 
 
 def render_report(analysis: StudyAnalysis, figure_names: Sequence[str] = ()) -> str:
     """The Markdown report: source, tables, tests, sentences, order effect, checks."""
-    printed = _printed_tables(analysis)
+    return _render(analysis, _printed_tables(_tidy_tables(analysis)),
+                   results_table(analysis.tests), figure_names)
+
+
+def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: pd.DataFrame,
+            figure_names: Sequence[str]) -> str:
     parts = [
         "# Quixote study: analysis of the answers", "",
         f"Source: {analysis.source}. Answers counted: {analysis.evaluations}"
@@ -172,7 +179,7 @@ def render_report(analysis: StudyAnalysis, figure_names: Sequence[str] = ()) -> 
         f"{len(analysis.tests)} tests; p (exact) is the exact multinomial p-value (outcomes "
         "ordered by probability); Cohen's w is the effect size (0.1 small, 0.3 medium, "
         "0.5 large).", "",
-        markdown_table(results_table(analysis.tests)), "",
+        markdown_table(results), "",
         f"Shares of answers with Goodman's simultaneous {analysis.tests.confidence:.0%} "
         "confidence intervals:", "",
         markdown_table(_intervals_table(analysis.tests)), "",
@@ -209,15 +216,15 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
         path.write_text(text, encoding="utf-8")
         written.append(path)
 
-    counts = analysis.counts
-    for name, frame in {"counts": counts, "table1": table1(counts), "table2": table2(counts),
-                        "table3": table3(counts), "tests": analysis.tests.to_frame(),
+    tidy = _tidy_tables(analysis)
+    printed = _printed_tables(tidy)
+    results = results_table(analysis.tests)
+    for name, frame in {"counts": analysis.counts, **tidy, "tests": analysis.tests.to_frame(),
                         "order_effect": order_effect_frame(analysis.order_effects)}.items():
         write(f"{name}.csv", frame.to_csv(index=False))
-    for name, frame in _printed_tables(analysis).items():
+    for name, frame in printed.items():
         write(f"{name}.tex", latex_table(frame, TABLE_CAPTIONS[name], f"tab:{name}"))
-    write("tests.tex", latex_table(results_table(analysis.tests), TABLE_CAPTIONS["tests"],
-                                   "tab:tests", index=False))
+    write("tests.tex", latex_table(results, TABLE_CAPTIONS["tests"], "tab:tests", index=False))
     figures = []
     for comparison in COMPARISONS:
         if not any(t.comparison == comparison for t in analysis.tests):
@@ -226,5 +233,5 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
         paths = save_figure(ax.figure, out / f"shares_{comparison}")
         written += paths
         figures.append(paths[0].name)
-    write("report.md", render_report(analysis, figures))
+    write("report.md", _render(analysis, printed, results, figures))
     return written

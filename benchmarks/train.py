@@ -110,11 +110,13 @@ def main() -> None:
           f"{warmed - built:.2f} s")
 
     times, steps = [], 0
+    timed_q = []  # seeds 0-2 trained here are reused for the convergence count below
     for seed in range(3):
         t0 = time.perf_counter()
-        _, stats = train_q_learning(mdp, QLearningConfig(seed=seed))
+        q, stats = train_q_learning(mdp, QLearningConfig(seed=seed))
         times.append(time.perf_counter() - t0)
         steps = stats["environment_steps"]
+        timed_q.append(q)
     median = statistics.median(times)
     print(f"200,000 Quixote episodes: median {median:.2f} s of 3 "
           f"({', '.join(f'{t:.2f}' for t in times)}); {steps:,} steps, "
@@ -141,7 +143,10 @@ def main() -> None:
 
     optimal = 0
     for seed in range(args.seeds):
-        q, _ = train_q_learning(mdp, QLearningConfig(seed=seed))
+        if seed < 3:
+            q = timed_q.pop(0)  # dropped from the list as used, so memory stays as before
+        else:
+            q, _ = train_q_learning(mdp, QLearningConfig(seed=seed))
         optimal += optimal_along_rollouts(scenario, q, solution)
     print(f"greedy policy optimal along C1-C3: {optimal} of {args.seeds} seeds "
           f"({optimal / args.seeds:.0%})")

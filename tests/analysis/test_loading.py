@@ -11,6 +11,7 @@ import sqlalchemy as sa
 from analysis import loading, tables
 from analysis.answers_schema import ANSWER_COLUMNS, column_names
 from analysis.paper import paper_counts
+from study_server import export
 
 SQL_TYPES = {"str": sa.Text, "int": sa.Integer, "float": sa.Float, "bool": sa.Boolean,
              "datetime": sa.Text}
@@ -182,8 +183,6 @@ def test_preview_answers_do_not_count(export_csv):
 
 
 def test_the_study_servers_csv_writer_round_trips(tmp_path, rows, export_csv):
-    export = pytest.importorskip("study_server.export",
-                                 reason="the study server's export module is not available")
     booleans = {c.name for c in ANSWER_COLUMNS if c.dtype == "bool"}
     native = [{k: (v == "true") if k in booleans else v for k, v in r.items()} for r in rows]
     path = tmp_path / "server.csv"
