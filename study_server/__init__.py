@@ -8,23 +8,30 @@ assignment); ``quixote serve`` and ``quixote demo`` serve it with waitress. The 
 ``answers_export`` holds every answer in the columns of ``analysis.answers_schema``.
 """
 
-from study_server.app import create_app
-from study_server.db import create_study_engine, init_db
-from study_server.design import DesignError, StudyDesign, load_design, parse_design
-from study_server.journey import Journey, Refused, unblind
-from study_server.schema import SCHEMA_VERSION, answers_export_query
+from importlib import import_module
 
-__all__ = [
-    "DesignError",
-    "Journey",
-    "Refused",
-    "SCHEMA_VERSION",
-    "StudyDesign",
-    "answers_export_query",
-    "create_app",
-    "create_study_engine",
-    "init_db",
-    "load_design",
-    "parse_design",
-    "unblind",
-]
+_HOMES = {
+    "create_app": "app",
+    "create_study_engine": "db",
+    "init_db": "db",
+    "DesignError": "design",
+    "StudyDesign": "design",
+    "load_design": "design",
+    "parse_design": "design",
+    "Journey": "journey",
+    "Refused": "journey",
+    "unblind": "journey",
+    "SCHEMA_VERSION": "schema",
+    "answers_export_query": "schema",
+}
+"""Each public name and the module it lives in, imported when first used: importing the
+package (as ``quixote --help`` does for ``study_server.cli``) loads neither Flask nor
+SQLAlchemy."""
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'study_server' has no attribute {name!r}")
+    return getattr(import_module(f"study_server.{_HOMES[name]}"), name)

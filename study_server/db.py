@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
-from sqlalchemy import Connection, Engine, create_engine, event, func, inspect, select, text
+from sqlalchemy import Connection, Engine, create_engine, event, func, select, text
 from sqlalchemy.engine import make_url
 
 from study_server.schema import (
@@ -148,7 +148,8 @@ def init_db(engine: Engine) -> int:
                     version=version, applied_at=now_iso()))
         if connection.scalar(select(func.count()).select_from(assignment_lock)) == 0:
             connection.execute(assignment_lock.insert().values(name="assignment"))
-        if "answers_export" not in inspect(connection).get_view_names():
-            query = answers_export_query().compile(dialect=connection.dialect)
-            connection.exec_driver_sql(f"CREATE VIEW answers_export AS {query}")
+        # Rebuilt at every start, so the view always has this code's answer columns.
+        query = answers_export_query().compile(dialect=connection.dialect)
+        connection.exec_driver_sql("DROP VIEW IF EXISTS answers_export")
+        connection.exec_driver_sql(f"CREATE VIEW answers_export AS {query}")
     return SCHEMA_VERSION

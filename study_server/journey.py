@@ -137,7 +137,10 @@ class Journey:
         }
 
     def comparison(self, session_id: str, token: str) -> dict[str, Any]:
-        """A comparison's blinded payload: the two redacted replays and the question."""
+        """A comparison's blinded payload: the two redacted replays and the question.
+
+        Only the first showing writes (its time); every later one is a read.
+        """
         def show(connection: Connection) -> Row:
             session = self._session(connection, session_id)
             row = self._owned(connection, session, token)
@@ -146,7 +149,11 @@ class Journey:
                     comparisons.c.token == token).values(shown_at=now_iso()))
             return row
 
-        row = self._write(show)
+        with read_transaction(self.engine) as connection:
+            row = self._owned(connection, self._session(connection, session_id, lock=False),
+                              token)
+        if row.shown_at is None:
+            row = self._write(show)
         quixote = self.stimuli[(self.design.focal_agent, row.condition)]
         other = self.stimuli[(row.other_agent, row.condition)]
         shown = (quixote, other) if row.quixote_position == 1 else (other, quixote)

@@ -94,9 +94,12 @@ def start():
 def study():
     """The page for the participant's state (a refresh resumes where they were)."""
     session_id = session.get("sid")
-    if not isinstance(session_id, str) or not journey().exists(session_id):
+    if not isinstance(session_id, str):
         return redirect(url_for(".start"), 303)
-    state = journey().state(session_id)
+    try:
+        state = journey().state(session_id)
+    except Refused:  # an unknown session: start again
+        return redirect(url_for(".start"), 303)
     if state["redirect"] and state["code"]:
         return redirect(state["redirect"], 303)
     design = journey().design

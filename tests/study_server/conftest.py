@@ -144,8 +144,9 @@ def free_port() -> int:
 class ServerProcess:
     """``quixote serve`` in a subprocess on 127.0.0.1, on a given SQLite file."""
 
-    def __init__(self, folder: Path, replay_dir: Path, database: Path, threads: int = 8,
-                 design: Path | None = None):
+    def __init__(self, folder: Path, replay_dir: Path, database: Path,
+                 threads: int | None = None, design: Path | None = None):
+        """``threads=None`` runs the server's default."""
         self.folder, self.replay_dir, self.database = folder, replay_dir, database
         self.threads, self.design = threads, design
         self.process = None
@@ -157,7 +158,8 @@ class ServerProcess:
         self.process = subprocess.Popen(
             [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
              str(self.folder / "instance"), "--replays", str(self.replay_dir),
-             "--db", f"sqlite:///{self.database}", "--threads", str(self.threads),
+             "--db", f"sqlite:///{self.database}",
+             *(["--threads", str(self.threads)] if self.threads else []),
              *(["--config", str(self.design)] if self.design else [])],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
         deadline = time.monotonic() + 60

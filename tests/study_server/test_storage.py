@@ -49,6 +49,19 @@ def test_schema_is_versioned_idempotent_and_refuses_a_newer_database(tmp_path):
         init_db(engine)
 
 
+def test_an_old_answers_export_view_is_rebuilt_with_this_codes_columns(tmp_path):
+    engine = create_study_engine(sqlite_url(tmp_path / "s.db"))
+    init_db(engine)
+    with write_transaction(engine) as connection:  # a view left by an older version
+        connection.exec_driver_sql("DROP VIEW answers_export")
+        connection.exec_driver_sql("CREATE VIEW answers_export AS SELECT id AS answer_id "
+                                   "FROM answers")
+    init_db(engine)
+    with read_transaction(engine) as connection:
+        view = connection.execute(text("SELECT * FROM answers_export"))
+        assert tuple(view.keys()) == column_names()
+
+
 def test_foreign_keys_are_enforced(tmp_path):
     from sqlalchemy.exc import IntegrityError
 
