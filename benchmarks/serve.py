@@ -10,7 +10,9 @@ written straight into the database first; the timed part is only HTTP requests t
 ``quixote serve`` process, each answer acknowledged after its commit. Clients are separate
 processes, each with one keep-alive connection, sending one request after another; they
 send pre-encoded bytes and read each response with a few lines of parsing, so that on a
-small machine the clients' CPU goes to the server rather than to ``http.client``.
+small machine the clients' CPU goes to the server rather than to ``http.client``. Last, the
+cost of one answer without HTTP: ``Journey.answer`` called in one thread. ``--threads 8``
+against the default 32 shows what the thread count does to the group commit.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from pathlib import Path
 
 SECRET = "benchmark-secret-key"
 TOKEN = "benchmark-researcher-token"
+IN_PROCESS_SESSIONS = 300
 
 
 def make_replays(folder: Path) -> Path:
@@ -132,6 +135,7 @@ def _client(job) -> list[float]:
     while time.time() < start_at:
         time.sleep(0.001)
     latencies, buffer = [], b""
+    first_sent = time.time()
     for raw, (method, path, _, _) in zip(encoded, requests, strict=True):
         began = time.perf_counter()
         sock.sendall(raw)
@@ -139,18 +143,37 @@ def _client(job) -> list[float]:
         latencies.append(time.perf_counter() - began)
         if status != 200:
             raise RuntimeError(f"{method} {path}: HTTP {status}")
+    last_received = time.time()
     sock.close()
-    return latencies
+    return latencies, first_sent, last_received
 
 
 def run_phase(pool, port: int, per_client: list[list]) -> tuple[float, list[float]]:
-    """All clients at once; return the wall time and every latency."""
+    """All clients at once; return the wall time from the first request sent to the last
+    response received (by the clock every process shares), and every latency."""
     start_at = time.time() + 0.5
-    began = time.perf_counter()
     results = pool.map(_client, [(port, requests, start_at) for requests in per_client])
-    elapsed = time.perf_counter() - began - max(0.0, start_at - time.time())
-    latencies = sorted(x for result in results for x in result)
-    return elapsed - 0.5, latencies
+    elapsed = max(r[2] for r in results) - min(r[1] for r in results)
+    return elapsed, sorted(x for result in results for x in result[0])
+
+
+def answer_in_process(folder: Path, replays: Path, database: Path,
+                      clients: list[dict]) -> float:
+    """Seconds per answer of ``Journey.answer`` alone: one thread, no HTTP, each answer
+    committed (through the group commit) before the next."""
+    from study_server import create_app
+
+    app = create_app({"INSTANCE_PATH": folder / "instance", "REPLAYS": str(replays),
+                      "DATABASE_URL": f"sqlite:///{database}", "SECRET_KEY": SECRET,
+                      "RESEARCHER_TOKEN": TOKEN})
+    journey = app.extensions["quixote"]
+    began = time.perf_counter()
+    for client in clients:
+        for position in (1, 2, 3):
+            journey.answer(client["sid"], f"{client['sid']}-{position}", "both")
+    elapsed = time.perf_counter() - began
+    journey.engine.dispose()
+    return elapsed / (3 * len(clients))
 
 
 def percentile(sorted_values: list[float], q: float) -> float:
@@ -175,16 +198,14 @@ def main() -> None:
     parser.add_argument("--answers-per-client", type=int, default=150)
     parser.add_argument("--threads", type=int, default=32, help="server threads")
     args = parser.parse_args()
-    # Run as a script, this folder comes first on sys.path, and its own replays.py would
-    # hide the replays package: put the project first instead.
-    sys.path[0] = str(Path(__file__).resolve().parents[1])
     sessions_per_client = -(-args.answers_per_client // 3)
     with tempfile.TemporaryDirectory(dir=Path.cwd()) as tmp:  # on the project's disk
         folder = Path(tmp)
         database = folder / "bench.sqlite3"
         replays = make_replays(folder)
         clients = prepare_sessions(folder, replays, database,
-                                   args.clients * sessions_per_client)
+                                   args.clients * sessions_per_client + IN_PROCESS_SESSIONS)
+        clients, alone = clients[:-IN_PROCESS_SESSIONS], clients[-IN_PROCESS_SESSIONS:]
         process, port = start_server(folder, replays, database, args.threads)
         try:
             with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
@@ -198,6 +219,8 @@ def main() -> None:
             process.wait(timeout=30)
         with sqlite3.connect(database) as connection:
             stored = connection.execute("SELECT count(*) FROM answers").fetchone()[0]
+        one_answer = answer_in_process(folder, replays, database, alone)
+        with sqlite3.connect(database) as connection:
             mode = connection.execute("PRAGMA journal_mode").fetchone()[0]
     answers_rate = len(answer_lat) / answer_time
     hello_rate = len(hello_lat) / hello_time
@@ -211,6 +234,8 @@ def main() -> None:
           f"{percentile(hello_lat, 0.5) * 1e3:6.2f} ms  p99 "
           f"{percentile(hello_lat, 0.99) * 1e3:6.2f} ms")
     print(f"answers / hello: {answers_rate / hello_rate:.2f}")
+    print(f"Journey.answer alone (one thread, no HTTP, {3 * IN_PROCESS_SESSIONS} answers): "
+          f"{one_answer * 1e3:.2f} ms per answer")
 
 
 if __name__ == "__main__":

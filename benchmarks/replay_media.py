@@ -6,7 +6,7 @@ rendered output (HTML, GIF, MP4, storyboard) and with none; the time of a second
 reuses the cached policies; and the time of one GIF (the longest replay, median of 3, a
 fresh figure each time).
 
-    python benchmarks/replays.py [--jobs N]
+    python benchmarks/replay_media.py [--jobs N]
 
 Targets (issue): the whole command within 60 s, one GIF within 3 s.
 """
@@ -53,9 +53,6 @@ def main() -> None:
         print(f"quixote replays from nothing, training + 9 replays, no rendering: {bare:.1f} s")
         print(f"quixote replays reusing the cached policies, all outputs:        {reused:.1f} s")
 
-        # This script is itself named replays.py: import the package, not the script.
-        here = Path(__file__).resolve().parent
-        sys.path[:] = [entry for entry in sys.path if Path(entry or ".").resolve() != here]
         import matplotlib
 
         matplotlib.use("Agg")
