@@ -102,8 +102,14 @@ def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree) -> tuple[bool, s
 
 def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
             mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT) -> Rollout:
-    """Run ``policy`` with examinations forced by ``condition``; judge against ``tree``."""
+    """Run ``policy`` with examinations forced by ``condition``; judge against ``tree``.
+
+    A policy with a ``begin(condition)`` method is told the condition first (the data-driven
+    human agent has one plan per condition).
+    """
     condition = parse_condition(condition)
+    if hasattr(policy, "begin"):
+        policy.begin(condition)
     mdp = policy.mdp
     world = mdp.world
     p = 0

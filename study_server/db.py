@@ -45,8 +45,17 @@ SQLITE_PRAGMAS = (
     "PRAGMA synchronous=FULL",
 )
 """Run on every new SQLite connection."""
-MIGRATIONS: dict[int, Callable[[Connection], None]] = {}
-"""``{version: step}``: the step that takes a database from ``version - 1`` to ``version``."""
+def _add_play_tables(connection: Connection) -> None:
+    """Version 4: the tables of the play phase (tables added only)."""
+    from study_server.schema import play_steps, plays
+
+    for table in (plays, play_steps):
+        table.create(connection, checkfirst=True)
+
+
+MIGRATIONS: dict[int, Callable[[Connection], None]] = {4: _add_play_tables}
+"""``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
+(a version with no entry added nothing that ``create_all`` does not create)."""
 _INIT_LOCK_ID = 5_150_001
 _WRITE_OPTION = "quixote_write"
 
@@ -143,7 +152,8 @@ def init_db(engine: Engine) -> int:
                              f"server's {SCHEMA_VERSION}; expected at most {SCHEMA_VERSION}")
         else:
             for version in range(current + 1, SCHEMA_VERSION + 1):
-                MIGRATIONS[version](connection)
+                if version in MIGRATIONS:
+                    MIGRATIONS[version](connection)
                 connection.execute(schema_version.insert().values(
                     version=version, applied_at=now_iso()))
         if connection.scalar(select(func.count()).select_from(assignment_lock)) == 0:

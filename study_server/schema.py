@@ -2,8 +2,9 @@
 
 Tables: ``schema_version`` (one row per applied version), ``assignment_lock`` (the row a
 balanced assignment locks on PostgreSQL), ``sessions`` (one participant's journey),
-``comparisons`` (one pair shown to one participant) and ``answers`` (at most one per
-comparison). The view ``answers_export`` has exactly the columns of
+``comparisons`` (one pair shown to one participant), ``answers`` (at most one per
+comparison), ``plays`` (a participant playing Pharmacy World, :mod:`study_server.play`) and
+``play_steps`` (each acknowledged step of a play, once). The view ``answers_export`` has exactly the columns of
 ``analysis.answers_schema`` and is what the analysis reads: ``SELECT * FROM answers_export``.
 
 Times are ISO 8601 UTC text (``2024-05-01T12:00:00.000000Z``): it sorts as time does and
@@ -37,11 +38,13 @@ __all__ = [
     "assignment_lock",
     "comparisons",
     "metadata",
+    "play_steps",
+    "plays",
     "schema_version",
     "sessions",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 4
 """Bump with a migration in ``db.py`` whenever a table changes."""
 STATES = ("consent", "instructions", "comparing", "completed", "ended_early", "declined")
 """A participant's journey: consent -> instructions -> comparing -> completed (or left)."""
@@ -111,6 +114,36 @@ answers = Table(
     Column("playback_speed", Float, nullable=False),
     Column("captions", Boolean, nullable=False),
     Column("rewatch", Boolean, nullable=False),
+)
+
+plays = Table(
+    "plays", metadata,
+    Column("id", String(32), primary_key=True, doc="opaque token naming the play"),
+    Column("session_id", String(32), ForeignKey("sessions.id"), nullable=False, unique=True),
+    Column("condition", String(2), nullable=False, index=True,
+           doc="C1-C3, assigned by the server; forces the examinations' outcomes"),
+    Column("preview", Boolean, nullable=False),
+    Column("state", String(16), nullable=False,
+           doc="playing, then home, step_limit or gave_up"),
+    Column("steps", Integer, nullable=False, doc="acknowledged steps so far"),
+    Column("step_limit", Integer, nullable=False),
+    Column("world_state", String(64), nullable=False,
+           doc="the world state after the last step (agents.rules.WorldState, comma-joined)"),
+    Column("started_at", String(32), nullable=False),
+    Column("updated_at", String(32), nullable=False),
+    Column("ended_at", String(32), nullable=True),
+    Column("design_sha256", String(64), nullable=False),
+)
+
+play_steps = Table(
+    "play_steps", metadata,
+    Column("play_id", String(32), ForeignKey("plays.id"), primary_key=True),
+    Column("step", Integer, primary_key=True, doc="1-based, the client's step number"),
+    Column("action", String(40), nullable=False, doc="the full label, e.g. 'Go inside Bank'"),
+    Column("examination", String(8), nullable=True, doc="success or failure"),
+    Column("changed", Boolean, nullable=False),
+    Column("world_state", String(64), nullable=False, doc="the world state after the step"),
+    Column("stored_at", String(32), nullable=False),
 )
 
 

@@ -12,7 +12,8 @@
  * `participantReplay` is the output of replays.participant_view (format
  * "participant-replay", version 1). Options: `speed` in steps per second (default 2),
  * `captions` (default true) shows the action's caption, `controls` (default false) adds
- * play/pause, restart and speed controls under the picture.
+ * play/pause, restart and speed controls under the picture, `start` (default 0) is the step
+ * shown first (the play page shows a live play's latest step this way).
  *
  * The element's `data-state` attribute is "paused", "playing" or "ended". Each step is shown
  * for 1/speed seconds; after the last step has been shown that long the state becomes
@@ -339,7 +340,14 @@
       }
     };
     if (options.controls) { controls = buildControls(container, player, speed); }
-    render(0);
+    if (options.start !== undefined) {
+      if (!isCount(options.start) || options.start > last) {
+        throw new RangeError("ReplayPlayer: start must be a step from 0 to " + last + ", got " +
+                             describe(options.start));
+      }
+      index = options.start;
+    }
+    render(index);
     setState("paused");
     return player;
   }
