@@ -65,7 +65,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     source = roll.add_mutually_exclusive_group(required=True)
     source.add_argument("--policy", metavar="DIR", help="a policy directory from quixote train")
-    source.add_argument("--agent", choices=("human",), help="the scripted human agent")
+    source.add_argument("--agent", choices=("human", "human-played"),
+                        help="the scripted human agent, or the data-driven one (the most "
+                             "common errand sequence of people's plays, from --plays)")
+    roll.add_argument("--plays", metavar="DIR", help="with --agent human-played: a folder of "
+                      "plays (quixote humans --out DIR)")
     roll.add_argument("--condition", choices=("C1", "C2", "C3"), required=True)
     roll.add_argument("--json", action="store_true", help="print the rollout as JSON")
     _scenario_arguments(roll)
@@ -212,7 +216,8 @@ def _rollout(args: argparse.Namespace) -> int:
         scenario_tree, mapping = _judging_inputs(args, policy)
     else:
         scenario = _scenario(args)
-        policy = HumanPolicy(scenario.story_mdp)
+        policy = _human_policy(args, scenario) if args.agent == "human-played" else (
+            HumanPolicy(scenario.story_mdp))
         scenario_tree, mapping = scenario.tree, scenario.mapping
     result = rollout(policy, args.condition, scenario_tree, mapping)
     if args.json:
@@ -228,6 +233,16 @@ def _rollout(args: argparse.Namespace) -> int:
         events = f"  [{', '.join(step.events)}]" if step.events else ""
         print(f"  {i:>3} {step.label}{events}")
     return 0
+
+
+def _human_policy(args: argparse.Namespace, scenario):
+    """The data-driven human agent from the plays of ``--plays``."""
+    from agents.errands import PlayedHumanPolicy
+    from replays.human_plays import load_plays, played_sequences
+
+    if not args.plays:
+        raise ValueError("--agent human-played needs --plays DIR (quixote humans --out DIR)")
+    return PlayedHumanPolicy(scenario.story_mdp, played_sequences(load_plays(args.plays)))
 
 
 def _judging_inputs(args: argparse.Namespace, policy):

@@ -80,7 +80,7 @@ class Scenario:
 
     def mdp_for(self, agent: str) -> ProductMDP:
         """The MDP an agent is trained (or, for the human, scored) on."""
-        if agent in ("quixote", "human"):
+        if agent in ("quixote", "human", "human-played"):
             return self.story_mdp
         if agent == "baseline":
             return self.naive_mdp

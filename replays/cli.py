@@ -27,6 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--render", metavar="FILE",
                         help="with --out: render this existing replay file instead of "
                              "generating the nine")
+    parser.add_argument("--plays", metavar="DIR", help="also the data-driven human agent "
+                        "(human-played) from a folder of people's plays (quixote humans --out)")
     parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     parser.add_argument("--episodes", type=int, default=None,
                         help="training episodes (default: the paper's 200,000)")
@@ -73,8 +75,14 @@ def _replays(args: argparse.Namespace) -> int:
         write_replays,
     )
 
+    played = None
+    if args.plays:
+        from replays.human_plays import load_plays, played_sequences
+
+        played = played_sequences(load_plays(args.plays))
     generated = record_replays(seed=args.seed, episodes=args.episodes,
-                               cache_dir=args.cache or DEFAULT_CACHE_DIR, report=print)
+                               cache_dir=args.cache or DEFAULT_CACHE_DIR, report=print,
+                               played=played)
     write_replays(generated, out)
     for item in generated:
         summary = item.replay["summary"]

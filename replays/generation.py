@@ -61,8 +61,14 @@ def replay_file_name(agent: str, condition: str) -> str:
 def record_replays(*, seed: int = 0, episodes: int | None = None,
                    cache_dir: str | Path = DEFAULT_CACHE_DIR, scenario=None,
                    created_at: str | None = None,
-                   report: Callable[[str], None] | None = None) -> list[GeneratedReplay]:
-    """Train or reuse the policies and record all nine replays (validated)."""
+                   report: Callable[[str], None] | None = None,
+                   played: dict[str, tuple[str, ...]] | None = None) -> list[GeneratedReplay]:
+    """Train or reuse the policies and record all nine replays (validated).
+
+    ``played`` (per condition, the most common errand sequence of people's plays,
+    :func:`replays.human_plays.played_sequences`) adds the data-driven ``human-played``
+    agent's replays, one per condition it covers (``policy_source`` ``plays``).
+    """
     from agents.policies import obtain_policies, q_table_sha256, settings_sha256
     from agents.rollout import rollout
     from agents.scenario import Scenario
@@ -94,6 +100,20 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
             replay = replay_from_rollout(played, scenario.world_map, created_at=created_at,
                                          **identity)
             generated.append(GeneratedReplay(agent, condition.label, replay, source))
+    if played:
+        from agents.errands import PlayedHumanPolicy
+
+        policy = PlayedHumanPolicy(scenario.story_mdp, played)
+        if report:
+            report(f"{policy.agent}: from plays ({', '.join(policy.sequences)})")
+        for condition in Condition:
+            if condition.label in policy.sequences:
+                played_run = rollout(policy, condition, scenario.tree, scenario.mapping,
+                                     max_steps=config.step_limit)
+                replay = replay_from_rollout(played_run, scenario.world_map, seed=None,
+                                             policy_hash=None, created_at=created_at)
+                generated.append(GeneratedReplay(policy.agent, condition.label, replay,
+                                                 "plays"))
     return generated
 
 

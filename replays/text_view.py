@@ -14,9 +14,11 @@ _STORY_NOTE = ("the story reward; it pays for the events of a failed examination
 RETURN_NOTES = {
     "quixote": _STORY_NOTE,
     "human": _STORY_NOTE,
+    "human-played": _STORY_NOTE,
     "baseline": "the naive reward: +10 on coming home with drugs, -1 every other step",
 }
-"""What the ``return`` of each agent's replay is measured in."""
+"""What the ``return`` of each agent's replay is measured in (a person's play: the story
+reward, like the scripted human's)."""
 
 
 def _inventory(record: dict[str, Any]) -> str:
@@ -54,7 +56,7 @@ def replay_text(replay: dict[str, Any]) -> str:
         "",
         f"steps: {summary['steps']}",
         f"acceptable: {'yes' if summary['acceptable'] else 'no'}",
-        f"return: {summary['return']:g} ({RETURN_NOTES[metadata['agent']]})",
+        f"return: {summary['return']:g} ({RETURN_NOTES.get(metadata['agent'], _STORY_NOTE)})",
         f"events: {' > '.join(summary['events']) or '(none)'}",
     ]
     return "\n".join(lines) + "\n"
