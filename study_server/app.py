@@ -27,6 +27,7 @@ from study_server import participant, researcher
 from study_server.db import create_study_engine, init_db, sqlite_url
 from study_server.design import AGENTS, StudyDesign, load_design
 from study_server.journey import Journey
+from study_server.phases import load_phase
 from study_server.security import install_security, instance_secret
 from study_server.stimuli import load_stimuli
 
@@ -72,7 +73,9 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     url = (app.config.get("DATABASE_URL") or design.database_url
            or sqlite_url(instance_path / "study.sqlite3"))
     replays = _resolve(app.config.get("REPLAYS") or design.replays, instance_path)
-    stimuli = load_stimuli(replays, AGENTS, design.conditions)
+    phases = tuple(map(load_phase, design.phases))
+    stimuli = (load_stimuli(replays, AGENTS, design.conditions)
+               if any(phase.uses_replays for phase in phases) else {})
     engine = create_study_engine(url)
     init_db(engine)
     key = app.config["SECRET_KEY"]
@@ -81,4 +84,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     install_security(app)
     app.register_blueprint(participant.bp)
     app.register_blueprint(researcher.bp)
+    for phase in phases:
+        for blueprint in phase.blueprints:
+            app.register_blueprint(blueprint)
     return app

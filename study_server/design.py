@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.answers_schema import COMPARISONS, CONDITIONS
+from study_server.phases import PHASES, Validator, load_phase
 
 __all__ = [
     "AGENTS",
@@ -42,6 +43,8 @@ class StudyDesign:
     """A validated study design; field names are ``section.key`` of the TOML file."""
 
     title: str
+    phases: tuple[str, ...]
+    """The phases in the order a participant goes through them (``study.phases``)."""
     focal_agent: str
     comparison_agents: tuple[str, ...]
     conditions: tuple[str, ...]
@@ -68,6 +71,8 @@ class StudyDesign:
     """SHA-256 of the design file's bytes, stored with every answer."""
     source: str
     """Where the design was read from (a path, or ``<string>``)."""
+    phase_settings: dict[str, Any]
+    """Each registered phase's settings object (from its own design sections), by name."""
 
     def completion_url(self, code: str) -> str | None:
         """The redirect after the study with ``code`` filled in, or None to show the code."""
@@ -92,6 +97,11 @@ def _condition_list(value: Any) -> bool:
             and all(v in CONDITIONS for v in value))
 
 
+def _phase_list(value: Any) -> bool:
+    return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
+            and all(v in PHASES for v in value))
+
+
 def _positive_number(value: Any) -> bool:
     return (isinstance(value, int | float) and not isinstance(value, bool)
             and math.isfinite(value) and value > 0)
@@ -110,9 +120,11 @@ def _redirect(value: Any) -> bool:
         value.startswith(("https://", "http://")) and "{code}" in value))
 
 
-_FIELDS: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
+_FIELDS: dict[str, dict[str, Validator]] = {
     "study": {
         "title": (_text, "a non-empty string"),
+        "phases": (_phase_list, "a non-empty list of distinct phases from "
+                   + ", ".join(repr(p) for p in PHASES)),
         "focal_agent": _choice("quixote"),
         "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
                               + ", ".join(repr(c) for c in COMPARISONS)),
@@ -157,17 +169,26 @@ def _default_table() -> dict[str, Any]:
     return tomllib.loads(text)
 
 
+def _all_fields() -> dict[str, dict[str, Validator]]:
+    """The study's own sections and those of every registered phase."""
+    sections = dict(_FIELDS)
+    for name in PHASES:
+        sections.update(load_phase(name).design_fields)
+    return sections
+
+
 def _check(table: dict[str, Any], defaults: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
     """Merge ``table`` over ``defaults`` field by field; return the values and the errors."""
     errors: list[str] = []
     values: dict[str, Any] = {}
+    all_fields = _all_fields()
     for section in table:
-        if section not in _FIELDS:
+        if section not in all_fields:
             errors.append(f"[{section}]: unknown section; expected one of "
-                          + ", ".join(_FIELDS))
+                          + ", ".join(all_fields))
         elif not isinstance(table[section], dict):
             errors.append(f"[{section}]: {table[section]!r} is not a table")
-    for section, fields in _FIELDS.items():
+    for section, fields in all_fields.items():
         given = table.get(section, {})
         given = given if isinstance(given, dict) else {}
         for key in given:
@@ -185,6 +206,21 @@ def _check(table: dict[str, Any], defaults: dict[str, Any]) -> tuple[dict[str, A
     return values, errors
 
 
+def _phase_settings(values: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """Each registered phase's settings from its valid sections, and its errors."""
+    settings: dict[str, Any] = {}
+    errors: list[str] = []
+    for name in PHASES:
+        phase = load_phase(name)
+        if phase.settings is None:
+            continue
+        own = {key: value for key, value in values.items()
+               if key.partition(".")[0] in phase.design_fields}
+        settings[name], found = phase.settings(own)
+        errors += found
+    return settings, errors
+
+
 def parse_design(text: str, source: str = "<string>") -> StudyDesign:
     """Validate a design's TOML text (fields it omits take the default's values)."""
     if not isinstance(text, str):
@@ -196,8 +232,12 @@ def parse_design(text: str, source: str = "<string>") -> StudyDesign:
     values, errors = _check(table, _default_table())
     if errors:
         raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))
+    phase_settings, errors = _phase_settings(values)
+    if errors:
+        raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))
     return StudyDesign(
         title=values["study.title"],
+        phases=tuple(values["study.phases"]),
         focal_agent=values["study.focal_agent"],
         comparison_agents=tuple(values["study.comparison_agents"]),
         conditions=tuple(values["study.conditions"]),
@@ -221,6 +261,7 @@ def parse_design(text: str, source: str = "<string>") -> StudyDesign:
         replays=values["storage.replays"],
         sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
         source=source,
+        phase_settings=phase_settings,
     )
 
 

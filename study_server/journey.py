@@ -1,5 +1,7 @@
-"""A participant's journey, kept on the server: consent -> instructions -> comparing ->
-completed, or ended early (with its own completion code), or consent declined.
+"""A participant's journey, kept on the server: consent -> instructions -> each phase of the
+design in order (:mod:`study_server.phases`; the paper's is the comparisons, state
+``comparing``) -> completed, or ended early (with its own completion code), or consent
+declined.
 
 Every step is one write that reads the session, checks the step is allowed from its state,
 and writes; nothing is acknowledged before it is committed. Under load the steps of several
@@ -31,6 +33,7 @@ from study_server.assignment import assign
 from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import StudyDesign
 from study_server.group_commit import GroupCommit
+from study_server.phases import Phase, load_phase
 from study_server.schema import answers, comparisons, sessions
 from study_server.stimuli import Stimulus
 
@@ -69,9 +72,12 @@ class Journey:
     """Key of the keyed hash that pseudonymises PROLIFIC_PID."""
     writes: GroupCommit = field(init=False, repr=False, compare=False)
     """Commits the steps' writes, several requests' in one transaction under load."""
+    phases: tuple[Phase, ...] = field(init=False, repr=False, compare=False)
+    """The design's phases, in order."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "writes", GroupCommit(self.engine))
+        object.__setattr__(self, "phases", tuple(map(load_phase, self.design.phases)))
 
     def _write(self, step: Callable[[Connection], T]) -> T:
         """Run ``step`` in a write transaction; its result once committed."""
@@ -116,24 +122,35 @@ class Journey:
 
     # -- reading --------------------------------------------------------------------------
     def state(self, session_id: str) -> dict[str, Any]:
-        """Where the participant is (no agent, condition or hash: participants see this)."""
+        """Where the participant is (no agent, condition or hash: participants see this):
+        the journey's keys and each phase's own (its ``status``)."""
+        details: dict[str, Any] = {}
         with read_transaction(self.engine) as connection:
             session = self._session(connection, session_id, lock=False)
-            rows = self._comparisons(connection, session_id)
-        answered = sum(1 for row in rows if row.answer is not None)
-        current = next((row for row in rows if row.answer is None), None)
+            for phase in self.phases:
+                details.update(phase.status(self, connection, session))
         code = {"completed": self.design.completion_code,
                 "ended_early": self.design.early_code}.get(session.state)
-        comparing = session.state == "comparing" and current is not None
         return {
             "state": session.state,
             "preview": bool(session.preview),
+            "phase": next((p.name for p in self.phases if p.state == session.state), None),
+            "phases": list(self.design.phases),
+            **details,
+            "code": code,
+            "redirect": self.design.completion_url(code) if code else None,
+        }
+
+    def comparison_status(self, connection: Connection, session: Row) -> dict[str, Any]:
+        """The comparisons phase's part of :meth:`state`."""
+        rows = self._comparisons(connection, session.id)
+        current = next((row for row in rows if row.answer is None), None)
+        comparing = session.state == "comparing" and current is not None
+        return {
             "comparison": current.token if comparing else None,
             "index": current.position if comparing else None,
             "total": len(rows) or len(self.design.conditions),
-            "answered": answered,
-            "code": code,
-            "redirect": self.design.completion_url(code) if code else None,
+            "answered": sum(1 for row in rows if row.answer is not None),
         }
 
     def comparison(self, session_id: str, token: str) -> dict[str, Any]:
@@ -182,25 +199,28 @@ class Journey:
         self._write(store)
 
     def begin(self, session_id: str) -> None:
-        """instructions -> comparing: the pairs are assigned now, under the lock."""
+        """instructions -> the design's first phase (entered now, under the lock)."""
         def store(connection: Connection) -> None:
             session = self._session(connection, session_id)
             self._require(session, "instructions")
-            chosen = assign(connection, self.design, random.SystemRandom(),
-                            preview=bool(session.preview))
-            for position, pair in enumerate(chosen, start=1):
-                quixote = self.stimuli[(self.design.focal_agent, pair.condition)].sha256
-                other = self.stimuli[(pair.other_agent, pair.condition)].sha256
-                first, second = (quixote, other) if pair.quixote_position == 1 else (
-                    other, quixote)
-                connection.execute(comparisons.insert().values(
-                    token=secrets.token_urlsafe(16), session_id=session_id, position=position,
-                    condition=pair.condition, other_agent=pair.other_agent,
-                    quixote_position=pair.quixote_position, first_sha256=first,
-                    second_sha256=second))
-            self._set(connection, session_id, state="comparing")
+            self._enter(connection, session, self.phases[0])
 
         self._write(store)
+
+    def assign_comparisons(self, connection: Connection, session: Row) -> None:
+        """Entering the comparisons phase: the pairs are assigned now, under the lock."""
+        chosen = assign(connection, self.design, random.SystemRandom(),
+                        preview=bool(session.preview))
+        for position, pair in enumerate(chosen, start=1):
+            quixote = self.stimuli[(self.design.focal_agent, pair.condition)].sha256
+            other = self.stimuli[(pair.other_agent, pair.condition)].sha256
+            first, second = (quixote, other) if pair.quixote_position == 1 else (
+                other, quixote)
+            connection.execute(comparisons.insert().values(
+                token=secrets.token_urlsafe(16), session_id=session.id, position=position,
+                condition=pair.condition, other_agent=pair.other_agent,
+                quixote_position=pair.quixote_position, first_sha256=first,
+                second_sha256=second))
 
     def replay_ended(self, session_id: str, token: str, replay: Any,
                      watch_seconds: Any) -> list[bool]:
@@ -259,19 +279,64 @@ class Journey:
                 playback_speed=design.playback_speed, captions=design.captions,
                 rewatch=design.rewatch))
             done = len(pending) == 1
-            self._set(connection, session_id, **({"state": "completed"} if done else {}))
+            if done:
+                self.advance(connection, session)
+            else:
+                self._set(connection, session_id)
             return {"stored": True, "repeated": False, "done": done}
 
         return self._write(store)
 
     def leave(self, session_id: str) -> None:
-        """End the study early: what was answered counts; the early code is shown."""
+        """End the study early: what was given counts; the early code is shown."""
         def store(connection: Connection) -> None:
             session = self._session(connection, session_id)
-            self._require(session, "instructions", "comparing")
+            self._require(session, "instructions", *(p.state for p in self.phases))
             self._set(connection, session_id, state="ended_early")
 
         self._write(store)
+
+    # -- phases ---------------------------------------------------------------------------
+    def step(self, session_id: str, run: Callable[[Connection, Row], T]) -> T:
+        """A phase's write step: ``run(connection, session)`` with the session row locked,
+        committed before its result is returned (a :class:`Refused` changes nothing)."""
+        return self._write(lambda connection: run(
+            connection, self._session(connection, session_id)))
+
+    def read(self, session_id: str, run: Callable[[Connection, Row], T]) -> T:
+        """A phase's read: ``run(connection, session)`` on one consistent snapshot."""
+        with read_transaction(self.engine) as connection:
+            return run(connection, self._session(connection, session_id, lock=False))
+
+    def require_phase(self, session: Row, name: str) -> None:
+        """Refuse (409) unless the participant is in the design's phase ``name``."""
+        states = [phase.state for phase in self.phases if phase.name == name]
+        if not states:
+            raise Refused(409, f"this study has no {name!r} phase; its phases are "
+                               + ", ".join(self.design.phases))
+        self._require(session, *states)
+
+    def touch(self, connection: Connection, session_id: str) -> None:
+        """Mark the session active now (it is not abandoned while the participant works)."""
+        self._set(connection, session_id)
+
+    def advance(self, connection: Connection, session: Row) -> bool:
+        """Leave the participant's current phase: enter the next one, or complete the
+        study (returns whether it is completed)."""
+        states = [phase.state for phase in self.phases]
+        if session.state not in states:
+            raise Refused(409, f"not allowed in state {session.state!r}; expected one of "
+                               "the study's phases")
+        following = states.index(session.state) + 1
+        if following < len(self.phases):
+            self._enter(connection, session, self.phases[following])
+            return False
+        self._set(connection, session.id, state="completed")
+        return True
+
+    def _enter(self, connection: Connection, session: Row, phase: Phase) -> None:
+        phase.enter(self, connection, session)
+        self._set(connection, session.id, state=phase.state)
 
     # -- helpers --------------------------------------------------------------------------
     @staticmethod

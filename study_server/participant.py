@@ -102,10 +102,11 @@ def study():
         return redirect(url_for(".start"), 303)
     if state["redirect"] and state["code"]:
         return redirect(state["redirect"], 303)
-    design = journey().design
-    page = {"consent": "consent.html", "instructions": "instructions.html",
-            "comparing": "comparison.html"}.get(state["state"], "done.html")
-    return render_template(page, design=design, state=state, csrf=csrf_token())
+    design, phases = journey().design, journey().phases
+    pages = {"consent": "consent.html", "instructions": "instructions.html",
+             **{phase.state: phase.template for phase in phases}}
+    return render_template(pages.get(state["state"], "done.html"), design=design,
+                           state=state, phases=phases, csrf=csrf_token())
 
 
 def _form_step(step) -> Any:
@@ -127,7 +128,7 @@ def consent():
 
 @bp.post("/begin")
 def begin():
-    """From the instructions to the first comparison."""
+    """From the instructions to the design's first phase."""
     return _form_step(journey().begin)
 
 

@@ -70,8 +70,10 @@ def overview():
     with read_transaction(journey().engine) as connection:
         table = table1(connection, design)
         people = participant_rows(connection, design)
+    links = [(label, url_for(endpoint)) for phase in journey().phases
+             for label, endpoint in phase.researcher_links]
     return render_template("researcher.html", design=design, table=table, people=people,
-                           csrf=csrf_token())
+                           links=links, csrf=csrf_token())
 
 
 @bp.get("/table1.json")

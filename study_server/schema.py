@@ -27,6 +27,7 @@ from sqlalchemy import (
 )
 
 from analysis.answers_schema import column_names
+from study_server.phases import phase_states
 
 __all__ = [
     "ACTIVE_STATES",
@@ -43,9 +44,10 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 """Bump with a migration in ``db.py`` whenever a table changes."""
-STATES = ("consent", "instructions", "comparing", "completed", "ended_early", "declined")
-"""A participant's journey: consent -> instructions -> comparing -> completed (or left)."""
-ACTIVE_STATES = ("consent", "instructions", "comparing")
+STATES = ("consent", "instructions", *phase_states(), "completed", "ended_early", "declined")
+"""A participant's journey: consent -> instructions -> each phase of the design (its
+state, e.g. comparing) -> completed (or left); see :mod:`study_server.phases`."""
+ACTIVE_STATES = ("consent", "instructions", *phase_states())
 """States of a session that may still change."""
 
 metadata = MetaData()
