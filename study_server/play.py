@@ -27,9 +27,8 @@ from __future__ import annotations
 
 import random
 import secrets
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 from sqlalchemy import Connection, Row, func, select
 
@@ -62,8 +61,6 @@ __all__ = [
     "encode_state",
     "play_caption",
 ]
-
-T = TypeVar("T")
 
 PLAY_LABELS = {action_label(action): action for action in Action}
 """The labels a client may send: the action table's, without a building."""
@@ -101,15 +98,23 @@ def play_caption(label: str, changed: bool, examination: str | None,
 
 @dataclass(frozen=True)
 class PlayEngine:
-    """Plays of one study over its database; every write goes through ``write``."""
+    """Plays of one study over its database, inside its participants' journey.
+
+    ``journey`` (:class:`study_server.journey.Journey`) runs every write (its group commit,
+    the session row locked), checks that the participant is at the play phase, and moves
+    them on when the play ends, in the same transaction.
+    """
 
     world: WorldMap
-    write: Callable[[Callable[[Connection], Any]], Any]
-    """Runs a function of a connection in a write transaction and returns its result once
-    committed (the journey's group commit)."""
-    design_sha256: str
-    conditions: tuple[str, ...] = ("C1", "C2", "C3")
+    journey: Any
     step_limit: int = DEFAULT_STEP_LIMIT
+    phase: str = "play"
+    """The phase's name in the design."""
+
+    @property
+    def conditions(self) -> tuple[str, ...]:
+        """The conditions a play may be assigned: the design's."""
+        return tuple(self.journey.design.conditions)
 
     # -- what the player sees -------------------------------------------------------------
     def map_view(self) -> dict[str, Any]:
@@ -160,7 +165,7 @@ class PlayEngine:
             id=play_id, session_id=session_id, condition=condition, preview=preview,
             state="playing", steps=0, step_limit=self.step_limit,
             world_state=encode_state(initial_state(self.world)), started_at=now,
-            updated_at=now, design_sha256=self.design_sha256))
+            updated_at=now, design_sha256=self.journey.design.sha256))
         return connection.execute(select(plays).where(plays.c.id == play_id)).one()
 
     def _assign(self, connection: Connection, preview: bool) -> str:
@@ -178,13 +183,6 @@ class PlayEngine:
                 counts[condition] = n
         fewest = min(counts.values())
         return rng.choice([c for c, n in counts.items() if n == fewest])
-
-    def begin(self, session_id: str, preview: bool = False) -> dict[str, Any]:
-        """Start (or return to) the session's play; its view."""
-        def store(connection: Connection) -> dict[str, Any]:
-            return self._view(connection, self.start(connection, session_id, preview))
-
-        return self.write(store)
 
     # -- reading --------------------------------------------------------------------------
     def current(self, connection: Connection, session_id: str) -> dict[str, Any] | None:
@@ -207,7 +205,7 @@ class PlayEngine:
                                "one of " + ", ".join(repr(lab) for lab in PLAY_LABELS))
         action = PLAY_LABELS[label]
 
-        def store(connection: Connection) -> dict[str, Any]:
+        def store(connection: Connection, session: Row) -> dict[str, Any]:
             play = self._owned(connection, session_id, play_id)
             if number <= play.steps:
                 stored = self._step(connection, play_id, number)
@@ -220,6 +218,7 @@ class PlayEngine:
                 return {**self._step_view(play, stored), "repeated": True}
             if play.state != "playing":
                 raise Refused(409, f"the play has ended ({play.state}); no step may follow")
+            self.journey.require_phase(session, self.phase)
             if number != play.steps + 1:
                 raise Refused(409, f"step {number} is out of order; expected step "
                                    f"{play.steps + 1}")
@@ -246,27 +245,37 @@ class PlayEngine:
             connection.execute(plays.update().where(plays.c.id == play_id).values(
                 steps=number, world_state=row["world_state"], updated_at=now,
                 **({"state": ended, "ended_at": now} if ended else {})))
+            self._moved_on(connection, session, ended)
             play = {**play._mapping, "steps": number, "state": ended or "playing",
                     "world_state": row["world_state"]}
             return {**self._step_view(_Record(play), _Record(row)), "repeated": False}
 
-        return self.write(store)
+        return self.journey.step(session_id, store)
+
+    def _moved_on(self, connection: Connection, session: Row, ended: str | None) -> None:
+        """The play ended: the journey goes on to its next phase (or the end)."""
+        if ended:
+            self.journey.advance(connection, session)
+        else:
+            self.journey.touch(connection, session.id)
 
     def give_up(self, session_id: str, play_id: Any) -> dict[str, Any]:
         """End the play as given up (a play already ended stays as it ended)."""
         if not isinstance(play_id, str) or not 1 <= len(play_id) <= 64:
             raise Refused(400, f"play {play_id!r} is not valid; expected the play's token")
 
-        def store(connection: Connection) -> dict[str, Any]:
+        def store(connection: Connection, session: Row) -> dict[str, Any]:
             play = self._owned(connection, session_id, play_id)
             if play.state == "playing":
+                self.journey.require_phase(session, self.phase)
                 now = now_iso()
                 connection.execute(plays.update().where(plays.c.id == play_id).values(
                     state="gave_up", ended_at=now, updated_at=now))
+                self._moved_on(connection, session, "gave_up")
                 return {"play": play_id, "ended": "gave_up", "steps": play.steps}
             return {"play": play_id, "ended": play.state, "steps": play.steps}
 
-        return self.write(store)
+        return self.journey.step(session_id, store)
 
     # -- helpers --------------------------------------------------------------------------
     def _step_view(self, play, step) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """The finished plays of a study database, exported as replays (``quixote humans``).
 
-Every play that ended (at home, at the step limit, or given up) becomes a replay of the
-ordinary format, re-simulated from its stored steps (:func:`replays.human_plays.replay_of_play`);
+Every play that ended (at home, at the step limit, or given up; a play whose player left
+the study early counts as given up) becomes a replay of the ordinary format, re-simulated from its stored steps (:func:`replays.human_plays.replay_of_play`);
 the player is named by their pseudonym only. Preview plays (the researcher's walk-throughs)
 are left out unless asked for.
 """
@@ -36,23 +36,24 @@ class StoredPlay:
 
 def finished_plays(engine: Engine, include_preview: bool = False) -> list[StoredPlay]:
     """Every finished play, oldest first, with its steps' full action labels in order."""
+    left = (plays.c.state == "playing") & (sessions.c.state == "ended_early")
     query = (select(plays.c.id, plays.c.condition, plays.c.state, plays.c.preview,
                     sessions.c.participant)
              .join(sessions, sessions.c.id == plays.c.session_id)
-             .where(plays.c.state.in_(ENDINGS)).order_by(plays.c.started_at, plays.c.id))
+             .where(plays.c.state.in_(ENDINGS) | left)
+             .order_by(plays.c.started_at, plays.c.id))
     if not include_preview:
         query = query.where(plays.c.preview.is_(False))
     with read_transaction(engine) as connection:
         rows = connection.execute(query).all()
         labels: dict[str, list[str]] = {row.id: [] for row in rows}
         steps = (select(play_steps.c.play_id, play_steps.c.action)
-                 .join(plays, plays.c.id == play_steps.c.play_id)
-                 .where(plays.c.state.in_(ENDINGS))
                  .order_by(play_steps.c.play_id, play_steps.c.step))
         for play_id, action in connection.execute(steps):
             if play_id in labels:
                 labels[play_id].append(action)
-    return [StoredPlay(row.id, row.participant, row.condition, row.state,
+    return [StoredPlay(row.id, row.participant, row.condition,
+                       row.state if row.state in ENDINGS else "gave_up",
                        tuple(labels[row.id]), bool(row.preview)) for row in rows]
 
 

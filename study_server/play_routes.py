@@ -1,35 +1,28 @@
-"""The play phase's routes: the page and the JSON a player's browser reaches.
+"""The play phase's routes: the JSON a player's browser reaches, and the researcher's view.
 
-``GET /api/play`` (the session's play, or ``{"play": null}``), ``POST /api/play`` (start
-it, or return to it), ``POST /api/plays/<play>/steps`` (``{"step": n, "action": label}``;
-200 only once stored) and ``POST /api/plays/<play>/give-up``. Each answer carries the map
-in the replay player's form, the state (position, building, inventory, the actions available
-here) and the caption of what happened; never the condition.
+``GET /api/play`` (the session's play: the map in the replay player's form, the state
+with the actions available here, a frame per step so far, and the caption of what
+happened; never the condition), ``POST /api/plays/<play>/steps`` (``{"step": n,
+"action": label}``; 200 only once stored), ``POST /api/plays/<play>/give-up``, and
+``GET /researcher/plays.json`` (plays per condition and outcome, and every play).
 """
 
 from __future__ import annotations
 
-from typing import Any
-
-from flask import Blueprint, current_app, jsonify
+from flask import Blueprint, jsonify
+from sqlalchemy import func, select
 
 from study_server.db import read_transaction
 from study_server.journey import Refused
 from study_server.participant import _json_body, _session_id, journey
-from study_server.play import PlayEngine
+from study_server.phases.play import play_engine
+from study_server.researcher import researcher_only
+from study_server.schema import plays, sessions
 from study_server.security import require_csrf
 
-__all__ = ["ENGINE_KEY", "bp", "play_engine"]
-
-ENGINE_KEY = "quixote_play"
-"""Where ``create_app`` keeps the :class:`~study_server.play.PlayEngine`."""
+__all__ = ["bp"]
 
 bp = Blueprint("play", __name__)
-
-
-def play_engine() -> PlayEngine:
-    """The study's play engine."""
-    return current_app.extensions[ENGINE_KEY]
 
 
 @bp.errorhandler(Refused)
@@ -37,32 +30,14 @@ def _refused(error: Refused):
     return jsonify(error=error.message, status=error.status), error.status
 
 
-def _allowed(session_id: str) -> dict[str, Any]:
-    """The session's state, refused unless the journey is at its play phase."""
-    state = journey().state(session_id)
-    if not state.get("playing"):
-        raise Refused(409, f"not allowed in state {state['state']!r}; the play is open "
-                           "only at the study's play phase")
-    return state
-
-
 @bp.get("/api/play")
 def current_play():
-    """The session's play (null before it started) and the map."""
+    """The session's play (``{"play": null}`` before the play phase) and the map."""
     session_id = _session_id()
+    engine = play_engine(journey())
     with read_transaction(journey().engine) as connection:
-        view = play_engine().current(connection, session_id)
-    return jsonify({**(view or {"play": None}), "map": play_engine().map_view()})
-
-
-@bp.post("/api/play")
-def begin_play():
-    """Start the session's play (the condition is assigned now), or return to it."""
-    require_csrf()
-    session_id = _session_id()
-    state = _allowed(session_id)
-    view = play_engine().begin(session_id, preview=bool(state["preview"]))
-    return jsonify({**view, "map": play_engine().map_view()})
+        view = engine.current(connection, session_id)
+    return jsonify({**(view or {"play": None}), "map": engine.map_view()})
 
 
 @bp.post("/api/plays/<play_id>/steps")
@@ -74,12 +49,35 @@ def play_step(play_id: str):
     if unknown:
         raise Refused(400, f"unknown field(s) {', '.join(map(repr, unknown))}; expected "
                            "'step' and 'action'")
-    return jsonify(play_engine().step(_session_id(), play_id, body.get("step"),
-                                      body.get("action")))
+    return jsonify(play_engine(journey()).step(_session_id(), play_id, body.get("step"),
+                                               body.get("action")))
 
 
 @bp.post("/api/plays/<play_id>/give-up")
 def give_up(play_id: str):
     """The player stops playing; the play is stored as given up."""
     require_csrf()
-    return jsonify(play_engine().give_up(_session_id(), play_id))
+    return jsonify(play_engine(journey()).give_up(_session_id(), play_id))
+
+
+@bp.get("/researcher/plays.json")
+@researcher_only
+def researcher_plays():
+    """Plays per condition and outcome (previews apart), and every play with its player."""
+    with read_transaction(journey().engine) as connection:
+        counts = connection.execute(
+            select(plays.c.condition, plays.c.state, plays.c.preview, func.count())
+            .group_by(plays.c.condition, plays.c.state, plays.c.preview)).all()
+        rows = connection.execute(
+            select(plays.c.condition, plays.c.state, plays.c.steps, plays.c.preview,
+                   plays.c.started_at, plays.c.ended_at, sessions.c.participant)
+            .join(sessions, sessions.c.id == plays.c.session_id)
+            .order_by(plays.c.started_at)).all()
+    table: dict[str, dict[str, int]] = {}
+    for condition, state, preview, n in counts:
+        if not preview:
+            table.setdefault(condition, {})[state] = n
+    return jsonify(counts=table, plays=[{
+        "participant": row.participant, "condition": row.condition, "state": row.state,
+        "steps": row.steps, "preview": bool(row.preview), "started_at": row.started_at,
+        "ended_at": row.ended_at} for row in rows])

@@ -52,6 +52,7 @@ __all__ = ["JOURNEY_STATES", "PHASES", "Phase", "load_phase", "phase_states"]
 
 PHASES: Mapping[str, str] = MappingProxyType({
     "comparisons": "comparing",
+    "play": "playing",
 })
 """Every phase a design may list: ``{name in the design file: session state in it}``."""
 JOURNEY_STATES = ("consent", "instructions", "completed", "ended_early", "declined")

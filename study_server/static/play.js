@@ -169,8 +169,8 @@
   });
 
   async function load() {
-    let view = await call("GET", "/api/play");
-    if (!view.play) { view = await call("POST", "/api/play", {}); }
+    const view = await call("GET", "/api/play");
+    if (!view.play) { throw new Error("no play has been started for this session"); }
     map = view.map;
     playId = view.play;
     steps = view.steps;
