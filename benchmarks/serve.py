@@ -76,15 +76,17 @@ def prepare_sessions(folder: Path, replays: Path, database: Path, count: int) ->
     return clients
 
 
-def start_server(folder: Path, replays: Path, database: Path, threads: int):
-    """``quixote serve`` on a free loopback port; its output goes to a log file."""
+def start_server(folder: Path, replays: Path, database: Path, threads: int,
+                 extra: tuple[str, ...] = ()):
+    """``quixote serve`` on a free loopback port (``extra``: more arguments, e.g. a
+    ``--config``); its output goes to a log file."""
     env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET, "QUIXOTE_RESEARCHER_TOKEN": TOKEN}
     log = folder / "server.log"
     with log.open("w") as output:
         process = subprocess.Popen(
             [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
              str(folder / "instance"), "--replays", str(replays), "--db",
-             f"sqlite:///{database}", "--threads", str(threads)],
+             f"sqlite:///{database}", "--threads", str(threads), *extra],
             stdout=output, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:

@@ -25,12 +25,13 @@ Nothing a client sends is stored when it is refused. The player never learns the
 
 from __future__ import annotations
 
+import functools
 import random
 import secrets
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
-from sqlalchemy import Connection, Row, func, select
+from sqlalchemy import Connection, Insert, Row, Select, Update, bindparam, func, select
 
 from agents.conditions import Condition
 from agents.env import DEFAULT_STEP_LIMIT
@@ -66,6 +67,7 @@ PLAY_LABELS = {action_label(action): action for action in Action}
 """The labels a client may send: the action table's, without a building."""
 ENDINGS = ("home", "step_limit", "gave_up")
 """How a play ends (the ``state`` of a finished play)."""
+_TOUCH_SECONDS = 60.0
 _OUTCOME_WORDS = {True: "the examination gives a prescription",
                   False: "the examination gives no prescription"}
 
@@ -239,24 +241,27 @@ class PlayEngine:
                    "action": action_label(action, action_place(self.world, before, action)),
                    "examination": examination, "changed": after != before,
                    "world_state": encode_state(after), "stored_at": now}
-            connection.execute(play_steps.insert().values(row))
+            connection.execute(_statements().insert_step, row)
             ended = ("home" if is_terminal(after)
                      else "step_limit" if number >= play.step_limit else None)
-            connection.execute(plays.update().where(plays.c.id == play_id).values(
-                steps=number, world_state=row["world_state"], updated_at=now,
-                **({"state": ended, "ended_at": now} if ended else {})))
-            self._moved_on(connection, session, ended)
+            connection.execute(_statements().update_play, {
+                "play_id": play_id, "steps": number, "world_state": row["world_state"],
+                "updated_at": now, "state": ended or "playing",
+                "ended_at": now if ended else None})
+            self._moved_on(connection, session, ended, now)
             play = {**play._mapping, "steps": number, "state": ended or "playing",
                     "world_state": row["world_state"]}
             return {**self._step_view(_Record(play), _Record(row)), "repeated": False}
 
         return self.journey.step(session_id, store)
 
-    def _moved_on(self, connection: Connection, session: Row, ended: str | None) -> None:
-        """The play ended: the journey goes on to its next phase (or the end)."""
+    def _moved_on(self, connection: Connection, session: Row, ended: str | None,
+                  now: str) -> None:
+        """The play ended: the journey goes on to its next phase (or the end). Else the
+        session is marked active, at most once a minute (a step is the hot path)."""
         if ended:
             self.journey.advance(connection, session)
-        else:
+        elif session.updated_at < now_iso(-_TOUCH_SECONDS) or session.updated_at > now:
             self.journey.touch(connection, session.id)
 
     def give_up(self, session_id: str, play_id: Any) -> dict[str, Any]:
@@ -271,7 +276,7 @@ class PlayEngine:
                 now = now_iso()
                 connection.execute(plays.update().where(plays.c.id == play_id).values(
                     state="gave_up", ended_at=now, updated_at=now))
-                self._moved_on(connection, session, "gave_up")
+                self._moved_on(connection, session, "gave_up", now)
                 return {"play": play_id, "ended": "gave_up", "steps": play.steps}
             return {"play": play_id, "ended": play.state, "steps": play.steps}
 
@@ -290,8 +295,7 @@ class PlayEngine:
 
     @staticmethod
     def _owned(connection: Connection, session_id: str, play_id: str) -> Row:
-        play = connection.execute(select(plays).where(plays.c.id == play_id)
-                                  .with_for_update()).first()
+        play = connection.execute(_statements().play_locked, {"id": play_id}).first()
         if play is None:
             raise Refused(404, f"unknown play {play_id!r}")
         if play.session_id != session_id:
@@ -302,12 +306,34 @@ class PlayEngine:
     def _step(connection: Connection, play_id: str, number: int) -> Row | None:
         if number < 1:
             return None
-        return connection.execute(select(play_steps).where(
-            play_steps.c.play_id == play_id, play_steps.c.step == number)).first()
+        return connection.execute(_statements().step, {"play_id": play_id,
+                                                       "step": number}).first()
 
     def _before(self, connection: Connection, play_id: str, number: int) -> WorldState:
         previous = self._step(connection, play_id, number - 1)
         return decode_state(previous.world_state) if previous else initial_state(self.world)
+
+
+class _Statements(NamedTuple):
+    play_locked: Select
+    step: Select
+    insert_step: Insert
+    update_play: Update
+
+
+@functools.cache
+def _statements() -> _Statements:
+    """The step's queries, built once (building a Core statement costs more than running
+    it on SQLite)."""
+    return _Statements(
+        play_locked=select(plays).where(plays.c.id == bindparam("id")).with_for_update(),
+        step=select(play_steps).where(play_steps.c.play_id == bindparam("play_id"),
+                                      play_steps.c.step == bindparam("step")),
+        insert_step=play_steps.insert(),
+        update_play=plays.update().where(plays.c.id == bindparam("play_id")).values(
+            {name: bindparam(name) for name in ("steps", "world_state", "updated_at",
+                                                 "state", "ended_at")}),
+    )
 
 
 class _Record:
