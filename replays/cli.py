@@ -82,7 +82,7 @@ def _replays(args: argparse.Namespace) -> int:
         played = played_sequences(load_plays(args.plays))
     generated = record_replays(seed=args.seed, episodes=args.episodes,
                                cache_dir=args.cache or DEFAULT_CACHE_DIR, report=print,
-                               played=played)
+                               played_errands=played)
     write_replays(generated, out)
     for item in generated:
         summary = item.replay["summary"]

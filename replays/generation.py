@@ -62,10 +62,10 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
                    cache_dir: str | Path = DEFAULT_CACHE_DIR, scenario=None,
                    created_at: str | None = None,
                    report: Callable[[str], None] | None = None,
-                   played: dict[str, tuple[str, ...]] | None = None) -> list[GeneratedReplay]:
+                   played_errands: dict[str, tuple[str, ...]] | None = None) -> list[GeneratedReplay]:
     """Train or reuse the policies and record all nine replays (validated).
 
-    ``played`` (per condition, the most common errand sequence of people's plays,
+    ``played_errands`` (per condition, the most common errand sequence of people's plays,
     :func:`replays.human_plays.played_sequences`) adds the data-driven ``human-played``
     agent's replays, one per condition it covers (``policy_source`` ``plays``).
     """
@@ -100,10 +100,10 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
             replay = replay_from_rollout(played, scenario.world_map, created_at=created_at,
                                          **identity)
             generated.append(GeneratedReplay(agent, condition.label, replay, source))
-    if played:
+    if played_errands:
         from agents.errands import PlayedHumanPolicy
 
-        policy = PlayedHumanPolicy(scenario.story_mdp, played)
+        policy = PlayedHumanPolicy(scenario.story_mdp, played_errands)
         if report:
             report(f"{policy.agent}: from plays ({', '.join(policy.sequences)})")
         for condition in Condition:

@@ -149,3 +149,15 @@ def test_the_cache_is_reused_and_the_output_is_deterministic(generated, out_dir,
     for entry in json.loads((out_dir / "manifest.json").read_text())["replays"]:
         assert (tmp_path / entry["file"]).read_bytes() == (out_dir / entry["file"]).read_bytes()
     assert (tmp_path / "manifest.json").read_bytes() == (out_dir / "manifest.json").read_bytes()
+
+
+def test_the_data_driven_human_adds_its_replays_from_the_plays(policy_cache, tmp_path):
+    played = {"C2": tuple(EXPECTED[("quixote", "C2")])}  # players who did the bank first
+    generated = record_replays(seed=0, cache_dir=policy_cache, created_at=CREATED_AT,
+                               played_errands=played)
+    extra = [g for g in generated if g.agent == "human-played"]
+    assert [(g.condition, g.policy_source) for g in extra] == [("C2", "plays")]
+    assert _non_moves(extra[0].replay) == EXPECTED[("quixote", "C2")]
+    manifest = write_replays(generated, tmp_path)
+    assert ("human-played", "C2") in {(e["agent"], e["condition"]) for e in manifest["replays"]}
+    assert len(manifest_replays(tmp_path / "manifest.json")) == 10  # every file re-simulates
