@@ -25,7 +25,7 @@ from flask import Flask
 from replays import player_script_path
 from study_server import participant, researcher
 from study_server.db import create_study_engine, init_db, sqlite_url
-from study_server.design import AGENTS, StudyDesign, load_design
+from study_server.design import StudyDesign, load_design
 from study_server.journey import Journey
 from study_server.phases import load_phase
 from study_server.security import install_security, instance_secret
@@ -74,7 +74,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
            or sqlite_url(instance_path / "study.sqlite3"))
     replays = _resolve(app.config.get("REPLAYS") or design.replays, instance_path)
     phases = tuple(map(load_phase, design.phases))
-    stimuli = (load_stimuli(replays, AGENTS, design.conditions)
+    shown = (design.focal_agent, *design.comparison_agents)
+    stimuli = (load_stimuli(replays, shown, design.conditions)
                if any(phase.uses_replays for phase in phases) else {})
     engine = create_study_engine(url)
     init_db(engine)

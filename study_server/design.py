@@ -21,6 +21,7 @@ from study_server.phases import PHASES, Validator, load_phase
 
 __all__ = [
     "AGENTS",
+    "COMPARISON_AGENTS",
     "DEFAULT_DESIGN_NAME",
     "DesignError",
     "StudyDesign",
@@ -30,6 +31,10 @@ __all__ = [
 
 AGENTS = ("quixote", *COMPARISONS)
 """The study's three agents."""
+COMPARISON_AGENTS = (*COMPARISONS, "human-played")
+"""The agents a design may compare Quixote with: the paper's, and the data-driven human
+(the most common errand sequence of people's plays; ``quixote replays --plays DIR`` makes
+its replays). The analysis's tables know the paper's two."""
 DEFAULT_DESIGN_NAME = "default_study.toml"
 """The shipped design file, inside this package."""
 
@@ -89,7 +94,7 @@ def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
 
 def _agent_list(value: Any) -> bool:
     return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(v in COMPARISONS for v in value))
+            and all(v in COMPARISON_AGENTS for v in value))
 
 
 def _condition_list(value: Any) -> bool:
@@ -127,7 +132,7 @@ _FIELDS: dict[str, dict[str, Validator]] = {
                    + ", ".join(repr(p) for p in PHASES)),
         "focal_agent": _choice("quixote"),
         "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
-                              + ", ".join(repr(c) for c in COMPARISONS)),
+                              + ", ".join(repr(c) for c in COMPARISON_AGENTS)),
         "conditions": (_condition_list, "a non-empty list of distinct conditions from "
                        + ", ".join(repr(c) for c in CONDITIONS)),
         "condition_order": _choice("random", "fixed"),

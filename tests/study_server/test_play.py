@@ -223,3 +223,13 @@ def test_the_researcher_sees_plays_and_previews_are_marked(make_app, kit):
     preview_rows = kit.rows(app, select(plays.c.preview, sessions.c.preview).join(
         sessions, sessions.c.id == plays.c.session_id))
     assert all(a == b for a, b in preview_rows)
+    preview_play = next(p for p in data["plays"] if p["preview"])
+    assert preview_play["state"] == "playing"
+    view = researcher.get("/api/play").get_json()
+    assert researcher.post(f"/api/plays/{view['play']}/give-up",
+                           headers={"X-CSRF-Token": csrf}).status_code == 200
+    from study_server.play_export import finished_plays
+
+    engine = app.extensions["quixote"].engine
+    assert finished_plays(engine) == []  # the researcher's walk-through is no data
+    assert [p.preview for p in finished_plays(engine, include_preview=True)] == [True]

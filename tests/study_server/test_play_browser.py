@@ -129,6 +129,9 @@ def test_a_touch_game_on_a_phone_sized_screen(browser, play_server, scripted):
         else:
             page.tap(f'button[data-action="{action_label(step.action)}"]')
         page.wait_for_selector(f'#main[data-steps="{number}"]')
+        if number == len(run.steps) // 2:  # a reload mid-game resumes where it was
+            page.reload()
+            page.wait_for_selector(f'#main[data-ready="true"][data-steps="{number}"]')
     page.wait_for_selector('#main[data-ended="home"]')
     assert problems == []
     context.close()

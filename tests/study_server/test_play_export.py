@@ -183,3 +183,46 @@ def test_believability_of_each_agent_against_the_plays(exported, errands, scenar
     assert c1["same_low"] <= c1["same"] <= c1["same_high"]
     assert (tmp_path / "cmp" / "believability.png").stat().st_size > 10_000
     assert Path(tmp_path / "cmp" / "summary.json").is_file()
+
+
+def test_a_study_compares_quixote_with_the_data_driven_human(exported, replay_dir, scenario,
+                                                           tmp_path, kit):
+    import hashlib
+    import shutil
+
+    from replays.manifest import manifest_entry, write_manifest
+    from replays.recording import replay_from_rollout
+    from replays.replay_format import replay_bytes
+    from study_server import create_app
+
+    folder = tmp_path / "replays"
+    shutil.copytree(replay_dir, folder)
+    entries = json.loads((folder / "manifest.json").read_text())["replays"]
+    agent = PlayedHumanPolicy(scenario.story_mdp, played_sequences(load_plays(exported)))
+    for condition in CONDITIONS:
+        replay = replay_from_rollout(rollout(agent, condition, scenario.tree, scenario.mapping),
+                                     scenario.world_map, seed=None, policy_hash=None,
+                                     created_at="2026-01-01T00:00:00Z")
+        name = f"human-played-{condition}.json"
+        (folder / name).write_bytes(replay_bytes(replay))
+        entries.append(manifest_entry("human-played", condition, name, replay_bytes(replay)))
+    write_manifest(entries, folder)
+    design = kit.write_design(tmp_path, study={"comparison_agents": ["human-played"]})
+    app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
+                      "REPLAYS": str(folder), "SECRET_KEY": kit.SECRET,
+                      "RESEARCHER_TOKEN": kit.TOKEN, "TESTING": True})
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    kit.walk(person)
+    from study_server.schema import comparisons
+
+    rows = kit.rows(app, select(comparisons.c.condition, comparisons.c.other_agent,
+                                comparisons.c.quixote_position, comparisons.c.first_sha256,
+                                comparisons.c.second_sha256))
+    app.extensions["quixote"].engine.dispose()
+    assert sorted(r[0] for r in rows) == list(CONDITIONS)
+    for condition, other, position, first, second in rows:
+        assert other == "human-played"
+        shown = second if position == 1 else first
+        data = (folder / f"human-played-{condition}.json").read_bytes()
+        assert shown == hashlib.sha256(data).hexdigest()
