@@ -91,16 +91,26 @@
     return state.available.filter((label) => !label.startsWith("Go ") && !label.startsWith("Move "));
   }
 
-  function act(label) {
+  // A key pressed while earlier steps are still on their way is resolved when its turn
+  // comes, against the state the server has answered by then: Enter goes inside or
+  // outside, a number picks from the actions of the building the player will be in.
+  function resolve(intent) {
+    if (intent.enter) { return state.inside ? "Go outside" : "Go inside"; }
+    if (intent.number) { return buildingActions()[intent.number - 1] || null; }
+    return intent.label;
+  }
+
+  function act(intent) {
     if (!playId || ended || queue.length >= MAX_QUEUED) { return; }
-    queue.push(label);
+    queue.push(typeof intent === "string" ? {label: intent} : intent);
     pump();
   }
 
   async function pump() {
+    while (!sending && queue.length && resolve(queue[0]) === null) { queue.shift(); }
     if (sending || !queue.length) { return; }
     sending = true;
-    const label = queue[0];
+    const label = resolve(queue[0]);
     const number = steps + 1;
     let result = null;
     for (let attempt = 0; attempt < 6 && result === null; attempt += 1) {
@@ -137,23 +147,23 @@
   document.addEventListener("keydown", (event) => {
     if (event.altKey || event.ctrlKey || event.metaKey) { return; }
     const onButton = document.activeElement && document.activeElement.tagName === "BUTTON";
-    let label = null;
+    let intent = null;
     if (KEYS[event.key]) {
-      label = KEYS[event.key];
+      intent = {label: KEYS[event.key]};
     } else if (event.key === "Enter" && !onButton && state) {
-      label = state.inside ? "Go outside" : "Go inside";
+      intent = {enter: true};
     } else if (/^[1-9]$/.test(event.key) && state) {
-      label = buildingActions()[Number(event.key) - 1] || null;
+      intent = {number: Number(event.key)};
     }
-    if (label) {
+    if (intent) {
       event.preventDefault();
-      act(label);
+      act(intent);
     }
   });
 
   document.querySelector(".play-controls").addEventListener("click", (event) => {
     const button = event.target.closest("button[data-action]");
-    if (button) { act(button.dataset.action); }
+    if (button) { act(button.id === "enter" ? {enter: true} : button.dataset.action); }
   });
 
   document.getElementById("give-up").addEventListener("click", async () => {

@@ -82,6 +82,8 @@ def test_three_keyboard_games_one_per_condition(browser, play_server, scripted):
         run = scripted[condition]
         for number, step in enumerate(run.steps, start=1):
             page.keyboard.press(key_of(step))
+            if not (step.examination or number % 8 == 0):
+                continue  # the page queues the keys pressed meanwhile and sends them in turn
             page.wait_for_selector(f'#main[data-steps="{number}"]')
             if step.examination:
                 caption = page.text_content("#play-caption")
