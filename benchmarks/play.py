@@ -12,7 +12,8 @@ acknowledgement and then ``--think-ms`` (a person presses a key a few times a se
 ``--think-ms 0`` sends flat out, which measures the server saturated rather than people
 playing). Players run as threads in a few client processes, so that on a small machine the
 server gets the CPU. Prints the acknowledgement latency (p50, p99, max), the steps per
-second, and that every acknowledged step is stored.
+second, that every acknowledged step is stored, and the disk's own fsync latency (every
+acknowledged step waits for one commit, so for at least one fsync).
 """
 
 from __future__ import annotations
@@ -111,6 +112,26 @@ def _client_process(job):
     return out
 
 
+def fsync_latency(folder: Path, count: int = 200) -> list[float]:
+    """Seconds of ``fsync`` after a 4 KiB write, ``count`` times: the disk's own floor under
+    every durable acknowledgement."""
+    import os
+
+    path = folder / "fsync.probe"
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT, 0o600)
+    times = []
+    try:
+        for _ in range(count):
+            os.write(descriptor, b"x" * 4096)
+            began = time.perf_counter()
+            os.fsync(descriptor)
+            times.append(time.perf_counter() - began)
+    finally:
+        os.close(descriptor)
+        path.unlink()
+    return sorted(times)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--players", type=int, default=100)
@@ -124,6 +145,7 @@ def main() -> None:
         database = folder / "play.sqlite3"
         design = folder / "design.toml"
         design.write_text('[study]\nphases = ["play"]\n')
+        disk = fsync_latency(folder)
         players = prepare_players(folder, database, design, args.players)
         process, port = start_server(folder, folder, database, args.threads,
                                      ("--config", str(design)))
@@ -148,6 +170,8 @@ def main() -> None:
           f"{args.think_ms:g} ms between a step's acknowledgement and the next")
     print(f"steps stored: {stored} of {len(latencies)} acknowledged; "
           f"{len(latencies) / elapsed:.0f} steps/s")
+    print(f"the disk's fsync alone: p50 {percentile(disk, 0.5) * 1e3:.2f} ms  "
+          f"p99 {percentile(disk, 0.99) * 1e3:.2f} ms")
     print(f"step acknowledgement: p50 {percentile(latencies, 0.5) * 1e3:.2f} ms  "
           f"p99 {percentile(latencies, 0.99) * 1e3:.2f} ms  max {latencies[-1] * 1e3:.2f} ms")
 
