@@ -22,10 +22,10 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from agents.conditions import Condition, parse_condition
 from agents.human import _distances
-from agents.product import ProductMDP
 from agents.rules import (
     MOVE_ACTIONS,
     MOVE_STEPS,
@@ -37,6 +37,9 @@ from agents.rules import (
     transition,
 )
 from agents.world_map import Building, WorldMap
+
+if TYPE_CHECKING:
+    from agents.product import ProductMDP
 
 __all__ = [
     "PlayedHumanPolicy",

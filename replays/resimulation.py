@@ -13,9 +13,9 @@ import math
 from typing import Any
 
 from agents.conditions import parse_condition
+from agents.errands import parse_label
 from agents.rules import (
     STEALING_ACTIONS,
-    Action,
     WorldState,
     action_label,
     action_place,
@@ -32,17 +32,9 @@ __all__ = ["check_consistency", "parse_action_label", "replay_states", "replay_w
 RETURN_TOLERANCE = 1e-6
 
 
-def parse_action_label(label: str) -> tuple[Action, Building | None]:
-    """``"Go inside Bank"`` -> ``(Action.GO_INSIDE, Building.BANK)``; ValueError if unknown."""
-    for action in Action:
-        if action_label(action) == label:
-            return action, None
-        if action in (Action.GO_INSIDE, Action.GO_OUTSIDE):
-            for building in Building:
-                if action_label(action, building) == label:
-                    return action, building
-    raise ValueError(f"unknown action label {label!r}; expected a label of agents.rules.Action "
-                     "such as 'Move north' or 'Go inside Bank'")
+parse_action_label = parse_label
+"""``"Go inside Bank"`` -> ``(Action.GO_INSIDE, Building.BANK)``; ValueError if unknown
+(:func:`agents.errands.parse_label`)."""
 
 
 def replay_world(replay: dict[str, Any]) -> WorldMap:

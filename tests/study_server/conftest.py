@@ -289,7 +289,7 @@ def kit():
 
     return SimpleNamespace(Participant=Participant, snapshot=db_snapshot, rows=db_rows,
                            walk=walk, csrf_of=csrf_of, write_design=write_design,
-                           SECRET=SECRET, TOKEN=TOKEN)
+                           kill_under_load=kill_under_load, SECRET=SECRET, TOKEN=TOKEN)
 
 
 class NoDelayConnection(http.client.HTTPConnection):
@@ -376,6 +376,27 @@ class HttpParticipant:
             status, data = self.request("POST", f"/api/comparisons/{token}/answer",
                                         {"answer": answer})
             assert status == 200 and json.loads(data)["repeated"], data
+
+
+def kill_under_load(server, people, run, acknowledged: list, at_least: int,
+                    wait_seconds: float = 90) -> int:
+    """Run ``run(person)`` for every person in a thread of its own, kill the server with
+    ``kill -9`` once ``acknowledged`` holds ``at_least`` items, wait for the threads;
+    return how many were acknowledged at the kill. ``run`` must swallow the errors of a
+    dying server (refused or reset connections, cut-off responses)."""
+    import threading
+
+    threads = [threading.Thread(target=run, args=(person,)) for person in people]
+    for thread in threads:
+        thread.start()
+    deadline = time.monotonic() + wait_seconds
+    while len(acknowledged) < at_least and time.monotonic() < deadline:
+        time.sleep(0.005)
+    server.kill(9)
+    killed_with = len(acknowledged)
+    for thread in threads:
+        thread.join(timeout=60)
+    return killed_with
 
 
 @pytest.fixture(scope="session")

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import select
 
-from agents.errands import PlayedHumanPolicy, errand_sequence, walk_errands
+from agents.errands import PlayedHumanPolicy, edit_distance, errand_sequence, walk_errands
 from agents.policies import HumanPolicy, save_policy, train_policy
 from agents.rollout import rollout
 from agents.rules import action_label
@@ -20,18 +20,6 @@ from replays.replay_format import load_replay
 from study_server.schema import plays
 
 CONDITIONS = ("C1", "C2", "C3")
-
-
-def levenshtein(a, b):
-    """An independent edit distance (plain recursion with memo)."""
-    from functools import cache
-
-    @cache
-    def d(i, j):
-        if i == 0 or j == 0:
-            return i + j
-        return min(d(i - 1, j) + 1, d(i, j - 1) + 1, d(i - 1, j - 1) + (a[i - 1] != b[j - 1]))
-    return d(len(a), len(b))
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +165,7 @@ def test_believability_of_each_agent_against_the_plays(exported, errands, scenar
     quixote_c2 = tuple(got[(name, "C2")]["errands"])
     assert quixote_c2 == errands["alternative"]["C2"]
     human_c2 = errands["human"]["C2"]
-    expected = 2 * levenshtein(quixote_c2, human_c2) / max(len(quixote_c2), len(human_c2)) / 3
+    expected = 2 * edit_distance(quixote_c2, human_c2) / max(len(quixote_c2), len(human_c2)) / 3
     assert got[(name, "C2")]["distance"] == pytest.approx(expected)
     c1 = got[("human", "C1")]
     assert c1["same_low"] <= c1["same"] <= c1["same_high"]

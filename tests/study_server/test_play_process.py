@@ -7,8 +7,6 @@ import contextlib
 import http.client
 import json
 import sqlite3
-import threading
-import time
 
 PLAYERS = 100
 
@@ -53,16 +51,7 @@ def test_kill_9_during_100_plays_loses_no_acknowledged_step(tmp_path, server_pro
             assert person.request("POST", "/begin", form={})[0] == 303
             play(person, acknowledged)
 
-    threads = [threading.Thread(target=participate, args=(p,)) for p in people]
-    for thread in threads:
-        thread.start()
-    deadline = time.monotonic() + 90
-    while len(acknowledged) < 400 and time.monotonic() < deadline:
-        time.sleep(0.005)
-    server.kill(9)
-    killed_with = len(acknowledged)
-    for thread in threads:
-        thread.join(timeout=60)
+    killed_with = kit.kill_under_load(server, people, participate, acknowledged, 400)
     assert 400 <= killed_with < 60 * PLAYERS, "the kill should land mid-play"
     found = stored(database)  # after the crash, before any restart
     missing = [(p, n, a) for p, n, a in acknowledged if found.get((p, n)) != [a]]

@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import http.client
 import sqlite3
-import threading
 import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
@@ -55,7 +54,7 @@ def test_200_participants_at_once_each_answer_stored_once_and_balanced(
 
 
 def test_kill_9_under_load_loses_no_acknowledged_answer(tmp_path, server_process,
-                                                         http_participant):
+                                                         http_participant, kit):
     database = tmp_path / "crash.sqlite3"
     server = server_process(database)
     acknowledged: list[tuple[str, str]] = []
@@ -67,16 +66,8 @@ def test_kill_9_under_load_loses_no_acknowledged_answer(tmp_path, server_process
         with contextlib.suppress(OSError, http.client.HTTPException, AssertionError):
             person.run(acknowledged)
 
-    threads = [threading.Thread(target=participate, args=(p,)) for p in people]
-    for thread in threads:
-        thread.start()
-    deadline = time.monotonic() + 60
-    while len(acknowledged) < 60 and time.monotonic() < deadline:
-        time.sleep(0.005)
-    server.kill(9)
-    killed_with = len(acknowledged)
-    for thread in threads:
-        thread.join(timeout=60)
+    killed_with = kit.kill_under_load(server, people, participate, acknowledged, 60,
+                                      wait_seconds=60)
     assert 60 <= killed_with < 3 * len(people), "the kill should land mid-study"
     found = stored(database)  # after the crash, before any restart
     missing = [(t, a) for t, a in acknowledged if found.get(t) != [a]]
