@@ -25,6 +25,7 @@ from study_server.schema import (
     assignment_lock,
     metadata,
     schema_version,
+    stories,
 )
 
 __all__ = [
@@ -45,8 +46,14 @@ SQLITE_PRAGMAS = (
     "PRAGMA synchronous=FULL",
 )
 """Run on every new SQLite connection."""
-MIGRATIONS: dict[int, Callable[[Connection], None]] = {}
-"""``{version: step}``: the step that takes a database from ``version - 1`` to ``version``."""
+def _add_stories(connection: Connection) -> None:
+    """The writing phase's table (tables only added: safe whatever version came before)."""
+    stories.create(connection, checkfirst=True)
+
+
+MIGRATIONS: dict[int, Callable[[Connection], None]] = {3: _add_stories}
+"""``{version: step}``: the step that brings a database older than ``version`` up to it;
+each runs once, in version order, and checks what it adds, so none depends on another."""
 _INIT_LOCK_ID = 5_150_001
 _WRITE_OPTION = "quixote_write"
 
@@ -142,7 +149,7 @@ def init_db(engine: Engine) -> int:
             raise ValueError(f"database schema version {current} is newer than this "
                              f"server's {SCHEMA_VERSION}; expected at most {SCHEMA_VERSION}")
         else:
-            for version in range(current + 1, SCHEMA_VERSION + 1):
+            for version in sorted(v for v in MIGRATIONS if current < v <= SCHEMA_VERSION):
                 MIGRATIONS[version](connection)
                 connection.execute(schema_version.insert().values(
                     version=version, applied_at=now_iso()))

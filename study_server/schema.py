@@ -2,8 +2,9 @@
 
 Tables: ``schema_version`` (one row per applied version), ``assignment_lock`` (the row a
 balanced assignment locks on PostgreSQL), ``sessions`` (one participant's journey),
-``comparisons`` (one pair shown to one participant) and ``answers`` (at most one per
-comparison). The view ``answers_export`` has exactly the columns of
+``comparisons`` (one pair shown to one participant), ``answers`` (at most one per
+comparison) and ``stories`` (the writing phase: one story per session, its draft and its
+submitted sentences). The view ``answers_export`` has exactly the columns of
 ``analysis.answers_schema`` and is what the analysis reads: ``SELECT * FROM answers_export``.
 
 Times are ISO 8601 UTC text (``2024-05-01T12:00:00.000000Z``): it sorts as time does and
@@ -13,6 +14,7 @@ reads back the same on every database.
 from __future__ import annotations
 
 from sqlalchemy import (
+    JSON,
     Boolean,
     Column,
     Float,
@@ -40,9 +42,10 @@ __all__ = [
     "metadata",
     "schema_version",
     "sessions",
+    "stories",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 3
 """Bump with a migration in ``db.py`` whenever a table changes."""
 STATES = ("consent", "instructions", *phase_states(), "completed", "ended_early", "declined")
 """A participant's journey: consent -> instructions -> each phase of the design (its
@@ -113,6 +116,22 @@ answers = Table(
     Column("playback_speed", Float, nullable=False),
     Column("captions", Boolean, nullable=False),
     Column("rewatch", Boolean, nullable=False),
+)
+
+
+stories = Table(
+    "stories", metadata,
+    Column("number", Integer, primary_key=True, autoincrement=True,
+           doc="the story's id in exports; its sentences are number * 100 + line"),
+    Column("session_id", String(32), ForeignKey("sessions.id"), nullable=False, unique=True),
+    Column("draft", JSON, nullable=False, doc="the lines as last saved, a list of strings"),
+    Column("revision", Integer, nullable=False, doc="how many times the draft was saved"),
+    Column("started_at", String(32), nullable=False),
+    Column("saved_at", String(32), nullable=True),
+    Column("sentences", JSON, nullable=True, doc="the submitted story, a list of strings"),
+    Column("submitted_at", String(32), nullable=True),
+    Column("design_sha256", String(64), nullable=False),
+    Column("consent_version", String(64), nullable=True),
 )
 
 

@@ -27,9 +27,12 @@ How to add a phase
 4. Its page is a template in ``study_server/templates`` that extends ``base.html`` and
    includes ``leave.html``; its script lives in ``study_server/static``.
 
-A phase's own steps run through :meth:`Journey.step <study_server.journey.Journey.step>`,
-which locks the session, checks that the participant is in the phase's state and commits
-before the step's result is returned; a step that finishes the phase calls
+A phase's own steps are functions ``(journey, connection, session, ...)`` run through
+:meth:`Journey.step <study_server.journey.Journey.step>` (writes: the session row locked,
+committed before the result is returned, possibly in another thread, so take what you need
+from the request first) or :meth:`Journey.read <study_server.journey.Journey.read>`; a step
+checks the participant is in its phase with ``journey.require_phase(session, name)``, marks
+activity with ``journey.touch``, and when it finishes the phase calls
 :meth:`Journey.advance <study_server.journey.Journey.advance>` inside the same transaction,
 which enters the next phase (its ``enter``) or completes the study.
 """
@@ -52,6 +55,7 @@ __all__ = ["JOURNEY_STATES", "PHASES", "Phase", "load_phase", "phase_states"]
 
 PHASES: Mapping[str, str] = MappingProxyType({
     "comparisons": "comparing",
+    "writing": "writing",
 })
 """Every phase a design may list: ``{name in the design file: session state in it}``."""
 JOURNEY_STATES = ("consent", "instructions", "completed", "ended_early", "declined")

@@ -83,4 +83,4 @@ def test_the_shipped_file_sets_every_field_it_documents():
     table = tomllib.loads(
         resources.files("study_server").joinpath("default_study.toml").read_text())
     assert set(table) == {"study", "question", "consent", "instructions", "stimulus",
-                          "completion", "storage"}
+                          "completion", "writing", "storage"}
