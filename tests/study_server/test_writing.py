@@ -1,0 +1,257 @@
+"""The writing phase over HTTP (Flask's test client): the journey through it alone and
+beside the comparisons, the draft that survives a reload and another device, every kind of
+bad input refused with nothing changed, and the researcher's list and exports."""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import json
+
+import pytest
+from sqlalchemy import select
+
+from study_server.schema import stories
+
+STORY = ["Sam woke up with a cough.", "Sam walked to the clinic.", "Dr. Lee examined Sam.",
+         "Sam bought the medicine at the pharmacy.", "Sam went home."]
+WRITING = {"study": {"phases": ["writing"]}}
+
+
+def to_writing(person) -> None:
+    assert person.form("/consent", choice="agree").status_code == 303
+    assert person.form("/begin").status_code == 303
+
+
+def draft(person, lines, revision):
+    return person.post_json("/api/story/draft", {"lines": lines, "revision": revision})
+
+
+def submit(person, lines):
+    return person.post_json("/api/story/submit", {"lines": lines})
+
+
+def researcher(app, kit):
+    client = app.test_client()
+    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    return client
+
+
+def test_a_writing_study_from_consent_to_the_completion_code(make_app, kit):
+    app = make_app(**WRITING)
+    client = app.test_client()
+    person = kit.Participant(client, "?PROLIFIC_PID=writer01")
+    assert "Start writing" not in client.get("/study").get_data(as_text=True)
+    assert person.form("/consent", choice="agree").status_code == 303
+    assert "Start writing" in client.get("/study").get_data(as_text=True)
+    assert person.form("/begin").status_code == 303
+    state = person.state()
+    assert (state["state"], state["phase"], state["phases"]) == ("writing", "writing",
+                                                                ["writing"])
+    page = client.get("/study").get_data(as_text=True)
+    assert 'data-phase="writing"' in page and "Sam woke up with a fever." in page
+    story = client.get("/api/story").get_json()
+    assert (story["lines"], story["revision"], story["submitted"]) == ([], 0, False)
+    assert story["limits"] == {"min_sentences": 5, "max_sentences": 30,
+                               "max_sentence_chars": 120, "abbreviations": [
+                                   "Dr.", "Mr.", "Mrs.", "Ms.", "St.", "Prof.", "Jr.", "Sr.",
+                                   "e.g.", "i.e."]}
+    assert draft(person, STORY[:2], 0).get_json() == {"saved": True, "revision": 1}
+    assert draft(person, [*STORY[:3], ""], 1).get_json()["revision"] == 2
+    # a reload, and another device with the same session cookie, see the same draft
+    assert client.get("/api/story").get_json()["lines"] == [*STORY[:3], ""]
+    other = app.test_client()
+    other.set_cookie("study_session", client.get_cookie("study_session").value)
+    assert other.get("/api/story").get_json()["lines"] == [*STORY[:3], ""]
+    response = submit(person, STORY)
+    assert response.status_code == 200
+    assert response.get_json() == {"stored": True, "repeated": False, "next": "/study"}
+    state = person.state()
+    assert (state["state"], state["code"]) == ("completed", "PHARMACY-DONE")
+    assert state["story"] == {"submitted": True, "sentences": 5}
+    assert "PHARMACY-DONE" in client.get("/study").get_data(as_text=True)
+    (row,) = kit.rows(app, select(stories))
+    assert row.sentences == STORY and row.submitted_at is not None
+    assert row.design_sha256 == app.extensions["quixote"].design.sha256
+
+
+@pytest.mark.parametrize("order", [["comparisons", "writing"], ["writing", "comparisons"]])
+def test_phases_run_in_the_designs_order(make_app, kit, order):
+    app = make_app(study={"phases": order})
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    for phase in order:
+        state = person.state()
+        assert state["phase"] == phase
+        assert state["code"] is None
+        if phase == "writing":
+            assert submit(person, STORY).status_code == 200
+        else:
+            assert len(kit.walk(person)) == 3
+    state = person.state()
+    assert (state["state"], state["phase"], state["answered"]) == ("completed", None, 3)
+    assert state["story"]["submitted"] is True
+
+
+def test_leaving_while_writing_gives_the_early_code_and_keeps_the_draft(make_app, kit):
+    app = make_app(study={"phases": ["comparisons", "writing"]})
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    kit.walk(person)
+    assert draft(person, STORY[:2], 0).status_code == 200
+    assert person.form("/leave").status_code == 303
+    state = person.state()
+    assert (state["state"], state["code"]) == ("ended_early", "PHARMACY-EARLY")
+    page = " ".join(person.client.get("/study").get_data(as_text=True).split())
+    assert "the answers you gave (3) will be used" in page
+    assert draft(person, STORY[:3], 1).status_code == 409
+    assert submit(person, STORY).status_code == 409
+    listed = researcher(app, kit).get("/researcher/stories.json").get_json()["stories"]
+    assert [(s["state"], s["sentences"]) for s in listed] == [("ended_early", STORY[:2])]
+    assert researcher(app, kit).get("/researcher/stories.txt").get_data(as_text=True) == ""
+
+
+def test_the_writing_routes_refuse_outside_the_phase(make_app, kit):
+    app = make_app()  # comparisons only
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    assert app.test_client().get("/researcher/stories.txt").status_code == 404
+    assert person.client.get("/api/story").status_code == 404
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    response = draft(person, STORY, 0)
+    assert response.status_code == 409
+    assert "not allowed in state 'consent'" in response.get_json()["error"]
+
+
+LONG = "Sam " + "walked " * 20 + "home."
+BAD = [
+    ("draft", "not a list", 400, "lines 'not a list' are not valid; expected a list"),
+    ("draft", [STORY[0], 7], 400, "expected a list of strings"),
+    ("draft", [STORY[0], LONG], 400, f"line 2 has {len(LONG)} characters; expected at most 120"),
+    ("draft", ["Sam woke up.\nSam went out."], 400, "line 1 holds a line break"),
+    ("draft", [""] * 31, 400, "the draft has 31 lines; expected at most 30"),
+    ("submit", [], 400, "the story has 0 sentences; expected at least 5"),
+    ("submit", ["  ", ""], 400, "the story has 0 sentences; expected at least 5"),
+    ("submit", [STORY[0]], 400, "the story has 1 sentence; expected at least 5"),
+    ("submit", [*STORY[:4], LONG], 400, "line 5 has"),
+    ("submit", [" ".join(STORY)] * 5, 400, "line 1 has 129 characters"),  # a pasted wall
+    ("submit", [*STORY[:4], "Sam paid. Sam went home."], 400,
+     "sentence 5 ('Sam paid. Sam went home.') holds more than one sentence"),
+]
+
+
+@pytest.mark.parametrize(("route", "lines", "status", "message"), BAD)
+def test_bad_stories_are_refused_saying_why_and_change_nothing(make_app, kit, route, lines,
+                                                              status, message):
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    before = kit.snapshot(app)
+    response = draft(person, lines, 0) if route == "draft" else submit(person, lines)
+    assert response.status_code == status
+    assert message in response.get_json()["error"]
+    assert kit.snapshot(app) == before
+
+
+def test_bad_revisions_and_stale_windows_are_refused(make_app, kit):
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    for revision in (None, -1, True, "1", 1.0):
+        response = draft(person, STORY, revision)
+        assert response.status_code == 400
+        assert f"revision {revision!r} is not valid" in response.get_json()["error"]
+    assert draft(person, STORY[:1], 0).status_code == 200
+    before = kit.snapshot(app)
+    response = draft(person, STORY[:2], 0)  # a window that did not see revision 1
+    assert response.status_code == 409
+    assert "changed in another window (revision 1, not 0)" in response.get_json()["error"]
+    assert kit.snapshot(app) == before
+    assert person.post_json("/api/story/draft", ["x"]).status_code == 400
+
+
+def test_a_second_submission_is_refused_and_the_first_stands(make_app, kit):
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    assert submit(person, STORY).status_code == 200
+    assert submit(person, STORY).get_json()["repeated"] is True  # a retry of the same one
+    before = kit.snapshot(app)
+    response = submit(person, [*STORY[:4], "Sam stayed at the pharmacy."])
+    assert response.status_code == 409
+    assert "already submitted; the first submission stands" in response.get_json()["error"]
+    assert draft(person, STORY[:2], 1).status_code == 409
+    assert kit.snapshot(app) == before
+    (row,) = kit.rows(app, select(stories))
+    assert row.sentences == STORY
+
+
+def test_markup_is_stored_as_text_and_shown_escaped_control_characters_dropped(make_app,
+                                                                              kit):
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    written = ['<script>alert("x")</script> Sam woke up.', "Sam\twalked\x00 to the\x07 clinic.",
+               "Sam & Dr. Lee talked.", "Sam bought 'medicine'.", "Sam went home\u200b."]
+    assert submit(person, written).status_code == 200
+    (row,) = kit.rows(app, select(stories))
+    assert row.sentences == ['<script>alert("x")</script> Sam woke up.',
+                             "Sam walked to the clinic.", "Sam & Dr. Lee talked.",
+                             "Sam bought 'medicine'.", "Sam went home\u200b."]
+    page = researcher(app, kit).get("/researcher/stories").get_data(as_text=True)
+    assert "&lt;script&gt;alert(&#34;x&#34;)&lt;/script&gt; Sam woke up." in page
+    assert "<script>alert" not in page
+    exported = researcher(app, kit).get("/researcher/stories.txt").get_data(as_text=True)
+    assert exported.splitlines()[0] == '101 <script>alert("x")</script> Sam woke up.'
+
+
+def test_exports_number_sentences_uniquely_and_stably_and_pseudonymise(make_app, kit):
+    app = make_app(**WRITING)
+    stories_by_pid = {}
+    for index, pid in enumerate(("alpha01", "beta02", "gamma03")):
+        person = kit.Participant(app.test_client(), f"?PROLIFIC_PID={pid}")
+        to_writing(person)
+        lines = [f"Sam took step {step} of errand {index}." for step in range(1, 6 + index)]
+        stories_by_pid[pid] = lines
+        assert submit(person, lines).status_code == 200
+        if pid == "beta02":
+            first_export = researcher(app, kit).get("/researcher/stories.txt")
+    preview = app.test_client()
+    assert preview.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    csrf = kit.csrf_of(preview.get("/researcher/").get_data(as_text=True))
+    assert preview.post("/researcher/preview", data={"csrf_token": csrf}).status_code == 303
+    preview.post("/consent", data={"csrf_token": csrf, "choice": "agree"})
+    preview.post("/begin", data={"csrf_token": csrf})
+    assert preview.post("/api/story/submit", json={"lines": STORY},
+                        headers={"X-CSRF-Token": csrf}).status_code == 200
+
+    client = researcher(app, kit)
+    text = client.get("/researcher/stories.txt").get_data(as_text=True)
+    assert text.startswith(first_export.get_data(as_text=True))  # earlier ids never change
+    blocks = text.split("###\n")
+    assert blocks[-1] == "" and len(blocks) == 4  # three stories, the preview left out
+    ids = [line.split(" ", 1)[0] for line in text.splitlines() if line != "###"]
+    assert len(ids) == len(set(ids)) == 5 + 6 + 7
+    assert ids[:5] == ["101", "102", "103", "104", "105"] and ids[5] == "201"
+    with_preview = client.get("/researcher/stories.txt?preview=include").get_data(as_text=True)
+    assert with_preview.startswith(text) and with_preview.count("###") == 4
+    assert client.get("/researcher/stories.txt?preview=yes").status_code == 400
+
+    exported = [json.loads(line) for line in client.get("/researcher/stories.jsonl")
+                .get_data(as_text=True).splitlines()]
+    key = kit.SECRET.encode()
+    expected = {hmac.new(key, f"prolific:{pid}".encode(), hashlib.sha256).hexdigest(): lines
+                for pid, lines in stories_by_pid.items()}
+    assert {story["participant"]: story["sentences"] for story in exported} == expected
+    assert [story["id"] for story in exported] == ["1", "2", "3"]
+    assert all(pid not in json.dumps(exported) for pid in stories_by_pid)
+    (flagged,) = [json.loads(line) for line in client.get(
+        "/researcher/stories.jsonl?preview=include").get_data(as_text=True).splitlines()
+        if "preview" in json.loads(line)]
+    assert flagged["sentences"] == STORY and flagged["preview"] is True
+    listed = client.get("/researcher/stories.json").get_json()["stories"]
+    assert [s["state"] for s in listed] == ["submitted"] * 4
+    overview = client.get("/researcher/").get_data(as_text=True)
+    assert 'href="/researcher/stories"' in overview
+    assert app.test_client().get("/researcher/stories.jsonl").status_code == 403
