@@ -52,8 +52,9 @@ def _add_stories(connection: Connection) -> None:
 
 
 MIGRATIONS: dict[int, Callable[[Connection], None]] = {3: _add_stories}
-"""``{version: step}``: the step that brings a database older than ``version`` up to it;
-each runs once, in version order, and checks what it adds, so none depends on another."""
+"""``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
+(a version with no entry added nothing that ``create_all`` does not create); each checks
+what it adds, so none depends on the number of the one before."""
 _INIT_LOCK_ID = 5_150_001
 _WRITE_OPTION = "quixote_write"
 
@@ -149,8 +150,9 @@ def init_db(engine: Engine) -> int:
             raise ValueError(f"database schema version {current} is newer than this "
                              f"server's {SCHEMA_VERSION}; expected at most {SCHEMA_VERSION}")
         else:
-            for version in sorted(v for v in MIGRATIONS if current < v <= SCHEMA_VERSION):
-                MIGRATIONS[version](connection)
+            for version in range(current + 1, SCHEMA_VERSION + 1):
+                if version in MIGRATIONS:
+                    MIGRATIONS[version](connection)
                 connection.execute(schema_version.insert().values(
                     version=version, applied_at=now_iso()))
         if connection.scalar(select(func.count()).select_from(assignment_lock)) == 0:

@@ -81,6 +81,6 @@ def test_an_older_database_gains_the_stories_table(tmp_path, old_version):
     assert "stories" in inspect(engine).get_table_names()
     with engine.connect() as connection:
         versions = connection.scalars(select(schema_version.c.version)).all()
-    assert versions == [old_version, 3]
+    assert versions == list(range(old_version, 4))
     assert init_db(engine) == 3  # again: nothing to do
     engine.dispose()
