@@ -84,3 +84,14 @@ def test_an_older_database_gains_the_stories_table(tmp_path, old_version):
     assert versions == list(range(old_version, 4))
     assert init_db(engine) == 3  # again: nothing to do
     engine.dispose()
+
+
+def test_the_shipped_story_writing_design():
+    from importlib import resources
+
+    path = resources.files("study_server").joinpath("story_writing_study.toml")
+    design = load_design(str(path))
+    assert design.phases == ("writing",)
+    assert "write one short story" in design.consent_text
+    assert (design.completion_code, design.early_code) == ("STORY-DONE", "STORY-EARLY")
+    assert design.phase_settings["writing"] == load_design().phase_settings["writing"]

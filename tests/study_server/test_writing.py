@@ -9,9 +9,11 @@ import hmac
 import json
 
 import pytest
-from sqlalchemy import select
+from sqlalchemy import select, text
 
-from study_server.schema import stories
+from study_server import create_app
+from study_server.db import create_study_engine
+from study_server.schema import metadata, stories
 
 STORY = ["Sam woke up with a cough.", "Sam walked to the clinic.", "Dr. Lee examined Sam.",
          "Sam bought the medicine at the pharmacy.", "Sam went home."]
@@ -255,3 +257,33 @@ def test_exports_number_sentences_uniquely_and_stably_and_pseudonymise(make_app,
     overview = client.get("/researcher/").get_data(as_text=True)
     assert 'href="/researcher/stories"' in overview
     assert app.test_client().get("/researcher/stories.jsonl").status_code == 403
+
+
+def test_stories_are_stored_and_exported_on_postgresql(postgres_url, tmp_path, kit):
+    engine = create_study_engine(postgres_url)
+    with engine.begin() as connection:  # a clean database for this test
+        connection.execute(text("DROP VIEW IF EXISTS answers_export"))
+        for table in reversed(metadata.sorted_tables):
+            connection.execute(text(f"DROP TABLE IF EXISTS {table.name} CASCADE"))
+    engine.dispose()
+    design = kit.write_design(tmp_path, **WRITING)
+    app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "i",
+                      "DATABASE_URL": postgres_url, "SECRET_KEY": kit.SECRET,
+                      "RESEARCHER_TOKEN": kit.TOKEN})
+    try:
+        written = ["Sam woke up \u00e0 l'aube \U0001f912.", "Sam <i>walked</i>\x00 out.",
+                   *STORY[2:]]
+        for pid in ("pg1", "pg2"):
+            person = kit.Participant(app.test_client(), f"?PROLIFIC_PID={pid}")
+            to_writing(person)
+            assert draft(person, written[:2], 0).status_code == 200
+            assert person.client.get("/api/story").get_json()["lines"] == [
+                written[0], "Sam <i>walked</i> out."]
+            assert submit(person, written).status_code == 200
+            assert submit(person, STORY).status_code == 409
+        exported = researcher(app, kit).get("/researcher/stories.txt").get_data(as_text=True)
+        assert exported.splitlines()[:2] == [f"101 {written[0]}", "102 Sam <i>walked</i> out."]
+        assert exported.splitlines()[6] == "201 " + written[0]
+        assert exported.count("###") == 2
+    finally:
+        app.extensions["quixote"].engine.dispose()
