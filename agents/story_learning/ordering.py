@@ -1,0 +1,273 @@
+"""How learned events are ordered, which exclude each other, and which are optional.
+
+The method of Li et al. (2012, 2013), on the event sequences of the stories:
+
+- **Precedence** A -> B: over the ``n`` stories that tell both, ``k`` tell A before B. The
+  link's confidence is ``1 - P(Bin(n, 0.5) >= k)``: how unlikely ``k`` or more would be if
+  the storytellers put the two in a random order. A link is kept when its confidence reaches
+  :attr:`OrderingConfig.precedence_confidence` *and* at least
+  :attr:`OrderingConfig.precedence_share` of those stories agree. (The share is our
+  addition: with many stories a 58/42 split is "confident", yet storytellers who go to the
+  bank before or after the clinic follow no rule. The shipped corpus has such a pair: bank
+  before the clinic's prescription in 39 of 67 stories, confidence 0.89.) Cycles are then
+  broken at their least confident link, and the drawn graph is the transitive reduction.
+- **Mutual exclusion**: events whose presence in a story carries mutual information above
+  :attr:`OrderingConfig.exclusion_threshold` (bits) and that are told together less often
+  than chance would have it. We also require that they are seldom told together at all (at
+  most :attr:`OrderingConfig.exclusion_together` of the stories of the rarer one): events of
+  one branch of a plot are told together less than chance too (a refused prescription and a
+  received one, in the stories of a second examination), and excluding them would drop
+  every story that tells them.
+- **Optional events**: when two mutually exclusive events are also ordered, the earlier one
+  is optional and the later one conditional, unless the earlier one excludes another event
+  that has a path to the later one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+from scipy.stats import binom
+
+__all__ = [
+    "Exclusion",
+    "OrderingConfig",
+    "PrecedenceLink",
+    "closure",
+    "learn_exclusions",
+    "learn_optional",
+    "learn_precedence",
+    "precedence_links",
+    "transitive_reduction",
+]
+
+
+@dataclass(frozen=True)
+class OrderingConfig:
+    """The constants of the ordering stage, fixed once for every corpus."""
+
+    precedence_confidence: float = 0.75
+    """Keep A -> B when ``1 - P(Bin(n, 0.5) >= k)`` is at least this (Li et al. used
+    0.55-0.75)."""
+    precedence_share: float = 0.75
+    """... and when at least this share ``k / n`` of the stories telling both agree."""
+    exclusion_threshold: float = 0.05
+    """Mutual information (bits) of two events' presence above which they may exclude each
+    other (Li et al.'s 0.05)."""
+    exclusion_together: float = 0.1
+    """Two events exclude each other only if at most this share of the stories of the rarer
+    one tell both."""
+
+    def __post_init__(self) -> None:
+        for name in ("precedence_confidence", "precedence_share", "exclusion_together"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0.0 <= value <= 1.0):
+                raise ValueError(f"OrderingConfig.{name} must lie in [0, 1], got {value!r}")
+        if not (isinstance(self.exclusion_threshold, int | float)
+                and self.exclusion_threshold >= 0.0):
+            raise ValueError("OrderingConfig.exclusion_threshold must be a number >= 0, got "
+                             f"{self.exclusion_threshold!r}")
+
+
+@dataclass(frozen=True)
+class PrecedenceLink:
+    """The evidence for A -> B."""
+
+    before: str
+    after: str
+    k: int
+    """Stories that tell ``before`` first."""
+    n: int
+    """Stories that tell both."""
+
+    @property
+    def confidence(self) -> float:
+        """``1 - P(Bin(n, 0.5) >= k)``."""
+        return float(binom.cdf(self.k - 1, self.n, 0.5))
+
+    @property
+    def share(self) -> float:
+        """``k / n``."""
+        return self.k / self.n
+
+
+@dataclass(frozen=True)
+class Exclusion:
+    """Two events that are not told together, and the evidence."""
+
+    events: frozenset[str]
+    mutual_information: float
+    """In bits, over the presence of the two events in the stories."""
+    together: int
+    """Stories that tell both."""
+
+
+def _positions(sequences: Mapping[str, Sequence[str]]) -> list[dict[str, int]]:
+    """Per story, each event's first place."""
+    out = []
+    for story in sequences.values():
+        first: dict[str, int] = {}
+        for i, event in enumerate(story):
+            first.setdefault(event, i)
+        out.append(first)
+    return out
+
+
+def precedence_links(sequences: Mapping[str, Sequence[str]]) -> dict[tuple[str, str], PrecedenceLink]:
+    """The evidence for every ordered pair of events told together (an event told twice
+    counts at its first place)."""
+    counts: dict[tuple[str, str], int] = {}
+    together: dict[frozenset[str], int] = {}
+    for first in _positions(sequences):
+        events = sorted(first)
+        for i, a in enumerate(events):
+            for b in events[i + 1:]:
+                together[frozenset((a, b))] = together.get(frozenset((a, b)), 0) + 1
+                pair = (a, b) if first[a] < first[b] else (b, a)
+                counts[pair] = counts.get(pair, 0) + 1
+    links = {}
+    for pair, n in together.items():
+        a, b = sorted(pair)
+        for before, after in ((a, b), (b, a)):
+            links[(before, after)] = PrecedenceLink(before, after, counts.get((before, after), 0),
+                                                    n)
+    return links
+
+
+def _find_cycle(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]] | None:
+    """One cycle of the directed graph as its edges, or None (depth-first, deterministic)."""
+    successors: dict[str, list[str]] = {}
+    for a, b in sorted(edges):
+        successors.setdefault(a, []).append(b)
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(node: str) -> list[tuple[str, str]] | None:
+        state[node] = 1
+        path.append(node)
+        for nxt in successors.get(node, ()):
+            if state.get(nxt) == 1:
+                cycle = path[path.index(nxt):] + [nxt]
+                return list(zip(cycle, cycle[1:], strict=False))
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        path.pop()
+        state[node] = 2
+        return None
+
+    for start in sorted(successors):
+        if start not in state:
+            found = visit(start)
+            if found:
+                return found
+    return None
+
+
+def learn_precedence(sequences: Mapping[str, Sequence[str]],
+                     config: OrderingConfig | None = None) -> frozenset[tuple[str, str]]:
+    """The (before, after) links kept by confidence and share, cycles broken at their least
+    confident link (ties: the smaller share, then the first pair in sorted order); before
+    transitive reduction."""
+    config = config or OrderingConfig()
+    links = precedence_links(sequences)
+    kept = {pair for pair, link in links.items()
+            if link.confidence >= config.precedence_confidence
+            and link.share >= config.precedence_share}
+    while (cycle := _find_cycle(kept)) is not None:
+        weakest = min(cycle, key=lambda pair: (links[pair].confidence, links[pair].share, pair))
+        kept.discard(weakest)
+    return frozenset(kept)
+
+
+def closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
+    """Every (a, b) with a path from a to b."""
+    successors: dict[str, set[str]] = {}
+    for a, b in edges:
+        successors.setdefault(a, set()).add(b)
+    out = set()
+    for start in successors:
+        stack, seen = list(successors[start]), set()
+        while stack:
+            node = stack.pop()
+            if node in seen:
+                continue
+            seen.add(node)
+            stack.extend(successors.get(node, ()))
+        out.update((start, node) for node in seen)
+    return frozenset(out)
+
+
+def transitive_reduction(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
+    """The links of a DAG that no longer path implies."""
+    edges = frozenset(edges)
+    reach = closure(edges)
+    successors: dict[str, set[str]] = {}
+    for a, b in edges:
+        successors.setdefault(a, set()).add(b)
+    return frozenset(
+        (a, b) for a, b in edges
+        if not any((c, b) in reach for c in successors[a] if c != b)
+    )
+
+
+def _mutual_information(n_ab: int, n_a: int, n_b: int, total: int) -> float:
+    """Mutual information (bits) of two binary presence variables from their counts."""
+    cells = ((n_ab, n_a, n_b), (n_a - n_ab, n_a, total - n_b),
+             (n_b - n_ab, total - n_a, n_b), (total - n_a - n_b + n_ab, total - n_a, total - n_b))
+    mi = 0.0
+    for joint, row, column in cells:
+        if joint:
+            mi += joint / total * math.log2(joint * total / (row * column))
+    return mi
+
+
+def learn_exclusions(sequences: Mapping[str, Sequence[str]],
+                     config: OrderingConfig | None = None) -> frozenset[Exclusion]:
+    """The pairs of events that exclude each other (see the module docstring)."""
+    config = config or OrderingConfig()
+    present = [set(story) for story in sequences.values()]
+    total = len(present)
+    if not total:
+        return frozenset()
+    count: dict[str, int] = {}
+    for events in present:
+        for e in events:
+            count[e] = count.get(e, 0) + 1
+    names = sorted(count)
+    found = set()
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            n_ab = sum(1 for events in present if a in events and b in events)
+            if n_ab * total >= count[a] * count[b]:
+                continue  # together at least as often as chance
+            if n_ab > config.exclusion_together * min(count[a], count[b]):
+                continue
+            mi = _mutual_information(n_ab, count[a], count[b], total)
+            if mi > config.exclusion_threshold:
+                found.add(Exclusion(frozenset((a, b)), mi, n_ab))
+    return frozenset(found)
+
+
+def learn_optional(precedence: Iterable[tuple[str, str]],
+                   exclusions: Iterable[Exclusion]) -> tuple[frozenset[str], frozenset[str]]:
+    """(optional events, conditional events) by Li et al.'s rule (module docstring)."""
+    reach = closure(precedence)
+    excludes: dict[str, set[str]] = {}
+    for ex in exclusions:
+        a, b = sorted(ex.events)
+        excludes.setdefault(a, set()).add(b)
+        excludes.setdefault(b, set()).add(a)
+    optional, conditional = set(), set()
+    for earlier, others in excludes.items():
+        for later in others:
+            if (earlier, later) not in reach:
+                continue
+            alternative = any((c, later) in reach for c in others if c != later)
+            if not alternative:
+                optional.add(earlier)
+                conditional.add(later)
+    return frozenset(optional), frozenset(conditional)

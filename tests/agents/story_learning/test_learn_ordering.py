@@ -1,0 +1,159 @@
+"""The ordering stage: precedence, exclusions and optional events learned from sequences."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import pytest
+from scipy.stats import binom
+from sklearn.metrics import mutual_info_score
+
+from agents.stories import load_corpus, load_plot_graph
+from agents.story_learning.ordering import (
+    OrderingConfig,
+    closure,
+    learn_exclusions,
+    learn_optional,
+    learn_precedence,
+    precedence_links,
+    transitive_reduction,
+)
+
+
+def _exact_confidence(k: int, n: int) -> float:
+    """1 - P(Bin(n, 1/2) >= k), summed exactly."""
+    return float(sum(Fraction(math.comb(n, i), 2 ** n) for i in range(k)))
+
+
+def _sequences(*stories: str) -> dict[str, tuple[str, ...]]:
+    return {str(i): tuple(s.split()) for i, s in enumerate(stories)}
+
+
+def test_confidence_is_the_binomial_tail_of_the_agreeing_stories():
+    # A before B in 7 stories, after it in 2; C never meets B.
+    seqs = _sequences(*["A B"] * 7, *["B A"] * 2, "A C")
+    links = precedence_links(seqs)
+    ab, ba = links[("A", "B")], links[("B", "A")]
+    assert (ab.k, ab.n, ba.k, ba.n) == (7, 9, 2, 9)
+    assert ab.confidence == pytest.approx(1 - binom.sf(6, 9, 0.5))
+    assert ab.confidence == pytest.approx(_exact_confidence(7, 9))
+    assert ba.confidence == pytest.approx(_exact_confidence(2, 9))
+    assert ("B", "C") not in links and ("C", "B") not in links
+
+
+@pytest.mark.parametrize(("k", "n"), [(3, 3), (4, 5), (8, 10), (2, 2), (5, 6)])
+def test_a_link_is_kept_exactly_when_confidence_and_share_reach_their_thresholds(k, n):
+    seqs = _sequences(*["A B"] * k, *["B A"] * (n - k))
+    config = OrderingConfig(precedence_confidence=0.8, precedence_share=0.75)
+    expected = _exact_confidence(k, n) >= 0.8 and k / n >= 0.75
+    assert (("A", "B") in learn_precedence(seqs, config)) is expected
+
+
+def test_many_stories_make_a_weak_majority_confident_but_the_share_rejects_it():
+    seqs = _sequences(*["A B"] * 58, *["B A"] * 42)
+    assert precedence_links(seqs)[("A", "B")].confidence > 0.9
+    assert learn_precedence(seqs) == frozenset()
+    assert learn_precedence(seqs, OrderingConfig(precedence_share=0.5)) == {("A", "B")}
+
+
+def test_a_cycle_is_broken_at_its_least_confident_link():
+    # A<B in 6 of 6, B<C in 5 of 5, C<A in 4 of 4: all kept alone, together a cycle.
+    seqs = _sequences(*["A B"] * 6, *["B C"] * 5, *["C A"] * 4)
+    config = OrderingConfig(precedence_confidence=0.9)
+    assert _exact_confidence(4, 4) < _exact_confidence(5, 5) < _exact_confidence(6, 6)
+    assert learn_precedence(seqs, config) == {("A", "B"), ("B", "C")}
+
+
+def test_transitive_reduction_keeps_what_no_path_implies():
+    edges = {("a", "b"), ("b", "c"), ("a", "c"), ("c", "d"), ("a", "d"), ("e", "d")}
+    assert transitive_reduction(edges) == {("a", "b"), ("b", "c"), ("c", "d"), ("e", "d")}
+    assert closure(transitive_reduction(edges)) == closure(edges)
+
+
+def test_exclusion_by_mutual_information_against_sklearn():
+    # X in 6 stories, Y in 4, never together; Z with everything.
+    seqs = _sequences(*["X Z"] * 6, *["Y Z"] * 4)
+    (found,) = learn_exclusions(seqs)
+    assert found.events == {"X", "Y"} and found.together == 0
+    x = [1] * 6 + [0] * 4
+    y = [0] * 6 + [1] * 4
+    assert found.mutual_information == pytest.approx(mutual_info_score(x, y) / math.log(2))
+
+
+def test_no_exclusion_for_events_told_together_or_independent():
+    # P told with Q in half of Q's stories: less than chance, yet told together: not exclusive.
+    seqs = _sequences(*["P Q"] * 5, *["Q"] * 5, *["P"] * 10)
+    assert learn_exclusions(seqs) == frozenset()
+    # Independent events: no mutual information, however lax the other test.
+    seqs = _sequences("R S", "R", "S", "")
+    assert learn_exclusions(seqs, OrderingConfig(exclusion_together=1.0)) == frozenset()
+
+
+def test_optional_events_by_li_et_al_rule():
+    # E and L exclude each other and E comes before L (through M): E is optional.
+    seqs = _sequences(*["E M"] * 5, *["M L"] * 5)
+    precedence = learn_precedence(seqs)
+    exclusions = learn_exclusions(seqs)
+    assert {frozenset(("E", "L"))} == {ex.events for ex in exclusions}
+    assert learn_optional(precedence, exclusions) == ({"E"}, {"L"})
+    # ... unless E also excludes F, which has a path to L: then E and F are alternatives.
+    seqs = _sequences(*["E M"] * 5, *["F M L"] * 5)
+    precedence = learn_precedence(seqs)
+    exclusions = learn_exclusions(seqs)
+    assert frozenset(("E", "F")) in {ex.events for ex in exclusions}
+    assert learn_optional(precedence, exclusions) == (frozenset(), frozenset())
+
+
+def _told_twice_apart(names):
+    """An event told a second time becomes its own node, ``Name (2)``."""
+    out, seen = [], {}
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f"{name} ({seen[name]})")
+    return tuple(out)
+
+
+def test_the_shipped_corpus_gives_back_the_shipped_plot_graph_s_constraints():
+    stories = load_corpus()
+    sequences = {str(i): _told_twice_apart(s.names) for i, s in enumerate(stories)}
+    learned = closure(learn_precedence(sequences))
+    exclusions = {ex.events for ex in learn_exclusions(sequences)}
+
+    graph = load_plot_graph()
+    fully_told = [_told_twice_apart([e for e, _ in graph.events_of(order)])
+                  for order in graph.legal_orderings()]
+    events = sorted({e for told in fully_told for e in told})
+    together = {(a, b) for told in fully_told for a in told for b in told if a != b}
+    true_order = {(a, b) for a, b in together
+                  if all(t.index(a) < t.index(b) for t in fully_told if a in t and b in t)}
+    never_together = {frozenset((a, b)) for a in events for b in events
+                      if a != b and (a, b) not in together}
+
+    # Every order the plot graph imposes between events told together is recovered, and
+    # nothing else; an order between events never told together is vacuous.
+    assert learned & together == true_order
+    assert exclusions == never_together
+    assert never_together == {
+        frozenset(("Buy Strong Drugs", "Buy Weak Drugs")),
+        frozenset(("Buy Strong Drugs", "Not Receive Prescription (2)")),
+        frozenset(("Buy Weak Drugs", "Receive Prescription")),
+        frozenset(("Not Receive Prescription (2)", "Receive Prescription")),
+    }
+    # Not recoverable from co-occurrence: which scenes are required and the plot graph's
+    # conditions (weak drugs only after two refusals) beyond the exclusions above; the
+    # skipped Leave events are no "optional events" in Li et al.'s sense (they exclude
+    # nothing), so that rule finds none here.
+    assert learn_optional(learn_precedence(sequences),
+                          learn_exclusions(sequences)) == (frozenset(), frozenset())
+    # Bank before the clinic's prescription in 39 of 67 stories is "confident" but no rule.
+    link = precedence_links(sequences)[("Go To Bank", "Receive Prescription")]
+    assert link.confidence > 0.75 and link.share < 0.75
+    assert ("Go To Bank", "Receive Prescription") not in learned
+
+
+def test_bad_configuration_is_refused():
+    with pytest.raises(ValueError, match="precedence_confidence"):
+        OrderingConfig(precedence_confidence=1.5)
+    with pytest.raises(ValueError, match="exclusion_threshold"):
+        OrderingConfig(exclusion_threshold=-0.1)
