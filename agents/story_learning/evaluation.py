@@ -1,0 +1,232 @@
+"""Learned events scored against a gold clustering: the gold format, cluster and ordering scores.
+
+The gold format (the public crowd corpora's): a line ``@ <event name>``, then one line
+``<id> <sentence>`` per sentence of that event (the id of the stories file), then ``###``.
+An id written twice is counted once, in the first event that lists it.
+
+Cluster scores are counted on the sentences the gold file contains (and the stories hold);
+a sentence the clustering discarded counts as a cluster of its own:
+
+- purity: share of sentences in the majority gold event of their learned event;
+- inverse purity: share of sentences in the majority learned event of their gold event;
+- B-cubed (Bagga and Baldwin 1998): per sentence, precision = share of its learned event
+  that is in its gold event, recall = share of its gold event that is in its learned event;
+  averaged over sentences; F1 their harmonic mean;
+- ARI: scikit-learn's ``adjusted_rand_score``.
+
+Ordering: precedence is learned (:func:`agents.story_learning.ordering.learn_precedence`,
+default settings) from the learned events' story sequences, each learned event then renamed
+to its majority gold event (pairs that fall inside one gold event are dropped); it is
+compared with the precedence learned the same way from the gold events' sequences.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from agents.story_learning.events import EventClustering
+from agents.story_learning.reading import StoryFormatError
+from agents.story_learning.written import WrittenCorpus
+
+__all__ = ["ClusterScores", "Evaluation", "GoldClustering", "OrderingScores", "bcubed",
+           "cluster_scores", "evaluate", "ordering_scores", "read_gold", "read_gold_text"]
+
+_GOLD_LINE = re.compile(r"^\s*(\S+)(?:\s+(.*?))?\s*$")
+
+
+@dataclass(frozen=True)
+class GoldClustering:
+    """Gold event name -> the ids of its sentences."""
+
+    events: dict[str, tuple[str, ...]]
+    repeated: tuple[str, ...]
+    """Ids written more than once (counted in their first event only)."""
+    source: str
+
+    def event_of(self) -> dict[str, str]:
+        """Sentence id -> gold event."""
+        return {i: name for name, ids in self.events.items() for i in ids}
+
+
+def read_gold(path: str | Path) -> GoldClustering:
+    """The gold clustering in the file at ``path`` (UTF-8)."""
+    path = Path(path)
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise StoryFormatError("not UTF-8 text", source=str(path),
+                               line=data[:error.start].count(b"\n") + 1,
+                               offset=error.start) from None
+    return read_gold_text(text, str(path))
+
+
+def read_gold_text(text: str, source: str) -> GoldClustering:
+    """The gold clustering written in ``text``; ``source`` names it in errors."""
+    events: dict[str, list[str]] = {}
+    seen: set[str] = set()
+    repeated: list[str] = []
+    current: str | None = None
+    for number, line in enumerate(text.removeprefix("\ufeff").splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("@"):
+            name = stripped[1:].strip()
+            if not name:
+                raise StoryFormatError("an event line needs a name after '@'", source=source,
+                                       line=number)
+            while name in events:  # the same name twice: a second event
+                name += "'"
+            current = name
+            events[current] = []
+        elif stripped == "###":
+            current = None
+        elif current is None:
+            raise StoryFormatError(f"expected '@ <event name>' before sentences, got "
+                                   f"{stripped[:60]!r}", source=source, line=number)
+        else:
+            sentence_id = _GOLD_LINE.match(stripped).group(1)
+            if sentence_id in seen:
+                repeated.append(sentence_id)
+                continue
+            seen.add(sentence_id)
+            events[current].append(sentence_id)
+    kept = {name: tuple(ids) for name, ids in events.items() if ids}
+    if not kept:
+        raise StoryFormatError("no gold event with a sentence in it", source=source)
+    return GoldClustering(events=kept, repeated=tuple(repeated), source=source)
+
+
+@dataclass(frozen=True)
+class ClusterScores:
+    """How well learned events match the gold ones (all in [0, 1] except ``ari``)."""
+
+    purity: float
+    inverse_purity: float
+    bcubed_precision: float
+    bcubed_recall: float
+    bcubed_f1: float
+    ari: float
+    events: int
+    """Learned events (the clustering's, whether or not the gold file covers them)."""
+    sentences: int
+    """Sentences scored: those of the gold file that the stories hold."""
+
+
+@dataclass(frozen=True)
+class OrderingScores:
+    """Learned precedence pairs (renamed to gold events) against the gold ones."""
+
+    precision: float
+    recall: float
+    learned: int
+    gold: int
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    clusters: ClusterScores
+    ordering: OrderingScores
+
+    def to_json(self) -> dict:
+        """``{"clusters": {...}, "ordering": {"precision", "recall"}}``."""
+        c = self.clusters
+        return {"clusters": {"purity": c.purity, "inverse_purity": c.inverse_purity,
+                             "bcubed_precision": c.bcubed_precision,
+                             "bcubed_recall": c.bcubed_recall, "bcubed_f1": c.bcubed_f1,
+                             "ari": c.ari, "events": c.events, "sentences": c.sentences},
+                "ordering": {"precision": self.ordering.precision,
+                             "recall": self.ordering.recall}}
+
+
+def bcubed(learned: Sequence, gold: Sequence) -> tuple[float, float, float]:
+    """B-cubed precision, recall and F1 of two labelings of the same items."""
+    if len(learned) != len(gold) or not learned:
+        raise ValueError(f"need two labelings of one non-empty list, got {len(learned)} and "
+                         f"{len(gold)} labels")
+    both = Counter(zip(learned, gold, strict=True))
+    size_l, size_g = Counter(learned), Counter(gold)
+    n = len(learned)
+    precision = sum(k * k / size_l[a] for (a, _), k in both.items()) / n
+    recall = sum(k * k / size_g[b] for (_, b), k in both.items()) / n
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    return precision, recall, f1
+
+
+def _purity(learned: Sequence, gold: Sequence) -> float:
+    both = Counter(zip(learned, gold, strict=True))
+    best: dict = {}
+    for (a, _), k in both.items():
+        best[a] = max(best.get(a, 0), k)
+    return sum(best.values()) / len(learned)
+
+
+def _scored_labels(clustering: EventClustering, gold: GoldClustering
+                   ) -> tuple[list[str], list[str], list[str]]:
+    ids = {s.id for s in clustering.corpus.sentences()}
+    gold_of = {i: g for i, g in gold.event_of().items() if i in ids}
+    if not gold_of:
+        raise ValueError(f"{gold.source}: none of its sentence ids is in "
+                         f"{clustering.corpus.source}; is it the gold file of these stories?")
+    event_of = clustering.event_of()
+    scored = sorted(gold_of, key=lambda i: (len(i), i))
+    learned = [event_of.get(i, f"\0discarded {i}") for i in scored]
+    return scored, learned, [gold_of[i] for i in scored]
+
+
+def cluster_scores(clustering: EventClustering, gold: GoldClustering) -> ClusterScores:
+    """The cluster scores of the module's doc, on the gold file's sentences."""
+    from sklearn.metrics import adjusted_rand_score
+
+    _, learned, gold_labels = _scored_labels(clustering, gold)
+    precision, recall, f1 = bcubed(learned, gold_labels)
+    return ClusterScores(
+        purity=_purity(learned, gold_labels), inverse_purity=_purity(gold_labels, learned),
+        bcubed_precision=precision, bcubed_recall=recall, bcubed_f1=f1,
+        ari=float(adjusted_rand_score(gold_labels, learned)),
+        events=len(clustering.events), sentences=len(learned))
+
+
+def _gold_sequences(corpus: WrittenCorpus, gold_of: Mapping[str, str]) -> dict:
+    sequences = {}
+    for story in corpus.stories:
+        seen: list[str] = []
+        for sentence in story.sentences:
+            event = gold_of.get(sentence.id)
+            if event is not None and event not in seen:
+                seen.append(event)
+        sequences[story.id] = tuple(seen)
+    return sequences
+
+
+def ordering_scores(clustering: EventClustering, gold: GoldClustering,
+                    config=None) -> OrderingScores:
+    """The ordering scores of the module's doc (``config``: an ``OrderingConfig``)."""
+    from agents.story_learning.ordering import learn_precedence
+
+    scored, learned, gold_labels = _scored_labels(clustering, gold)
+    votes: dict[str, Counter] = {}
+    for event, truth in zip(learned, gold_labels, strict=True):
+        votes.setdefault(event, Counter())[truth] += 1
+    majority = {event: max(c.items(), key=lambda kv: (kv[1], kv[0]))[0]
+                for event, c in votes.items()}
+    learned_pairs = {(majority[a], majority[b])
+                     for a, b in learn_precedence(clustering.sequences(), config)
+                     if a in majority and b in majority and majority[a] != majority[b]}
+    gold_pairs = set(learn_precedence(_gold_sequences(
+        clustering.corpus, dict(zip(scored, gold_labels, strict=True))), config))
+    hits = len(learned_pairs & gold_pairs)
+    return OrderingScores(
+        precision=hits / len(learned_pairs) if learned_pairs else float(not gold_pairs),
+        recall=hits / len(gold_pairs) if gold_pairs else float(not learned_pairs),
+        learned=len(learned_pairs), gold=len(gold_pairs))
+
+
+def evaluate(clustering: EventClustering, gold: GoldClustering) -> Evaluation:
+    """Cluster and ordering scores of ``clustering`` against ``gold``."""
+    return Evaluation(cluster_scores(clustering, gold), ordering_scores(clustering, gold))

@@ -1,0 +1,234 @@
+"""Reading stories as people write them: plain text, the numbered format, JSONL.
+
+Formats (``format=``):
+
+- ``plain``: stories separated by a blank line or a line ``###``. Inside a story every line
+  ends a sentence, and a line holding several sentences (a paragraph) is split by spaCy's
+  rule-based sentence splitter (``sentencizer``; a punctuation rule when spaCy is absent).
+  A line that starts in lower case continues the line before it (a hard-wrapped paragraph).
+  Sentence ids are ``<story>.<n>``, stories are numbered 1, 2, ... in file order.
+- ``numbered``: the format of the public crowd corpora: each line ``<id> <sentence>``, every
+  story ended by a line ``###``. Ids are kept as given; stories are numbered 1, 2, ...
+- ``jsonl``: one story a line, ``{"id": ..., "text": "..."}`` (split as in ``plain``) or
+  ``{"id": ..., "sentences": ["...", ...]}``; sentence ids ``<story id>.<n>``.
+- ``auto``: ``jsonl`` when the first non-blank character is ``{``; ``numbered`` when most
+  non-blank lines start with a number and a space; ``plain`` otherwise.
+
+Bad input raises :class:`StoryFormatError`, naming the source, the line (1-based) and, for
+text that is not UTF-8, the byte offset.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable, Iterable
+from functools import cached_property
+from pathlib import Path
+
+from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
+
+__all__ = ["FORMATS", "StoryFormatError", "detect_format", "read_stories", "read_stories_text",
+           "single_sentence_stories", "split_sentences"]
+
+FORMATS = ("auto", "plain", "numbered", "jsonl")
+"""The values ``format=`` accepts."""
+
+_NUMBERED = re.compile(r"^\s*(\d+)\s+(\S.*?)\s*$")
+_END = "###"
+
+
+class StoryFormatError(ValueError):
+    """A story file that cannot be read; says where."""
+
+    def __init__(self, message: str, *, source: str, line: int | None = None,
+                 offset: int | None = None) -> None:
+        self.source = source
+        self.line = line
+        self.offset = offset
+        where = source
+        if line is not None:
+            where += f", line {line}"
+        if offset is not None:
+            where += f", byte {offset}"
+        super().__init__(f"{where}: {message}")
+
+
+def read_stories(path: str | Path, format: str = "auto") -> WrittenCorpus:
+    """Every story of the file at ``path`` (UTF-8), in the given or detected format."""
+    path = Path(path)
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b"\n") + 1
+        raise StoryFormatError(f"not UTF-8 text (byte {data[error.start]:#04x}); save the "
+                               "file as UTF-8", source=str(path), line=line,
+                               offset=error.start) from None
+    return read_stories_text(text, str(path), format)
+
+
+def read_stories_text(text: str, source: str, format: str = "auto") -> WrittenCorpus:
+    """Every story of ``text``; ``source`` names it in errors and in the corpus."""
+    if format not in FORMATS:
+        raise ValueError(f"unknown story format {format!r}; expected one of {FORMATS}")
+    text = text.removeprefix("\ufeff")
+    if not text.strip():
+        raise StoryFormatError("the file is empty: expected at least one story",
+                               source=source)
+    if format == "auto":
+        format = detect_format(text)
+    reader: Callable[[list[str], str, _Splitter], list[WrittenStory]] = {
+        "plain": _read_plain, "numbered": _read_numbered, "jsonl": _read_jsonl}[format]
+    stories = reader(text.splitlines(), source, _Splitter())
+    if not stories:
+        raise StoryFormatError(f"no story with a sentence in it (read as {format})",
+                               source=source)
+    return WrittenCorpus(stories=tuple(stories), source=source)
+
+
+def detect_format(text: str) -> str:
+    """``jsonl``, ``numbered`` or ``plain``, from the text's look (see the module's doc)."""
+    if text.lstrip().startswith("{"):
+        return "jsonl"
+    lines = [ln for ln in text.splitlines() if ln.strip() and ln.strip() != _END]
+    numbered = sum(1 for ln in lines if _NUMBERED.match(ln))
+    return "numbered" if lines and numbered * 2 > len(lines) else "plain"
+
+
+def single_sentence_stories(corpus: WrittenCorpus) -> list[str]:
+    """Ids of the stories that tell a single sentence (kept, but worth reporting)."""
+    return [story.id for story in corpus.stories if len(story.sentences) == 1]
+
+
+def split_sentences(paragraph: str) -> list[str]:
+    """The sentences of one paragraph, by spaCy's rule-based sentencizer.
+
+    Without spaCy installed: split after ``.``, ``!`` or ``?`` followed by a space and a
+    capital letter (weaker: "Dr. Lee" is split)."""
+    return _Splitter().split(paragraph)
+
+
+class _Splitter:
+    """spaCy's sentencizer, built on first need (one per file read)."""
+
+    @cached_property
+    def _nlp(self):
+        try:
+            import spacy
+        except ImportError:
+            return None
+        nlp = spacy.blank("en")
+        nlp.add_pipe("sentencizer")
+        return nlp
+
+    def split(self, paragraph: str) -> list[str]:
+        paragraph = paragraph.strip()
+        if not re.search(r"[.!?][\"')\]]*\s+\S", paragraph):
+            return [paragraph] if paragraph else []
+        if self._nlp is None:
+            parts = re.split(r"(?<=[.!?])[\"')\]]*\s+(?=[A-Z\"'])", paragraph)
+            return [p.strip() for p in parts if p.strip()]
+        return [s.text.strip() for s in self._nlp(paragraph).sents if s.text.strip()]
+
+
+def _story(story_id: str, texts: Iterable[tuple[str, str]]) -> WrittenStory:
+    sentences = tuple(Sentence(id=sid, story=story_id, position=i, text=t)
+                      for i, (sid, t) in enumerate(texts))
+    return WrittenStory(id=story_id, sentences=sentences)
+
+
+def _plain_sentences(lines: list[str], splitter: _Splitter) -> list[str]:
+    """One story's sentences: lines joined where a line continues the one before."""
+    joined: list[str] = []
+    for line in lines:
+        line = line.strip()
+        if joined and line[:1].islower() and not re.search(r"[.!?][\"')\]]*$", joined[-1]):
+            joined[-1] += " " + line
+        else:
+            joined.append(line)
+    return [s for line in joined for s in splitter.split(line)]
+
+
+def _read_plain(lines: list[str], source: str, splitter: _Splitter) -> list[WrittenStory]:
+    blocks: list[list[str]] = [[]]
+    for line in lines:
+        if not line.strip() or line.strip() == _END:
+            if blocks[-1]:
+                blocks.append([])
+        else:
+            blocks[-1].append(line)
+    stories = []
+    for block in (b for b in blocks if b):
+        story_id = str(len(stories) + 1)
+        texts = _plain_sentences(block, splitter)
+        stories.append(_story(story_id, ((f"{story_id}.{i + 1}", t)
+                                         for i, t in enumerate(texts))))
+    return stories
+
+
+def _read_numbered(lines: list[str], source: str, splitter: _Splitter) -> list[WrittenStory]:
+    stories: list[WrittenStory] = []
+    current: list[tuple[str, str]] = []
+    first_line: dict[str, int] = {}
+
+    def close() -> None:
+        if current:
+            stories.append(_story(str(len(stories) + 1), list(current)))
+            current.clear()
+
+    for number, line in enumerate(lines, start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped == _END:
+            close()
+            continue
+        match = _NUMBERED.match(line)
+        if match is None:
+            raise StoryFormatError(f"expected '<id> <sentence>' or '###', got {stripped[:60]!r}",
+                                   source=source, line=number)
+        sentence_id, text = match.groups()
+        if sentence_id in first_line:
+            raise StoryFormatError(f"duplicate sentence id {sentence_id!r} (first on line "
+                                   f"{first_line[sentence_id]})", source=source, line=number)
+        first_line[sentence_id] = number
+        current.append((sentence_id, text))
+    close()
+    return stories
+
+
+def _read_jsonl(lines: list[str], source: str, splitter: _Splitter) -> list[WrittenStory]:
+    stories: list[WrittenStory] = []
+    first_line: dict[str, int] = {}
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError as error:
+            raise StoryFormatError(f"not a JSON object: {error.msg}", source=source,
+                                   line=number) from None
+        if not isinstance(record, dict) or "id" not in record:
+            raise StoryFormatError('expected {"id": ..., "text": ...} or {"id": ..., '
+                                   f'"sentences": [...]}}, got {line.strip()[:60]!r}',
+                                   source=source, line=number)
+        story_id = str(record["id"])
+        if story_id in first_line:
+            raise StoryFormatError(f"duplicate story id {story_id!r} (first on line "
+                                   f"{first_line[story_id]})", source=source, line=number)
+        first_line[story_id] = number
+        if isinstance(record.get("sentences"), list) and all(
+                isinstance(s, str) for s in record["sentences"]):
+            texts = [s.strip() for s in record["sentences"] if s.strip()]
+        elif isinstance(record.get("text"), str):
+            texts = _plain_sentences([ln for ln in record["text"].splitlines() if ln.strip()],
+                                    splitter)
+        else:
+            raise StoryFormatError(f'story {story_id!r} needs "text" (a string) or '
+                                   '"sentences" (a list of strings)', source=source,
+                                   line=number)
+        if texts:
+            stories.append(_story(story_id, ((f"{story_id}.{i + 1}", t)
+                                             for i, t in enumerate(texts))))
+    return stories
