@@ -1,8 +1,8 @@
 """A participant writes a story in a real browser (Debian's chromium through Playwright):
 typing with Enter between sentences, a pasted text split into sentences, a pasted wall
 refused, lines moved and deleted, a reload in the middle and a second device with the same
-session, the submission and the completion code; then the researcher's numbered export is
-read back."""
+session, the submission and the completion code; then the researcher's exports are read
+by the story reader of ``quixote stories learn``."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import re
 import urllib.request
 
 import pytest
+
+from agents.story_learning.reading import read_stories
 
 pytestmark = pytest.mark.browser
 
@@ -137,3 +139,10 @@ def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, 
     assert story == [(101 + i, s) for i, s in enumerate([*expected, "Sam went home."])]
     path = tmp_path / "stories.txt"
     path.write_text(numbered, encoding="utf-8")
+    for corpus in (read_stories(path, format="numbered"), read_stories(path)):
+        (read,) = corpus.stories
+        assert [(s.id, s.text) for s in read.sentences] == [(str(i), t) for i, t in story]
+    path = tmp_path / "stories.jsonl"
+    path.write_text(export(writing_server.port, "jsonl", kit.TOKEN), encoding="utf-8")
+    (read,) = read_stories(path, format="jsonl").stories
+    assert read.id == "1" and [s.text for s in read.sentences] == [t for _, t in story]
