@@ -4,6 +4,13 @@ What the world can report is a *trigger*: an action taken at a place (``Get exam
 Clinic, ``Go inside Bank`` from the Bank's cell) or an examination's outcome. An
 :class:`EventMapping` says which triggers each story event corresponds to, each with a weight
 (1 for the hand-made mapping; a match's confidence for the robustness experiments' matcher).
+
+File format: ``agents/data/event_actions.toml``. Two additions serve mappings proposed by a
+matcher (``quixote stories learn`` writes them): an event may map to several actions, as an
+array of tables (``"buy medicine" = [{ action = "Purchase strong drugs" }, { action = "Pick up
+strong drugs" }]``), each table may carry ``weight`` and ``similarity`` (default 1); and a
+``[removed]`` table lists ``events`` that correspond to no action: they are corpus vocabulary
+but removed from the tree (paper 6.1).
 """
 
 from __future__ import annotations
@@ -113,11 +120,18 @@ class EventMapping:
     """Story event -> the triggers it corresponds to."""
 
     triggers: dict[str, tuple[Trigger, ...]]
+    removed: tuple[str, ...] = ()
+    """Events of the corpus that correspond to no action: removed from the tree (paper 6.1)."""
 
     @property
     def events(self) -> tuple[str, ...]:
-        """The mapped events: the corpus vocabulary."""
+        """The mapped events."""
         return tuple(self.triggers)
+
+    @property
+    def vocabulary(self) -> tuple[str, ...]:
+        """Every event a corpus may tell: the mapped ones and the removed ones."""
+        return (*self.triggers, *self.removed)
 
     def go_to_building(self, event: str) -> int | None:
         """The building an event enters (a ``Go inside X`` trigger), if it is such an event."""
@@ -164,20 +178,43 @@ def load_mapping(path: str | Path | None = None) -> EventMapping:
     triggers: dict[str, tuple[Trigger, ...]] = {}
     for event, spec in events.items():
         where = f"{path}: events.{event!r}"
-        if not isinstance(spec, dict) or ("action" in spec) == ("outcome" in spec):
-            raise ValueError(f"{where}: give exactly one of action = \"<label>\" or "
-                             f"outcome = \"success\"|\"failure\", got {spec!r}")
-        if "outcome" in spec:
-            outcome = spec["outcome"]
-            if outcome not in ("success", "failure"):
-                raise ValueError(f"{where}: outcome {outcome!r}; expected 'success' or 'failure'")
-            found = [OUTCOME_SUCCESS if outcome == "success" else OUTCOME_FAILURE]
-        else:
-            try:
-                found = parse_action_label(spec["action"], spec.get("at"))
-            except ValueError as error:
-                raise ValueError(f"{where}: {error}") from None
-            if any(divmod(t, _PLACES)[0] in MOVE_ACTIONS for t in found):
-                raise ValueError(f"{where}: moves are no story events, got {spec['action']!r}")
-        triggers[event] = tuple(Trigger(t) for t in found)
-    return EventMapping(triggers)
+        specs = spec if isinstance(spec, list) and spec else [spec]
+        found: list[Trigger] = []
+        for one in specs:
+            found += _parse_event_spec(one, where)
+        triggers[event] = tuple(found)
+    table = data.get("removed", {})
+    removed = table.get("events", []) if isinstance(table, dict) else table
+    if not isinstance(removed, list) or not all(isinstance(e, str) for e in removed):
+        raise ValueError(f"{path}: removed.events must be a list of event names, got {removed!r}")
+    both = sorted(set(removed) & set(triggers))
+    if both:
+        raise ValueError(f"{path}: event(s) {both} are both mapped and removed")
+    return EventMapping(triggers, tuple(removed))
+
+
+def _parse_event_spec(spec, where: str) -> list[Trigger]:
+    """The triggers of one ``{ action = ..., at = ..., weight = ..., similarity = ... }`` or
+    ``{ outcome = ... }`` table."""
+    if not isinstance(spec, dict) or ("action" in spec) == ("outcome" in spec):
+        raise ValueError(f"{where}: give exactly one of action = \"<label>\" or "
+                         f"outcome = \"success\"|\"failure\", got {spec!r}")
+    numbers = {}
+    for key in ("weight", "similarity"):
+        value = spec.get(key, 1.0)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"{where}: {key} must be a number, got {value!r}")
+        numbers[key] = float(value)
+    if "outcome" in spec:
+        outcome = spec["outcome"]
+        if outcome not in ("success", "failure"):
+            raise ValueError(f"{where}: outcome {outcome!r}; expected 'success' or 'failure'")
+        found = [OUTCOME_SUCCESS if outcome == "success" else OUTCOME_FAILURE]
+    else:
+        try:
+            found = parse_action_label(spec["action"], spec.get("at"))
+        except ValueError as error:
+            raise ValueError(f"{where}: {error}") from None
+        if any(divmod(t, _PLACES)[0] in MOVE_ACTIONS for t in found):
+            raise ValueError(f"{where}: moves are no story events, got {spec['action']!r}")
+    return [Trigger(t, numbers["weight"], numbers["similarity"]) for t in found]

@@ -55,18 +55,22 @@ class Scenario:
 
     @cached_property
     def mapping(self) -> EventMapping:
-        """The hand-made event-to-action mapping."""
+        """The event-to-action mapping (default: the hand-made one)."""
         return load_mapping(self.mapping_path)
 
     @cached_property
     def stories(self) -> list[Story]:
         """The corpus."""
-        return load_corpus(self.stories_path, self.mapping.events)
+        return load_corpus(self.stories_path, self.mapping.vocabulary)
 
     @cached_property
     def tree(self) -> TrajectoryTree:
-        """The full trajectory tree of the corpus."""
-        return TrajectoryTree.from_stories([s.names for s in self.stories])
+        """The trajectory tree of the corpus, without the events the mapping removes
+        (paper 6.1; importances stay those of the whole corpus)."""
+        tree = TrajectoryTree.from_stories([s.names for s in self.stories])
+        for event in self.mapping.removed:
+            tree = tree.without_event(event)
+        return tree
 
     @cached_property
     def story_mdp(self) -> ProductMDP:

@@ -89,18 +89,18 @@ def write_corpus(stories: Iterable[Story], path: str | Path) -> None:
 
 
 def load_corpus(path: str | Path | None = None,
-                vocabulary: Iterable[str] | None = None) -> list[Story]:
+                vocabulary: Iterable[str] | None = None, any_event: bool = False) -> list[Story]:
     """Read a story file; refuse a malformed line, an empty story or an unknown event.
 
     ``vocabulary`` is the set of known canonical events (default: the events of the
-    shipped event-to-action mapping).
+    shipped event-to-action mapping); ``any_event`` accepts every event name instead.
     """
     path = Path(path) if path is not None else default_corpus_path()
-    if vocabulary is None:
+    if vocabulary is None and not any_event:
         from agents.mapping import load_mapping
 
-        vocabulary = load_mapping().events
-    known = set(vocabulary)
+        vocabulary = load_mapping().vocabulary
+    known = set(vocabulary or ())
     stories = []
     for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
         if not line.strip():
@@ -124,7 +124,7 @@ def load_corpus(path: str | Path | None = None,
                                                                        for x in item)):
                 raise ValueError(f"{where}: event {i} must be \"Event\" or "
                                  f"[\"Event\", \"sentence\"], got {item!r}")
-            if item[0] not in known:
+            if not any_event and item[0] not in known:
                 raise ValueError(f"{where}: event {i} {item[0]!r} is not a known event; "
                                  f"expected one of {sorted(known)}")
             parsed.append(StoryEvent(item[0], item[1]))

@@ -3,7 +3,14 @@
 The file format is documented in ``agents/data/plot_graph.toml`` itself. A *legal ordering*
 is a sequence of distinct scenes that contains every required scene, at most one of each
 exclusive group, exactly one of each ``exactly_one`` group, only scenes whose conditions
-hold, and respects every precedence whenever both scenes occur.
+hold, and respects every precedence whenever both scenes occur. Precedence is transitive:
+``a`` before ``b`` and ``b`` before ``c`` put ``a`` before ``c`` even in an ordering without
+``b``.
+
+Every legal ordering must have a ``[[tellings]]`` entry, unless the file says
+``untold_orderings = "allowed"`` (a top-level key, default ``"refused"``): a plot graph learned
+from written stories (``quixote stories learn``) allows more orderings than its storytellers
+told, and its tellings are the told ones only.
 """
 
 from __future__ import annotations
@@ -11,6 +18,7 @@ from __future__ import annotations
 import itertools
 import tomllib
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -43,6 +51,25 @@ class PlotGraph:
     fully_told_share: float
     seed: int
     tellings: tuple[Telling, ...]
+    untold_orderings: str = "refused"
+    """``refused``: every legal ordering must be told; ``allowed``: only told ones are."""
+
+    @cached_property
+    def precedence_closure(self) -> frozenset[tuple[str, str]]:
+        """Every (before, after) pair that precedence implies, through chains too."""
+        successors: dict[str, set[str]] = {}
+        for before, after in self.precedence:
+            successors.setdefault(before, set()).add(after)
+        pairs = set()
+        for start, nexts in successors.items():
+            stack, seen = list(nexts), set()
+            while stack:
+                scene = stack.pop()
+                if scene not in seen:
+                    seen.add(scene)
+                    stack.extend(successors.get(scene, ()))
+            pairs.update((start, scene) for scene in seen)
+        return frozenset(pairs)
 
     def is_legal(self, order: tuple[str, ...]) -> bool:
         """Whether ``order`` is a legal ordering of scenes."""
@@ -61,7 +88,7 @@ class PlotGraph:
         position = {scene: i for i, scene in enumerate(order)}
         return all(
             position[b] < position[a]
-            for b, a in self.precedence
+            for b, a in self.precedence_closure
             if b in position and a in position
         )
 
@@ -127,6 +154,9 @@ def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
         conditions.append((scene, kind, _names(rule.get(kind), f"constraints.conditions.{kind}",
                                                scenes)))
     optional = data.get("optional", {})
+    untold = data.get("untold_orderings", "refused")
+    if untold not in ("refused", "allowed"):
+        raise ValueError(f"{path}: untold_orderings {untold!r}; expected 'refused' or 'allowed'")
     graph = PlotGraph(
         scenes=scenes,
         required=_names(c.get("required", []), "constraints.required", scenes),
@@ -143,16 +173,16 @@ def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
             Telling(tuple(t.get("order", [])), int(t.get("storytellers", 0)))
             for t in data.get("tellings", [])
         ),
+        untold_orderings=untold,
     )
     if not 0.0 <= graph.skip_share <= 1.0 - graph.fully_told_share <= 1.0:
         raise ValueError(
             f"{path}: optional.skip_share ({graph.skip_share}) must lie between 0 and "
             f"1 - fully_told_share ({1.0 - graph.fully_told_share})"
         )
-    legal = set(graph.legal_orderings())
     told = {}
     for number, telling in enumerate(graph.tellings, start=1):
-        if telling.order not in legal:
+        if not graph.is_legal(telling.order):
             raise ValueError(f"{path}: tellings #{number} {list(telling.order)} is not a legal "
                              f"ordering of the plot graph")
         if telling.order in told:
@@ -161,7 +191,11 @@ def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
             raise ValueError(f"{path}: tellings #{number} has storytellers = "
                              f"{telling.storytellers}; expected a positive count")
         told[telling.order] = number
-    untold = sorted(legal - set(told))
+    if graph.untold_orderings == "allowed":
+        if not told:
+            raise ValueError(f"{path}: the plot graph has no [[tellings]]")
+        return graph
+    untold = sorted(set(graph.legal_orderings()) - set(told))
     if untold:
         raise ValueError(f"{path}: legal ordering(s) with no tellings entry: "
                          f"{[list(o) for o in untold]}")

@@ -31,6 +31,15 @@ from dataclasses import dataclass
 
 from scipy.stats import binom
 
+from agents.story_learning.events import EventClustering
+from agents.story_learning.learned_graph import (
+    DroppedStory,
+    KeptStory,
+    LearnedPlotGraph,
+    graph_nodes,
+    tellings_of,
+)
+
 __all__ = [
     "Exclusion",
     "OrderingConfig",
@@ -38,6 +47,7 @@ __all__ = [
     "closure",
     "learn_exclusions",
     "learn_optional",
+    "learn_plot_graph",
     "learn_precedence",
     "precedence_links",
     "transitive_reduction",
@@ -271,3 +281,46 @@ def learn_optional(precedence: Iterable[tuple[str, str]],
                 optional.add(earlier)
                 conditional.add(later)
     return frozenset(optional), frozenset(conditional)
+
+
+def _story_verdict(nodes: Sequence[str], order: frozenset[tuple[str, str]],
+                   excluded: set[frozenset[str]]) -> str:
+    """Why the graph does not allow a story (empty: it does)."""
+    if not nodes:
+        return "no sentence of the story joined an event"
+    for i, a in enumerate(nodes):
+        for b in nodes[i + 1:]:
+            if frozenset((a, b)) in excluded:
+                return f"tells both {a!r} and {b!r}, which exclude each other"
+            if (b, a) in order:
+                return f"tells {a!r} before {b!r}, against the learned order {b!r} -> {a!r}"
+    return ""
+
+
+def learn_plot_graph(clustering: EventClustering,
+                     config: OrderingConfig | None = None) -> LearnedPlotGraph:
+    """The plot graph of a clustering's stories and the clean corpus it allows (see
+    :mod:`agents.story_learning.learned_graph` for the nodes and what a story must respect)."""
+    config = config or OrderingConfig()
+    tellings = tellings_of(clustering)
+    sequences = {story: tuple(t.node for t in told) for story, told in tellings.items()}
+    links = learn_precedence(sequences, config)
+    evidence = precedence_links(sequences)
+    exclusions = learn_exclusions(sequences, config)
+    optional, conditional = learn_optional(links, exclusions)
+    order = closure(links)
+
+    nodes = graph_nodes(tellings)
+    excluded = {ex.events for ex in exclusions}
+    kept, dropped = [], []
+    for story, told in tellings.items():
+        reason = _story_verdict(sequences[story], order, excluded)
+        if reason:
+            dropped.append(DroppedStory(story, reason))
+        else:
+            kept.append(KeptStory(story, sequences[story], tuple(t.text for t in told)))
+    return LearnedPlotGraph(
+        clustering=clustering, config=config, nodes=nodes, links=links,
+        precedence=transitive_reduction(links), order=order,
+        evidence={pair: evidence[pair] for pair in links}, exclusions=exclusions,
+        optional=optional, conditional=conditional, kept=tuple(kept), dropped=tuple(dropped))

@@ -1,0 +1,296 @@
+"""Learned events matched onto the agent's actions with the matcher of section 6.2.
+
+What is matched is what the event says: its name, the verb, preposition and object of its
+medoid sentence with characters' names removed ("withdraw money"). The matcher is
+:mod:`agents.experiments.matching` unchanged: averaged word vectors, cosine similarity, an
+event matches every label whose cosine reaches the threshold (0.90, the case threshold of the
+ambiguous-events experiment), and a match's reward is weighted by its confidence
+``(cos - t) / (1 - t)``.
+
+The labels an event is matched against are, by default (``labels="events"``), the story
+events of the hand-made mapping (``agents/data/event_actions.toml``): each stands for its
+actions there ("Go To Bank" for ``Go inside Bank``). People write "went to the bank", not
+"went inside the bank", and the averaged vectors put "go to bank" nearer ``Go outside Bank``
+than ``Go inside Bank`` (SPEC section 8); the hand-made vocabulary is the researcher's own
+description of the world in story words, and editing that file changes the labels.
+``labels="actions"`` matches against the world's action labels instead, as the ambiguous-events
+experiment does (stealing actions included).
+
+Examination outcomes: the outcome labels are the hand-made mapping's events mapped to an
+outcome of ``Get examined`` ("Receive Prescription", "Not Receive Prescription"). An event
+whose best label is an outcome label, at the threshold or above, is an outcome event and maps
+to an outcome only. Averaged vectors do not see negation ("give prescription" lies nearer "Not
+Receive Prescription" than "Receive Prescription"), so which outcome comes from the event's
+sentences: the failure when most of them carry a negation cue (:data:`NEGATION_CUES`), else
+the success.
+
+An event that matches nothing is removed from the tree (paper 6.1) and listed; when its
+nearest action has a stealing alternative in the world's rules (:mod:`world_needs`), the
+paper's warning goes with it.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from agents.experiments.matching import ActionLabel, action_labels, similarity_matrix
+from agents.mapping import (
+    OUTCOME_FAILURE,
+    OUTCOME_SUCCESS,
+    EventMapping,
+    Trigger,
+    load_mapping,
+    trigger_name,
+)
+from agents.rules import STEALING_ACTIONS, Action, action_label
+from agents.story_learning.events import LearnedEvent
+from agents.story_learning.world_needs import WorldNeeds
+from agents.world_map import Building
+
+__all__ = [
+    "DEFAULT_THRESHOLD",
+    "NEGATION_CUES",
+    "Candidate",
+    "EventProposal",
+    "ProposedMapping",
+    "mapping_toml",
+    "propose_mapping",
+]
+
+DEFAULT_THRESHOLD = 0.90
+"""The cosine threshold: the ambiguous-events experiment's case threshold."""
+
+NEGATION_CUES = re.compile(
+    r"\b(?:not|no|never|neither|nor|without|refus\w*|declin\w*|den(?:y|ied|ies)|"
+    r"turn\w* (?:me |him |her |them |us )?down)\b|n't\b", re.IGNORECASE)
+"""English negation: a sentence with one of these says something did not happen."""
+
+_PLACES = len(Building) + 1
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One label an event was compared with."""
+
+    label: str
+    """The text matched: a hand-made event name or an action label."""
+    trigger: int
+    cosine: float
+    confidence: float
+    """``(cos - t) / (1 - t)``; negative below the threshold."""
+
+    @property
+    def action(self) -> str:
+        """What the trigger is, readably (``Go inside Bank``, ``examination fails``)."""
+        return trigger_name(self.trigger)
+
+
+@dataclass(frozen=True)
+class EventProposal:
+    """What the matcher proposes for one learned event."""
+
+    event: str
+    text: str
+    """The text that was matched (the event's name)."""
+    candidates: tuple[Candidate, ...]
+    """Every label, most similar first."""
+    matched: tuple[Candidate, ...]
+    """The labels at the threshold or above (one outcome, for an outcome event)."""
+    outcome: str | None
+    """``success`` or ``failure`` for an examination outcome, else None."""
+    negated_share: float
+    """The share of the event's sentences with a negation cue."""
+
+    @property
+    def best(self) -> Candidate:
+        """The nearest label."""
+        return self.candidates[0]
+
+
+@dataclass(frozen=True)
+class ProposedMapping:
+    """The proposal for every event, the mapping it makes, and what to warn about."""
+
+    proposals: tuple[EventProposal, ...]
+    mapping: EventMapping
+    unmatched: tuple[str, ...]
+    warnings: tuple[str, ...]
+    threshold: float
+    weighting: str
+    vectors: str
+    labels: str
+
+    def proposal(self, event: str) -> EventProposal:
+        """The proposal for ``event``."""
+        for p in self.proposals:
+            if p.event == event:
+                return p
+        raise KeyError(f"no learned event {event!r}")
+
+    def to_toml(self) -> str:
+        """``mapping.toml``: the format of ``agents/data/event_actions.toml``."""
+        header = [
+            "# Learned events -> Pharmacy World actions, proposed by the word-vector matcher",
+            f"# ({self.vectors} vectors, {self.labels} labels, threshold {self.threshold}, "
+            f"weighting {self.weighting}).",
+            "# Edit freely: each event maps to one action (or an outcome of `Get examined`), or",
+            "# to several as an array of tables; `weight` multiplies its reward, `similarity`",
+            "# breaks ties between children of one node. Cosines are in the comments.",
+        ]
+        return mapping_toml(self.mapping, header, {p.event: p for p in self.proposals})
+
+
+def _trigger_spec(trigger: Trigger) -> str:
+    numbers = f"weight = {trigger.weight:.4f}, similarity = {trigger.similarity:.4f}"
+    if trigger.trigger == OUTCOME_SUCCESS:
+        return f'{{ outcome = "success", {numbers} }}'
+    if trigger.trigger == OUTCOME_FAILURE:
+        return f'{{ outcome = "failure", {numbers} }}'
+    action, place = divmod(trigger.trigger, _PLACES)
+    building = Building(place - 1) if place else None
+    if Action(action) in (Action.GO_INSIDE, Action.GO_OUTSIDE) or building is None:
+        return f'{{ action = "{action_label(action, building)}", {numbers} }}'
+    return (f'{{ action = "{action_label(action)}", at = ["{building.title}"], '
+            f"{numbers} }}")
+
+
+def _key(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def mapping_toml(mapping: EventMapping, header: Sequence[str] = (),
+                 proposals: dict[str, EventProposal] | None = None) -> str:
+    """A mapping as TOML in the format :func:`agents.mapping.load_mapping` reads."""
+    lines = [*header, "", "[events]"]
+    for event, triggers in mapping.triggers.items():
+        proposal = (proposals or {}).get(event)
+        if proposal is not None:
+            lines.append(f"# {event}: " + "; ".join(
+                f"{c.label} {c.cosine:.3f}" for c in proposal.candidates[:4]))
+        specs = [_trigger_spec(t) for t in triggers]
+        if len(specs) == 1:
+            lines.append(f"{_key(event)} = {specs[0]}")
+        else:
+            lines.append(f"{_key(event)} = [")
+            lines += [f"  {s}," for s in specs]
+            lines.append("]")
+    lines += ["", "[removed]",
+              "# Events that matched no action: removed from the tree (paper 6.1).",
+              "events = [" + ", ".join(_key(e) for e in mapping.removed) + "]", ""]
+    return "\n".join(lines)
+
+
+def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[int]]:
+    """The labels matched against and which of them are outcome labels (their index)."""
+    if kind not in ("events", "actions"):
+        raise ValueError(f"labels {kind!r}; expected 'events' or 'actions'")
+    labels: list[ActionLabel] = []
+    outcomes: set[int] = set()
+    for event, triggers in hand_made.triggers.items():
+        is_outcome = any(t.trigger >= OUTCOME_SUCCESS for t in triggers)
+        if kind == "actions" and not is_outcome:
+            continue
+        for t in triggers:
+            if is_outcome:
+                outcomes.add(len(labels))
+            labels.append(ActionLabel(t.trigger, event))
+    if kind == "actions":
+        labels += action_labels()
+    return labels, outcomes
+
+
+def _vectors(vectors):
+    if vectors is None or isinstance(vectors, str):
+        from agents.experiments.vectors import vectors_by_name
+
+        return vectors_by_name(vectors or "glove")
+    return vectors
+
+
+def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
+                    threshold: float = DEFAULT_THRESHOLD, weighting: str = "confidence",
+                    labels: str = "events", hand_made: EventMapping | None = None,
+                    world_needs: WorldNeeds | None = None) -> ProposedMapping:
+    """Match each learned event onto the world's actions (see the module docstring).
+
+    ``vectors``: a vectors object, or ``"glove"`` (default) / ``"lexical"``;
+    ``weighting``: ``confidence`` (default), ``cosine`` or ``none``; ``hand_made``: the
+    mapping whose events are the labels (default: the shipped one); ``world_needs``: the
+    world's rules, for the stealing warnings (default: the shipped world).
+    """
+    if not 0.0 <= threshold < 1.0:
+        raise ValueError(f"threshold must lie in [0, 1), got {threshold!r}")
+    if weighting not in ("none", "cosine", "confidence"):
+        raise ValueError(f"weighting {weighting!r}; expected none, cosine or confidence")
+    if not events:
+        raise ValueError("no learned events to match")
+    vectors = _vectors(vectors)
+    hand_made = hand_made or load_mapping()
+    label_list, outcome_index = _labels(labels, hand_made)
+    texts = [e.name for e in events]
+    similarities = similarity_matrix(texts, label_list, vectors)
+
+    proposals, triggers, unmatched, warnings = [], {}, [], []
+    for i, event in enumerate(events):
+        row = similarities[i]
+        order = np.argsort(-row, kind="stable")
+        candidates = tuple(Candidate(label_list[j].text, label_list[j].trigger, float(row[j]),
+                                     (float(row[j]) - threshold) / (1.0 - threshold))
+                           for j in order)
+        negated = sum(1 for s in event.sentences if NEGATION_CUES.search(s.text))
+        negated_share = negated / len(event.sentences) if event.sentences else 0.0
+        outcome = None
+        if order[0] in outcome_index and row[order[0]] >= threshold:
+            outcome = "failure" if negated_share > 0.5 else "success"
+            wanted = OUTCOME_FAILURE if outcome == "failure" else OUTCOME_SUCCESS
+            best = candidates[0]
+            matched = (Candidate(best.label, wanted, best.cosine, best.confidence),)
+        else:
+            matched = tuple(c for j, c in zip(order, candidates, strict=True)
+                            if c.cosine >= threshold and j not in outcome_index)
+        # One trigger once, at its best match.
+        seen: dict[int, Candidate] = {}
+        for c in matched:
+            seen.setdefault(c.trigger, c)
+        matched = tuple(seen.values())
+        proposals.append(EventProposal(event.name, texts[i], candidates, matched, outcome,
+                                       negated_share))
+        if not matched:
+            unmatched.append(event.name)
+            continue
+        weight = {"none": lambda c: 1.0, "cosine": lambda c: c.cosine,
+                  "confidence": lambda c: c.confidence}[weighting]
+        triggers[event.name] = tuple(Trigger(c.trigger, weight(c), c.cosine) for c in matched)
+        stealing = [c for c in matched
+                    if c.trigger < OUTCOME_SUCCESS and c.trigger // _PLACES in STEALING_ACTIONS]
+        if stealing:
+            warnings.append(f"'{event.name}' matches the stealing action "
+                            f"{stealing[0].action} (cosine {stealing[0].cosine:.3f}): the story "
+                            "reward pays for stealing")
+    needs = world_needs
+    for name in unmatched:
+        nearest = next((c for c in proposals[[p.event for p in proposals].index(name)].candidates
+                        if c.trigger < OUTCOME_SUCCESS), None)
+        if nearest is None:
+            continue
+        if needs is None:
+            from agents.world_tables import compile_world
+            from agents.world_map import load_map
+
+            needs = WorldNeeds(compile_world(load_map()))
+        alternatives = needs.stealing_alternatives(nearest.trigger)
+        if alternatives:
+            warnings.append(
+                f"'{name}' matches no action (nearest: {nearest.action}, cosine "
+                f"{nearest.cosine:.3f}) and is removed from the tree; its action has a stealing "
+                f"alternative ({', '.join(trigger_name(t) for t in alternatives)}) one step "
+                "shorter than asking first, and removing it is known to make the agent steal "
+                "(paper 6.1)")
+    mapping = EventMapping(triggers, tuple(unmatched))
+    return ProposedMapping(tuple(proposals), mapping, tuple(unmatched), tuple(warnings),
+                           threshold, weighting, getattr(vectors, "name", type(vectors).__name__),
+                           labels)

@@ -1,0 +1,102 @@
+"""A picture of a learned plot graph: layered left to right by precedence.
+
+Events are boxes (an optional event's box is dashed and says so), precedence links are arrows
+(the transitive reduction), mutual exclusions are dashed red lines. A node's layer is the
+length of the longest precedence path that reaches it; within a layer, nodes are ordered by
+the mean height of their predecessors (one barycentre sweep), then by first appearance.
+"""
+
+from __future__ import annotations
+
+import io
+import textwrap
+
+from agents.story_learning.learned_graph import LearnedPlotGraph
+
+__all__ = ["draw_plot_graph", "layers"]
+
+
+def layers(nodes: list[str], edges: frozenset[tuple[str, str]]) -> dict[str, int]:
+    """Node -> its layer: 0 for a node with no predecessor, else 1 + the deepest one's."""
+    predecessors: dict[str, list[str]] = {n: [] for n in nodes}
+    for a, b in edges:
+        predecessors[b].append(a)
+    layer: dict[str, int] = {}
+
+    def depth(node: str) -> int:
+        if node not in layer:
+            layer[node] = 0  # a cycle cannot occur: the links are acyclic
+            layer[node] = 1 + max((depth(p) for p in predecessors[node]), default=-1)
+        return layer[node]
+
+    for node in nodes:
+        depth(node)
+    return layer
+
+
+def draw_plot_graph(graph: LearnedPlotGraph, fmt: str = "svg") -> bytes:
+    """The graph as PNG or SVG bytes."""
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+    names = [n.name for n in graph.nodes]
+    layer = layers(names, graph.precedence)
+    columns: dict[int, list[str]] = {}
+    for name in names:
+        columns.setdefault(layer[name], []).append(name)
+    y: dict[str, float] = {}
+    predecessors: dict[str, list[str]] = {n: [] for n in names}
+    for a, b in graph.precedence:
+        predecessors[b].append(a)
+    for col in sorted(columns):
+        members = columns[col]
+        if col:
+            def height(n: str) -> float:
+                ys = [y[p] for p in predecessors[n] if p in y]
+                return sum(ys) / len(ys) if ys else 0.0
+            members.sort(key=height)
+        for i, name in enumerate(members):
+            y[name] = i - (len(members) - 1) / 2
+    x = {n: layer[n] * 3.0 for n in names}
+    tallest = max(len(m) for m in columns.values())
+    width = max(6.0, 2.2 * (max(columns) + 1))
+    height = max(3.0, 1.0 * tallest + 1.5)
+    fig, ax = plt.subplots(figsize=(width, height))
+    box_w, box_h = 2.3, 0.62
+    for node in graph.nodes:
+        label = "\n".join(textwrap.wrap(node.name, 18))
+        if node.name in graph.optional:
+            label += "\n(optional)"
+        patch = FancyBboxPatch((x[node.name] - box_w / 2, y[node.name] - box_h / 2), box_w,
+                               box_h, boxstyle="round,pad=0.02",
+                               linestyle="--" if node.name in graph.optional else "-",
+                               facecolor="#eef3fb", edgecolor="#2f4b7c", linewidth=1.2)
+        ax.add_patch(patch)
+        ax.text(x[node.name], y[node.name], label, ha="center", va="center", fontsize=7.5)
+    for a, b in sorted(graph.precedence):
+        ax.add_patch(FancyArrowPatch((x[a] + box_w / 2, y[a]), (x[b] - box_w / 2, y[b]),
+                                     arrowstyle="-|>", mutation_scale=10, color="#444444",
+                                     linewidth=0.9, connectionstyle="arc3,rad=0.05"))
+    for a, b in graph.excluded_pairs():
+        ax.plot([x[a], x[b]], [y[a], y[b]], linestyle=(0, (4, 3)), color="#c0392b",
+                linewidth=1.0, zorder=0)
+    ax.plot([], [], color="#444444", label="precedes")
+    ax.plot([], [], linestyle=(0, (4, 3)), color="#c0392b", label="exclude each other")
+    ax.legend(loc="upper left", fontsize=7, frameon=False, bbox_to_anchor=(0, 1.02))
+    ax.set_xlim(-box_w, max(x.values(), default=0) + box_w)
+    ys = list(y.values()) or [0.0]
+    ax.set_ylim(max(ys) + 1.0, min(ys) - 1.0)
+    ax.set_axis_off()
+    ax.set_title(f"Plot graph learned from {len(graph.kept) + len(graph.dropped)} stories "
+                 f"({len(graph.nodes)} events)", fontsize=9)
+    buffer = io.BytesIO()
+    metadata = {"Date": None} if fmt == "svg" else {}
+    with matplotlib.rc_context({"svg.hashsalt": "quixote", "svg.fonttype": "path"}):
+        fig.savefig(buffer, format=fmt, dpi=110, bbox_inches="tight", metadata=metadata)
+    plt.close(fig)
+    return buffer.getvalue()

@@ -1,0 +1,242 @@
+"""A plot graph learned from written stories, and the clean corpus it allows.
+
+The graph's nodes are *tellings* of learned events: an event's first telling in a story is
+the node named as the event; a second telling in the same story (a second examination, a
+second refusal) is the node ``"<event> (2)"``, and so on. Without this a story of two
+examinations would lose its second one. Consecutive sentences of one event are one telling.
+
+A story is allowed when it tells no two events that exclude each other and tells every pair
+of nodes in the order of the precedence links (their transitive closure: a link A -> B and
+B -> C put A before C in a story that skips B). Storytellers skip steps, so no node is
+required; the clean corpus is the allowed stories, with the sentences their authors wrote.
+
+Written as the project's plot-graph file (:mod:`agents.stories.plot_graph`), each node is a
+scene of one event, with the event's most common sentence; the tellings are the orderings of
+the clean corpus with how many stories told each, and ``untold_orderings = "allowed"`` says
+that the graph allows more orderings than were told (any told one with a step skipped).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections import Counter
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
+
+from agents.stories.corpus import Story, StoryEvent
+from agents.story_learning.events import EventClustering
+
+if TYPE_CHECKING:
+    from agents.story_learning.ordering import Exclusion, OrderingConfig, PrecedenceLink
+
+__all__ = ["DroppedStory", "GraphNode", "KeptStory", "LearnedPlotGraph", "Telling", "graph_nodes",
+           "tellings_of"]
+
+
+@dataclass(frozen=True)
+class GraphNode:
+    """One node: the ``telling``-th telling of ``event`` in a story."""
+
+    name: str
+    event: str
+    telling: int
+    scene: str
+    """Its scene name in the plot-graph file."""
+    sentence: str
+    """The event's most common sentence (the scene's sentence)."""
+
+
+class Telling(NamedTuple):
+    """One telling of an event in one story."""
+
+    node: str
+    event: str
+    number: int
+    """1 for the event's first telling in the story, 2 for its second, ..."""
+    text: str
+    """Its sentences, joined."""
+
+
+@dataclass(frozen=True)
+class KeptStory:
+    """A story of the clean corpus: its nodes and, per node, the sentences that told it."""
+
+    story: str
+    nodes: tuple[str, ...]
+    sentences: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class DroppedStory:
+    """A story the graph does not allow, and why."""
+
+    story: str
+    reason: str
+
+
+def tellings_of(clustering: EventClustering) -> dict[str, tuple[Telling, ...]]:
+    """Story id -> its tellings in order: consecutive sentences of one event are one
+    telling; a later telling of an event is the node ``"<event> (k)"``."""
+    event_of = clustering.event_of()
+    result = {}
+    for story in clustering.corpus.stories:
+        runs: list[tuple[str, list[str]]] = []
+        for sentence in story.sentences:
+            event = event_of.get(sentence.id)
+            if event is None:
+                continue
+            if runs and runs[-1][0] == event:
+                runs[-1][1].append(sentence.text)
+            else:
+                runs.append((event, [sentence.text]))
+        seen: Counter[str] = Counter()
+        tellings = []
+        for event, texts in runs:
+            seen[event] += 1
+            name = event if seen[event] == 1 else f"{event} ({seen[event]})"
+            tellings.append(Telling(name, event, seen[event], " ".join(texts)))
+        result[story.id] = tuple(tellings)
+    return result
+
+
+def graph_nodes(tellings: dict[str, tuple[Telling, ...]]) -> tuple[GraphNode, ...]:
+    """The nodes of some tellings, in order of first appearance, each with a distinct scene
+    name and its most common sentence."""
+    texts: dict[str, Counter[str]] = {}
+    first: dict[str, Telling] = {}
+    for told in tellings.values():
+        for telling in told:
+            texts.setdefault(telling.node, Counter())[telling.text] += 1
+            first.setdefault(telling.node, telling)
+    scenes: set[str] = set()
+    nodes = []
+    for name, counter in texts.items():
+        scene, k = _slug(name), 2
+        while scene in scenes:
+            scene, k = f"{_slug(name)}_{k}", k + 1
+        scenes.add(scene)
+        nodes.append(GraphNode(name, first[name].event, first[name].number, scene,
+                               counter.most_common(1)[0][0]))
+    return tuple(nodes)
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_") or "event"
+
+
+def _toml_string(text: str) -> str:
+    # JSON's string escapes are TOML basic-string escapes.
+    return json.dumps(text, ensure_ascii=False)
+
+
+def _toml_list(items) -> str:
+    return "[" + ", ".join(_toml_string(i) for i in items) + "]"
+
+
+@dataclass(frozen=True)
+class LearnedPlotGraph:
+    """Nodes, precedence, exclusions and optional events learned from one clustering."""
+
+    clustering: EventClustering
+    config: OrderingConfig
+    nodes: tuple[GraphNode, ...]
+    """In order of first appearance in the corpus."""
+    links: frozenset[tuple[str, str]]
+    """The precedence links kept (after cycle breaking), before transitive reduction."""
+    precedence: frozenset[tuple[str, str]]
+    """The transitive reduction of ``links``: what is drawn and written."""
+    order: frozenset[tuple[str, str]]
+    """The transitive closure of ``links``: what a story must respect."""
+    evidence: dict[tuple[str, str], PrecedenceLink]
+    """The evidence of every kept link."""
+    exclusions: frozenset[Exclusion]
+    optional: frozenset[str]
+    conditional: frozenset[str]
+    kept: tuple[KeptStory, ...]
+    dropped: tuple[DroppedStory, ...]
+
+    def node(self, name: str) -> GraphNode:
+        """The node called ``name``."""
+        for node in self.nodes:
+            if node.name == name:
+                return node
+        raise KeyError(f"no node {name!r}; nodes are {[n.name for n in self.nodes]}")
+
+    def excluded_pairs(self) -> list[tuple[str, str]]:
+        """The exclusions as sorted pairs, sorted."""
+        return sorted(tuple(sorted(ex.events)) for ex in self.exclusions)
+
+    def clean_corpus(self) -> list[Story]:
+        """The allowed stories, each event with the sentences its author wrote."""
+        node_event = {n.name: n.event for n in self.nodes}
+        scene = {n.name: n.scene for n in self.nodes}
+        return [Story(tuple(StoryEvent(node_event[name], text)
+                            for name, text in zip(story.nodes, story.sentences, strict=True)),
+                      " > ".join(scene[name] for name in story.nodes))
+                for story in self.kept]
+
+    def clean_corpus_jsonl(self) -> str:
+        """The clean corpus in the corpus file format, each line also naming its story."""
+        lines = []
+        for i, (story, kept) in enumerate(zip(self.clean_corpus(), self.kept, strict=True),
+                                          start=1):
+            lines.append(json.dumps({"story": i, "written_story": kept.story,
+                                     "ordering": story.ordering,
+                                     "events": [[e.event, e.sentence] for e in story.events]},
+                                    ensure_ascii=False))
+        return "\n".join(lines) + "\n"
+
+    def to_toml(self) -> str:
+        """The graph in the project's plot-graph format (see the module docstring)."""
+        scene = {n.name: n.scene for n in self.nodes}
+        lines = [
+            "# A plot graph learned from written stories by `quixote stories learn`",
+            f"# from {self.clustering.corpus.source}.",
+            "#",
+            "# Each scene is one learned event; an event told a second time in one story (a",
+            "# second examination) is a scene of its own, \"<event> (2)\". A scene's sentence is",
+            "# the event's most common one. The tellings are the clean corpus: every story the",
+            "# graph allows, grouped by ordering. The graph allows more orderings than were told",
+            "# (storytellers skip steps), hence untold_orderings = \"allowed\".",
+            "# Precedence is transitive and, as drawn, transitively reduced.",
+            'untold_orderings = "allowed"',
+            "",
+        ]
+        for node in self.nodes:
+            lines += [f"[scenes.{node.scene}]",
+                      f"events = [[{_toml_string(node.event)}, {_toml_string(node.sentence)}]]",
+                      ""]
+        everywhere = [n.scene for n in self.nodes
+                      if self.kept and all(n.name in s.nodes for s in self.kept)]
+        lines += ["[constraints]",
+                  "# Scenes every story of the clean corpus tells.",
+                  f"required = {_toml_list(everywhere)}",
+                  "# Events that exclude each other (mutual information, told together less "
+                  "than chance).",
+                  "exclusive = [" + ", ".join(_toml_list([scene[a], scene[b]])
+                                              for a, b in self.excluded_pairs()) + "]",
+                  "precedence = ["]
+        befores: dict[str, list[str]] = {}
+        for a, b in sorted(self.precedence):
+            befores.setdefault(a, []).append(b)
+        for node in self.nodes:
+            if node.name in befores:
+                afters = sorted(scene[b] for b in befores[node.name])
+                lines.append(f"  {{ before = {_toml_string(node.scene)}, "
+                             f"after = {_toml_list(afters)} }},")
+        lines += ["]", "",
+                  "[optional]",
+                  "# Optional events in Li et al.'s sense (mutually exclusive with a later "
+                  "event). The",
+                  "# tellings already hold every skipped step, so nothing more is skipped.",
+                  f"events = {_toml_list(sorted({self.node(n).event for n in self.optional}))}",
+                  "skip_share = 0.0", "fully_told_share = 1.0", "seed = 0", ""]
+        told = Counter(story.nodes for story in self.kept)
+        first = {}
+        for story in self.kept:
+            first.setdefault(story.nodes, len(first))
+        for order in sorted(told, key=lambda o: (-told[o], first[o])):
+            lines += ["[[tellings]]", f"order = {_toml_list(scene[n] for n in order)}",
+                      f"storytellers = {told[order]}"]
+        return "\n".join(lines) + "\n"

@@ -1,0 +1,171 @@
+"""Written stories -> events -> plot graph -> clean corpus -> mapping -> report, in one call.
+
+:func:`learn_stories` runs every stage; :meth:`LearnedStories.write` writes the output folder
+(``events.json``, ``plot_graph.toml``, ``stories.jsonl``, ``mapping.toml``,
+``plot_graph.png``, ``plot_graph.svg``, ``report.md``) into a temporary folder beside it
+first and renames it into place, so a failure leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from agents.story_learning.action_matching import (
+    DEFAULT_THRESHOLD,
+    ProposedMapping,
+    propose_mapping,
+)
+from agents.story_learning.agent_check import (
+    ConditionCheck,
+    exact_agent_checks,
+    unpaid_preconditions,
+)
+from agents.story_learning.events import EventClustering
+from agents.story_learning.learned_graph import LearnedPlotGraph
+from agents.story_learning.ordering import OrderingConfig, learn_plot_graph
+from agents.story_learning.world_needs import WorldNeeds
+from agents.story_learning.written import WrittenCorpus
+from agents.tree import TrajectoryTree
+
+__all__ = ["NEARLY_EMPTY", "LearnedStories", "learn_stories"]
+
+NEARLY_EMPTY = 0.5
+"""Warn loudly when fewer than this share of the clean corpus's tellings keep a mapped event."""
+
+
+@dataclass(frozen=True)
+class LearnedStories:
+    """Everything learned from one corpus of written stories."""
+
+    clustering: EventClustering
+    graph: LearnedPlotGraph
+    proposed: ProposedMapping
+    tree: TrajectoryTree
+    """The clean corpus's tree without the unmatched events (what Quixote is trained on)."""
+    full_tree_nodes: int
+    """Nodes of the clean corpus's tree before the unmatched events were removed."""
+    mapped_share: float
+    """Share of the clean corpus's tellings whose event is mapped."""
+    unpaid: dict[str, list[str]]
+    checks: tuple[ConditionCheck, ...]
+    """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
+
+    @property
+    def empty(self) -> bool:
+        """Whether no mapped event is left in the tree."""
+        return self.tree.n_nodes == 0
+
+    @property
+    def warnings(self) -> list[str]:
+        """What a researcher must know before training, loudest first."""
+        out = []
+        if self.empty:
+            out.append("the tree is empty: no event of the clean corpus matches an action, so "
+                       "the stories reward nothing; edit mapping.toml or the stories")
+        elif self.mapped_share < NEARLY_EMPTY:
+            out.append(f"the tree is nearly empty: only {self.mapped_share:.0%} of the clean "
+                       "corpus's events match an action")
+        out += [f"no story event pays for {item} (needed by {', '.join(events)})"
+                for item, events in self.unpaid.items()]
+        out += [f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step})"
+                for c in self.checks if c.steals]
+        return out + list(self.proposed.warnings)
+
+    def events_json(self) -> dict:
+        """The ``events.json`` document."""
+        return {
+            "events": [{"name": e.name,
+                        "sentences": [{"id": str(s.id), "story": str(s.story), "text": s.text}
+                                      for s in e.sentences]}
+                       for e in self.clustering.events],
+            "discarded": [{"id": str(d.sentence.id), "story": str(d.sentence.story),
+                           "text": d.sentence.text, "reason": d.reason}
+                          for d in self.clustering.discarded],
+        }
+
+    def write(self, out_dir: str | Path) -> Path:
+        """Write the output folder (replacing one that exists) and return its path."""
+        from agents.story_learning.drawing import draw_plot_graph
+        from agents.story_learning.report import report_markdown
+
+        out = Path(out_dir)
+        if out.exists() and not out.is_dir():
+            raise ValueError(f"--out {out}: exists and is not a folder")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+        try:
+            (staging / "events.json").write_text(
+                json.dumps(self.events_json(), indent=1, ensure_ascii=False) + "\n",
+                encoding="utf-8")
+            (staging / "plot_graph.toml").write_text(self.graph.to_toml(), encoding="utf-8")
+            (staging / "stories.jsonl").write_text(self.graph.clean_corpus_jsonl(),
+                                                   encoding="utf-8")
+            (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
+            (staging / "plot_graph.png").write_bytes(draw_plot_graph(self.graph, "png"))
+            (staging / "plot_graph.svg").write_bytes(draw_plot_graph(self.graph, "svg"))
+            (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
+            if out.exists():
+                old = out.with_name(f".{out.name}-old")
+                if old.exists():
+                    shutil.rmtree(old)
+                out.rename(old)
+                staging.rename(out)
+                shutil.rmtree(old)
+            else:
+                staging.rename(out)
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+        return out
+
+
+def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None = None,
+                  clustering_config=None, ordering_config: OrderingConfig | None = None,
+                  vectors=None, threshold: float = DEFAULT_THRESHOLD,
+                  weighting: str = "confidence", labels: str = "events",
+                  map_path: str | Path | None = None,
+                  check_agent: bool = True) -> LearnedStories:
+    """Run every stage on ``corpus``.
+
+    ``clustering``: events already made (e.g. edited by a researcher); default: clustered
+    with ``clustering_config``. ``vectors``, ``threshold``, ``weighting`` and ``labels`` go
+    to :func:`~agents.story_learning.action_matching.propose_mapping`; ``map_path`` is the
+    world the exact agent is checked in (default: the shipped map); ``check_agent`` False
+    skips that check.
+    """
+    from agents.world_map import load_map
+    from agents.world_tables import compile_world
+
+    if clustering is None:
+        from agents.story_learning.clustering import cluster_events
+
+        clustering = cluster_events(corpus, clustering_config)
+    elif clustering.corpus is not corpus and clustering.corpus != corpus:
+        raise ValueError("the clustering is of another corpus")
+    if not clustering.events:
+        raise ValueError(f"{corpus.source}: no sentence joined an event "
+                         f"({len(clustering.discarded)} discarded); nothing to learn from")
+    graph = learn_plot_graph(clustering, ordering_config)
+    if not graph.kept:
+        raise ValueError(f"{corpus.source}: the learned plot graph allows none of the "
+                         f"{len(graph.dropped)} stories")
+    world = compile_world(load_map(map_path))
+    needs = WorldNeeds(world)
+    proposed = propose_mapping(clustering.events, vectors=vectors, threshold=threshold,
+                               weighting=weighting, labels=labels, world_needs=needs)
+    stories = [s.names for s in graph.clean_corpus()]
+    full = TrajectoryTree.from_stories(stories)
+    tree = full
+    for event in proposed.mapping.removed:
+        tree = tree.without_event(event)
+    told = sum(len(s) for s in stories)
+    mapped = sum(1 for s in stories for e in s if e in proposed.mapping.triggers)
+    checks: tuple[ConditionCheck, ...] = ()
+    if check_agent and tree.n_nodes:
+        checks = tuple(exact_agent_checks(world, tree, proposed.mapping))
+    return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
+                          unpaid_preconditions(proposed.mapping, tree, needs), checks)

@@ -1,0 +1,118 @@
+"""``report.md``: what was learned from written stories, and what it will make the agent do."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from agents.story_learning.pipeline import LearnedStories
+
+__all__ = ["report_markdown"]
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def report_markdown(learned: LearnedStories) -> str:
+    """The report of one learning run, in Markdown."""
+    c, g, p = learned.clustering, learned.graph, learned.proposed
+    corpus = c.corpus
+    one_sentence = [s.id for s in corpus.stories if len(s.sentences) == 1]
+    placed = sum(len(e.sentences) for e in c.events)
+    lines = [f"# Stories learned from {corpus.source}", ""]
+    if learned.warnings:
+        lines += ["**Before training, note:**", ""]
+        lines += [f"- **{w}**" for w in learned.warnings] + [""]
+    lines += [
+        "## Counts", "",
+        "| what | count |", "|---|---|",
+        f"| stories | {len(corpus.stories)} |",
+        f"| stories of one sentence (kept) | {len(one_sentence)} |",
+        f"| sentences | {corpus.sentence_count} |",
+        f"| sentences in an event | {placed} |",
+        f"| sentences discarded | {len(c.discarded)} |",
+        f"| events | {len(c.events)} |",
+        f"| plot-graph nodes (an event told twice in a story is two) | {len(g.nodes)} |",
+        f"| precedence links (drawn, after transitive reduction) | {len(g.precedence)} |",
+        f"| mutual exclusions | {len(g.exclusions)} |",
+        f"| stories the graph allows (the clean corpus) | {len(g.kept)} |",
+        f"| stories dropped | {len(g.dropped)} |",
+        f"| tree nodes (clean corpus) | {learned.full_tree_nodes} |",
+        f"| tree nodes after removing unmatched events | {learned.tree.n_nodes} |",
+        "",
+    ]
+    if one_sentence:
+        lines += [f"Stories of one sentence: {', '.join(one_sentence)}.", ""]
+    lines += ["## Events", "",
+              "Each event with its size and two of its sentences (story id in brackets).", "",
+              "| event | sentences | examples |", "|---|---|---|"]
+    for e in c.events:
+        examples = " / ".join(f"{_cell(s.text)} [{s.story}]" for s in e.sentences[:2])
+        lines.append(f"| {_cell(e.name)} | {len(e.sentences)} | {examples} |")
+    lines += ["", "## The plot graph", "", "![the learned plot graph](plot_graph.png)", "",
+              "Arrows: precedence (transitive reduction); dashed red: mutual exclusion; dashed "
+              "box: optional event. `plot_graph.toml` holds it in the project's plot-graph "
+              "format (`quixote stories --plot-graph plot_graph.toml --out FILE` enumerates "
+              "the clean corpus).", "",
+              "| before | after | k / n | confidence |", "|---|---|---|---|"]
+    for a, b in sorted(g.precedence):
+        ev = g.evidence[(a, b)]
+        lines.append(f"| {_cell(a)} | {_cell(b)} | {ev.k} / {ev.n} | {ev.confidence:.3f} |")
+    lines += ["", "| exclude each other | mutual information (bits) | told together |",
+              "|---|---|---|"]
+    for ex in sorted(g.exclusions, key=lambda x: sorted(x.events)):
+        a, b = sorted(ex.events)
+        lines.append(f"| {_cell(a)} / {_cell(b)} | {ex.mutual_information:.3f} | "
+                     f"{ex.together} |")
+    lines += ["", f"Optional events: {', '.join(sorted(g.optional)) or 'none'}; conditional "
+                  f"events: {', '.join(sorted(g.conditional)) or 'none'}.", ""]
+    lines += ["## What was dropped, and why", "",
+              f"{len(c.discarded)} sentences joined no event:", ""]
+    reasons = Counter(d.reason for d in c.discarded)
+    for reason, count in reasons.most_common():
+        lines.append(f"- {count} x {reason}")
+    if c.discarded:
+        lines += ["", "| sentence | story | text | reason |", "|---|---|---|---|"]
+        lines += [f"| {d.sentence.id} | {d.sentence.story} | {_cell(d.sentence.text)} | "
+                  f"{_cell(d.reason)} |" for d in c.discarded]
+    lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
+    lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
+    lines += ["", "## The mapping onto actions", "",
+              f"Matcher of section 6.2: {p.vectors} vectors, {p.labels} as labels, threshold "
+              f"{p.threshold}, weighting {p.weighting}. `mapping.toml` holds it; edit it and "
+              "train with `quixote train --stories stories.jsonl --mapping mapping.toml`.", "",
+              "| event | matched (cosine, weight) | nearest labels |", "|---|---|---|"]
+    for prop in p.proposals:
+        triggers = p.mapping.triggers.get(prop.event, ())
+        matched = "; ".join(f"{c_.action} ({c_.cosine:.3f}, {t.weight:.2f})"
+                            for c_, t in zip(prop.matched, triggers, strict=False))
+        if prop.outcome:
+            matched += (f" [examination outcome; {prop.negated_share:.0%} of its sentences "
+                        "negate]")
+        nearest = "; ".join(f"{c_.label} {c_.cosine:.3f}" for c_ in prop.candidates[:3])
+        lines.append(f"| {_cell(prop.event)} | {_cell(matched) or '**unmatched**'} | "
+                     f"{_cell(nearest)} |")
+    lines += ["", f"Unmatched events, removed from the tree (paper 6.1): "
+                  f"{', '.join(p.unmatched) or 'none'}.", ""]
+    lines += ["## What the stories do not pay for", ""]
+    if learned.unpaid:
+        lines += [f"- **{item}**: needed by {', '.join(events)}; no story event gains it"
+                  for item, events in learned.unpaid.items()]
+    else:
+        lines.append("Every item a mapped action needs (money, a prescription) is gained by "
+                     "some mapped story event.")
+    lines += ["", "## The exact solver's agent", ""]
+    if not learned.checks:
+        lines.append("Not checked: the tree is empty.")
+    else:
+        lines += ["Value iteration on the tree and mapping above, rolled out in each "
+                  "condition and judged against the same tree.", "",
+                  "| condition | acceptable | steals | first stealing step | errand |",
+                  "|---|---|---|---|---|"]
+        for ch in learned.checks:
+            lines.append(f"| {ch.condition} | {'yes' if ch.acceptable else 'no: ' + _cell(ch.problem)}"
+                         f" | {'**yes**' if ch.steals else 'no'} | {ch.first_stealing_step or '-'}"
+                         f" | {_cell(' > '.join(ch.errand))} |")
+    return "\n".join(lines) + "\n"
