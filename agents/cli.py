@@ -22,20 +22,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     world.set_defaults(handler=_world)
 
     stories = subparsers.add_parser(
-        "stories", help="regenerate the story corpus from the plot graph",
-        description="Enumerate the plot graph's legal orderings and write the clean corpus "
-                    "(deterministic: the graph file holds its seed).",
+        "stories", help="regenerate the story corpus from the plot graph, or learn one from "
+                        "written stories",
+        description="Without a subcommand: enumerate the plot graph's legal orderings and "
+                    "write the clean corpus (deterministic: the graph file holds its seed). "
+                    "'learn': learn a plot graph, clean corpus and mapping from stories "
+                    "written in English.",
     )
     stories.add_argument("--plot-graph", metavar="FILE", help="plot graph (default: shipped)")
     stories.add_argument("--out", metavar="FILE", help="corpus file to write "
                          "(default: the shipped agents/data/stories.jsonl)")
     stories.set_defaults(handler=_stories)
+    from agents.story_learning.cli import register_stories_subcommands
+
+    register_stories_subcommands(stories)
 
     tree = subparsers.add_parser(
         "tree", help="build the trajectory tree of a story corpus",
         description="Build the trajectory tree; print its size and event importances.",
     )
     tree.add_argument("--stories", metavar="FILE", help="story corpus (default: shipped)")
+    tree.add_argument("--mapping", metavar="FILE",
+                      help="check the corpus's events against this mapping and remove the "
+                           "events it removes (default: a given --stories file is taken as "
+                           "it is; the shipped corpus is checked against the shipped mapping)")
     tree.add_argument("--json", action="store_true", help="print {stories, nodes, importance}")
     tree.add_argument("--dot", metavar="FILE", help="also write the tree in Graphviz DOT")
     tree.add_argument("--tree-json", metavar="FILE", help="also write the whole tree as JSON")
@@ -103,6 +113,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", metavar="FILE", help="map file (default: shipped)")
     parser.add_argument("--stories", metavar="FILE", help="story corpus (default: shipped)")
+    parser.add_argument("--mapping", metavar="FILE",
+                        help="event-to-action mapping, e.g. a learned mapping.toml "
+                             "(default: the hand-made one)")
     parser.add_argument("--failure-probability", type=float, default=0.25)
 
 
@@ -114,6 +127,8 @@ def _scenario(args: argparse.Namespace):
         kwargs["map_path"] = Path(args.map)
     if args.stories:
         kwargs["stories_path"] = Path(args.stories)
+    if args.mapping:
+        kwargs["mapping_path"] = Path(args.mapping)
     return Scenario(**kwargs)
 
 
@@ -160,17 +175,27 @@ def _stories(args: argparse.Namespace) -> int:
     write_corpus(stories, out)
     tree = TrajectoryTree.from_stories([s.names for s in stories])
     distinct = len({s.names for s in stories})
-    print(f"{len(graph.legal_orderings())} legal orderings, {len(stories)} stories "
-          f"({distinct} distinct), {tree.n_nodes} tree nodes -> {out}")
+    orderings = (f"{len(graph.tellings)} told orderings (the graph allows more)"
+                 if graph.untold_orderings == "allowed"
+                 else f"{len(graph.legal_orderings())} legal orderings")
+    print(f"{orderings}, {len(stories)} stories ({distinct} distinct), {tree.n_nodes} tree "
+          f"nodes -> {out}")
     return 0
 
 
 def _tree(args: argparse.Namespace) -> int:
+    from agents.mapping import load_mapping
     from agents.stories import load_corpus
     from agents.tree import TrajectoryTree
 
-    stories = load_corpus(args.stories)
+    mapping = load_mapping(args.mapping) if args.mapping else None
+    if mapping is not None:
+        stories = load_corpus(args.stories, mapping.vocabulary)
+    else:
+        stories = load_corpus(args.stories, any_event=args.stories is not None)
     tree = TrajectoryTree.from_stories([s.names for s in stories])
+    for event in mapping.removed if mapping is not None else ():
+        tree = tree.without_event(event)
     if args.dot:
         Path(args.dot).write_text(tree.to_dot())
     if args.tree_json:
@@ -231,12 +256,26 @@ def _rollout(args: argparse.Namespace) -> int:
 
 
 def _judging_inputs(args: argparse.Namespace, policy):
-    """The full tree and hand-made mapping a rollout is judged against."""
+    """The full tree and the mapping a rollout is judged against.
+
+    A policy trained with the hand-made mapping is judged on its own corpus (or --stories);
+    one trained with another mapping (a learned one) on the hand-made corpus and mapping,
+    unless --stories and --mapping say otherwise: a proposed mapping may give one action
+    several events, which the hand-made translation of actions into events does not allow.
+    """
+    from agents.mapping import default_mapping_path
     from agents.scenario import Scenario
 
     recorded = policy.metadata["scenario"]
-    scenario = Scenario(map_path=recorded["map"]["path"],
-                        stories_path=args.stories or recorded["stories"]["path"])
+    hand_made = Path(recorded["mapping"]["path"]).resolve() == default_mapping_path().resolve()
+    kwargs = {"map_path": recorded["map"]["path"]}
+    if args.mapping:
+        kwargs["mapping_path"] = args.mapping
+    if args.stories:
+        kwargs["stories_path"] = args.stories
+    elif hand_made and not args.mapping:
+        kwargs["stories_path"] = recorded["stories"]["path"]
+    scenario = Scenario(**kwargs)
     return scenario.tree, scenario.mapping
 
 

@@ -35,6 +35,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--media", default="all", metavar="KINDS",
                         help="rendered outputs per replay: a comma-separated list of html, gif, "
                              "mp4, storyboard, or all (default), or none")
+    parser.add_argument("--stories", metavar="FILE",
+                        help="story corpus to train on (default: shipped), e.g. a learned "
+                             "stories.jsonl")
+    parser.add_argument("--mapping", metavar="FILE",
+                        help="event-to-action mapping (default: the hand-made one), e.g. a "
+                             "learned mapping.toml")
     parser.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1),
                         help="processes rendering in parallel (default: up to 4)")
     parser.set_defaults(handler=_replays)
@@ -66,6 +72,7 @@ def _replays(args: argparse.Namespace) -> int:
             print(f"wrote {path}")
         return 0
 
+    from agents.scenario import Scenario
     from replays.generation import (
         DEFAULT_CACHE_DIR,
         record_replays,
@@ -73,8 +80,14 @@ def _replays(args: argparse.Namespace) -> int:
         write_replays,
     )
 
+    inputs = {}
+    if args.stories:
+        inputs["stories_path"] = Path(args.stories)
+    if args.mapping:
+        inputs["mapping_path"] = Path(args.mapping)
     generated = record_replays(seed=args.seed, episodes=args.episodes,
-                               cache_dir=args.cache or DEFAULT_CACHE_DIR, report=print)
+                               cache_dir=args.cache or DEFAULT_CACHE_DIR,
+                               scenario=Scenario(**inputs), report=print)
     write_replays(generated, out)
     for item in generated:
         summary = item.replay["summary"]

@@ -278,8 +278,8 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
         if nearest is None:
             continue
         if needs is None:
-            from agents.world_tables import compile_world
             from agents.world_map import load_map
+            from agents.world_tables import compile_world
 
             needs = WorldNeeds(compile_world(load_map()))
         alternatives = needs.stealing_alternatives(nearest.trigger)

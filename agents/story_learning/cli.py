@@ -1,0 +1,67 @@
+"""``quixote stories learn``: written stories -> a folder of events, plot graph, clean corpus,
+mapping, pictures and report. Registered under ``quixote stories``, which without a
+subcommand still enumerates the plot graph."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["register_stories_subcommands"]
+
+
+def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._SubParsersAction:
+    """Add the subcommands of ``quixote stories``; return their subparsers."""
+    subcommands = stories.add_subparsers(dest="stories_command", metavar="SUBCOMMAND")
+    learn = subcommands.add_parser(
+        "learn", help="learn events, a plot graph, a clean corpus and a mapping from "
+                      "stories written in English",
+        description="Cluster the sentences of written stories into events, learn their "
+                    "order, exclusions and optional events, keep the stories the graph "
+                    "allows, match the events onto the world's actions and report what the "
+                    "agent would do. Writes DIR/events.json, plot_graph.toml, stories.jsonl, "
+                    "mapping.toml, plot_graph.png, plot_graph.svg and report.md.",
+    )
+    learn.add_argument("file", metavar="FILE", help="the stories")
+    learn.add_argument("--out", metavar="DIR", required=True, help="folder to write "
+                       "(replaced whole; nothing is written on error)")
+    learn.add_argument("--format", choices=("auto", "plain", "numbered", "jsonl"),
+                       default="auto", help="the file's format (default: guessed)")
+    learn.add_argument("--vectors", choices=("glove", "lexical"), default="glove",
+                       help="word vectors of the event-to-action matcher: GloVe 6B 50d (the "
+                            "glove extra) or the lexical fallback, which knows spelling only")
+    learn.add_argument("--labels", choices=("events", "actions"), default="events",
+                       help="match against the hand-made mapping's story events (default) "
+                            "or the world's action labels")
+    learn.add_argument("--map", metavar="FILE", help="the world the agent is checked in "
+                       "(default: shipped)")
+    learn.set_defaults(handler=_learn)
+    return subcommands
+
+
+def _learn(args: argparse.Namespace) -> int:
+    from agents.story_learning.pipeline import learn_stories
+    from agents.story_learning.reading import read_stories
+
+    corpus = read_stories(args.file, args.format)
+    learned = learn_stories(corpus, vectors=args.vectors, labels=args.labels,
+                            map_path=args.map)
+    out = learned.write(args.out)
+    g = learned.graph
+    print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "
+          f"{len(learned.clustering.events)} events ({len(learned.clustering.discarded)} "
+          f"sentences discarded); plot graph of {len(g.nodes)} nodes, {len(g.precedence)} "
+          f"links, {len(g.exclusions)} exclusions; {len(g.kept)} stories kept, "
+          f"{len(g.dropped)} dropped; tree {learned.tree.n_nodes} nodes; "
+          f"{len(learned.proposed.unmatched)} events unmatched -> {out}")
+    for check in learned.checks:
+        verdict = "acceptable" if check.acceptable else f"NOT acceptable: {check.problem}"
+        print(f"  exact agent {check.condition}: {verdict}")
+    for warning in learned.warnings:
+        print(f"WARNING: {warning}", file=sys.stderr)
+    if learned.empty:
+        print(f"quixote stories learn: error: the tree is empty; see {Path(out, 'report.md')}",
+              file=sys.stderr)
+        return 1
+    return 0
