@@ -1,0 +1,219 @@
+"""Sentences -> events, measured against crowd corpora with gold clusterings; and its cost.
+
+Every sub-folder of ``--corpora DIR`` that holds a stories file (numbered format, its name
+containing "stories") and a gold file (name containing "gold") is one corpus. For each, the
+table gives the baseline (TF-IDF of lemmas, average linkage at one fixed cut), the default
+configuration and the best one the project ships (``BEST``), with constants fixed for all
+corpora:
+
+    python benchmarks/stories.py --corpora /tmp/crowd
+    python benchmarks/stories.py --corpora /tmp/crowd --choose coffee   # how they were chosen
+    python benchmarks/stories.py --corpora /tmp/crowd --scale            # 1k / 10k / 100k
+
+``--choose NAMES`` runs the grid search that chose the constants on the named corpora only
+(mean B-cubed F1) and prints the winners and their scores on every corpus, so a figure on a
+corpus the grid did not see is a held-out one. ``--scale`` resamples whole stories of every
+corpus (new story ids, sentences as written) to 1,000, 10,000 and 100,000 sentences and times
+reading, parsing, clustering and events end to end in a fresh process each, with peak memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import resource
+import subprocess
+import sys
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from agents.story_learning.clustering import ClusteringConfig, cluster_events, sentence_space
+from agents.story_learning.evaluation import cluster_scores, evaluate, read_gold
+from agents.story_learning.parsing import load_parser
+from agents.story_learning.reading import read_stories
+from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
+
+BASELINE = ClusteringConfig(verb_object_weight=0.0, vectors_weight=0.0, same_story_penalty=0.0,
+                            position_penalty=0.0, subject_penalty=0.0, threshold=0.8,
+                            vectors="none")
+"""TF-IDF of lemmas alone, average linkage, one cut (its threshold chosen like the others)."""
+DEFAULT = ClusteringConfig()
+BEST = DEFAULT
+"""The best configuration the project ships (see the README for why it is the default)."""
+
+GRID = {
+    "verb_object_weight": (0.5, 1.0),
+    "vectors_weight": (0.0, 0.5),
+    "subject_penalty": (0.0, 0.3, 0.5, 0.8),
+    "same_story_penalty": (0.0, 0.2, 0.4),
+    "position_penalty": (0.3, 0.5, 0.7, 1.0),
+    "threshold": (0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1),
+}
+
+
+def find_corpora(root: Path) -> dict[str, tuple[Path, Path]]:
+    """Corpus name -> (stories file, gold file), for every sub-folder holding both."""
+    found = {}
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        files = [f for f in folder.iterdir() if f.suffix == ".txt"]
+        stories = [f for f in files if "stories" in f.name.lower()]
+        gold = [f for f in files if "gold" in f.name.lower()]
+        if len(stories) == 1 and len(gold) == 1:
+            found[folder.name] = (stories[0], gold[0])
+    if not found:
+        raise SystemExit(f"no corpus in {root}: expected sub-folders with a *stories*.txt and "
+                         "a *gold*.txt")
+    return found
+
+
+def scores_row(name: str, label: str, corpus, gold, config, space, seconds=None) -> dict:
+    start = time.perf_counter()
+    result = evaluate(cluster_events(corpus, config, space=space), gold)
+    row = {"corpus": name, "config": label, **result.to_json()["clusters"],
+           "order_p": result.ordering.precision, "order_r": result.ordering.recall,
+           "seconds": (seconds or 0.0) + time.perf_counter() - start}
+    return row
+
+
+def print_table(rows: list[dict]) -> None:
+    header = ("corpus", "config", "sentences", "events", "purity", "inv.pur", "B3 P", "B3 R",
+              "B3 F1", "ARI", "order P", "order R", "seconds")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for r in rows:
+        cells = [r["corpus"], r["config"], str(r["sentences"]), str(r["events"])]
+        cells += [f"{r[k]:.3f}" for k in ("purity", "inverse_purity", "bcubed_precision",
+                                          "bcubed_recall", "bcubed_f1", "ari", "order_p",
+                                          "order_r")]
+        cells.append(f"{r['seconds']:.1f}")
+        print("| " + " | ".join(cells) + " |")
+
+
+def table(corpora: dict[str, tuple[Path, Path]]) -> None:
+    parser = load_parser("spacy")
+    rows = []
+    for name, (stories_path, gold_path) in corpora.items():
+        start = time.perf_counter()
+        corpus, gold = read_stories(stories_path), read_gold(gold_path)
+        space = sentence_space(corpus, DEFAULT, parser)
+        prepared = time.perf_counter() - start
+        base_space = sentence_space(corpus, BASELINE, parser)
+        rows.append(scores_row(name, "baseline", corpus, gold, BASELINE, base_space, prepared))
+        rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
+        if BEST != DEFAULT:
+            rows.append(scores_row(name, "best", corpus, gold, BEST, space, prepared))
+    print_table(rows)
+    print("\nseconds: reading, parsing and features of the corpus (model loaded once before), "
+          "plus clustering and scoring")
+
+
+def choose(corpora: dict[str, tuple[Path, Path]], names: list[str]) -> None:
+    """Grid search on ``names`` only; print the winner and its scores everywhere."""
+    parser = load_parser("spacy")
+    prepared = {}
+    for name, (stories_path, gold_path) in corpora.items():
+        corpus = read_stories(stories_path)
+        with_vectors = replace(DEFAULT, vectors="glove", vectors_weight=1.0)
+        prepared[name] = (corpus, read_gold(gold_path),
+                          sentence_space(corpus, with_vectors, parser))
+    unknown = set(names) - set(prepared)
+    if unknown:
+        raise SystemExit(f"--choose: no corpus {sorted(unknown)}; found {sorted(prepared)}")
+
+    def mean_f1(config: ClusteringConfig, on: list[str]) -> float:
+        return float(np.mean([cluster_scores(cluster_events(c, config, space=s), g).bcubed_f1
+                              for c, g, s in (prepared[n] for n in on)]))
+
+    keys = list(GRID)
+    best, best_f1 = None, -1.0
+    for values in itertools.product(*(GRID[k] for k in keys)):
+        config = replace(DEFAULT, **dict(zip(keys, values, strict=True)))
+        f1 = mean_f1(config, names)
+        if f1 > best_f1:
+            best, best_f1 = config, f1
+    base, base_f1 = None, -1.0
+    for threshold in GRID["threshold"] + (0.95,):
+        config = replace(BASELINE, threshold=threshold)
+        f1 = mean_f1(config, names)
+        if f1 > base_f1:
+            base, base_f1 = config, f1
+    print(f"chosen on {names}: " + json.dumps({k: getattr(best, k) for k in keys}))
+    print(f"baseline threshold chosen on {names}: {base.threshold}")
+    rows = []
+    for name, (corpus, gold, space) in prepared.items():
+        tag = "" if name in names else " (held out)"
+        rows.append(scores_row(name + tag, "baseline", corpus, gold, base, space))
+        rows.append(scores_row(name + tag, "chosen", corpus, gold, best, space))
+    print_table(rows)
+
+
+def resampled(corpora: dict[str, tuple[Path, Path]], size: int, seed: int = 0) -> WrittenCorpus:
+    """Whole stories drawn at random from every corpus until ``size`` sentences."""
+    pool = [story for stories_path, _ in corpora.values()
+            for story in read_stories(stories_path).stories]
+    rng = np.random.default_rng(seed)
+    stories, count = [], 0
+    while count < size:
+        story = pool[rng.integers(len(pool))]
+        sid = str(len(stories) + 1)
+        take = story.sentences[:size - count]
+        stories.append(WrittenStory(sid, tuple(
+            Sentence(id=f"{sid}.{i + 1}", story=sid, position=i, text=s.text)
+            for i, s in enumerate(take))))
+        count += len(take)
+    return WrittenCorpus(tuple(stories), f"<{size} resampled sentences>")
+
+
+def scale_one(corpora_dir: Path, size: int) -> None:
+    """One timed run, in this process (called by ``--scale`` in a fresh process a size)."""
+    corpus = resampled(find_corpora(corpora_dir), size)
+    start = time.perf_counter()
+    clustering = cluster_events(corpus, DEFAULT)
+    seconds = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(json.dumps({"sentences": corpus.sentence_count, "seconds": seconds,
+                      "peak_mb": peak, "events": len(clustering.events),
+                      "discarded": len(clustering.discarded)}))
+
+
+def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
+    print("| sentences | distinct parses | seconds (load, parse, cluster, events) | peak memory |"
+          " events |")
+    print("|---|---|---|---|---|")
+    for size in sizes:
+        start = time.perf_counter()
+        out = subprocess.run([sys.executable, __file__, "--corpora", str(corpora_dir),
+                              "--scale-one", str(size)], capture_output=True, text=True,
+                             check=True)
+        wall = time.perf_counter() - start
+        result = json.loads(out.stdout.strip().splitlines()[-1])
+        print(f"| {result['sentences']:,} | - | {result['seconds']:.1f} (process {wall:.1f}) "
+              f"| {result['peak_mb']:.0f} MB | {result['events']} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--corpora", type=Path, required=True, metavar="DIR")
+    parser.add_argument("--choose", metavar="NAMES", help="comma-separated corpora to choose "
+                        "the constants on")
+    parser.add_argument("--scale", action="store_true", help="time 1k/10k/100k sentences")
+    parser.add_argument("--scale-one", type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.scale_one:
+        scale_one(args.corpora, args.scale_one)
+    elif args.choose:
+        choose(find_corpora(args.corpora), args.choose.split(","))
+    elif args.scale:
+        scale(args.corpora)
+    else:
+        print("configurations: " + json.dumps({"baseline": asdict(BASELINE),
+                                               "default": asdict(DEFAULT)}))
+        table(find_corpora(args.corpora))
+
+
+if __name__ == "__main__":
+    main()
