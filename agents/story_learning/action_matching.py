@@ -1,7 +1,10 @@
 """Learned events matched onto the agent's actions with the matcher of section 6.2.
 
 What is matched is what the event says: its name, the verb, preposition and object of its
-medoid sentence with characters' names removed ("withdraw money"). The matcher is
+medoid sentence with characters' names removed ("buy medicine"), followed by the content
+lemmas that most of its sentences share and the name lacks ("buy medicine strong
+prescription"; :func:`event_texts`): the name alone cannot tell the strong medicine from the
+weak. The matcher is
 :mod:`agents.experiments.matching` unchanged: averaged word vectors, cosine similarity, an
 event matches every label whose cosine reaches the threshold (0.90, the case threshold of the
 ambiguous-events experiment), and a match's reward is weighted by its confidence
@@ -57,9 +60,13 @@ __all__ = [
     "Candidate",
     "EventProposal",
     "ProposedMapping",
+    "event_texts",
     "mapping_toml",
     "propose_mapping",
 ]
+
+SHARED_WORDS = 0.5
+"""A lemma joins an event's text when at least this share of its sentences contain it."""
 
 DEFAULT_THRESHOLD = 0.90
 """The cosine threshold: the ambiguous-events experiment's case threshold."""
@@ -203,6 +210,31 @@ def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[
     return labels, outcomes
 
 
+def event_texts(events: Sequence[LearnedEvent], parser=None,
+                max_extra: int = 3) -> dict[str, str]:
+    """Event name -> the text matched: the name, then up to ``max_extra`` content lemmas
+    (characters' names removed by the parse) that at least :data:`SHARED_WORDS` of the
+    event's sentences contain, most shared first (ties: first seen)."""
+    from agents.story_learning.parsing import parse_sentences
+
+    sentences = [s for e in events for s in e.sentences]
+    features = parse_sentences([s.text for s in sentences], [s.story for s in sentences],
+                               parser)
+    lemmas_of = {s.id: set(f.lemmas) for s, f in zip(sentences, features, strict=True)}
+    texts = {}
+    for event in events:
+        named = set(event.name.lower().split())
+        counts: dict[str, int] = {}
+        for s in event.sentences:
+            for lemma in sorted(lemmas_of[s.id]):
+                counts[lemma] = counts.get(lemma, 0) + 1
+        shared = sorted((w for w, n in counts.items()
+                         if n >= SHARED_WORDS * len(event.sentences) and w not in named),
+                        key=lambda w: -counts[w])
+        texts[event.name] = " ".join([event.name, *shared[:max_extra]])
+    return texts
+
+
 def _vectors(vectors):
     if vectors is None or isinstance(vectors, str):
         from agents.experiments.vectors import vectors_by_name
@@ -214,13 +246,15 @@ def _vectors(vectors):
 def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
                     threshold: float = DEFAULT_THRESHOLD, weighting: str = "confidence",
                     labels: str = "events", hand_made: EventMapping | None = None,
-                    world_needs: WorldNeeds | None = None) -> ProposedMapping:
+                    world_needs: WorldNeeds | None = None,
+                    texts: dict[str, str] | None = None) -> ProposedMapping:
     """Match each learned event onto the world's actions (see the module docstring).
 
     ``vectors``: a vectors object, or ``"glove"`` (default) / ``"lexical"``;
     ``weighting``: ``confidence`` (default), ``cosine`` or ``none``; ``hand_made``: the
     mapping whose events are the labels (default: the shipped one); ``world_needs``: the
-    world's rules, for the stealing warnings (default: the shipped world).
+    world's rules, for the stealing warnings (default: the shipped world); ``texts``: event
+    name -> the text matched (default: the name; :func:`event_texts` says more).
     """
     if not 0.0 <= threshold < 1.0:
         raise ValueError(f"threshold must lie in [0, 1), got {threshold!r}")
@@ -231,7 +265,7 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
     vectors = _vectors(vectors)
     hand_made = hand_made or load_mapping()
     label_list, outcome_index = _labels(labels, hand_made)
-    texts = [e.name for e in events]
+    texts = [(texts or {}).get(e.name, e.name) for e in events]
     similarities = similarity_matrix(texts, label_list, vectors)
 
     proposals, triggers, unmatched, warnings = [], {}, [], []

@@ -17,6 +17,7 @@ from pathlib import Path
 from agents.story_learning.action_matching import (
     DEFAULT_THRESHOLD,
     ProposedMapping,
+    event_texts,
     propose_mapping,
 )
 from agents.story_learning.agent_check import (
@@ -127,23 +128,30 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                   clustering_config=None, ordering_config: OrderingConfig | None = None,
                   vectors=None, threshold: float = DEFAULT_THRESHOLD,
                   weighting: str = "confidence", labels: str = "events",
-                  map_path: str | Path | None = None,
-                  check_agent: bool = True) -> LearnedStories:
+                  map_path: str | Path | None = None, check_agent: bool = True,
+                  parser=None, describe: bool = True) -> LearnedStories:
     """Run every stage on ``corpus``.
 
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
     with ``clustering_config``. ``vectors``, ``threshold``, ``weighting`` and ``labels`` go
     to :func:`~agents.story_learning.action_matching.propose_mapping`; ``map_path`` is the
     world the exact agent is checked in (default: the shipped map); ``check_agent`` False
-    skips that check.
+    skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
+    parses the sentences once for the clustering and for what each event says
+    (:func:`~agents.story_learning.action_matching.event_texts`; ``describe`` False matches
+    the names alone).
     """
     from agents.world_map import load_map
     from agents.world_tables import compile_world
 
+    if describe or clustering is None:
+        from agents.story_learning.parsing import load_parser
+
+        parser = parser or load_parser()
     if clustering is None:
         from agents.story_learning.clustering import cluster_events
 
-        clustering = cluster_events(corpus, clustering_config)
+        clustering = cluster_events(corpus, clustering_config, parser=parser)
     elif clustering.corpus is not corpus and clustering.corpus != corpus:
         raise ValueError("the clustering is of another corpus")
     if not clustering.events:
@@ -155,8 +163,10 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                          f"{len(graph.dropped)} stories")
     world = compile_world(load_map(map_path))
     needs = WorldNeeds(world)
+    texts = event_texts(clustering.events, parser) if describe else None
     proposed = propose_mapping(clustering.events, vectors=vectors, threshold=threshold,
-                               weighting=weighting, labels=labels, world_needs=needs)
+                               weighting=weighting, labels=labels, world_needs=needs,
+                               texts=texts)
     stories = [s.names for s in graph.clean_corpus()]
     full = TrajectoryTree.from_stories(stories)
     tree = full
