@@ -1,13 +1,18 @@
 """A participant writes a story in a real browser (Debian's chromium through Playwright):
 typing with Enter between sentences, a pasted text split into sentences, a pasted wall
 refused, lines moved and deleted, a reload in the middle and a second device with the same
-session, the submission and the completion code; then the researcher's exports are read
-by the story reader of ``quixote stories learn``."""
+session, the submission and the completion code. Then a dozen more participants submit
+stories of the project's free-text corpus over HTTP, and ``quixote stories learn`` reads the
+researcher's numbered export."""
 
 from __future__ import annotations
 
+import json
 import re
+import subprocess
+import sys
 import urllib.request
+from pathlib import Path
 
 import pytest
 
@@ -16,12 +21,14 @@ from agents.story_learning.reading import read_stories
 pytestmark = pytest.mark.browser
 
 NUMBERED_LINE = re.compile(r"(\d+) (\S.*)")
+CORPUS = Path(__file__).parents[2] / "agents" / "data" / "pharmacy_world_stories.txt"
+MORE_STORIES = 12
 
 
 @pytest.fixture
 def writing_server(tmp_path, server_process, kit):
     design = kit.write_design(tmp_path, study={"phases": ["writing"]},
-                              writing={"min_sentences": 4, "max_sentences": 8})
+                              writing={"min_sentences": 4, "max_sentences": 20})
     return server_process(tmp_path / "writing.sqlite3", design=design)
 
 
@@ -76,7 +83,8 @@ def read_numbered(text: str) -> list[list[tuple[int, str]]]:
     return stories
 
 
-def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, tmp_path):
+def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, tmp_path,
+                                                  http_participant):
     base = f"http://127.0.0.1:{writing_server.port}"
     context, page = open_page(browser)
     page.goto(f"{base}/?PROLIFIC_PID=writer01&STUDY_ID=s&SESSION_ID=t")
@@ -84,7 +92,7 @@ def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, 
     page.click("text=Start writing")
     page.wait_for_selector('#main[data-ready="true"]')
     assert "Sam woke up with a fever." in page.text_content(".example")
-    assert page.text_content("#count").startswith("0 sentences (between 4 and 8).")
+    assert page.text_content("#count").startswith("0 sentences (between 4 and 20).")
     assert page.is_disabled("#submit")
 
     page.click('input[aria-label="Sentence 1"]')
@@ -146,3 +154,31 @@ def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, 
     path.write_text(export(writing_server.port, "jsonl", kit.TOKEN), encoding="utf-8")
     (read,) = read_stories(path, format="jsonl").stories
     assert read.id == "1" and [s.text for s in read.sentences] == [t for _, t in story]
+
+    corpus = [s for s in read_stories(CORPUS, format="plain").stories
+              if len(s.sentences) <= 20][:MORE_STORIES]
+    for number, written in enumerate(corpus):
+        person = http_participant(writing_server.port, f"corpus{number:02d}")
+        person.start()
+        assert person.request("POST", "/consent", form={"choice": "agree"})[0] == 303
+        assert person.request("POST", "/begin", form={})[0] == 303
+        status, data = person.request("POST", "/api/story/submit",
+                                      {"lines": [s.text for s in written.sentences]})
+        assert status == 200, data
+        person.connection.close()
+    path = tmp_path / "all.txt"
+    path.write_text(export(writing_server.port, "txt", kit.TOKEN), encoding="utf-8")
+    exported = read_numbered(path.read_text(encoding="utf-8"))
+    assert [[t for _, t in s] for s in exported[1:]] == [
+        [s.text for s in written.sentences] for written in corpus]
+    out = tmp_path / "learned"
+    run = subprocess.run([sys.executable, "-m", "quixote", "stories", "learn", str(path),
+                          "--format", "numbered", "--vectors", "lexical", "--out", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert f"{1 + MORE_STORIES} stories" in run.stdout
+    events = json.loads((out / "events.json").read_text())
+    learned_ids = [s["id"] for e in events["events"] for s in e["sentences"]] + [
+        s["id"] for s in events["discarded"]]
+    assert sorted(learned_ids) == sorted(str(i) for s in exported for i, _ in s)
+    assert len(events["events"]) >= 5
