@@ -297,17 +297,17 @@ class Journey:
         self._write(store)
 
     # -- phases ---------------------------------------------------------------------------
-    def step(self, session_id: str, run: Callable[[Journey, Connection, Row], T]) -> T:
-        """A phase's write step: ``run(journey, connection, session)`` with the session row
-        locked (in another thread, under load), committed before its result is returned; a
+    def step(self, session_id: str, run: Callable[[Connection, Row], T]) -> T:
+        """A phase's write step: ``run(connection, session)`` with the session row locked
+        (in another thread, under load), committed before its result is returned; a
         :class:`Refused` changes nothing."""
         return self._write(lambda connection: run(
-            self, connection, self._session(connection, session_id)))
+            connection, self._session(connection, session_id)))
 
-    def read(self, session_id: str, run: Callable[[Journey, Connection, Row], T]) -> T:
-        """A phase's read: ``run(journey, connection, session)`` on one snapshot."""
+    def read(self, session_id: str, run: Callable[[Connection, Row], T]) -> T:
+        """A phase's read: ``run(connection, session)`` on one consistent snapshot."""
         with read_transaction(self.engine) as connection:
-            return run(self, connection, self._session(connection, session_id, lock=False))
+            return run(connection, self._session(connection, session_id, lock=False))
 
     def require_phase(self, session: Row, name: str) -> None:
         """Refuse (409) unless the participant is in the design's phase ``name``."""

@@ -27,10 +27,11 @@ How to add a phase
 4. Its page is a template in ``study_server/templates`` that extends ``base.html`` and
    includes ``leave.html``; its script lives in ``study_server/static``.
 
-A phase's own steps are functions ``(journey, connection, session, ...)`` run through
+A phase's own steps are functions ``(connection, session)`` run through
 :meth:`Journey.step <study_server.journey.Journey.step>` (writes: the session row locked,
 committed before the result is returned, possibly in another thread, so take what you need
-from the request first) or :meth:`Journey.read <study_server.journey.Journey.read>`; a step
+from the request and ``flask.g`` first) or :meth:`Journey.read
+<study_server.journey.Journey.read>`; a step
 checks the participant is in its phase with ``journey.require_phase(session, name)``, marks
 activity with ``journey.touch``, and when it finishes the phase calls
 :meth:`Journey.advance <study_server.journey.Journey.advance>` inside the same transaction,

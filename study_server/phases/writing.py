@@ -55,7 +55,7 @@ def _refused(error: Refused):
 @participant_bp.get("/api/story")
 def api_story():
     """The participant's draft, its revision, the limits and what was submitted."""
-    return jsonify(journey().read(_session_id(), read_story))
+    return jsonify(journey().read(_session_id(), partial(read_story, journey())))
 
 
 @participant_bp.post("/api/story/draft")
@@ -64,7 +64,7 @@ def api_draft():
     require_csrf()
     body = _json_body()
     return jsonify(journey().step(_session_id(), partial(
-        save_draft, lines=body.get("lines"), revision=body.get("revision"))))
+        save_draft, journey(), lines=body.get("lines"), revision=body.get("revision"))))
 
 
 @participant_bp.post("/api/story/submit")
@@ -72,7 +72,8 @@ def api_submit():
     """Submit the story ``{"lines": [...]}``; 200 only once it is stored."""
     require_csrf()
     body = _json_body()
-    result = journey().step(_session_id(), partial(submit_story, lines=body.get("lines")))
+    result = journey().step(_session_id(), partial(submit_story, journey(),
+                                                   lines=body.get("lines")))
     return jsonify({**result, "next": url_for("participant.study")})
 
 
