@@ -287,3 +287,13 @@ def test_stories_are_stored_and_exported_on_postgresql(postgres_url, tmp_path, k
         assert exported.count("###") == 2
     finally:
         app.extensions["quixote"].engine.dispose()
+
+
+def test_leaving_a_writing_only_study_says_no_more(make_app, kit):
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    assert person.form("/leave").status_code == 303
+    page = " ".join(person.client.get("/study").get_data(as_text=True).split())
+    assert "You have ended the study early.</p>" in page and "answers" not in page
+    assert "PHARMACY-EARLY" in page
