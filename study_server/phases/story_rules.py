@@ -4,7 +4,7 @@ A story is one simple sentence per line. A draft (saved as the participant types
 empty or unfinished lines, but never more lines than a story may have nor a line longer
 than a sentence may be; a submitted story has between ``min_sentences`` and
 ``max_sentences`` non-empty lines, each one sentence. Control characters are dropped (a tab
-becomes a space) and nothing else is changed: markup is kept as the text it is, to be shown
+becomes a space), as are lone surrogates, and nothing else is changed: markup is kept as the text it is, to be shown
 escaped. A line break inside a line is refused, since the numbered export is one sentence
 per line.
 """
@@ -85,9 +85,10 @@ def writing_settings(values: dict[str, Any]) -> tuple[WritingDesign, list[str]]:
 
 
 def clean_line(text: str) -> str:
-    """A line as stored: NFC, control characters dropped, a tab a space."""
+    """A line as stored: NFC, control characters and lone surrogates (which no UTF-8 file
+    can hold) dropped, a tab a space."""
     text = unicodedata.normalize("NFC", text.replace("\t", " "))
-    return "".join(c for c in text if unicodedata.category(c) != "Cc")
+    return "".join(c for c in text if unicodedata.category(c) not in ("Cc", "Cs"))
 
 
 def split_sentences(text: str, abbreviations: tuple[str, ...] = ()) -> list[str]:

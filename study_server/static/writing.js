@@ -18,7 +18,7 @@
   const SAVE_DELAY_MS = 600;
   const RETRY_MS = 3000;
   const LINE_BREAKS = /[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]/;
-  const CONTROL = /[\u0000-\u0008\u000e-\u001f\u007f-\u009f]/g;
+  const CONTROL = /[\u0000-\u0008\u000e-\u001f\u007f-\u009f]|\p{Cs}/gu;
   const SENTENCE_END = /[.!?]+["')\]]*\s+(?=["'(\[]?[A-Z0-9])/g;
 
   let lines = [];

@@ -32,6 +32,7 @@ def test_split_sentences(text, expected):
 def test_clean_line_drops_control_characters_and_keeps_markup():
     assert clean_line("a\tb\x00c\x1bd\x7fe\x9f<i>f</i>") == "a bcde<i>f</i>"
     assert clean_line("Cafe\u0301") == "Caf\u00e9"  # NFC
+    assert clean_line("a\ud800b\U0001f600") == "ab\U0001f600"
 
 
 def test_check_story_tidies_spaces_and_drops_empty_lines():

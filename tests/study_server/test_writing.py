@@ -194,7 +194,7 @@ def test_markup_is_stored_as_text_and_shown_escaped_control_characters_dropped(m
     app = make_app(**WRITING)
     person = kit.Participant(app.test_client())
     to_writing(person)
-    written = ['<script>alert("x")</script> Sam woke up.', "Sam\twalked\x00 to the\x07 clinic.",
+    written = ['<script>alert("x")</script> Sam woke up.', "Sam\twalked\x00 to the\x07 cl\ud800inic.",
                "Sam & Dr. Lee talked.", "Sam bought 'medicine'.", "Sam went home\u200b."]
     assert submit(person, written).status_code == 200
     (row,) = kit.rows(app, select(stories))
