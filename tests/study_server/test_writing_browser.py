@@ -1,7 +1,7 @@
 """A participant writes a story in a real browser (Debian's chromium through Playwright):
 typing with Enter between sentences, a pasted text split into sentences, a pasted wall
-refused, lines moved and deleted, a reload in the middle and a second device with the same
-session, the submission and the completion code. Then a dozen more participants submit
+refused, lines moved and deleted, a reload in the middle, a second device with the same
+session whose edit the first window is then shown, the submission and the completion code. Then a dozen more participants submit
 stories of the project's free-text corpus over HTTP, and ``quixote stories learn`` reads the
 researcher's numbered export."""
 
@@ -130,16 +130,29 @@ def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, 
     assert lines_of(other) == expected
     overflow = other.evaluate("document.documentElement.scrollWidth - window.innerWidth")
     assert overflow <= 0
+    other.click('input[aria-label="Sentence 5"]')
+    other.keyboard.press("End")
+    other.keyboard.press("Enter")
+    other.keyboard.type("Sam thanked the pharmacist.")
+    wait_saved(other)
+    expected.append("Sam thanked the pharmacist.")
+    # the first window, one revision behind, is told and shown the latest story
+    page.click('input[aria-label="Sentence 1"]')
+    page.keyboard.press("End")
+    page.keyboard.type("!")
+    page.wait_for_selector("#saved:has-text('changed in another window')", timeout=10_000)
+    assert lines_of(page) == expected
+    assert other.problems == []
     second.close()
 
-    page.click('input[aria-label="Sentence 5"]')
+    page.click('input[aria-label="Sentence 6"]')
     page.keyboard.press("End")
     page.keyboard.press("Enter")
     page.keyboard.type("Sam went home.")
     page.click("#submit")
     page.wait_for_selector("#completion-code")
     assert page.text_content("#completion-code").strip() == "PHARMACY-DONE"
-    assert page.problems == [] and other.problems == []
+    assert page.problems == []
     context.close()
 
     numbered = export(writing_server.port, "txt", kit.TOKEN)
