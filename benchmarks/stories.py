@@ -49,10 +49,12 @@ GRID = {
     "verb_object_weight": (0.5, 1.0),
     "vectors_weight": (0.0, 0.5),
     "subject_penalty": (0.0, 0.3, 0.5, 0.8),
-    "same_story_penalty": (0.0, 0.2, 0.4),
-    "position_penalty": (0.3, 0.5, 0.7, 1.0),
-    "threshold": (0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1),
+    "same_story_penalty": (0.0, 0.2, 0.4, 0.6),
+    "position_penalty": (0.5, 0.7, 1.0),
+    "threshold": (0.75, 0.8, 0.85, 0.9, 0.95, 1.0),
 }
+"""The constants searched by ``--choose`` (an earlier, coarser search found the optimum
+inside these ranges)."""
 
 
 def find_corpora(root: Path) -> dict[str, tuple[Path, Path]]:
@@ -106,9 +108,15 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
         if BEST != DEFAULT:
             rows.append(scores_row(name, "best", corpus, gold, BEST, space, prepared))
+        # The path past max_points: half of the distinct sentences clustered, the rest assigned.
+        half = replace(DEFAULT, max_points=len(space.weights) // 2)
+        rows.append(scores_row(name, "default, half sampled", corpus, gold, half, space,
+                               prepared))
     print_table(rows)
     print("\nseconds: reading, parsing and features of the corpus (model loaded once before), "
-          "plus clustering and scoring")
+          "plus clustering and scoring. 'half sampled': all-pairs clustering of a random half "
+          "of the distinct sentences, the others joining their nearest one's event (the path "
+          "taken past max_points distinct sentences)")
 
 
 def choose(corpora: dict[str, tuple[Path, Path]], names: list[str]) -> None:

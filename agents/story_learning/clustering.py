@@ -56,11 +56,11 @@ class ClusteringConfig:
     vectors_weight: float = 0.0
     """Weight of the GloVe similarity of verbs and objects (ignored when ``vectors`` is
     ``none``)."""
-    same_story_penalty: float = 0.2
+    same_story_penalty: float = 0.4
     """Added to the distance of two sentences of one story."""
     position_penalty: float = 0.7
     """Times the difference of the two sentences' relative positions (0 first, 1 last)."""
-    subject_penalty: float = 0.4
+    subject_penalty: float = 0.3
     """Added when both sentences have a subject and they differ ("Sally hands John the bag"
     is not "John hands Sally the note")."""
     threshold: float = 0.85

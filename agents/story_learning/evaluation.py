@@ -33,7 +33,8 @@ from agents.story_learning.reading import StoryFormatError
 from agents.story_learning.written import WrittenCorpus
 
 __all__ = ["ClusterScores", "Evaluation", "GoldClustering", "OrderingScores", "bcubed",
-           "cluster_scores", "evaluate", "ordering_scores", "read_gold", "read_gold_text"]
+           "cluster_scores", "evaluate", "evaluate_files", "evaluation_text", "ordering_scores",
+           "read_gold", "read_gold_text"]
 
 _GOLD_LINE = re.compile(r"^\s*(\S+)(?:\s+(.*?))?\s*$")
 
@@ -230,3 +231,26 @@ def ordering_scores(clustering: EventClustering, gold: GoldClustering,
 def evaluate(clustering: EventClustering, gold: GoldClustering) -> Evaluation:
     """Cluster and ordering scores of ``clustering`` against ``gold``."""
     return Evaluation(cluster_scores(clustering, gold), ordering_scores(clustering, gold))
+
+
+def evaluate_files(stories: str | Path, gold: str | Path, format: str = "auto",
+                   config=None) -> Evaluation:
+    """Read ``stories`` and ``gold``, cluster the stories' sentences into events (``config``:
+    a :class:`~agents.story_learning.clustering.ClusteringConfig`), score them."""
+    from agents.story_learning.clustering import cluster_events
+    from agents.story_learning.reading import read_stories
+
+    gold_clustering = read_gold(gold)
+    return evaluate(cluster_events(read_stories(stories, format), config), gold_clustering)
+
+
+def evaluation_text(result: Evaluation) -> str:
+    """The scores as lines a person reads."""
+    c, o = result.clusters, result.ordering
+    return "\n".join([
+        f"{c.events} learned events; {c.sentences} sentences of the gold file scored",
+        f"purity {c.purity:.3f}, inverse purity {c.inverse_purity:.3f}",
+        f"B-cubed precision {c.bcubed_precision:.3f}, recall {c.bcubed_recall:.3f}, "
+        f"F1 {c.bcubed_f1:.3f}; adjusted Rand index {c.ari:.3f}",
+        f"ordering: precision {o.precision:.3f}, recall {o.recall:.3f} "
+        f"({o.learned} learned precedence pairs, {o.gold} from the gold events)"])
