@@ -152,7 +152,7 @@ class ProposedMapping:
 
 
 def _trigger_spec(trigger: Trigger) -> str:
-    numbers = f"weight = {trigger.weight:.4f}, similarity = {trigger.similarity:.4f}"
+    numbers = f"weight = {float(trigger.weight)!r}, similarity = {float(trigger.similarity)!r}"
     if trigger.trigger == OUTCOME_SUCCESS:
         return f'{{ outcome = "success", {numbers} }}'
     if trigger.trigger == OUTCOME_FAILURE:
