@@ -37,6 +37,21 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
     learn.add_argument("--map", metavar="FILE", help="the world the agent is checked in "
                        "(default: shipped)")
     learn.set_defaults(handler=_learn)
+    evaluate = subcommands.add_parser(
+        "evaluate", help="score the events learned from stories against a gold clustering",
+        description="Cluster the sentences of FILE into events and score them against GOLD "
+                    "(lines '@ <event>', then '<id> <sentence>', then '###'): purity, inverse "
+                    "purity, B-cubed precision/recall/F1 and the adjusted Rand index on the "
+                    "gold file's sentences, and the precision and recall of the learned "
+                    "precedence against the precedence learned from the gold events.",
+    )
+    evaluate.add_argument("file", metavar="FILE", help="the stories")
+    evaluate.add_argument("--gold", metavar="GOLD", required=True, help="the gold clustering")
+    evaluate.add_argument("--format", choices=("auto", "plain", "numbered", "jsonl"),
+                          default="auto", help="the stories' format (default: guessed)")
+    evaluate.add_argument("--json", action="store_true",
+                          help='print {"clusters": {...}, "ordering": {...}}')
+    evaluate.set_defaults(handler=_evaluate)
     return subcommands
 
 
@@ -64,4 +79,14 @@ def _learn(args: argparse.Namespace) -> int:
         print(f"quixote stories learn: error: the tree is empty; see {Path(out, 'report.md')}",
               file=sys.stderr)
         return 1
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from agents.story_learning.evaluation import evaluate_files, evaluation_text
+
+    result = evaluate_files(args.file, args.gold, args.format)
+    print(json.dumps(result.to_json()) if args.json else evaluation_text(result))
     return 0
