@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.story_learning.events import EventClustering
+from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.reading import StoryFormatError
 from agents.story_learning.written import WrittenCorpus
 
@@ -194,15 +194,16 @@ def cluster_scores(clustering: EventClustering, gold: GoldClustering) -> Cluster
 
 
 def _gold_sequences(corpus: WrittenCorpus, gold_of: Mapping[str, str]) -> dict:
-    sequences = {}
-    for story in corpus.stories:
-        seen: list[str] = []
-        for sentence in story.sentences:
-            event = gold_of.get(sentence.id)
-            if event is not None and event not in seen:
-                seen.append(event)
-        sequences[story.id] = tuple(seen)
-    return sequences
+    """Story id -> its gold events in story order (as :meth:`EventClustering.sequences`)."""
+    members: dict[str, list] = {}
+    rest = []
+    for sentence in corpus.sentences():
+        if sentence.id in gold_of:
+            members.setdefault(gold_of[sentence.id], []).append(sentence)
+        else:
+            rest.append(DiscardedSentence(sentence, "not in the gold file"))
+    return EventClustering(corpus, tuple(LearnedEvent(name, tuple(s)) for name, s in
+                                         members.items()), tuple(rest)).sequences()
 
 
 def ordering_scores(clustering: EventClustering, gold: GoldClustering,
