@@ -28,12 +28,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.story_learning.events import EventClustering
+from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.reading import StoryFormatError
 from agents.story_learning.written import WrittenCorpus
 
 __all__ = ["ClusterScores", "Evaluation", "GoldClustering", "OrderingScores", "bcubed",
-           "cluster_scores", "evaluate", "ordering_scores", "read_gold", "read_gold_text"]
+           "cluster_scores", "evaluate", "evaluate_files", "evaluation_text", "ordering_scores",
+           "read_gold", "read_gold_text"]
 
 _GOLD_LINE = re.compile(r"^\s*(\S+)(?:\s+(.*?))?\s*$")
 
@@ -193,15 +194,16 @@ def cluster_scores(clustering: EventClustering, gold: GoldClustering) -> Cluster
 
 
 def _gold_sequences(corpus: WrittenCorpus, gold_of: Mapping[str, str]) -> dict:
-    sequences = {}
-    for story in corpus.stories:
-        seen: list[str] = []
-        for sentence in story.sentences:
-            event = gold_of.get(sentence.id)
-            if event is not None and event not in seen:
-                seen.append(event)
-        sequences[story.id] = tuple(seen)
-    return sequences
+    """Story id -> its gold events in story order (as :meth:`EventClustering.sequences`)."""
+    members: dict[str, list] = {}
+    rest = []
+    for sentence in corpus.sentences():
+        if sentence.id in gold_of:
+            members.setdefault(gold_of[sentence.id], []).append(sentence)
+        else:
+            rest.append(DiscardedSentence(sentence, "not in the gold file"))
+    return EventClustering(corpus, tuple(LearnedEvent(name, tuple(s)) for name, s in
+                                         members.items()), tuple(rest)).sequences()
 
 
 def ordering_scores(clustering: EventClustering, gold: GoldClustering,
@@ -230,3 +232,26 @@ def ordering_scores(clustering: EventClustering, gold: GoldClustering,
 def evaluate(clustering: EventClustering, gold: GoldClustering) -> Evaluation:
     """Cluster and ordering scores of ``clustering`` against ``gold``."""
     return Evaluation(cluster_scores(clustering, gold), ordering_scores(clustering, gold))
+
+
+def evaluate_files(stories: str | Path, gold: str | Path, format: str = "auto",
+                   config=None) -> Evaluation:
+    """Read ``stories`` and ``gold``, cluster the stories' sentences into events (``config``:
+    a :class:`~agents.story_learning.clustering.ClusteringConfig`), score them."""
+    from agents.story_learning.clustering import cluster_events
+    from agents.story_learning.reading import read_stories
+
+    gold_clustering = read_gold(gold)
+    return evaluate(cluster_events(read_stories(stories, format), config), gold_clustering)
+
+
+def evaluation_text(result: Evaluation) -> str:
+    """The scores as lines a person reads."""
+    c, o = result.clusters, result.ordering
+    return "\n".join([
+        f"{c.events} learned events; {c.sentences} sentences of the gold file scored",
+        f"purity {c.purity:.3f}, inverse purity {c.inverse_purity:.3f}",
+        f"B-cubed precision {c.bcubed_precision:.3f}, recall {c.bcubed_recall:.3f}, "
+        f"F1 {c.bcubed_f1:.3f}; adjusted Rand index {c.ari:.3f}",
+        f"ordering: precision {o.precision:.3f}, recall {o.recall:.3f} "
+        f"({o.learned} learned precedence pairs, {o.gold} from the gold events)"])
