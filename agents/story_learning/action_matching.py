@@ -27,9 +27,9 @@ Receive Prescription" than "Receive Prescription"), so which outcome comes from 
 sentences: the failure when most of them carry a negation cue (:data:`NEGATION_CUES`), else
 the success.
 
-An event that matches nothing is removed from the tree (paper 6.1) and listed; when its
-nearest action has a stealing alternative in the world's rules (:mod:`world_needs`), the
-paper's warning goes with it.
+An event that matches nothing is removed from the tree (paper 6.1) and listed; when it
+nearly matched (:data:`NEAR_MISS`) an action that has a stealing alternative in the world's
+rules (:mod:`world_needs`), the paper's warning goes with it.
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ from agents.world_map import Building
 
 __all__ = [
     "DEFAULT_THRESHOLD",
+    "NEAR_MISS",
     "NEGATION_CUES",
     "Candidate",
     "EventProposal",
@@ -70,6 +71,10 @@ SHARED_WORDS = 0.5
 
 DEFAULT_THRESHOLD = 0.90
 """The cosine threshold: the ambiguous-events experiment's case threshold."""
+
+NEAR_MISS = 0.10
+"""An unmatched event whose nearest action lies within this of the threshold is taken to mean
+that action, for the paper's warning (further off, it is about something else)."""
 
 NEGATION_CUES = re.compile(
     r"\b(?:not|no|never|neither|nor|without|refus\w*|declin\w*|den(?:y|ied|ies)|"
@@ -309,7 +314,7 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
     for name in unmatched:
         nearest = next((c for c in proposals[[p.event for p in proposals].index(name)].candidates
                         if c.trigger < OUTCOME_SUCCESS), None)
-        if nearest is None:
+        if nearest is None or nearest.cosine < threshold - NEAR_MISS:
             continue
         if needs is None:
             from agents.world_map import load_map
