@@ -24,7 +24,10 @@ from study_server.schema import (
     answers_export_query,
     assignment_lock,
     metadata,
+    play_steps,
+    plays,
     schema_version,
+    stories,
 )
 
 __all__ = [
@@ -45,17 +48,21 @@ SQLITE_PRAGMAS = (
     "PRAGMA synchronous=FULL",
 )
 """Run on every new SQLite connection."""
-def _add_play_tables(connection: Connection) -> None:
-    """Version 4: the tables of the play phase (tables added only)."""
-    from study_server.schema import play_steps, plays
+def _add_stories(connection: Connection) -> None:
+    """The writing phase's table (tables only added: safe whatever version came before)."""
+    stories.create(connection, checkfirst=True)
 
+
+def _add_play_tables(connection: Connection) -> None:
+    """The play phase's tables (tables only added: safe whatever version came before)."""
     for table in (plays, play_steps):
         table.create(connection, checkfirst=True)
 
 
-MIGRATIONS: dict[int, Callable[[Connection], None]] = {4: _add_play_tables}
+MIGRATIONS: dict[int, Callable[[Connection], None]] = {3: _add_stories, 4: _add_play_tables}
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
-(a version with no entry added nothing that ``create_all`` does not create)."""
+(a version with no entry added nothing that ``create_all`` does not create); each checks
+what it adds, so none depends on the number of the one before."""
 _INIT_LOCK_ID = 5_150_001
 _WRITE_OPTION = "quixote_write"
 

@@ -298,8 +298,9 @@ class Journey:
 
     # -- phases ---------------------------------------------------------------------------
     def step(self, session_id: str, run: Callable[[Connection, Row], T]) -> T:
-        """A phase's write step: ``run(connection, session)`` with the session row locked,
-        committed before its result is returned (a :class:`Refused` changes nothing)."""
+        """A phase's write step: ``run(connection, session)`` with the session row locked
+        (in another thread, under load), committed before its result is returned; a
+        :class:`Refused` changes nothing."""
         return self._write(lambda connection: run(
             connection, self._session(connection, session_id)))
 

@@ -3,8 +3,10 @@
 Tables: ``schema_version`` (one row per applied version), ``assignment_lock`` (the row a
 balanced assignment locks on PostgreSQL), ``sessions`` (one participant's journey),
 ``comparisons`` (one pair shown to one participant), ``answers`` (at most one per
-comparison), ``plays`` (a participant playing Pharmacy World, :mod:`study_server.play`) and
-``play_steps`` (each acknowledged step of a play, once). The view ``answers_export`` has exactly the columns of
+comparison), ``stories`` (the writing phase: one story per session, its draft and its
+submitted sentences), ``plays`` (a participant playing Pharmacy World,
+:mod:`study_server.play`) and ``play_steps`` (each acknowledged step of a play, once). The
+view ``answers_export`` has exactly the columns of
 ``analysis.answers_schema`` and is what the analysis reads: ``SELECT * FROM answers_export``.
 
 Times are ISO 8601 UTC text (``2024-05-01T12:00:00.000000Z``): it sorts as time does and
@@ -14,6 +16,7 @@ reads back the same on every database.
 from __future__ import annotations
 
 from sqlalchemy import (
+    JSON,
     Boolean,
     Column,
     Float,
@@ -43,6 +46,7 @@ __all__ = [
     "plays",
     "schema_version",
     "sessions",
+    "stories",
 ]
 
 SCHEMA_VERSION = 4
@@ -146,6 +150,22 @@ play_steps = Table(
     Column("changed", Boolean, nullable=False),
     Column("world_state", String(64), nullable=False, doc="the world state after the step"),
     Column("stored_at", String(32), nullable=False),
+)
+
+
+stories = Table(
+    "stories", metadata,
+    Column("number", Integer, primary_key=True, autoincrement=True,
+           doc="the story's id in exports; its sentences are number * 100 + line"),
+    Column("session_id", String(32), ForeignKey("sessions.id"), nullable=False, unique=True),
+    Column("draft", JSON, nullable=False, doc="the lines as last saved, a list of strings"),
+    Column("revision", Integer, nullable=False, doc="how many times the draft was saved"),
+    Column("started_at", String(32), nullable=False),
+    Column("saved_at", String(32), nullable=True),
+    Column("sentences", JSON, nullable=True, doc="the submitted story, a list of strings"),
+    Column("submitted_at", String(32), nullable=True),
+    Column("design_sha256", String(64), nullable=False),
+    Column("consent_version", String(64), nullable=True),
 )
 
 
