@@ -233,3 +233,25 @@ def test_the_researcher_sees_plays_and_previews_are_marked(make_app, kit):
     engine = app.extensions["quixote"].engine
     assert finished_plays(engine) == []  # the researcher's walk-through is no data
     assert [p.preview for p in finished_plays(engine, include_preview=True)] == [True]
+
+
+@pytest.mark.parametrize("old_version", [1, 3])
+def test_an_older_database_gains_the_play_tables(tmp_path, old_version):
+    from sqlalchemy import inspect
+
+    from study_server.db import create_study_engine, init_db, now_iso, sqlite_url
+    from study_server.schema import SCHEMA_VERSION, metadata, schema_version
+
+    engine = create_study_engine(sqlite_url(tmp_path / "old.sqlite3"))
+    old = [t for name, t in metadata.tables.items() if name not in ("plays", "play_steps")]
+    with engine.begin() as connection:
+        metadata.create_all(connection, tables=old)
+        connection.execute(schema_version.insert().values(version=old_version,
+                                                          applied_at=now_iso()))
+    assert "plays" not in inspect(engine).get_table_names()
+    assert init_db(engine) == SCHEMA_VERSION == 4
+    assert {"plays", "play_steps"} <= set(inspect(engine).get_table_names())
+    with engine.connect() as connection:
+        versions = connection.scalars(select(schema_version.c.version)).all()
+    assert versions == list(range(old_version, 5))
+    engine.dispose()

@@ -78,12 +78,12 @@ def test_an_older_database_gains_the_stories_table(tmp_path, old_version):
         connection.execute(schema_version.insert().values(version=old_version,
                                                           applied_at=now_iso()))
     assert "stories" not in inspect(engine).get_table_names()
-    assert init_db(engine) == SCHEMA_VERSION == 3
+    assert init_db(engine) == SCHEMA_VERSION >= 3
     assert "stories" in inspect(engine).get_table_names()
     with engine.connect() as connection:
         versions = connection.scalars(select(schema_version.c.version)).all()
-    assert versions == list(range(old_version, 4))
-    assert init_db(engine) == 3  # again: nothing to do
+    assert versions == list(range(old_version, SCHEMA_VERSION + 1))
+    assert init_db(engine) == SCHEMA_VERSION  # again: nothing to do
     engine.dispose()
 
 
