@@ -75,6 +75,12 @@ def test_a_play_before_the_comparisons_walks_the_whole_journey(make_app, kit, wi
     assert view["state"]["available"] == ["Go outside"]
     condition = condition_of(kit, app, view["play"])
     results = play_through(person, view["play"], winning[condition])
+    # blind: what the player's browser gets is a whitelist, never the condition
+    assert all(set(r) == {"play", "step", "action", "changed", "caption", "state", "ended",
+                          "repeated"} for r in results)
+    assert set(view) == {"play", "steps", "step_limit", "ended", "state", "caption", "frames",
+                         "map"}
+    assert set(view["state"]) == {"x", "y", "inside", "inventory", "carrying", "available"}
     assert [r["step"] for r in results] == list(range(1, len(results) + 1))
     assert all(r["ended"] is None for r in results[:-1]) and results[-1]["ended"] == "home"
     assert results[-1]["caption"].endswith("home with " + ("weak" if condition == "C3"
@@ -255,3 +261,32 @@ def test_an_older_database_gains_the_play_tables(tmp_path, old_version):
         versions = connection.scalars(select(schema_version.c.version)).all()
     assert versions == list(range(old_version, 5))
     engine.dispose()
+
+
+def test_plays_run_on_postgresql(postgres_url, replay_dir, tmp_path, kit, winning):
+    from sqlalchemy import text
+
+    from study_server import create_app
+    from study_server.db import create_study_engine
+
+    engine = create_study_engine(postgres_url)
+    with engine.begin() as connection:  # a clean database for this test
+        connection.execute(text("DROP VIEW IF EXISTS answers_export"))
+        for table in ("play_steps", "plays", "stories", "answers", "comparisons", "sessions",
+                      "assignment_lock", "schema_version"):
+            connection.execute(text(f"DROP TABLE IF EXISTS {table} CASCADE"))
+    engine.dispose()
+    design = kit.write_design(tmp_path, study={"phases": ["play"]})
+    app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "i",
+                      "REPLAYS": str(replay_dir), "DATABASE_URL": postgres_url,
+                      "SECRET_KEY": kit.SECRET, "RESEARCHER_TOKEN": kit.TOKEN})
+    try:
+        person, view = start_playing(kit, app)
+        condition = condition_of(kit, app, view["play"])
+        results = play_through(person, view["play"], winning[condition])
+        assert results[-1]["ended"] == "home" and person.state()["state"] == "completed"
+        assert send(person, view["play"], 1, "Go outside").get_json()["repeated"] is True
+        assert send(person, view["play"], 2, "Move west").status_code == 409
+        assert kit.rows(app, select(plays.c.state, plays.c.steps)) == [("home", len(results))]
+    finally:
+        app.extensions["quixote"].engine.dispose()

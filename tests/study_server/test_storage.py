@@ -175,8 +175,8 @@ def test_the_study_runs_on_postgresql(postgres_url, replay_dir, tmp_path, kit):
     engine = create_study_engine(postgres_url)
     with engine.begin() as connection:  # a clean database for this test
         connection.execute(text("DROP VIEW IF EXISTS answers_export"))
-        for table in ("stories", "answers", "comparisons", "sessions", "assignment_lock",
-                      "schema_version"):
+        for table in ("play_steps", "plays", "stories", "answers", "comparisons", "sessions",
+                      "assignment_lock", "schema_version"):
             connection.execute(text(f"DROP TABLE IF EXISTS {table} CASCADE"))
     app = create_app({"INSTANCE_PATH": tmp_path / "i", "REPLAYS": str(replay_dir),
                       "DATABASE_URL": postgres_url, "SECRET_KEY": kit.SECRET,
