@@ -8,7 +8,8 @@ prints the summary. ``--compare POLICY...`` then measures each policy against th
 ``believability.png`` into ``DIR``; the plays may also come from an exported folder
 (``--plays DIR``). A POLICY is a policy directory (``quixote train``) or an agent's name:
 ``quixote`` and ``baseline`` (trained, or reused from ``--cache``), ``human`` (the scripted
-one) and ``human-played`` (the most common errand sequence of these very plays).
+one) and ``human-played`` (the most common errand sequence of these very plays); a name
+wins over a directory of that name (write ``./quixote`` for the directory).
 """
 
 from __future__ import annotations
@@ -107,30 +108,30 @@ def _humans(args: argparse.Namespace) -> int:
 def _compare(args: argparse.Namespace, scenario, plays) -> list:
     from agents.conditions import Condition
     from agents.errands import PlayedHumanPolicy, errand_sequence
-    from agents.policies import HumanPolicy, load_policy, obtain_policies
+    from agents.policies import AGENTS, HumanPolicy, load_policy, obtain_policies
     from agents.rollout import rollout
     from analysis.believability import believability
     from replays.human_plays import played_sequences
 
     trained = None
     results = []
-    for name in args.compare:
-        if Path(name).is_dir():
-            policy = load_policy(name, scenario)
-            label = f"{policy.agent} ({Path(name).name})"
-        elif name == "human-played":
+    for name in args.compare:  # an agent's name first: ./quixote is the directory
+        if name == "human-played":
             policy, label = PlayedHumanPolicy(scenario.story_mdp, played_sequences(plays)), name
         elif name == "human":
             policy, label = HumanPolicy(scenario.story_mdp), name
-        else:
+        elif name in AGENTS:
             if trained is None:
                 kwargs = {} if args.episodes is None else {"episodes": args.episodes}
                 trained = obtain_policies(scenario, seed=args.seed, cache_dir=args.cache,
                                           **kwargs)
-            if name not in trained:
-                raise ValueError(f"unknown policy {name!r}; expected a policy directory or one "
-                                 f"of {', '.join([*trained, 'human-played'])}")
             policy, label = trained[name], name
+        elif Path(name).is_dir():
+            policy = load_policy(name, scenario)
+            label = f"{policy.agent} ({Path(name).name})"
+        else:
+            raise ValueError(f"unknown policy {name!r}; expected a policy directory or one of "
+                             f"{', '.join([*AGENTS, 'human-played'])}")
         conditions = [c for c in Condition if not isinstance(policy, PlayedHumanPolicy)
                       or c.label in policy.sequences]
         errands = {}
