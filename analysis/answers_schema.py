@@ -63,6 +63,13 @@ ANSWER_COLUMNS: tuple[AnswerColumn, ...] = (
     AnswerColumn("second_replay_sha256", "str", False, "hash of the second replay shown"),
     AnswerColumn("first_watch_seconds", "float", False, "time the first replay played"),
     AnswerColumn("second_watch_seconds", "float", False, "time the second replay played"),
+    AnswerColumn("first_server_seconds", "float", False,
+                 "seconds on the server's clock from when the first replay could start (the "
+                 "comparison shown) until its end was reported"),
+    AnswerColumn("second_server_seconds", "float", False,
+                 "seconds on the server's clock from when the second replay could start (the "
+                 "comparison shown; in the sequential layout, the first one's end) until its "
+                 "end was reported"),
     AnswerColumn("design_sha256", "str", False, "hash of the study design file"),
     AnswerColumn("consent_version", "str", False, "version of the consent text agreed to"),
     AnswerColumn("assignment", "str", False, "random or balanced"),
@@ -70,6 +77,8 @@ ANSWER_COLUMNS: tuple[AnswerColumn, ...] = (
     AnswerColumn("playback_speed", "float", False, "steps per second of the replays"),
     AnswerColumn("captions", "bool", False, "whether action captions were shown"),
     AnswerColumn("rewatch", "bool", False, "whether a replay could be watched again"),
+    AnswerColumn("step_counter", "bool", False,
+                 "whether the player showed 'Step n of N' (a replay's length)"),
 )
 
 REQUIRED_COLUMNS = tuple(c.name for c in ANSWER_COLUMNS if c.required)

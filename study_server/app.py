@@ -10,7 +10,12 @@ blueprints. Keys of ``config`` (all optional):
 ``INSTANCE_PATH``  the instance folder (default ``$QUIXOTE_INSTANCE``, else Flask's)
 ``PLAYER_JS``      the replay player script (default: ``replays/static/player.js``)
 ``SECRET_KEY``, ``RESEARCHER_TOKEN``  (default: environment, else the instance folder)
-and any Flask setting.
+``NEW_SESSIONS_PER_ADDRESS``  new sessions one address may start per window (0: no limit;
+                   default :data:`study_server.limits.DEFAULT_SESSIONS_PER_ADDRESS`)
+``NEW_SESSIONS_WINDOW_MINUTES``  that window (default 60)
+``RESEARCHER_SESSION_LIFETIME``  how long a researcher login lasts (default 8 hours)
+and any Flask setting (``SESSION_COOKIE_SECURE`` forces the cookie's ``Secure`` flag, which
+is otherwise set whenever a request came over HTTPS).
 """
 
 from __future__ import annotations
@@ -27,13 +32,15 @@ from study_server import participant, researcher
 from study_server.db import create_study_engine, init_db, sqlite_url
 from study_server.design import AGENTS, StudyDesign, load_design
 from study_server.journey import Journey
+from study_server.limits import DEFAULT_SESSIONS_PER_ADDRESS, DEFAULT_WINDOW_MINUTES, SessionLimit
 from study_server.security import install_security, instance_secret
 from study_server.stimuli import load_stimuli
 
 __all__ = ["MAX_BODY_BYTES", "create_app"]
 
 MAX_BODY_BYTES = 16 * 1024
-"""Largest request body accepted; anything larger is a 413."""
+"""Largest request body accepted; anything larger is a 413 (the server's own limit, which
+answers before the application sees the body, is far above it: ``serve.py``)."""
 
 
 def _resolve(path: str, base: Path) -> Path:
@@ -59,7 +66,11 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         SESSION_COOKIE_SAMESITE="Lax",
         PERMANENT_SESSION_LIFETIME=timedelta(days=30),
         PLAYER_JS=str(player_script_path()),
+        NEW_SESSIONS_PER_ADDRESS=DEFAULT_SESSIONS_PER_ADDRESS,
+        NEW_SESSIONS_WINDOW_MINUTES=DEFAULT_WINDOW_MINUTES,
+        RESEARCHER_SESSION_LIFETIME=timedelta(hours=8),
     )
+    token_given = bool(config.get("RESEARCHER_TOKEN"))
     app.config.update(config)
     if not app.config.get("SECRET_KEY"):
         app.config["SECRET_KEY"] = instance_secret(instance_path, "secret_key",
@@ -67,6 +78,10 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     if not app.config.get("RESEARCHER_TOKEN"):
         app.config["RESEARCHER_TOKEN"] = instance_secret(instance_path, "researcher_token",
                                                          "QUIXOTE_RESEARCHER_TOKEN")
+    app.config["RESEARCHER_TOKEN_SOURCE"] = (
+        "the server's configuration" if token_given
+        else "$QUIXOTE_RESEARCHER_TOKEN" if os.environ.get("QUIXOTE_RESEARCHER_TOKEN", "").strip()
+        else str(instance_path / "researcher_token"))
     if not Path(app.config["PLAYER_JS"]).is_file():
         raise FileNotFoundError(f"replay player {app.config['PLAYER_JS']!r} does not exist")
     url = (app.config.get("DATABASE_URL") or design.database_url
@@ -76,8 +91,11 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     engine = create_study_engine(url)
     init_db(engine)
     key = app.config["SECRET_KEY"]
+    limit = SessionLimit(app.config["NEW_SESSIONS_PER_ADDRESS"],
+                         app.config["NEW_SESSIONS_WINDOW_MINUTES"])
     app.extensions["quixote"] = Journey(design, stimuli, engine,
-                                        key.encode() if isinstance(key, str) else key)
+                                        key.encode() if isinstance(key, str) else key,
+                                        session_limit=limit)
     install_security(app)
     app.register_blueprint(participant.bp)
     app.register_blueprint(researcher.bp)

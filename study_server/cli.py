@@ -44,11 +44,19 @@ def _server_arguments(parser: argparse.ArgumentParser) -> None:
                         "database; default $QUIXOTE_INSTANCE, else ./instance)")
     parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="server threads "
                         f"(default {DEFAULT_THREADS})")
+    parser.add_argument("--sessions-per-address", type=int, metavar="N", default=None,
+                        help="new sessions one address may start per hour (default 30; 0: "
+                             "no limit)")
+    parser.add_argument("--trusted-proxy", metavar="ADDR", help="address of an HTTPS reverse "
+                        "proxy whose X-Forwarded-Proto and X-Forwarded-For are believed (the "
+                        "session cookie is then Secure, and the per-address limit sees the "
+                        "participant's address)")
 
 
 def _announce(urls: dict[str, str]) -> None:
     print(f"participant URL: {urls['participant']}", flush=True)
     print(f"researcher URL:  {urls['researcher']}", flush=True)
+    print(f"researcher token: in {urls['token']} (never printed)", flush=True)
 
 
 def _run(args: argparse.Namespace, config: dict) -> int:
@@ -56,8 +64,14 @@ def _run(args: argparse.Namespace, config: dict) -> int:
     from study_server.serve import serve
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
+    if args.sessions_per_address is not None:
+        if args.sessions_per_address < 0:
+            raise ValueError(f"--sessions-per-address {args.sessions_per_address} is not "
+                             "valid; expected 0 (no limit) or more")
+        config["NEW_SESSIONS_PER_ADDRESS"] = args.sessions_per_address
     app = create_app(config)
-    serve(app, args.host, args.port, args.threads, announce=_announce)
+    serve(app, args.host, args.port, args.threads, announce=_announce,
+          trusted_proxy=args.trusted_proxy)
     return 0
 
 

@@ -10,6 +10,7 @@ SQLAlchemy; there, what must not change under a transaction is locked explicitly
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -18,16 +19,21 @@ from pathlib import Path
 
 from sqlalchemy import Connection, Engine, create_engine, event, func, select, text
 from sqlalchemy.engine import make_url
+from sqlalchemy.schema import CreateIndex
 
 from study_server.schema import (
     SCHEMA_VERSION,
+    answers,
     answers_export_query,
     assignment_lock,
+    comparisons,
     metadata,
     schema_version,
+    sessions,
 )
 
 __all__ = [
+    "DATABASE_FILE_MODE",
     "MIGRATIONS",
     "SQLITE_PRAGMAS",
     "create_study_engine",
@@ -45,7 +51,29 @@ SQLITE_PRAGMAS = (
     "PRAGMA synchronous=FULL",
 )
 """Run on every new SQLite connection."""
-MIGRATIONS: dict[int, Callable[[Connection], None]] = {}
+DATABASE_FILE_MODE = 0o600
+"""Permissions of a new SQLite file (its WAL and shared-memory files inherit them)."""
+_VERSION_2_COLUMNS = ((sessions, "address_key"), (comparisons, "first_server_seconds"),
+                      (comparisons, "second_server_seconds"), (answers, "step_counter"))
+
+
+def _add_columns(connection: Connection, columns) -> None:
+    """``ALTER TABLE ... ADD COLUMN`` for nullable columns of the metadata."""
+    for table, name in columns:
+        column = table.c[name]
+        kind = column.type.compile(dialect=connection.dialect)
+        connection.exec_driver_sql(f"ALTER TABLE {table.name} ADD COLUMN {name} {kind}")
+
+
+def _migrate_to_2(connection: Connection) -> None:
+    """Server-measured playback, the per-address limit, the step counter setting."""
+    _add_columns(connection, _VERSION_2_COLUMNS)
+    for index in sessions.indexes:
+        if index.name == "ix_sessions_address_created":
+            connection.execute(CreateIndex(index, if_not_exists=True))
+
+
+MIGRATIONS: dict[int, Callable[[Connection], None]] = {2: _migrate_to_2}
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``."""
 _INIT_LOCK_ID = 5_150_001
 _WRITE_OPTION = "quixote_write"
@@ -71,6 +99,7 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
         if make_url(url).database in (None, "", ":memory:"):
             raise ValueError(f"database URL {url!r} is in memory; expected an SQLite file, "
                              "which every server thread and process can share")
+        _create_private(Path(make_url(url).database))
         engine = create_engine(url, pool_size=pool_size, max_overflow=pool_size,
                                connect_args={"check_same_thread": False, "timeout": 20})
 
@@ -107,6 +136,15 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
         return create_engine(url, pool_size=pool_size, max_overflow=pool_size,
                              pool_pre_ping=True)
     raise ValueError(f"database URL {url!r} names {backend!r}; expected sqlite or postgresql")
+
+
+def _create_private(path: Path) -> None:
+    """Create the SQLite file readable by its owner only (answers are personal data)."""
+    if path.parent.is_dir():
+        try:
+            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, DATABASE_FILE_MODE))
+        except FileExistsError:
+            pass
 
 
 @contextmanager

@@ -59,6 +59,8 @@ class StudyDesign:
     playback_speed: float
     captions: bool
     rewatch: bool
+    step_counter: bool
+    """Whether the player shows "Step n of N" (which tells a replay's length)."""
     completion_code: str
     early_code: str
     redirect_url: str
@@ -139,6 +141,7 @@ _FIELDS: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
         "playback_speed": (_positive_number, "a positive number of steps per second"),
         "captions": (_boolean, "true or false"),
         "rewatch": (_boolean, "true or false"),
+        "step_counter": (_boolean, "true or false"),
     },
     "completion": {
         "code": (_text, "a non-empty string"),
@@ -214,6 +217,7 @@ def parse_design(text: str, source: str = "<string>") -> StudyDesign:
         playback_speed=float(values["stimulus.playback_speed"]),
         captions=values["stimulus.captions"],
         rewatch=values["stimulus.rewatch"],
+        step_counter=values["stimulus.step_counter"],
         completion_code=values["completion.code"],
         early_code=values["completion.early_code"],
         redirect_url=values["completion.redirect_url"],

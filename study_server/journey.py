@@ -6,8 +6,15 @@ and writes; nothing is acknowledged before it is committed. Under load the steps
 requests are committed in one transaction (:mod:`study_server.group_commit`), each in its
 own savepoint, so each still succeeds or is refused alone. A request that is not allowed
 raises :class:`Refused` (an HTTP status and a message) and changes nothing. An answer is
-accepted only after both replays of its comparison were reported ended; sending the same
-answer again is acknowledged without storing it twice, a different one is refused.
+accepted only after both replays of its comparison were reported ended, and an end only for
+the current comparison once the server's clock allows it (:mod:`study_server.playback`);
+sending the same answer again is acknowledged without storing it twice, a different one is
+refused.
+
+A visitor has no session row until they answer the consent question (:meth:`Journey.join`);
+until then the browser's signed cookie carries the study link's parameters. A new browser
+returns to a ``PROLIFIC_PID``'s session only when ``STUDY_ID`` and ``SESSION_ID`` match too
+(:meth:`Journey.returning`).
 """
 
 from __future__ import annotations
@@ -15,7 +22,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import hmac
-import math
 import random
 import secrets
 import uuid
@@ -30,13 +36,15 @@ from analysis.answers_schema import RAW_ANSWERS
 from study_server.assignment import assign
 from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import StudyDesign
+from study_server.expiry import expire_abandoned
 from study_server.group_commit import GroupCommit
+from study_server.limits import SessionLimit
+from study_server.playback import PlaybackError, check_end, replay_seconds, watch_seconds_value
 from study_server.schema import answers, comparisons, sessions
 from study_server.stimuli import Stimulus
 
 __all__ = ["Journey", "Refused", "unblind"]
 
-_MAX_WATCH_SECONDS = 3600.0
 T = TypeVar("T")
 
 
@@ -67,6 +75,8 @@ class Journey:
     engine: Engine
     pseudonym_key: bytes
     """Key of the keyed hash that pseudonymises PROLIFIC_PID."""
+    session_limit: SessionLimit = SessionLimit()
+    """How many new sessions one address may start (default: no limit)."""
     writes: GroupCommit = field(init=False, repr=False, compare=False)
     """Commits the steps' writes, several requests' in one transaction under load."""
 
@@ -114,6 +124,84 @@ class Journey:
             return connection.scalar(
                 select(func.count()).where(sessions.c.id == session_id)) == 1
 
+    def prolific_key(self, session_id: str) -> str | None:
+        """The pseudonymised PROLIFIC_PID of a session (None: none, or no such session)."""
+        with read_transaction(self.engine) as connection:
+            return connection.scalar(
+                select(sessions.c.prolific_key).where(sessions.c.id == session_id))
+
+    def returning(self, prolific_key: str | None, study_id: str | None,
+                  prolific_session_id: str | None) -> str | None:
+        """The session a new browser may return to: the one of this (pseudonymised)
+        PROLIFIC_PID when its STUDY_ID and SESSION_ID match too; None when the id has no
+        session yet. Refused (409) when it has one that the parameters do not match."""
+        if prolific_key is None:
+            return None
+        with read_transaction(self.engine) as connection:
+            found = connection.execute(
+                select(sessions).where(sessions.c.prolific_key == prolific_key)).first()
+        if found is None:
+            return None
+        return self._resume(found, study_id, prolific_session_id)
+
+    @staticmethod
+    def _resume(found: Row, study_id: str | None, prolific_session_id: str | None) -> str:
+        def same(stored: str | None, given: str | None) -> bool:
+            return (stored is not None and given is not None
+                    and hmac.compare_digest(stored.encode(), given.encode()))
+
+        if same(found.study_id, study_id) and same(found.prolific_session_id,
+                                                   prolific_session_id):
+            return found.id
+        raise Refused(409, "this PROLIFIC_PID already has a session, started in another "
+                           "browser; continue in that browser, or open the study again from "
+                           "the link Prolific gives for the same attempt (with its STUDY_ID "
+                           "and SESSION_ID)")
+
+    def pending_state(self) -> dict[str, Any]:
+        """:meth:`state` of a visitor who has not answered the consent question yet."""
+        return {"state": "consent", "preview": False, "comparison": None, "index": None,
+                "total": len(self.design.conditions), "answered": 0, "code": None,
+                "redirect": None}
+
+    def join(self, visitor: dict[str, Any], agree: bool, address: str | None) -> str:
+        """Answer the consent question for a visitor without a session: the session row is
+        written now, in state ``instructions`` (agreed) or ``declined``; its id.
+
+        ``visitor`` holds the study link's ``pid`` (already pseudonymised), ``study`` and
+        ``session``. A PROLIFIC_PID that has a session meanwhile returns to it when
+        :meth:`returning` allows; a new session from an address over the per-address limit
+        is refused (429).
+        """
+        key, study_id, prolific_session_id = (visitor.get("pid"), visitor.get("study"),
+                                              visitor.get("session"))
+        address_key = self.pseudonym("address", address) if address else None
+
+        def store(connection: Connection) -> str:
+            if key is not None:
+                found = connection.execute(
+                    select(sessions).where(sessions.c.prolific_key == key)).first()
+                if found is not None:
+                    return self._resume(found, study_id, prolific_session_id)
+            refusal = self.session_limit.refusal(connection, address_key)
+            if refusal is not None:
+                raise Refused(429, refusal)
+            session_id = secrets.token_urlsafe(16)
+            now = now_iso()
+            connection.execute(sessions.insert().values(
+                id=session_id, participant=key or self.pseudonym("session", session_id),
+                prolific_key=key, study_id=study_id,
+                prolific_session_id=prolific_session_id, preview=False,
+                state="instructions" if agree else "declined", created_at=now,
+                updated_at=now, design_sha256=self.design.sha256, address_key=address_key,
+                consent_version=self.design.consent_version if agree else None))
+            return session_id
+
+        try:
+            return self._write(store)
+        except IntegrityError:  # the same PROLIFIC_PID joined at once through another server
+            return self._write(store)
+
     # -- reading --------------------------------------------------------------------------
     def state(self, session_id: str) -> dict[str, Any]:
         """Where the participant is (no agent, condition or hash: participants see this)."""
@@ -122,8 +210,8 @@ class Journey:
             rows = self._comparisons(connection, session_id)
         answered = sum(1 for row in rows if row.answer is not None)
         current = next((row for row in rows if row.answer is None), None)
-        code = {"completed": self.design.completion_code,
-                "ended_early": self.design.early_code}.get(session.state)
+        code = {"completed": self.design.completion_code, "ended_early": self.design.early_code,
+                "abandoned": self.design.early_code}.get(session.state)
         comparing = session.state == "comparing" and current is not None
         return {
             "state": session.state,
@@ -147,6 +235,7 @@ class Journey:
             if row.shown_at is None:
                 connection.execute(comparisons.update().where(
                     comparisons.c.token == token).values(shown_at=now_iso()))
+                self._set(connection, session_id)
             return row
 
         with read_transaction(self.engine) as connection:
@@ -164,7 +253,8 @@ class Journey:
             "question": self.design.question,
             "labels": dict(self.design.answer_labels),
             "stimulus": {"layout": self.design.layout, "speed": self.design.playback_speed,
-                         "captions": self.design.captions, "rewatch": self.design.rewatch},
+                         "captions": self.design.captions, "rewatch": self.design.rewatch,
+                         "step_counter": self.design.step_counter},
             "replays": [stimulus.view for stimulus in shown],
             "ended": [row.first_ended_at is not None, row.second_ended_at is not None],
             "answer": row.answer,
@@ -186,6 +276,8 @@ class Journey:
         def store(connection: Connection) -> None:
             session = self._session(connection, session_id)
             self._require(session, "instructions")
+            if not session.preview:
+                expire_abandoned(connection, self.design)
             chosen = assign(connection, self.design, random.SystemRandom(),
                             preview=bool(session.preview))
             for position, pair in enumerate(chosen, start=1):
@@ -204,24 +296,42 @@ class Journey:
 
     def replay_ended(self, session_id: str, token: str, replay: Any,
                      watch_seconds: Any) -> list[bool]:
-        """Record that replay 1 or 2 played to the end, after ``watch_seconds``."""
-        if isinstance(replay, bool) or replay not in (1, 2):
+        """Record that replay 1 or 2 of the current comparison played to the end, after
+        ``watch_seconds`` by the client's clock; refused when the server's clock says it
+        cannot have (:func:`study_server.playback.check_end`)."""
+        if isinstance(replay, bool) or not isinstance(replay, int) or replay not in (1, 2):
             raise Refused(400, f"replay {replay!r} is not valid; expected 1 or 2")
-        if (isinstance(watch_seconds, bool) or not isinstance(watch_seconds, int | float)
-                or not math.isfinite(watch_seconds)
-                or not 0 <= watch_seconds <= _MAX_WATCH_SECONDS):
-            raise Refused(400, f"watch_seconds {watch_seconds!r} is not valid; expected a "
-                               f"number of seconds from 0 to {_MAX_WATCH_SECONDS:g}")
+        try:
+            claimed = watch_seconds_value(watch_seconds)
+        except PlaybackError as error:
+            raise Refused(error.status, error.message) from None
         side = "first" if replay == 1 else "second"
+
         def store(connection: Connection) -> list[bool]:
             session = self._session(connection, session_id)
-            row = self._owned(connection, session, token)
-            if row.answer is None:
-                self._require(session, "comparing")
+            rows = self._comparisons(connection, session_id)
+            row = self._owned(connection, session, token, rows)
+            self._require(session, "comparing")
+            current = next(r for r in rows if r.answer is None)
+            if current.token != token:
+                raise Refused(409, f"comparison {row.position} is not the current one; "
+                                   f"comparison {current.position} is")
+            now = now_iso()
+            could_start = (row.first_ended_at if replay == 2
+                           and self.design.layout == "sequential" else row.shown_at)
+            agent = (self.design.focal_agent if row.quixote_position == replay
+                     else row.other_agent)
+            speed = self.design.playback_speed
+            length = replay_seconds(self.stimuli[(agent, row.condition)].view, speed)
+            try:  # a repeated report is checked too, though only the first is stored
+                report = check_end(replay, length, could_start, now, claimed, speed)
+            except PlaybackError as error:
+                raise Refused(error.status, error.message) from None
             if getattr(row, f"{side}_ended_at") is None:
                 connection.execute(comparisons.update().where(comparisons.c.token == token)
-                                   .values({f"{side}_ended_at": now_iso(),
-                                            f"{side}_watch_seconds": float(watch_seconds)}))
+                                   .values({f"{side}_ended_at": now,
+                                            f"{side}_watch_seconds": report.watch_seconds,
+                                            f"{side}_server_seconds": report.server_seconds}))
                 self._set(connection, session_id)
             ended = {"first": row.first_ended_at is not None,
                      "second": row.second_ended_at is not None, side: True}
@@ -249,7 +359,9 @@ class Journey:
                 raise Refused(409, "this comparison is not the current one; answer "
                                    f"comparison {pending[0].position} first")
             if row.first_ended_at is None or row.second_ended_at is None:
-                raise Refused(409, "both replays must play to the end before answering")
+                missing = 1 if row.first_ended_at is None else 2
+                raise Refused(409, "both replays must play to the end before answering "
+                                   f"(replay {missing} has not)")
             design = self.design
             connection.execute(_statements().insert_answer, dict(
                 id=uuid.uuid4().hex, comparison_token=token, answer=answer,
@@ -257,7 +369,7 @@ class Journey:
                 design_sha256=design.sha256, consent_version=session.consent_version,
                 assignment=design.assignment, stimulus_layout=design.layout,
                 playback_speed=design.playback_speed, captions=design.captions,
-                rewatch=design.rewatch))
+                rewatch=design.rewatch, step_counter=design.step_counter))
             done = len(pending) == 1
             self._set(connection, session_id, **({"state": "completed"} if done else {}))
             return {"stored": True, "repeated": False, "done": done}

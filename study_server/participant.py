@@ -8,6 +8,10 @@ Routes: ``GET /`` (the study link, with Prolific's ``PROLIFIC_PID``, ``STUDY_ID`
 ``POST /begin``, ``POST /leave`` (forms), ``GET /api/state``,
 ``GET /api/comparisons/<token>``, ``POST /api/comparisons/<token>/ended`` and
 ``POST /api/comparisons/<token>/answer`` (JSON).
+
+A visitor's browser carries the study link's parameters (PROLIFIC_PID already
+pseudonymised) in its signed cookie until the consent question is answered; only then is a
+session row written.
 """
 
 from __future__ import annotations
@@ -68,9 +72,15 @@ def _refused(error: Refused):
     return jsonify(error=error.message, status=error.status), error.status
 
 
+def _visitor() -> dict[str, Any] | None:
+    """The study link's parameters of a visitor who has no session row yet."""
+    visitor = session.get("visitor")
+    return visitor if isinstance(visitor, dict) else None
+
+
 @bp.get("/")
 def start():
-    """The study link: join (or return to) a session, then show the current page."""
+    """The study link: return to a session, or become a visitor (no row until consent)."""
     given = {}
     for parameter, name in _PROLIFIC_PARAMETERS.items():
         value = request.args.get(parameter)
@@ -78,27 +88,46 @@ def start():
             abort(400, description=f"{parameter} {value!r} is not valid; expected 1-64 "
                                    "letters, digits, '-' or '_'")
         given[name] = value
+    key = journey().pseudonym("prolific", given["pid"]) if given["pid"] else None
     current = session.get("sid")
-    if given["pid"] is None and isinstance(current, str) and journey().exists(current):
+    if isinstance(current, str) and journey().exists(current) and (
+            key is None or journey().prolific_key(current) == key):
+        return redirect(url_for(".study"), 303)  # the same browser resumes
+    visitor = _visitor()
+    if visitor is not None and current is None and key in (None, visitor.get("pid")):
         return redirect(url_for(".study"), 303)
-    session_id = journey().enter(given["pid"], given["study"], given["session"])
-    if current != session_id:
-        session.clear()
-    session["sid"] = session_id
+    try:
+        returning = journey().returning(key, given["study"], given["session"])
+    except Refused as refusal:
+        return render_template("elsewhere.html", design=journey().design,
+                               message=refusal.message), refusal.status
+    session.clear()
+    if returning is not None:
+        session["sid"] = returning
+    else:
+        session["visitor"] = {"pid": key, "study": given["study"],
+                              "session": given["session"]}
     session.permanent = True
     csrf_token()
     return redirect(url_for(".study"), 303)
 
 
+def _state() -> dict[str, Any] | None:
+    """The participant's state (a visitor's is ``consent``), or None without a session."""
+    session_id = session.get("sid")
+    if isinstance(session_id, str):
+        try:
+            return journey().state(session_id)
+        except Refused:  # an unknown session
+            return None
+    return journey().pending_state() if _visitor() is not None else None
+
+
 @bp.get("/study")
 def study():
     """The page for the participant's state (a refresh resumes where they were)."""
-    session_id = session.get("sid")
-    if not isinstance(session_id, str):
-        return redirect(url_for(".start"), 303)
-    try:
-        state = journey().state(session_id)
-    except Refused:  # an unknown session: start again
+    state = _state()
+    if state is None:  # no session, or an unknown one: start again
         return redirect(url_for(".start"), 303)
     if state["redirect"] and state["code"]:
         return redirect(state["redirect"], 303)
@@ -110,8 +139,21 @@ def study():
 
 def _form_step(step) -> Any:
     require_csrf()
+    if not isinstance(session.get("sid"), str) and _visitor() is not None:
+        raise Refused(409, "not allowed in state 'consent'; answer the consent question "
+                           "first")
     step(_session_id())
     return redirect(url_for(".study"), 303)
+
+
+def _consent(agree: bool) -> None:
+    visitor = _visitor()
+    if isinstance(session.get("sid"), str) or visitor is None:
+        journey().consent(_session_id(), agree)
+        return
+    session_id = journey().join(visitor, agree, request.remote_addr)
+    session.pop("visitor")
+    session["sid"] = session_id
 
 
 @bp.post("/consent")
@@ -122,7 +164,9 @@ def consent():
         require_csrf()
         abort(400, description=f"choice {choice!r} is not valid; expected 'agree' or "
                                "'decline'")
-    return _form_step(lambda sid: journey().consent(sid, choice == "agree"))
+    require_csrf()
+    _consent(choice == "agree")
+    return redirect(url_for(".study"), 303)
 
 
 @bp.post("/begin")
@@ -140,6 +184,8 @@ def leave():
 @bp.get("/api/state")
 def api_state():
     """Where the participant is, as JSON."""
+    if not isinstance(session.get("sid"), str) and _visitor() is not None:
+        return jsonify(journey().pending_state())
     return jsonify(journey().state(_session_id()))
 
 
@@ -171,8 +217,7 @@ def api_answer(token: str):
 @bp.get("/assets/player.js")
 def player_script():
     """The replay player shipped by the replays package."""
-    return send_file(current_app.config["PLAYER_JS"], mimetype="text/javascript",
-                     max_age=300)
+    return send_file(current_app.config["PLAYER_JS"], mimetype="text/javascript")
 
 
 @bp.get("/healthz")

@@ -2,13 +2,16 @@
 exports (CSV and JSON in the analysis's columns) and the preview walk-through.
 
 The token comes from ``QUIXOTE_RESEARCHER_TOKEN`` or the instance folder's
-``researcher_token``; it is presented once at ``/researcher/login?token=...`` (which marks
-the browser session) or on every request as ``Authorization: Bearer <token>`` (scripts),
-and always compared in constant time.
+``researcher_token``; it is presented once at ``/researcher/login`` (typed into the form,
+or as ``?token=...``), which marks the browser session for ``RESEARCHER_SESSION_LIFETIME``
+(8 hours by default) or until ``POST /researcher/logout``, or on every request as
+``Authorization: Bearer <token>`` (scripts), and always compared in constant time. The
+server never prints the token: ``quixote serve`` says where it is.
 """
 
 from __future__ import annotations
 
+import time
 from functools import wraps
 
 from flask import (
@@ -35,7 +38,9 @@ bp = Blueprint("researcher", __name__, url_prefix="/researcher")
 
 
 def _authorised() -> bool:
-    if session.get("researcher") is True:
+    until = session.get("researcher_until")
+    if session.get("researcher") is True and isinstance(until, int | float) \
+            and time.time() < until:
         return True
     scheme, _, given = request.headers.get("Authorization", "").partition(" ")
     return scheme == "Bearer" and tokens_match(given, current_app.config["RESEARCHER_TOKEN"])
@@ -51,15 +56,31 @@ def researcher_only(view):
     return guarded
 
 
-@bp.get("/login")
+@bp.route("/login", methods=["GET", "POST"])
 def login():
-    """Present the token once; the browser session is then the researcher's."""
-    if not tokens_match(request.args.get("token"), current_app.config["RESEARCHER_TOKEN"]):
+    """Present the token once (the form, or ``?token=``); the browser session is then the
+    researcher's until it expires or they log out."""
+    given = request.form.get("token") if request.method == "POST" else request.args.get("token")
+    if request.method == "GET" and given is None:
+        return render_template("login.html", design=journey().design, csrf=csrf_token())
+    if request.method == "POST":
+        require_csrf()
+    if not tokens_match(given, current_app.config["RESEARCHER_TOKEN"]):
         abort(403, description="wrong or missing researcher token")
     session.clear()
     session["researcher"] = True
+    lifetime = current_app.config["RESEARCHER_SESSION_LIFETIME"]
+    session["researcher_until"] = time.time() + lifetime.total_seconds()
     csrf_token()
     return redirect(url_for(".overview"), 303)
+
+
+@bp.post("/logout")
+def logout():
+    """End the researcher's browser session."""
+    require_csrf()
+    session.clear()
+    return redirect(url_for(".login"), 303)
 
 
 @bp.get("/")

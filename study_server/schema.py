@@ -17,6 +17,7 @@ from sqlalchemy import (
     Column,
     Float,
     ForeignKey,
+    Index,
     Integer,
     MetaData,
     Select,
@@ -41,10 +42,12 @@ __all__ = [
     "sessions",
 ]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 """Bump with a migration in ``db.py`` whenever a table changes."""
-STATES = ("consent", "instructions", "comparing", "completed", "ended_early", "declined")
-"""A participant's journey: consent -> instructions -> comparing -> completed (or left)."""
+STATES = ("consent", "instructions", "comparing", "completed", "ended_early", "declined",
+          "abandoned")
+"""A participant's journey: consent -> instructions -> comparing -> completed (or left, or
+abandoned: idle past the design's ``abandon_after_minutes`` when a slot was needed)."""
 ACTIVE_STATES = ("consent", "instructions", "comparing")
 """States of a session that may still change."""
 
@@ -76,6 +79,10 @@ sessions = Table(
     Column("updated_at", String(32), nullable=False, index=True),
     Column("consent_version", String(64), nullable=True),
     Column("design_sha256", String(64), nullable=False),
+    Column("address_key", String(64), nullable=True,
+           doc="keyed hash of the address the session was started from (the per-address "
+               "limit on new sessions); never exported"),
+    Index("ix_sessions_address_created", "address_key", "created_at"),
 )
 
 comparisons = Table(
@@ -93,6 +100,10 @@ comparisons = Table(
     Column("second_ended_at", String(32), nullable=True),
     Column("first_watch_seconds", Float, nullable=True),
     Column("second_watch_seconds", Float, nullable=True),
+    Column("first_server_seconds", Float, nullable=True,
+           doc="server clock: from when replay 1 could start to its reported end"),
+    Column("second_server_seconds", Float, nullable=True,
+           doc="server clock: from when replay 2 could start to its reported end"),
     UniqueConstraint("session_id", "position"),
 )
 
@@ -111,6 +122,7 @@ answers = Table(
     Column("playback_speed", Float, nullable=False),
     Column("captions", Boolean, nullable=False),
     Column("rewatch", Boolean, nullable=False),
+    Column("step_counter", Boolean, nullable=True),
 )
 
 
@@ -133,6 +145,8 @@ def answers_export_query() -> Select:
         "second_replay_sha256": c.second_sha256,
         "first_watch_seconds": c.first_watch_seconds,
         "second_watch_seconds": c.second_watch_seconds,
+        "first_server_seconds": c.first_server_seconds,
+        "second_server_seconds": c.second_server_seconds,
         "design_sha256": a.design_sha256,
         "consent_version": a.consent_version,
         "assignment": a.assignment,
@@ -140,6 +154,7 @@ def answers_export_query() -> Select:
         "playback_speed": a.playback_speed,
         "captions": a.captions,
         "rewatch": a.rewatch,
+        "step_counter": a.step_counter,
     }
     if tuple(columns) != column_names():
         raise ValueError(f"export columns {tuple(columns)!r} differ from the answers schema's "

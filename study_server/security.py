@@ -13,13 +13,25 @@ import os
 import secrets
 from pathlib import Path
 
-from flask import Flask, Response, abort, current_app, jsonify, request, session
+from flask import (
+    Flask,
+    Response,
+    abort,
+    current_app,
+    has_request_context,
+    jsonify,
+    request,
+    session,
+)
+from flask.sessions import SecureCookieSessionInterface
 from werkzeug.exceptions import HTTPException
 
 __all__ = [
     "CONTENT_SECURITY_POLICY",
     "CSRF_FIELD",
     "CSRF_HEADER",
+    "SECURITY_HEADERS",
+    "StudySessionInterface",
     "csrf_token",
     "install_security",
     "instance_secret",
@@ -36,7 +48,7 @@ CSRF_FIELD = "csrf_token"
 """Form field carrying the CSRF token."""
 CSRF_HEADER = "X-CSRF-Token"
 """Header carrying the CSRF token on JSON requests."""
-_HEADERS = {
+SECURITY_HEADERS = {
     "Content-Security-Policy": CONTENT_SECURITY_POLICY,
     "X-Content-Type-Options": "nosniff",
     "X-Frame-Options": "DENY",
@@ -44,6 +56,19 @@ _HEADERS = {
     "Cross-Origin-Opener-Policy": "same-origin",
     "Permissions-Policy": "camera=(), microphone=(), geolocation=()",
 }
+"""Sent with every response (the server's own refusals too, see ``serve.py``)."""
+_CACHEABLE = ("/static/", "/assets/")
+"""Paths of scripts and styles: revalidated (ETag), not ``no-store``."""
+
+
+class StudySessionInterface(SecureCookieSessionInterface):
+    """The signed cookie session, marked ``Secure`` whenever the request came over HTTPS:
+    directly, or through a reverse proxy whose ``X-Forwarded-Proto`` the server was told to
+    trust (``quixote serve --trusted-proxy``). ``SESSION_COOKIE_SECURE`` forces the flag."""
+
+    def get_cookie_secure(self, app: Flask) -> bool:
+        return bool(app.config["SESSION_COOKIE_SECURE"]) or (
+            has_request_context() and request.is_secure)
 
 
 def instance_secret(instance: Path, name: str, env: str) -> str:
@@ -100,14 +125,16 @@ def _json_error(error: HTTPException) -> tuple[Response, int]:
 
 
 def _headers(response: Response) -> Response:
-    for name, value in _HEADERS.items():
+    for name, value in SECURITY_HEADERS.items():
         response.headers.setdefault(name, value)
-    if not request.path.startswith("/static/"):
+    if not request.path.startswith(_CACHEABLE):
         response.headers["Cache-Control"] = "no-store"
     return response
 
 
 def install_security(app: Flask) -> None:
-    """Security headers on every response, JSON bodies on every HTTP error."""
+    """Security headers on every response, JSON bodies on every HTTP error, the session
+    cookie ``Secure`` over HTTPS."""
+    app.session_interface = StudySessionInterface()
     app.after_request(_headers)
     app.register_error_handler(HTTPException, _json_error)

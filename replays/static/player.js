@@ -11,7 +11,8 @@
  *
  * `participantReplay` is the output of replays.participant_view (format
  * "participant-replay", version 1). Options: `speed` in steps per second (default 2),
- * `captions` (default true) shows the action's caption, `controls` (default false) adds
+ * `captions` (default true) shows the action's caption, `stepCounter` (default true) shows
+ * "Step n of N" (which tells the replay's length), `controls` (default false) adds
  * play/pause, restart and speed controls under the picture.
  *
  * The element's `data-state` attribute is "paused", "playing" or "ended". Each step is shown
@@ -218,6 +219,7 @@
     options = options || {};
     var speed = checkSpeed(options.speed === undefined ? 2 : options.speed);
     var captions = options.captions === undefined ? true : Boolean(options.captions);
+    var stepCounter = options.stepCounter === undefined ? true : Boolean(options.stepCounter);
     var map = replay.map;
     var steps = replay.steps;
     var last = steps.length - 1;
@@ -270,7 +272,7 @@
       });
       var text = captions && step.caption ? step.caption : "";
       caption.textContent = text;
-      counter.textContent = "Step " + i + " of " + last;
+      counter.textContent = stepCounter ? "Step " + i + " of " + last : "";
       where.textContent = "Where: " + whereText(step);
       carrying.textContent = "Carrying: " + inventoryText(step.inventory);
       svg.setAttribute("aria-label", (text ? text + ". " : "") + "Agent " + whereText(step) +

@@ -98,7 +98,8 @@
     for (const replay of [1, 2]) {
       const stage = document.getElementById("stage-" + replay);
       players[replay] = window.ReplayPlayer.mount(stage, data.replays[replay - 1],
-        {speed: stimulus.speed, captions: stimulus.captions});
+        {speed: stimulus.speed, captions: stimulus.captions,
+         stepCounter: stimulus.step_counter});
       players[replay].pause();
       stage.addEventListener("replay-ended", () => onEnded(replay));
       button("play", replay).addEventListener("click", () => start(replay, true));

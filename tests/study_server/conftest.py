@@ -27,6 +27,9 @@ from study_server import create_app
 CONDITIONS = ("C1", "C2", "C3")
 SECRET = "test-secret-key-0123456789"
 TOKEN = "test-researcher-token"
+FAST_SPEED = 1000.0
+"""Steps per second of the tests' studies unless a test names its own: every replay then
+plays in well under the server's tolerance, so a scripted participant need not wait."""
 
 
 @pytest.fixture(scope="session")
@@ -62,27 +65,35 @@ def replay_files(replay_dir) -> dict[tuple[str, str], dict]:
     return {(e["agent"], e["condition"]): e for e in manifest["replays"]}
 
 
-def write_design(folder: Path, **sections: dict) -> Path:
+def write_design(folder: Path, name: str = "design.toml", **sections: dict) -> Path:
     """A design file overriding some fields of the shipped default."""
     lines = []
     for section, values in sections.items():
         lines.append(f"[{section}]")
         lines += [f"{key} = {json.dumps(value)}" for key, value in values.items()]
-    path = folder / "design.toml"
+    path = folder / name
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
+def fast(sections: dict) -> dict:
+    """``sections`` with the stimulus at :data:`FAST_SPEED` unless they name a speed."""
+    stimulus = {"playback_speed": FAST_SPEED, **sections.get("stimulus", {})}
+    return {**sections, "stimulus": stimulus}
+
+
 @pytest.fixture
 def make_app(tmp_path, replay_dir):
-    """Build an application on a fresh instance folder; keyword arguments go to the design."""
+    """Build an application on a fresh instance folder; keyword arguments go to the design
+    (played at :data:`FAST_SPEED` unless they set ``stimulus.playback_speed``); ``config``
+    adds application settings."""
     built = []
 
-    def build(**sections):
-        design = write_design(tmp_path, **sections) if sections else None
+    def build(config: dict | None = None, **sections):
+        design = write_design(tmp_path, **fast(sections))
         app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
                           "REPLAYS": str(replay_dir), "SECRET_KEY": SECRET,
-                          "RESEARCHER_TOKEN": TOKEN, "TESTING": True})
+                          "RESEARCHER_TOKEN": TOKEN, "TESTING": True, **(config or {})})
         built.append(app)
         return app
 
@@ -100,6 +111,12 @@ def app(make_app):
 def csrf_of(html: str) -> str:
     """The CSRF token a page carries."""
     return re.search(r'name="csrf-token" content="([^"]+)"', html).group(1)
+
+
+def replay_lengths(payload: dict) -> list[float]:
+    """Seconds each replay of a comparison payload plays (its steps at the design's speed),
+    as the page's player plays them."""
+    return [len(view["steps"]) / payload["stimulus"]["speed"] for view in payload["replays"]]
 
 
 class Participant:
@@ -124,10 +141,13 @@ class Participant:
         assert self.form("/consent", choice="agree").status_code == 303
         assert self.form("/begin").status_code == 303
 
-    def watch(self, token: str, seconds: float = 4.0):
-        for replay in (1, 2):
-            response = self.post_json(f"/api/comparisons/{token}/ended",
-                                      {"replay": replay, "watch_seconds": seconds})
+    def watch(self, token: str, seconds: float | None = None):
+        """Show the comparison and report both replays ended, each after its own length
+        (or ``seconds``)."""
+        for replay, length in enumerate(replay_lengths(self.client.get(
+                f"/api/comparisons/{token}").get_json()), start=1):
+            response = self.post_json(f"/api/comparisons/{token}/ended", {
+                "replay": replay, "watch_seconds": length if seconds is None else seconds})
             assert response.status_code == 200, response.data
 
     def answer(self, token: str, answer: str):
@@ -145,10 +165,12 @@ class ServerProcess:
     """``quixote serve`` in a subprocess on 127.0.0.1, on a given SQLite file."""
 
     def __init__(self, folder: Path, replay_dir: Path, database: Path,
-                 threads: int | None = None, design: Path | None = None):
-        """``threads=None`` runs the server's default."""
+                 threads: int | None = None, design: Path | None = None,
+                 extra: tuple[str, ...] = ()):
+        """``threads=None`` runs the server's default; ``extra``: more ``quixote serve``
+        arguments."""
         self.folder, self.replay_dir, self.database = folder, replay_dir, database
-        self.threads, self.design = threads, design
+        self.threads, self.design, self.extra = threads, design, extra
         self.process = None
         self.port = None
 
@@ -160,7 +182,7 @@ class ServerProcess:
              str(self.folder / "instance"), "--replays", str(self.replay_dir),
              "--db", f"sqlite:///{self.database}",
              *(["--threads", str(self.threads)] if self.threads else []),
-             *(["--config", str(self.design)] if self.design else [])],
+             *(["--config", str(self.design)] if self.design else []), *self.extra],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
         deadline = time.monotonic() + 60
         for line in self.process.stdout:
@@ -190,13 +212,17 @@ class ServerProcess:
 
 @pytest.fixture
 def server_process(tmp_path, replay_dir):
-    """Start servers on the test's folder; every one is stopped at the end."""
+    """Start servers on the test's folder; every one is stopped at the end. Without a
+    design, the default study at :data:`FAST_SPEED`; without ``extra``, no per-address
+    limit on new sessions (the load tests start hundreds from one address)."""
     started = []
 
     def start(database: Path | None = None, threads: int = 8,
-              design: Path | None = None) -> ServerProcess:
+              design: Path | None = None,
+              extra: tuple[str, ...] = ("--sessions-per-address", "0")) -> ServerProcess:
+        design = design or write_design(tmp_path, "fast-design.toml", **fast({}))
         server = ServerProcess(tmp_path, replay_dir, database or tmp_path / "study.sqlite3",
-                               threads, design).start()
+                               threads, design, extra).start()
         started.append(server)
         return server
 
@@ -289,7 +315,8 @@ def kit():
 
     return SimpleNamespace(Participant=Participant, snapshot=db_snapshot, rows=db_rows,
                            walk=walk, csrf_of=csrf_of, write_design=write_design,
-                           SECRET=SECRET, TOKEN=TOKEN)
+                           replay_lengths=replay_lengths, SECRET=SECRET, TOKEN=TOKEN,
+                           FAST_SPEED=FAST_SPEED)
 
 
 class NoDelayConnection(http.client.HTTPConnection):
@@ -360,10 +387,11 @@ class HttpParticipant:
         """Answer what is left."""
         mine = []
         while (token := self.state()["comparison"]) is not None:
-            assert self.request("GET", f"/api/comparisons/{token}")[0] == 200
-            for replay in (1, 2):
+            status, data = self.request("GET", f"/api/comparisons/{token}")
+            assert status == 200, data
+            for replay, length in enumerate(replay_lengths(json.loads(data)), start=1):
                 status, data = self.request("POST", f"/api/comparisons/{token}/ended",
-                                            {"replay": replay, "watch_seconds": 1.5})
+                                            {"replay": replay, "watch_seconds": length})
                 assert status == 200, data
             answer = self.rng.choice(("first", "second", "both"))
             status, data = self.request("POST", f"/api/comparisons/{token}/answer",

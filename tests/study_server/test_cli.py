@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
+import urllib.parse
 import urllib.request
+from pathlib import Path
 
 
 def run_until_urls(args, env=None):
-    """Start ``quixote ARGS``, read the two URL lines, fetch both, stop the server."""
+    """Start ``quixote ARGS``, read the two URL lines and where the token is, fetch both
+    (logging in with the token read from there), stop the server."""
     process = subprocess.Popen([sys.executable, "-m", "quixote", *args],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                env={**os.environ, **(env or {})})
@@ -17,7 +21,7 @@ def run_until_urls(args, env=None):
         lines = []
         for line in process.stdout:
             lines.append(line)
-            if line.startswith("researcher URL:"):
+            if line.startswith("researcher token:"):
                 break
         urls = {line.split(":", 1)[0]: line.split(":", 1)[1].strip() for line in lines
                 if " URL:" in line}
@@ -26,7 +30,14 @@ def run_until_urls(args, env=None):
             browser = urllib.request.build_opener(urllib.request.HTTPCookieProcessor())
             with browser.open(urls[name], timeout=10) as response:
                 pages.append(response.read().decode())
-        page, overview = pages
+        page, login = pages
+        where = re.search(r"researcher token: in (\S+)", lines[-1]).group(1)
+        secret = Path(where).read_text().strip()
+        form = urllib.parse.urlencode({"token": secret, "csrf_token": re.search(
+            r'name="csrf_token" value="([^"]+)"', login).group(1)}).encode()
+        with browser.open(urls["researcher URL"], data=form, timeout=10) as response:
+            overview = response.read().decode()
+        assert all(secret not in line for line in lines)  # the log never shows the token
         return lines, urls, page, overview
     finally:
         process.terminate()
@@ -39,8 +50,9 @@ def test_demo_serves_the_default_study_and_prints_both_urls(tmp_path, replay_dir
         ["demo", "--replays", str(replay_dir), "--port", "0", "--instance", str(tmp_path)],
         env={"QUIXOTE_RESEARCHER_TOKEN": ""})
     assert urls["participant URL"].startswith("http://127.0.0.1:")
-    token = (tmp_path / "researcher_token").read_text().strip()
-    assert urls["researcher URL"].endswith(f"/researcher/login?token={token}")
+    assert urls["researcher URL"].endswith("/researcher/login")
+    assert lines[-1].strip() == (f"researcher token: in {tmp_path / 'researcher_token'} "
+                                 "(never printed)")
     assert "I agree to take part" in page
     assert "Table 1" in overview
     assert (tmp_path / "study.sqlite3").is_file()  # the default database: the instance's

@@ -5,9 +5,11 @@ from __future__ import annotations
 import hashlib
 import hmac
 
+import pytest
 from sqlalchemy import select
 
 from study_server.journey import unblind
+from study_server.playback import elapsed_seconds
 from study_server.schema import answers, comparisons, sessions
 
 
@@ -25,7 +27,13 @@ def test_consent_instructions_comparisons_completed(app, kit):
         "comparing", 1, 3, 0)
     page = client.get("/study").get_data(as_text=True)
     assert f'data-token="{state["comparison"]}"' in page
-    tokens = kit.walk(person, ("first", "second", "both"))
+    lengths = {}
+    for _ in range(3):
+        token = person.state()["comparison"]
+        lengths[token] = kit.replay_lengths(
+            person.client.get(f"/api/comparisons/{token}").get_json())
+        kit.walk(person, (("first", "second", "both")[len(lengths) - 1],))
+    tokens = list(lengths)
     state = person.state()
     assert (state["state"], state["answered"], state["comparison"]) == ("completed", 3, None)
     assert state["code"] == app.extensions["quixote"].design.completion_code
@@ -42,8 +50,11 @@ def test_consent_instructions_comparisons_completed(app, kit):
             shown_first = "quixote" if row.quixote_position == 1 else "other"
             assert row.choice == (shown_first if row.answer == "first" else
                                   {"quixote": "other", "other": "quixote"}[shown_first])
-        assert row.first_watch_seconds == row.second_watch_seconds == 4.0
+        assert [row.first_watch_seconds, row.second_watch_seconds] == lengths[row.token]
         assert row.shown_at <= row.first_ended_at
+        for side in ("first", "second"):  # the server's own measure, from its own times
+            assert getattr(row, f"{side}_server_seconds") == pytest.approx(
+                elapsed_seconds(row.shown_at, getattr(row, f"{side}_ended_at")), abs=1e-6)
 
 
 def test_the_stored_hashes_are_of_the_replays_in_the_order_shown(app, kit, replay_files):
@@ -64,7 +75,8 @@ def test_a_refresh_resumes_at_the_same_comparison(app, kit):
     person.to_comparisons()
     kit.walk(person, ("first",))
     second = person.state()["comparison"]
-    person.post_json(f"/api/comparisons/{second}/ended", {"replay": 1, "watch_seconds": 2})
+    length = kit.replay_lengths(person.client.get(f"/api/comparisons/{second}").get_json())[0]
+    person.post_json(f"/api/comparisons/{second}/ended", {"replay": 1, "watch_seconds": length})
     for _ in range(2):  # reload the page, and come back through the study link
         assert f'data-token="{second}"' in person.client.get("/study").get_data(as_text=True)
         person.client.get("/")
@@ -72,14 +84,23 @@ def test_a_refresh_resumes_at_the_same_comparison(app, kit):
     assert (payload["index"], payload["ended"], payload["answer"]) == (2, [True, False], None)
 
 
-def test_the_same_prolific_pid_returns_to_its_session(app, kit):
-    first = kit.Participant(app.test_client(), "?PROLIFIC_PID=abc123")
+def test_a_new_browser_returns_to_a_session_only_with_all_three_prolific_ids(app, kit):
+    link = "?PROLIFIC_PID=abc123&STUDY_ID=st1&SESSION_ID=se1"
+    first = kit.Participant(app.test_client(), link)
     first.to_comparisons()
     token = first.state()["comparison"]
-    again = kit.Participant(app.test_client(), "?PROLIFIC_PID=abc123")  # a new browser
+    again = kit.Participant(app.test_client(), link)  # a new browser, the same attempt
     assert again.state()["comparison"] == token
+    for partial in ("?PROLIFIC_PID=abc123", "?PROLIFIC_PID=abc123&STUDY_ID=st1",
+                    "?PROLIFIC_PID=abc123&STUDY_ID=st1&SESSION_ID=other"):
+        stranger = app.test_client()
+        response = stranger.get("/" + partial)
+        assert response.status_code == 409, partial
+        assert "started in another browser" in response.get_data(as_text=True)
+        assert stranger.get("/api/state").status_code == 400  # no session in this browser
     other = kit.Participant(app.test_client(), "?PROLIFIC_PID=zzz999")
     assert other.state()["state"] == "consent"
+    other.form("/consent", choice="agree")
     rows = kit.rows(app, select(sessions.c.participant, sessions.c.prolific_key))
     assert len(rows) == 2
     expected = hmac.new(kit.SECRET.encode(), b"prolific:abc123", hashlib.sha256).hexdigest()
@@ -147,18 +168,19 @@ def test_preview_is_walked_marked_and_not_counted(app, kit):
 
 
 def test_sequential_layout_and_stimulus_settings_reach_the_page_and_the_answer(make_app, kit):
-    app = make_app(stimulus={"layout": "sequential", "playback_speed": 6, "captions": False,
-                             "rewatch": False})
+    app = make_app(stimulus={"layout": "sequential", "playback_speed": 600, "captions": False,
+                             "rewatch": False, "step_counter": False})
     person = kit.Participant(app.test_client())
     person.to_comparisons()
     token = person.state()["comparison"]
     assert person.client.get(f"/api/comparisons/{token}").get_json()["stimulus"] == {
-        "layout": "sequential", "speed": 6.0, "captions": False, "rewatch": False}
+        "layout": "sequential", "speed": 600.0, "captions": False, "rewatch": False,
+        "step_counter": False}
     assert 'class="comparison sequential"' in person.client.get("/study").get_data(as_text=True)
     kit.walk(person, ("both",))
     (row,) = kit.rows(app, select(answers))
-    assert (row.stimulus_layout, row.playback_speed, row.captions, row.rewatch) == (
-        "sequential", 6.0, False, False)
+    assert (row.stimulus_layout, row.playback_speed, row.captions, row.rewatch,
+            row.step_counter) == ("sequential", 600.0, False, False, False)
 
 
 def test_unblind_is_the_inverse_of_the_position():

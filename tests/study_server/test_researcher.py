@@ -25,7 +25,7 @@ def run_study(app, kit, people: int = 5, leave_after: int = 1):
     quitter.to_comparisons()
     kit.walk(quitter, ("second",) * leave_after)
     quitter.form("/leave")
-    kit.Participant(app.test_client(), "?PROLIFIC_PID=idle")  # still at consent
+    kit.Participant(app.test_client(), "?PROLIFIC_PID=idle")  # at consent: no row yet
 
 
 def researcher(app, kit):
@@ -51,9 +51,8 @@ def test_table1_counts_answers_per_comparison_and_condition(app, kit):
 def test_participants_and_their_states(app, kit):
     run_study(app, kit, people=2)
     people = researcher(app, kit).get("/researcher/participants.json").get_json()["participants"]
-    assert Counter(p["state"] for p in people) == {"completed": 2, "ended_early": 1,
-                                                   "consent": 1}
-    assert sorted(p["answered"] for p in people) == [0, 1, 3, 3]
+    assert Counter(p["state"] for p in people) == {"completed": 2, "ended_early": 1}
+    assert sorted(p["answered"] for p in people) == [1, 3, 3]
     assert not any(p["abandoned"] for p in people)
 
 

@@ -86,7 +86,9 @@ def test_a_later_comparison_cannot_be_answered_first(app, kit, ready):
         comparisons.c.position == 2, comparisons.c.session_id == kit.rows(
             app, select(comparisons.c.session_id).where(comparisons.c.token == token))[0][0]))
     later_token = later[0][0]
-    person.watch(later_token)
+    person.client.get(f"/api/comparisons/{later_token}")
+    refused(app, kit, lambda: person.post_json(f"/api/comparisons/{later_token}/ended", {
+        "replay": 1, "watch_seconds": 0.01}), 409, "comparison 2 is not the current one")
     refused(app, kit, lambda: person.answer(later_token, "first"), 409, "not the current one")
 
 
@@ -97,7 +99,10 @@ def test_bad_ended_reports(app, kit, ready):
                           ({"replay": True, "watch_seconds": 1}, "replay True is not valid"),
                           ({"replay": 1, "watch_seconds": -1}, "watch_seconds -1"),
                           ({"replay": 1, "watch_seconds": "long"}, "watch_seconds 'long'"),
-                          ({"replay": 1, "watch_seconds": 1e9}, "watch_seconds 1000000000.0")]:
+                          ({"replay": 1.0, "watch_seconds": 0.01}, "replay 1.0 is not valid"),
+                          ({"replay": 1, "watch_seconds": 10 ** 400}, "watch_seconds 1000"),
+                          ({"replay": 1, "watch_seconds": 1e9}, "watch_seconds 1e+09 is not "
+                                                                 "possible")]:
         refused(app, kit, lambda b=body: person.post_json(url, b), 400, message)
     refused(app, kit, lambda: other.post_json(url, {"replay": 1, "watch_seconds": 1}), 403,
             "another participant")

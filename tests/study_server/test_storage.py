@@ -180,14 +180,16 @@ def test_the_study_runs_on_postgresql(postgres_url, replay_dir, tmp_path, kit):
             connection.execute(text(f"DROP TABLE IF EXISTS {table} CASCADE"))
     app = create_app({"INSTANCE_PATH": tmp_path / "i", "REPLAYS": str(replay_dir),
                       "DATABASE_URL": postgres_url, "SECRET_KEY": kit.SECRET,
-                      "RESEARCHER_TOKEN": kit.TOKEN})
+                      "RESEARCHER_TOKEN": kit.TOKEN, "DESIGN": kit.write_design(
+                          tmp_path, stimulus={"playback_speed": kit.FAST_SPEED})})
+    link = "?PROLIFIC_PID=pg1&STUDY_ID=s1&SESSION_ID=a1"
     try:
-        person = kit.Participant(app.test_client(), "?PROLIFIC_PID=pg1")
+        person = kit.Participant(app.test_client(), link)
         person.to_comparisons()
         tokens = kit.walk(person, ("first", "second", "both"))
         assert person.answer(tokens[0], "first").get_json()["repeated"] is True
         assert person.answer(tokens[0], "both").status_code == 409
-        again = kit.Participant(app.test_client(), "?PROLIFIC_PID=pg1")
+        again = kit.Participant(app.test_client(), link)
         assert again.state()["state"] == "completed"
         assert len(load_answers_from_db(postgres_url)) == 3
         design = load_design()
