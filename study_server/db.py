@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
@@ -141,10 +141,8 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
 def _create_private(path: Path) -> None:
     """Create the SQLite file readable by its owner only (answers are personal data)."""
     if path.parent.is_dir():
-        try:
+        with suppress(FileExistsError):
             os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, DATABASE_FILE_MODE))
-        except FileExistsError:
-            pass
 
 
 @contextmanager
