@@ -316,7 +316,8 @@ def kit():
     return SimpleNamespace(Participant=Participant, snapshot=db_snapshot, rows=db_rows,
                            walk=walk, csrf_of=csrf_of, write_design=write_design,
                            replay_lengths=replay_lengths, SECRET=SECRET, TOKEN=TOKEN,
-                           FAST_SPEED=FAST_SPEED)
+                           FAST_SPEED=FAST_SPEED, ServerProcess=ServerProcess,
+                           HttpParticipant=HttpParticipant)
 
 
 class NoDelayConnection(http.client.HTTPConnection):
