@@ -118,5 +118,24 @@ def test_a_phone_sized_screen_needs_no_sideways_scrolling(browser, fast_server):
     assert overflow <= 0
     box = page.locator('button[data-answer="both"]').bounding_box()
     assert box["width"] <= 360 and box["height"] >= 40  # a thumb-sized target
+    assert page.text_content("#stage-1 .replay-step").startswith("Step 0 of ")  # the default
+    assert page.problems == []
+    context.close()
+
+
+def test_the_step_counter_can_be_hidden_by_the_design(browser, tmp_path, server_process, kit):
+    design = kit.write_design(tmp_path, stimulus={"playback_speed": 40, "step_counter": False})
+    server = server_process(tmp_path / "hidden.sqlite3", design=design)
+    context, page = open_page(browser, {"width": 1100, "height": 900})
+    page.goto(f"http://127.0.0.1:{server.port}/")
+    page.click("text=I agree to take part")
+    page.click("text=Start the first comparison")
+    page.wait_for_selector('#main[data-ready="true"]')
+    page.click('button.play[data-replay="1"]')
+    page.wait_for_selector('#stage-1[data-state="ended"]', timeout=20_000)
+    steps = int(page.get_attribute("#stage-1", "data-step"))
+    assert steps > 3  # it played, and ...
+    for replay in (1, 2):  # ... no counter ever said how long it is
+        assert page.text_content(f"#stage-{replay} .replay-step") == ""
     assert page.problems == []
     context.close()

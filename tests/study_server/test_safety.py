@@ -184,3 +184,47 @@ def test_researcher_pages_need_the_token(app, kit):
     refused(app, kit, lambda: client.post("/researcher/preview"), 403, "researcher token")
     client.get(f"/researcher/login?token={kit.TOKEN}")
     refused(app, kit, lambda: client.post("/researcher/preview"), 403, "CSRF")
+
+
+def test_a_researcher_login_expires_and_can_be_ended(make_app, kit):
+    import time
+    from datetime import timedelta
+
+    app = make_app(config={"RESEARCHER_SESSION_LIFETIME": timedelta(hours=1)})
+    client = app.test_client()
+    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    page = client.get("/researcher/").get_data(as_text=True)
+    assert 'id="logout"' in page
+    response = client.post("/researcher/logout", data={"csrf_token": kit.csrf_of(page)})
+    assert response.status_code == 303 and response.headers["Location"] == "/researcher/login"
+    refused(app, kit, lambda: client.get("/researcher/"), 403, "researcher token required")
+    signer = app.session_interface.get_signing_serializer(app)
+    for forged in ({"researcher": True},  # a cookie of the old kind: valid for 30 days
+                   {"researcher": True, "researcher_until": time.time() - 1}):
+        attacker = app.test_client()
+        attacker.set_cookie("study_session", signer.dumps(forged))
+        refused(app, kit, lambda a=attacker: a.get("/researcher/"), 403, "researcher token")
+    fresh = app.test_client()
+    form = fresh.get("/researcher/login")  # no token in the URL: a form to type it into
+    assert form.status_code == 200 and 'type="password"' in form.get_data(as_text=True)
+    refused(app, kit, lambda: fresh.post("/researcher/login", data={"token": kit.TOKEN}),
+            403, "CSRF")
+    response = fresh.post("/researcher/login", data={
+        "token": kit.TOKEN, "csrf_token": kit.csrf_of(form.get_data(as_text=True))})
+    assert response.status_code == 303 and fresh.get("/researcher/").status_code == 200
+    until = fresh.get_cookie("study_session")
+    assert until is not None and until.expires is None  # ends with the browser, too
+
+
+def test_the_player_script_is_cached_like_the_other_scripts(app):
+    client = app.test_client()
+    player = client.get("/assets/player.js")
+    study = client.get("/static/study.js")
+    assert player.status_code == study.status_code == 200
+    assert player.headers["Cache-Control"] == study.headers["Cache-Control"] == "no-cache"
+    assert "Expires" not in player.headers and "ETag" in player.headers
+    again = client.get("/assets/player.js", headers={"If-None-Match": player.headers["ETag"]})
+    assert again.status_code == 304
+    for response in (player, study, again):
+        assert response.headers["X-Content-Type-Options"] == "nosniff"
+        response.close()  # a file response stays open until read or closed

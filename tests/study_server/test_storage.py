@@ -49,6 +49,45 @@ def test_schema_is_versioned_idempotent_and_refuses_a_newer_database(tmp_path):
         init_db(engine)
 
 
+def test_a_version_1_database_is_migrated_with_its_rows_kept(tmp_path):
+    path = tmp_path / "v1.db"
+    engine = create_study_engine(sqlite_url(path))
+    init_db(engine)
+    with write_transaction(engine) as connection:  # back to what version 1 created
+        connection.exec_driver_sql("DROP VIEW answers_export")
+        connection.exec_driver_sql("DROP INDEX ix_sessions_address_created")
+        for table, column in (("sessions", "address_key"),
+                              ("comparisons", "first_server_seconds"),
+                              ("comparisons", "second_server_seconds"),
+                              ("answers", "step_counter")):
+            connection.exec_driver_sql(f"ALTER TABLE {table} DROP COLUMN {column}")
+        connection.exec_driver_sql("UPDATE schema_version SET version = 1")
+        add_session(connection, "completed", None, False)
+    engine.dispose()
+    engine = create_study_engine(sqlite_url(path))
+    assert init_db(engine) == SCHEMA_VERSION == 2
+    with read_transaction(engine) as connection:
+        versions = [row[0] for row in connection.execute(select(schema_version.c.version)
+                                                         .order_by(schema_version.c.version))]
+        kept = connection.execute(select(sessions.c.state, sessions.c.address_key)).all()
+        indexes = {row[1] for row in connection.exec_driver_sql("PRAGMA index_list(sessions)")}
+        view = connection.execute(text("SELECT * FROM answers_export"))
+        assert tuple(view.keys()) == column_names()
+    assert versions == [1, 2] and kept == [("completed", None)]
+    assert "ix_sessions_address_created" in indexes
+    engine.dispose()
+
+
+def test_a_new_sqlite_file_is_readable_by_its_owner_only(tmp_path):
+    import stat
+
+    engine = create_study_engine(sqlite_url(tmp_path / "private.db"))
+    init_db(engine)
+    for name in ("private.db", "private.db-wal", "private.db-shm"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o600, name
+    engine.dispose()
+
+
 def test_an_old_answers_export_view_is_rebuilt_with_this_codes_columns(tmp_path):
     engine = create_study_engine(sqlite_url(tmp_path / "s.db"))
     init_db(engine)
