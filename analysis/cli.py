@@ -1,8 +1,10 @@
 """Subcommands of ``quixote`` contributed by the ``analysis`` package.
 
-- ``quixote analyze (--responses FILE | --db URL | --paper) [--out DIR] [--json]``: the
-  paper's tables and tests from the answers; ``--out`` writes the report, tables and figures;
-  ``--json`` prints the contract of SPEC section 9; with neither, the report is printed.
+- ``quixote analyze (--responses FILE | --db URL | --paper) [--out DIR] [--json]
+  [--min-watch-seconds S]``: the paper's tables and tests from the answers; ``--out`` writes
+  the report, tables and figures; ``--json`` prints the contract of SPEC section 9; with
+  neither, the report is printed. ``--min-watch-seconds`` leaves out answers whose replays
+  did not each play that long by the study server's clock.
 - ``quixote power``: answers (and participants) needed per comparison x condition for a
   given power, by simulation, under the paper's observed shares or ``--shares``.
 """
@@ -31,6 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     analyze.add_argument("--out", metavar="DIR",
                          help="write report.md, tables (CSV, LaTeX) and figures (PNG, SVG)")
     analyze.add_argument("--json", action="store_true", help="print the results as JSON")
+    analyze.add_argument("--min-watch-seconds", type=float, metavar="S",
+                         help="leave out answers whose two replays did not each play at least "
+                              "S seconds by the server's clock (first/second_server_seconds)")
     analyze.set_defaults(handler=run_analyze)
 
     power = subparsers.add_parser(
@@ -57,19 +62,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_analyze(args: argparse.Namespace) -> int:
     """``quixote analyze``."""
-    from analysis.loading import load_answers, load_answers_from_db
+    from analysis.loading import load_answers, load_answers_from_db, watched_at_least
     from analysis.report import render_report, write_report
     from analysis.study_analysis import analyze_answers, analyze_paper
 
+    minimum = args.min_watch_seconds
+    if args.paper and minimum is not None:
+        raise ValueError("--min-watch-seconds needs the study's answers (--responses or "
+                         "--db); the paper's counts carry no watch times")
     if args.paper:
         result = analyze_paper()
-    elif args.responses:
-        result = analyze_answers(load_answers(args.responses), source=args.responses)
     else:
-        import sqlalchemy as sa
+        if args.responses:
+            answers, source = load_answers(args.responses), args.responses
+        else:
+            import sqlalchemy as sa
 
-        safe_url = sa.engine.make_url(args.db).render_as_string(hide_password=True)
-        result = analyze_answers(load_answers_from_db(args.db), source=safe_url)
+            source = sa.engine.make_url(args.db).render_as_string(hide_password=True)
+            answers = load_answers_from_db(args.db)
+        if minimum is not None:
+            kept = watched_at_least(answers, minimum)
+            source = (f"{source} ({len(answers) - len(kept)} of {len(answers)} answers left "
+                      f"out: a replay played under {minimum:g} s by the server's clock)")
+            answers = kept
+        result = analyze_answers(answers, source=source)
     if args.out:
         paths = write_report(result, args.out)
         if not args.json:

@@ -59,6 +59,7 @@ __all__ = [
     "load_answers_from_db",
     "read_answers_file",
     "validate_answers",
+    "watched_at_least",
     "without_preview",
 ]
 
@@ -182,6 +183,27 @@ def without_preview(answers: pd.DataFrame) -> pd.DataFrame:
     if "preview" not in answers.columns:
         return answers
     return answers[~answers["preview"].fillna(False).astype(bool)]
+
+
+def watched_at_least(answers: pd.DataFrame, seconds: float) -> pd.DataFrame:
+    """The answers whose two replays each played at least ``seconds`` by the server's clock
+    (``first_server_seconds`` and ``second_server_seconds``); an answer without those
+    measurements (an older export) is dropped too, since it cannot be shown to qualify.
+
+    Examples
+    --------
+    >>> raw = pd.DataFrame({"answer_id": ["a1", "a2"], "participant": ["p1", "p2"],
+    ...                     "condition": ["C1", "C1"], "comparison": ["human", "human"],
+    ...                     "choice": ["both", "both"], "first_server_seconds": [9.0, 2.0],
+    ...                     "second_server_seconds": [8.5, 9.0]})
+    >>> list(watched_at_least(validate_answers(raw), 5.0)["answer_id"])
+    ['a1']
+    """
+    if isinstance(seconds, bool) or not isinstance(seconds, int | float) \
+            or not math.isfinite(seconds) or seconds < 0:
+        raise ValueError(f"minimum watch time {seconds!r} is not valid; expected seconds >= 0")
+    first, second = answers["first_server_seconds"], answers["second_server_seconds"]
+    return answers[(first >= seconds) & (second >= seconds)]
 
 
 # --- parsing one cell ------------------------------------------------------------------------
