@@ -4,6 +4,7 @@ acknowledged, several answers sharing one commit under load: group commit), and 
 same server's bare ``/healthz`` endpoint in the same run.
 
     python benchmarks/serve.py [--clients 32] [--answers-per-client 150] [--threads 32]
+                               [--workers N] [--db postgresql+psycopg://...]
 
 Sessions ready to answer (consented, pairs assigned, both replays reported ended) are
 written straight into the database first; the timed part is only HTTP requests to a real
@@ -13,6 +14,10 @@ send pre-encoded bytes and read each response with a few lines of parsing, so th
 small machine the clients' CPU goes to the server rather than to ``http.client``. Last, the
 cost of one answer without HTTP: ``Journey.answer`` called in one thread. ``--threads 8``
 against the default 32 shows what the thread count does to the group commit.
+
+``--workers N`` serves the same study with gunicorn instead: N worker processes (gthread,
+``--threads`` each) built by ``study_server.wsgi``, sharing the SQLite file through its
+locking, or the PostgreSQL database given with ``--db`` (emptied first).
 """
 
 from __future__ import annotations
@@ -44,14 +49,14 @@ def make_replays(folder: Path) -> Path:
     return out
 
 
-def prepare_sessions(folder: Path, replays: Path, database: Path, count: int) -> list[dict]:
+def prepare_sessions(folder: Path, replays: Path, url: str, count: int) -> list[dict]:
     """``count`` sessions at their first comparison with both replays ended; their cookies."""
     from study_server import create_app
     from study_server.db import now_iso, write_transaction
     from study_server.schema import comparisons, sessions
 
     app = create_app({"INSTANCE_PATH": folder / "instance", "REPLAYS": str(replays),
-                      "DATABASE_URL": f"sqlite:///{database}", "SECRET_KEY": SECRET,
+                      "DATABASE_URL": url, "SECRET_KEY": SECRET,
                       "RESEARCHER_TOKEN": TOKEN})
     journey = app.extensions["quixote"]
     signer = app.session_interface.get_signing_serializer(app)
@@ -76,15 +81,15 @@ def prepare_sessions(folder: Path, replays: Path, database: Path, count: int) ->
     return clients
 
 
-def start_server(folder: Path, replays: Path, database: Path, threads: int):
+def start_server(folder: Path, replays: Path, url: str, threads: int):
     """``quixote serve`` on a free loopback port; its output goes to a log file."""
     env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET, "QUIXOTE_RESEARCHER_TOKEN": TOKEN}
     log = folder / "server.log"
     with log.open("w") as output:
         process = subprocess.Popen(
             [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
-             str(folder / "instance"), "--replays", str(replays), "--db",
-             f"sqlite:///{database}", "--threads", str(threads)],
+             str(folder / "instance"), "--replays", str(replays), "--db", url, "--threads",
+             str(threads)],
             stdout=output, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
@@ -94,6 +99,37 @@ def start_server(folder: Path, replays: Path, database: Path, threads: int):
         time.sleep(0.05)
     process.kill()
     raise RuntimeError("the server did not start: " + log.read_text())
+
+
+def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int):
+    """gunicorn with ``workers`` processes of ``threads`` threads on a free loopback port."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET, "QUIXOTE_RESEARCHER_TOKEN": TOKEN,
+           "QUIXOTE_INSTANCE": str(folder / "instance"), "QUIXOTE_REPLAYS": str(replays),
+           "QUIXOTE_DATABASE_URL": url}
+    log = folder / "server.log"
+    with log.open("w") as output:
+        process = subprocess.Popen(
+            [sys.executable, "-m", "gunicorn", "--bind", f"127.0.0.1:{port}", "--workers",
+             str(workers), "--worker-class", "gthread", "--threads", str(threads),
+             "--backlog", "512", "study_server.wsgi:app_from_environment()"],
+            stdout=output, stderr=subprocess.STDOUT, env=env)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None:
+        if log.read_text().count("Booting worker") >= workers:
+            try:
+                with socket.create_connection(("127.0.0.1", port), timeout=1) as probe:
+                    probe.sendall(encode_request("GET", "/healthz", None, {}))
+                    if read_response(probe, b"")[0] == 200:
+                        time.sleep(2)  # every worker has imported the application
+                        return process, port
+            except OSError:
+                pass
+        time.sleep(0.1)
+    process.kill()
+    raise RuntimeError("gunicorn did not start: " + log.read_text())
 
 
 def encode_request(method: str, path: str, body: str | None, headers: dict) -> bytes:
@@ -157,14 +193,14 @@ def run_phase(pool, port: int, per_client: list[list]) -> tuple[float, list[floa
     return elapsed, sorted(x for result in results for x in result[0])
 
 
-def answer_in_process(folder: Path, replays: Path, database: Path,
+def answer_in_process(folder: Path, replays: Path, url: str,
                       clients: list[dict]) -> float:
     """Seconds per answer of ``Journey.answer`` alone: one thread, no HTTP, each answer
     committed (through the group commit) before the next."""
     from study_server import create_app
 
     app = create_app({"INSTANCE_PATH": folder / "instance", "REPLAYS": str(replays),
-                      "DATABASE_URL": f"sqlite:///{database}", "SECRET_KEY": SECRET,
+                      "DATABASE_URL": url, "SECRET_KEY": SECRET,
                       "RESEARCHER_TOKEN": TOKEN})
     journey = app.extensions["quixote"]
     began = time.perf_counter()
@@ -174,6 +210,30 @@ def answer_in_process(folder: Path, replays: Path, database: Path,
     elapsed = time.perf_counter() - began
     journey.engine.dispose()
     return elapsed / (3 * len(clients))
+
+
+def empty_postgres(url: str) -> None:
+    """Drop the study's tables from a PostgreSQL database, for a fresh start."""
+    import sqlalchemy as sa
+
+    engine = sa.create_engine(url)
+    with engine.begin() as connection:
+        connection.execute(sa.text("DROP VIEW IF EXISTS answers_export"))
+        for table in ("answers", "comparisons", "sessions", "assignment_lock",
+                      "schema_version"):
+            connection.execute(sa.text(f"DROP TABLE IF EXISTS {table} CASCADE"))
+    engine.dispose()
+
+
+def count_answers(url: str) -> int:
+    """Answers stored in the study database."""
+    import sqlalchemy as sa
+
+    engine = sa.create_engine(url)
+    with engine.connect() as connection:
+        stored = connection.execute(sa.text("SELECT count(*) FROM answers")).scalar()
+    engine.dispose()
+    return stored
 
 
 def percentile(sorted_values: list[float], q: float) -> float:
@@ -196,17 +256,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=32)
     parser.add_argument("--answers-per-client", type=int, default=150)
-    parser.add_argument("--threads", type=int, default=32, help="server threads")
+    parser.add_argument("--threads", type=int, default=32,
+                        help="server threads (per worker with --workers)")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="gunicorn worker processes instead of one waitress process")
+    parser.add_argument("--db", metavar="URL", help="a PostgreSQL database to use (emptied "
+                        "first) instead of a fresh SQLite file")
     args = parser.parse_args()
     sessions_per_client = -(-args.answers_per_client // 3)
     with tempfile.TemporaryDirectory(dir=Path.cwd()) as tmp:  # on the project's disk
         folder = Path(tmp)
         database = folder / "bench.sqlite3"
+        url = args.db or f"sqlite:///{database}"
+        if args.db:
+            empty_postgres(args.db)
         replays = make_replays(folder)
-        clients = prepare_sessions(folder, replays, database,
+        clients = prepare_sessions(folder, replays, url,
                                    args.clients * sessions_per_client + IN_PROCESS_SESSIONS)
         clients, alone = clients[:-IN_PROCESS_SESSIONS], clients[-IN_PROCESS_SESSIONS:]
-        process, port = start_server(folder, replays, database, args.threads)
+        if args.workers:
+            process, port = start_workers(folder, replays, url, args.workers, args.threads)
+        else:
+            process, port = start_server(folder, replays, url, args.threads)
         try:
             with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
                 per_client = [answer_requests(clients[i::args.clients])
@@ -217,15 +288,19 @@ def main() -> None:
         finally:
             process.terminate()
             process.wait(timeout=30)
-        with sqlite3.connect(database) as connection:
-            stored = connection.execute("SELECT count(*) FROM answers").fetchone()[0]
-        one_answer = answer_in_process(folder, replays, database, alone)
-        with sqlite3.connect(database) as connection:
-            mode = connection.execute("PRAGMA journal_mode").fetchone()[0]
+        stored = count_answers(url)
+        one_answer = answer_in_process(folder, replays, url, alone)
+        if args.db:
+            storage = "PostgreSQL"
+        else:
+            with sqlite3.connect(database) as connection:
+                mode = connection.execute("PRAGMA journal_mode").fetchone()[0]
+            storage = f"SQLite {mode}, synchronous=FULL"
     answers_rate = len(answer_lat) / answer_time
     hello_rate = len(hello_lat) / hello_time
-    print(f"server: waitress, {args.threads} threads; SQLite {mode}, synchronous=FULL; "
-          f"{args.clients} concurrent clients on 127.0.0.1")
+    server = (f"gunicorn, {args.workers} workers x {args.threads} threads" if args.workers
+              else f"waitress, {args.threads} threads")
+    print(f"server: {server}; {storage}; {args.clients} concurrent clients on 127.0.0.1")
     print(f"answers stored: {stored} of {len(answer_lat)} acknowledged")
     print(f"answer endpoint:  {answers_rate:8.0f} answers/s  p50 "
           f"{percentile(answer_lat, 0.5) * 1e3:6.2f} ms  p99 "

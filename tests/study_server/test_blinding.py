@@ -71,11 +71,11 @@ def test_nothing_participant_visible_identifies_agent_condition_or_file(
         visit("get", "/api/state")
         payload = visit("get", f"/api/comparisons/{token}").get_json()
         assert len(payload["replays"]) == 2
-        for replay in (1, 2):
+        for replay, length in enumerate(kit.replay_lengths(payload), start=1):
             visit("post", f"/api/comparisons/{token}/ended", headers=headers,
-                  json={"replay": replay, "watch_seconds": 3.5})
-        visit("post", f"/api/comparisons/{token}/answer", headers=headers,
-              json={"answer": answer})
+                  json={"replay": replay, "watch_seconds": length})
+        assert visit("post", f"/api/comparisons/{token}/answer", headers=headers,
+                     json={"answer": answer}).status_code == 200
         visit("post", f"/api/comparisons/{token}/answer", headers=headers,
               json={"answer": answer})  # a retry
     visit("get", "/study")

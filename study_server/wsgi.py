@@ -1,0 +1,35 @@
+"""The study server for a WSGI server with several worker processes (gunicorn on Linux):
+
+    QUIXOTE_INSTANCE=instance QUIXOTE_DATABASE_URL=sqlite:///instance/study.sqlite3 \\
+        gunicorn --workers 2 --worker-class gthread --threads 16 \\
+        'study_server.wsgi:app_from_environment()'
+
+Each worker builds its own application (its own database pool and group-commit writer);
+the workers share the study through the database: SQLite's file lock (its busy timeout
+arbitrates between processes) or PostgreSQL. ``quixote serve`` (waitress, one process)
+stays the default; ``benchmarks/serve.py --workers N`` measures this instead. Settings come
+from the environment: ``QUIXOTE_DESIGN`` (a design file; default the shipped one),
+``QUIXOTE_DATABASE_URL``, ``QUIXOTE_REPLAYS``, ``QUIXOTE_INSTANCE``, and the keys'
+``QUIXOTE_SECRET_KEY`` / ``QUIXOTE_RESEARCHER_TOKEN`` (else the instance folder's files,
+which every worker then reads alike). The body cap and JSON refusals of ``serve.py`` are
+waitress's; put this behind a reverse proxy that caps bodies.
+"""
+
+from __future__ import annotations
+
+import os
+
+from flask import Flask
+
+__all__ = ["app_from_environment"]
+
+_SETTINGS = {"QUIXOTE_DESIGN": "DESIGN", "QUIXOTE_DATABASE_URL": "DATABASE_URL",
+             "QUIXOTE_REPLAYS": "REPLAYS"}
+
+
+def app_from_environment() -> Flask:
+    """:func:`study_server.app.create_app` configured from the environment."""
+    from study_server.app import create_app
+
+    return create_app({key: os.environ[name] for name, key in _SETTINGS.items()
+                       if os.environ.get(name)})
