@@ -182,18 +182,23 @@ def test_a_prolific_pid_alone_does_not_open_its_session_in_a_new_browser(study):
 def test_oversized_and_malformed_requests_get_the_json_error_with_security_headers(study):
     person = Browser(study.port)
     token = person.to_first_comparison()
-    for size in (20_000, 70_000, 2_000_000):
+    for size in (20_000, 70_000):  # over the application's cap; over the old server's
         body = json.dumps({"answer": "both", "pad": "x" * size})
         refused(person.send("POST", f"/api/comparisons/{token}/answer", body), 413,
                 "too large")
-    with socket.create_connection(("127.0.0.1", study.port), timeout=10) as raw:
-        raw.sendall(b"GARBAGE\r\n\r\n")
-        reply = b""
-        while chunk := raw.recv(65536):
-            reply += chunk
-    head, _, body = reply.partition(b"\r\n\r\n")
-    assert head.split(b" ")[1] == b"400" and b"application/json" in head
-    assert b"Content-Security-Policy" in head and json.loads(body)["status"] == 400
+    # Over waitress's own limit it answers from the headers alone (and closes), and a
+    # request that is not HTTP at all: both in the same JSON form.
+    for request, status in [(b"POST /api/x HTTP/1.1\r\nHost: a\r\nContent-Type: "
+                             b"application/json\r\nContent-Length: 2000000\r\n\r\n", b"413"),
+                            (b"GARBAGE\r\n\r\n", b"400")]:
+        with socket.create_connection(("127.0.0.1", study.port), timeout=10) as raw:
+            raw.sendall(request)
+            reply = b""
+            while chunk := raw.recv(65536):
+                reply += chunk
+        head, _, body = reply.partition(b"\r\n\r\n")
+        assert head.split(b" ")[1] == status and b"application/json" in head, head
+        assert b"Content-Security-Policy" in head and json.loads(body)["status"] == int(status)
 
 
 def test_opening_the_link_writes_nothing_until_consent(study):
