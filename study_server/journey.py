@@ -95,28 +95,32 @@ class Journey:
     # -- entering -------------------------------------------------------------------------
     def enter(self, prolific_pid: str | None = None, study_id: str | None = None,
               prolific_session_id: str | None = None, preview: bool = False) -> str:
-        """The session id for a visitor: the PROLIFIC_PID's own session, else a new one."""
+        """A session row written at once, before consent (the researcher's preview; a
+        participant's is written at consent, by :meth:`join`): the PROLIFIC_PID's own
+        session when :meth:`returning` allows, else a new one."""
         key = self.pseudonym("prolific", prolific_pid) if prolific_pid else None
         try:
             with write_transaction(self.engine) as connection:
                 if key is not None:
-                    found = connection.scalar(
-                        select(sessions.c.id).where(sessions.c.prolific_key == key))
+                    found = connection.execute(
+                        select(sessions).where(sessions.c.prolific_key == key)).first()
                     if found is not None:
-                        return found
-                session_id = secrets.token_urlsafe(16)
-                now = now_iso()
-                connection.execute(sessions.insert().values(
-                    id=session_id, participant=key or self.pseudonym("session", session_id),
-                    prolific_key=key, study_id=study_id,
-                    prolific_session_id=prolific_session_id, preview=preview,
-                    state="consent", created_at=now, updated_at=now,
-                    design_sha256=self.design.sha256))
-                return session_id
+                        return self._resume(found, study_id, prolific_session_id)
+                return self._insert_session(connection, key, study_id, prolific_session_id,
+                                            preview=preview, state="consent")
         except IntegrityError:  # the same PROLIFIC_PID arrived twice at once
-            with read_transaction(self.engine) as connection:
-                return connection.scalar(
-                    select(sessions.c.id).where(sessions.c.prolific_key == key))
+            return self.returning(key, study_id, prolific_session_id)
+
+    def _insert_session(self, connection: Connection, key: str | None, study_id: str | None,
+                        prolific_session_id: str | None, **values: Any) -> str:
+        """Write a new session row (``values``: its state and the like); its id."""
+        session_id = secrets.token_urlsafe(16)
+        now = now_iso()
+        connection.execute(sessions.insert().values(
+            id=session_id, participant=key or self.pseudonym("session", session_id),
+            prolific_key=key, study_id=study_id, prolific_session_id=prolific_session_id,
+            created_at=now, updated_at=now, design_sha256=self.design.sha256, **values))
+        return session_id
 
     def exists(self, session_id: str) -> bool:
         """Whether ``session_id`` names a session."""
@@ -186,16 +190,10 @@ class Journey:
             refusal = self.session_limit.refusal(connection, address_key)
             if refusal is not None:
                 raise Refused(429, refusal)
-            session_id = secrets.token_urlsafe(16)
-            now = now_iso()
-            connection.execute(sessions.insert().values(
-                id=session_id, participant=key or self.pseudonym("session", session_id),
-                prolific_key=key, study_id=study_id,
-                prolific_session_id=prolific_session_id, preview=False,
-                state="instructions" if agree else "declined", created_at=now,
-                updated_at=now, design_sha256=self.design.sha256, address_key=address_key,
-                consent_version=self.design.consent_version if agree else None))
-            return session_id
+            return self._insert_session(
+                connection, key, study_id, prolific_session_id, preview=False,
+                state="instructions" if agree else "declined", address_key=address_key,
+                consent_version=self.design.consent_version if agree else None)
 
         try:
             return self._write(store)
