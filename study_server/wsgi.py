@@ -11,8 +11,9 @@ stays the default; ``benchmarks/serve.py --workers N`` measures this instead. Se
 from the environment: ``QUIXOTE_DESIGN`` (a design file; default the shipped one),
 ``QUIXOTE_DATABASE_URL``, ``QUIXOTE_REPLAYS``, ``QUIXOTE_INSTANCE``, and the keys'
 ``QUIXOTE_SECRET_KEY`` / ``QUIXOTE_RESEARCHER_TOKEN`` (else the instance folder's files,
-which every worker then reads alike). The body cap and JSON refusals of ``serve.py`` are
-waitress's; put this behind a reverse proxy that caps bodies.
+which every worker then reads alike). The application's own body cap and JSON errors hold
+here too, but gunicorn's own refusals (a malformed request, say) are its plain pages, and
+it does not cap bodies itself: put it behind a reverse proxy that does.
 """
 
 from __future__ import annotations

@@ -86,14 +86,16 @@ def fast(sections: dict) -> dict:
 def make_app(tmp_path, replay_dir):
     """Build an application on a fresh instance folder; keyword arguments go to the design
     (played at :data:`FAST_SPEED` unless they set ``stimulus.playback_speed``); ``config``
-    adds application settings."""
+    adds application settings. No per-address limit on new sessions unless ``config`` sets
+    one: every test client comes from the same address."""
     built = []
 
     def build(config: dict | None = None, **sections):
         design = write_design(tmp_path, **fast(sections))
         app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
                           "REPLAYS": str(replay_dir), "SECRET_KEY": SECRET,
-                          "RESEARCHER_TOKEN": TOKEN, "TESTING": True, **(config or {})})
+                          "RESEARCHER_TOKEN": TOKEN, "TESTING": True,
+                          "NEW_SESSIONS_PER_ADDRESS": 0, **(config or {})})
         built.append(app)
         return app
 
