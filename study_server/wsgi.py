@@ -1,4 +1,5 @@
-"""The study server for a WSGI server with several worker processes (gunicorn on Linux):
+"""The study server for a WSGI server with several worker processes (gunicorn on Linux, the
+``workers`` extra):
 
     QUIXOTE_INSTANCE=instance QUIXOTE_DATABASE_URL=sqlite:///instance/study.sqlite3 \\
         gunicorn --workers 2 --worker-class gthread --threads 16 \\
