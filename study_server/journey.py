@@ -225,12 +225,19 @@ class Journey:
     def comparison(self, session_id: str, token: str) -> dict[str, Any]:
         """A comparison's blinded payload: the two redacted replays and the question.
 
-        Only the first showing writes (its time); every later one is a read.
+        Only the first showing writes (its time), and only the current comparison can be
+        shown for the first time; every later showing is a read.
         """
         def show(connection: Connection) -> Row:
             session = self._session(connection, session_id)
-            row = self._owned(connection, session, token)
+            rows = self._comparisons(connection, session_id)
+            row = self._owned(connection, session, token, rows)
             if row.shown_at is None:
+                self._require(session, "comparing")
+                current = next(r for r in rows if r.answer is None)
+                if current.token != token:
+                    raise Refused(409, f"comparison {row.position} is not the current one; "
+                                       f"comparison {current.position} is")
                 connection.execute(comparisons.update().where(
                     comparisons.c.token == token).values(shown_at=now_iso()))
                 self._set(connection, session_id)

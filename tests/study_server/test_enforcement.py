@@ -156,8 +156,8 @@ def test_an_end_for_another_comparison_than_the_current_one_is_refused(study):
                            "session_id = (SELECT id FROM sessions ORDER BY created_at DESC "
                            "LIMIT 1) ORDER BY position")
     later = database_tokens[1][0]
-    assert person.send("GET", f"/api/comparisons/{later}")[0] == 200
-    time.sleep(0.1)
+    refused(person.send("GET", f"/api/comparisons/{later}"), 409,  # not shown before its turn
+            "comparison 2 is not the current one")
     refused(person.ended(later, 1, 0.05), 409, "comparison 2 is not the current one")
     refused(person.answer(later), 409, "not the current one")
 

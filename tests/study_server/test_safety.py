@@ -86,7 +86,8 @@ def test_a_later_comparison_cannot_be_answered_first(app, kit, ready):
         comparisons.c.position == 2, comparisons.c.session_id == kit.rows(
             app, select(comparisons.c.session_id).where(comparisons.c.token == token))[0][0]))
     later_token = later[0][0]
-    person.client.get(f"/api/comparisons/{later_token}")
+    refused(app, kit, lambda: person.client.get(f"/api/comparisons/{later_token}"), 409,
+            "comparison 2 is not the current one")  # not shown before its turn
     refused(app, kit, lambda: person.post_json(f"/api/comparisons/{later_token}/ended", {
         "replay": 1, "watch_seconds": 0.01}), 409, "comparison 2 is not the current one")
     refused(app, kit, lambda: person.answer(later_token, "first"), 409, "not the current one")
