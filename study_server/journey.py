@@ -11,10 +11,8 @@ the current comparison once the server's clock allows it (:mod:`study_server.pla
 sending the same answer again is acknowledged without storing it twice, a different one is
 refused.
 
-A visitor has no session row until they answer the consent question (:meth:`Journey.join`);
-until then the browser's signed cookie carries the study link's parameters. A new browser
-returns to a ``PROLIFIC_PID``'s session only when ``STUDY_ID`` and ``SESSION_ID`` match too
-(:meth:`Journey.returning`).
+A visitor has no session row until they answer the consent question: see
+:mod:`study_server.joining`.
 """
 
 from __future__ import annotations
@@ -38,23 +36,16 @@ from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import StudyDesign
 from study_server.expiry import expire_abandoned
 from study_server.group_commit import GroupCommit
+from study_server.joining import insert_session, resume, returning
 from study_server.limits import SessionLimit
 from study_server.playback import PlaybackError, check_end, replay_seconds, watch_seconds_value
+from study_server.refusal import Refused
 from study_server.schema import answers, comparisons, sessions
 from study_server.stimuli import Stimulus
 
 __all__ = ["Journey", "Refused", "unblind"]
 
 T = TypeVar("T")
-
-
-class Refused(Exception):
-    """A participant's request that is not allowed: nothing was changed."""
-
-    def __init__(self, status: int, message: str) -> None:
-        super().__init__(message)
-        self.status = status
-        self.message = message
 
 
 def unblind(answer: str, quixote_position: int) -> str:
@@ -96,8 +87,9 @@ class Journey:
     def enter(self, prolific_pid: str | None = None, study_id: str | None = None,
               prolific_session_id: str | None = None, preview: bool = False) -> str:
         """A session row written at once, before consent (the researcher's preview; a
-        participant's is written at consent, by :meth:`join`): the PROLIFIC_PID's own
-        session when :meth:`returning` allows, else a new one."""
+        participant's is written at consent, by :func:`study_server.joining.join`): the
+        PROLIFIC_PID's own session when :func:`study_server.joining.resume` allows, else a
+        new one."""
         key = self.pseudonym("prolific", prolific_pid) if prolific_pid else None
         try:
             with write_transaction(self.engine) as connection:
@@ -105,22 +97,11 @@ class Journey:
                     found = connection.execute(
                         select(sessions).where(sessions.c.prolific_key == key)).first()
                     if found is not None:
-                        return self._resume(found, study_id, prolific_session_id)
-                return self._insert_session(connection, key, study_id, prolific_session_id,
-                                            preview=preview, state="consent")
+                        return resume(found, study_id, prolific_session_id)
+                return insert_session(self, connection, key, study_id, prolific_session_id,
+                                      preview=preview, state="consent")
         except IntegrityError:  # the same PROLIFIC_PID arrived twice at once
-            return self.returning(key, study_id, prolific_session_id)
-
-    def _insert_session(self, connection: Connection, key: str | None, study_id: str | None,
-                        prolific_session_id: str | None, **values: Any) -> str:
-        """Write a new session row (``values``: its state and the like); its id."""
-        session_id = secrets.token_urlsafe(16)
-        now = now_iso()
-        connection.execute(sessions.insert().values(
-            id=session_id, participant=key or self.pseudonym("session", session_id),
-            prolific_key=key, study_id=study_id, prolific_session_id=prolific_session_id,
-            created_at=now, updated_at=now, design_sha256=self.design.sha256, **values))
-        return session_id
+            return returning(self, key, study_id, prolific_session_id)
 
     def exists(self, session_id: str) -> bool:
         """Whether ``session_id`` names a session."""
@@ -133,72 +114,6 @@ class Journey:
         with read_transaction(self.engine) as connection:
             return connection.scalar(
                 select(sessions.c.prolific_key).where(sessions.c.id == session_id))
-
-    def returning(self, prolific_key: str | None, study_id: str | None,
-                  prolific_session_id: str | None) -> str | None:
-        """The session a new browser may return to: the one of this (pseudonymised)
-        PROLIFIC_PID when its STUDY_ID and SESSION_ID match too; None when the id has no
-        session yet. Refused (409) when it has one that the parameters do not match."""
-        if prolific_key is None:
-            return None
-        with read_transaction(self.engine) as connection:
-            found = connection.execute(
-                select(sessions).where(sessions.c.prolific_key == prolific_key)).first()
-        if found is None:
-            return None
-        return self._resume(found, study_id, prolific_session_id)
-
-    @staticmethod
-    def _resume(found: Row, study_id: str | None, prolific_session_id: str | None) -> str:
-        def same(stored: str | None, given: str | None) -> bool:
-            return (stored is not None and given is not None
-                    and hmac.compare_digest(stored.encode(), given.encode()))
-
-        if same(found.study_id, study_id) and same(found.prolific_session_id,
-                                                   prolific_session_id):
-            return found.id
-        raise Refused(409, "this PROLIFIC_PID already has a session, started in another "
-                           "browser; continue in that browser, or open the study again from "
-                           "the link Prolific gives for the same attempt (with its STUDY_ID "
-                           "and SESSION_ID)")
-
-    def pending_state(self) -> dict[str, Any]:
-        """:meth:`state` of a visitor who has not answered the consent question yet."""
-        return {"state": "consent", "preview": False, "comparison": None, "index": None,
-                "total": len(self.design.conditions), "answered": 0, "code": None,
-                "redirect": None}
-
-    def join(self, visitor: dict[str, Any], agree: bool, address: str | None) -> str:
-        """Answer the consent question for a visitor without a session: the session row is
-        written now, in state ``instructions`` (agreed) or ``declined``; its id.
-
-        ``visitor`` holds the study link's ``pid`` (already pseudonymised), ``study`` and
-        ``session``. A PROLIFIC_PID that has a session meanwhile returns to it when
-        :meth:`returning` allows; a new session from an address over the per-address limit
-        is refused (429).
-        """
-        key, study_id, prolific_session_id = (visitor.get("pid"), visitor.get("study"),
-                                              visitor.get("session"))
-        address_key = self.pseudonym("address", address) if address else None
-
-        def store(connection: Connection) -> str:
-            if key is not None:
-                found = connection.execute(
-                    select(sessions).where(sessions.c.prolific_key == key)).first()
-                if found is not None:
-                    return self._resume(found, study_id, prolific_session_id)
-            refusal = self.session_limit.refusal(connection, address_key)
-            if refusal is not None:
-                raise Refused(429, refusal)
-            return self._insert_session(
-                connection, key, study_id, prolific_session_id, preview=False,
-                state="instructions" if agree else "declined", address_key=address_key,
-                consent_version=self.design.consent_version if agree else None)
-
-        try:
-            return self._write(store)
-        except IntegrityError:  # the same PROLIFIC_PID joined at once through another server
-            return self._write(store)
 
     # -- reading --------------------------------------------------------------------------
     def state(self, session_id: str) -> dict[str, Any]:

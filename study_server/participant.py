@@ -33,6 +33,7 @@ from flask import (
     url_for,
 )
 
+from study_server.joining import join, pending_state, returning
 from study_server.journey import Journey, Refused
 from study_server.security import csrf_token, require_csrf
 
@@ -97,13 +98,13 @@ def start():
     if visitor is not None and current is None and key in (None, visitor.get("pid")):
         return redirect(url_for(".study"), 303)
     try:
-        returning = journey().returning(key, given["study"], given["session"])
+        found = returning(journey(), key, given["study"], given["session"])
     except Refused as refusal:
         return render_template("elsewhere.html", design=journey().design,
                                message=refusal.message), refusal.status
     session.clear()
-    if returning is not None:
-        session["sid"] = returning
+    if found is not None:
+        session["sid"] = found
     else:
         session["visitor"] = {"pid": key, "study": given["study"],
                               "session": given["session"]}
@@ -120,7 +121,7 @@ def _state() -> dict[str, Any] | None:
             return journey().state(session_id)
         except Refused:  # an unknown session
             return None
-    return journey().pending_state() if _visitor() is not None else None
+    return pending_state(journey().design) if _visitor() is not None else None
 
 
 @bp.get("/study")
@@ -151,7 +152,7 @@ def _consent(agree: bool) -> None:
     if isinstance(session.get("sid"), str) or visitor is None:
         journey().consent(_session_id(), agree)
         return
-    session_id = journey().join(visitor, agree, request.remote_addr)
+    session_id = join(journey(), visitor, agree, request.remote_addr)
     session.pop("visitor")
     session["sid"] = session_id
 
@@ -185,7 +186,7 @@ def leave():
 def api_state():
     """Where the participant is, as JSON."""
     if not isinstance(session.get("sid"), str) and _visitor() is not None:
-        return jsonify(journey().pending_state())
+        return jsonify(pending_state(journey().design))
     return jsonify(journey().state(_session_id()))
 
 
