@@ -12,6 +12,11 @@ from __future__ import annotations
 
 import os
 import threading
+
+try:
+    import fcntl
+except ImportError:  # not on Windows
+    fcntl = None
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from datetime import UTC, datetime, timedelta
@@ -112,10 +117,12 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
             cursor.close()
 
         # SQLite's busy handler sleeps in steps of up to 100 ms while another connection
-        # writes, so threads of this process queue on a lock instead (woken at once); the
-        # busy timeout still arbitrates between processes. Released when the connection
-        # goes back to the pool, after its commit or rollback.
+        # writes, so threads of this process queue on a lock instead (woken at once), and
+        # processes on a lock file beside the database; the busy timeout remains the last
+        # arbiter. Both are released when the connection goes back to the pool, after its
+        # commit or rollback.
         write_lock = threading.Lock()
+        between_processes = _ProcessWriteLock(Path(make_url(url).database))
 
         @event.listens_for(engine, "begin")
         def _begin(connection) -> None:
@@ -123,12 +130,18 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
                 connection.exec_driver_sql("BEGIN")
                 return
             write_lock.acquire()
+            try:
+                between_processes.acquire()
+            except BaseException:
+                write_lock.release()
+                raise
             connection.info[_WRITE_OPTION] = True
             connection.exec_driver_sql("BEGIN IMMEDIATE")
 
         @event.listens_for(engine, "checkin")
         def _checkin(_dbapi_connection, record) -> None:
             if record.info.pop(_WRITE_OPTION, False):
+                between_processes.release()
                 write_lock.release()
 
         return engine
@@ -143,6 +156,28 @@ def _create_private(path: Path) -> None:
     if path.parent.is_dir():
         with suppress(FileExistsError):
             os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, DATABASE_FILE_MODE))
+
+
+class _ProcessWriteLock:
+    """An advisory lock file beside an SQLite database, held by a process's writer: several
+    server processes on one file then queue on the operating system's lock (woken the moment
+    it is free) rather than in SQLite's busy handler (which sleeps up to 100 ms at a time).
+    Where there is no ``fcntl`` (Windows), SQLite's busy timeout alone arbitrates."""
+
+    def __init__(self, database: Path) -> None:
+        self.path = database.with_name(database.name + "-writer.lock")
+        self._fd: int | None = None
+
+    def acquire(self) -> None:
+        if fcntl is None:
+            return
+        if self._fd is None:  # opened at the first write, by the thread holding write_lock
+            self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, DATABASE_FILE_MODE)
+        fcntl.flock(self._fd, fcntl.LOCK_EX)
+
+    def release(self) -> None:
+        if fcntl is not None and self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
 
 
 @contextmanager

@@ -4,7 +4,9 @@ and the same code on a real PostgreSQL."""
 from __future__ import annotations
 
 import dataclasses
+import os
 import random
+import sys
 import threading
 from collections import Counter
 
@@ -85,6 +87,36 @@ def test_a_new_sqlite_file_is_readable_by_its_owner_only(tmp_path):
     init_db(engine)
     for name in ("private.db", "private.db-wal", "private.db-shm"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o600, name
+    engine.dispose()
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="no fcntl: SQLite's busy timeout alone")
+def test_a_writer_waits_for_another_process_holding_the_write_lock_file(tmp_path):
+    import fcntl
+    import stat
+
+    engine = create_study_engine(sqlite_url(tmp_path / "shared.db"))
+    init_db(engine)
+    lock = tmp_path / "shared.db-writer.lock"
+    assert stat.S_IMODE(lock.stat().st_mode) == 0o600
+    other = os.open(lock, os.O_RDWR)  # another open file: as another process would hold it
+    fcntl.flock(other, fcntl.LOCK_EX)
+    written = threading.Event()
+
+    def write() -> None:
+        with write_transaction(engine) as connection:
+            add_session(connection)
+        written.set()
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    assert not written.wait(0.5)  # queued on the lock file, not writing
+    fcntl.flock(other, fcntl.LOCK_UN)
+    os.close(other)
+    writer.join(timeout=30)
+    assert written.is_set()
+    with read_transaction(engine) as connection:
+        assert connection.scalar(select(func.count()).select_from(sessions)) == 1
     engine.dispose()
 
 
