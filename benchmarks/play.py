@@ -147,7 +147,7 @@ def main() -> None:
         design.write_text('[study]\nphases = ["play"]\n')
         disk = fsync_latency(folder)
         players = prepare_players(folder, database, design, args.players)
-        process, port = start_server(folder, folder, database, args.threads,
+        process, port = start_server(folder, folder, f"sqlite:///{database}", args.threads,
                                      ("--config", str(design)))
         try:
             jobs = []

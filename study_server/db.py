@@ -10,27 +10,38 @@ SQLAlchemy; there, what must not change under a transaction is locked explicitly
 
 from __future__ import annotations
 
+import os
 import threading
+
+try:
+    import fcntl
+except ImportError:  # not on Windows
+    fcntl = None
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
-from sqlalchemy import Connection, Engine, create_engine, event, func, select, text
+from sqlalchemy import Connection, Engine, create_engine, event, func, inspect, select, text
 from sqlalchemy.engine import make_url
+from sqlalchemy.schema import CreateIndex
 
 from study_server.schema import (
     SCHEMA_VERSION,
+    answers,
     answers_export_query,
     assignment_lock,
+    comparisons,
     metadata,
     play_steps,
     plays,
     schema_version,
+    sessions,
     stories,
 )
 
 __all__ = [
+    "DATABASE_FILE_MODE",
     "MIGRATIONS",
     "SQLITE_PRAGMAS",
     "create_study_engine",
@@ -48,6 +59,32 @@ SQLITE_PRAGMAS = (
     "PRAGMA synchronous=FULL",
 )
 """Run on every new SQLite connection."""
+DATABASE_FILE_MODE = 0o600
+"""Permissions of a new SQLite file (its WAL and shared-memory files inherit them)."""
+_VERSION_2_COLUMNS = ((sessions, "address_key"), (comparisons, "first_server_seconds"),
+                      (comparisons, "second_server_seconds"), (answers, "step_counter"))
+
+
+def _add_columns(connection: Connection, columns) -> None:
+    """``ALTER TABLE ... ADD COLUMN`` for nullable columns of the metadata that the table
+    lacks (a column already there is left as it is)."""
+    inspector = inspect(connection)
+    for table, name in columns:
+        if name in {column["name"] for column in inspector.get_columns(table.name)}:
+            continue
+        column = table.c[name]
+        kind = column.type.compile(dialect=connection.dialect)
+        connection.exec_driver_sql(f"ALTER TABLE {table.name} ADD COLUMN {name} {kind}")
+
+
+def _migrate_to_2(connection: Connection) -> None:
+    """Server-measured playback, the per-address limit, the step counter setting."""
+    _add_columns(connection, _VERSION_2_COLUMNS)
+    for index in sessions.indexes:
+        if index.name == "ix_sessions_address_created":
+            connection.execute(CreateIndex(index, if_not_exists=True))
+
+
 def _add_stories(connection: Connection) -> None:
     """The writing phase's table (tables only added: safe whatever version came before)."""
     stories.create(connection, checkfirst=True)
@@ -59,7 +96,8 @@ def _add_play_tables(connection: Connection) -> None:
         table.create(connection, checkfirst=True)
 
 
-MIGRATIONS: dict[int, Callable[[Connection], None]] = {3: _add_stories, 4: _add_play_tables}
+MIGRATIONS: dict[int, Callable[[Connection], None]] = {
+    2: _migrate_to_2, 3: _add_stories, 4: _add_play_tables}
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
 (a version with no entry added nothing that ``create_all`` does not create); each checks
 what it adds, so none depends on the number of the one before."""
@@ -87,6 +125,7 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
         if make_url(url).database in (None, "", ":memory:"):
             raise ValueError(f"database URL {url!r} is in memory; expected an SQLite file, "
                              "which every server thread and process can share")
+        _create_private(Path(make_url(url).database))
         engine = create_engine(url, pool_size=pool_size, max_overflow=pool_size,
                                connect_args={"check_same_thread": False, "timeout": 20})
 
@@ -99,10 +138,12 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
             cursor.close()
 
         # SQLite's busy handler sleeps in steps of up to 100 ms while another connection
-        # writes, so threads of this process queue on a lock instead (woken at once); the
-        # busy timeout still arbitrates between processes. Released when the connection
-        # goes back to the pool, after its commit or rollback.
+        # writes, so threads of this process queue on a lock instead (woken at once), and
+        # processes on a lock file beside the database; the busy timeout remains the last
+        # arbiter. Both are released when the connection goes back to the pool, after its
+        # commit or rollback.
         write_lock = threading.Lock()
+        between_processes = _ProcessWriteLock(Path(make_url(url).database))
 
         @event.listens_for(engine, "begin")
         def _begin(connection) -> None:
@@ -110,12 +151,18 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
                 connection.exec_driver_sql("BEGIN")
                 return
             write_lock.acquire()
+            try:
+                between_processes.acquire()
+            except BaseException:
+                write_lock.release()
+                raise
             connection.info[_WRITE_OPTION] = True
             connection.exec_driver_sql("BEGIN IMMEDIATE")
 
         @event.listens_for(engine, "checkin")
         def _checkin(_dbapi_connection, record) -> None:
             if record.info.pop(_WRITE_OPTION, False):
+                between_processes.release()
                 write_lock.release()
 
         return engine
@@ -123,6 +170,35 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
         return create_engine(url, pool_size=pool_size, max_overflow=pool_size,
                              pool_pre_ping=True)
     raise ValueError(f"database URL {url!r} names {backend!r}; expected sqlite or postgresql")
+
+
+def _create_private(path: Path) -> None:
+    """Create the SQLite file readable by its owner only (answers are personal data)."""
+    if path.parent.is_dir():
+        with suppress(FileExistsError):
+            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, DATABASE_FILE_MODE))
+
+
+class _ProcessWriteLock:
+    """An advisory lock file beside an SQLite database, held by a process's writer: several
+    server processes on one file then queue on the operating system's lock (woken the moment
+    it is free) rather than in SQLite's busy handler (which sleeps up to 100 ms at a time).
+    Where there is no ``fcntl`` (Windows), SQLite's busy timeout alone arbitrates."""
+
+    def __init__(self, database: Path) -> None:
+        self.path = database.with_name(database.name + "-writer.lock")
+        self._fd: int | None = None
+
+    def acquire(self) -> None:
+        if fcntl is None:
+            return
+        if self._fd is None:  # opened at the first write, by the thread holding write_lock
+            self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, DATABASE_FILE_MODE)
+        fcntl.flock(self._fd, fcntl.LOCK_EX)
+
+    def release(self) -> None:
+        if fcntl is not None and self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
 
 
 @contextmanager

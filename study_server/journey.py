@@ -8,8 +8,13 @@ and writes; nothing is acknowledged before it is committed. Under load the steps
 requests are committed in one transaction (:mod:`study_server.group_commit`), each in its
 own savepoint, so each still succeeds or is refused alone. A request that is not allowed
 raises :class:`Refused` (an HTTP status and a message) and changes nothing. An answer is
-accepted only after both replays of its comparison were reported ended; sending the same
-answer again is acknowledged without storing it twice, a different one is refused.
+accepted only after both replays of its comparison were reported ended, and an end only for
+the current comparison once the server's clock allows it (:mod:`study_server.playback`);
+sending the same answer again is acknowledged without storing it twice, a different one is
+refused.
+
+A visitor has no session row until they answer the consent question: see
+:mod:`study_server.joining`.
 """
 
 from __future__ import annotations
@@ -17,7 +22,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import hmac
-import math
 import random
 import secrets
 import uuid
@@ -32,24 +36,19 @@ from analysis.answers_schema import RAW_ANSWERS
 from study_server.assignment import assign
 from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import StudyDesign
+from study_server.expiry import expire_abandoned
 from study_server.group_commit import GroupCommit
+from study_server.joining import insert_session, resume, returning
+from study_server.limits import SessionLimit
 from study_server.phases import Phase, load_phase
+from study_server.playback import PlaybackError, check_end, replay_seconds, watch_seconds_value
+from study_server.refusal import Refused
 from study_server.schema import answers, comparisons, sessions
 from study_server.stimuli import Stimulus
 
 __all__ = ["Journey", "Refused", "unblind"]
 
-_MAX_WATCH_SECONDS = 3600.0
 T = TypeVar("T")
-
-
-class Refused(Exception):
-    """A participant's request that is not allowed: nothing was changed."""
-
-    def __init__(self, status: int, message: str) -> None:
-        super().__init__(message)
-        self.status = status
-        self.message = message
 
 
 def unblind(answer: str, quixote_position: int) -> str:
@@ -70,6 +69,8 @@ class Journey:
     engine: Engine
     pseudonym_key: bytes
     """Key of the keyed hash that pseudonymises PROLIFIC_PID."""
+    session_limit: SessionLimit = SessionLimit()
+    """How many new sessions one address may start (default: no limit)."""
     writes: GroupCommit = field(init=False, repr=False, compare=False)
     """Commits the steps' writes, several requests' in one transaction under load."""
     phases: tuple[Phase, ...] = field(init=False, repr=False, compare=False)
@@ -91,34 +92,34 @@ class Journey:
     # -- entering -------------------------------------------------------------------------
     def enter(self, prolific_pid: str | None = None, study_id: str | None = None,
               prolific_session_id: str | None = None, preview: bool = False) -> str:
-        """The session id for a visitor: the PROLIFIC_PID's own session, else a new one."""
+        """A session row written at once, before consent (the researcher's preview; a
+        participant's is written at consent, by :func:`study_server.joining.join`): the
+        PROLIFIC_PID's own session when :func:`study_server.joining.resume` allows, else a
+        new one."""
         key = self.pseudonym("prolific", prolific_pid) if prolific_pid else None
         try:
             with write_transaction(self.engine) as connection:
                 if key is not None:
-                    found = connection.scalar(
-                        select(sessions.c.id).where(sessions.c.prolific_key == key))
+                    found = connection.execute(
+                        select(sessions).where(sessions.c.prolific_key == key)).first()
                     if found is not None:
-                        return found
-                session_id = secrets.token_urlsafe(16)
-                now = now_iso()
-                connection.execute(sessions.insert().values(
-                    id=session_id, participant=key or self.pseudonym("session", session_id),
-                    prolific_key=key, study_id=study_id,
-                    prolific_session_id=prolific_session_id, preview=preview,
-                    state="consent", created_at=now, updated_at=now,
-                    design_sha256=self.design.sha256))
-                return session_id
+                        return resume(found, study_id, prolific_session_id)
+                return insert_session(self, connection, key, study_id, prolific_session_id,
+                                      preview=preview, state="consent")
         except IntegrityError:  # the same PROLIFIC_PID arrived twice at once
-            with read_transaction(self.engine) as connection:
-                return connection.scalar(
-                    select(sessions.c.id).where(sessions.c.prolific_key == key))
+            return returning(self, key, study_id, prolific_session_id)
 
     def exists(self, session_id: str) -> bool:
         """Whether ``session_id`` names a session."""
         with read_transaction(self.engine) as connection:
             return connection.scalar(
                 select(func.count()).where(sessions.c.id == session_id)) == 1
+
+    def prolific_key(self, session_id: str) -> str | None:
+        """The pseudonymised PROLIFIC_PID of a session (None: none, or no such session)."""
+        with read_transaction(self.engine) as connection:
+            return connection.scalar(
+                select(sessions.c.prolific_key).where(sessions.c.id == session_id))
 
     # -- reading --------------------------------------------------------------------------
     def state(self, session_id: str) -> dict[str, Any]:
@@ -129,8 +130,8 @@ class Journey:
             session = self._session(connection, session_id, lock=False)
             for phase in self.phases:
                 details.update(phase.status(self, connection, session))
-        code = {"completed": self.design.completion_code,
-                "ended_early": self.design.early_code}.get(session.state)
+        code = {"completed": self.design.completion_code, "ended_early": self.design.early_code,
+                "abandoned": self.design.early_code}.get(session.state)
         return {
             "state": session.state,
             "preview": bool(session.preview),
@@ -156,14 +157,22 @@ class Journey:
     def comparison(self, session_id: str, token: str) -> dict[str, Any]:
         """A comparison's blinded payload: the two redacted replays and the question.
 
-        Only the first showing writes (its time); every later one is a read.
+        Only the first showing writes (its time), and only the current comparison can be
+        shown for the first time; every later showing is a read.
         """
         def show(connection: Connection) -> Row:
             session = self._session(connection, session_id)
-            row = self._owned(connection, session, token)
+            rows = self._comparisons(connection, session_id)
+            row = self._owned(connection, session, token, rows)
             if row.shown_at is None:
+                self._require(session, "comparing")
+                current = next(r for r in rows if r.answer is None)
+                if current.token != token:
+                    raise Refused(409, f"comparison {row.position} is not the current one; "
+                                       f"comparison {current.position} is")
                 connection.execute(comparisons.update().where(
                     comparisons.c.token == token).values(shown_at=now_iso()))
+                self._set(connection, session_id)
             return row
 
         with read_transaction(self.engine) as connection:
@@ -181,7 +190,8 @@ class Journey:
             "question": self.design.question,
             "labels": dict(self.design.answer_labels),
             "stimulus": {"layout": self.design.layout, "speed": self.design.playback_speed,
-                         "captions": self.design.captions, "rewatch": self.design.rewatch},
+                         "captions": self.design.captions, "rewatch": self.design.rewatch,
+                         "step_counter": self.design.step_counter},
             "replays": [stimulus.view for stimulus in shown],
             "ended": [row.first_ended_at is not None, row.second_ended_at is not None],
             "answer": row.answer,
@@ -208,7 +218,10 @@ class Journey:
         self._write(store)
 
     def assign_comparisons(self, connection: Connection, session: Row) -> None:
-        """Entering the comparisons phase: the pairs are assigned now, under the lock."""
+        """Entering the comparisons phase: the pairs are assigned now, under the lock (after
+        abandoned sessions have released their slots)."""
+        if not session.preview:
+            expire_abandoned(connection, self.design)
         chosen = assign(connection, self.design, random.SystemRandom(),
                         preview=bool(session.preview))
         for position, pair in enumerate(chosen, start=1):
@@ -224,24 +237,42 @@ class Journey:
 
     def replay_ended(self, session_id: str, token: str, replay: Any,
                      watch_seconds: Any) -> list[bool]:
-        """Record that replay 1 or 2 played to the end, after ``watch_seconds``."""
-        if isinstance(replay, bool) or replay not in (1, 2):
+        """Record that replay 1 or 2 of the current comparison played to the end, after
+        ``watch_seconds`` by the client's clock; refused when the server's clock says it
+        cannot have (:func:`study_server.playback.check_end`)."""
+        if isinstance(replay, bool) or not isinstance(replay, int) or replay not in (1, 2):
             raise Refused(400, f"replay {replay!r} is not valid; expected 1 or 2")
-        if (isinstance(watch_seconds, bool) or not isinstance(watch_seconds, int | float)
-                or not math.isfinite(watch_seconds)
-                or not 0 <= watch_seconds <= _MAX_WATCH_SECONDS):
-            raise Refused(400, f"watch_seconds {watch_seconds!r} is not valid; expected a "
-                               f"number of seconds from 0 to {_MAX_WATCH_SECONDS:g}")
+        try:
+            claimed = watch_seconds_value(watch_seconds)
+        except PlaybackError as error:
+            raise Refused(error.status, error.message) from None
         side = "first" if replay == 1 else "second"
+
         def store(connection: Connection) -> list[bool]:
             session = self._session(connection, session_id)
-            row = self._owned(connection, session, token)
-            if row.answer is None:
-                self._require(session, "comparing")
+            rows = self._comparisons(connection, session_id)
+            row = self._owned(connection, session, token, rows)
+            self._require(session, "comparing")
+            current = next(r for r in rows if r.answer is None)
+            if current.token != token:
+                raise Refused(409, f"comparison {row.position} is not the current one; "
+                                   f"comparison {current.position} is")
+            now = now_iso()
+            could_start = (row.first_ended_at if replay == 2
+                           and self.design.layout == "sequential" else row.shown_at)
+            agent = (self.design.focal_agent if row.quixote_position == replay
+                     else row.other_agent)
+            speed = self.design.playback_speed
+            length = replay_seconds(self.stimuli[(agent, row.condition)].view, speed)
+            try:  # a repeated report is checked too, though only the first is stored
+                report = check_end(replay, length, could_start, now, claimed, speed)
+            except PlaybackError as error:
+                raise Refused(error.status, error.message) from None
             if getattr(row, f"{side}_ended_at") is None:
                 connection.execute(comparisons.update().where(comparisons.c.token == token)
-                                   .values({f"{side}_ended_at": now_iso(),
-                                            f"{side}_watch_seconds": float(watch_seconds)}))
+                                   .values({f"{side}_ended_at": now,
+                                            f"{side}_watch_seconds": report.watch_seconds,
+                                            f"{side}_server_seconds": report.server_seconds}))
                 self._set(connection, session_id)
             ended = {"first": row.first_ended_at is not None,
                      "second": row.second_ended_at is not None, side: True}
@@ -269,7 +300,9 @@ class Journey:
                 raise Refused(409, "this comparison is not the current one; answer "
                                    f"comparison {pending[0].position} first")
             if row.first_ended_at is None or row.second_ended_at is None:
-                raise Refused(409, "both replays must play to the end before answering")
+                missing = 1 if row.first_ended_at is None else 2
+                raise Refused(409, "both replays must play to the end before answering "
+                                   f"(replay {missing} has not)")
             design = self.design
             connection.execute(_statements().insert_answer, dict(
                 id=uuid.uuid4().hex, comparison_token=token, answer=answer,
@@ -277,7 +310,7 @@ class Journey:
                 design_sha256=design.sha256, consent_version=session.consent_version,
                 assignment=design.assignment, stimulus_layout=design.layout,
                 playback_speed=design.playback_speed, captions=design.captions,
-                rewatch=design.rewatch))
+                rewatch=design.rewatch, step_counter=design.step_counter))
             done = len(pending) == 1
             if done:
                 self.advance(connection, session)

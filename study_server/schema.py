@@ -21,6 +21,7 @@ from sqlalchemy import (
     Column,
     Float,
     ForeignKey,
+    Index,
     Integer,
     MetaData,
     Select,
@@ -51,9 +52,11 @@ __all__ = [
 
 SCHEMA_VERSION = 4
 """Bump with a migration in ``db.py`` whenever a table changes."""
-STATES = ("consent", "instructions", *phase_states(), "completed", "ended_early", "declined")
+STATES = ("consent", "instructions", *phase_states(), "completed", "ended_early", "declined",
+          "abandoned")
 """A participant's journey: consent -> instructions -> each phase of the design (its
-state, e.g. comparing) -> completed (or left); see :mod:`study_server.phases`."""
+state, e.g. comparing) -> completed (or left, or abandoned: idle past the design's
+``abandon_after_minutes`` when a slot was needed); see :mod:`study_server.phases`."""
 ACTIVE_STATES = ("consent", "instructions", *phase_states())
 """States of a session that may still change."""
 
@@ -85,6 +88,10 @@ sessions = Table(
     Column("updated_at", String(32), nullable=False, index=True),
     Column("consent_version", String(64), nullable=True),
     Column("design_sha256", String(64), nullable=False),
+    Column("address_key", String(64), nullable=True,
+           doc="keyed hash of the address the session was started from (the per-address "
+               "limit on new sessions); never exported"),
+    Index("ix_sessions_address_created", "address_key", "created_at"),
 )
 
 comparisons = Table(
@@ -102,6 +109,10 @@ comparisons = Table(
     Column("second_ended_at", String(32), nullable=True),
     Column("first_watch_seconds", Float, nullable=True),
     Column("second_watch_seconds", Float, nullable=True),
+    Column("first_server_seconds", Float, nullable=True,
+           doc="server clock: from when replay 1 could start to its reported end"),
+    Column("second_server_seconds", Float, nullable=True,
+           doc="server clock: from when replay 2 could start to its reported end"),
     UniqueConstraint("session_id", "position"),
 )
 
@@ -120,6 +131,7 @@ answers = Table(
     Column("playback_speed", Float, nullable=False),
     Column("captions", Boolean, nullable=False),
     Column("rewatch", Boolean, nullable=False),
+    Column("step_counter", Boolean, nullable=True),
 )
 
 plays = Table(
@@ -188,6 +200,8 @@ def answers_export_query() -> Select:
         "second_replay_sha256": c.second_sha256,
         "first_watch_seconds": c.first_watch_seconds,
         "second_watch_seconds": c.second_watch_seconds,
+        "first_server_seconds": c.first_server_seconds,
+        "second_server_seconds": c.second_server_seconds,
         "design_sha256": a.design_sha256,
         "consent_version": a.consent_version,
         "assignment": a.assignment,
@@ -195,6 +209,7 @@ def answers_export_query() -> Select:
         "playback_speed": a.playback_speed,
         "captions": a.captions,
         "rewatch": a.rewatch,
+        "step_counter": a.step_counter,
     }
     if tuple(columns) != column_names():
         raise ValueError(f"export columns {tuple(columns)!r} differ from the answers schema's "

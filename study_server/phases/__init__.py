@@ -60,7 +60,7 @@ PHASES: Mapping[str, str] = MappingProxyType({
     "play": "playing",
 })
 """Every phase a design may list: ``{name in the design file: session state in it}``."""
-JOURNEY_STATES = ("consent", "instructions", "completed", "ended_early", "declined")
+JOURNEY_STATES = ("consent", "instructions", "completed", "ended_early", "declined", "abandoned")
 """The journey's own states, around the phases."""
 
 Validator = tuple[Callable[[Any], bool], str]

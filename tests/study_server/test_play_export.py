@@ -195,7 +195,8 @@ def test_a_study_compares_quixote_with_the_data_driven_human(exported, replay_di
         (folder / name).write_bytes(replay_bytes(replay))
         entries.append(manifest_entry("human-played", condition, name, replay_bytes(replay)))
     write_manifest(entries, folder)
-    design = kit.write_design(tmp_path, study={"comparison_agents": ["human-played"]})
+    design = kit.write_design(tmp_path, study={"comparison_agents": ["human-played"]},
+                             stimulus={"playback_speed": kit.FAST_SPEED})
     app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "instance",
                       "REPLAYS": str(folder), "SECRET_KEY": kit.SECRET,
                       "RESEARCHER_TOKEN": kit.TOKEN, "TESTING": True})

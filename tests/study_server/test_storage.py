@@ -4,7 +4,9 @@ and the same code on a real PostgreSQL."""
 from __future__ import annotations
 
 import dataclasses
+import os
 import random
+import sys
 import threading
 from collections import Counter
 
@@ -47,6 +49,75 @@ def test_schema_is_versioned_idempotent_and_refuses_a_newer_database(tmp_path):
                                                           applied_at=now_iso()))
     with pytest.raises(ValueError, match=f"version {SCHEMA_VERSION + 1} is newer"):
         init_db(engine)
+
+
+def test_a_version_1_database_is_migrated_with_its_rows_kept(tmp_path):
+    path = tmp_path / "v1.db"
+    engine = create_study_engine(sqlite_url(path))
+    init_db(engine)
+    with write_transaction(engine) as connection:  # back to what version 1 created
+        connection.exec_driver_sql("DROP VIEW answers_export")
+        connection.exec_driver_sql("DROP INDEX ix_sessions_address_created")
+        for table, column in (("sessions", "address_key"),
+                              ("comparisons", "first_server_seconds"),
+                              ("comparisons", "second_server_seconds"),
+                              ("answers", "step_counter")):
+            connection.exec_driver_sql(f"ALTER TABLE {table} DROP COLUMN {column}")
+        connection.exec_driver_sql("UPDATE schema_version SET version = 1")
+        add_session(connection, "completed", None, False)
+    engine.dispose()
+    engine = create_study_engine(sqlite_url(path))
+    assert init_db(engine) == SCHEMA_VERSION
+    with read_transaction(engine) as connection:
+        versions = [row[0] for row in connection.execute(select(schema_version.c.version)
+                                                         .order_by(schema_version.c.version))]
+        kept = connection.execute(select(sessions.c.state, sessions.c.address_key)).all()
+        indexes = {row[1] for row in connection.exec_driver_sql("PRAGMA index_list(sessions)")}
+        view = connection.execute(text("SELECT * FROM answers_export"))
+        assert tuple(view.keys()) == column_names()
+    assert versions == list(range(1, SCHEMA_VERSION + 1)) and kept == [("completed", None)]
+    assert "ix_sessions_address_created" in indexes
+    engine.dispose()
+
+
+def test_a_new_sqlite_file_is_readable_by_its_owner_only(tmp_path):
+    import stat
+
+    engine = create_study_engine(sqlite_url(tmp_path / "private.db"))
+    init_db(engine)
+    for name in ("private.db", "private.db-wal", "private.db-shm"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o600, name
+    engine.dispose()
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="no fcntl: SQLite's busy timeout alone")
+def test_a_writer_waits_for_another_process_holding_the_write_lock_file(tmp_path):
+    import fcntl
+    import stat
+
+    engine = create_study_engine(sqlite_url(tmp_path / "shared.db"))
+    init_db(engine)
+    lock = tmp_path / "shared.db-writer.lock"
+    assert stat.S_IMODE(lock.stat().st_mode) == 0o600
+    other = os.open(lock, os.O_RDWR)  # another open file: as another process would hold it
+    fcntl.flock(other, fcntl.LOCK_EX)
+    written = threading.Event()
+
+    def write() -> None:
+        with write_transaction(engine) as connection:
+            add_session(connection)
+        written.set()
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    assert not written.wait(0.5)  # queued on the lock file, not writing
+    fcntl.flock(other, fcntl.LOCK_UN)
+    os.close(other)
+    writer.join(timeout=30)
+    assert written.is_set()
+    with read_transaction(engine) as connection:
+        assert connection.scalar(select(func.count()).select_from(sessions)) == 1
+    engine.dispose()
 
 
 def test_an_old_answers_export_view_is_rebuilt_with_this_codes_columns(tmp_path):
@@ -180,14 +251,16 @@ def test_the_study_runs_on_postgresql(postgres_url, replay_dir, tmp_path, kit):
             connection.execute(text(f"DROP TABLE IF EXISTS {table} CASCADE"))
     app = create_app({"INSTANCE_PATH": tmp_path / "i", "REPLAYS": str(replay_dir),
                       "DATABASE_URL": postgres_url, "SECRET_KEY": kit.SECRET,
-                      "RESEARCHER_TOKEN": kit.TOKEN})
+                      "RESEARCHER_TOKEN": kit.TOKEN, "DESIGN": kit.write_design(
+                          tmp_path, stimulus={"playback_speed": kit.FAST_SPEED})})
+    link = "?PROLIFIC_PID=pg1&STUDY_ID=s1&SESSION_ID=a1"
     try:
-        person = kit.Participant(app.test_client(), "?PROLIFIC_PID=pg1")
+        person = kit.Participant(app.test_client(), link)
         person.to_comparisons()
         tokens = kit.walk(person, ("first", "second", "both"))
         assert person.answer(tokens[0], "first").get_json()["repeated"] is True
         assert person.answer(tokens[0], "both").status_code == 409
-        again = kit.Participant(app.test_client(), "?PROLIFIC_PID=pg1")
+        again = kit.Participant(app.test_client(), link)
         assert again.state()["state"] == "completed"
         assert len(load_answers_from_db(postgres_url)) == 3
         design = load_design()

@@ -121,9 +121,13 @@ def test_the_writing_routes_refuse_outside_the_phase(make_app, kit):
     assert person.client.get("/api/story").status_code == 404
     app = make_app(**WRITING)
     person = kit.Participant(app.test_client())
+    response = draft(person, STORY, 0)  # no session is written before the consent answer
+    assert response.status_code == 400
+    assert "no study session in this browser" in response.get_json()["error"]
+    assert person.form("/consent", choice="agree").status_code == 303
     response = draft(person, STORY, 0)
     assert response.status_code == 409
-    assert "not allowed in state 'consent'" in response.get_json()["error"]
+    assert "not allowed in state 'instructions'" in response.get_json()["error"]
 
 
 LONG = "Sam " + "walked " * 20 + "home."
