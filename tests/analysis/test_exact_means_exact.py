@@ -1,0 +1,78 @@
+"""The exact multinomial p-value against integer enumeration, for every n up to 500."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from analysis.exact_multinomial import (
+    exact_multinomial_pvalue,
+    log_tolerance,
+    multinomial_log_pmf,
+)
+
+FACTORIALS = [math.factorial(i) for i in range(501)]
+UNIFORM = np.full(3, 1 / 3)
+
+
+def integer_pvalue(observed: tuple[int, int, int]) -> Fraction:
+    """Exact p-value under uniform shares: outcomes whose a! b! c! is at least the observed's."""
+    n = sum(observed)
+    least = math.prod(FACTORIALS[x] for x in observed)
+    total = 0
+    for a in range(n + 1):
+        for b in range(n - a + 1):
+            key = FACTORIALS[a] * FACTORIALS[b] * FACTORIALS[n - a - b]
+            if key >= least:
+                total += Fraction(FACTORIALS[n], key)
+    return total / 3 ** n
+
+
+@pytest.mark.parametrize(("observed", "expected"), [
+    ((137, 118, 159), 0.04764), ((76, 104, 109), 0.03283), ((59, 67, 120), 2.9535e-6)])
+def test_named_tables_match_integer_enumeration(observed, expected):
+    exact = float(integer_pvalue(observed))
+    assert exact == pytest.approx(expected, abs=5e-6 * expected / 1e-3 if expected < 1e-3 else 5e-6)
+    assert exact_multinomial_pvalue(observed) == pytest.approx(exact, rel=1e-12)
+    assert exact_multinomial_pvalue(observed[::-1]) == pytest.approx(exact, rel=1e-12)
+
+
+@pytest.mark.parametrize("first_n", range(1, 501, 100))
+def test_float_order_agrees_with_integer_order_for_every_n(first_n):
+    """For each n, sort every outcome (up to permutation) by the exact integer a! b! c!.
+
+    The p-value is exact for every table of that n when no outcome's float log-probability
+    exceeds a later (exactly at least as probable) outcome's by more than the tolerance: then
+    the float order is right outside the tolerance band and the band is resolved exactly.
+    """
+    for n in range(first_n, first_n + 100):
+        triples = [(a, b, n - a - b) for a in range(n + 1) for b in range(a, n - a + 1)
+                   if n - a - b >= b]
+        keys = [FACTORIALS[a] * FACTORIALS[b] * FACTORIALS[c] for a, b, c in triples]
+        order = sorted(range(len(triples)), key=keys.__getitem__, reverse=True)
+        logs = multinomial_log_pmf(np.array(triples, dtype=np.int64)[order], UNIFORM)
+        later_min = np.minimum.accumulate(logs[::-1])[::-1]
+        if len(logs) > 1:
+            assert np.max(logs[:-1] - later_min[1:]) <= log_tolerance(n, UNIFORM), n
+
+
+def test_first_affected_sizes_and_a_case_with_unequal_shares():
+    # n = 151 is named as the first affected size; every table of it matches enumeration
+    for observed in [(40, 50, 61), (1, 75, 75), (50, 50, 51), (0, 0, 151)]:
+        assert exact_multinomial_pvalue(observed) == pytest.approx(
+            float(integer_pvalue(observed)), rel=1e-12)
+    # unequal shares: exact rational arithmetic over every outcome of n = 12
+    shares = (0.5, 0.25, 0.25)
+    observed = (6, 3, 3)
+
+    def probability(x):
+        return (Fraction(FACTORIALS[12], math.prod(FACTORIALS[v] for v in x))
+                * math.prod(Fraction(s) ** v for s, v in zip(shares, x, strict=True)))
+
+    mine = probability(observed)
+    exact = sum(probability((a, b, 12 - a - b)) for a in range(13) for b in range(13 - a)
+                if probability((a, b, 12 - a - b)) <= mine)
+    assert exact_multinomial_pvalue(observed, shares) == pytest.approx(float(exact), rel=1e-12)
