@@ -32,10 +32,10 @@ def integer_pvalue(observed: tuple[int, int, int]) -> Fraction:
 
 
 @pytest.mark.parametrize(("observed", "expected"), [
-    ((137, 118, 159), 0.04764), ((76, 104, 109), 0.03283), ((59, 67, 120), 2.9535e-6)])
+    ((137, 118, 159), 0.04764), ((76, 104, 109), 0.03283), ((59, 67, 120), 2.954e-6)])
 def test_named_tables_match_integer_enumeration(observed, expected):
     exact = float(integer_pvalue(observed))
-    assert exact == pytest.approx(expected, abs=5e-6 * expected / 1e-3 if expected < 1e-3 else 5e-6)
+    assert f"{exact:.4g}" == f"{expected:.4g}"
     assert exact_multinomial_pvalue(observed) == pytest.approx(exact, rel=1e-12)
     assert exact_multinomial_pvalue(observed[::-1]) == pytest.approx(exact, rel=1e-12)
 
