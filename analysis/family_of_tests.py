@@ -3,8 +3,11 @@ asks for beside the paper's chi-square p-value.
 
 Per comparison and condition, :func:`choice_tests` runs the paper's chi-square test against
 uniform and adds the exact multinomial p-value, Cohen's w, Goodman's simultaneous 95%
-intervals for the three shares, and the Holm-corrected p-value over the family of six
-chi-square tests. The result is an immutable :class:`ChoiceTests`, one :class:`ChoiceTest`
+intervals for the three shares, the Holm-corrected p-value over the family of six
+chi-square tests, and the tests that match the claims (:mod:`analysis.directional`): the
+exact binomial test among the decisive answers (Holm-corrected over its own family) and
+the equivalence test. Cells without answers leave the family; :attr:`ChoiceTests.left_out`
+names them. The result is an immutable :class:`ChoiceTests`, one :class:`ChoiceTest`
 per cell, that becomes a DataFrame with :meth:`ChoiceTests.to_frame`.
 """
 
@@ -17,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
+from analysis.directional import DecisiveTest, EquivalenceTest, decisive_test, equivalence_test
 from analysis.exact_multinomial import exact_multinomial_pvalue
 from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
 from analysis.intervals import ShareInterval, goodman_intervals
@@ -43,6 +47,23 @@ class ChoiceTest:
     """Goodman's simultaneous intervals for the Quixote, other and both shares."""
     holm_pvalue: float
     """The chi-square p-value, Holm-corrected over the family of tests it was run with."""
+    decisive: DecisiveTest
+    """The exact binomial test of Quixote against the other agent, ``both`` set aside."""
+    decisive_holm_pvalue: float | None
+    """The decisive p-value, Holm-corrected over the family's decisive tests."""
+    equivalence: EquivalenceTest
+    """The equivalence test (TOST) of an even split of the decisive answers."""
+
+    @property
+    def small_sample(self) -> bool:
+        """Whether the expected count per answer is under 5 (read the exact p-value)."""
+        return self.chisquare.expected[0] < 5
+
+    @property
+    def uniform_pvalue(self) -> float:
+        """The p-value of departure from uniform the report reads: the exact one when the
+        expected counts are small, else the paper's chi-square one."""
+        return self.exact_pvalue if self.small_sample else self.chisquare.pvalue
 
     @property
     def counts(self) -> dict[str, int]:
@@ -66,7 +87,11 @@ class ChoiceTest:
         record.update(statistic=self.chisquare.statistic, dof=self.chisquare.dof,
                       pvalue=self.chisquare.pvalue, holm_pvalue=self.holm_pvalue,
                       exact_pvalue=self.exact_pvalue, cohens_w=self.cohens_w,
-                      expected=self.chisquare.expected[0])
+                      expected=self.chisquare.expected[0],
+                      decisive_pvalue=self.decisive.pvalue,
+                      decisive_holm_pvalue=self.decisive_holm_pvalue,
+                      equivalence_margin=self.equivalence.margin,
+                      equivalence_pvalue=self.equivalence.pvalue)
         for interval in self.intervals:
             record[f"{interval.category}_share"] = interval.share
             record[f"{interval.category}_low"] = interval.low
@@ -81,6 +106,11 @@ class ChoiceTest:
             "dof": self.chisquare.dof, "n": self.chisquare.n,
             "holm_pvalue": self.holm_pvalue, "exact_pvalue": self.exact_pvalue,
             "cohens_w": self.cohens_w,
+            "decisive": {"quixote": self.decisive.quixote, "other": self.decisive.other,
+                         "pvalue": self.decisive.pvalue,
+                         "holm_pvalue": self.decisive_holm_pvalue},
+            "equivalence": {"margin": self.equivalence.margin,
+                            "pvalue": self.equivalence.pvalue},
             "intervals": {i.category: {"share": i.share, "low": i.low, "high": i.high}
                           for i in self.intervals},
         }
@@ -93,6 +123,8 @@ class ChoiceTests:
     tests: tuple[ChoiceTest, ...]
     confidence: float
     """The simultaneous confidence level of the intervals."""
+    left_out: tuple[tuple[str, str], ...] = ()
+    """``(comparison, condition)`` cells with no answers, left out of the family."""
 
     def __iter__(self) -> Iterator[ChoiceTest]:
         return iter(self.tests)
@@ -134,11 +166,13 @@ def holm_adjust(pvalues: Sequence[float]) -> tuple[float, ...]:
     return tuple(float(p) for p in adjusted)
 
 
-def choice_tests(counts: pd.DataFrame, confidence: float = 0.95) -> ChoiceTests:
+def choice_tests(counts: pd.DataFrame, confidence: float = 0.95,
+                 equivalence_margin: float = 0.15) -> ChoiceTests:
     """Run the family of tests on a tidy counts frame (:mod:`analysis.tables`).
 
-    Cells with no answers are left out of the family (nothing to test); a warning is issued
-    for any cell whose expected count is under 5.
+    Cells with no answers are left out of the family (nothing to test) and listed in
+    :attr:`ChoiceTests.left_out`; a warning is issued for any cell whose expected count is
+    under 5.
 
     Examples
     --------
@@ -149,6 +183,7 @@ def choice_tests(counts: pd.DataFrame, confidence: float = 0.95) -> ChoiceTests:
     """
     counts = check_counts(counts)
     cells = []
+    left_out = []
     for comparison in COMPARISONS:
         for condition in CONDITIONS:
             cell = counts[(counts["comparison"] == comparison)
@@ -156,14 +191,21 @@ def choice_tests(counts: pd.DataFrame, confidence: float = 0.95) -> ChoiceTests:
             observed = [int(cell[choice]) for choice in CHOICES]
             if sum(observed) > 0:
                 cells.append((comparison, condition, observed))
+            else:
+                left_out.append((comparison, condition))
     results = [chisquare_uniform(observed) for _, _, observed in cells]
     holm = holm_adjust([r.pvalue for r in results])
+    decisive = [decisive_test(observed[0], observed[1]) for _, _, observed in cells]
+    tested = [d.pvalue for d in decisive if d.pvalue is not None]
+    adjusted_decisive = iter(holm_adjust(tested) if tested else ())
+    decisive_holm = [None if d.pvalue is None else next(adjusted_decisive) for d in decisive]
     tests = tuple(
         ChoiceTest(comparison=comparison, condition=condition, chisquare=result,
                    exact_pvalue=exact_multinomial_pvalue(observed),
                    cohens_w=cohens_w(observed),
                    intervals=goodman_intervals(observed, CHOICES, confidence),
-                   holm_pvalue=adjusted)
-        for (comparison, condition, observed), result, adjusted in zip(cells, results, holm,
-                                                                       strict=True))
-    return ChoiceTests(tests=tests, confidence=float(confidence))
+                   holm_pvalue=adjusted, decisive=binomial, decisive_holm_pvalue=binomial_holm,
+                   equivalence=equivalence_test(observed[0], observed[1], equivalence_margin))
+        for (comparison, condition, observed), result, adjusted, binomial, binomial_holm
+        in zip(cells, results, holm, decisive, decisive_holm, strict=True))
+    return ChoiceTests(tests=tests, confidence=float(confidence), left_out=tuple(left_out))

@@ -15,9 +15,10 @@ from matplotlib.figure import Figure
 
 from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
 from analysis.family_of_tests import ChoiceTests
+from analysis.ranking import Ranking
 from analysis.tables import AGENT_NAMES
 
-__all__ = ["CHOICE_COLOURS", "plot_shares", "save_figure"]
+__all__ = ["CHOICE_COLOURS", "plot_ranking", "plot_shares", "save_figure"]
 
 CHOICE_COLOURS = {"quixote": "#1b9e77", "other": "#d95f02", "both": "#7570b3"}
 """One colour per answer, the same in every figure."""
@@ -81,6 +82,38 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
     ax.set_title(f"Quixote vs {AGENT_NAMES[comparison]}: which acted more humanlike "
                  f"({tests.confidence:.0%} simultaneous intervals)", fontsize="medium")
     ax.legend(loc="upper center", ncols=4, fontsize="small", frameon=False)
+    return ax
+
+
+def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
+    """Every agent's Davidson log-strength with its participant-bootstrap interval.
+
+    One row per agent, strongest at the top; a dotted line marks the average agent (0).
+
+    Examples
+    --------
+    >>> from analysis.study_analysis import analyze_paper
+    >>> ax = plot_ranking(analyze_paper().ranking)
+    >>> [label.get_text() for label in ax.get_yticklabels()]
+    ['Baseline', 'Quixote', 'Human']
+    """
+    agents = list(ranking)[::-1]
+    if ax is None:
+        ax = Figure(figsize=(6.4, 0.6 + 0.5 * len(agents)), layout="constrained").subplots()
+    rows = np.arange(len(agents))
+    strengths = np.array([a.strength for a in agents])
+    errors = np.array([[a.strength - a.ci_low for a in agents],
+                       [a.ci_high - a.strength for a in agents]])
+    colours = [CHOICE_COLOURS["quixote"] if a.agent == "quixote" else "#444444" for a in agents]
+    ax.errorbar(strengths, rows, xerr=errors, fmt="none", ecolor="black", elinewidth=1,
+                capsize=3)
+    ax.scatter(strengths, rows, color=colours, zorder=3)
+    ax.axvline(0, color="grey", linestyle=":", linewidth=1)
+    ax.set_yticks(rows, [AGENT_NAMES.get(a.agent, a.agent) for a in agents])
+    ax.set_ylim(-0.6, len(agents) - 0.4)
+    ax.set_xlabel("log-strength (Davidson model; 0 = the average agent)")
+    ax.set_title(f"Which agent is judged more humanlike ({ranking.confidence:.0%} intervals, "
+                 f"{ranking.bootstrap} participant bootstraps)", fontsize="medium")
     return ax
 
 

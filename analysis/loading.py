@@ -33,6 +33,8 @@ outside the schema are ignored.
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -92,25 +94,87 @@ def load_answers(path: str | Path) -> pd.DataFrame:
     >>> answers = load_answers("answers.csv")  # doctest: +SKIP
     >>> without_preview(answers).groupby("comparison").size()  # doctest: +SKIP
     """
-    return validate_answers(read_answers_file(path))
+    frame = read_answers_file(path)
+    return validate_answers(frame, source=str(path), lines=frame.attrs.get("lines"))
 
 
 def read_answers_file(path: str | Path) -> pd.DataFrame:
-    """Read an export file into an untyped frame (every cell as written), without checking."""
+    """Read an export file into an untyped frame (every cell as written), checking only its
+    form: UTF-8 text, a CSV header and rows of as many fields, or well-formed JSON.
+
+    A CSV frame carries each row's line number in ``frame.attrs["lines"]``. Every refusal
+    is a ``ValueError`` naming the file, the line (and column or field) and what was
+    expected.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
+    if suffix not in (".csv", ".json"):
+        raise ValueError(f"unknown answers file type {path.suffix!r} of {str(path)!r}; "
+                         "expected .csv or .json")
+    text = _read_text(path)
+    if not text.strip():
+        raise ValueError(f"{path}: the file is empty; expected "
+                         + ("a header line naming the columns (" + ", ".join(REQUIRED_COLUMNS)
+                            + ", ...) and one line per answer" if suffix == ".csv"
+                            else "a JSON list of answer objects"))
     if suffix == ".csv":
-        return pd.read_csv(path, dtype=object, keep_default_na=False)
-    if suffix == ".json":
-        document = json.loads(path.read_text(encoding="utf-8"))
-        if isinstance(document, Mapping) and "answers" in document:
-            document = document["answers"]
-        if not isinstance(document, list) or not all(isinstance(r, Mapping) for r in document):
-            raise ValueError(f"{path}: expected a JSON list of answer objects (or an object "
-                             f"with an 'answers' list), got {type(document).__name__}")
-        return pd.DataFrame.from_records(document, columns=_columns_in(document))
-    raise ValueError(f"unknown answers file type {path.suffix!r} of {str(path)!r}; "
-                     "expected .csv or .json")
+        return _read_csv(path, text)
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}, line {error.lineno}, column {error.colno}: {error.msg} "
+                         "(truncated or malformed JSON); expected a JSON list of answer "
+                         "objects") from None
+    if isinstance(document, Mapping) and "answers" in document:
+        document = document["answers"]
+    if not isinstance(document, list) or not all(isinstance(r, Mapping) for r in document):
+        raise ValueError(f"{path}: expected a JSON list of answer objects (or an object "
+                         f"with an 'answers' list), got {type(document).__name__}")
+    return pd.DataFrame.from_records(document, columns=_columns_in(document))
+
+
+def _read_text(path: Path) -> str:
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        raise ValueError(f"{path}, line {line}, column {column}: byte "
+                         f"0x{data[error.start]:02X} is not UTF-8; expected a UTF-8 file as "
+                         "the study server writes (re-save it as UTF-8)") from None
+
+
+def _read_csv(path: Path, text: str) -> pd.DataFrame:
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    rows, lines = [], []
+    header: list[str] | None = None
+    try:
+        for fields in reader:
+            if not fields:
+                continue  # a blank line
+            if header is None:
+                header = [name.strip() for name in fields]
+                continue
+            if len(fields) != len(header):
+                raise ValueError(_field_count_message(path, reader.line_num, header, fields))
+            rows.append(fields)
+            lines.append(reader.line_num)
+    except csv.Error as error:
+        raise ValueError(f"{path}, line {reader.line_num}: {error}; expected CSV as the "
+                         "study server writes it") from None
+    assert header is not None  # the text is not blank
+    frame = pd.DataFrame(rows, columns=header, dtype=object)
+    frame.attrs["lines"] = lines
+    return frame
+
+
+def _field_count_message(path: Path, line: int, header: list[str], fields: list[str]) -> str:
+    where = f"{path}, line {line}: {len(fields)} fields, expected {len(header)} (one per column"
+    if len(fields) < len(header):
+        return (f"{where}); the line stops after field {header[len(fields) - 1]!r} (is the "
+                f"file cut off?), missing {header[len(fields)]!r} onwards")
+    return f"{where}); {len(fields) - len(header)} extra field(s) after {header[-1]!r}"
 
 
 def load_answers_from_db(url: str) -> pd.DataFrame:
@@ -143,8 +207,12 @@ def load_answers_from_db(url: str) -> pd.DataFrame:
     return validate_answers(frame)
 
 
-def validate_answers(frame: pd.DataFrame) -> pd.DataFrame:
+def validate_answers(frame: pd.DataFrame, source: str | None = None,
+                     lines: Sequence[int] | None = None) -> pd.DataFrame:
     """Check and type an untyped answers frame; refuse the first bad row with a ``ValueError``.
+
+    ``source`` (a file name) and ``lines`` (each row's line in it) make the messages name
+    the file and line: ``answers.csv, line 4: row 3 (answer_id 'a3'): ...``.
 
     Returns a new frame with every schema column, in export order: text columns as strings,
     ``int`` columns as nullable ``Int64``, ``bool`` as nullable ``boolean`` (``preview``
@@ -162,19 +230,40 @@ def validate_answers(frame: pd.DataFrame) -> pd.DataFrame:
         raise TypeError(f"expected a pandas DataFrame of answers, got {type(frame).__name__}")
     missing = [name for name in REQUIRED_COLUMNS if name not in frame.columns]
     if missing:
-        raise ValueError(f"missing column {missing[0]!r}; the answers need the columns "
+        where = f"{source}, line 1 (the header): " if lines is not None else (
+            f"{source}: " if source else "")
+        raise ValueError(f"{where}missing column {missing[0]!r}; the answers need the columns "
                          f"{', '.join(REQUIRED_COLUMNS)} (see analysis.answers_schema)")
     records = frame.to_dict(orient="records")
-    typed = {column.name: [_parse_cell(column, record.get(column.name), row)
-                           for row, record in enumerate(records, start=1)]
-             for column in ANSWER_COLUMNS}
-    answers = pd.DataFrame({column.name: pd.Series(typed[column.name], dtype=_PANDAS_DTYPES[
-        column.dtype], index=range(len(records))) for column in ANSWER_COLUMNS})
-    answers["preview"] = answers["preview"].fillna(False)
-    _check_domains(answers)
-    _check_consistency(answers)
-    _check_duplicates(answers)
+    try:
+        typed = {column.name: [_parse_cell(column, record.get(column.name), row)
+                               for row, record in enumerate(records, start=1)]
+                 for column in ANSWER_COLUMNS}
+        answers = pd.DataFrame({column.name: pd.Series(typed[column.name], dtype=_PANDAS_DTYPES[
+            column.dtype], index=range(len(records))) for column in ANSWER_COLUMNS})
+        answers["preview"] = answers["preview"].fillna(False)
+        _check_domains(answers)
+        _check_consistency(answers)
+        _check_duplicates(answers)
+    except _RowError as error:
+        raise ValueError(_located(error, source, lines)) from None
     return answers
+
+
+class _RowError(ValueError):
+    """A refusal of one row (counted from 1), located by :func:`validate_answers`."""
+
+    def __init__(self, row: int, message: str) -> None:
+        super().__init__(message)
+        self.row = row
+
+
+def _located(error: _RowError, source: str | None, lines: Sequence[int] | None) -> str:
+    if source is None:
+        return str(error)
+    if lines is not None and 0 < error.row <= len(lines):
+        return f"{source}, line {lines[error.row - 1]}: {error}"
+    return f"{source}: {error}"
 
 
 def without_preview(answers: pd.DataFrame) -> pd.DataFrame:
@@ -207,13 +296,13 @@ def _parse_cell(column: AnswerColumn, value: Any, row: int) -> Any:
     """One cell, converted to the column's type, or a ``ValueError`` naming row and value."""
     if _is_empty(value):
         if column.required:
-            raise ValueError(f"row {row}: empty {column.name!r}; it is required")
+            raise _RowError(row, f"row {row}: empty {column.name!r}; it is required")
         return None
     try:
         return _PARSERS[column.dtype](value)
     except (TypeError, ValueError):
-        raise ValueError(f"row {row}: {column.name} {value!r} is not a valid {column.dtype}"
-                         f" ({column.description})") from None
+        raise _RowError(row, f"row {row}: {column.name} {value!r} is not a valid "
+                             f"{column.dtype} ({column.description})") from None
 
 
 def _parse_str(value: Any) -> str:
@@ -285,7 +374,7 @@ def _check_domains(answers: pd.DataFrame) -> None:
             index = int(bad.to_numpy().nonzero()[0][0])
             value = column.iat[index]
             value = value.item() if hasattr(value, "item") else value
-            raise ValueError(f"{_row_label(answers, index)}: unknown {what[name]} "
+            raise _RowError(index + 1, f"{_row_label(answers, index)}: unknown {what[name]} "
                              f"{value!r}; expected one of "
                              f"{', '.join(str(v) for v in values)}")
 
@@ -303,7 +392,7 @@ def _check_consistency(answers: pd.DataFrame) -> None:
         else:
             expected = _CHOSEN_BY_POSITION[(int(position), button)]
         if choice != expected:
-            raise ValueError(f"{_row_label(answers, index)}: choice {choice!r} contradicts "
+            raise _RowError(index + 1, f"{_row_label(answers, index)}: choice {choice!r} contradicts "
                              f"answer {button!r} with Quixote at position "
                              f"{position}; expected choice {expected!r}")
 
@@ -314,7 +403,7 @@ def _check_duplicates(answers: pd.DataFrame) -> None:
         index = int(repeated.to_numpy().nonzero()[0][0])
         first = int((answers["answer_id"] == answers.at[index, "answer_id"]).to_numpy()
                     .nonzero()[0][0])
-        raise ValueError(f"row {index + 1}: duplicate answer_id "
+        raise _RowError(index + 1, f"row {index + 1}: duplicate answer_id "
                          f"{answers.at[index, 'answer_id']!r} (first seen in row {first + 1})")
     counted = answers[~answers["preview"].astype(bool)]
     twice = counted.duplicated(subset=["participant", "condition"])
@@ -323,6 +412,6 @@ def _check_duplicates(answers: pd.DataFrame) -> None:
         participant, condition = answers.at[index, "participant"], answers.at[index, "condition"]
         first = int(counted.index[((counted["participant"] == participant)
                                    & (counted["condition"] == condition)).to_numpy()][0])
-        raise ValueError(f"{_row_label(answers, index)}: participant {participant!r} answered "
+        raise _RowError(index + 1, f"{_row_label(answers, index)}: participant {participant!r} answered "
                          f"condition {condition!r} twice (first in row {first + 1}); expected "
                          "one answer per participant and condition")

@@ -9,7 +9,13 @@ Numbers are rounded here and only here, when written. Files written by
   ``tests.csv`` (every statistic, unrounded), ``order_effect.csv``;
 - ``table1.tex``, ``table2.tex``, ``table3.tex``, ``tests.tex`` (booktabs tables laid out
   as the paper prints them);
-- ``shares_baseline.png`` / ``.svg`` and ``shares_human.png`` / ``.svg``.
+- ``ranking.csv`` (the Davidson ranking) and ``participant_tests.csv``;
+- ``shares_<agent>.png`` / ``.svg`` per comparison agent and ``ranking.png`` / ``.svg``.
+
+Each sentence of the report says only what its test supports: a direction ("judged more
+humanlike") only where the exact binomial test among the decisive answers rejects an even
+split; "not uniform" where only the chi-square (or, with expected counts under 5, the exact
+multinomial) test rejects; "as humanlike as" only where the equivalence test (TOST) does.
 """
 
 from __future__ import annotations
@@ -21,8 +27,9 @@ import pandas as pd
 
 from analysis.answers_schema import COMPARISONS
 from analysis.family_of_tests import ChoiceTest
-from analysis.figures import plot_shares, save_figure
+from analysis.figures import plot_ranking, plot_shares, save_figure
 from analysis.order_effect import order_effect_frame
+from analysis.participant_tests import ParticipantTest
 from analysis.study_analysis import StudyAnalysis
 from analysis.tables import AGENT_NAMES, as_printed, table1, table2, table3
 
@@ -30,6 +37,8 @@ __all__ = [
     "latex_table",
     "markdown_table",
     "render_report",
+    "claims_table",
+    "ranking_table",
     "result_sentence",
     "results_table",
     "write_report",
@@ -54,44 +63,96 @@ def _p(value: float) -> str:
 
 
 def _leaning_phrase(test: ChoiceTest) -> str:
-    other = f"the {AGENT_NAMES[test.comparison].lower()} agent"
+    other = f"the {_name(test.comparison).lower()} agent"
     return {"quixote": "the Quixote agent", "other": other,
             "both": "both agents being equally humanlike",
             None: "no single answer (two answers tie for most)"}[test.leaning]
 
 
+def _name(agent: str) -> str:
+    return AGENT_NAMES.get(agent, agent.replace("-", " ").title())
+
+
+def _uniform_phrase(test: ChoiceTest) -> str:
+    n = test.chisquare.n
+    if test.small_sample:
+        return (f"exact multinomial p = {_p(test.exact_pvalue)}, n = {n}; the expected counts "
+                f"are under 5, so not the chi-square p = {_p(test.chisquare.pvalue)}")
+    return (f"chi-square({test.chisquare.dof}, n = {n}) = {test.chisquare.statistic:.2f}, "
+            f"p = {_p(test.chisquare.pvalue)}")
+
+
+def _directional_clause(test: ChoiceTest, alpha: float) -> str:
+    decisive = test.decisive
+    other = f"the {_name(test.comparison).lower()} agent"
+    winner = "Quixote" if decisive.favoured == "quixote" else other
+    loser = other if decisive.favoured == "quixote" else "Quixote"
+    chosen = max(decisive.quixote, decisive.other)
+    holm = test.decisive_holm_pvalue
+    correction = (f"; p = {_p(holm)} after Holm's correction over the directional tests"
+                  + ("" if holm < alpha else ", no longer significant"))
+    return (f"{winner} was judged more humanlike than {loser}: "
+            f"{chosen} of the {decisive.decisive} answers that chose one agent chose "
+            f"{winner} (exact binomial p = {_p(decisive.pvalue)}{correction})")
+
+
+def _equivalence_clause(test: ChoiceTest, alpha: float) -> str:
+    equivalence = test.equivalence
+    if equivalence.pvalue is None:
+        return ""
+    other = f"the {_name(test.comparison).lower()} agent"
+    margin = f"{0.5 - equivalence.margin:.2f}-{0.5 + equivalence.margin:.2f}"
+    if equivalence.pvalue < alpha:
+        return (f" Quixote and {other} were judged as humanlike as each other: Quixote's "
+                f"share of the decisive answers lies within {margin} (equivalence test, "
+                f"TOST p = {_p(equivalence.pvalue)}).")
+    return (f" This is no evidence that they are as humanlike as each other: the equivalence "
+            f"test (Quixote's decisive share within {margin}) has p = "
+            f"{_p(equivalence.pvalue)}.")
+
+
 def result_sentence(test: ChoiceTest, alpha: float = 0.05) -> str:
-    """One plain sentence in the paper's manner: which way the answers lean, and whether
-    significantly.
+    """Plain sentences that say only what the supporting test shows.
+
+    Direction only where the exact binomial test among the decisive answers rejects an
+    even split; "not uniform" where only the test against uniform (the exact p-value when
+    expected counts are under 5) rejects; "as humanlike" only where the equivalence test
+    does.
 
     Examples
     --------
     >>> from analysis.study_analysis import analyze_paper
-    >>> result_sentence(analyze_paper().tests.get("human", "C1"))[:74]
-    'Quixote vs Human, C1: the answers were significantly (p < 0.05) skewed tow'
+    >>> result_sentence(analyze_paper().tests.get("baseline", "C1"))[:68]
+    'Quixote vs Baseline, C1: Quixote was judged more humanlike than the '
     """
-    n = test.chisquare.n
+    lead = f"Quixote vs {_name(test.comparison)}, {test.condition}: "
+    decisive = test.decisive
+    uniform_rejected = test.uniform_pvalue < alpha
     top = max(test.chisquare.observed)
-    lead = (f"Quixote vs {AGENT_NAMES[test.comparison]}, {test.condition}: ")
-    statistic = (f"chi-square({test.chisquare.dof}, n = {n}) = {test.chisquare.statistic:.2f}, "
-                 f"p = {_p(test.chisquare.pvalue)}")
-    if test.chisquare.pvalue < alpha:
-        holm = ("it stays significant after Holm's correction over the "
-                if test.holm_pvalue < alpha else "it is not significant after Holm's "
-                "correction over the ")
-        share = "" if test.leaning is None else f", {top} of {n} answers"
-        return (f"{lead}the answers were significantly (p < {alpha:g}) skewed towards "
-                f"{_leaning_phrase(test)} ({statistic}{share}); {holm}"
-                f"family of tests (p = {_p(test.holm_pvalue)}).")
-    return (f"{lead}the answers were not significantly different from uniform ({statistic}); "
-            f"the most common answer was {_leaning_phrase(test)}"
-            + ("" if test.leaning is None else f" ({top} of {n})") + ".")
+    most = ("" if test.leaning is None else f" ({top} of {test.chisquare.n})")
+    if decisive.pvalue is not None and decisive.pvalue < alpha:
+        uniform = ("the answers were also not uniform" if uniform_rejected
+                   else "the answers as a whole were not significantly different from uniform")
+        return f"{lead}{_directional_clause(test, alpha)}; {uniform} ({_uniform_phrase(test)})."
+    if decisive.decisive == 0:
+        split = "no answer chose one agent over the other"
+    else:
+        split = (f"neither agent was chosen significantly more often by the {decisive.decisive} "
+                 f"answers that chose one ({decisive.quixote} Quixote, {decisive.other} "
+                 f"{_name(test.comparison)}; exact binomial p = {_p(decisive.pvalue)})")
+    if uniform_rejected:
+        body = (f"the answers were not uniform ({_uniform_phrase(test)}; the most common was "
+                f"{_leaning_phrase(test)}{most}), but {split}.")
+    else:
+        body = (f"the answers were not significantly different from uniform "
+                f"({_uniform_phrase(test)}), and {split}.")
+    return lead + body + _equivalence_clause(test, alpha)
 
 
 def results_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     """The tests laid out for reading, numbers formatted (3 significant figures)."""
     return pd.DataFrame([{
-        "Comparison": f"Quixote vs {AGENT_NAMES[t.comparison]}", "Condition": t.condition,
+        "Comparison": f"Quixote vs {_name(t.comparison)}", "Condition": t.condition,
         "n": t.chisquare.n, "Quixote": t.counts["quixote"], "Other": t.counts["other"],
         "Both": t.counts["both"], "chi-square": f"{t.chisquare.statistic:.2f}",
         "p": _p(t.chisquare.pvalue), "p (Holm)": _p(t.holm_pvalue),
@@ -99,10 +160,46 @@ def results_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     } for t in tests])
 
 
+def claims_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
+    """The tests that match the claims: decisive answers and the equivalence test."""
+    def _maybe(value: float | None) -> str:
+        return "-" if value is None else _p(value)
+
+    return pd.DataFrame([{
+        "Comparison": f"Quixote vs {_name(t.comparison)}", "Condition": t.condition,
+        "Quixote": t.decisive.quixote, "Other": t.decisive.other,
+        "p (binomial)": _maybe(t.decisive.pvalue),
+        "p (binomial, Holm)": _maybe(t.decisive_holm_pvalue),
+        f"p (TOST, +-{t.equivalence.margin:g})": _maybe(t.equivalence.pvalue),
+    } for t in tests])
+
+
+def ranking_table(analysis: StudyAnalysis) -> pd.DataFrame:
+    """The ranking laid out for reading, strongest agent first."""
+    level = f"{analysis.ranking.confidence:.0%}"
+    return pd.DataFrame([{
+        "Rank": rank, "Agent": _name(a.agent), "Log-strength": f"{a.strength:+.2f}",
+        f"{level} interval": f"[{a.ci_low:+.2f}, {a.ci_high:+.2f}]",
+    } for rank, a in enumerate(analysis.ranking, start=1)])
+
+
+def _participant_line(test: ParticipantTest) -> str:
+    if test.scope == "order":
+        what = "Order effect (chose the first replay vs the second)"
+        counts = f"{test.for_count} first, {test.against_count} second"
+    else:
+        what = f"Quixote vs {_name(test.scope)}, all conditions pooled"
+        counts = f"{test.for_count} chose Quixote, {test.against_count} {_name(test.scope)}"
+    if test.skipped:
+        return f"- {what}: skipped ({test.skipped})."
+    return (f"- {what}: {counts}, from {test.participants} participants; sign-flip "
+            f"permutation p = {_p(test.pvalue)}, {test.method}.")
+
+
 def _intervals_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     rows = []
     for t in tests:
-        row = {"Comparison": f"Quixote vs {AGENT_NAMES[t.comparison]}", "Condition": t.condition}
+        row = {"Comparison": f"Quixote vs {_name(t.comparison)}", "Condition": t.condition}
         for interval in t.intervals:
             column = "Other" if interval.category == "other" else AGENT_NAMES[interval.category]
             row[column] = f"{interval.share:.2f} [{interval.low:.2f}, {interval.high:.2f}]"
@@ -173,7 +270,7 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
         markdown_table(printed["table1"], index=True), "",
         "## Table 2: Quixote vs Baseline", "", markdown_table(printed["table2"], index=True), "",
         "## Table 3: Quixote vs Human", "", markdown_table(printed["table3"], index=True), "",
-        "## Tests", "",
+        "## Tests against uniform (the paper's)", "",
         "Chi-square goodness of fit against the uniform distribution (scipy.stats.chisquare), "
         "per comparison and condition; p (Holm) is corrected over the family of "
         f"{len(analysis.tests)} tests; p (exact) is the exact multinomial p-value (outcomes "
@@ -186,7 +283,30 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
         "## What the tests say", "",
     ]
     parts += [f"- {result_sentence(t, analysis.alpha)}" for t in analysis.tests] + [""]
-    parts += ["## Order effect", "",
+    parts += ["## Tests that match the claims", "",
+              "A direction is a claim about the answers that chose one agent (the decisive "
+              "answers, 'both' set aside): the exact two-sided binomial test of an even split, "
+              "Holm-corrected over its family. 'As humanlike as' needs the equivalence test: "
+              "two one-sided exact binomial tests (TOST) that Quixote's decisive share lies "
+              "within 0.5 +- the margin.", "", markdown_table(claims_table(analysis.tests)), ""]
+    parts += ["## Ranking of every agent", "",
+              "Davidson's model (Bradley-Terry with ties) fitted by maximum likelihood to every "
+              "answer; log-strengths sum to zero, and a difference of 1 means the stronger "
+              "agent is chosen e = 2.7 times as often among decisive answers. Tie parameter "
+              f"{analysis.ranking.fit.tie_parameter:.3f}. Intervals: "
+              f"{analysis.ranking.bootstrap} bootstrap resamples of the "
+              f"{analysis.ranking.participants} participants"
+              + (" (the data do not identify participants: each answer counts as its own)"
+                 if analysis.ranking.participants == analysis.evaluations
+                 != analysis.participants else "") + ".", "",
+              markdown_table(ranking_table(analysis)), ""]
+    parts += ["## Participants, not answers", "",
+              "Participants give up to three answers each and have their own leanings, so "
+              "these tests take the participant as the unit: each participant's difference "
+              "(answers one way minus the other), tested by flipping whole participants' "
+              "signs at random.", ""]
+    parts += [_participant_line(t) for t in analysis.participant_tests] + [""]
+    parts += ["## Order effect (answers pooled)", "",
               "Did participants favour the replay shown first? Answers of 'both' left out; "
               "two-sided exact binomial test against 1/2.", ""]
     for effect in analysis.order_effects:
@@ -219,8 +339,11 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
     tidy = _tidy_tables(analysis)
     printed = _printed_tables(tidy)
     results = results_table(analysis.tests)
-    for name, frame in {"counts": analysis.counts, **tidy, "tests": analysis.tests.to_frame(),
-                        "order_effect": order_effect_frame(analysis.order_effects)}.items():
+    frames = {"counts": analysis.counts, **tidy, "tests": analysis.tests.to_frame(),
+              "order_effect": order_effect_frame(analysis.order_effects),
+              "ranking": analysis.ranking.to_frame(),
+              "participant_tests": pd.DataFrame([vars(t) for t in analysis.participant_tests])}
+    for name, frame in frames.items():
         write(f"{name}.csv", frame.to_csv(index=False))
     for name, frame in printed.items():
         write(f"{name}.tex", latex_table(frame, TABLE_CAPTIONS[name], f"tab:{name}"))
@@ -233,5 +356,9 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
         paths = save_figure(ax.figure, out / f"shares_{comparison}")
         written += paths
         figures.append(paths[0].name)
+    ax = plot_ranking(analysis.ranking)
+    paths = save_figure(ax.figure, out / "ranking")
+    written += paths
+    figures.append(paths[0].name)
     write("report.md", _render(analysis, printed, results, figures))
     return written

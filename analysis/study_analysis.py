@@ -1,5 +1,9 @@
 """One whole analysis of a study: counts, Tables 1-3, the family of tests, the order-effect
-check and the sanity checks on the data, in one immutable :class:`StudyAnalysis`.
+check, the participant-level tests, the ranking of every agent and the sanity checks on the
+data, in one immutable :class:`StudyAnalysis`.
+
+The settings that are the researcher's choices (equivalence margin, bootstrap and
+permutation counts) come from :func:`analysis.settings.load_settings`.
 
 :func:`analyze_answers` analyses validated answers (preview sessions left out);
 :func:`analyze_paper` analyses the paper's own counts and checks them against what the paper
@@ -15,11 +19,19 @@ import pandas as pd
 from scipy import stats
 
 from analysis.answers_schema import COMPARISONS, CONDITIONS
+from analysis.exact_multinomial import exact_multinomial_pvalue
 from analysis.family_of_tests import ChoiceTests, choice_tests
 from analysis.loading import without_preview
 from analysis.order_effect import OrderEffect, order_effects
 from analysis.paper import PaperReport, paper_counts, paper_reported
-from analysis.tables import answers_from_counts, count_choices, table1
+from analysis.participant_tests import (
+    ParticipantTest,
+    participant_order_effect,
+    participant_preference,
+)
+from analysis.ranking import Ranking, pairwise_outcomes, rank_agents
+from analysis.settings import AnalysisSettings, load_settings
+from analysis.tables import AGENT_NAMES, answers_from_counts, count_choices, table1
 
 __all__ = ["SIGNIFICANCE_LEVEL", "StudyAnalysis", "analyze_answers", "analyze_paper"]
 
@@ -47,6 +59,10 @@ class StudyAnalysis:
     """Answers from preview sessions, left out."""
     checks: tuple[str, ...]
     """Plain sentences on the data's consistency and balance."""
+    ranking: Ranking
+    """The Davidson ranking of every agent, with participant-bootstrap intervals."""
+    participant_tests: tuple[ParticipantTest, ...]
+    """The order effect and the per-comparison preference, participants as the unit."""
     alpha: float = SIGNIFICANCE_LEVEL
     """The significance level of the report's sentences."""
 
@@ -59,6 +75,18 @@ class StudyAnalysis:
             "evaluations": self.evaluations,
             "preview_left_out": self.preview_left_out,
             "tests": [test.to_json() for test in self.tests],
+            "left_out": [{"comparison": c, "condition": k} for c, k in self.tests.left_out],
+            "ranking": self.ranking.to_json(),
+            "ranking_model": {"model": "Davidson (Bradley-Terry with ties)",
+                              "tie_parameter": self.ranking.fit.tie_parameter,
+                              "log_likelihood": self.ranking.fit.log_likelihood,
+                              "bootstrap": self.ranking.bootstrap,
+                              "confidence": self.ranking.confidence,
+                              "participants": self.ranking.participants},
+            "participant_tests": [
+                {"scope": t.scope, "participants": t.participants, "for": t.for_count,
+                 "against": t.against_count, "pvalue": t.pvalue, "method": t.method,
+                 "skipped": t.skipped} for t in self.participant_tests],
             "order_effect": [
                 {"scope": e.scope, "first": e.first, "second": e.second, "ties": e.ties,
                  "unknown": e.unknown, "pvalue": e.pvalue, "skipped": e.skipped}
@@ -68,24 +96,51 @@ class StudyAnalysis:
 
 
 def _balance_checks(counts: pd.DataFrame) -> list[str]:
-    """Per condition: were the two comparisons shown about equally often?"""
+    """Per condition: were the comparison agents shown about equally often?"""
     responses = table1(counts).set_index(["comparison", "condition"])["responses"]
     sentences = []
     for condition in CONDITIONS:
-        baseline, human = (int(responses[(c, condition)]) for c in COMPARISONS)
-        if baseline + human == 0:
+        shown = [int(responses[(c, condition)]) for c in COMPARISONS]
+        if sum(shown) == 0:
             continue
-        pvalue = stats.binomtest(baseline, baseline + human, 0.5).pvalue
-        sentences.append(
-            f"Assignment balance, {condition}: {baseline} answers against the baseline and "
-            f"{human} against the human agent (two-sided binomial test of equal chances, "
-            f"p = {pvalue:.3g}).")
+        if len(shown) == 2:
+            test = "two-sided binomial test"
+            pvalue = stats.binomtest(shown[0], sum(shown), 0.5).pvalue
+        else:
+            test = "exact multinomial test"
+            pvalue = exact_multinomial_pvalue(shown)
+        against = "; ".join(f"{n} against {AGENT_NAMES.get(c, c)}"
+                            for c, n in zip(COMPARISONS, shown, strict=True))
+        sentences.append(f"Assignment balance, {condition}: answers {against} ({test} of "
+                         f"equal chances, p = {pvalue:.3g}).")
     return sentences
 
 
-def analyze_answers(answers: pd.DataFrame, source: str,
-                    confidence: float = 0.95) -> StudyAnalysis:
+def _left_out_checks(tests: ChoiceTests) -> list[str]:
+    return [f"Quixote vs {AGENT_NAMES.get(c, c)}, {k}: no answers, so left out of the family "
+            f"of tests ({len(tests)} tests remain for Holm's correction)."
+            for c, k in tests.left_out]
+
+
+def _participant_tests(answers: pd.DataFrame,
+                       settings: AnalysisSettings) -> tuple[ParticipantTest, ...]:
+    present = [c for c in COMPARISONS if (answers["comparison"] == c).any()]
+    rng = settings.permutation_seed
+    return (participant_order_effect(answers, settings.permutations, rng),
+            *(participant_preference(answers, c, settings.permutations, rng) for c in present))
+
+
+def _ranking(answers: pd.DataFrame, settings: AnalysisSettings) -> Ranking:
+    return rank_agents(pairwise_outcomes(answers), settings.bootstrap, settings.confidence,
+                       settings.ranking_seed)
+
+
+def analyze_answers(answers: pd.DataFrame, source: str, confidence: float = 0.95,
+                    settings: AnalysisSettings | None = None) -> StudyAnalysis:
     """Analyse validated answers (:func:`analysis.loading.validate_answers`).
+
+    An export with no answers that count (none at all, or only preview ones) is refused
+    with a ``ValueError`` naming the source: there is nothing to report.
 
     Examples
     --------
@@ -96,8 +151,14 @@ def analyze_answers(answers: pd.DataFrame, source: str,
     >>> result.evaluations
     199
     """
+    settings = settings or load_settings()
     counted = without_preview(answers)
+    if len(counted) == 0:
+        raise ValueError(f"{source}: no answers to analyse ({len(answers)} rows, "
+                         f"{len(answers) - len(counted)} of them from preview sessions); "
+                         "expected at least one participant's answer")
     counts = count_choices(counted)
+    tests = choice_tests(counts, confidence, settings.equivalence_margin)
     checks = []
     participants = None
     if "participant" in counted.columns:
@@ -110,10 +171,12 @@ def analyze_answers(answers: pd.DataFrame, source: str,
                 f"({len(counted) / participants:.2f} each); {early} answered fewer than "
                 f"{len(CONDITIONS)} conditions.")
     return StudyAnalysis(
-        source=source, counts=counts, tests=choice_tests(counts, confidence),
+        source=source, counts=counts, tests=tests,
         order_effects=order_effects(counted), participants=participants,
         evaluations=int(len(counted)), preview_left_out=int(len(answers) - len(counted)),
-        checks=tuple(checks + _balance_checks(counts)))
+        checks=tuple(checks + _balance_checks(counts) + _left_out_checks(tests)),
+        ranking=_ranking(counted, settings),
+        participant_tests=_participant_tests(counted, settings))
 
 
 def _paper_checks(counts: pd.DataFrame, tests: ChoiceTests, reported: PaperReport) -> list[str]:
@@ -153,7 +216,8 @@ def _paper_checks(counts: pd.DataFrame, tests: ChoiceTests, reported: PaperRepor
     return checks
 
 
-def analyze_paper(confidence: float = 0.95) -> StudyAnalysis:
+def analyze_paper(confidence: float = 0.95,
+                  settings: AnalysisSettings | None = None) -> StudyAnalysis:
     """Analyse the paper's own counts and check them against what the paper states.
 
     Examples
@@ -162,12 +226,16 @@ def analyze_paper(confidence: float = 0.95) -> StudyAnalysis:
     >>> f"{result.tests.get('baseline', 'C1').chisquare.pvalue:.3g}"
     '1.26e-05'
     """
+    settings = settings or load_settings()
     counts = paper_counts()
     reported = paper_reported()
-    tests = choice_tests(counts, confidence)
+    tests = choice_tests(counts, confidence, settings.equivalence_margin)
+    answers = answers_from_counts(counts)
     return StudyAnalysis(
         source=f"the paper's counts ({reported.source})", counts=counts, tests=tests,
-        order_effects=order_effects(answers_from_counts(counts)),
+        order_effects=order_effects(answers),
+        ranking=_ranking(answers, settings),
+        participant_tests=_participant_tests(answers, settings),
         participants=reported.participants, evaluations=int(counts["count"].sum()),
         preview_left_out=0,
         checks=tuple(_paper_checks(counts, tests, reported) + _balance_checks(counts)),
