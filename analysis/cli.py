@@ -1,10 +1,16 @@
 """Subcommands of ``quixote`` contributed by the ``analysis`` package.
 
 - ``quixote analyze (--responses FILE | --db URL | --paper) [--out DIR] [--json]``: the
-  paper's tables and tests from the answers; ``--out`` writes the report, tables and figures;
-  ``--json`` prints the contract of SPEC section 9; with neither, the report is printed.
-- ``quixote power``: answers (and participants) needed per comparison x condition for a
-  given power, by simulation, under the paper's observed shares or ``--shares``.
+  paper's tables and tests from the answers, the tests that match the claims, the ranking
+  of every agent and the participant-level tests; ``--out`` writes the report, tables and
+  figures; ``--json`` prints the contract of SPEC section 9 (plus ``decisive``,
+  ``equivalence`` and ``ranking``); with neither, the report is printed.
+- ``quixote power``: answers (and participants) per cell from which the power stays above
+  the target, exact where cheap, with Holm's correction over the family and the
+  probability that every claim holds; conservative shares by default.
+
+Bad input ends the command with one line naming the file, the line and what was expected;
+statistical warnings are printed as one line each.
 """
 
 from __future__ import annotations
@@ -12,6 +18,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
+from collections.abc import Callable
 
 __all__ = ["register"]
 
@@ -21,8 +29,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     analyze = subparsers.add_parser(
         "analyze", help="the paper's tables and tests from the study's answers",
         description="Tables 1-3, chi-square tests against uniform (with exact p-values, "
-                    "Cohen's w, Goodman intervals, Holm correction) and the order-effect "
-                    "check, from an answers export, the study database or the paper's counts.")
+                    "Cohen's w, Goodman intervals, Holm correction), the directional and "
+                    "equivalence tests, a Davidson ranking of every agent, and participant-"
+                    "level tests, from an answers export, the study database or the paper's "
+                    "counts.")
     source = analyze.add_mutually_exclusive_group(required=True)
     source.add_argument("--responses", metavar="FILE", help="answers export (.csv or .json)")
     source.add_argument("--db", metavar="URL",
@@ -31,45 +41,82 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     analyze.add_argument("--out", metavar="DIR",
                          help="write report.md, tables (CSV, LaTeX) and figures (PNG, SVG)")
     analyze.add_argument("--json", action="store_true", help="print the results as JSON")
-    analyze.set_defaults(handler=run_analyze)
+    analyze.add_argument("--settings", metavar="FILE",
+                         help="analysis settings (default: analysis/data/analysis.toml)")
+    analyze.set_defaults(handler=_with_readable_warnings(run_analyze, "analyze"))
 
     power = subparsers.add_parser(
-        "power", help="answers and participants needed for a given power, by simulation",
-        description="Simulate the study's chi-square test to find how many answers per "
-                    "comparison x condition reach the target power.")
-    power.add_argument("--shares", metavar="Q,O,B",
-                       help="assumed shares of Quixote, other, both answers (default: the "
-                            "paper's observed shares, per comparison and condition)")
-    power.add_argument("--power", type=float, default=0.8, help="target power (default 0.8)")
-    power.add_argument("--alpha", type=float, default=0.05,
-                       help="significance level (default 0.05)")
-    power.add_argument("--simulations", type=int, default=2000,
-                       help="simulated studies per sample size (default 2000)")
-    power.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    power.add_argument("--max-answers", type=int, default=500,
-                       help="largest sample size per cell tried (default 500)")
+        "power", help="answers and participants needed so that every claim holds",
+        description="Per comparison x condition: the smallest number of answers from which "
+                    "the power stays above the target (exact enumeration where cheap), at "
+                    "level alpha and at Holm's alpha / m, and at the plan's size the "
+                    "probability that each claim and every claim holds after Holm.")
+    shares = power.add_mutually_exclusive_group()
+    shares.add_argument("--shares", metavar="Q,O,B",
+                        help="assumed shares of Quixote, other, both answers for one cell")
+    shares.add_argument("--paper-shares", action="store_true",
+                        help="the paper's observed shares (default: conservative shares, the "
+                             "paper's moved towards uniform; see the settings file)")
+    power.add_argument("--test", choices=("chisquare", "decisive"), default="chisquare",
+                       help="the claim's test: chi-square against uniform (the paper's) or "
+                            "the directional binomial test among decisive answers")
+    power.add_argument("--power", type=float, help="target power (default 0.8)")
+    power.add_argument("--alpha", type=float, help="significance level (default 0.05)")
+    power.add_argument("--simulations", type=int,
+                       help="simulated studies where not exact, and for the family (4000)")
+    power.add_argument("--seed", type=int, help="random seed (default 0)")
+    power.add_argument("--max-answers", type=int, default=400,
+                       help="largest sample size per cell scanned (default 400)")
     power.add_argument("--completion", type=float, default=1.0,
                        help="share of the three conditions a participant answers, for the "
                             "participant count (default 1; the paper's was 0.8)")
+    power.add_argument("--settings", metavar="FILE",
+                       help="analysis settings (default: analysis/data/analysis.toml)")
     power.add_argument("--json", action="store_true", help="print the results as JSON")
-    power.set_defaults(handler=run_power)
+    power.set_defaults(handler=_with_readable_warnings(run_power, "power"))
+
+
+def _with_readable_warnings(handler: Callable[[argparse.Namespace], int],
+                            command: str) -> Callable[[argparse.Namespace], int]:
+    """Run ``handler`` and print each warning it raised once, as one plain line."""
+    def run(args: argparse.Namespace) -> int:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                return handler(args)
+            finally:
+                seen = []
+                for warning in caught:
+                    text = " ".join(str(warning.message).split())
+                    if text not in seen:
+                        seen.append(text)
+                        print(f"quixote {command}: warning: {text}", file=sys.stderr)
+    return run
 
 
 def run_analyze(args: argparse.Namespace) -> int:
     """``quixote analyze``."""
     from analysis.loading import load_answers, load_answers_from_db
     from analysis.report import render_report, write_report
+    from analysis.settings import load_settings
     from analysis.study_analysis import analyze_answers, analyze_paper
 
+    settings = load_settings(args.settings)
     if args.paper:
-        result = analyze_paper()
+        result = analyze_paper(settings=settings)
     elif args.responses:
-        result = analyze_answers(load_answers(args.responses), source=args.responses)
+        result = analyze_answers(load_answers(args.responses), source=args.responses,
+                                 settings=settings)
     else:
         import sqlalchemy as sa
 
         safe_url = sa.engine.make_url(args.db).render_as_string(hide_password=True)
-        result = analyze_answers(load_answers_from_db(args.db), source=safe_url)
+        result = analyze_answers(load_answers_from_db(args.db), source=safe_url,
+                                 settings=settings)
+    for comparison, condition in result.tests.left_out:
+        print(f"quixote analyze: note: Quixote vs {comparison}, {condition} has no answers and "
+              f"leaves the family of tests ({len(result.tests)} remain for Holm's "
+              "correction)", file=sys.stderr)
     if args.out:
         paths = write_report(result, args.out)
         if not args.json:
@@ -94,41 +141,64 @@ def _parse_shares(text: str) -> tuple[float, float, float]:
 
 def run_power(args: argparse.Namespace) -> int:
     """``quixote power``."""
+    from analysis.answers_schema import COMPARISONS
     from analysis.paper import paper_counts
-    from analysis.power import paper_shares, participants_needed, required_answers
+    from analysis.power import conservative_shares, paper_shares, plan_study
+    from analysis.settings import load_settings
 
+    settings = load_settings(args.settings)
+    target = settings.target_power if args.power is None else args.power
+    alpha = settings.alpha if args.alpha is None else args.alpha
+    simulations = settings.simulations if args.simulations is None else args.simulations
+    seed = settings.power_seed if args.seed is None else args.seed
     if args.shares:
         cells = [("assumed", "-", _parse_shares(args.shares))]
+        rule = "assumed"
     else:
         shares = paper_shares(paper_counts())
+        if args.paper_shares:
+            rule = "the paper's observed shares"
+        else:
+            shares = conservative_shares(shares, settings.shrink_towards_uniform)
+            rule = (f"conservative: the paper's shares moved {settings.shrink_towards_uniform:g}"
+                    " of the way towards uniform")
         cells = [(row.comparison, row.condition, (row.quixote, row.other, row.both))
                  for row in shares.itertuples(index=False)]
-    results = []
-    for comparison, condition, cell_shares in cells:
-        result = required_answers(cell_shares, args.power, args.alpha, args.simulations,
-                                  args.seed, max_n=args.max_answers, progress=True)
-        results.append({"comparison": comparison, "condition": condition,
-                        "shares": list(result.shares), "answers": result.answers,
-                        "power": result.power})
-    reached = [r["answers"] for r in results if r["answers"] is not None]
-    participants = (participants_needed(max(reached), args.completion)
-                    if len(reached) == len(results) else None)
-    document = {"target_power": args.power, "alpha": args.alpha,
-                "simulations": args.simulations, "seed": args.seed,
-                "completion": args.completion, "cells": results,
-                "participants": participants}
+    plan = plan_study(cells, target, alpha, args.test, args.max_answers, settings.exact_up_to,
+                      simulations, seed, args.completion,
+                      comparisons=len(COMPARISONS) if args.shares else None)
+    document = {
+        "target_power": target, "alpha": alpha, "test": plan.test, "shares_rule": rule,
+        "simulations": simulations, "seed": seed, "completion": args.completion,
+        "exact_up_to": settings.exact_up_to, "max_answers": args.max_answers,
+        "cells": [{"comparison": c.comparison, "condition": c.condition,
+                   "shares": list(c.shares), "answers": c.answers,
+                   "answers_holm": c.answers_holm, "power": c.power,
+                   "holm_power": c.holm_power} for c in plan.cells],
+        "answers_per_cell": plan.answers_per_cell, "participants": plan.participants,
+        "every_claim": plan.every_claim,
+    }
     if args.json:
         json.dump(document, sys.stdout, indent=2)
         print()
         return 0
-    print(f"Answers per cell for power {args.power:g} at alpha {args.alpha:g} "
-          f"({args.simulations} simulations per size, seed {args.seed}):")
-    for r in results:
-        shares_text = "/".join(f"{s:.2f}" for s in r["shares"])
-        found = (f"{r['answers']} answers (power {r['power']:.3f})" if r["answers"]
-                 else f"not reached by {args.max_answers} answers")
-        print(f"  {r['comparison']:>8} {r['condition']:>2}  shares {shares_text}: {found}")
-    if participants is not None:
-        print(f"Participants needed for every cell (completion {args.completion:g}): "
-              f"{participants}")
+    print(f"Power plan for the {plan.test} test, target power {target:g} at alpha {alpha:g} "
+          f"({len(plan.cells)} claims; shares: {rule}).")
+    print(f"Answers per cell from which the power stays above {target:g} (exact up to "
+          f"{settings.exact_up_to} answers, scanned to {args.max_answers}):")
+    for c in plan.cells:
+        shares_text = "/".join(f"{s:.2f}" for s in c.shares)
+        plain = c.answers if c.answers is not None else f"over {args.max_answers}"
+        holm = c.answers_holm if c.answers_holm is not None else f"over {args.max_answers}"
+        line = (f"  {c.comparison:>8} {c.condition:>2}  shares {shares_text}: {plain} "
+                f"answers (at Holm's alpha/{len(plan.cells)}: {holm})")
+        if c.holm_power is not None:
+            line += f"; at the plan's size, power {c.power:.3f}, after Holm {c.holm_power:.3f}"
+        print(line)
+    if plan.answers_per_cell is None:
+        print(f"Not every claim reaches power {target:g} by {args.max_answers} answers per cell.")
+        return 0
+    print(f"Plan: {plan.answers_per_cell} answers per cell, {plan.participants} participants "
+          f"(completion {args.completion:g}); probability that every claim holds after Holm's "
+          f"correction: {plan.every_claim:.3f} ({simulations} simulated studies).")
     return 0

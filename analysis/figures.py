@@ -92,8 +92,11 @@ def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
 
     Examples
     --------
-    >>> from analysis.study_analysis import analyze_paper
-    >>> ax = plot_ranking(analyze_paper().ranking)
+    >>> from analysis.paper import paper_counts
+    >>> from analysis.ranking import pairwise_outcomes, rank_agents
+    >>> from analysis.tables import answers_from_counts
+    >>> outcomes = pairwise_outcomes(answers_from_counts(paper_counts()))
+    >>> ax = plot_ranking(rank_agents(outcomes, bootstrap=20))
     >>> [label.get_text() for label in ax.get_yticklabels()]
     ['Baseline', 'Quixote', 'Human']
     """

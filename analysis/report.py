@@ -121,8 +121,9 @@ def result_sentence(test: ChoiceTest, alpha: float = 0.05) -> str:
 
     Examples
     --------
-    >>> from analysis.study_analysis import analyze_paper
-    >>> result_sentence(analyze_paper().tests.get("baseline", "C1"))[:68]
+    >>> from analysis.family_of_tests import choice_tests
+    >>> from analysis.paper import paper_counts
+    >>> result_sentence(choice_tests(paper_counts()).get("baseline", "C1"))[:68]
     'Quixote vs Baseline, C1: Quixote was judged more humanlike than the '
     """
     lead = f"Quixote vs {_name(test.comparison)}, {test.condition}: "

@@ -147,7 +147,7 @@ def analyze_answers(answers: pd.DataFrame, source: str, confidence: float = 0.95
     >>> from analysis.tables import answers_from_counts
     >>> from analysis.paper import paper_counts
     >>> result = analyze_answers(answers_from_counts(paper_counts()).assign(participant="?"),
-    ...                          source="example")
+    ...                          source="example", settings=AnalysisSettings(bootstrap=20))
     >>> result.evaluations
     199
     """
@@ -222,7 +222,7 @@ def analyze_paper(confidence: float = 0.95,
 
     Examples
     --------
-    >>> result = analyze_paper()
+    >>> result = analyze_paper(settings=AnalysisSettings(bootstrap=20, permutations=100))
     >>> f"{result.tests.get('baseline', 'C1').chisquare.pvalue:.3g}"
     '1.26e-05'
     """

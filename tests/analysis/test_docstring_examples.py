@@ -7,7 +7,8 @@ import importlib
 
 import pytest
 
-MODULES = ["exact_multinomial", "family_of_tests", "figures", "goodness_of_fit", "intervals",
+MODULES = ["directional", "exact_multinomial", "family_of_tests", "figures", "goodness_of_fit",
+           "intervals", "participant_tests", "ranking", "settings",
            "loading", "order_effect", "paper", "power", "report", "study_analysis", "tables"]
 
 

@@ -40,15 +40,24 @@ def test_named_tables_match_integer_enumeration(observed, expected):
     assert exact_multinomial_pvalue(observed[::-1]) == pytest.approx(exact, rel=1e-12)
 
 
-@pytest.mark.parametrize("first_n", range(1, 501, 100))
-def test_float_order_agrees_with_integer_order_for_every_n(first_n):
+# every n up to 250; beyond, every tenth n and every n where a 1e-7 relative tolerance
+# counted a strictly more probable outcome as a tie (20 tables, the last at n = 497).
+# benchmarks/exact_multinomial.py runs the same check for every n up to 500 (35 s).
+AFFECTED = (246, 256, 289, 306, 342, 343, 346, 362, 378, 414, 444, 460, 466, 485, 490, 492,
+            494, 496, 497)
+SIZES = [range(1, 151), range(151, 251),
+         sorted(set(AFFECTED) | set(range(260, 501, 10)))]
+
+
+@pytest.mark.parametrize("sizes", SIZES, ids=["1-150", "151-250", "affected and every 10th"])
+def test_float_order_agrees_with_integer_order(sizes):
     """For each n, sort every outcome (up to permutation) by the exact integer a! b! c!.
 
     The p-value is exact for every table of that n when no outcome's float log-probability
     exceeds a later (exactly at least as probable) outcome's by more than the tolerance: then
     the float order is right outside the tolerance band and the band is resolved exactly.
     """
-    for n in range(first_n, first_n + 100):
+    for n in sizes:
         triples = [(a, b, n - a - b) for a in range(n + 1) for b in range(a, n - a + 1)
                    if n - a - b >= b]
         keys = [FACTORIALS[a] * FACTORIALS[b] * FACTORIALS[c] for a, b, c in triples]
