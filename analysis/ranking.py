@@ -55,7 +55,7 @@ class DavidsonFit:
     log_likelihood: float
     """The maximised log-likelihood."""
     converged: bool
-    """Whether the optimiser reported success."""
+    """Whether the optimiser reached a zero gradient (every component under 1e-5)."""
 
 
 @dataclass(frozen=True)
@@ -245,7 +245,9 @@ def fit_davidson(outcomes: pd.DataFrame, agents: Sequence[str] | None = None,
     theta = np.append(result.x[: m - 1], -result.x[: m - 1].sum())
     return DavidsonFit(agents=agents, strengths=tuple(float(t) for t in theta),
                        tie_parameter=float(np.exp(result.x[-1])),
-                       log_likelihood=-float(result.fun), converged=bool(result.success))
+                       log_likelihood=-float(result.fun),
+                       # BFGS may stop on "precision loss" with the gradient already ~1e-8
+                       converged=bool(result.success or np.max(np.abs(result.jac)) < 1e-5))
 
 
 def rank_agents(outcomes: pd.DataFrame, bootstrap: int = 1000, confidence: float = 0.95,

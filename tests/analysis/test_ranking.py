@@ -1,0 +1,147 @@
+"""The Davidson ranking against two independent fits (Davidson's own fixed-point iteration
+and statsmodels' generic maximum likelihood) and against simulated studies whose strengths
+are known."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+import pytest
+from statsmodels.base.model import GenericLikelihoodModel
+
+from analysis import paper, ranking
+from analysis.tables import answers_from_counts
+
+AGENTS = ("baseline", "human", "human-played", "locality", "quixote")
+
+
+def simulate(strengths: dict[str, float], tie: float, per_pair: int, seed: int,
+             answers_per_participant: int = 1) -> pd.DataFrame:
+    """Answers of every pair of agents from a known Davidson model."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for a, b in itertools.combinations(sorted(strengths), 2):
+        pa, pb = np.exp(strengths[a]), np.exp(strengths[b])
+        tied = tie * np.sqrt(pa * pb)
+        probabilities = np.array([pa, pb, tied]) / (pa + pb + tied)
+        for k in rng.choice(3, size=per_pair, p=probabilities):
+            rows.append((a, b, ranking.RESULTS[k]))
+    frame = pd.DataFrame(rows, columns=["agent", "opponent", "result"])
+    frame["participant"] = [f"p{i // answers_per_participant}" for i in range(len(frame))]
+    return frame
+
+
+def davidson_fixed_point(counts: np.ndarray, iterations: int = 20000) -> tuple[np.ndarray, float]:
+    """Davidson's (1970) iteration of his likelihood equations, written independently:
+    pi_i = (W_i + T_i / 2) / sum_j n_ij (1 + nu sqrt(pi_j / pi_i) / 2) / D_ij and
+    nu = T / sum_{i<j} n_ij sqrt(pi_i pi_j) / D_ij."""
+    m = counts.shape[0]
+    wins = counts[:, :, 0]
+    ties = counts[:, :, 1] + counts[:, :, 1].T
+    games = wins + wins.T + ties
+    pi, nu = np.ones(m), 1.0
+    for _ in range(iterations):
+        root = np.sqrt(np.outer(pi, pi))
+        d = pi[:, None] + pi[None, :] + nu * root
+        score = wins.sum(axis=1) + ties.sum(axis=1) / 2
+        denominator = (games * (1 + nu * np.sqrt(pi[None, :] / pi[:, None]) / 2) / d).sum(axis=1)
+        pi = score / denominator
+        pi /= np.exp(np.log(pi).mean())
+        root = np.sqrt(np.outer(pi, pi))
+        d = pi[:, None] + pi[None, :] + nu * root
+        nu = np.triu(ties, 1).sum() / np.triu(games * root / d, 1).sum()
+    return np.log(pi), nu
+
+
+class DavidsonLikelihood(GenericLikelihoodModel):
+    """The Davidson model as statsmodels' generic likelihood, one observation per answer."""
+
+    def __init__(self, pairs: np.ndarray, results: np.ndarray, m: int) -> None:
+        # exog is unused by the likelihood; m full-rank columns tell statsmodels there are
+        # m parameters
+        design = np.random.default_rng(0).normal(size=(len(pairs), m))
+        super().__init__(endog=results.astype(float), exog=design)
+        self.pairs, self.results, self.m = pairs, results, m
+
+    def loglikeobs(self, params):
+        theta = np.append(params[: self.m - 1], -params[: self.m - 1].sum())
+        a, b = theta[self.pairs[:, 0]], theta[self.pairs[:, 1]]
+        c = params[-1] + (a + b) / 2
+        log_d = np.logaddexp(np.logaddexp(a, b), c)
+        chosen = np.choose(self.results, [a, b, c])
+        return chosen - log_d
+
+
+# statsmodels counts a model without a constant one degree of freedom short and says so
+@pytest.mark.filterwarnings("ignore:df_model . k_constant . k_extra differs:UserWarning")
+def test_fit_agrees_with_the_fixed_point_iteration_and_statsmodels():
+    truth = {"baseline": -1.0, "human": 0.8, "human-played": 0.5, "locality": 0.1,
+             "quixote": 0.3}
+    outcomes = simulate(truth, tie=0.6, per_pair=60, seed=3)
+    fit = ranking.fit_davidson(outcomes)
+    assert fit.agents == AGENTS and fit.converged
+    counts = ranking.pair_counts(outcomes, fit.agents)
+    theta, nu = davidson_fixed_point(counts)
+    assert np.asarray(fit.strengths) == pytest.approx(theta, abs=1e-5)
+    assert fit.tie_parameter == pytest.approx(nu, rel=1e-5)
+    index = {a: i for i, a in enumerate(fit.agents)}
+    pairs = np.column_stack([outcomes["agent"].map(index), outcomes["opponent"].map(index)])
+    results = outcomes["result"].map({"win": 0, "loss": 1, "tie": 2}).to_numpy()
+    model = DavidsonLikelihood(pairs, results, len(AGENTS))
+    reference = model.fit(start_params=np.zeros(len(AGENTS)), method="bfgs", maxiter=2000,
+                          disp=False)
+    free = reference.params
+    assert np.asarray(fit.strengths) == pytest.approx(
+        np.append(free[:-1], -free[:-1].sum()), abs=1e-4)
+    assert fit.tie_parameter == pytest.approx(np.exp(free[-1]), rel=1e-4)
+    assert fit.log_likelihood == pytest.approx(model.loglike(free), abs=1e-6)
+
+
+def test_simulated_studies_recover_known_strengths():
+    truth = {"baseline": -1.2, "human": 0.9, "locality": 0.0, "quixote": 0.3}
+    outcomes = simulate(truth, tie=0.8, per_pair=1500, seed=7)
+    fit = ranking.fit_davidson(outcomes)
+    centred = np.array([truth[a] for a in fit.agents])
+    centred -= centred.mean()
+    # about 9,000 answers: standard errors of the log-strengths are about 0.03
+    assert np.asarray(fit.strengths) == pytest.approx(centred, abs=0.12)
+    assert fit.tie_parameter == pytest.approx(0.8, abs=0.08)
+
+
+def test_the_papers_counts_rank_human_quixote_baseline():
+    outcomes = ranking.pairwise_outcomes(answers_from_counts(paper.paper_counts()))
+    result = ranking.rank_agents(outcomes, bootstrap=200, seed=1)
+    assert [a.agent for a in result] == ["human", "quixote", "baseline"]
+    assert all(a.ci_low < a.strength < a.ci_high for a in result)
+    assert sum(a.strength for a in result) == pytest.approx(0, abs=1e-9)
+    # Quixote's decisive answers: 74 of 94 against the baseline, 14 of 56 against the human;
+    # with no direct human-baseline answers the strengths come through Quixote alone
+    assert result.participants == 199
+
+
+def test_the_bootstrap_resamples_participants_not_answers():
+    truth = {"baseline": -0.5, "human": 0.5, "quixote": 0.0}
+    base = simulate(truth, tie=0.5, per_pair=40, seed=11)
+    # each participant gives ten identical answers: ten times the answers, no more evidence
+    repeated = base.loc[base.index.repeat(10)].reset_index(drop=True)
+    one_each = ranking.rank_agents(base, bootstrap=300, seed=2)
+    clustered = ranking.rank_agents(repeated, bootstrap=300, seed=2)
+    naive = ranking.rank_agents(repeated.drop(columns="participant"), bootstrap=300, seed=2)
+    width = {name: np.mean([a.ci_high - a.ci_low for a in r])
+             for name, r in (("one", one_each), ("clustered", clustered), ("naive", naive))}
+    assert width["clustered"] == pytest.approx(width["one"], rel=0.2)
+    assert width["naive"] < 0.5 * width["clustered"]
+
+
+def test_bad_outcomes_are_refused():
+    frame = pd.DataFrame({"agent": ["a"], "opponent": ["b"], "result": ["draw"]})
+    with pytest.raises(ValueError, match="unknown result 'draw'; expected one of win, loss, tie"):
+        ranking.fit_davidson(frame)
+    with pytest.raises(ValueError, match="agent 'a' compared with itself"):
+        ranking.fit_davidson(frame.assign(opponent="a", result="win"))
+    with pytest.raises(ValueError, match="bootstrap must be a positive whole number"):
+        ranking.rank_agents(frame.assign(result="win"), bootstrap=0)
+    with pytest.warns(UserWarning, match="do not link every agent both ways"):
+        ranking.rank_agents(frame.assign(result="win"), bootstrap=5)
