@@ -174,10 +174,10 @@ def _direction(shares: np.ndarray) -> int:
 
 def _multinomial_pmf(outcomes: np.ndarray, n: int, probabilities: np.ndarray) -> np.ndarray:
     log_factorials = gammaln(np.arange(n + 1) + 1.0)
-    with np.errstate(divide="ignore"):
-        log_p = np.log(probabilities)
-    # a zero share makes every outcome with answers in that category impossible
-    terms = np.where(outcomes > 0, outcomes * log_p, 0.0)
+    # a zero share makes every outcome with answers in that category impossible (0 * -inf
+    # would be nan: those terms are set apart)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(outcomes > 0, outcomes * np.log(probabilities), 0.0)
     return np.exp(log_factorials[n] - log_factorials[outcomes].sum(axis=1) + terms.sum(axis=1))
 
 

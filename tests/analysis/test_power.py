@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from scipy import stats
 
@@ -29,22 +30,75 @@ def test_simulated_power_matches_exact_enumeration(shares, n):
     assert abs(simulated - exact) < 4 * standard_error + 1e-9
 
 
-def test_required_answers_is_the_first_size_reaching_the_target():
-    shares = (0.12, 0.52, 0.36)  # the paper's human C2 shares
-    result = power.required_answers(shares, target_power=0.8, simulations=3000, seed=5)
-    assert result.power >= 0.8
-    assert all(p < 0.8 for n, p in result.curve[:-1])
-    assert result.curve[-1] == (result.answers, result.power)
-    # the exact power agrees on which side of the target the found size lies
-    assert exact_power(shares, result.answers + 2) > 0.78
-    assert exact_power(shares, result.answers - 3) < 0.8
-    again = power.required_answers(shares, target_power=0.8, simulations=3000, seed=5)
-    assert again == result
+@pytest.mark.parametrize(("shares", "n"), [((0.12, 0.52, 0.36), 36), ((0.5, 0.3, 0.2), 30),
+                                           ((0.0, 0.6, 0.4), 12)])
+def test_exact_cell_power_is_the_enumerated_power(shares, n):
+    assert power.cell_power(shares, n) == pytest.approx(exact_power(shares, n), rel=1e-9)
+
+
+def decisive_power(shares, n, alpha=0.05):
+    """The directional claim: the binomial test rejects and points the assumed way."""
+    total = 0.0
+    for q, o, b in compositions(n, 3):
+        if q + o and stats.binomtest(q, q + o).pvalue < alpha and (q > o) == (
+                shares[0] > shares[1]) and q != o:
+            total += stats.multinomial.pmf([q, o, b], n, shares)
+    return total
+
+
+def test_exact_decisive_power_is_the_enumerated_power():
+    for shares, n in [((0.12, 0.52, 0.36), 30), ((0.6, 0.2, 0.2), 17)]:
+        assert power.cell_power(shares, n, test="decisive") == pytest.approx(
+            decisive_power(shares, n), rel=1e-9)
+
+
+def test_the_plan_is_the_size_from_which_power_stays_above_the_target():
+    human_c2 = power.required_answers((0.12, 0.52, 0.36), max_n=90)
+    human_c1 = power.required_answers((3 / 33, 9 / 33, 21 / 33), max_n=90)
+    assert (human_c2.answers, human_c1.answers) == (36, 20)
+    for result in (human_c2, human_c1):
+        after = [p for n, p in result.curve if n >= result.answers]
+        assert min(after) >= 0.8
+        assert dict(result.curve)[result.answers - 1] < 0.8
+    # the curve zigzags: human C3 first touches 0.8 at 27 answers and dips below again
+    human_c3 = power.required_answers((8 / 33, 20 / 33, 5 / 33), max_n=90)
+    touched = next(n for n, p in human_c3.curve if p >= 0.8)
+    assert (touched, human_c3.answers) == (27, 29)
+
+
+def test_holm_and_every_claim_against_independent_computations():
+    shares = power.paper_shares(paper.paper_counts())
+    cells = [(r.comparison, r.condition, (r.quixote, r.other, r.both))
+             for r in shares.itertuples(index=False)]
+    plan = power.plan_study(cells, max_n=90, simulations=4000, seed=3)
+    # at Holm's first level alpha / 6 every cell needs more answers
+    assert all(c.answers_holm > c.answers for c in plan.cells)
+    assert plan.answers_per_cell == max(c.answers_holm for c in plan.cells)
+    assert plan.participants == 2 * plan.answers_per_cell
+    # the paper's design, 35 answers per cell: every claim holds (unadjusted) with the
+    # product of the six exact powers, since the cells are independent
+    exact_all = math.prod(exact_power(s, 35) for _, _, s in cells)
+    assert exact_all == pytest.approx(0.665, abs=0.001)
+    at_35 = power.plan_study(cells, max_n=35, simulations=4000, seed=3)
+    assert at_35.answers_per_cell is None  # 35 is not enough for every cell under Holm
+    # with Holm, every claim holding is no more likely than without it
+    error = 3 * math.sqrt(0.25 / 4000)
+    assert plan.every_claim <= math.prod(c.power for c in plan.cells) + error
+    assert plan.every_claim >= 0.8 - error
+
+
+def test_conservative_shares_are_the_default_and_halve_the_effect():
+    shares = power.paper_shares(paper.paper_counts())
+    shrunk = power.conservative_shares(shares, 0.5)
+    for (_, row), (_, small) in zip(shares.iterrows(), shrunk.iterrows(), strict=True):
+        observed = np.array([row.quixote, row.other, row.both])
+        halved = np.array([small.quixote, small.other, small.both])
+        w = np.sqrt(((observed - 1 / 3) ** 2 * 3).sum())
+        assert np.sqrt(((halved - 1 / 3) ** 2 * 3).sum()) == pytest.approx(w / 2)
 
 
 def test_unreachable_target_is_reported_not_faked():
-    result = power.required_answers((1 / 3, 1 / 3, 1 / 3), target_power=0.5, simulations=500,
-                                    max_n=30)
+    result = power.required_answers((1 / 3, 1 / 3, 1 / 3), target_power=0.5, max_n=30)
     assert result.answers is None and result.power is None and len(result.curve) == 28
     # under the null the rejection rate is about alpha
     assert max(p for _, p in result.curve) < 0.12
@@ -63,7 +117,9 @@ def test_paper_shares_and_participants():
     (lambda: power.simulated_power((0.5, 0.6, 0.1), 10), "summing to 1, got (0.5, 0.6, 0.1)"),
     (lambda: power.simulated_power((0.5, 0.5), 0), "n must be a positive whole number"),
     (lambda: power.simulated_power((0.5, 0.5), 10, alpha=2), "alpha must be between 0 and 1"),
-    (lambda: power.required_answers((0.5, 0.5), min_n=9, max_n=3), "expected 1 <= min_n"),
+    (lambda: power.required_answers((0.5, 0.3, 0.2), min_n=9, max_n=3), "expected 1 <= min_n"),
+    (lambda: power.required_answers((0.5, 0.5)), "expected three shares (Quixote, other, both)"),
+    (lambda: power.cell_power((0.5, 0.3, 0.2), 10, test="chi"), "unknown test 'chi'"),
     (lambda: power.participants_needed(10, completion=0), "completion must be in (0, 1]"),
 ])
 def test_bad_planning_input_is_refused(call, message):
