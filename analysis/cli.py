@@ -193,7 +193,8 @@ def run_power(args: argparse.Namespace) -> int:
         line = (f"  {c.comparison:>8} {c.condition:>2}  shares {shares_text}: {plain} "
                 f"answers (at Holm's alpha/{len(plan.cells)}: {holm})")
         if c.holm_power is not None:
-            line += f"; at the plan's size, power {c.power:.3f}, after Holm {c.holm_power:.3f}"
+            line += (f"; at the plan's size, power {c.power:.3f}, after Holm "
+                     f"{c.holm_power:.3f} (simulated)")
         print(line)
     if plan.answers_per_cell is None:
         print(f"Not every claim reaches power {target:g} by {args.max_answers} answers per cell.")

@@ -10,12 +10,23 @@ from matplotlib.container import BarContainer, ErrorbarContainer
 from matplotlib.figure import Figure
 
 from analysis import figures, report, study_analysis
+from analysis.settings import AnalysisSettings
 from quixote.cli import main
+
+QUICK = AnalysisSettings(bootstrap=100, permutations=500)
 
 
 @pytest.fixture(scope="module")
 def paper_analysis():
-    return study_analysis.analyze_paper()
+    return study_analysis.analyze_paper(settings=QUICK)
+
+
+@pytest.fixture
+def quick(tmp_path):
+    """``--settings`` with a small bootstrap, for command-line runs."""
+    path = tmp_path / "quick.toml"
+    path.write_text("[ranking]\nbootstrap = 100\n[participants]\npermutations = 500\n")
+    return ["--settings", str(path)]
 
 
 @pytest.mark.parametrize("comparison", ["baseline", "human"])
@@ -50,10 +61,12 @@ def test_figure_draws_on_given_axes_and_saves_png_and_svg(paper_analysis, tmp_pa
 def test_sentences_say_which_way_and_whether_significantly(paper_analysis):
     sentences = {(t.comparison, t.condition): report.result_sentence(t)
                  for t in paper_analysis.tests}
-    assert "significantly (p < 0.05) skewed towards the Quixote agent" in \
-        sentences[("baseline", "C2")]
-    assert "towards both agents being equally humanlike" in sentences[("human", "C1")]
-    assert "towards the human agent" in sentences[("human", "C3")]
+    assert ("Quixote was judged more humanlike than the baseline agent: 28 of the 38 answers"
+            in sentences[("baseline", "C2")])
+    assert "the most common was both agents being equally humanlike" in sentences[
+        ("human", "C1")]
+    assert "the human agent was judged more humanlike than Quixote" in sentences[
+        ("human", "C3")]
     assert "p = 0.0478" in sentences[("human", "C2")]
 
 
@@ -68,8 +81,8 @@ def test_not_significant_sentence():
         "Quixote vs Baseline, C1: the answers were not significantly different from uniform")
 
 
-def test_analyze_paper_writes_report_tables_and_figures(tmp_path, capsys):
-    assert main(["analyze", "--paper", "--out", str(tmp_path)]) == 0
+def test_analyze_paper_writes_report_tables_and_figures(tmp_path, capsys, quick):
+    assert main(["analyze", "--paper", "--out", str(tmp_path), *quick]) == 0
     names = {p.name for p in tmp_path.iterdir()}
     assert {"report.md", "table1.csv", "table2.csv", "table3.csv", "tests.csv", "table1.tex",
             "tests.tex", "shares_baseline.png", "shares_baseline.svg", "shares_human.png",
@@ -80,15 +93,18 @@ def test_analyze_paper_writes_report_tables_and_figures(tmp_path, capsys):
     assert "matches the sums of Tables 2 and 3" in text
     assert "in 6 of 6 tests" in text
     assert "skipped (positions unknown" in text
-    assert text.count("skewed towards") == 6
+    assert "skewed" not in text
+    assert text.count("was judged more humanlike than") == 5
+    assert "| 1 | Human | +1.11 |" in text and "![ranking.png](ranking.png)" in text
+    assert {"ranking.png", "ranking.csv", "participant_tests.csv"} <= names
     latex = (tmp_path / "table2.tex").read_text()
     assert r"Condition 2 & 28 & 10 & 4 \\" in latex and r"\toprule" in latex
     assert r"Cohen's w" in (tmp_path / "tests.tex").read_text()
     assert "report.md" in capsys.readouterr().out
 
 
-def test_analyze_paper_json_is_the_contract(capsys):
-    assert main(["analyze", "--paper", "--json"]) == 0
+def test_analyze_paper_json_is_the_contract(capsys, quick):
+    assert main(["analyze", "--paper", "--json", *quick]) == 0
     document = json.loads(capsys.readouterr().out)
     tests = document["tests"]
     assert [(t["comparison"], t["condition"]) for t in tests] == [
@@ -100,8 +116,8 @@ def test_analyze_paper_json_is_the_contract(capsys):
     assert document["evaluations"] == 199 and document["participants"] == 83
 
 
-def test_analyze_responses_file(export_csv, capsys):
-    assert main(["analyze", "--responses", str(export_csv), "--json"]) == 0
+def test_analyze_responses_file(export_csv, capsys, quick):
+    assert main(["analyze", "--responses", str(export_csv), "--json", *quick]) == 0
     document = json.loads(capsys.readouterr().out)
     assert document["evaluations"] == 199 and document["preview_left_out"] == 2
     assert document["tests"][3]["counts"] == {"quixote": 3, "other": 9, "both": 21}
@@ -110,7 +126,7 @@ def test_analyze_responses_file(export_csv, capsys):
     assert everything["first"] + everything["second"] + everything["ties"] == 199
 
 
-def test_analyze_database(tmp_path, rows, capsys):
+def test_analyze_database(tmp_path, rows, capsys, quick):
     import sqlalchemy as sa
 
     url = f"sqlite:///{tmp_path / 'study.db'}"
@@ -124,7 +140,7 @@ def test_analyze_database(tmp_path, rows, capsys):
                            [{k: r[k] for k in ("answer_id", "participant", "condition",
                                                "comparison", "choice")} for r in rows[:-2]])
     engine.dispose()
-    assert main(["analyze", "--db", url]) == 0
+    assert main(["analyze", "--db", url, *quick]) == 0
     out = capsys.readouterr().out
     assert "| Quixote vs Human | 33 | 25 | 33 |" in out
     assert "Answers counted: 199 from 67 participants." in out  # 67: the fixture's seats
@@ -141,17 +157,33 @@ def test_analyze_refuses_bad_input_cleanly(tmp_path, capsys, write_export, rows)
 
 
 def test_power_with_assumed_shares(capsys):
-    assert main(["power", "--shares", "0.7,0.1,0.2", "--simulations", "400", "--json"]) == 0
+    assert main(["power", "--shares", "0.7,0.1,0.2", "--max-answers", "40", "--json"]) == 0
     document = json.loads(capsys.readouterr().out)
     (cell,) = document["cells"]
     assert 5 <= cell["answers"] <= 20 and cell["power"] >= 0.8
-    assert document["participants"] == 2 * cell["answers"]
+    assert cell["answers_holm"] == cell["answers"]  # one claim: Holm changes nothing
+    assert document["participants"] == 2 * document["answers_per_cell"]
+    assert 0.8 <= document["every_claim"] <= 1
 
 
-def test_power_defaults_to_the_papers_shares(capsys):
-    assert main(["power", "--simulations", "300", "--seed", "3"]) == 0
+def test_power_plans_the_papers_claims(capsys):
+    assert main(["power", "--paper-shares", "--max-answers", "70", "--simulations", "500"]) == 0
     out = capsys.readouterr().out
-    assert out.count("shares") == 6 and "Participants needed" in out
-    assert "human C2  shares 0.12/0.52/0.36" in out
+    assert out.count("  shares ") == 6 and "the paper's observed shares" in out
+    assert "human C2  shares 0.12/0.52/0.36: 36 answers (at Holm's alpha/6: 53)" in out
+    assert "human C1  shares 0.09/0.27/0.64: 20 answers" in out
+    assert "Plan: 53 answers per cell, 106 participants" in out
     assert main(["power", "--shares", "0.5,0.5"]) == 2
     assert "--shares '0.5,0.5': expected three numbers" in capsys.readouterr().err
+
+
+def test_power_defaults_to_conservative_shares(capsys):
+    assert main(["power", "--max-answers", "60", "--simulations", "200", "--json"]) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document["shares_rule"].startswith("conservative")
+    human_c2 = next(c for c in document["cells"] if (c["comparison"], c["condition"])
+                    == ("human", "C2"))
+    assert human_c2["shares"] == pytest.approx([(3 / 25 + 1 / 3) / 2, (13 / 25 + 1 / 3) / 2,
+                                                (9 / 25 + 1 / 3) / 2])
+    # halving the effect needs far more answers than 60 for this cell
+    assert human_c2["answers"] is None and document["answers_per_cell"] is None
