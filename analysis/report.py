@@ -36,6 +36,7 @@ from analysis.tables import AGENT_NAMES, as_printed, table1, table2, table3
 __all__ = [
     "latex_table",
     "markdown_table",
+    "participant_line",
     "render_report",
     "claims_table",
     "ranking_table",
@@ -184,7 +185,8 @@ def ranking_table(analysis: StudyAnalysis) -> pd.DataFrame:
     } for rank, a in enumerate(analysis.ranking, start=1)])
 
 
-def _participant_line(test: ParticipantTest) -> str:
+def participant_line(test: ParticipantTest) -> str:
+    """One Markdown list item on a participant-level test."""
     if test.scope == "order":
         what = "Order effect (chose the first replay vs the second)"
         counts = f"{test.for_count} first, {test.against_count} second"
@@ -306,7 +308,7 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
               "these tests take the participant as the unit: each participant's difference "
               "(answers one way minus the other), tested by flipping whole participants' "
               "signs at random.", ""]
-    parts += [_participant_line(t) for t in analysis.participant_tests] + [""]
+    parts += [participant_line(t) for t in analysis.participant_tests] + [""]
     parts += ["## Order effect (answers pooled)", "",
               "Did participants favour the replay shown first? Answers of 'both' left out; "
               "two-sided exact binomial test against 1/2.", ""]

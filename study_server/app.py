@@ -23,7 +23,7 @@ from typing import Any
 from flask import Flask
 
 from replays import player_script_path
-from study_server import participant, researcher
+from study_server import live_analysis, participant, researcher
 from study_server.db import create_study_engine, init_db, sqlite_url
 from study_server.design import AGENTS, StudyDesign, load_design
 from study_server.journey import Journey
@@ -81,4 +81,5 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     install_security(app)
     app.register_blueprint(participant.bp)
     app.register_blueprint(researcher.bp)
+    app.register_blueprint(live_analysis.bp)
     return app

@@ -1,0 +1,197 @@
+"""The live report in the researcher's view: what ``quixote analyze`` would write now.
+
+``/researcher/analysis`` shows, refreshing itself, the report of the answers stored so far
+(preview sessions left out): Tables 1-3, the tests with their plain-language verdicts, the
+tests that match the claims, the ranking of every agent and the figures, and each cell's
+progress towards the power plan's number of answers.
+
+The analysis is the analysis package's own (:func:`analysis.study_analysis.analyze_answers`
+on the same rows as the answers export, with the settings file of ``quixote analyze``);
+it is recomputed only when the stored answers change. The power plan (``quixote power``'s
+conservative default) is computed once, on the first visit, unless the ``POWER_PLAN``
+setting gives one (a dict of answers per ``(comparison, condition)``, or the path of a
+``quixote power --json`` file). ``ANALYSIS_SETTINGS`` names another settings file.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+from typing import Any
+
+from flask import Blueprint, Response, abort, current_app, jsonify, render_template
+from sqlalchemy import func, select
+
+from study_server.db import read_transaction
+from study_server.export import answer_rows
+from study_server.participant import journey
+from study_server.researcher import researcher_only
+from study_server.schema import answers
+
+__all__ = ["bp"]
+
+bp = Blueprint("live_analysis", __name__, url_prefix="/researcher/analysis")
+
+_STATE = "quixote_live_analysis"
+"""Key of this view's per-application cache in ``app.extensions``."""
+
+
+def _cache() -> dict[str, Any]:
+    return current_app.extensions.setdefault(_STATE, {})
+
+
+def _settings():
+    from analysis.settings import load_settings
+
+    return load_settings(current_app.config.get("ANALYSIS_SETTINGS"))
+
+
+def _plan() -> dict[tuple[str, str], int | None]:
+    """Answers per cell the power plan asks for (computed once per application)."""
+    cache = _cache()
+    if "plan" not in cache:
+        given = current_app.config.get("POWER_PLAN")
+        if isinstance(given, str | Path):
+            document = json.loads(Path(given).read_text(encoding="utf-8"))
+            given = {(c["comparison"], c["condition"]): document["answers_per_cell"]
+                     for c in document["cells"]}
+        if given is None:
+            from analysis.paper import paper_counts
+            from analysis.power import conservative_shares, paper_shares, plan_study
+
+            settings = _settings()
+            shares = conservative_shares(paper_shares(paper_counts()),
+                                         settings.shrink_towards_uniform)
+            plan = plan_study([(r.comparison, r.condition, (r.quixote, r.other, r.both))
+                               for r in shares.itertuples(index=False)],
+                              settings.target_power, settings.alpha, max_n=300,
+                              exact_up_to=settings.exact_up_to,
+                              simulations=settings.simulations, seed=settings.power_seed)
+            given = {(c.comparison, c.condition): plan.answers_per_cell for c in plan.cells}
+        cache["plan"] = dict(given)
+    return cache["plan"]
+
+
+def _analysis():
+    """The current analysis (``None`` before the first answer that counts), the refusal if
+    there is none, the key of the answers it was made from, and its warnings (one line
+    each)."""
+    engine = journey().engine
+    with read_transaction(engine) as connection:
+        key = tuple(connection.execute(select(func.count(), func.max(answers.c.answered_at))
+                                       ).one())
+        cache = _cache()
+        if cache.get("key") == key:
+            return cache["analysis"], cache["error"], key, cache["warnings"]
+        rows = answer_rows(connection)
+    import pandas as pd
+
+    from analysis.answers_schema import column_names
+    from analysis.loading import validate_answers
+    from analysis.study_analysis import analyze_answers
+
+    result, error = None, None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            frame = pd.DataFrame(rows, columns=list(column_names()))
+            result = analyze_answers(validate_answers(frame), source="the study database",
+                                     settings=_settings())
+        except ValueError as refusal:
+            error = str(refusal)
+    said = list(dict.fromkeys(" ".join(str(w.message).split()) for w in caught))
+    cache.update(key=key, analysis=result, error=error, warnings=said)
+    return result, error, key, said
+
+
+def _progress(result) -> list[dict[str, Any]]:
+    plan = _plan()
+    design = journey().design
+    counted = {}
+    if result is not None:
+        totals = result.counts.groupby(["comparison", "condition"])["count"].sum()
+        counted = {k: int(v) for k, v in totals.items()}
+    cells = []
+    for agent in design.comparison_agents:
+        for condition in design.conditions:
+            target = plan.get((agent, condition))
+            n = counted.get((agent, condition), 0)
+            cells.append({"comparison": agent, "condition": condition, "answers": n,
+                          "planned": target,
+                          "share": None if not target else min(1.0, n / target)})
+    return cells
+
+
+def _fragment() -> str:
+    from analysis import report
+    from analysis.tables import as_printed, table1, table2, table3
+
+    result, error, key, said = _analysis()
+    progress = _progress(result)
+    context: dict[str, Any] = {"analysis": result, "error": error, "progress": progress,
+                               "version": key[0], "warnings": said}
+    if result is not None:
+        counts = result.counts
+        html = {"index": True, "border": 0, "classes": "report"}
+        context.update(
+            table1=as_printed(table1(counts)).to_html(**html),
+            table2=as_printed(table2(counts), "baseline").to_html(**html),
+            table3=as_printed(table3(counts), "human").to_html(**html),
+            tests=report.results_table(result.tests).to_html(index=False, border=0,
+                                                             classes="report"),
+            claims=report.claims_table(result.tests).to_html(index=False, border=0,
+                                                             classes="report"),
+            ranking=report.ranking_table(result).to_html(index=False, border=0,
+                                                         classes="report"),
+            sentences=[report.result_sentence(t, result.alpha) for t in result.tests],
+            participant_lines=[report.participant_line(t) for t in result.participant_tests],
+            figures=[f"shares_{c}" for c in dict.fromkeys(t.comparison for t in result.tests)]
+            + ["ranking"])
+    return render_template("researcher_analysis_fragment.html", **context)
+
+
+@bp.get("/")
+@researcher_only
+def page():
+    """The live report page; its script re-reads the fragment every ten seconds."""
+    return render_template("researcher_analysis.html", design=journey().design,
+                           fragment=_fragment())
+
+
+@bp.get("/fragment")
+@researcher_only
+def fragment():
+    """The report's current content, as an HTML fragment."""
+    return _fragment()
+
+
+@bp.get("/progress.json")
+@researcher_only
+def progress_json():
+    """Each cell's answers so far and the power plan's number, with the analysis's JSON."""
+    result, error, _, said = _analysis()
+    return jsonify(progress=_progress(result), error=error, warnings=said,
+                   analysis=None if result is None else result.to_json())
+
+
+@bp.get("/figure/<name>.svg")
+@researcher_only
+def figure(name: str):
+    """One figure of the current report, as SVG."""
+    import io
+
+    from analysis.figures import plot_ranking, plot_shares
+
+    result = _analysis()[0]
+    if result is None:
+        abort(404, description="no answers yet: no figures")
+    if name == "ranking":
+        ax = plot_ranking(result.ranking)
+    elif name.startswith("shares_") and any(t.comparison == name[7:] for t in result.tests):
+        ax = plot_shares(result.tests, name[7:])
+    else:
+        abort(404, description=f"no figure {name!r}; expected ranking or shares_<agent>")
+    buffer = io.StringIO()
+    ax.figure.savefig(buffer, format="svg")
+    return Response(buffer.getvalue(), mimetype="image/svg+xml")

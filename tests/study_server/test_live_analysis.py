@@ -1,0 +1,79 @@
+"""The live report in the researcher's view: what ``quixote analyze`` would write now."""
+
+from __future__ import annotations
+
+import html
+import re
+import warnings
+
+from analysis.loading import load_answers
+from analysis.report import result_sentence
+from analysis.settings import load_settings
+from analysis.study_analysis import analyze_answers
+
+
+def researcher(app, kit, tmp_path):
+    settings = tmp_path / "quick.toml"
+    settings.write_text("[ranking]\nbootstrap = 50\n[participants]\npermutations = 500\n")
+    app.config.update(ANALYSIS_SETTINGS=str(settings), POWER_PLAN={
+        (agent, condition): 4 for agent in ("baseline", "human")
+        for condition in ("C1", "C2", "C3")})
+    client = app.test_client()
+    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    return client, settings
+
+
+def answer_all(app, kit, people: int, prefix: str = "live") -> None:
+    for n in range(people):
+        person = kit.Participant(app.test_client(), f"?PROLIFIC_PID={prefix}{n}")
+        person.to_comparisons()
+        kit.walk(person, ("first", "second", "first"))
+
+
+def test_the_live_report_is_what_quixote_analyze_writes(app, kit, tmp_path):
+    assert app.test_client().get("/researcher/analysis/").status_code == 403
+    client, settings = researcher(app, kit, tmp_path)
+    empty = client.get("/researcher/analysis/").get_data(as_text=True)
+    assert "no answers to analyse (0 rows" in html.unescape(empty)
+    assert 'data-source="/researcher/analysis/fragment"' in empty
+    answer_all(app, kit, people=6)
+    fragment = html.unescape(client.get("/researcher/analysis/fragment").get_data(as_text=True))
+    export = tmp_path / "answers.csv"
+    export.write_bytes(client.get("/researcher/answers.csv").data)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        expected = analyze_answers(load_answers(export), source=str(export),
+                                   settings=load_settings(settings))
+    for warning in caught:  # small cells: the same warnings, one line each
+        assert f"Warning: {' '.join(str(warning.message).split())}" in fragment
+    for test in expected.tests:
+        assert result_sentence(test, expected.alpha) in fragment
+    assert f"Answers counted: {expected.evaluations} from 6 participants." in fragment
+    for agent in expected.ranking:
+        assert f"{agent.strength:+.2f}" in fragment
+    # progress: six answers per comparison agent spread over the conditions, plan of 4
+    progress = client.get("/researcher/analysis/progress.json").get_json()
+    cells = {(c["comparison"], c["condition"]): c for c in progress["progress"]}
+    counted = expected.counts.groupby(["comparison", "condition"])["count"].sum()
+    for (agent, condition), n in counted.items():
+        assert cells[(agent, condition)]["answers"] == n
+        assert cells[(agent, condition)]["share"] == min(1.0, n / 4)
+    assert progress["analysis"]["ranking"] == expected.ranking.to_json()
+    assert len(re.findall(r"<progress ", fragment)) == 6
+    for name in re.findall(r'alt="([^"]+)"', fragment):
+        figure = client.get(f"/researcher/analysis/figure/{name}.svg")
+        assert figure.status_code == 200 and figure.mimetype == "image/svg+xml"
+        assert b"<svg" in figure.data[:400]
+    assert client.get("/researcher/analysis/figure/robot.svg").status_code == 404
+
+
+def test_the_report_follows_new_answers(app, kit, tmp_path):
+    client, _ = researcher(app, kit, tmp_path)
+    answer_all(app, kit, people=2)
+    before = client.get("/researcher/analysis/progress.json").get_json()
+    answer_all(app, kit, people=1, prefix="late")
+    after = client.get("/researcher/analysis/progress.json").get_json()
+    assert (after["analysis"]["evaluations"], before["analysis"]["evaluations"]) == (9, 6)
+    assert sum(c["answers"] for c in after["progress"]) == 9
+    overview = client.get("/researcher/").get_data(as_text=True)
+    assert 'href="/researcher/analysis/"' in overview
