@@ -115,8 +115,8 @@ def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
     ax.set_yticks(rows, [AGENT_NAMES.get(a.agent, a.agent) for a in agents])
     ax.set_ylim(-0.6, len(agents) - 0.4)
     ax.set_xlabel("log-strength (Davidson model; 0 = the average agent)")
-    ax.set_title(f"Which agent is judged more humanlike ({ranking.confidence:.0%} intervals, "
-                 f"{ranking.bootstrap} participant bootstraps)", fontsize="medium")
+    ax.set_title(f"Ranking of the agents ({ranking.confidence:.0%} intervals, "
+                 f"{ranking.bootstrap} bootstraps of participants)", fontsize="medium")
     return ax
 
 
