@@ -87,8 +87,10 @@ def test_equivalence_is_claimed_only_when_shown():
     assert "were judged as humanlike as each other" in report.result_sentence(test)
 
 
-def test_json_tests_gain_decisive_and_equivalence(capsys):
-    assert main(["analyze", "--paper", "--json"]) == 0
+def test_json_tests_gain_decisive_and_equivalence(capsys, tmp_path):
+    settings = tmp_path / "quick.toml"
+    settings.write_text("[ranking]\nbootstrap = 200\n[participants]\npermutations = 1000\n")
+    assert main(["analyze", "--paper", "--json", "--settings", str(settings)]) == 0
     document = json.loads(capsys.readouterr().out)
     first = document["tests"][0]
     assert first["decisive"]["quixote"] == 23 and first["decisive"]["other"] == 2

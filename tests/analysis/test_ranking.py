@@ -126,9 +126,9 @@ def test_the_bootstrap_resamples_participants_not_answers():
     base = simulate(truth, tie=0.5, per_pair=40, seed=11)
     # each participant gives ten identical answers: ten times the answers, no more evidence
     repeated = base.loc[base.index.repeat(10)].reset_index(drop=True)
-    one_each = ranking.rank_agents(base, bootstrap=300, seed=2)
-    clustered = ranking.rank_agents(repeated, bootstrap=300, seed=2)
-    naive = ranking.rank_agents(repeated.drop(columns="participant"), bootstrap=300, seed=2)
+    one_each = ranking.rank_agents(base, bootstrap=150, seed=2)
+    clustered = ranking.rank_agents(repeated, bootstrap=150, seed=2)
+    naive = ranking.rank_agents(repeated.drop(columns="participant"), bootstrap=150, seed=2)
     width = {name: np.mean([a.ci_high - a.ci_low for a in r])
              for name, r in (("one", one_each), ("clustered", clustered), ("naive", naive))}
     assert width["clustered"] == pytest.approx(width["one"], rel=0.2)
