@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
 from analysis.family_of_tests import ChoiceTests
 from analysis.ranking import Ranking
-from analysis.tables import AGENT_NAMES
+from analysis.tables import AGENT_NAMES, agent_name
 
 __all__ = ["CHOICE_COLOURS", "plot_ranking", "plot_shares", "save_figure"]
 
@@ -68,7 +68,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
         shares = np.array([i.share for i in intervals])
         errors = np.array([[i.share - i.low for i in intervals],
                            [i.high - i.share for i in intervals]])
-        label = AGENT_NAMES[comparison] if choice == "other" else AGENT_NAMES[choice]
+        label = agent_name(comparison) if choice == "other" else AGENT_NAMES[choice]
         ax.bar(positions + (offset - 1) * width, shares, width, yerr=errors, capsize=3,
                color=CHOICE_COLOURS[choice], label=label,
                error_kw={"elinewidth": 1, "ecolor": "black"})
@@ -79,7 +79,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
     ax.set_ylim(0, 1.12)
     ax.set_yticks(np.linspace(0, 1, 6))
     ax.set_ylabel("share of answers")
-    ax.set_title(f"Quixote vs {AGENT_NAMES[comparison]}: which acted more humanlike "
+    ax.set_title(f"Quixote vs {agent_name(comparison)}: which acted more humanlike "
                  f"({tests.confidence:.0%} simultaneous intervals)", fontsize="medium")
     ax.legend(loc="upper center", ncols=4, fontsize="small", frameon=False)
     return ax
@@ -112,7 +112,7 @@ def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
                 capsize=3)
     ax.scatter(strengths, rows, color=colours, zorder=3)
     ax.axvline(0, color="grey", linestyle=":", linewidth=1)
-    ax.set_yticks(rows, [AGENT_NAMES.get(a.agent, a.agent) for a in agents])
+    ax.set_yticks(rows, [agent_name(a.agent) for a in agents])
     ax.set_ylim(-0.6, len(agents) - 0.4)
     ax.set_xlabel("log-strength (Davidson model; 0 = the average agent)")
     ax.set_title(f"Ranking of the agents ({ranking.confidence:.0%} intervals, "

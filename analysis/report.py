@@ -5,7 +5,8 @@ Numbers are rounded here and only here, when written. Files written by
 :func:`write_report` into the output directory:
 
 - ``report.md``;
-- ``table1.csv``, ``table2.csv``, ``table3.csv`` (tidy, one row per cell), ``counts.csv``,
+- ``table1.csv``, ``table2.csv``, ``table3.csv`` (tidy, one row per cell; a comparison agent
+  the paper did not have gets ``choices_<agent>.csv``), ``counts.csv``,
   ``tests.csv`` (every statistic, unrounded), ``order_effect.csv``;
 - ``table1.tex``, ``table2.tex``, ``table3.tex``, ``tests.tex`` (booktabs tables laid out
   as the paper prints them);
@@ -31,7 +32,7 @@ from analysis.figures import plot_ranking, plot_shares, save_figure
 from analysis.order_effect import order_effect_frame
 from analysis.participant_tests import ParticipantTest
 from analysis.study_analysis import StudyAnalysis
-from analysis.tables import AGENT_NAMES, as_printed, table1, table2, table3
+from analysis.tables import AGENT_NAMES, agent_name, as_printed, choice_table, table1
 
 __all__ = [
     "latex_table",
@@ -64,14 +65,10 @@ def _p(value: float) -> str:
 
 
 def _leaning_phrase(test: ChoiceTest) -> str:
-    other = f"the {_name(test.comparison).lower()} agent"
+    other = f"the {agent_name(test.comparison).lower()} agent"
     return {"quixote": "the Quixote agent", "other": other,
             "both": "both agents being equally humanlike",
             None: "no single answer (two answers tie for most)"}[test.leaning]
-
-
-def _name(agent: str) -> str:
-    return AGENT_NAMES.get(agent, agent.replace("-", " ").title())
 
 
 def _uniform_phrase(test: ChoiceTest) -> str:
@@ -85,7 +82,7 @@ def _uniform_phrase(test: ChoiceTest) -> str:
 
 def _directional_clause(test: ChoiceTest, alpha: float) -> str:
     decisive = test.decisive
-    other = f"the {_name(test.comparison).lower()} agent"
+    other = f"the {agent_name(test.comparison).lower()} agent"
     winner = "Quixote" if decisive.favoured == "quixote" else other
     loser = other if decisive.favoured == "quixote" else "Quixote"
     chosen = max(decisive.quixote, decisive.other)
@@ -101,7 +98,7 @@ def _equivalence_clause(test: ChoiceTest, alpha: float) -> str:
     equivalence = test.equivalence
     if equivalence.pvalue is None:
         return ""
-    other = f"the {_name(test.comparison).lower()} agent"
+    other = f"the {agent_name(test.comparison).lower()} agent"
     margin = f"{0.5 - equivalence.margin:.2f}-{0.5 + equivalence.margin:.2f}"
     if equivalence.pvalue < alpha:
         return (f" Quixote and {other} were judged as humanlike as each other: Quixote's "
@@ -127,7 +124,7 @@ def result_sentence(test: ChoiceTest, alpha: float = 0.05) -> str:
     >>> result_sentence(choice_tests(paper_counts()).get("baseline", "C1"))[:68]
     'Quixote vs Baseline, C1: Quixote was judged more humanlike than the '
     """
-    lead = f"Quixote vs {_name(test.comparison)}, {test.condition}: "
+    lead = f"Quixote vs {agent_name(test.comparison)}, {test.condition}: "
     decisive = test.decisive
     uniform_rejected = test.uniform_pvalue < alpha
     top = max(test.chisquare.observed)
@@ -141,7 +138,7 @@ def result_sentence(test: ChoiceTest, alpha: float = 0.05) -> str:
     else:
         split = (f"neither agent was chosen significantly more often by the {decisive.decisive} "
                  f"answers that chose one ({decisive.quixote} Quixote, {decisive.other} "
-                 f"{_name(test.comparison)}; exact binomial p = {_p(decisive.pvalue)})")
+                 f"{agent_name(test.comparison)}; exact binomial p = {_p(decisive.pvalue)})")
     if uniform_rejected:
         body = (f"the answers were not uniform ({_uniform_phrase(test)}; the most common was "
                 f"{_leaning_phrase(test)}{most}), but {split}.")
@@ -154,7 +151,7 @@ def result_sentence(test: ChoiceTest, alpha: float = 0.05) -> str:
 def results_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     """The tests laid out for reading, numbers formatted (3 significant figures)."""
     return pd.DataFrame([{
-        "Comparison": f"Quixote vs {_name(t.comparison)}", "Condition": t.condition,
+        "Comparison": f"Quixote vs {agent_name(t.comparison)}", "Condition": t.condition,
         "n": t.chisquare.n, "Quixote": t.counts["quixote"], "Other": t.counts["other"],
         "Both": t.counts["both"], "chi-square": f"{t.chisquare.statistic:.2f}",
         "p": _p(t.chisquare.pvalue), "p (Holm)": _p(t.holm_pvalue),
@@ -168,7 +165,7 @@ def claims_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
         return "-" if value is None else _p(value)
 
     return pd.DataFrame([{
-        "Comparison": f"Quixote vs {_name(t.comparison)}", "Condition": t.condition,
+        "Comparison": f"Quixote vs {agent_name(t.comparison)}", "Condition": t.condition,
         "Quixote": t.decisive.quixote, "Other": t.decisive.other,
         "p (binomial)": _maybe(t.decisive.pvalue),
         "p (binomial, Holm)": _maybe(t.decisive_holm_pvalue),
@@ -180,7 +177,7 @@ def ranking_table(analysis: StudyAnalysis) -> pd.DataFrame:
     """The ranking laid out for reading, strongest agent first."""
     level = f"{analysis.ranking.confidence:.0%}"
     return pd.DataFrame([{
-        "Rank": rank, "Agent": _name(a.agent), "Log-strength": f"{a.strength:+.2f}",
+        "Rank": rank, "Agent": agent_name(a.agent), "Log-strength": f"{a.strength:+.2f}",
         f"{level} interval": f"[{a.ci_low:+.2f}, {a.ci_high:+.2f}]",
     } for rank, a in enumerate(analysis.ranking, start=1)])
 
@@ -191,8 +188,8 @@ def participant_line(test: ParticipantTest) -> str:
         what = "Order effect (chose the first replay vs the second)"
         counts = f"{test.for_count} first, {test.against_count} second"
     else:
-        what = f"Quixote vs {_name(test.scope)}, all conditions pooled"
-        counts = f"{test.for_count} chose Quixote, {test.against_count} {_name(test.scope)}"
+        what = f"Quixote vs {agent_name(test.scope)}, all conditions pooled"
+        counts = f"{test.for_count} chose Quixote, {test.against_count} {agent_name(test.scope)}"
     if test.skipped:
         return f"- {what}: skipped ({test.skipped})."
     return (f"- {what}: {counts}, from {test.participants} participants; sign-flip "
@@ -202,7 +199,7 @@ def participant_line(test: ParticipantTest) -> str:
 def _intervals_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     rows = []
     for t in tests:
-        row = {"Comparison": f"Quixote vs {_name(t.comparison)}", "Condition": t.condition}
+        row = {"Comparison": f"Quixote vs {agent_name(t.comparison)}", "Condition": t.condition}
         for interval in t.intervals:
             column = "Other" if interval.category == "other" else AGENT_NAMES[interval.category]
             row[column] = f"{interval.share:.2f} [{interval.low:.2f}, {interval.high:.2f}]"
@@ -246,13 +243,26 @@ def latex_table(frame: pd.DataFrame, caption: str, label: str, index: bool = Tru
 
 def _tidy_tables(analysis: StudyAnalysis) -> dict[str, pd.DataFrame]:
     counts = analysis.counts
-    return {"table1": table1(counts), "table2": table2(counts), "table3": table3(counts)}
+    tidy = {"table1": table1(counts)}
+    for comparison in COMPARISONS:
+        tidy[_choice_table_name(comparison)] = choice_table(counts, comparison)
+    return tidy
+
+
+def _choice_table_title(comparison: str) -> str:
+    number = {"baseline": "Table 2: ", "human": "Table 3: "}.get(comparison, "")
+    return f"{number}Quixote vs {agent_name(comparison)}"
+
+
+def _choice_table_name(comparison: str) -> str:
+    """``table2`` and ``table3`` as the paper numbers them, ``choices_<agent>`` for others."""
+    return {"baseline": "table2", "human": "table3"}.get(comparison, f"choices_{comparison}")
 
 
 def _printed_tables(tidy: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
     return {"table1": as_printed(tidy["table1"]),
-            "table2": as_printed(tidy["table2"], "baseline"),
-            "table3": as_printed(tidy["table3"], "human")}
+            **{_choice_table_name(c): as_printed(tidy[_choice_table_name(c)], c)
+               for c in COMPARISONS}}
 
 
 def render_report(analysis: StudyAnalysis, figure_names: Sequence[str] = ()) -> str:
@@ -271,8 +281,9 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
            if analysis.preview_left_out else "") + ".", "",
         "## Table 1: responses per comparison and condition", "",
         markdown_table(printed["table1"], index=True), "",
-        "## Table 2: Quixote vs Baseline", "", markdown_table(printed["table2"], index=True), "",
-        "## Table 3: Quixote vs Human", "", markdown_table(printed["table3"], index=True), "",
+        *[line for comparison in COMPARISONS for line in (
+            f"## {_choice_table_title(comparison)}", "",
+            markdown_table(printed[_choice_table_name(comparison)], index=True), "")],
         "## Tests against uniform (the paper's)", "",
         "Chi-square goodness of fit against the uniform distribution (scipy.stats.chisquare), "
         "per comparison and condition; p (Holm) is corrected over the family of "
@@ -349,7 +360,10 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
     for name, frame in frames.items():
         write(f"{name}.csv", frame.to_csv(index=False))
     for name, frame in printed.items():
-        write(f"{name}.tex", latex_table(frame, TABLE_CAPTIONS[name], f"tab:{name}"))
+        caption = TABLE_CAPTIONS.get(name) or (
+            f"Comparison of the Quixote agent and the {agent_name(name[8:]).lower()} agent: "
+            "answers to which agent was more humanlike.")
+        write(f"{name}.tex", latex_table(frame, caption, f"tab:{name}"))
     write("tests.tex", latex_table(results, TABLE_CAPTIONS["tests"], "tab:tests", index=False))
     figures = []
     for comparison in COMPARISONS:

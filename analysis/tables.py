@@ -21,6 +21,7 @@ from analysis.loading import without_preview
 
 __all__ = [
     "AGENT_NAMES",
+    "agent_name",
     "answers_from_counts",
     "as_printed",
     "check_counts",
@@ -33,6 +34,17 @@ __all__ = [
 
 AGENT_NAMES = {"quixote": "Quixote", "baseline": "Baseline", "human": "Human", "both": "Both"}
 """How tables and reports name the agents and the ``both`` answer."""
+
+
+def agent_name(agent: str) -> str:
+    """The agent's name in tables: :data:`AGENT_NAMES`, else its id in title case.
+
+    Examples
+    --------
+    >>> agent_name("human"), agent_name("human-played")
+    ('Human', 'Human Played')
+    """
+    return AGENT_NAMES.get(agent, agent.replace("-", " ").replace("_", " ").title())
 
 COUNT_COLUMNS = ("comparison", "condition", "choice", "count")
 
@@ -161,8 +173,11 @@ def as_printed(table: pd.DataFrame, comparison: str | None = None) -> pd.DataFra
     """
     if "responses" in table.columns:
         wide = table.pivot(index="comparison", columns="condition", values="responses")
-        wide = wide.reindex(index=["human", "baseline"], columns=list(CONDITIONS))
-        wide.index = [f"Quixote vs {AGENT_NAMES[c]}" for c in wide.index]
+        # the paper's order (human first), then any further comparison agents
+        rows = [c for c in ("human", "baseline") if c in COMPARISONS]
+        rows += [c for c in COMPARISONS if c not in rows]
+        wide = wide.reindex(index=rows, columns=list(CONDITIONS))
+        wide.index = [f"Quixote vs {agent_name(c)}" for c in wide.index]
     else:
         if comparison not in COMPARISONS:
             raise ValueError(f"a choice table needs its comparison, one of "
@@ -170,6 +185,6 @@ def as_printed(table: pd.DataFrame, comparison: str | None = None) -> pd.DataFra
         wide = table.pivot(index="condition", columns="choice", values="count")
         wide = wide.reindex(index=list(CONDITIONS), columns=list(CHOICES))
         wide.index = [f"Condition {c[1:]}" for c in wide.index]
-        wide.columns = [AGENT_NAMES["quixote"], AGENT_NAMES[comparison], AGENT_NAMES["both"]]
+        wide.columns = [AGENT_NAMES["quixote"], agent_name(comparison), AGENT_NAMES["both"]]
     wide.columns.name = None
     return wide.astype("int64")

@@ -125,7 +125,8 @@ def _progress(result) -> list[dict[str, Any]]:
 
 def _fragment() -> str:
     from analysis import report
-    from analysis.tables import as_printed, table1, table2, table3
+    from analysis.answers_schema import COMPARISONS
+    from analysis.tables import agent_name, as_printed, choice_table, table1
 
     result, error, key, said = _analysis()
     progress = _progress(result)
@@ -136,8 +137,9 @@ def _fragment() -> str:
         html = {"index": True, "border": 0, "classes": "report"}
         context.update(
             table1=as_printed(table1(counts)).to_html(**html),
-            table2=as_printed(table2(counts), "baseline").to_html(**html),
-            table3=as_printed(table3(counts), "human").to_html(**html),
+            choice_tables=[(f"Quixote vs {agent_name(c)}",
+                            as_printed(choice_table(counts, c), c).to_html(**html))
+                           for c in COMPARISONS],
             tests=report.results_table(result.tests).to_html(index=False, border=0,
                                                              classes="report"),
             claims=report.claims_table(result.tests).to_html(index=False, border=0,

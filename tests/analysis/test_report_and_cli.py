@@ -187,3 +187,35 @@ def test_power_defaults_to_conservative_shares(capsys):
                                                 (9 / 25 + 1 / 3) / 2])
     # halving the effect needs far more answers than 60 for this cell
     assert human_c2["answers"] is None and document["answers_per_cell"] is None
+
+
+def test_a_fourth_comparison_agent_gets_its_tables_tests_and_rank(monkeypatch, tmp_path):
+    """A study with more agents (here ``locality``): nothing assumes baseline and human."""
+    import importlib
+
+    import pandas as pd
+
+    from analysis import answers_schema
+    from analysis.loading import validate_answers
+
+    agents = ("baseline", "human", "locality")
+    for name in ("answers_schema", "tables", "loading", "family_of_tests", "order_effect",
+                 "power", "figures", "report", "study_analysis"):
+        module = importlib.import_module(f"analysis.{name}")
+        if hasattr(module, "COMPARISONS"):
+            monkeypatch.setattr(module, "COMPARISONS", agents)
+    assert agents == answers_schema.COMPARISONS
+    rng = np.random.default_rng(0)
+    choices = {"baseline": [0.7, 0.1, 0.2], "human": [0.2, 0.5, 0.3], "locality": [0.3, 0.3, 0.4]}
+    rows = [{"answer_id": f"a{p}{c}", "participant": f"p{p}", "condition": c,
+             "comparison": agents[(p + i) % 3],
+             "choice": rng.choice(["quixote", "other", "both"], p=choices[agents[(p + i) % 3]])}
+            for p in range(90) for i, c in enumerate(("C1", "C2", "C3"))]
+    result = study_analysis.analyze_answers(validate_answers(pd.DataFrame(rows)), "simulated",
+                                            settings=QUICK)
+    assert len(result.tests) == 9 and {a.agent for a in result.ranking} == {"quixote", *agents}
+    assert result.ranking.agents[-1].agent == "baseline"
+    names = {p.name for p in report.write_report(result, tmp_path)}
+    assert {"choices_locality.csv", "choices_locality.tex", "shares_locality.png"} <= names
+    text = (tmp_path / "report.md").read_text()
+    assert "## Quixote vs Locality" in text and "Quixote vs Locality, C3: " in text
