@@ -10,7 +10,8 @@ on the same rows as the answers export, with the settings file of ``quixote anal
 it is recomputed only when the stored answers change. The power plan (``quixote power``'s
 conservative default) is computed once, on the first visit, unless the ``POWER_PLAN``
 setting gives one (a dict of answers per ``(comparison, condition)``, or the path of a
-``quixote power --json`` file). ``ANALYSIS_SETTINGS`` names another settings file.
+``quixote power --json`` file). ``ANALYSIS_SETTINGS`` names another settings file;
+``LIVE_REFRESH_SECONDS`` (default 10) sets how often the page re-reads the report.
 """
 
 from __future__ import annotations
@@ -123,6 +124,13 @@ def _progress(result) -> list[dict[str, Any]]:
     return cells
 
 
+def _html_table(frame, index: bool) -> str:
+    """A DataFrame as an HTML table without pandas' inline style (the pages' CSP forbids
+    inline style)."""
+    text = frame.to_html(index=index, border=0, classes="report")
+    return text.replace(' style="text-align: right;"', "")
+
+
 def _fragment() -> str:
     from analysis import report
     from analysis.answers_schema import COMPARISONS
@@ -134,18 +142,14 @@ def _fragment() -> str:
                                "version": key[0], "warnings": said}
     if result is not None:
         counts = result.counts
-        html = {"index": True, "border": 0, "classes": "report"}
         context.update(
-            table1=as_printed(table1(counts)).to_html(**html),
+            table1=_html_table(as_printed(table1(counts)), index=True),
             choice_tables=[(f"Quixote vs {agent_name(c)}",
-                            as_printed(choice_table(counts, c), c).to_html(**html))
+                            _html_table(as_printed(choice_table(counts, c), c), index=True))
                            for c in COMPARISONS],
-            tests=report.results_table(result.tests).to_html(index=False, border=0,
-                                                             classes="report"),
-            claims=report.claims_table(result.tests).to_html(index=False, border=0,
-                                                             classes="report"),
-            ranking=report.ranking_table(result).to_html(index=False, border=0,
-                                                         classes="report"),
+            tests=_html_table(report.results_table(result.tests), index=False),
+            claims=_html_table(report.claims_table(result.tests), index=False),
+            ranking=_html_table(report.ranking_table(result), index=False),
             sentences=[report.result_sentence(t, result.alpha) for t in result.tests],
             participant_lines=[report.participant_line(t) for t in result.participant_tests],
             figures=[f"shares_{c}" for c in dict.fromkeys(t.comparison for t in result.tests)]
@@ -156,9 +160,10 @@ def _fragment() -> str:
 @bp.get("/")
 @researcher_only
 def page():
-    """The live report page; its script re-reads the fragment every ten seconds."""
+    """The live report page; its script re-reads the fragment every few seconds."""
     return render_template("researcher_analysis.html", design=journey().design,
-                           fragment=_fragment())
+                           fragment=_fragment(),
+                           refresh=current_app.config.get("LIVE_REFRESH_SECONDS", 10))
 
 
 @bp.get("/fragment")

@@ -1,4 +1,4 @@
-// Keeps the researcher's live report current: re-reads its content every ten seconds.
+// Keeps the researcher's live report current: re-reads its content every few seconds.
 "use strict";
 (function () {
   const container = document.getElementById("live-analysis");
@@ -8,5 +8,6 @@
     if (!response.ok) { return; }
     container.innerHTML = await response.text();
   }
-  window.setInterval(() => { update().catch(() => {}); }, 10000);
+  const seconds = Number(container.dataset.refreshSeconds) || 10;
+  window.setInterval(() => { update().catch(() => {}); }, 1000 * seconds);
 })();

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import html
 import re
+import threading
 import warnings
+
+import pytest
 
 from analysis.loading import load_answers
 from analysis.report import result_sentence
@@ -77,3 +80,36 @@ def test_the_report_follows_new_answers(app, kit, tmp_path):
     assert sum(c["answers"] for c in after["progress"]) == 9
     overview = client.get("/researcher/").get_data(as_text=True)
     assert 'href="/researcher/analysis/"' in overview
+
+
+@pytest.mark.browser
+def test_the_live_report_refreshes_in_chromium(app, kit, tmp_path, browser):
+    from werkzeug.serving import make_server
+
+    client, _ = researcher(app, kit, tmp_path)
+    app.config["LIVE_REFRESH_SECONDS"] = 1
+    server = make_server("127.0.0.1", 0, app, threaded=True)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        context = browser.new_context()
+        page = context.new_page()
+        problems = []
+        page.on("console", lambda message: message.type == "error"
+                and problems.append(message.text))
+        page.on("pageerror", lambda error: problems.append(str(error)))
+        base = f"http://127.0.0.1:{server.server_port}"
+        page.goto(f"{base}/researcher/login?token={kit.TOKEN}")
+        page.goto(f"{base}/researcher/analysis/")
+        assert "no answers to analyse" in page.inner_text("#no-analysis")
+        answer_all(app, kit, people=4)
+        page.wait_for_selector("#verdicts li", timeout=15_000)
+        tests = client.get("/researcher/analysis/progress.json").get_json()["analysis"]["tests"]
+        assert page.locator("#verdicts li").count() == len(tests) > 0
+        page.wait_for_selector("img.figure")
+        assert all(page.evaluate("[...document.images].map(i => i.naturalWidth > 0)"))
+        assert problems == []  # a CSP violation (inline style, say) is a console error
+        context.close()
+    finally:
+        server.shutdown()
+        thread.join(timeout=5)
