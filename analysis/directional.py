@@ -7,6 +7,9 @@ baseline") is a claim about the answers that chose one agent, the *decisive* ans
 
 - :func:`decisive_test`: the exact two-sided binomial test (scipy's ``binomtest``) of
   Quixote's wins against the other agent's among the decisive answers, ``both`` set aside.
+  (At p = 1/2 the binomial probabilities of distinct outcomes differ by a factor of at
+  least 1 + 1/n, so scipy's relative tolerance of 1e-7 for ties never merges two of them
+  below n = 10^7.)
 - :func:`equivalence_test`: "as humanlike as" cannot follow from a test that failed to
   reject. Two one-sided exact binomial tests (TOST) show instead that Quixote's share of
   the decisive answers lies within ``0.5 +- margin``; the p-value is the larger of the two

@@ -7,6 +7,12 @@ pressed (``answer``) or, when that column is empty, from where Quixote was shown
 and counted; when no answer has a known side, the check is skipped with a message (the
 paper's counts are such a case).
 
+This check pools answers as if they were independent; a participant gives up to three, and
+participants lean their own ways, so its false-positive rate exceeds 5% (9.4% in simulated
+studies at an intra-participant correlation of 0.42). :mod:`analysis.participant_tests`
+holds the participant-level test the report reads for inference; this one stays as a
+description of the answers.
+
 The check is run over all answers and per comparison. Quixote's position is randomised (or
 balanced) by the study server, so a preference for one agent does not by itself make one
 side win; with a badly unbalanced position it would, so read the result beside the position

@@ -84,6 +84,10 @@ class Ranking:
     participants: int
     """Participants resampled (each answer counts as its own when participants are
     unknown)."""
+    identified: bool = True
+    """Whether the maximum-likelihood strengths are finite: every agent must beat (or tie)
+    and be beaten by (or tie) the others through some chain of answers. When not, the
+    strengths are where the optimiser stopped, not estimates."""
 
     def __iter__(self) -> Iterator[AgentStrength]:
         return iter(self.agents)
@@ -273,10 +277,12 @@ def rank_agents(outcomes: pd.DataFrame, bootstrap: int = 1000, confidence: float
         raise ValueError(f"confidence must be between 0 and 1, got {confidence!r}")
     agents = tuple(sorted(set(outcomes["agent"]) | set(outcomes["opponent"])))
     counts = pair_counts(outcomes, agents)
-    if not _connected(counts):
+    identified = _connected(counts)
+    if not identified:
         warnings.warn(f"the comparisons do not link every agent both ways (agents "
-                      f"{', '.join(agents)}): some strengths are at the optimiser's bound, "
-                      "not finite estimates", stacklevel=2)
+                      f"{', '.join(agents)}): the maximum-likelihood strengths are not "
+                      "finite, and the ranking's numbers are where the optimiser stopped",
+                      stacklevel=2)
     fit = fit_davidson(outcomes, agents, counts)
     participants = (outcomes["participant"].astype(str).to_numpy()
                     if "participant" in outcomes.columns
@@ -298,4 +304,5 @@ def rank_agents(outcomes: pd.DataFrame, bootstrap: int = 1000, confidence: float
                  for a, s, lo, hi in zip(agents, fit.strengths, low, high, strict=True)]
     strengths.sort(key=lambda a: -a.strength)
     return Ranking(agents=tuple(strengths), fit=fit, bootstrap=bootstrap,
-                   confidence=float(confidence), participants=int(labels.size))
+                   confidence=float(confidence), participants=int(labels.size),
+                   identified=identified)

@@ -312,7 +312,11 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
               f"{analysis.ranking.participants} participants"
               + (" (the data do not identify participants: each answer counts as its own)"
                  if analysis.ranking.participants == analysis.evaluations
-                 != analysis.participants else "") + ".", "",
+                 != analysis.participants else "") + "."
+              + ("" if analysis.ranking.identified else
+                 " Not yet identified: some agent has only wins or only losses, so its "
+                 "strength has no finite estimate and the numbers below are where the "
+                 "optimiser stopped; read the order only."), "",
               markdown_table(ranking_table(analysis)), ""]
     parts += ["## Participants, not answers", "",
               "Participants give up to three answers each and have their own leanings, so "

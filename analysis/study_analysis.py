@@ -82,7 +82,8 @@ class StudyAnalysis:
                               "log_likelihood": self.ranking.fit.log_likelihood,
                               "bootstrap": self.ranking.bootstrap,
                               "confidence": self.ranking.confidence,
-                              "participants": self.ranking.participants},
+                              "participants": self.ranking.participants,
+                              "identified": self.ranking.identified},
             "participant_tests": [
                 {"scope": t.scope, "participants": t.participants, "for": t.for_count,
                  "against": t.against_count, "pvalue": t.pvalue, "method": t.method,

@@ -144,4 +144,6 @@ def test_bad_outcomes_are_refused():
     with pytest.raises(ValueError, match="bootstrap must be a positive whole number"):
         ranking.rank_agents(frame.assign(result="win"), bootstrap=0)
     with pytest.warns(UserWarning, match="do not link every agent both ways"):
-        ranking.rank_agents(frame.assign(result="win"), bootstrap=5)
+        unidentified = ranking.rank_agents(frame.assign(result="win"), bootstrap=5)
+    assert not unidentified.identified
+    assert ranking.rank_agents(frame.assign(result="tie"), bootstrap=5).identified
