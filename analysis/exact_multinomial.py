@@ -74,8 +74,14 @@ def multinomial_log_pmf(table: np.ndarray, null: np.ndarray) -> np.ndarray:
     """Log-probabilities of outcomes (rows of ``table``, each summing to n) under ``null``."""
     n = int(table[0].sum()) if table.ndim == 2 else int(table.sum())
     log_factorials = gammaln(np.arange(n + 1) + 1.0)
-    return (log_factorials[n] - log_factorials[table].sum(axis=-1)
-            + (table * np.log(null)).sum(axis=-1))
+    log_null = np.log(null)
+    # one category at a time: gathering whole columns is faster than a (rows, k) gather,
+    # and needs no threaded BLAS (which is slow on a shared machine)
+    columns = np.moveaxis(table, -1, 0)
+    total = log_factorials[n] - log_factorials[columns[0]] + columns[0] * log_null[0]
+    for column, log_share in zip(columns[1:], log_null[1:], strict=True):
+        total = total - log_factorials[column] + column * log_share
+    return total
 
 
 def log_tolerance(n: int, null: np.ndarray) -> float:

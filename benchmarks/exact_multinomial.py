@@ -23,14 +23,18 @@ def time_n1000(repeats: int = 10) -> None:
     """Print the best and median time of ``repeats`` p-values at n = 1,000."""
     observed = [310, 330, 360]
     exact_multinomial_pvalue(observed)  # warm the caches
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         pvalue = exact_multinomial_pvalue(observed)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     times.sort()
+    cpu.sort()
+    # CPU time as well: on a shared machine the wall-clock time mostly measures the others
     print(f"exact multinomial p-value of {observed} (n = 1,000): p = {pvalue:.5g}; "
-          f"best {times[0] * 1e3:.1f} ms, median {times[len(times) // 2] * 1e3:.1f} ms "
+          f"wall best {times[0] * 1e3:.1f} ms, median {times[len(times) // 2] * 1e3:.1f} ms; "
+          f"CPU best {cpu[0] * 1e3:.1f} ms, median {cpu[len(cpu) // 2] * 1e3:.1f} ms "
           f"over {repeats} runs")
 
 
