@@ -49,34 +49,39 @@ class AnalysisSettings:
     """The file the settings came from."""
 
 
-# field -> (section, key, type, lower bound, upper bound, inclusive upper)
+# field -> (section, key, type, lower bound, upper bound, bounds included)
 _FIELDS = {
-    "equivalence_margin": ("tests", "equivalence_margin", float, 0.0, 0.5, False),
-    "bootstrap": ("ranking", "bootstrap", int, 1, 1_000_000, True),
-    "confidence": ("ranking", "confidence", float, 0.0, 1.0, False),
-    "ranking_seed": ("ranking", "seed", int, 0, 2**63, True),
-    "permutations": ("participants", "permutations", int, 1, 10_000_000, True),
-    "permutation_seed": ("participants", "seed", int, 0, 2**63, True),
-    "target_power": ("power", "target_power", float, 0.0, 1.0, False),
-    "alpha": ("power", "alpha", float, 0.0, 1.0, False),
-    "shrink_towards_uniform": ("power", "shrink_towards_uniform", float, 0.0, 1.0, True),
-    "exact_up_to": ("power", "exact_up_to", int, 1, 2000, True),
-    "simulations": ("power", "simulations", int, 1, 10_000_000, True),
-    "power_seed": ("power", "seed", int, 0, 2**63, True),
+    "equivalence_margin": ("tests", "equivalence_margin", float, 0.0, 0.5, (False, False)),
+    "bootstrap": ("ranking", "bootstrap", int, 1, 1_000_000, (True, True)),
+    "confidence": ("ranking", "confidence", float, 0.0, 1.0, (False, False)),
+    "ranking_seed": ("ranking", "seed", int, 0, 2**63 - 1, (True, True)),
+    "permutations": ("participants", "permutations", int, 1, 10_000_000, (True, True)),
+    "permutation_seed": ("participants", "seed", int, 0, 2**63 - 1, (True, True)),
+    "target_power": ("power", "target_power", float, 0.0, 1.0, (False, False)),
+    "alpha": ("power", "alpha", float, 0.0, 1.0, (False, False)),
+    "shrink_towards_uniform": ("power", "shrink_towards_uniform", float, 0.0, 1.0,
+                               (True, True)),
+    "exact_up_to": ("power", "exact_up_to", int, 1, 2000, (True, True)),
+    "simulations": ("power", "simulations", int, 1, 10_000_000, (True, True)),
+    "power_seed": ("power", "seed", int, 0, 2**63 - 1, (True, True)),
 }
 
 
 def _check(source: str, field: str, value: Any) -> Any:
-    section, key, kind, low, high, inclusive = _FIELDS[field]
+    section, key, kind, low, high, (low_in, high_in) = _FIELDS[field]
     name = f"{source}: [{section}] {key}"
+    whole = kind is int
     if isinstance(value, bool) or not isinstance(value, int | float) or (
-            kind is int and not isinstance(value, int)):
-        raise ValueError(f"{name} = {value!r}: expected a{'' if kind is int else ' real'} "
-                         f"number{' (whole)' if kind is int else ''}")
-    too_high = value > high if inclusive else value >= high
-    if value <= low and not (kind is int and value == low) or too_high:
-        bound = "at most" if inclusive else "below"
-        raise ValueError(f"{name} = {value!r}: expected above {low:g} and {bound} {high:g}")
+            whole and not isinstance(value, int)):
+        raise ValueError(f"{name} = {value!r}: expected a {'whole' if whole else 'real'} "
+                         "number")
+    above = value >= low if low_in else value > low
+    below = value <= high if high_in else value < high
+    if not (above and below):
+        lower = f"{'at least' if low_in else 'above'} {low}"
+        upper = f"{'at most' if high_in else 'below'} {high}"
+        raise ValueError(f"{name} = {value!r}: expected {'a whole number ' if whole else ''}"
+                         f"{lower} and {upper}")
     return kind(value)
 
 
@@ -104,7 +109,7 @@ def load_settings(path: str | Path | None = None) -> AnalysisSettings:
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{source}: {error}; expected a TOML settings file") from None
     values: dict[str, Any] = {}
-    known = {(section, key) for section, key, *_ in _FIELDS.values()}
+    known = {(section, key) for section, key, *_rest in _FIELDS.values()}
     for section, table in document.items():
         if not isinstance(table, dict):
             raise ValueError(f"{source}: {section!r} is not a [section]")
