@@ -81,17 +81,23 @@ def _uniform_phrase(test: ChoiceTest) -> str:
 
 
 def _directional_clause(test: ChoiceTest, alpha: float) -> str:
+    """The direction, claimed as "judged more humanlike" only when it survives Holm's
+    correction over the family's directional tests; otherwise said as what it is."""
     decisive = test.decisive
     other = f"the {agent_name(test.comparison).lower()} agent"
     winner = "Quixote" if decisive.favoured == "quixote" else other
     loser = other if decisive.favoured == "quixote" else "Quixote"
     chosen = max(decisive.quixote, decisive.other)
     holm = test.decisive_holm_pvalue
-    correction = (f"; p = {_p(holm)} after Holm's correction over the directional tests"
-                  + ("" if holm < alpha else ", no longer significant"))
-    return (f"{winner} was judged more humanlike than {loser}: "
-            f"{chosen} of the {decisive.decisive} answers that chose one agent chose "
-            f"{winner} (exact binomial p = {_p(decisive.pvalue)}{correction})")
+    counts = (f"{chosen} of the {decisive.decisive} answers that chose one agent chose "
+              f"{winner}")
+    if holm < alpha:
+        return (f"{winner} was judged more humanlike than {loser}: {counts} (exact binomial "
+                f"p = {_p(decisive.pvalue)}; p = {_p(holm)} after Holm's correction over the "
+                "directional tests)")
+    return (f"{winner} was chosen more often than {loser}, significantly on its own but not "
+            f"after Holm's correction over the directional tests: {counts} (exact binomial "
+            f"p = {_p(decisive.pvalue)}, p = {_p(holm)} after the correction)")
 
 
 def _equivalence_clause(test: ChoiceTest, alpha: float) -> str:

@@ -57,9 +57,10 @@ def test_human_c2_gets_its_direction_from_the_binomial_test_not_the_chi_square()
     assert all(i.low < 1 / 3 < i.high for i in human_c2.intervals)
     sentence = report.result_sentence(human_c2)
     assert "skewed towards" not in sentence
-    assert ("the human agent was judged more humanlike than Quixote: 13 of the 16 answers"
+    assert ("the human agent was chosen more often than Quixote, significantly on its own but "
+            "not after Holm's correction over the directional tests: 13 of the 16 answers"
             in sentence)
-    assert "exact binomial p = 0.0213" in sentence and "no longer significant" in sentence
+    assert "exact binomial p = 0.0213, p = 0.0638 after the correction" in sentence
 
 
 def test_a_tiny_cell_reads_the_exact_pvalue_and_claims_nothing():

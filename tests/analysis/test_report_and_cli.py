@@ -65,8 +65,8 @@ def test_sentences_say_which_way_and_whether_significantly(paper_analysis):
             in sentences[("baseline", "C2")])
     assert "the most common was both agents being equally humanlike" in sentences[
         ("human", "C1")]
-    assert "the human agent was judged more humanlike than Quixote" in sentences[
-        ("human", "C3")]
+    assert "the human agent was chosen more often than Quixote, significantly on its own" in \
+        sentences[("human", "C3")]
     assert "p = 0.0478" in sentences[("human", "C2")]
 
 
@@ -94,7 +94,8 @@ def test_analyze_paper_writes_report_tables_and_figures(tmp_path, capsys, quick)
     assert "in 6 of 6 tests" in text
     assert "skipped (positions unknown" in text
     assert "skewed" not in text
-    assert text.count("was judged more humanlike than") == 5
+    assert text.count("was judged more humanlike than") == 3
+    assert text.count("was chosen more often than") == 2
     assert "| 1 | Human | +1.11 |" in text and "![ranking.png](ranking.png)" in text
     assert {"ranking.png", "ranking.csv", "participant_tests.csv"} <= names
     latex = (tmp_path / "table2.tex").read_text()
