@@ -15,9 +15,10 @@ from matplotlib.figure import Figure
 
 from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
 from analysis.family_of_tests import ChoiceTests
-from analysis.tables import AGENT_NAMES
+from analysis.ranking import Ranking
+from analysis.tables import AGENT_NAMES, agent_name
 
-__all__ = ["CHOICE_COLOURS", "plot_shares", "save_figure"]
+__all__ = ["CHOICE_COLOURS", "plot_ranking", "plot_shares", "save_figure"]
 
 CHOICE_COLOURS = {"quixote": "#1b9e77", "other": "#d95f02", "both": "#7570b3"}
 """One colour per answer, the same in every figure."""
@@ -67,7 +68,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
         shares = np.array([i.share for i in intervals])
         errors = np.array([[i.share - i.low for i in intervals],
                            [i.high - i.share for i in intervals]])
-        label = AGENT_NAMES[comparison] if choice == "other" else AGENT_NAMES[choice]
+        label = agent_name(comparison) if choice == "other" else AGENT_NAMES[choice]
         ax.bar(positions + (offset - 1) * width, shares, width, yerr=errors, capsize=3,
                color=CHOICE_COLOURS[choice], label=label,
                error_kw={"elinewidth": 1, "ecolor": "black"})
@@ -78,9 +79,44 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
     ax.set_ylim(0, 1.12)
     ax.set_yticks(np.linspace(0, 1, 6))
     ax.set_ylabel("share of answers")
-    ax.set_title(f"Quixote vs {AGENT_NAMES[comparison]}: which acted more humanlike "
+    ax.set_title(f"Quixote vs {agent_name(comparison)}: which acted more humanlike "
                  f"({tests.confidence:.0%} simultaneous intervals)", fontsize="medium")
     ax.legend(loc="upper center", ncols=4, fontsize="small", frameon=False)
+    return ax
+
+
+def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
+    """Every agent's Davidson log-strength with its participant-bootstrap interval.
+
+    One row per agent, strongest at the top; a dotted line marks the average agent (0).
+
+    Examples
+    --------
+    >>> from analysis.paper import paper_counts
+    >>> from analysis.ranking import pairwise_outcomes, rank_agents
+    >>> from analysis.tables import answers_from_counts
+    >>> outcomes = pairwise_outcomes(answers_from_counts(paper_counts()))
+    >>> ax = plot_ranking(rank_agents(outcomes, bootstrap=20))
+    >>> [label.get_text() for label in ax.get_yticklabels()]
+    ['Baseline', 'Quixote', 'Human']
+    """
+    agents = list(ranking)[::-1]
+    if ax is None:
+        ax = Figure(figsize=(6.4, 0.6 + 0.5 * len(agents)), layout="constrained").subplots()
+    rows = np.arange(len(agents))
+    strengths = np.array([a.strength for a in agents])
+    errors = np.array([[a.strength - a.ci_low for a in agents],
+                       [a.ci_high - a.strength for a in agents]])
+    colours = [CHOICE_COLOURS["quixote"] if a.agent == "quixote" else "#444444" for a in agents]
+    ax.errorbar(strengths, rows, xerr=errors, fmt="none", ecolor="black", elinewidth=1,
+                capsize=3)
+    ax.scatter(strengths, rows, color=colours, zorder=3)
+    ax.axvline(0, color="grey", linestyle=":", linewidth=1)
+    ax.set_yticks(rows, [agent_name(a.agent) for a in agents])
+    ax.set_ylim(-0.6, len(agents) - 0.4)
+    ax.set_xlabel("log-strength (Davidson model; 0 = the average agent)")
+    ax.set_title(f"Ranking of the agents ({ranking.confidence:.0%} intervals, "
+                 f"{ranking.bootstrap} bootstraps of participants)", fontsize="medium")
     return ax
 
 
