@@ -9,7 +9,7 @@ one solver serve both.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -20,7 +20,8 @@ from agents.rules import action_place
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
-__all__ = ["ProductMDP", "compile_naive_product", "compile_story_product", "world_triggers"]
+__all__ = ["ProductMDP", "compile_naive_product", "compile_story_product", "story_value_bound",
+           "world_triggers"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +46,10 @@ class ProductMDP:
     """bool ``[P, A]``."""
     terminal: np.ndarray
     """bool ``[P]``."""
+    value_bound: np.ndarray | None = field(default=None)
+    """float64 ``[P]``: an upper bound on the return still to come from each state (the most
+    reward the story, or the goal, can still pay, every step cost ignored); 0 in terminal
+    states. Optimistic Q-learning starts from it."""
 
     @property
     def n_states(self) -> int:
@@ -88,6 +93,7 @@ def compile_story_product(
             next_node[node, k], paid[node, k] = advance_story(tree, triggers, node, seq, reward)
     ws, nodes, nxt, rew = _explore_product(world.next_state, world.mask, world.terminal,
                                           seq_ids, next_node, paid)
+    bound = story_value_bound(next_node, paid)
     return ProductMDP(
         world=world,
         tree=tree,
@@ -99,7 +105,23 @@ def compile_story_product(
         mask=world.mask[ws],
         examination=world.examination[ws],
         terminal=world.terminal[ws],
+        value_bound=np.where(world.terminal[ws], 0.0, bound[nodes]),
     )
+
+
+def story_value_bound(next_node: np.ndarray, paid: np.ndarray) -> np.ndarray:
+    """float64 ``[nodes]``: the most story reward still to be paid below each tree node.
+
+    ``next_node[n, k]`` and ``paid[n, k]`` are the rule of :mod:`agents.reward` tabulated per
+    node and trigger sequence. Children are numbered after their parents, so one sweep from
+    the last node to the root is exact.
+    """
+    bound = np.zeros(next_node.shape[0])
+    for n in range(next_node.shape[0] - 1, -1, -1):
+        moves = next_node[n] != n
+        if moves.any():
+            bound[n] = max(0.0, float((paid[n, moves] + bound[next_node[n, moves]]).max()))
+    return bound
 
 
 def compile_naive_product(world: WorldTables, reward: NaiveReward = NaiveReward()) -> ProductMDP:
@@ -116,6 +138,8 @@ def compile_naive_product(world: WorldTables, reward: NaiveReward = NaiveReward(
         mask=world.mask,
         examination=world.examination,
         terminal=world.terminal,
+        value_bound=np.where(world.terminal, 0.0,
+                             max(reward.goal_strong, reward.goal_weak, 0.0)),
     )
 
 

@@ -53,6 +53,12 @@ class QLearningConfig:
     """Initial value of every Q[s, a]."""
     seed: int = 0
     """Seed of the exploration and the examination outcomes; same seed, same Q-table."""
+    optimistic: bool = False
+    """Start Q at the MDP's upper bound on the return still to come
+    (:attr:`~agents.product.ProductMDP.value_bound`) instead of ``initial_q``."""
+    expected_outcomes: bool = False
+    """Update an examination towards the mean over its two outcomes (their probabilities
+    are the world's) instead of the one outcome drawn; the drawn one still moves the agent."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -78,6 +84,10 @@ def train_q_learning(mdp: ProductMDP, config: QLearningConfig = QLearningConfig(
     ``progress`` shows a progress bar over episodes.
     """
     q = np.full(mdp.mask.shape, config.initial_q, dtype=np.float64)
+    if config.optimistic:
+        if mdp.value_bound is None:
+            raise ValueError("optimistic Q-learning needs an MDP with a value_bound")
+        q[:] = mdp.value_bound[:, None]
     q[~mdp.mask] = -np.inf  # never chosen; keeps max() over available actions honest
     q[mdp.terminal] = 0.0
     action_start, action_list = _action_lists(mdp.mask)
@@ -97,7 +107,7 @@ def train_q_learning(mdp: ProductMDP, config: QLearningConfig = QLearningConfig(
             q, mdp.next_state, mdp.reward, mdp.examination, fail_probability, mdp.terminal,
             action_start, action_list, int(lo), int(hi), config.episodes,
             config.epsilon_start, config.epsilon_end, config.alpha, alpha_end, config.gamma,
-            config.step_limit,
+            config.step_limit, config.expected_outcomes,
         )
         if bar is not None:
             bar.update(int(hi - lo))
@@ -131,7 +141,8 @@ def _seed(seed):
 @numba.njit(cache=True)
 def _train_episodes(q, next_state, reward, examination, fail_probability, terminal,
                     action_start, action_list, first, last, episodes,
-                    epsilon_start, epsilon_end, alpha_start, alpha_end, gamma, step_limit):
+                    epsilon_start, epsilon_end, alpha_start, alpha_end, gamma, step_limit,
+                    expected_outcomes):
     steps = 0
     for episode in range(first, last):
         progress = episode / episodes
@@ -143,24 +154,46 @@ def _train_episodes(q, next_state, reward, examination, fail_probability, termin
             if np.random.random() < epsilon:
                 a = action_list[lo + np.random.randint(hi - lo)]
             else:
+                # The best available action; equal values share the choice at random
+                # (reservoir sampling), so no branch gets every update of a tie.
                 a = action_list[lo]
+                tied = 1
                 for i in range(lo + 1, hi):
-                    if q[s, action_list[i]] > q[s, a]:
-                        a = action_list[i]
+                    value = q[s, action_list[i]]
+                    if value > q[s, a]:
+                        a, tied = action_list[i], 1
+                    elif value == q[s, a]:
+                        tied += 1
+                        if np.random.randint(tied) == 0:
+                            a = action_list[i]
             o = 0
             if examination[s, a] and np.random.random() < fail_probability[s, a]:
                 o = 1
             s2 = next_state[s, a, o]
-            target = reward[s, a, o]
-            if not terminal[s2]:
-                best = -np.inf
-                for i in range(action_start[s2], action_start[s2 + 1]):
-                    if q[s2, action_list[i]] > best:
-                        best = q[s2, action_list[i]]
-                target += gamma * best
+            if expected_outcomes and examination[s, a]:
+                p_fail = fail_probability[s, a]
+                target = ((1.0 - p_fail) * _target(q, next_state[s, a, 0], reward[s, a, 0],
+                                                   terminal, action_start, action_list, gamma)
+                          + p_fail * _target(q, next_state[s, a, 1], reward[s, a, 1],
+                                             terminal, action_start, action_list, gamma))
+            else:
+                target = _target(q, s2, reward[s, a, o], terminal, action_start, action_list,
+                                 gamma)
             q[s, a] += alpha * (target - q[s, a])
             steps += 1
             s = s2
             if terminal[s]:
                 break
     return steps
+
+
+@numba.njit(cache=True)
+def _target(q, s2, r, terminal, action_start, action_list, gamma):
+    """r + gamma * max over the actions available in s2 (0 beyond a terminal state)."""
+    if terminal[s2]:
+        return r
+    best = -np.inf
+    for i in range(action_start[s2], action_start[s2 + 1]):
+        if q[s2, action_list[i]] > best:
+            best = q[s2, action_list[i]]
+    return r + gamma * best
