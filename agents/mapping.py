@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 
 from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
+from agents.text_files import read_text
 from agents.world_map import Building
 
 __all__ = [
@@ -155,7 +156,7 @@ def load_mapping(path: str | Path | None = None) -> EventMapping:
     """Read and validate a mapping file against the world's actions."""
     path = Path(path) if path is not None else default_mapping_path()
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not valid TOML: {error}") from None
     events = data.get("events")

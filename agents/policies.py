@@ -1,8 +1,9 @@
-"""The three agents behind one interface, and policy directories on disk.
+"""The agents behind one interface, and policy directories on disk.
 
 A policy chooses an action from the state of the MDP it acts in (``mdp``): the product state
-number and the world state. Quixote and the baseline read their learned Q-table greedily
-(ties within 1e-6 go to the lowest action number); the scripted human reads the world state.
+number and the world state. Quixote, the baseline and the locality agent read their learned
+Q-table greedily (ties within 1e-6 go to the lowest action number); the scripted human reads
+the world state.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from agents.solver import solve_exactly
 __all__ = [
     "AGENTS",
     "HumanPolicy",
+    "LEARNED_AGENTS",
     "Policy",
     "TabularPolicy",
     "load_policy",
@@ -35,7 +37,11 @@ __all__ = [
     "train_policy",
 ]
 
-AGENTS = ("quixote", "baseline", "human")
+AGENTS = ("quixote", "baseline", "human", "locality")
+"""Every agent: the paper's three, then the locality agent (Quixote's reward plus a cost for
+starting an errand while another is unfinished, :class:`agents.reward.LocalityReward`)."""
+LEARNED_AGENTS = ("quixote", "baseline", "locality")
+"""The agents that learn from a reward (the human is scripted)."""
 POLICY_FORMAT = "quixote-policy"
 POLICY_VERSION = 1
 
@@ -82,9 +88,9 @@ class HumanPolicy:
 
 def train_policy(scenario: Scenario, agent: str, config: QLearningConfig = QLearningConfig(),
                  solver: str = "q-learning", progress: bool = False) -> TabularPolicy:
-    """Train Quixote or the baseline (``solver`` "q-learning", or "exact" value iteration)."""
-    if agent not in ("quixote", "baseline"):
-        raise ValueError(f"only quixote and baseline are trained, got agent {agent!r}")
+    """Train a learned agent (``solver`` "q-learning", or "exact" value iteration)."""
+    if agent not in LEARNED_AGENTS:
+        raise ValueError(f"only {', '.join(LEARNED_AGENTS)} are trained, got agent {agent!r}")
     if solver not in ("q-learning", "exact"):
         raise ValueError(f"unknown solver {solver!r}; expected q-learning or exact")
     started = time.perf_counter()
@@ -140,13 +146,25 @@ def load_policy(directory: str | Path, scenario: Scenario | None = None) -> Tabu
                          f"version {POLICY_VERSION}")
     if scenario is None:
         recorded = metadata["scenario"]
+        files = [key for key in ("map", "stories", "mapping", "plot_graph") if key in recorded]
+        for key in files:
+            path = Path(recorded[key]["path"])
+            if not path.is_file():
+                relative = "" if path.is_absolute() else f" (relative to {Path.cwd()})"
+                raise FileNotFoundError(
+                    f"{meta_path}: the {key.replace('_', ' ')} file this policy was trained on, "
+                    f"{path}{relative}, does not exist; restore it or retrain the policy")
+        kwargs = {"plot_graph_path": recorded["plot_graph"]["path"]
+                  } if "plot_graph" in recorded else {}
         scenario = Scenario(
-            map_path=recorded["map"]["path"], stories_path=recorded["stories"]["path"],
+            map_path=recorded["map"]["path"],
+            stories_path=recorded["stories"]["path"],
             mapping_path=recorded["mapping"]["path"],
             failure_probability=recorded["failure_probability"],
+            min_support=recorded.get("min_support", 1), **kwargs,
         )
         described = scenario.describe()
-        for key in ("map", "stories", "mapping"):
+        for key in files:
             if described[key]["sha256"] != recorded[key]["sha256"]:
                 raise ValueError(f"{meta_path}: the {key} file {recorded[key]['path']} changed "
                                  f"since this policy was trained; retrain it")
@@ -178,12 +196,12 @@ def settings_sha256(scenario: Scenario, agent: str, config: QLearningConfig,
 def obtain_policies(scenario: Scenario | None = None, seed: int = 0, episodes: int = 200_000,
                     cache_dir: str | Path | None = None,
                     progress: bool = False) -> dict[str, Policy]:
-    """The study's three agents: Quixote and the baseline trained (or reused from
+    """Every agent: Quixote, the baseline and the locality agent trained (or reused from
     ``cache_dir``, keyed by a hash of every setting and input), and the scripted human."""
     scenario = scenario or Scenario()
     config = QLearningConfig(episodes=episodes, seed=seed)
     policies: dict[str, Policy] = {}
-    for agent in ("quixote", "baseline"):
+    for agent in LEARNED_AGENTS:
         directory = None
         if cache_dir is not None:
             directory = Path(cache_dir) / f"{agent}-{settings_sha256(scenario, agent, config)}"

@@ -9,6 +9,7 @@ one solver serve both.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numba
@@ -80,8 +81,14 @@ def compile_story_product(
     tree: TrajectoryTree,
     mapping: EventMapping,
     reward: StoryReward = StoryReward(),
+    interrupting: Sequence[bool] | None = None,
 ) -> ProductMDP:
-    """Quixote's MDP: reachable (world state, tree node) pairs with the story reward."""
+    """Quixote's MDP: reachable (world state, tree node) pairs with the story reward.
+
+    With ``interrupting`` (the nodes that start a new errand while another is unfinished,
+    from :func:`agents.locality.interrupting_nodes`) and a
+    :class:`~agents.reward.LocalityReward`, the locality agent's MDP: the same states.
+    """
     seq_ids, sequences = world_triggers(world)
     triggers = node_triggers(tree, mapping)
     n_nodes = len(tree.events)
@@ -90,7 +97,8 @@ def compile_story_product(
     paid = np.zeros((n_nodes, len(sequences)))
     for node in range(n_nodes):
         for k, seq in enumerate(sequences):
-            next_node[node, k], paid[node, k] = advance_story(tree, triggers, node, seq, reward)
+            next_node[node, k], paid[node, k] = advance_story(tree, triggers, node, seq, reward,
+                                                              interrupting)
     ws, nodes, nxt, rew = _explore_product(world.next_state, world.mask, world.terminal,
                                           seq_ids, next_node, paid)
     bound = story_value_bound(next_node, paid)

@@ -11,6 +11,14 @@ nothing pays ``step_reward``. Importance always comes from the original corpus.
 
 Because the story pays for every event, stories with a failed examination (more events) pay
 more: returns under C2 and C3 exceed C1's.
+
+The locality agent's reward (:class:`LocalityReward`) is the same rule plus one term for
+conceptual locality, people's habit of finishing one errand before starting another (paper,
+section 7): a step that advances the story to an event which *starts a new errand while
+another errand is unfinished* also pays ``-errand_switch_cost``. Which events start a new
+errand while another is unfinished is read off the tree and the plot graph's errands by
+:func:`agents.locality.interrupting_nodes`; it depends on the tree node alone, so the
+locality agent learns on the same product of world state and tree node as Quixote.
 """
 
 from __future__ import annotations
@@ -21,7 +29,7 @@ from dataclasses import dataclass
 from agents.mapping import EventMapping, Trigger
 from agents.tree import TrajectoryTree
 
-__all__ = ["StoryReward", "NaiveReward", "advance_story", "node_triggers"]
+__all__ = ["LocalityReward", "NaiveReward", "StoryReward", "advance_story", "node_triggers"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +40,16 @@ class StoryReward:
     """Base reward for advancing the story, multiplied by the event's importance."""
     step_reward: float = -1.0
     """Reward of a step that advances no event."""
+
+
+@dataclass(frozen=True)
+class LocalityReward(StoryReward):
+    """The locality agent's reward settings: Quixote's, and the cost of interleaving."""
+
+    errand_switch_cost: float = 20.0
+    """Paid (subtracted) by a step that starts a new errand while another is unfinished. On
+    the shipped map interleaving the bank into the examinations saves about 12 steps; the
+    cost must exceed such savings."""
 
 
 @dataclass(frozen=True)
@@ -69,8 +87,13 @@ def advance_story(
     node: int,
     triggers: Sequence[int],
     reward: StoryReward,
+    interrupting: Sequence[bool] | None = None,
 ) -> tuple[int, float]:
-    """The rule: the node after ``triggers`` and the reward paid for them."""
+    """The rule: the node after ``triggers`` and the reward paid for them.
+
+    ``interrupting[node]`` marks the nodes whose event starts a new errand while another is
+    unfinished (the locality term; ``reward`` is then a :class:`LocalityReward`).
+    """
     total, advanced = 0.0, False
     for trigger in triggers:
         best, best_match = None, None
@@ -81,6 +104,8 @@ def advance_story(
                     best, best_match = child, t
         if best is not None:
             total += reward.event_reward * tree.importance[tree.events[best]] * best_match.weight
+            if interrupting is not None and interrupting[best]:
+                total -= reward.errand_switch_cost
             node, advanced = best, True
     return node, (total if advanced else reward.step_reward)
 

@@ -11,11 +11,13 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
+from agents.locality import Errands, interrupting_nodes, load_errands
 from agents.mapping import EventMapping, default_mapping_path, load_mapping
 from agents.product import ProductMDP, compile_naive_product, compile_story_product
-from agents.reward import NaiveReward, StoryReward
+from agents.reward import LocalityReward, NaiveReward, StoryReward
 from agents.stories.corpus import Story, default_corpus_path, load_corpus
-from agents.tree import TrajectoryTree
+from agents.stories.plot_graph import default_plot_graph_path
+from agents.tree import TrajectoryTree, check_min_support
 from agents.world_map import WorldMap, default_map_path, load_map
 from agents.world_tables import WorldTables, compile_world
 
@@ -37,11 +39,20 @@ class Scenario:
     failure_probability: float = 0.25
     story_reward: StoryReward = StoryReward()
     naive_reward: NaiveReward = NaiveReward()
+    plot_graph_path: Path = field(default_factory=default_plot_graph_path)
+    """The plot graph whose errands the locality agent keeps apart."""
+    locality_reward: LocalityReward = LocalityReward()
+    min_support: int = 1
+    """Branches told by fewer stories are pruned from the tree agents learn on (1: the
+    paper's rule, every story counts). Rollouts are still judged on the full tree."""
 
     def __post_init__(self) -> None:
-        self.map_path = Path(self.map_path)
-        self.stories_path = Path(self.stories_path)
-        self.mapping_path = Path(self.mapping_path)
+        # Resolved, so that a policy names its inputs wherever it is read from.
+        self.map_path = Path(self.map_path).resolve()
+        self.stories_path = Path(self.stories_path).resolve()
+        self.mapping_path = Path(self.mapping_path).resolve()
+        self.plot_graph_path = Path(self.plot_graph_path).resolve()
+        check_min_support(self.min_support)
 
     @cached_property
     def world_map(self) -> WorldMap:
@@ -68,10 +79,28 @@ class Scenario:
         """The full trajectory tree of the corpus."""
         return TrajectoryTree.from_stories([s.names for s in self.stories])
 
+    @property
+    def tree_for_learning(self) -> TrajectoryTree:
+        """The tree agents learn on: the full tree, less branches under ``min_support``."""
+        return self.tree if self.min_support == 1 else self.tree.pruned(self.min_support)
+
+    @cached_property
+    def errands(self) -> Errands:
+        """The errands of the plot graph's scenes."""
+        return load_errands(self.plot_graph_path)
+
     @cached_property
     def story_mdp(self) -> ProductMDP:
-        """Quixote's MDP on the full tree."""
-        return compile_story_product(self.world, self.tree, self.mapping, self.story_reward)
+        """Quixote's MDP (on the full tree unless ``min_support`` prunes it)."""
+        return compile_story_product(self.world, self.tree_for_learning, self.mapping,
+                                     self.story_reward)
+
+    @cached_property
+    def locality_mdp(self) -> ProductMDP:
+        """The locality agent's MDP: Quixote's states, the reward with the locality term."""
+        tree = self.tree_for_learning
+        return compile_story_product(self.world, tree, self.mapping, self.locality_reward,
+                                     interrupting_nodes(tree, self.errands))
 
     @cached_property
     def naive_mdp(self) -> ProductMDP:
@@ -84,16 +113,21 @@ class Scenario:
             return self.story_mdp
         if agent == "baseline":
             return self.naive_mdp
-        raise ValueError(f"unknown agent {agent!r}; expected quixote, baseline or human")
+        if agent == "locality":
+            return self.locality_mdp
+        raise ValueError(f"unknown agent {agent!r}; expected quixote, baseline, human or "
+                         f"locality")
 
     def describe(self) -> dict:
         """Every input with its hash, for ``metadata.json``."""
         files = {"map": self.map_path, "stories": self.stories_path,
-                 "mapping": self.mapping_path}
+                 "mapping": self.mapping_path, "plot_graph": self.plot_graph_path}
         return {
             **{key: {"path": str(path), "sha256": file_sha256(path)}
                for key, path in files.items()},
             "failure_probability": self.failure_probability,
             "story_reward": vars(self.story_reward),
             "naive_reward": vars(self.naive_reward),
+            "locality_reward": vars(self.locality_reward),
+            "min_support": self.min_support,
         }

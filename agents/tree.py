@@ -4,6 +4,11 @@ Built exactly as the paper says: for each story, walk from the root; an event fo
 current node's children moves there, else it is added as a new child and becomes the current
 node. Every root-to-node path is a prefix of some story. Event importance is the share of
 stories in the corpus that contain the event.
+
+The tree also keeps each node's *support*: how many stories of the corpus pass through it
+(the root's support is the corpus size). The paper's rule ignores it: one story is enough to
+license a branch. :meth:`TrajectoryTree.pruned` drops the branches told by fewer than ``k``
+stories, for corpora where single stories should not count.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["TrajectoryTree", "event_importance"]
+__all__ = ["TrajectoryTree", "check_min_support", "event_importance"]
 
 ROOT = 0
 
@@ -29,6 +34,13 @@ def event_importance(stories: Iterable[Sequence[str]]) -> dict[str, float]:
     return {event: counts[event] / len(stories) for event in sorted(counts)}
 
 
+def check_min_support(min_support: object) -> None:
+    """Refuse a ``min_support`` that is not a positive whole number of stories."""
+    if isinstance(min_support, bool) or not isinstance(min_support, int) or min_support < 1:
+        raise ValueError(f"min_support must be a positive whole number of stories, got "
+                         f"{min_support!r}")
+
+
 @dataclass
 class TrajectoryTree:
     """A rooted tree of story events; node 0 is the root (no event)."""
@@ -38,6 +50,8 @@ class TrajectoryTree:
     children: list[list[int]] = field(default_factory=lambda: [[]])
     importance: dict[str, float] = field(default_factory=dict)
     """Event -> share of the original corpus's stories containing it."""
+    support: list[int] = field(default_factory=lambda: [0])
+    """Node -> how many stories of the corpus pass through it (the root: all of them)."""
 
     @classmethod
     def from_stories(cls, stories: Iterable[Sequence[str]]) -> TrajectoryTree:
@@ -46,9 +60,11 @@ class TrajectoryTree:
         tree = cls(importance=event_importance(stories))
         for story in stories:
             node = ROOT
+            tree.support[ROOT] += 1
             for event in story:
                 found = tree.child(node, event)
                 node = found if found is not None else tree.add_child(node, event)
+                tree.support[node] += 1
         return tree
 
     def add_child(self, parent: int, event: str) -> int:
@@ -56,6 +72,7 @@ class TrajectoryTree:
         self.events.append(event)
         self.parents.append(parent)
         self.children.append([])
+        self.support.append(0)
         self.children[parent].append(len(self.events) - 1)
         return len(self.events) - 1
 
@@ -139,10 +156,27 @@ class TrajectoryTree:
                              f"(1-{self.n_nodes})")
         return self._rebuilt(lambda n: n in nodes)
 
+    def pruned(self, min_support: int) -> TrajectoryTree:
+        """The tree without the branches told by fewer than ``min_support`` stories.
+
+        A node whose support is below ``min_support`` goes with everything below it (support
+        never grows down the tree). Importance stays that of the original corpus; 1 keeps
+        every node (the paper's rule).
+        """
+        check_min_support(min_support)
+        tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
+        kept = {ROOT: ROOT}
+        for node in range(1, len(self.events)):
+            parent = self.parents[node]
+            if parent in kept and self.support[node] >= min_support:
+                kept[node] = tree.add_child(kept[parent], self.events[node])
+                tree.support[kept[node]] = self.support[node]
+        return tree
+
     def _rebuilt(self, removed) -> TrajectoryTree:
         # Re-inserting every root-to-leaf path without the removed nodes joins children to
         # their grandparent and merges same-event siblings at every depth in one pass.
-        tree = TrajectoryTree(importance=dict(self.importance))
+        tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
         for path in self.node_paths():
             node = ROOT
             for n in path:
@@ -151,12 +185,21 @@ class TrajectoryTree:
                 event = self.events[n]
                 found = tree.child(node, event)
                 node = found if found is not None else tree.add_child(node, event)
+        # Merged siblings add their supports; a removed node's stories stay with its parent.
+        image = {ROOT: ROOT}
+        for n in range(1, len(self.events)):
+            parent = image[self.parents[n]]
+            if removed(n):
+                image[n] = parent
+                continue
+            image[n] = tree.child(parent, self.events[n])
+            tree.support[image[n]] += self.support[n]
         return tree
 
     def to_dict(self) -> dict:
         """A JSON-ready nested form: ``{"event", "children": [...]}`` from the root."""
         def build(node: int) -> dict:
-            return {"node": node, "event": self.events[node],
+            return {"node": node, "event": self.events[node], "support": self.support[node],
                     "children": [build(c) for c in self.children[node]]}
         return {"nodes": self.n_nodes, "importance": self.importance, "root": build(ROOT)}
 

@@ -14,6 +14,8 @@ from enum import IntEnum
 from importlib import resources
 from pathlib import Path
 
+from agents.text_files import read_text
+
 __all__ = [
     "Building",
     "WorldMap",
@@ -98,7 +100,7 @@ def default_map_path() -> Path:
 def load_map(path: str | Path | None = None) -> WorldMap:
     """Read and parse a map file (the default layout when ``path`` is None)."""
     path = Path(path) if path is not None else default_map_path()
-    return parse_map(path.read_text(encoding="utf-8"), source=str(path))
+    return parse_map(read_text(path), source=str(path))
 
 
 def _is_comment(line: str) -> bool:

@@ -16,6 +16,7 @@ from importlib import resources
 from pathlib import Path
 
 from agents.stories.plot_graph import PlotGraph
+from agents.text_files import read_text
 
 __all__ = [
     "Story",
@@ -102,7 +103,7 @@ def load_corpus(path: str | Path | None = None,
         vocabulary = load_mapping().events
     known = set(vocabulary)
     stories = []
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+    for number, line in enumerate(read_text(path).splitlines(), start=1):
         if not line.strip():
             continue
         where = f"{path}: line {number}"

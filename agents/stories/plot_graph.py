@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from agents.text_files import read_text
+
 __all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph"]
 
 
@@ -100,7 +102,7 @@ def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
     """Read and validate a plot graph file; every telling must be a legal ordering."""
     path = Path(path) if path is not None else default_plot_graph_path()
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not valid TOML: {error}") from None
     scenes = {}

@@ -1,0 +1,23 @@
+"""Reading the text files a researcher edits (maps, corpora, mappings, plot graphs)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["read_text"]
+
+
+def read_text(path: str | Path) -> str:
+    """The file's text as UTF-8; a file that is not UTF-8 is a ``ValueError`` naming the line.
+
+    A folder given for a file, or a missing file, stays the ``OSError`` that names it.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        raise ValueError(f"{path}: line {line}, column {column}: not UTF-8 text (byte "
+                         f"0x{data[error.start]:02x}); save the file as UTF-8") from None
