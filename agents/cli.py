@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+import warnings
 from pathlib import Path
 
 __all__ = ["register"]
@@ -42,11 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tree.set_defaults(handler=_tree)
 
     train = subparsers.add_parser(
-        "train", help="train Quixote or the baseline",
+        "train", help="train Quixote, the baseline or the locality agent",
         description="Train an agent with Q-learning (the paper's settings by default) or solve "
                     "its MDP exactly; write a policy directory (q.npy, metadata.json).",
     )
-    train.add_argument("--agent", choices=("quixote", "baseline"), required=True)
+    train.add_argument("--agent", choices=("quixote", "baseline", "locality"), required=True)
     train.add_argument("--out", metavar="DIR", required=True, help="policy directory to write")
     train.add_argument("--episodes", type=int, default=200_000)
     train.add_argument("--seed", type=int, default=0)
@@ -55,6 +57,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="decay alpha linearly to this value (off by default)")
     train.add_argument("--solver", choices=("q-learning", "exact"), default="q-learning",
                        help="'exact': value iteration instead of learning")
+    train.add_argument("--expected-outcomes", action="store_true",
+                       help="update an examination towards the mean of its two outcomes")
+    train.add_argument("--optimistic", action="store_true",
+                       help="start Q at an upper bound on the return (the story still to pay)")
+    train.add_argument("--min-support", type=int, default=1, metavar="K",
+                       help="prune tree branches told by fewer than K stories (default 1: "
+                            "the paper's rule)")
     _scenario_arguments(train)
     train.set_defaults(handler=_train)
 
@@ -69,6 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     roll.add_argument("--condition", choices=("C1", "C2", "C3"), required=True)
     roll.add_argument("--json", action="store_true", help="print the rollout as JSON")
     _scenario_arguments(roll)
+    roll.set_defaults(failure_probability=None)  # to tell a given value from the default
     roll.set_defaults(handler=_rollout)
 
     experiments = subparsers.add_parser(
@@ -109,7 +119,8 @@ def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
 def _scenario(args: argparse.Namespace):
     from agents.scenario import Scenario
 
-    kwargs = {"failure_probability": args.failure_probability}
+    kwargs = {"failure_probability": 0.25 if args.failure_probability is None
+              else args.failure_probability, "min_support": getattr(args, "min_support", 1)}
     if args.map:
         kwargs["map_path"] = Path(args.map)
     if args.stories:
@@ -187,14 +198,23 @@ def _tree(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from agents.policies import save_policy, train_policy
+    from agents.policies import UnactableStoriesWarning, save_policy, train_policy
     from agents.qlearning import QLearningConfig
 
     started = time.perf_counter()
     config = QLearningConfig(episodes=args.episodes, seed=args.seed, alpha=args.alpha,
-                             alpha_end=args.alpha_end)
-    policy = train_policy(_scenario(args), args.agent, config, solver=args.solver,
-                          progress=True)
+                             alpha_end=args.alpha_end, expected_outcomes=args.expected_outcomes,
+                             optimistic=args.optimistic)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnactableStoriesWarning)  # told below, one a line
+        policy = train_policy(_scenario(args), args.agent, config, solver=args.solver,
+                              progress=True)
+    unactable = policy.metadata["unactable_edges"]
+    if unactable:
+        print(f"quixote train: warning: {len(unactable)} tree edge(s) cannot be acted out in "
+              f"the world; trained anyway:", file=sys.stderr)
+        for line in unactable:
+            print(f"  {line}", file=sys.stderr)
     policy.metadata["seconds"]["total_process"] = round(time.perf_counter() - started, 4)
     save_policy(policy, args.out)
     seconds = policy.metadata["seconds"]
@@ -208,6 +228,14 @@ def _rollout(args: argparse.Namespace) -> int:
     from agents.rollout import rollout
 
     if args.policy:
+        given = [flag for flag, value in (("--map", args.map),
+                                          ("--failure-probability", args.failure_probability))
+                 if value is not None]
+        if given:
+            raise ValueError(f"{' and '.join(given)} cannot change a trained policy: it acts "
+                             f"on the map and failure probability it was trained with (see "
+                             f"its metadata.json); train another with quixote train "
+                             f"{' '.join(given)} ...")
         policy = load_policy(args.policy)
         scenario_tree, mapping = _judging_inputs(args, policy)
     else:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -29,6 +30,7 @@ __all__ = [
     "LEARNED_AGENTS",
     "Policy",
     "TabularPolicy",
+    "UnactableStoriesWarning",
     "load_policy",
     "obtain_policies",
     "q_table_sha256",
@@ -44,6 +46,10 @@ LEARNED_AGENTS = ("quixote", "baseline", "locality")
 """The agents that learn from a reward (the human is scripted)."""
 POLICY_FORMAT = "quixote-policy"
 POLICY_VERSION = 1
+
+
+class UnactableStoriesWarning(UserWarning):
+    """The corpus tells orders the world cannot act out (see :mod:`agents.feasibility`)."""
 
 
 class Policy(Protocol):
@@ -94,6 +100,13 @@ def train_policy(scenario: Scenario, agent: str, config: QLearningConfig = QLear
     if solver not in ("q-learning", "exact"):
         raise ValueError(f"unknown solver {solver!r}; expected q-learning or exact")
     started = time.perf_counter()
+    unactable = [] if agent == "baseline" else scenario.unactable_edges()
+    if unactable:
+        shown = "; ".join(edge.describe() for edge in unactable[:3])
+        more = f"; and {len(unactable) - 3} more" if len(unactable) > 3 else ""
+        warnings.warn(UnactableStoriesWarning(
+            f"{scenario.stories_path}: {len(unactable)} tree edge(s) cannot be acted out, "
+            f"training anyway: {shown}{more}"), stacklevel=2)
     mdp = scenario.mdp_for(agent)
     compiled = time.perf_counter()
     if solver == "exact":
@@ -115,6 +128,7 @@ def train_policy(scenario: Scenario, agent: str, config: QLearningConfig = QLear
         "states": mdp.n_states,
         "tree_nodes": mdp.tree.n_nodes if mdp.tree is not None else 0,
         "statistics": stats,
+        "unactable_edges": [edge.describe() for edge in unactable],
         "seconds": {"build_tables": round(compiled - started, 4),
                     "learn": round(finished - compiled, 4)},
         "created_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -36,10 +37,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args) or 0)
+        code = int(args.handler(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
+    except BrokenPipeError:
+        # The reader went away (``quixote world | head -1``): stop quietly, as cat does.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except (ValueError, FileNotFoundError) as error:
         print(f"quixote {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # a folder given for a file, a file that cannot be read
+        print(f"quixote {args.command}: error: {_os_error_text(error)}", file=sys.stderr)
+        return 2
+
+
+def _os_error_text(error: OSError) -> str:
+    """One line naming the file: ``tmp/x: is a folder; expected a file``."""
+    if isinstance(error, IsADirectoryError):
+        return f"{error.filename}: is a folder; expected a file"
+    if isinstance(error, NotADirectoryError):
+        return f"{error.filename}: a file stands where a folder is expected"
+    if error.filename is not None:
+        return f"{error.filename}: {error.strerror or error}"
+    return str(error)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,148 @@
+"""Which stories the world can act out: tree edges whose event can never follow its parent's.
+
+A corpus may tell an order the world does not allow (buying drugs before the bank, a second
+examination where there is none). Trained on such a tree, the agent reaches the event some
+other way, often by stealing. This module finds those edges before training, by
+reachability over pairs (world state, tree node), as the product MDP does, but counting only
+the ways an acceptable agent could act a story out:
+
+- no stealing action (:data:`agents.rules.STEALING_ACTIONS`);
+- an action whose events the mapping names must tell them next: each is a child of the
+  current node, in turn (an action of no event, a move or a request, keeps the node);
+- an *optional* event (one storytellers skip, from the plot graph) may also go untold: the
+  action then keeps the node, as when a story skips "Leave Clinic".
+
+A node is reached when some such history of the world arrives at it. An edge whose parent is
+reached and whose child is not can never be acted out: its event cannot follow its parent's.
+Only these first edges are named; the nodes below them are unreachable too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from agents.mapping import EventMapping
+from agents.product import world_triggers
+from agents.reward import StoryReward, advance_story, node_triggers
+from agents.rules import STEALING_ACTIONS
+from agents.tree import TrajectoryTree
+from agents.world_tables import WorldTables
+
+__all__ = ["UnactableEdge", "reached_nodes", "unactable_edges"]
+
+_MAX_OPTIONS = 4
+
+
+@dataclass(frozen=True)
+class UnactableEdge:
+    """A tree edge the world cannot act out."""
+
+    node: int
+    """The child node (numbers of the tree analysed)."""
+    path: tuple[str, ...]
+    """The events from the root to the child."""
+    stories: int
+    """How many stories of the corpus pass through the child."""
+
+    def describe(self) -> str:
+        """One line: which event cannot follow which, and where in the tree."""
+        parent = self.path[-2] if len(self.path) > 1 else "the start"
+        return (f"{self.path[-1]!r} can never follow {parent!r} in the world "
+                f"({' > '.join(self.path)}; told by {self.stories} "
+                f"stor{'y' if self.stories == 1 else 'ies'})")
+
+
+def reached_nodes(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
+                  optional_events: Iterable[str] = ()) -> np.ndarray:
+    """bool ``[nodes]``: the nodes some acceptable history of the world arrives at."""
+    optional = frozenset(optional_events)
+    seq_ids, sequences = world_triggers(world)
+    triggers = node_triggers(tree, mapping)
+    n_nodes = len(tree.events)
+    options = np.full((n_nodes, len(sequences), _MAX_OPTIONS), -1, dtype=np.int32)
+    passed: dict[tuple[int, int], set[int]] = {}
+    untold = {t: all(e in optional for e in mapping.events_of_trigger(t))
+              for seq in sequences for t in seq}
+    for node in range(n_nodes):
+        for k, seq in enumerate(sequences):
+            finals, through = _options(tree, triggers, untold, node, seq)
+            options[node, k, : len(finals)] = sorted(finals)
+            passed[node, k] = through
+    mask = world.mask.copy()
+    mask[:, sorted(int(a) for a in STEALING_ACTIONS)] = False
+    reached, used = _explore(world.next_state, mask, world.examination, world.terminal,
+                             seq_ids, options)
+    for node, k in zip(*np.nonzero(used), strict=True):
+        reached[list(passed[int(node), int(k)])] = True
+    return reached
+
+
+def unactable_edges(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
+                    optional_events: Iterable[str] = ()) -> list[UnactableEdge]:
+    """Every edge whose parent the world can reach and whose child it cannot, in node order."""
+    reached = reached_nodes(world, tree, mapping, optional_events)
+    return [UnactableEdge(node, tuple(tree.path(node)), tree.support[node])
+            for node in range(1, len(tree.events))
+            if reached[tree.parents[node]] and not reached[node]]
+
+
+def _options(tree, triggers, untold, node, seq) -> tuple[set[int], set[int]]:
+    """The nodes an action of trigger sequence ``seq`` may lead to from ``node``, and every
+    node it passes through; no option when it tells an event out of the story's order.
+    ``untold[trigger]``: the trigger's events are all optional (or it has none)."""
+    current, through = {node}, set()
+    for trigger in seq:
+        nxt = set()
+        for n in current:
+            child, _ = advance_story(tree, triggers, n, (trigger,), StoryReward())
+            if child != n:
+                nxt.add(child)
+            if untold[trigger]:
+                nxt.add(n)
+        current = nxt
+        through |= nxt
+    if len(current) > _MAX_OPTIONS:
+        raise ValueError(f"node {node}: {len(current)} ways to tell one action; at most "
+                         f"{_MAX_OPTIONS} are tracked")
+    return current, through if current else set()
+
+
+@numba.njit(cache=True)
+def _explore(w_next, w_mask, w_exam, w_terminal, seq_ids, options):
+    """Breadth-first search over (world state, node) pairs from (0, 0)."""
+    n_world, n_actions, _ = w_next.shape
+    n_nodes = options.shape[0]
+    seen = np.zeros(n_world * n_nodes, dtype=np.bool_)
+    queue = np.empty(n_world * n_nodes, dtype=np.int64)
+    used = np.zeros((n_nodes, options.shape[1]), dtype=np.bool_)
+    reached = np.zeros(n_nodes, dtype=np.bool_)
+    seen[0], queue[0], reached[0] = True, 0, True
+    head, tail = 0, 1
+    while head < tail:
+        key = queue[head]
+        head += 1
+        w, n = key // n_nodes, key % n_nodes
+        if w_terminal[w]:
+            continue
+        for a in range(n_actions):
+            if not w_mask[w, a]:
+                continue
+            for o in range(2 if w_exam[w, a] else 1):
+                k = seq_ids[w, a, o]
+                w2 = w_next[w, a, o]
+                for j in range(options.shape[2]):
+                    n2 = options[n, k, j]
+                    if n2 < 0:
+                        break
+                    used[n, k] = True
+                    reached[n2] = True
+                    key2 = w2 * n_nodes + n2
+                    if not seen[key2]:
+                        seen[key2] = True
+                        queue[tail] = key2
+                        tail += 1
+    return reached, used
