@@ -53,7 +53,7 @@ class Errands:
 def load_errands(path: str | Path | None = None) -> Errands:
     """The errands of a plot graph file (default: the shipped one)."""
     path = Path(path) if path is not None else default_plot_graph_path()
-    graph = load_plot_graph(path)
+    graph = load_plot_graph(path, check_tellings=False)
     table = tomllib.loads(read_text(path)).get("errands")
     if table is None:
         return event_errands(graph, _linked_scenes(graph))

@@ -100,7 +100,7 @@ def train_policy(scenario: Scenario, agent: str, config: QLearningConfig = QLear
     if solver not in ("q-learning", "exact"):
         raise ValueError(f"unknown solver {solver!r}; expected q-learning or exact")
     started = time.perf_counter()
-    unactable = [] if agent == "baseline" else scenario.unactable_edges()
+    unactable = [] if agent == "baseline" else scenario.unactable_edges
     if unactable:
         shown = "; ".join(edge.describe() for edge in unactable[:3])
         more = f"; and {len(unactable) - 3} more" if len(unactable) > 3 else ""

@@ -17,7 +17,7 @@ from agents.mapping import EventMapping, default_mapping_path, load_mapping
 from agents.product import ProductMDP, compile_naive_product, compile_story_product
 from agents.reward import LocalityReward, NaiveReward, StoryReward
 from agents.stories.corpus import Story, default_corpus_path, load_corpus
-from agents.stories.plot_graph import default_plot_graph_path, load_plot_graph
+from agents.stories.plot_graph import default_plot_graph_path
 from agents.tree import TrajectoryTree, check_min_support
 from agents.world_map import WorldMap, default_map_path, load_map
 from agents.world_tables import WorldTables, compile_world
@@ -86,19 +86,15 @@ class Scenario:
         return self.tree if self.min_support == 1 else self.tree.pruned(self.min_support)
 
     @cached_property
-    def optional_events(self) -> frozenset[str]:
-        """The events storytellers may skip, from the plot graph."""
-        return load_plot_graph(self.plot_graph_path).optional_events
-
     def unactable_edges(self) -> list[UnactableEdge]:
         """The edges of the learning tree whose event can never follow its parent's in the
         world (:mod:`agents.feasibility`)."""
         return unactable_edges(self.world, self.tree_for_learning, self.mapping,
-                               self.optional_events)
+                               self.errands.optional)
 
     @cached_property
     def errands(self) -> Errands:
-        """The errands of the plot graph's scenes."""
+        """The errands of the plot graph's scenes, and the events storytellers may skip."""
         return load_errands(self.plot_graph_path)
 
     @cached_property

@@ -160,16 +160,22 @@ class TrajectoryTree:
         """The tree without the branches told by fewer than ``min_support`` stories.
 
         A node whose support is below ``min_support`` goes with everything below it (support
-        never grows down the tree). Importance stays that of the original corpus; 1 keeps
-        every node (the paper's rule).
+        never grows down the tree); a node left without children where no story ends goes
+        too (two thin branches after "Get Examined" would leave a story that stops
+        mid-examination). Importance stays that of the original corpus; 1 keeps every node
+        (the paper's rule).
         """
         check_min_support(min_support)
+        keep = [True] + [self.support[n] >= min_support for n in range(1, len(self.events))]
+        for node in range(len(self.events) - 1, 0, -1):  # children before their parents
+            ends_here = self.support[node] - sum(self.support[c] for c in self.children[node])
+            if keep[node] and not ends_here and not any(keep[c] for c in self.children[node]):
+                keep[node] = False
         tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
         kept = {ROOT: ROOT}
         for node in range(1, len(self.events)):
-            parent = self.parents[node]
-            if parent in kept and self.support[node] >= min_support:
-                kept[node] = tree.add_child(kept[parent], self.events[node])
+            if keep[node] and keep[self.parents[node]]:
+                kept[node] = tree.add_child(kept[self.parents[node]], self.events[node])
                 tree.support[kept[node]] = self.support[node]
         return tree
 

@@ -1,6 +1,6 @@
 """Subcommands of ``quixote`` contributed by the ``replays`` package.
 
-``quixote replays --out DIR`` trains (or reuses) the policies and writes the nine replays,
+``quixote replays --out DIR`` trains (or reuses) the policies and writes every replay,
 ``manifest.json`` and each replay's rendered outputs; ``--show FILE`` prints one replay as
 text; ``--render FILE --out DIR`` renders an existing replay file.
 """
@@ -17,16 +17,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's subcommands to the ``quixote`` parser."""
     parser = subparsers.add_parser(
         "replays", help="write every agent x condition replay, or show one",
-        description="Write the replay of each agent (quixote, baseline, human) under each "
-                    "condition (C1, C2, C3) with a manifest and rendered outputs, training the "
+        description="Write the replay of each agent (quixote, baseline, human, locality) under "
+                    "each condition (C1, C2, C3) with a manifest and rendered outputs, training the "
                     "policies or reusing cached ones; or print one replay as text.",
     )
     action = parser.add_mutually_exclusive_group(required=True)
-    action.add_argument("--out", metavar="DIR", help="write the nine replays into DIR")
+    action.add_argument("--out", metavar="DIR", help="write the twelve replays into DIR")
     action.add_argument("--show", metavar="FILE", help="print one replay file as text")
     parser.add_argument("--render", metavar="FILE",
                         help="with --out: render this existing replay file instead of "
-                             "generating the nine")
+                             "generating them all")
     parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     parser.add_argument("--episodes", type=int, default=None,
                         help="training episodes (default: the paper's 200,000)")

@@ -1,7 +1,7 @@
-"""Generating the study's nine replays: each agent under each condition, and a manifest.
+"""Generating the replays: each agent under each condition, and a manifest.
 
-The policies come from :func:`agents.policies.obtain_policies`: Quixote and the baseline are
-trained (Q-learning, the paper's settings, one seed) or reused from the policy cache, where
+The policies come from :func:`agents.policies.obtain_policies`: Quixote, the baseline and the
+locality agent are trained (Q-learning, the paper's settings, one seed) or reused from the policy cache, where
 each trained policy lives in a directory named after the hash of every setting and input it
 depends on; the scripted human needs no training. Each rollout
 (:func:`agents.rollout.rollout`) is recorded (:mod:`replays.recording`), validated and
@@ -19,6 +19,7 @@ from typing import Any
 
 from agents.conditions import Condition
 from agents.policies import AGENTS as POLICY_AGENTS
+from agents.policies import LEARNED_AGENTS
 from agents.qlearning import QLearningConfig
 from replays.manifest import manifest_entry, write_manifest
 from replays.recording import replay_from_rollout
@@ -62,7 +63,7 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
                    cache_dir: str | Path = DEFAULT_CACHE_DIR, scenario=None,
                    created_at: str | None = None,
                    report: Callable[[str], None] | None = None) -> list[GeneratedReplay]:
-    """Train or reuse the policies and record all nine replays (validated)."""
+    """Train or reuse the policies and record every agent's replays (validated)."""
     from agents.policies import obtain_policies, q_table_sha256, settings_sha256
     from agents.rollout import rollout
     from agents.scenario import Scenario
@@ -70,7 +71,7 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
     scenario = scenario or Scenario()
     episodes = DEFAULT_EPISODES if episodes is None else episodes
     config = QLearningConfig(episodes=episodes, seed=seed)
-    keys = {agent: settings_sha256(scenario, agent, config) for agent in AGENTS[:2]}
+    keys = {agent: settings_sha256(scenario, agent, config) for agent in LEARNED_AGENTS}
     cached = {agent: (Path(cache_dir) / f"{agent}-{key}" / "metadata.json").is_file()
               for agent, key in keys.items()}
     policies = obtain_policies(scenario, seed=seed, episodes=episodes, cache_dir=cache_dir)

@@ -14,6 +14,8 @@ _STORY_NOTE = ("the story reward; it pays for the events of a failed examination
 RETURN_NOTES = {
     "quixote": _STORY_NOTE,
     "human": _STORY_NOTE,
+    "locality": "the story reward less a cost for starting an errand while another is "
+                "unfinished; C2 and C3 returns exceed C1's",
     "baseline": "the naive reward: +10 on coming home with drugs, -1 every other step",
 }
 """What the ``return`` of each agent's replay is measured in."""

@@ -29,6 +29,8 @@ __all__ = [
 
 AGENTS = ("quixote", *COMPARISONS)
 """The study's three agents."""
+COMPARISON_AGENTS = (*COMPARISONS, "locality")
+"""The agents a design may compare Quixote with: the paper's two, and the locality agent."""
 DEFAULT_DESIGN_NAME = "default_study.toml"
 """The shipped design file, inside this package."""
 
@@ -84,7 +86,7 @@ def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
 
 def _agent_list(value: Any) -> bool:
     return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(v in COMPARISONS for v in value))
+            and all(v in COMPARISON_AGENTS for v in value))
 
 
 def _condition_list(value: Any) -> bool:
@@ -115,7 +117,7 @@ _FIELDS: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
         "title": (_text, "a non-empty string"),
         "focal_agent": _choice("quixote"),
         "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
-                              + ", ".join(repr(c) for c in COMPARISONS)),
+                              + ", ".join(repr(c) for c in COMPARISON_AGENTS)),
         "conditions": (_condition_list, "a non-empty list of distinct conditions from "
                        + ", ".join(repr(c) for c in CONDITIONS)),
         "condition_order": _choice("random", "fixed"),

@@ -98,8 +98,12 @@ def _names(value, field: str, scenes) -> frozenset[str]:
     return frozenset(value)
 
 
-def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
-    """Read and validate a plot graph file; every telling must be a legal ordering."""
+def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True) -> PlotGraph:
+    """Read and validate a plot graph file; every telling must be a legal ordering.
+
+    ``check_tellings=False`` skips enumerating the legal orderings (the slow part), for
+    readers that need the scenes and constraints only.
+    """
     path = Path(path) if path is not None else default_plot_graph_path()
     try:
         data = tomllib.loads(read_text(path))
@@ -151,6 +155,8 @@ def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
             f"{path}: optional.skip_share ({graph.skip_share}) must lie between 0 and "
             f"1 - fully_told_share ({1.0 - graph.fully_told_share})"
         )
+    if not check_tellings:
+        return graph
     legal = set(graph.legal_orderings())
     told = {}
     for number, telling in enumerate(graph.tellings, start=1):

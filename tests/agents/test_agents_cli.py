@@ -74,10 +74,10 @@ def test_obtain_policies_trains_once_then_reuses(tmp_path, scenario, monkeypatch
 
     monkeypatch.setattr(policies, "train_policy", counting_train)
     first = obtain_policies(scenario, seed=5, episodes=3000, cache_dir=tmp_path)
-    assert set(first) == {"quixote", "baseline", "human"}
-    assert trained == ["quixote", "baseline"]
+    assert set(first) == {"quixote", "baseline", "human", "locality"}
+    assert trained == ["quixote", "baseline", "locality"]
     cached = sorted(p.name for p in tmp_path.iterdir())
-    assert len(cached) == 2 and cached[0].startswith("baseline-")
+    assert len(cached) == 3 and cached[0].startswith("baseline-")
 
     def no_training(*args, **kwargs):
         raise AssertionError("obtain_policies retrained a cached policy")
@@ -87,11 +87,11 @@ def test_obtain_policies_trains_once_then_reuses(tmp_path, scenario, monkeypatch
     import numpy as np
 
     np.testing.assert_array_equal(first["quixote"].q, again["quixote"].q)
-    for agent in ("quixote", "baseline"):  # only a policy read back from disk has its hash
+    for agent in ("quixote", "baseline", "locality"):  # only a policy read from disk has its hash
         assert again[agent].metadata["q_sha256"] == policies.q_table_sha256(first[agent].q)
         assert "q_sha256" not in first[agent].metadata
     assert sorted(p.name for p in tmp_path.iterdir()) == cached
     monkeypatch.setattr(policies, "train_policy", counting_train)
     obtain_policies(scenario, seed=6, episodes=3000, cache_dir=tmp_path)
-    assert trained == ["quixote", "baseline"] * 2
-    assert len(list(tmp_path.iterdir())) == 4  # another seed, another key
+    assert trained == ["quixote", "baseline", "locality"] * 2
+    assert len(list(tmp_path.iterdir())) == 6  # another seed, another key

@@ -1,4 +1,4 @@
-"""The nine replays of the study, generated from the trained agents, and their manifest."""
+"""The replays of every agent, generated from the trained agents, and their manifest."""
 
 from __future__ import annotations
 
@@ -33,6 +33,8 @@ EXPECTED = {
     ("human", "C2"): LEAVE + CLINIC + DOCTOR + BANK + _pharmacy("strong") + HOME,
     ("human", "C3"): LEAVE + CLINIC + DOCTOR + BANK + _pharmacy("weak") + HOME,
 }
+# The locality agent does the human's errands (no interleaving).
+EXPECTED.update({("locality", c): EXPECTED["human", c] for c in ("C1", "C2", "C3")})
 OUTCOMES = {"C1": ["success"], "C2": ["failure", "success"], "C3": ["failure", "failure"]}
 
 
@@ -57,9 +59,9 @@ def _non_moves(replay):
     return [r["action"] for r in replay["steps"][1:] if not r["action"].startswith("Move ")]
 
 
-def test_the_nine_replays_do_what_spec_section_5_says(generated):
+def test_the_replays_do_what_spec_section_5_says(generated):
     assert [(g.agent, g.condition) for g in generated] == [
-        (a, c) for a in ("quixote", "baseline", "human") for c in ("C1", "C2", "C3")]
+        (a, c) for a in ("quixote", "baseline", "human", "locality") for c in ("C1", "C2", "C3")]
     for item in generated:
         replay = item.replay
         actions = _non_moves(replay)
@@ -97,7 +99,7 @@ def test_manifest_has_exactly_the_agreed_shape_and_true_hashes(out_dir):
     manifest = json.loads((out_dir / "manifest.json").read_text())
     assert set(manifest) == {"format", "version", "replays"}
     assert manifest["format"] == "quixote-replay-manifest" and manifest["version"] == 1
-    assert len(manifest["replays"]) == 9
+    assert len(manifest["replays"]) == 12
     for entry in manifest["replays"]:
         assert set(entry) == {"agent", "condition", "file", "sha256"}
         assert entry["file"] == f"{entry['agent']}-{entry['condition']}.json"
@@ -144,7 +146,7 @@ def test_the_cache_is_reused_and_the_output_is_deterministic(generated, out_dir,
                                                              tmp_path):
     assert {g.policy_source for g in generated} <= {"trained", "cached", "scripted"}
     again = record_replays(seed=0, cache_dir=policy_cache, created_at=CREATED_AT)
-    assert [g.policy_source for g in again if g.agent != "human"] == ["cached"] * 6
+    assert [g.policy_source for g in again if g.agent != "human"] == ["cached"] * 9
     write_replays(again, tmp_path)
     for entry in json.loads((out_dir / "manifest.json").read_text())["replays"]:
         assert (tmp_path / entry["file"]).read_bytes() == (out_dir / entry["file"]).read_bytes()

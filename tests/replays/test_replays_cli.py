@@ -26,7 +26,7 @@ def generated(tmp_path_factory):
     return root, out, cache, first
 
 
-def test_out_writes_nine_replays_manifest_and_players(generated):
+def test_out_writes_every_replay_manifest_and_players(generated):
     _, out, _, first = generated
     assert first.returncode == 0, first.stderr
     assert "quixote: trained" in first.stdout and "human: scripted" in first.stdout
@@ -34,7 +34,7 @@ def test_out_writes_nine_replays_manifest_and_players(generated):
     assert re.search(r"^quixote-C1\.json +35 steps, acceptable$", first.stdout, re.M)
     manifest = json.loads((out / "manifest.json").read_text())
     files = sorted(entry["file"] for entry in manifest["replays"])
-    assert files == sorted(f"{a}-{c}.json" for a in ("quixote", "baseline", "human")
+    assert files == sorted(f"{a}-{c}.json" for a in ("quixote", "baseline", "human", "locality")
                            for c in ("C1", "C2", "C3"))
     assert sorted(p.name for p in out.glob("*.html")) == [f.replace(".json", ".html")
                                                           for f in files]
