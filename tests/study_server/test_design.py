@@ -84,3 +84,10 @@ def test_the_shipped_file_sets_every_field_it_documents():
         resources.files("study_server").joinpath("default_study.toml").read_text())
     assert set(table) == {"study", "question", "consent", "instructions", "stimulus",
                           "completion", "storage"}
+
+
+def test_a_design_may_compare_quixote_with_the_locality_agent():
+    design = parse_design('[study]\ncomparison_agents = ["human", "locality"]', "loc.toml")
+    assert design.comparison_agents == ("human", "locality")
+    with pytest.raises(DesignError, match="'baseline', 'human', 'locality'"):
+        parse_design('[study]\ncomparison_agents = ["robot"]', "bad.toml")
