@@ -1,12 +1,22 @@
 """Tabular Q-learning with epsilon-greedy exploration (paper 4.4, 5.2).
 
 The rule, in plain words: each episode starts in state 0. With probability epsilon the agent
-takes a uniformly random available action, else the available action of highest Q-value.
-After the step from ``s`` by ``a`` to ``s2`` with reward ``r``,
+takes a uniformly random available action, else the available action of highest Q-value;
+actions of exactly equal value share that choice at random (so no branch of a tie gets every
+update; the seed makes it reproducible). After the step from ``s`` by ``a`` to ``s2`` with
+reward ``r``,
 
     Q[s, a] += alpha * (r + gamma * max_{a' available in s2} Q[s2, a'] - Q[s, a])
 
-with the max taken as 0 when ``s2`` is terminal. Epsilon decays linearly from
+with the max taken as 0 when ``s2`` is terminal.
+
+Two options, off by default (the paper's rule), make learning agree with value iteration on
+near ties (measured by ``benchmarks/learning_family.py``): ``expected_outcomes`` updates an
+examination towards the mean of its two outcomes, weighted by the world's probabilities
+(the drawn outcome still moves the agent), which removes the noise a 25% failure puts into
+Q; ``optimistic`` starts Q at an upper bound on the return still to come (the story reward
+left below the state's node), so a branch left unexplored looks good until it is tried,
+instead of staying under a zero start that the positive story reward never corrects. Epsilon decays linearly from
 ``epsilon_start`` to ``epsilon_end`` over the episodes (episode ``k`` of ``n`` uses
 ``epsilon_start + (epsilon_end - epsilon_start) * k / n``); alpha likewise from ``alpha`` to
 ``alpha_end`` when that is set. An episode ends at a terminal state or after ``step_limit``

@@ -80,7 +80,7 @@ class Scenario:
         """The full trajectory tree of the corpus."""
         return TrajectoryTree.from_stories([s.names for s in self.stories])
 
-    @property
+    @cached_property
     def tree_for_learning(self) -> TrajectoryTree:
         """The tree agents learn on: the full tree, less branches under ``min_support``."""
         return self.tree if self.min_support == 1 else self.tree.pruned(self.min_support)
