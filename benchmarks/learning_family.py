@@ -8,6 +8,7 @@ iteration) along the C1-C3 rollouts. Prints one row per member x agent x setting
 totals.
 
     python benchmarks/learning_family.py [--seeds 5] [--agents quixote,locality]
+    python benchmarks/learning_family.py --seeds 20 --agents quixote --members shipped
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--agents", default="quixote,locality")
+    parser.add_argument("--members", default=None,
+                        help="comma-separated member names (default: all)")
     parser.add_argument("--settings", default=",".join(SETTINGS),
                         help="comma-separated names of " + ", ".join(SETTINGS))
     args = parser.parse_args()
@@ -41,7 +44,8 @@ def main() -> None:
     totals = {name: [0, 0] for name in settings}
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as work:
-        family = load_family(FAMILY / "family.toml", work)
+        only = args.members.split(",") if args.members else None
+        family = load_family(FAMILY / "family.toml", work, only=only)
         print(f"{'member':<24} {'agent':<9} {'learner':<31} optimal seeds")
         for member in family:
             for agent in agents:
