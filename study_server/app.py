@@ -72,7 +72,8 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     url = (app.config.get("DATABASE_URL") or design.database_url
            or sqlite_url(instance_path / "study.sqlite3"))
     replays = _resolve(app.config.get("REPLAYS") or design.replays, instance_path)
-    stimuli = load_stimuli(replays, AGENTS, design.conditions)
+    agents = dict.fromkeys((*AGENTS, *design.comparison_agents))  # the locality agent too
+    stimuli = load_stimuli(replays, agents, design.conditions)
     engine = create_study_engine(url)
     init_db(engine)
     key = app.config["SECRET_KEY"]

@@ -91,3 +91,8 @@ def test_a_design_may_compare_quixote_with_the_locality_agent():
     assert design.comparison_agents == ("human", "locality")
     with pytest.raises(DesignError, match="'baseline', 'human', 'locality'"):
         parse_design('[study]\ncomparison_agents = ["robot"]', "bad.toml")
+
+
+def test_a_locality_design_needs_the_locality_replays(make_app):
+    with pytest.raises(ValueError, match="no replay for locality C1, locality C2, locality C3"):
+        make_app(study={"comparison_agents": ["human", "locality"]})
