@@ -1,5 +1,6 @@
 """Agents: Pharmacy World, the stories, the trajectory tree, the story-derived reward,
-Q-learning, and the three agents of the study (Quixote, the naive baseline, the scripted human).
+Q-learning, and the agents (the study's three: Quixote, the naive baseline, the scripted
+human; and the locality agent, Quixote's reward plus a cost for interleaving errands).
 
 First stage of the pipeline: stories -> trajectory tree -> reward -> Q-learning -> policies.
 Importing this package registers ``PharmacyWorld-v0`` with Gymnasium (the one piece of work
