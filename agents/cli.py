@@ -205,16 +205,16 @@ def _train(args: argparse.Namespace) -> int:
     config = QLearningConfig(episodes=args.episodes, seed=args.seed, alpha=args.alpha,
                              alpha_end=args.alpha_end, expected_outcomes=args.expected_outcomes,
                              optimistic=args.optimistic)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UnactableStoriesWarning)  # told below, one a line
-        policy = train_policy(_scenario(args), args.agent, config, solver=args.solver,
-                              progress=True)
-    unactable = policy.metadata["unactable_edges"]
-    if unactable:
+    scenario = _scenario(args)
+    unactable = [] if args.agent == "baseline" else scenario.unactable_edges
+    if unactable:  # before training, one line each
         print(f"quixote train: warning: {len(unactable)} tree edge(s) cannot be acted out in "
-              f"the world; trained anyway:", file=sys.stderr)
-        for line in unactable:
-            print(f"  {line}", file=sys.stderr)
+              f"the world; training anyway:", file=sys.stderr)
+        for edge in unactable:
+            print(f"  {edge.describe()}", file=sys.stderr)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnactableStoriesWarning)  # told above
+        policy = train_policy(scenario, args.agent, config, solver=args.solver, progress=True)
     policy.metadata["seconds"]["total_process"] = round(time.perf_counter() - started, 4)
     save_policy(policy, args.out)
     seconds = policy.metadata["seconds"]
