@@ -31,10 +31,10 @@ __all__ = [
 
 AGENTS = ("quixote", *COMPARISONS)
 """The study's three agents."""
-COMPARISON_AGENTS = (*COMPARISONS, "human-played")
-"""The agents a design may compare Quixote with: the paper's, and the data-driven human
-(the most common errand sequence of people's plays; ``quixote replays --plays DIR`` makes
-its replays). The analysis's tables know the paper's two."""
+COMPARISON_AGENTS = (*COMPARISONS, "locality", "human-played")
+"""The agents a design may compare Quixote with: the paper's two, the locality agent, and
+the data-driven human (the most common errand sequence of people's plays; ``quixote replays
+--plays DIR`` makes its replays)."""
 DEFAULT_DESIGN_NAME = "default_study.toml"
 """The shipped design file, inside this package."""
 

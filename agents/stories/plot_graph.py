@@ -22,6 +22,8 @@ from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
+from agents.text_files import read_text
+
 __all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph"]
 
 
@@ -123,11 +125,15 @@ def _names(value, field: str, scenes) -> frozenset[str]:
     return frozenset(value)
 
 
-def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
-    """Read and validate a plot graph file; every telling must be a legal ordering."""
+def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True) -> PlotGraph:
+    """Read and validate a plot graph file; every telling must be a legal ordering.
+
+    ``check_tellings=False`` skips enumerating the legal orderings (the slow part), for
+    readers that need the scenes and constraints only.
+    """
     path = Path(path) if path is not None else default_plot_graph_path()
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not valid TOML: {error}") from None
     scenes = {}
@@ -180,6 +186,8 @@ def load_plot_graph(path: str | Path | None = None) -> PlotGraph:
             f"{path}: optional.skip_share ({graph.skip_share}) must lie between 0 and "
             f"1 - fully_told_share ({1.0 - graph.fully_told_share})"
         )
+    if not check_tellings:
+        return graph
     told = {}
     for number, telling in enumerate(graph.tellings, start=1):
         if not graph.is_legal(telling.order):

@@ -87,3 +87,15 @@ def test_the_shipped_file_sets_every_field_it_documents():
     phase_sections = {section for name in PHASES for section in load_phase(name).design_fields}
     assert set(table) == {"study", "question", "consent", "instructions", "stimulus",
                           "completion", "storage"} | phase_sections
+
+
+def test_a_design_may_compare_quixote_with_the_locality_agent():
+    design = parse_design('[study]\ncomparison_agents = ["human", "locality"]', "loc.toml")
+    assert design.comparison_agents == ("human", "locality")
+    with pytest.raises(DesignError, match="'baseline', 'human', 'locality'"):
+        parse_design('[study]\ncomparison_agents = ["robot"]', "bad.toml")
+
+
+def test_a_locality_design_needs_the_locality_replays(make_app):
+    with pytest.raises(ValueError, match="no replay for locality C1, locality C2, locality C3"):
+        make_app(study={"comparison_agents": ["human", "locality"]})
