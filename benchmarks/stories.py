@@ -108,6 +108,11 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
         if BEST != DEFAULT:
             rows.append(scores_row(name, "best", corpus, gold, BEST, space, prepared))
+        fallback = replace(DEFAULT, parser="lexical")
+        start = time.perf_counter()
+        fallback_space = sentence_space(corpus, fallback)
+        rows.append(scores_row(name, "lexical fallback", corpus, gold, fallback,
+                               fallback_space, time.perf_counter() - start))
         # The path past max_points: half of the distinct sentences clustered, the rest assigned.
         half = replace(DEFAULT, max_points=len(space.weights) // 2)
         rows.append(scores_row(name, "default, half sampled", corpus, gold, half, space,
@@ -183,14 +188,16 @@ def scale_one(corpora_dir: Path, size: int) -> None:
     clustering = cluster_events(corpus, DEFAULT)
     seconds = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"sentences": corpus.sentence_count, "seconds": seconds,
+    distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
+    print(json.dumps({"sentences": corpus.sentence_count, "distinct": distinct,
+                      "seconds": seconds,
                       "peak_mb": peak, "events": len(clustering.events),
                       "discarded": len(clustering.discarded)}))
 
 
 def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
-    print("| sentences | distinct parses | seconds (load, parse, cluster, events) | peak memory |"
-          " events |")
+    print("| sentences | distinct texts | seconds: load, parse, cluster, events (whole process) |"
+          " peak memory | events |")
     print("|---|---|---|---|---|")
     for size in sizes:
         start = time.perf_counter()
@@ -199,7 +206,8 @@ def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
                              check=True)
         wall = time.perf_counter() - start
         result = json.loads(out.stdout.strip().splitlines()[-1])
-        print(f"| {result['sentences']:,} | - | {result['seconds']:.1f} (process {wall:.1f}) "
+        print(f"| {result['sentences']:,} | {result['distinct']:,} | {result['seconds']:.1f} "
+              f"({wall:.1f}) "
               f"| {result['peak_mb']:.0f} MB | {result['events']} |")
 
 

@@ -42,7 +42,7 @@ from agents.story_learning.naming import distinct_names, event_name, medoid
 from agents.story_learning.parsing import SentenceFeatures, load_parser, parse_sentences
 from agents.story_learning.written import Sentence, WrittenCorpus
 
-__all__ = ["ClusteringConfig", "SentenceSpace", "cluster_events", "sentence_space"]
+__all__ = ["ClusteringConfig", "SentenceSpace", "cluster_events", "point_labels", "sentence_space"]
 
 
 @dataclass(frozen=True)
