@@ -184,21 +184,21 @@ def resampled(corpora: dict[str, tuple[Path, Path]], size: int, seed: int = 0) -
 def scale_one(corpora_dir: Path, size: int) -> None:
     """One timed run, in this process (called by ``--scale`` in a fresh process a size)."""
     corpus = resampled(find_corpora(corpora_dir), size)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     clustering = cluster_events(corpus, DEFAULT)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
     print(json.dumps({"sentences": corpus.sentence_count, "distinct": distinct,
-                      "seconds": seconds,
+                      "seconds": seconds, "cpu_seconds": cpu,
                       "peak_mb": peak, "events": len(clustering.events),
                       "discarded": len(clustering.discarded)}))
 
 
 def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
     print("| sentences | distinct texts | seconds: load, parse, cluster, events (whole process) |"
-          " peak memory | events |")
-    print("|---|---|---|---|---|")
+          " CPU seconds | peak memory | events |")
+    print("|---|---|---|---|---|---|")
     for size in sizes:
         start = time.perf_counter()
         out = subprocess.run([sys.executable, __file__, "--corpora", str(corpora_dir),
@@ -207,7 +207,7 @@ def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
         wall = time.perf_counter() - start
         result = json.loads(out.stdout.strip().splitlines()[-1])
         print(f"| {result['sentences']:,} | {result['distinct']:,} | {result['seconds']:.1f} "
-              f"({wall:.1f}) "
+              f"({wall:.1f}) | {result['cpu_seconds']:.1f} "
               f"| {result['peak_mb']:.0f} MB | {result['events']} |")
 
 

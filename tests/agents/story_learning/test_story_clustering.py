@@ -196,3 +196,23 @@ def test_average_linkage_matches_scipy():
 
 def test_distinct_names():
     assert distinct_names(["pay", "pay", "go", "pay"]) == ["pay", "pay 2", "go", "pay 3"]
+
+
+def test_missing_extra_falls_back_with_a_warning(monkeypatch):
+    from agents.story_learning import parsing
+
+    monkeypatch.setattr(parsing, "MODEL_PACKAGE", "no_such_model_package")
+    with pytest.warns(UserWarning, match="lexical fallback.*less well"):
+        parser = load_parser("auto")
+    assert isinstance(parser, LexicalParser)
+    with pytest.raises(ValueError, match=r"quixote-study\[nlp\]"):
+        load_parser("spacy")
+
+
+def test_weights_other_than_the_pinned_ones_are_refused(monkeypatch):
+    from agents.story_learning import parsing
+
+    monkeypatch.setattr(parsing, "MODEL_WEIGHTS_SHA256",
+                        {**parsing.MODEL_WEIGHTS_SHA256, "parser/model": "0" * 64})
+    with pytest.raises(ValueError, match="parser/model have SHA-256 .* expected 0000"):
+        SpacyParser().nlp  # noqa: B018
