@@ -155,6 +155,8 @@ class LearnedPlotGraph:
     conditional: frozenset[str]
     kept: tuple[KeptStory, ...]
     dropped: tuple[DroppedStory, ...]
+    rare: dict[str, int]
+    """Nodes told in too few stories to place (and left out), with how many told them."""
 
     def node(self, name: str) -> GraphNode:
         """The node called ``name``."""

@@ -9,8 +9,10 @@ The method of Li et al. (2012, 2013), on the event sequences of the stories:
   :attr:`OrderingConfig.precedence_share` of those stories agree. (The share is our
   addition: with many stories a 58/42 split is "confident", yet storytellers who go to the
   bank before or after the clinic follow no rule. The shipped corpus has such a pair: bank
-  before the clinic's prescription in 39 of 67 stories, confidence 0.89.) Cycles are then
-  broken at their least confident link, and the drawn graph is the transitive reduction.
+  before the clinic's prescription in 39 of 67 stories, confidence 0.97.) Cycles are then
+  broken at their least confident link (a chain whose ends the stories often tell the other
+  way round counts as a cycle: :func:`learn_precedence`), and the drawn graph is the
+  transitive reduction.
 - **Mutual exclusion**: events whose presence in a story carries mutual information above
   :attr:`OrderingConfig.exclusion_threshold` (bits) and that are told together less often
   than chance would have it. We also require that they are seldom told together at all (at
@@ -26,6 +28,7 @@ The method of Li et al. (2012, 2013), on the event sequences of the stories:
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -69,12 +72,20 @@ class OrderingConfig:
     exclusion_together: float = 0.1
     """Two events exclude each other only if at most this share of the stories of the rarer
     one tell both."""
+    min_node_stories: int = 4
+    """A node (an event's first, second, ... telling) told in fewer stories is left out of the
+    graph and its tellings out of the stories: a link of a node told thrice has confidence
+    0.875, and through the transitive order one stray telling ("left the clinic" told twice)
+    would drop every story that visits the bank first."""
 
     def __post_init__(self) -> None:
         for name in ("precedence_confidence", "precedence_share", "exclusion_together"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0.0 <= value <= 1.0):
                 raise ValueError(f"OrderingConfig.{name} must lie in [0, 1], got {value!r}")
+        if not (isinstance(self.min_node_stories, int) and self.min_node_stories >= 1):
+            raise ValueError("OrderingConfig.min_node_stories must be an integer >= 1, got "
+                             f"{self.min_node_stories!r}")
         if not (isinstance(self.exclusion_threshold, int | float)
                 and self.exclusion_threshold >= 0.0):
             raise ValueError("OrderingConfig.exclusion_threshold must be a number >= 0, got "
@@ -177,20 +188,63 @@ def _find_cycle(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]] | Non
     return None
 
 
+def _path(edges: Iterable[tuple[str, str]], start: str, end: str) -> list[tuple[str, str]]:
+    """The edges of one path from ``start`` to ``end`` (breadth first, sorted: deterministic)."""
+    successors: dict[str, list[str]] = {}
+    for a, b in sorted(edges):
+        successors.setdefault(a, []).append(b)
+    came: dict[str, str] = {start: start}
+    queue = [start]
+    while queue:
+        node = queue.pop(0)
+        for nxt in successors.get(node, ()):
+            if nxt not in came:
+                came[nxt] = node
+                queue.append(nxt)
+    path = []
+    node = end
+    while node != start:
+        path.append((came[node], node))
+        node = came[node]
+    return path[::-1]
+
+
 def learn_precedence(sequences: Mapping[str, Sequence[str]],
                      config: OrderingConfig | None = None) -> frozenset[tuple[str, str]]:
     """The (before, after) links kept by confidence and share, cycles broken at their least
     confident link (ties: the smaller share, then the first pair in sorted order); before
-    transitive reduction."""
+    transitive reduction.
+
+    A chain of links is a cycle too when the stories that tell both its ends put them in its
+    order less often than ``precedence_share`` (A -> B -> C while C comes before A in a third
+    of the stories telling both: storytellers who skip B where it would come late make such
+    chains); it is broken the same way. Without this the transitive order would drop every
+    story that tells C first. (When C -> A is itself a confident link, the cycle it closes was
+    already broken at its least confident link, and that stands.)
+    """
     config = config or OrderingConfig()
     links = precedence_links(sequences)
-    kept = {pair for pair, link in links.items()
-            if link.confidence >= config.precedence_confidence
-            and link.share >= config.precedence_share}
-    while (cycle := _find_cycle(kept)) is not None:
-        weakest = min(cycle, key=lambda pair: (links[pair].confidence, links[pair].share, pair))
-        kept.discard(weakest)
-    return frozenset(kept)
+    confident = {pair for pair, link in links.items()
+                 if link.confidence >= config.precedence_confidence
+                 and link.share >= config.precedence_share}
+    kept = set(confident)
+
+    def weakest(pairs: list[tuple[str, str]]) -> tuple[str, str]:
+        return min(pairs, key=lambda pair: (links[pair].confidence, links[pair].share, pair))
+
+    while True:
+        cycle = _find_cycle(kept)
+        if cycle is not None:
+            kept.discard(weakest(cycle))
+            continue
+        contradicted = sorted(
+            (links[pair].share, pair) for pair in closure(kept) - kept
+            if pair in links and links[pair].share < config.precedence_share
+            and pair[::-1] not in confident)
+        if not contradicted:
+            return frozenset(kept)
+        _, (start, end) = contradicted[0]
+        kept.discard(weakest(_path(kept, start, end)))
 
 
 def closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
@@ -303,6 +357,10 @@ def learn_plot_graph(clustering: EventClustering,
     :mod:`agents.story_learning.learned_graph` for the nodes and what a story must respect)."""
     config = config or OrderingConfig()
     tellings = tellings_of(clustering)
+    told_in = Counter(node for told in tellings.values() for node in {t.node for t in told})
+    rare = {node: n for node, n in told_in.items() if n < config.min_node_stories}
+    tellings = {story: tuple(t for t in told if t.node not in rare)
+                for story, told in tellings.items()}
     sequences = {story: tuple(t.node for t in told) for story, told in tellings.items()}
     links = learn_precedence(sequences, config)
     evidence = precedence_links(sequences)
@@ -323,4 +381,5 @@ def learn_plot_graph(clustering: EventClustering,
         clustering=clustering, config=config, nodes=nodes, links=links,
         precedence=transitive_reduction(links), order=order,
         evidence={pair: evidence[pair] for pair in links}, exclusions=exclusions,
-        optional=optional, conditional=conditional, kept=tuple(kept), dropped=tuple(dropped))
+        optional=optional, conditional=conditional, kept=tuple(kept), dropped=tuple(dropped),
+        rare=dict(sorted(rare.items(), key=lambda kv: (-kv[1], kv[0]))))

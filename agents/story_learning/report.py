@@ -77,6 +77,9 @@ def report_markdown(learned: LearnedStories) -> str:
         lines += ["", "| sentence | story | text | reason |", "|---|---|---|---|"]
         lines += [f"| {d.sentence.id} | {d.sentence.story} | {_cell(d.sentence.text)} | "
                   f"{_cell(d.reason)} |" for d in c.discarded]
+    lines += ["", f"{len(g.rare)} tellings told in fewer than {g.config.min_node_stories} "
+                  "stories, left out of the graph and the stories:", ""]
+    lines += [f"- {_cell(node)}: {n} stories" for node, n in g.rare.items()] or ["- none"]
     lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
     lines += ["", "## The mapping onto actions", "",

@@ -92,3 +92,11 @@ def test_pictures_are_png_and_svg(shipped):
     assert draw_plot_graph(graph, "svg") == svg  # deterministic
     with pytest.raises(ValueError, match="'gif'"):
         draw_plot_graph(graph, "gif")
+
+
+def test_a_telling_told_in_too_few_stories_is_left_out():
+    stories = [_story("Leave", "Bank", "Home")] * 9 + [_story("Leave", "Bank", "Home", "Bank")]
+    graph = learn_plot_graph(clustering_of_corpus(stories))
+    assert graph.rare == {"Bank (2)": 1}
+    assert "Bank (2)" not in {n.name for n in graph.nodes}
+    assert len(graph.kept) == 10 and graph.kept[-1].nodes == ("Leave", "Bank", "Home")

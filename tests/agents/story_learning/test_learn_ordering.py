@@ -157,3 +157,15 @@ def test_bad_configuration_is_refused():
         OrderingConfig(precedence_confidence=1.5)
     with pytest.raises(ValueError, match="exclusion_threshold"):
         OrderingConfig(exclusion_threshold=-0.1)
+
+
+def test_a_chain_contradicted_by_its_ends_is_broken_like_a_cycle():
+    # A -> B and B -> C always; the stories telling A and C without B put C first in 4 of 10.
+    chain = ["A B"] * 10 + ["B C"] * 10
+    seqs = _sequences(*chain, *["C A"] * 4, *["A C"] * 6)
+    assert precedence_links(seqs)[("A", "C")].share == pytest.approx(0.6)
+    # Equal evidence on both links: the first in sorted order goes.
+    assert learn_precedence(seqs) == {("B", "C")}
+    # Told in the chain's order, the ends confirm it and every link stays.
+    assert learn_precedence(_sequences(*chain, *["A C"] * 10)) == {("A", "B"), ("B", "C"),
+                                                                    ("A", "C")}
