@@ -83,8 +83,10 @@ def draw_plot_graph(graph: LearnedPlotGraph, fmt: str = "svg") -> bytes:
                                      arrowstyle="-|>", mutation_scale=10, color="#444444",
                                      linewidth=0.9, connectionstyle="arc3,rad=0.05"))
     for a, b in graph.excluded_pairs():
-        ax.plot([x[a], x[b]], [y[a], y[b]], linestyle=(0, (4, 3)), color="#c0392b",
-                linewidth=1.0, zorder=0)
+        # Bowed, so that a line between far layers passes round the boxes between them.
+        ax.add_patch(FancyArrowPatch((x[a], y[a]), (x[b], y[b]), arrowstyle="-",
+                                     linestyle=(0, (4, 3)), color="#c0392b", linewidth=1.0,
+                                     connectionstyle="arc3,rad=0.35", zorder=0.5))
     ax.plot([], [], color="#444444", label="precedes")
     ax.plot([], [], linestyle=(0, (4, 3)), color="#c0392b", label="exclude each other")
     ax.legend(loc="upper left", fontsize=7, frameon=False, bbox_to_anchor=(0, 1.02))
