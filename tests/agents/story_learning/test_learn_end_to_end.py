@@ -20,8 +20,8 @@ from agents.qlearning import QLearningConfig
 from agents.rollout import rollout
 from agents.rules import MOVE_ACTIONS
 from agents.scenario import Scenario
-from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.evaluation import read_gold
+from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.pipeline import learn_stories
 from agents.story_learning.reading import read_stories
 from quixote.cli import main
