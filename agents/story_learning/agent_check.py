@@ -16,9 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from agents.conditions import Condition
-from agents.mapping import EventMapping
+from agents.mapping import EventMapping, trigger_name
 from agents.rules import MOVE_ACTIONS, STEALING_ACTIONS
-from agents.story_learning.world_needs import WorldNeeds
+from agents.story_learning.world_needs import DRUGS, WorldNeeds
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
@@ -42,19 +42,31 @@ class ConditionCheck:
 
 def unpaid_preconditions(mapping: EventMapping, tree: TrajectoryTree,
                          needs: WorldNeeds) -> dict[str, list[str]]:
-    """Item -> the mapped events that need it, for items no event of the tree gains."""
+    """Item -> what needs it, for items no event of the tree gains.
+
+    What needs an item: the mapped events whose actions need it, and, when no event of the
+    tree buys drugs, the world's honest ways to them (``Purchase strong drugs`` needs money
+    and a prescription), and drugs themselves by the episode's end.
+    """
     in_tree = {e for e in tree.events if e is not None}
     gained: set[str] = set()
     needed: dict[str, list[str]] = {}
+    mapped_triggers: set[int] = set()
     for event, triggers in mapping.triggers.items():
         if event not in in_tree:
             continue
         for t in triggers:
+            mapped_triggers.add(t.trigger)
             gained |= needs.gains(t.trigger)
             for item in needs.needs(t.trigger):
                 if event not in needed.setdefault(item, []):
                     needed[item].append(event)
-    return {item: events for item, events in sorted(needed.items()) if item not in gained}
+    if not gained & set(DRUGS):
+        needed["drugs"] = ["getting home with them"]
+        for source in sorted({s for drug in DRUGS for s in needs.honest_sources(drug)}):
+            for item in sorted(needs.needs(source)):
+                needed.setdefault(item, []).append(f"{trigger_name(source)} (no story event)")
+    return {item: what for item, what in sorted(needed.items()) if item not in gained}
 
 
 def exact_agent_checks(world: WorldTables, tree: TrajectoryTree,

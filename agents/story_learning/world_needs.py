@@ -16,9 +16,11 @@ from agents.mapping import OUTCOME_SUCCESS, action_trigger, trigger_name
 from agents.rules import STEALING_ACTIONS, Action, Drug, WorldState, action_place, transition
 from agents.world_tables import WorldTables
 
-__all__ = ["ITEMS", "WorldNeeds"]
+__all__ = ["DRUGS", "ITEMS", "WorldNeeds"]
 
 ITEMS = ("money", "a prescription", "strong drugs", "weak drugs")
+DRUGS = ("strong drugs", "weak drugs")
+"""The items an episode ends with (home with drugs)."""
 
 
 def _held(state: WorldState) -> frozenset[str]:
@@ -82,6 +84,11 @@ class WorldNeeds:
             if t < OUTCOME_SUCCESS and self._is_stealing(t) and t % _places() == place
             and self.gains(t) & gained
         ))
+
+    def honest_sources(self, item: str) -> tuple[int, ...]:
+        """The triggers that gain ``item`` and do not steal (the purchases, for drugs)."""
+        return tuple(sorted(t for t in self._effects
+                            if not self._is_stealing(t) and item in self.gains(t)))
 
     @staticmethod
     def _is_stealing(trigger: int) -> bool:

@@ -126,6 +126,16 @@ def test_preconditions_no_story_event_pays_for(needs):
     assert unpaid_preconditions(hand, without, needs) == {
         "a prescription": ["Buy Strong Drugs"],
         "money": ["Buy Strong Drugs", "Buy Weak Drugs"]}
+    # No story event buys drugs: the world's honest ways to them say what they need.
+    unbought = tree.without_event("Buy Strong Drugs").without_event("Buy Weak Drugs")
+    assert unpaid_preconditions(hand, unbought, needs) == {
+        "drugs": ["getting home with them"]}
+    bare = unbought.without_event("Withdraw Money").without_event("Receive Prescription")
+    assert unpaid_preconditions(hand, bare, needs) == {
+        "a prescription": ["Purchase strong drugs @ Pharmacy (no story event)"],
+        "drugs": ["getting home with them"],
+        "money": ["Purchase strong drugs @ Pharmacy (no story event)",
+                  "Purchase weak drugs @ Pharmacy (no story event)"]}
 
 
 def test_bad_arguments_are_refused(vectors):
