@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import itertools
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph"]
+__all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph",
+           "transitive_closure"]
 
 
 @dataclass(frozen=True)
@@ -57,19 +59,7 @@ class PlotGraph:
     @cached_property
     def precedence_closure(self) -> frozenset[tuple[str, str]]:
         """Every (before, after) pair that precedence implies, through chains too."""
-        successors: dict[str, set[str]] = {}
-        for before, after in self.precedence:
-            successors.setdefault(before, set()).add(after)
-        pairs = set()
-        for start, nexts in successors.items():
-            stack, seen = list(nexts), set()
-            while stack:
-                scene = stack.pop()
-                if scene not in seen:
-                    seen.add(scene)
-                    stack.extend(successors.get(scene, ()))
-            pairs.update((start, scene) for scene in seen)
-        return frozenset(pairs)
+        return transitive_closure(self.precedence)
 
     def is_legal(self, order: tuple[str, ...]) -> bool:
         """Whether ``order`` is a legal ordering of scenes."""
@@ -106,6 +96,23 @@ class PlotGraph:
     def events_of(self, order: tuple[str, ...]) -> list[tuple[str, str]]:
         """The (event, sentence) pairs of a fully told ordering."""
         return [pair for scene in order for pair in self.scenes[scene]]
+
+
+def transitive_closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
+    """Every (a, b) with a path from a to b along ``edges``."""
+    successors: dict[str, set[str]] = {}
+    for a, b in edges:
+        successors.setdefault(a, set()).add(b)
+    pairs = set()
+    for start, nexts in successors.items():
+        stack, seen = list(nexts), set()
+        while stack:
+            node = stack.pop()
+            if node not in seen:
+                seen.add(node)
+                stack.extend(successors.get(node, ()))
+        pairs.update((start, node) for node in seen)
+    return frozenset(pairs)
 
 
 def default_plot_graph_path() -> Path:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 from scipy.stats import binom
 
+from agents.stories.plot_graph import transitive_closure
 from agents.story_learning.events import EventClustering
 from agents.story_learning.learned_graph import (
     DroppedStory,
@@ -248,21 +249,8 @@ def learn_precedence(sequences: Mapping[str, Sequence[str]],
 
 
 def closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
-    """Every (a, b) with a path from a to b."""
-    successors: dict[str, set[str]] = {}
-    for a, b in edges:
-        successors.setdefault(a, set()).add(b)
-    out = set()
-    for start in successors:
-        stack, seen = list(successors[start]), set()
-        while stack:
-            node = stack.pop()
-            if node in seen:
-                continue
-            seen.add(node)
-            stack.extend(successors.get(node, ()))
-        out.update((start, node) for node in seen)
-    return frozenset(out)
+    """Every (a, b) with a path from a to b (the plot graph's own rule)."""
+    return transitive_closure(edges)
 
 
 def transitive_reduction(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
