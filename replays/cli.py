@@ -40,7 +40,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "stories.jsonl")
     parser.add_argument("--mapping", metavar="FILE",
                         help="event-to-action mapping (default: the hand-made one), e.g. a "
-                             "learned mapping.toml")
+                             "learned mapping.toml; the replays are then judged against the "
+                             "hand-made corpus and mapping")
     parser.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1),
                         help="processes rendering in parallel (default: up to 4)")
     parser.set_defaults(handler=_replays)
@@ -85,9 +86,11 @@ def _replays(args: argparse.Namespace) -> int:
         inputs["stories_path"] = Path(args.stories)
     if args.mapping:
         inputs["mapping_path"] = Path(args.mapping)
+    # Replays of a learned corpus and mapping are judged against the hand-made ones.
     generated = record_replays(seed=args.seed, episodes=args.episodes,
                                cache_dir=args.cache or DEFAULT_CACHE_DIR,
-                               scenario=Scenario(**inputs), report=print)
+                               scenario=Scenario(**inputs), report=print,
+                               judge=Scenario() if args.mapping else None)
     write_replays(generated, out)
     for item in generated:
         summary = item.replay["summary"]

@@ -61,8 +61,13 @@ def replay_file_name(agent: str, condition: str) -> str:
 def record_replays(*, seed: int = 0, episodes: int | None = None,
                    cache_dir: str | Path = DEFAULT_CACHE_DIR, scenario=None,
                    created_at: str | None = None,
-                   report: Callable[[str], None] | None = None) -> list[GeneratedReplay]:
-    """Train or reuse the policies and record all nine replays (validated)."""
+                   report: Callable[[str], None] | None = None,
+                   judge=None) -> list[GeneratedReplay]:
+    """Train or reuse the policies and record all nine replays (validated).
+
+    ``judge``: the scenario whose tree and mapping judge the rollouts (default:
+    ``scenario``; a learned mapping may give one action several events, so replays of a
+    learned corpus are judged against the hand-made one)."""
     from agents.policies import obtain_policies, q_table_sha256, settings_sha256
     from agents.rollout import rollout
     from agents.scenario import Scenario
@@ -89,8 +94,8 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
             report(f"{agent}: {source}" + (f" (settings {keys[agent]})" if agent in keys
                                            else ""))
         for condition in Condition:
-            played = rollout(policy, condition, scenario.tree, scenario.mapping,
-                             max_steps=config.step_limit)
+            played = rollout(policy, condition, (judge or scenario).tree,
+                             (judge or scenario).mapping, max_steps=config.step_limit)
             replay = replay_from_rollout(played, scenario.world_map, created_at=created_at,
                                          **identity)
             generated.append(GeneratedReplay(agent, condition.label, replay, source))
