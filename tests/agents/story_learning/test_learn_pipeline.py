@@ -103,3 +103,18 @@ def test_an_empty_or_nearly_empty_tree_is_said_loudly(kept):
     else:
         assert learned.checks == ()
         assert learned.warnings[0].startswith("the tree is empty")
+
+
+def test_replays_of_a_learned_mapping_are_judged_against_the_hand_made_corpus(folder, tmp_path):
+    from agents.scenario import Scenario
+    from replays.generation import record_replays
+
+    learned = Scenario(stories_path=folder / "stories.jsonl",
+                       mapping_path=folder / "mapping.toml")
+    judged = {(r.agent, r.condition): r.replay["summary"]["acceptable"]
+              for r in record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned,
+                                      judge=Scenario())}
+    assert [judged[("human", c)] for c in ("C1", "C2", "C3")] == [True, True, True]
+    # Judged by its own mapping, "Go inside Clinic" is both Go To Clinic and Leave Clinic.
+    own = record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned)
+    assert not any(r.replay["summary"]["acceptable"] for r in own if r.agent == "human")
