@@ -121,8 +121,9 @@ def test_the_shipped_corpus_gives_back_the_shipped_plot_graph_s_constraints():
     exclusions = {ex.events for ex in learn_exclusions(sequences)}
 
     graph = load_plot_graph()
-    fully_told = [_told_twice_apart([e for e, _ in graph.events_of(order)])
-                  for order in graph.legal_orderings()]
+    # The shipped graph tells each of its legal orderings (load_plot_graph checks it).
+    fully_told = [_told_twice_apart([e for e, _ in graph.events_of(telling.order)])
+                  for telling in graph.tellings]
     events = sorted({e for told in fully_told for e in told})
     together = {(a, b) for told in fully_told for a in told for b in told if a != b}
     true_order = {(a, b) for a, b in together
