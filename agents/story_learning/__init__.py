@@ -3,7 +3,11 @@
 The pipeline of Li et al. (2012, 2013) as the paper uses it, one module a stage:
 reading the stories (``reading``), the sentences' language features (``parsing``),
 sentences clustered into events (``clustering``, ``naming``), the events' order, exclusions
-and optional events learned into a plot graph (``ordering``), the clean corpus the graph
-allows, and the learned events matched onto the agent's actions. ``written`` and ``events``
-hold the data that passes between the stages.
+and optional events learned into a plot graph (``ordering``) and the clean corpus the graph
+allows (``learned_graph``, drawn by ``drawing``), the learned events matched onto the agent's
+actions (``action_matching``, with the world's rules in ``world_needs``), what the result
+would make the agent do (``agent_check``), and all of it in one run with its folder and report
+(``pipeline``, ``report``; ``cli`` for ``quixote stories learn``). ``written`` and ``events``
+hold the data that passes between the stages; ``known_events`` makes a clustering of a corpus
+whose events are known.
 """
