@@ -24,8 +24,9 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
                     "mapping.toml, plot_graph.png, plot_graph.svg and report.md.",
     )
     learn.add_argument("file", metavar="FILE", help="the stories")
-    learn.add_argument("--out", metavar="DIR", required=True, help="folder to write "
-                       "(replaced whole; nothing is written on error)")
+    learn.add_argument("--out", metavar="DIR", required=True, help="folder to write (an "
+                       "earlier run's folder is replaced, a folder of other files refused; "
+                       "nothing is written on error)")
     learn.add_argument("--format", choices=("auto", "plain", "numbered", "jsonl"),
                        default="auto", help="the file's format (default: guessed)")
     learn.add_argument("--vectors", choices=("glove", "lexical"), default="glove",

@@ -32,7 +32,11 @@ from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
 from agents.tree import TrajectoryTree
 
-__all__ = ["NEARLY_EMPTY", "LearnedStories", "learn_stories"]
+__all__ = ["NEARLY_EMPTY", "OUTPUT_FILES", "LearnedStories", "learn_stories"]
+
+OUTPUT_FILES = ("events.json", "plot_graph.toml", "stories.jsonl", "mapping.toml",
+                "plot_graph.png", "plot_graph.svg", "report.md")
+"""What :meth:`LearnedStories.write` writes."""
 
 NEARLY_EMPTY = 0.5
 """Warn loudly when fewer than this share of the clean corpus's tellings keep a mapped event."""
@@ -89,13 +93,20 @@ class LearnedStories:
         }
 
     def write(self, out_dir: str | Path) -> Path:
-        """Write the output folder (replacing one that exists) and return its path."""
+        """Write the output folder and return its path. A folder that exists is replaced
+        only when it is empty or holds nothing but these outputs (an earlier run)."""
         from agents.story_learning.drawing import draw_plot_graph
         from agents.story_learning.report import report_markdown
 
         out = Path(out_dir)
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out {out}: exists and is not a folder")
+        if out.is_dir():
+            others = sorted(p.name for p in out.iterdir() if p.name not in OUTPUT_FILES)
+            if others:
+                raise ValueError(f"--out {out}: the folder holds other files ({', '.join(others[:5])}"
+                                 f"{', ...' if len(others) > 5 else ''}); give a new folder, or "
+                                 "one an earlier run wrote")
         out.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
         try:

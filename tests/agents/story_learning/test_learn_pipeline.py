@@ -75,9 +75,8 @@ def test_the_platform_reads_the_folder(folder, tmp_path, capsys):
 
 
 def test_nothing_is_half_written_on_error(learned, tmp_path, monkeypatch):
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "keep.txt").write_text("an earlier run")
+    out = learned.write(tmp_path / "out")
+    (out / "report.md").write_text("an earlier run")
 
     def fail(*args, **kwargs):
         raise RuntimeError("disk full")
@@ -86,7 +85,16 @@ def test_nothing_is_half_written_on_error(learned, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="disk full"):
         learned.write(out)
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert (out / "report.md").read_text() == "an earlier run"
+    monkeypatch.undo()
+    assert learned.write(out) == out and (out / "report.md").read_text() != "an earlier run"
+
+
+def test_a_folder_of_other_files_is_not_replaced(learned, tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match=r"holds other files \(notes.txt\)"):
+        learned.write(tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
 
 
 @pytest.mark.parametrize("kept", [(), ("Go Home",)])
