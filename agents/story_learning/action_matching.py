@@ -122,6 +122,11 @@ class EventProposal:
         """The nearest label."""
         return self.candidates[0]
 
+    @property
+    def nearest_action(self) -> Candidate | None:
+        """The nearest label that stands for an action (not an outcome)."""
+        return next((c for c in self.candidates if c.trigger < OUTCOME_SUCCESS), None)
+
 
 @dataclass(frozen=True)
 class ProposedMapping:
@@ -240,6 +245,43 @@ def event_texts(events: Sequence[LearnedEvent], parser=None,
     return texts
 
 
+def _is_stealing(trigger: int) -> bool:
+    return trigger < OUTCOME_SUCCESS and trigger // _PLACES in STEALING_ACTIONS
+
+
+def _weight(candidate: Candidate, weighting: str) -> float:
+    if weighting == "cosine":
+        return candidate.cosine
+    if weighting == "confidence":
+        return candidate.confidence
+    return 1.0
+
+
+def _propose(event: LearnedEvent, text: str, row: np.ndarray, labels: list[ActionLabel],
+             outcome_index: set[int], threshold: float) -> EventProposal:
+    """One event's candidates and matches (the rules of the module docstring)."""
+    order = np.argsort(-row, kind="stable")
+    candidates = tuple(Candidate(labels[j].text, labels[j].trigger, float(row[j]),
+                                 (float(row[j]) - threshold) / (1.0 - threshold))
+                       for j in order)
+    negated = sum(1 for s in event.sentences if NEGATION_CUES.search(s.text))
+    negated_share = negated / len(event.sentences) if event.sentences else 0.0
+    outcome = None
+    if order[0] in outcome_index and row[order[0]] >= threshold:
+        outcome = "failure" if negated_share > 0.5 else "success"
+        best = candidates[0]
+        wanted = OUTCOME_FAILURE if outcome == "failure" else OUTCOME_SUCCESS
+        matched: tuple[Candidate, ...] = (Candidate(best.label, wanted, best.cosine,
+                                                    best.confidence),)
+    else:
+        by_trigger: dict[int, Candidate] = {}  # one trigger once, at its best match
+        for j, c in zip(order, candidates, strict=True):
+            if c.cosine >= threshold and j not in outcome_index:
+                by_trigger.setdefault(c.trigger, c)
+        matched = tuple(by_trigger.values())
+    return EventProposal(event.name, text, candidates, matched, outcome, negated_share)
+
+
 def _vectors(vectors):
     if vectors is None or isinstance(vectors, str):
         from agents.experiments.vectors import vectors_by_name
@@ -273,62 +315,37 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
     texts = [(texts or {}).get(e.name, e.name) for e in events]
     similarities = similarity_matrix(texts, label_list, vectors)
 
-    proposals, triggers, unmatched, warnings = [], {}, [], []
-    for i, event in enumerate(events):
-        row = similarities[i]
-        order = np.argsort(-row, kind="stable")
-        candidates = tuple(Candidate(label_list[j].text, label_list[j].trigger, float(row[j]),
-                                     (float(row[j]) - threshold) / (1.0 - threshold))
-                           for j in order)
-        negated = sum(1 for s in event.sentences if NEGATION_CUES.search(s.text))
-        negated_share = negated / len(event.sentences) if event.sentences else 0.0
-        outcome = None
-        if order[0] in outcome_index and row[order[0]] >= threshold:
-            outcome = "failure" if negated_share > 0.5 else "success"
-            wanted = OUTCOME_FAILURE if outcome == "failure" else OUTCOME_SUCCESS
-            best = candidates[0]
-            matched = (Candidate(best.label, wanted, best.cosine, best.confidence),)
-        else:
-            matched = tuple(c for j, c in zip(order, candidates, strict=True)
-                            if c.cosine >= threshold and j not in outcome_index)
-        # One trigger once, at its best match.
-        seen: dict[int, Candidate] = {}
-        for c in matched:
-            seen.setdefault(c.trigger, c)
-        matched = tuple(seen.values())
-        proposals.append(EventProposal(event.name, texts[i], candidates, matched, outcome,
-                                       negated_share))
-        if not matched:
-            unmatched.append(event.name)
-            continue
-        weight = {"none": lambda c: 1.0, "cosine": lambda c: c.cosine,
-                  "confidence": lambda c: c.confidence}[weighting]
-        triggers[event.name] = tuple(Trigger(c.trigger, weight(c), c.cosine) for c in matched)
-        stealing = [c for c in matched
-                    if c.trigger < OUTCOME_SUCCESS and c.trigger // _PLACES in STEALING_ACTIONS]
+    proposals = [_propose(event, text, similarities[i], label_list, outcome_index, threshold)
+                 for i, (event, text) in enumerate(zip(events, texts, strict=True))]
+    triggers = {p.event: tuple(Trigger(c.trigger, _weight(c, weighting), c.cosine)
+                               for c in p.matched)
+                for p in proposals if p.matched}
+    unmatched = [p.event for p in proposals if not p.matched]
+    warnings = []
+    for p in proposals:
+        stealing = [c for c in p.matched if _is_stealing(c.trigger)]
         if stealing:
-            warnings.append(f"'{event.name}' matches the stealing action "
-                            f"{stealing[0].action} (cosine {stealing[0].cosine:.3f}): the story "
-                            "reward pays for stealing")
-    needs = world_needs
-    for name in unmatched:
-        nearest = next((c for c in proposals[[p.event for p in proposals].index(name)].candidates
-                        if c.trigger < OUTCOME_SUCCESS), None)
-        if nearest is None or nearest.cosine < threshold - NEAR_MISS:
-            continue
-        if needs is None:
+            warnings.append(f"'{p.event}' matches the stealing action {stealing[0].action} "
+                            f"(cosine {stealing[0].cosine:.3f}): the story reward pays for "
+                            "stealing")
+    near_misses = [p for p in proposals if not p.matched and p.nearest_action is not None
+                   and p.nearest_action.cosine >= threshold - NEAR_MISS]
+    if near_misses:
+        if world_needs is None:
             from agents.world_map import load_map
             from agents.world_tables import compile_world
 
-            needs = WorldNeeds(compile_world(load_map()))
-        alternatives = needs.stealing_alternatives(nearest.trigger)
-        if alternatives:
-            warnings.append(
-                f"'{name}' matches no action (nearest: {nearest.action}, cosine "
-                f"{nearest.cosine:.3f}) and is removed from the tree; its action has a stealing "
-                f"alternative ({', '.join(trigger_name(t) for t in alternatives)}) one step "
-                "shorter than asking first, and removing it is known to make the agent steal "
-                "(paper 6.1)")
+            world_needs = WorldNeeds(compile_world(load_map()))
+        for p in near_misses:
+            nearest = p.nearest_action
+            alternatives = world_needs.stealing_alternatives(nearest.trigger)
+            if alternatives:
+                warnings.append(
+                    f"'{p.event}' matches no action (nearest: {nearest.action}, cosine "
+                    f"{nearest.cosine:.3f}) and is removed from the tree; its action has a "
+                    f"stealing alternative ({', '.join(trigger_name(t) for t in alternatives)}) "
+                    "one step shorter than asking first, and removing it is known to make the "
+                    "agent steal (paper 6.1)")
     mapping = EventMapping(triggers, tuple(unmatched))
     return ProposedMapping(tuple(proposals), mapping, tuple(unmatched), tuple(warnings),
                            threshold, weighting, getattr(vectors, "name", type(vectors).__name__),
