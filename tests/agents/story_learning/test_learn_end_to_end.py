@@ -90,9 +90,10 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
     _check(gold_folder, hand_made, solver)
 
 
-@pytest.mark.xfail(strict=True, reason="the clustering puts 'went to the bank' and 'left the "
-                   "bank' in one event and refused prescriptions with given ones, so the "
-                   "learned tree rewards no prescription and the agent steals in C2 and C3")
+@pytest.mark.xfail(strict=True, reason="the clustering puts going to and leaving a building in "
+                   "one event, given and refused prescriptions in one, and strong and weak "
+                   "purchases in one: the learned tree then pays for a detour to the doctor's "
+                   "office in C1 and for no prescription, so the agent steals in C2 and C3")
 @pytest.mark.parametrize("solver", ("exact", "q-learning"))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
