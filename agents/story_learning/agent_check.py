@@ -38,6 +38,9 @@ class ConditionCheck:
     """``"step 12: Pick up strong drugs"``, or empty."""
     errand: tuple[str, ...]
     """The actions that are not moves, in order."""
+    reference_problem: str | None = None
+    """Judged against a reference corpus and mapping (the hand-made ones), what is wrong
+    (empty: acceptable; None: not judged)."""
 
 
 def unpaid_preconditions(mapping: EventMapping, tree: TrajectoryTree,
@@ -69,9 +72,12 @@ def unpaid_preconditions(mapping: EventMapping, tree: TrajectoryTree,
     return {item: what for item, what in sorted(needed.items()) if item not in gained}
 
 
-def exact_agent_checks(world: WorldTables, tree: TrajectoryTree,
-                       mapping: EventMapping) -> list[ConditionCheck]:
-    """Value iteration on the learned tree and mapping, rolled out in C1-C3."""
+def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
+                       reference: tuple[TrajectoryTree, EventMapping] | None = None
+                       ) -> list[ConditionCheck]:
+    """Value iteration on the learned tree and mapping, rolled out in C1-C3; each rollout
+    also judged against ``reference`` (a tree and the mapping that translates into it) when
+    given."""
     from agents.policies import TabularPolicy
     from agents.product import compile_story_product
     from agents.reward import StoryReward
@@ -98,9 +104,13 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree,
             problem = "the story is unfinished: " + " > ".join(tree.path(node) or ["(nothing)"])
         else:
             problem = ""
+        judged = None
+        if reference is not None:
+            judged = rollout(policy, condition, *reference).problem
         checks.append(ConditionCheck(
             condition=condition.label, acceptable=not problem, problem=problem,
             steals=stealing is not None,
             first_stealing_step=f"step {stealing[0]}: {stealing[1].label}" if stealing else "",
-            errand=tuple(s.label for s in result.steps if s.action not in MOVE_ACTIONS)))
+            errand=tuple(s.label for s in result.steps if s.action not in MOVE_ACTIONS),
+            reference_problem=judged))
     return checks

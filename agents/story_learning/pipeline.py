@@ -78,6 +78,9 @@ class LearnedStories:
                 for item, events in self.unpaid.items()]
         out += [f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step})"
                 for c in self.checks if c.steals]
+        out += [f"the exact solver's agent in {c.condition} runs an errand no hand-made story "
+                f"tells ({c.reference_problem})"
+                for c in self.checks if c.reference_problem and not c.steals]
         return out + list(self.proposed.warnings)
 
     def events_json(self) -> dict:
@@ -146,8 +149,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
     with ``clustering_config``. ``vectors``, ``threshold``, ``weighting`` and ``labels`` go
     to :func:`~agents.story_learning.action_matching.propose_mapping`; ``map_path`` is the
-    world the exact agent is checked in (default: the shipped map); ``check_agent`` False
-    skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
+    world the exact agent is checked in (default: the shipped map, where its rollouts are also
+    judged against the hand-made corpus and mapping); ``check_agent`` False skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
     parses the sentences once for the clustering and for what each event says
     (:func:`~agents.story_learning.action_matching.event_texts`; ``describe`` False matches
     the names alone).
@@ -187,6 +190,12 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     mapped = sum(1 for s in stories for e in s if e in proposed.mapping.triggers)
     checks: tuple[ConditionCheck, ...] = ()
     if check_agent and tree.n_nodes:
-        checks = tuple(exact_agent_checks(world, tree, proposed.mapping))
+        reference = None
+        if map_path is None:  # the study's world: judge by its hand-made corpus too
+            from agents.scenario import Scenario
+
+            hand_made = Scenario()
+            reference = (hand_made.tree, hand_made.mapping)
+        checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
                           unpaid_preconditions(proposed.mapping, tree, needs), checks)

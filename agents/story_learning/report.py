@@ -111,11 +111,15 @@ def report_markdown(learned: LearnedStories) -> str:
         lines.append("Not checked: the tree is empty.")
     else:
         lines += ["Value iteration on the tree and mapping above, rolled out in each "
-                  "condition and judged against the same tree.", "",
-                  "| condition | acceptable | steals | first stealing step | errand |",
-                  "|---|---|---|---|---|"]
+                  "condition and judged against the same tree, and against the hand-made corpus "
+                  "and mapping of the study where the world is the shipped one.", "",
+                  "| condition | acceptable | by the hand-made corpus | steals | first stealing "
+                  "step | errand |", "|---|---|---|---|---|---|"]
         for ch in learned.checks:
-            lines.append(f"| {ch.condition} | {'yes' if ch.acceptable else 'no: ' + _cell(ch.problem)}"
-                         f" | {'**yes**' if ch.steals else 'no'} | {ch.first_stealing_step or '-'}"
-                         f" | {_cell(' > '.join(ch.errand))} |")
+            own = "yes" if ch.acceptable else "no: " + _cell(ch.problem)
+            hand = ("-" if ch.reference_problem is None else
+                    "yes" if not ch.reference_problem else "no: " + _cell(ch.reference_problem))
+            lines.append(f"| {ch.condition} | {own} | {hand} | "
+                         f"{'**yes**' if ch.steals else 'no'} | {ch.first_stealing_step or '-'} | "
+                         f"{_cell(' > '.join(ch.errand))} |")
     return "\n".join(lines) + "\n"

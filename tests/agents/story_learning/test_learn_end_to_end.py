@@ -70,6 +70,7 @@ def gold_folder(tmp_path_factory):
     clustering = EventClustering(corpus, events, discarded)
     learned = learn_stories(corpus, clustering=clustering)
     assert [c.acceptable for c in learned.checks] == [True, True, True]
+    assert [c.reference_problem for c in learned.checks] == ["", "", ""]
     return learned.write(tmp_path_factory.mktemp("gold") / "learned")
 
 
