@@ -127,3 +127,18 @@ def test_replays_of_a_learned_mapping_are_judged_against_the_hand_made_corpus(fo
     # Judged by its own mapping, "Go inside Clinic" is both Go To Clinic and Leave Clinic.
     own = record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned)
     assert not any(r.replay["summary"]["acceptable"] for r in own if r.agent == "human")
+
+
+def test_learn_says_when_the_stories_reward_nothing(tmp_path, capsys):
+    stories = tmp_path / "baking.txt"
+    stories.write_text("\n\n".join(
+        f"{who} mixed the flour and the butter.\n{who} kneaded the dough.\n"
+        f"{who} baked the bread in the oven.\n{who} ate a warm slice."
+        for who in ("I", "Anna", "Tom", "Lea", "Raj", "Ines")) + "\n")
+    out = tmp_path / "learned"
+    assert main(["stories", "learn", str(stories), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "WARNING: the tree is empty" in err and "error: the tree is empty" in err
+    report = (out / "report.md").read_text()
+    assert "**the tree is empty" in report
+    assert "**drugs**: needed by getting home with them" in report
