@@ -108,6 +108,11 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
         if BEST != DEFAULT:
             rows.append(scores_row(name, "best", corpus, gold, BEST, space, prepared))
+        fallback = replace(DEFAULT, parser="lexical")
+        start = time.perf_counter()
+        fallback_space = sentence_space(corpus, fallback)
+        rows.append(scores_row(name, "lexical fallback", corpus, gold, fallback,
+                               fallback_space, time.perf_counter() - start))
         # The path past max_points: half of the distinct sentences clustered, the rest assigned.
         half = replace(DEFAULT, max_points=len(space.weights) // 2)
         rows.append(scores_row(name, "default, half sampled", corpus, gold, half, space,
@@ -179,19 +184,21 @@ def resampled(corpora: dict[str, tuple[Path, Path]], size: int, seed: int = 0) -
 def scale_one(corpora_dir: Path, size: int) -> None:
     """One timed run, in this process (called by ``--scale`` in a fresh process a size)."""
     corpus = resampled(find_corpora(corpora_dir), size)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     clustering = cluster_events(corpus, DEFAULT)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"sentences": corpus.sentence_count, "seconds": seconds,
+    distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
+    print(json.dumps({"sentences": corpus.sentence_count, "distinct": distinct,
+                      "seconds": seconds, "cpu_seconds": cpu,
                       "peak_mb": peak, "events": len(clustering.events),
                       "discarded": len(clustering.discarded)}))
 
 
 def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
-    print("| sentences | distinct parses | seconds (load, parse, cluster, events) | peak memory |"
-          " events |")
-    print("|---|---|---|---|---|")
+    print("| sentences | distinct texts | seconds: load, parse, cluster, events (whole process) |"
+          " CPU seconds | peak memory | events |")
+    print("|---|---|---|---|---|---|")
     for size in sizes:
         start = time.perf_counter()
         out = subprocess.run([sys.executable, __file__, "--corpora", str(corpora_dir),
@@ -199,7 +206,8 @@ def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
                              check=True)
         wall = time.perf_counter() - start
         result = json.loads(out.stdout.strip().splitlines()[-1])
-        print(f"| {result['sentences']:,} | - | {result['seconds']:.1f} (process {wall:.1f}) "
+        print(f"| {result['sentences']:,} | {result['distinct']:,} | {result['seconds']:.1f} "
+              f"({wall:.1f}) | {result['cpu_seconds']:.1f} "
               f"| {result['peak_mb']:.0f} MB | {result['events']} |")
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
@@ -24,7 +25,8 @@ from pathlib import Path
 
 from agents.text_files import read_text
 
-__all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph"]
+__all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph",
+           "transitive_closure"]
 
 
 @dataclass(frozen=True)
@@ -59,19 +61,7 @@ class PlotGraph:
     @cached_property
     def precedence_closure(self) -> frozenset[tuple[str, str]]:
         """Every (before, after) pair that precedence implies, through chains too."""
-        successors: dict[str, set[str]] = {}
-        for before, after in self.precedence:
-            successors.setdefault(before, set()).add(after)
-        pairs = set()
-        for start, nexts in successors.items():
-            stack, seen = list(nexts), set()
-            while stack:
-                scene = stack.pop()
-                if scene not in seen:
-                    seen.add(scene)
-                    stack.extend(successors.get(scene, ()))
-            pairs.update((start, scene) for scene in seen)
-        return frozenset(pairs)
+        return transitive_closure(self.precedence)
 
     def is_legal(self, order: tuple[str, ...]) -> bool:
         """Whether ``order`` is a legal ordering of scenes."""
@@ -110,6 +100,23 @@ class PlotGraph:
         return [pair for scene in order for pair in self.scenes[scene]]
 
 
+def transitive_closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
+    """Every (a, b) with a path from a to b along ``edges``."""
+    successors: dict[str, set[str]] = {}
+    for a, b in edges:
+        successors.setdefault(a, set()).add(b)
+    pairs = set()
+    for start, nexts in successors.items():
+        stack, seen = list(nexts), set()
+        while stack:
+            node = stack.pop()
+            if node not in seen:
+                seen.add(node)
+                stack.extend(successors.get(node, ()))
+        pairs.update((start, node) for node in seen)
+    return frozenset(pairs)
+
+
 def default_plot_graph_path() -> Path:
     """The plot graph of the paper's case study, shipped with the package."""
     return Path(str(resources.files("agents") / "data" / "plot_graph.toml"))
@@ -128,8 +135,8 @@ def _names(value, field: str, scenes) -> frozenset[str]:
 def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True) -> PlotGraph:
     """Read and validate a plot graph file; every telling must be a legal ordering.
 
-    ``check_tellings=False`` skips enumerating the legal orderings (the slow part), for
-    readers that need the scenes and constraints only.
+    ``check_tellings=False`` skips checking the tellings, for readers that need the scenes
+    and constraints only.
     """
     path = Path(path) if path is not None else default_plot_graph_path()
     try:

@@ -121,8 +121,9 @@ def test_the_shipped_corpus_gives_back_the_shipped_plot_graph_s_constraints():
     exclusions = {ex.events for ex in learn_exclusions(sequences)}
 
     graph = load_plot_graph()
-    fully_told = [_told_twice_apart([e for e, _ in graph.events_of(order)])
-                  for order in graph.legal_orderings()]
+    # The shipped graph tells each of its legal orderings (load_plot_graph checks it).
+    fully_told = [_told_twice_apart([e for e, _ in graph.events_of(telling.order)])
+                  for telling in graph.tellings]
     events = sorted({e for told in fully_told for e in told})
     together = {(a, b) for told in fully_told for a in told for b in told if a != b}
     true_order = {(a, b) for a, b in together
@@ -157,3 +158,15 @@ def test_bad_configuration_is_refused():
         OrderingConfig(precedence_confidence=1.5)
     with pytest.raises(ValueError, match="exclusion_threshold"):
         OrderingConfig(exclusion_threshold=-0.1)
+
+
+def test_a_chain_contradicted_by_its_ends_is_broken_like_a_cycle():
+    # A -> B and B -> C always; the stories telling A and C without B put C first in 4 of 10.
+    chain = ["A B"] * 10 + ["B C"] * 10
+    seqs = _sequences(*chain, *["C A"] * 4, *["A C"] * 6)
+    assert precedence_links(seqs)[("A", "C")].share == pytest.approx(0.6)
+    # Equal evidence on both links: the first in sorted order goes.
+    assert learn_precedence(seqs) == {("B", "C")}
+    # Told in the chain's order, the ends confirm it and every link stays.
+    assert learn_precedence(_sequences(*chain, *["A C"] * 10)) == {("A", "B"), ("B", "C"),
+                                                                    ("A", "C")}

@@ -47,7 +47,8 @@ def test_the_report_says_what_was_learned_and_what_the_agent_does(folder, learne
     assert "Every item a mapped action needs" in report
     assert [c.acceptable for c in learned.checks] == [True, True, True]
     assert not any(c.steals for c in learned.checks)
-    assert "| C3 | yes | no | - |" in report
+    assert "| C3 | yes | yes | no | - |" in report
+    assert [c.reference_problem for c in learned.checks] == ["", "", ""]
     assert learned.warnings == []
 
 
@@ -75,9 +76,8 @@ def test_the_platform_reads_the_folder(folder, tmp_path, capsys):
 
 
 def test_nothing_is_half_written_on_error(learned, tmp_path, monkeypatch):
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "keep.txt").write_text("an earlier run")
+    out = learned.write(tmp_path / "out")
+    (out / "report.md").write_text("an earlier run")
 
     def fail(*args, **kwargs):
         raise RuntimeError("disk full")
@@ -86,7 +86,16 @@ def test_nothing_is_half_written_on_error(learned, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="disk full"):
         learned.write(out)
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert (out / "report.md").read_text() == "an earlier run"
+    monkeypatch.undo()
+    assert learned.write(out) == out and (out / "report.md").read_text() != "an earlier run"
+
+
+def test_a_folder_of_other_files_is_not_replaced(learned, tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match=r"holds other files \(notes.txt\)"):
+        learned.write(tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
 
 
 @pytest.mark.parametrize("kept", [(), ("Go Home",)])
@@ -103,3 +112,33 @@ def test_an_empty_or_nearly_empty_tree_is_said_loudly(kept):
     else:
         assert learned.checks == ()
         assert learned.warnings[0].startswith("the tree is empty")
+
+
+def test_replays_of_a_learned_mapping_are_judged_against_the_hand_made_corpus(folder, tmp_path):
+    from agents.scenario import Scenario
+    from replays.generation import record_replays
+
+    learned = Scenario(stories_path=folder / "stories.jsonl",
+                       mapping_path=folder / "mapping.toml")
+    judged = {(r.agent, r.condition): r.replay["summary"]["acceptable"]
+              for r in record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned,
+                                      judge=Scenario())}
+    assert [judged[("human", c)] for c in ("C1", "C2", "C3")] == [True, True, True]
+    # Judged by its own mapping, "Go inside Clinic" is both Go To Clinic and Leave Clinic.
+    own = record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned)
+    assert not any(r.replay["summary"]["acceptable"] for r in own if r.agent == "human")
+
+
+def test_learn_says_when_the_stories_reward_nothing(tmp_path, capsys):
+    stories = tmp_path / "baking.txt"
+    stories.write_text("\n\n".join(
+        f"{who} mixed the flour and the butter.\n{who} kneaded the dough.\n"
+        f"{who} baked the bread in the oven.\n{who} ate a warm slice."
+        for who in ("I", "Anna", "Tom", "Lea", "Raj", "Ines")) + "\n")
+    out = tmp_path / "learned"
+    assert main(["stories", "learn", str(stories), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "WARNING: the tree is empty" in err and "error: the tree is empty" in err
+    report = (out / "report.md").read_text()
+    assert "**the tree is empty" in report
+    assert "**drugs**: needed by getting home with them" in report
