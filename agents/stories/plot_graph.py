@@ -19,7 +19,6 @@ import itertools
 import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass
-from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -56,13 +55,15 @@ class PlotGraph:
     untold_orderings: str = "refused"
     """``refused``: every legal ordering must be told; ``allowed``: only told ones are."""
 
-    @cached_property
     def precedence_closure(self) -> frozenset[tuple[str, str]]:
         """Every (before, after) pair that precedence implies, through chains too."""
         return transitive_closure(self.precedence)
 
     def is_legal(self, order: tuple[str, ...]) -> bool:
         """Whether ``order`` is a legal ordering of scenes."""
+        return self._is_legal(order, self.precedence_closure())
+
+    def _is_legal(self, order: tuple[str, ...], closure: frozenset[tuple[str, str]]) -> bool:
         present = set(order)
         if len(present) != len(order) or not self.required <= present:
             return False
@@ -78,18 +79,19 @@ class PlotGraph:
         position = {scene: i for i, scene in enumerate(order)}
         return all(
             position[b] < position[a]
-            for b, a in self.precedence_closure
+            for b, a in closure
             if b in position and a in position
         )
 
     def legal_orderings(self) -> list[tuple[str, ...]]:
         """Every legal ordering, sorted (brute force: the graph has a handful of scenes)."""
         names = sorted(self.scenes)
+        closure = self.precedence_closure()
         found = []
         for size in range(1, len(names) + 1):
             for subset in itertools.combinations(names, size):
                 for order in itertools.permutations(subset):
-                    if self.is_legal(order):
+                    if self._is_legal(order, closure):
                         found.append(order)
         return sorted(found)
 
