@@ -18,7 +18,7 @@ from agents.product import ProductMDP, compile_naive_product, compile_story_prod
 from agents.reward import LocalityReward, NaiveReward, StoryReward
 from agents.stories.corpus import Story, default_corpus_path, load_corpus
 from agents.stories.plot_graph import default_plot_graph_path
-from agents.tree import TrajectoryTree, check_min_support
+from agents.tree import TrajectoryTree, check_min_support, skipped_events
 from agents.world_map import WorldMap, default_map_path, load_map
 from agents.world_tables import WorldTables, compile_world
 
@@ -92,9 +92,11 @@ class Scenario:
     @cached_property
     def unactable_edges(self) -> list[UnactableEdge]:
         """The edges of the learning tree whose event can never follow its parent's in the
-        world (:mod:`agents.feasibility`)."""
-        return unactable_edges(self.world, self.tree_for_learning, self.mapping,
-                               self.errands.optional)
+        world (:mod:`agents.feasibility`). An event may go untold where the plot graph says
+        storytellers skip it, or where the corpus shows a storyteller skipping it (a learned
+        corpus's events are not the plot graph's)."""
+        skippable = self.errands.optional | skipped_events(s.names for s in self.stories)
+        return unactable_edges(self.world, self.tree_for_learning, self.mapping, skippable)
 
     @cached_property
     def errands(self) -> Errands:

@@ -17,7 +17,7 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["TrajectoryTree", "check_min_support", "event_importance"]
+__all__ = ["TrajectoryTree", "check_min_support", "event_importance", "skipped_events"]
 
 ROOT = 0
 
@@ -32,6 +32,18 @@ def event_importance(stories: Iterable[Sequence[str]]) -> dict[str, float]:
         for event in set(story):
             counts[event] = counts.get(event, 0) + 1
     return {event: counts[event] / len(stories) for event in sorted(counts)}
+
+
+def skipped_events(stories: Iterable[Sequence[str]]) -> frozenset[str]:
+    """The events some storyteller skips: ``E`` such that one story tells ``A, E, B`` in a
+    row and another tells ``A, B`` in a row (or ends right after ``A``, or begins at ``B``,
+    where the other story begins with ``E`` or ends with it)."""
+    told, adjacent = set(), set()
+    for story in stories:
+        padded = (None, *story, None)  # None: the story's start or end
+        adjacent.update(zip(padded, padded[1:], strict=False))
+        told.update(zip(padded, padded[1:], padded[2:], strict=False))
+    return frozenset(e for a, e, b in told if (a, b) in adjacent and e is not None)
 
 
 def check_min_support(min_support: object) -> None:

@@ -130,3 +130,13 @@ def test_a_story_after_coming_home_cannot_be_acted_out(tmp_path):
     scenario = Scenario(stories_path=corpus)
     assert [edge.path[-2:] for edge in scenario.unactable_edges] == [("Go Home", "Leave House")]
     assert TrajectoryTree.from_stories([told]).n_nodes == len(told)
+
+
+def test_the_events_storytellers_skip_come_from_the_corpus():
+    from agents.tree import skipped_events
+
+    stories = [("A", "E", "B"), ("A", "B"), ("E", "C"), ("C",), ("D", "F")]
+    # E skipped between A and B and at the start before C; A at the start before E; D, F never.
+    assert skipped_events(stories) == {"E", "A"}
+    shipped = Scenario()
+    assert skipped_events(s.names for s in shipped.stories) == shipped.errands.optional

@@ -162,4 +162,4 @@ def test_the_data_driven_human_adds_its_replays_from_the_plays(policy_cache, tmp
     assert _non_moves(extra[0].replay) == EXPECTED[("quixote", "C2")]
     manifest = write_replays(generated, tmp_path)
     assert ("human-played", "C2") in {(e["agent"], e["condition"]) for e in manifest["replays"]}
-    assert len(manifest_replays(tmp_path / "manifest.json")) == 10  # every file re-simulates
+    assert len(manifest_replays(tmp_path / "manifest.json")) == len(generated)  # all re-simulate

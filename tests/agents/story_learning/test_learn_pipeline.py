@@ -118,13 +118,18 @@ def test_replays_of_a_learned_mapping_are_judged_against_the_hand_made_corpus(fo
     from agents.scenario import Scenario
     from replays.generation import record_replays
 
+    from agents.policies import UnactableStoriesWarning
+
     learned = Scenario(stories_path=folder / "stories.jsonl",
                        mapping_path=folder / "mapping.toml")
-    judged = {(r.agent, r.condition): r.replay["summary"]["acceptable"]
-              for r in record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned,
-                                      judge=Scenario())}
+    # The learned mapping gives "Go inside Clinic" both Go To Clinic and Leave Clinic, so
+    # training rightly warns that some of the learned stories cannot be acted out.
+    with pytest.warns(UnactableStoriesWarning, match="cannot be acted out"):
+        replays = record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned,
+                                 judge=Scenario())
+    judged = {(r.agent, r.condition): r.replay["summary"]["acceptable"] for r in replays}
     assert [judged[("human", c)] for c in ("C1", "C2", "C3")] == [True, True, True]
-    # Judged by its own mapping, "Go inside Clinic" is both Go To Clinic and Leave Clinic.
+    # Judged by its own mapping, those replays are not acceptable (policies reused).
     own = record_replays(episodes=2000, cache_dir=tmp_path, scenario=learned)
     assert not any(r.replay["summary"]["acceptable"] for r in own if r.agent == "human")
 
