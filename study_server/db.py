@@ -25,6 +25,7 @@ from study_server.schema import (
     assignment_lock,
     metadata,
     schema_version,
+    workbench_tables,
 )
 
 __all__ = [
@@ -45,8 +46,11 @@ SQLITE_PRAGMAS = (
     "PRAGMA synchronous=FULL",
 )
 """Run on every new SQLite connection."""
-MIGRATIONS: dict[int, Callable[[Connection], None]] = {}
-"""``{version: step}``: the step that takes a database from ``version - 1`` to ``version``."""
+MIGRATIONS: dict[int, Callable[[Connection], None]] = {
+    5: lambda connection: metadata.create_all(connection, tables=workbench_tables),
+}
+"""``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
+(5: the workbench's tables, added only)."""
 _INIT_LOCK_ID = 5_150_001
 _WRITE_OPTION = "quixote_write"
 

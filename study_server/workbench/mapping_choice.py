@@ -1,0 +1,111 @@
+"""The researcher's choice of actions per event, in the words of the mapping file.
+
+A choice is a list of action labels (``Withdraw money``, ``Go inside Bank``) or outcomes
+(``examination succeeds``, ``examination fails``); an empty list maps the event to nothing,
+which removes it from the tree (paper 6.1). The hand-made mapping's events and the actions
+whose removal the paper found to invite stealing come from the shipped files.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from agents.mapping import (
+    OUTCOME_FAILURE,
+    OUTCOME_SUCCESS,
+    EventMapping,
+    Trigger,
+    default_mapping_path,
+    parse_action_label,
+)
+from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
+from agents.world_map import Building
+
+__all__ = [
+    "OUTCOME_LABELS",
+    "action_options",
+    "choice_mapping",
+    "handmade_labels",
+    "mapping_toml",
+    "stealing_labels",
+]
+
+OUTCOME_LABELS = {"examination succeeds": OUTCOME_SUCCESS,
+                  "examination fails": OUTCOME_FAILURE}
+"""The outcomes of ``Get examined`` an event may stand for."""
+
+
+def action_options() -> list[str]:
+    """Every label an event may map to: the world's actions (no moves), then the outcomes."""
+    labels: list[str] = []
+    for building in [None, *Building]:
+        for action in actions_at(building):
+            if action in MOVE_ACTIONS:
+                continue
+            targets = list(Building) if action == Action.GO_INSIDE else [building]
+            for target in targets:
+                label = action_label(action, target)
+                if label not in labels:
+                    labels.append(label)
+    return labels + list(OUTCOME_LABELS)
+
+
+def _triggers(label: str) -> list[int]:
+    if label in OUTCOME_LABELS:
+        return [OUTCOME_LABELS[label]]
+    return parse_action_label(label)
+
+
+def choice_mapping(choices: Mapping[str, Iterable[str]]) -> EventMapping:
+    """The :class:`EventMapping` of event -> labels (events with no label are left out)."""
+    triggers: dict[str, tuple[Trigger, ...]] = {}
+    for event, labels in choices.items():
+        found = sorted({t for label in labels for t in _triggers(label)})
+        if found:
+            triggers[event] = tuple(Trigger(t) for t in found)
+    return EventMapping(triggers)
+
+
+def handmade_labels(path: str | Path | None = None) -> dict[str, list[str]]:
+    """The hand-made mapping (``agents/data/event_actions.toml``) as event -> labels."""
+    path = Path(path) if path is not None else default_mapping_path()
+    events = tomllib.loads(path.read_text(encoding="utf-8"))["events"]
+    out = {}
+    for event, spec in events.items():
+        if "outcome" in spec:
+            out[event] = ["examination succeeds" if spec["outcome"] == "success"
+                          else "examination fails"]
+        else:
+            out[event] = [spec["action"]]
+    return out
+
+
+def stealing_labels() -> frozenset[str]:
+    """The actions whose event, when missing from the tree, made the paper's agent steal."""
+    from agents.experiments.missing import PAPER_STEALING_EVENTS
+
+    labels = handmade_labels()
+    return frozenset(label for event in PAPER_STEALING_EVENTS for label in labels[event])
+
+
+def mapping_toml(choices: Mapping[str, Iterable[str]]) -> str:
+    """The choice in the format of ``agents/data/event_actions.toml`` (one action each;
+    an event with several is written once per action it is known by, the first kept)."""
+    def quoted(text: str) -> str:
+        return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+    lines = ["# Written by the workbench: each learned event and the action it stands for.",
+             "", "[events]"]
+    for event, labels in choices.items():
+        labels = list(labels)
+        if not labels:
+            continue
+        label = labels[0]
+        if label in OUTCOME_LABELS:
+            spec = "success" if OUTCOME_LABELS[label] == OUTCOME_SUCCESS else "failure"
+            lines.append(f"{quoted(event)} = {{ outcome = {quoted(spec)} }}")
+        else:
+            lines.append(f"{quoted(event)} = {{ action = {quoted(label)} }}")
+    return "\n".join(lines) + "\n"
