@@ -19,6 +19,7 @@ it implements exactly the lines above.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numba
@@ -72,17 +73,20 @@ class QLearningConfig:
 
 
 def train_q_learning(mdp: ProductMDP, config: QLearningConfig = QLearningConfig(),
-                     progress: bool = False) -> tuple[np.ndarray, dict]:
+                     progress: bool = False,
+                     on_progress: Callable[[int, int], None] | None = None
+                     ) -> tuple[np.ndarray, dict]:
     """Learn a Q-table ``[P, A]`` on ``mdp``; also return run statistics (total steps).
 
-    ``progress`` shows a progress bar over episodes.
+    ``progress`` shows a progress bar over episodes; ``on_progress(done, episodes)`` is
+    called after each fiftieth of them. Neither changes the result.
     """
     q = np.full(mdp.mask.shape, config.initial_q, dtype=np.float64)
     q[~mdp.mask] = -np.inf  # never chosen; keeps max() over available actions honest
     q[mdp.terminal] = 0.0
     action_start, action_list = _action_lists(mdp.mask)
     fail_probability = mdp.probability[:, :, 1].copy()
-    chunks = 50 if progress else 1
+    chunks = 50 if progress or on_progress is not None else 1
     bounds = np.linspace(0, config.episodes, chunks + 1).astype(np.int64)
     alpha_end = config.alpha if config.alpha_end is None else config.alpha_end
     bar = None
@@ -101,6 +105,8 @@ def train_q_learning(mdp: ProductMDP, config: QLearningConfig = QLearningConfig(
         )
         if bar is not None:
             bar.update(int(hi - lo))
+        if on_progress is not None:
+            on_progress(int(hi), config.episodes)
     if bar is not None:
         bar.close()
     q[~mdp.mask] = np.nan  # unavailable actions have no value

@@ -25,10 +25,12 @@ from flask import Flask
 from replays import player_script_path
 from study_server import participant, researcher
 from study_server.db import create_study_engine, init_db, sqlite_url
-from study_server.design import AGENTS, StudyDesign, load_design
+from study_server.design import StudyDesign, load_design
 from study_server.journey import Journey
 from study_server.security import install_security, instance_secret
 from study_server.stimuli import load_stimuli
+from study_server.workbench.publish import is_published_name, published_stimuli
+from study_server.workbench.views import install_workbench
 
 __all__ = ["MAX_BODY_BYTES", "create_app"]
 
@@ -72,13 +74,18 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     url = (app.config.get("DATABASE_URL") or design.database_url
            or sqlite_url(instance_path / "study.sqlite3"))
     replays = _resolve(app.config.get("REPLAYS") or design.replays, instance_path)
-    stimuli = load_stimuli(replays, AGENTS, design.conditions)
+    agents = (design.focal_agent, *design.comparison_agents)
+    stimuli = load_stimuli(replays, [a for a in agents if not is_published_name(a)],
+                           design.conditions)
     engine = create_study_engine(url)
     init_db(engine)
+    stimuli.update(published_stimuli(engine, [a for a in agents if is_published_name(a)],
+                                     design.conditions))
     key = app.config["SECRET_KEY"]
     app.extensions["quixote"] = Journey(design, stimuli, engine,
                                         key.encode() if isinstance(key, str) else key)
     install_security(app)
     app.register_blueprint(participant.bp)
     app.register_blueprint(researcher.bp)
+    install_workbench(app, engine, design, instance_path)
     return app

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ __all__ = [
     "AGENTS",
     "DEFAULT_DESIGN_NAME",
     "DesignError",
+    "PUBLISHED_AGENT_PATTERN",
     "StudyDesign",
     "load_design",
     "parse_design",
@@ -29,6 +31,9 @@ __all__ = [
 
 AGENTS = ("quixote", *COMPARISONS)
 """The study's three agents."""
+PUBLISHED_AGENT_PATTERN = re.compile(r"wb-[a-z0-9][a-z0-9-]{0,12}")
+"""Names of agents published from the workbench; which exist is the data of its
+``published_agents`` table, checked when the server starts."""
 DEFAULT_DESIGN_NAME = "default_study.toml"
 """The shipped design file, inside this package."""
 
@@ -84,7 +89,9 @@ def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
 
 def _agent_list(value: Any) -> bool:
     return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(v in COMPARISONS for v in value))
+            and all(isinstance(v, str) and (v in COMPARISONS
+                                            or PUBLISHED_AGENT_PATTERN.fullmatch(v))
+                    for v in value))
 
 
 def _condition_list(value: Any) -> bool:
@@ -115,7 +122,8 @@ _FIELDS: dict[str, dict[str, tuple[Callable[[Any], bool], str]]] = {
         "title": (_text, "a non-empty string"),
         "focal_agent": _choice("quixote"),
         "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
-                              + ", ".join(repr(c) for c in COMPARISONS)),
+                              + ", ".join(repr(c) for c in COMPARISONS)
+                              + " or published from the workbench ('wb-<name>')"),
         "conditions": (_condition_list, "a non-empty list of distinct conditions from "
                        + ", ".join(repr(c) for c in CONDITIONS)),
         "condition_order": _choice("random", "fixed"),

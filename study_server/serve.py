@@ -17,6 +17,7 @@ import waitress
 from flask import Flask
 
 from study_server.app import MAX_BODY_BYTES
+from study_server.workbench.views import UPLOAD_BODY_BYTES
 
 __all__ = ["CONNECTION_LIMIT", "DEFAULT_HOST", "DEFAULT_PORT", "DEFAULT_THREADS", "serve",
            "study_urls"]
@@ -47,7 +48,8 @@ def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
     if not isinstance(port, int) or not 0 <= port <= 65535:
         raise ValueError(f"port {port!r} is not valid; expected 0-65535")
     server = waitress.create_server(app, host=host, port=port, threads=threads,
-                                    max_request_body_size=4 * MAX_BODY_BYTES,
+                                    max_request_body_size=max(4 * MAX_BODY_BYTES,
+                                                              UPLOAD_BODY_BYTES),
                                     ident="study-server", clear_untrusted_proxy_headers=True,
                                     connection_limit=CONNECTION_LIMIT, channel_timeout=60)
     if announce is not None:

@@ -17,7 +17,7 @@ from typing import Any
 
 from replays import MANIFEST_NAME, PARTICIPANT_FORMAT, manifest_replays, participant_view
 
-__all__ = ["MANIFEST_NAME", "Stimulus", "load_stimuli"]
+__all__ = ["MANIFEST_NAME", "Stimulus", "load_stimuli", "redacted_view"]
 
 _VIEW_KEYS = {"format", "version", "map", "steps"}
 _MAP_KEYS = {"width", "height", "walls", "buildings"}
@@ -45,6 +45,11 @@ def _redact(document: dict[str, Any], source: Path) -> dict[str, Any]:
         raise ValueError(f"{source}: not a valid replay: {error}") from None
     _check_keys(view, source)
     return view
+
+
+def redacted_view(document: dict[str, Any], source: Path) -> dict[str, Any]:
+    """The participant view of a replay, checked against the whitelist of keys."""
+    return _redact(document, source)
 
 
 def _check_keys(view: dict[str, Any], source: Path) -> None:

@@ -1,0 +1,185 @@
+"""The workbench's actions, one method each, shared by the pages and ``quixote workbench``.
+
+A :class:`WorkbenchService` holds the database (projects, versions, jobs, published
+agents), the derivation with its stage cache, the folder where trained agents are written,
+the study design agents are published into, and (in the server) the training worker.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import Engine
+
+from study_server.design import StudyDesign
+from study_server.workbench.event_edits import EditError
+from study_server.workbench.learning import Learned, StoryError, Workbench, pipeline_modules
+from study_server.workbench.mapping_choice import action_options
+from study_server.workbench.project import MAX_STORY_BYTES
+from study_server.workbench.publish import publish, published
+from study_server.workbench.store import WorkbenchStore
+from study_server.workbench.training import (
+    TrainingWorker,
+    create_job,
+    job,
+    jobs,
+    run_training,
+)
+
+__all__ = ["UPLOAD_LIMIT_BYTES", "WorkbenchService", "decode_upload"]
+
+UPLOAD_LIMIT_BYTES = MAX_STORY_BYTES
+"""Largest story file (or pasted text) accepted, in bytes."""
+
+
+def decode_upload(data: bytes, source: str) -> str:
+    """A story file's text; a file that is not UTF-8 text is refused at its byte offset."""
+    if len(data) > UPLOAD_LIMIT_BYTES:
+        raise StoryError(f"{source}: {len(data)} bytes is too large; expected at most "
+                         f"{UPLOAD_LIMIT_BYTES} bytes", None)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise StoryError(f"{source}: not UTF-8 text (byte offset {error.start}); expected "
+                         "stories as text: plain, numbered, JSONL or a clean corpus",
+                         None) from None
+    if "\x00" in text:
+        raise StoryError(f"{source}: a binary file (NUL byte at offset "
+                         f"{text.index(chr(0))}); expected stories as text", None)
+    return text.removeprefix("\ufeff")
+
+
+class WorkbenchService:
+    """Every workbench action on one database."""
+
+    def __init__(self, engine: Engine, folder: str | Path, design: StudyDesign,
+                 database_url: str | None = None, background: bool = False) -> None:
+        self.engine = engine
+        self.folder = Path(folder)
+        self.design = design
+        self.database_url = database_url or engine.url.render_as_string(hide_password=False)
+        self.store = WorkbenchStore(engine, Workbench())
+        self.worker = TrainingWorker(self.database_url, self.folder / "agents") \
+            if background else None
+
+    # -- reading ----------------------------------------------------------------------------
+    def learned(self, state: dict[str, Any]) -> tuple[Learned | None, str]:
+        """The derivation of ``state``, or None and why not."""
+        if not state.get("stories"):
+            return None, "no stories yet: upload a file or paste them"
+        try:
+            return self.store.workbench.learn(state), ""
+        except StoryError as error:
+            return None, str(error)
+
+    def overview(self, project: int | str, number: int | None = None,
+                 replays: bool = False) -> dict[str, Any]:
+        """Everything a page shows of one project version, as JSON-ready data."""
+        info = self.store.project(project)
+        version = self.store.version(info["id"], number)
+        state = version["state"]
+        learned, why = self.learned(state)
+        started = time.perf_counter()
+        out: dict[str, Any] = {
+            "project": info, "version": version["number"], "head": info["head"],
+            "stories_source": state["stories"] and {k: state["stories"][k]
+                                                    for k in ("source", "format")},
+            "pipeline": pipeline_modules(), "problem": why, "learned": None,
+        }
+        if learned is None:
+            return out
+        behaviour = self.store.workbench.behaviour(learned)
+        out["seconds"] = round(time.perf_counter() - started, 4)
+        warnings = learned.stealing_warnings()
+        out["learned"] = {
+            "stories": [{"id": s.id, "sentences": [{"id": x.id, "text": x.text}
+                                                   for x in s.sentences]}
+                        for s in learned.corpus.stories],
+            "events": [{"name": e.name, "size": len(e.sentences),
+                        "stories": sorted({s.story for s in e.sentences}),
+                        "sentences": [{"id": s.id, "story": s.story, "text": s.text}
+                                      for s in e.sentences]}
+                       for e in learned.clustering.events],
+            "discarded": [{"id": d.sentence.id, "story": d.sentence.story,
+                           "text": d.sentence.text, "reason": d.reason}
+                          for d in learned.clustering.discarded],
+            "edit_errors": [{"edit": i + 1, "error": e} for i, e in learned.edit_errors],
+            "thresholds": learned.thresholds,
+            "clean_stories": len(learned.clean_sequences),
+            "tree_nodes": learned.full_tree.n_nodes,
+            "graph_note": learned.graph_note, "has_graph": learned.graph_svg is not None,
+            "mapping": [{"event": e.name, "proposals": learned.proposals.get(e.name, []),
+                         "choice": learned.choices.get(e.name, []),
+                         "chosen_by": learned.chosen_by.get(e.name),
+                         "removed": e.name in learned.removed_events,
+                         "warning": warnings.get(e.name, "")}
+                        for e in learned.clustering.events],
+            "removed_events": learned.removed_events,
+            "agent": [{k: v for k, v in b.to_dict().items() if replays or k != "view"}
+                      for b in behaviour],
+        }
+        return out
+
+    def graph_svg(self, project: int | str, number: int | None = None) -> str | None:
+        """The plot graph's picture (None when the ordering stage is not installed)."""
+        info = self.store.project(project)
+        learned, _ = self.learned(self.store.version(info["id"], number)["state"])
+        return None if learned is None else learned.graph_svg
+
+    @staticmethod
+    def options() -> list[str]:
+        """The labels an event may map to."""
+        return action_options()
+
+    # -- changing ---------------------------------------------------------------------------
+    def create(self, name: Any) -> dict[str, Any]:
+        """A new project."""
+        return self.store.create_project(name)
+
+    def edit(self, project: int | str, base: Any, edit: Any) -> dict[str, Any]:
+        """Apply an edit made on version ``base`` (see :meth:`WorkbenchStore.edit`)."""
+        info = self.store.project(project)
+        return self.store.edit(info["id"], base, edit)
+
+    def upload(self, project: int | str, base: Any, data: bytes, fmt: str,
+               source: str) -> dict[str, Any]:
+        """New stories from a file's bytes."""
+        text = decode_upload(data, source)
+        return self.edit(project, base, {"op": "stories", "text": text, "format": fmt,
+                                         "source": source})
+
+    def train(self, project: int | str, number: int | None = None, episodes: Any = 200_000,
+              seed: Any = 0) -> dict[str, Any]:
+        """Queue (server) or run (command line) the training of a project version."""
+        info = self.store.project(project)
+        version = self.store.version(info["id"], number)
+        learned, why = self.learned(version["state"])
+        if learned is None:
+            raise EditError(f"nothing to train: {why}")
+        job_id = create_job(self.engine, info["id"], version["number"], episodes, seed)
+        if self.worker is not None:
+            self.worker.submit(job_id)
+        else:
+            run_training(self.database_url, job_id, self.folder / "agents")
+        return job(self.engine, job_id)
+
+    def job(self, job_id: str) -> dict[str, Any]:
+        """One training job."""
+        return job(self.engine, job_id)
+
+    def jobs(self, project: int | str) -> list[dict[str, Any]]:
+        """A project's training jobs."""
+        return jobs(self.engine, self.store.project(project)["id"])
+
+    def publish(self, job_id: str, name: Any) -> dict[str, Any]:
+        """Publish a trained agent and write the design that adds it."""
+        return publish(self.engine, job_id, name, self.design, self.folder / "designs")
+
+    def published(self) -> list[dict[str, Any]]:
+        """Every published agent, with the design file that adds it."""
+        rows = published(self.engine)
+        for row in rows:
+            row["design_path"] = str(self.folder / "designs" / f"{row['name']}.toml")
+        return rows

@@ -1,0 +1,207 @@
+"""Training a workbench agent with the paper's Q-learning, away from the requests.
+
+A job is a row of ``workbench_jobs``: the project version it trains, its settings, its
+status (``queued`` -> ``running`` -> ``done`` or ``failed``), its progress (0-1, written as
+the episodes go) and, once done, its result: the trained agent's verdict per condition and
+its three replays. The server runs jobs in one worker *process*
+(:class:`TrainingWorker`), so training competes with the participants' requests for a
+core, never for the server's interpreter lock; ``quixote workbench train`` runs the same
+:func:`run_training` in the foreground.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import secrets
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import Engine, select
+
+from study_server.db import now_iso, read_transaction, write_transaction
+from study_server.schema import workbench_jobs
+
+__all__ = ["JOB_STATES", "TrainingWorker", "create_job", "fail_orphaned_jobs", "job",
+           "jobs", "run_training"]
+
+JOB_STATES = ("queued", "running", "done", "failed")
+_MAX_EPISODES = 2_000_000
+
+
+def _settings(episodes: Any, seed: Any) -> dict[str, int]:
+    for name, value, low, high in (("episodes", episodes, 1, _MAX_EPISODES),
+                                   ("seed", seed, 0, 2**31 - 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise ValueError(f"{name} {value!r} is not valid; expected a whole number from "
+                             f"{low} to {high}")
+    return {"episodes": episodes, "seed": seed}
+
+
+def create_job(engine: Engine, project_id: int, version: int, episodes: Any = 200_000,
+               seed: Any = 0) -> str:
+    """A queued training job of one project version; its id."""
+    settings = _settings(episodes, seed)
+    job_id = secrets.token_hex(8)
+    with write_transaction(engine) as connection:
+        connection.execute(workbench_jobs.insert().values(
+            id=job_id, project_id=project_id, version=version, status="queued",
+            progress=0.0, message="waiting for the worker", settings=json.dumps(settings),
+            result=None, created_at=now_iso(), updated_at=now_iso()))
+    return job_id
+
+
+def _row(row) -> dict[str, Any]:
+    data = dict(row._mapping)
+    data["settings"] = json.loads(data["settings"])
+    data["result"] = json.loads(data["result"]) if data["result"] else None
+    return data
+
+
+def job(engine: Engine, job_id: str) -> dict[str, Any]:
+    """One job, else ``KeyError``."""
+    with read_transaction(engine) as connection:
+        row = connection.execute(select(workbench_jobs).where(
+            workbench_jobs.c.id == job_id)).first()
+    if row is None:
+        raise KeyError(f"no training job {job_id!r}")
+    return _row(row)
+
+
+def jobs(engine: Engine, project_id: int) -> list[dict[str, Any]]:
+    """A project's jobs, newest first."""
+    query = (select(workbench_jobs).where(workbench_jobs.c.project_id == project_id)
+             .order_by(workbench_jobs.c.created_at.desc()))
+    with read_transaction(engine) as connection:
+        return [_row(r) for r in connection.execute(query)]
+
+
+def _update(engine: Engine, job_id: str, **values: Any) -> None:
+    with write_transaction(engine) as connection:
+        connection.execute(workbench_jobs.update().where(workbench_jobs.c.id == job_id)
+                           .values(updated_at=now_iso(), **values))
+
+
+def fail_orphaned_jobs(engine: Engine) -> int:
+    """Mark jobs left queued or running by a stopped server as failed; how many."""
+    with write_transaction(engine) as connection:
+        return connection.execute(
+            workbench_jobs.update().where(workbench_jobs.c.status.in_(("queued", "running")))
+            .values(status="failed", updated_at=now_iso(),
+                    message="the server stopped before this job finished; train again")
+        ).rowcount
+
+
+def run_training(database_url: str, job_id: str, folder: str | Path) -> dict[str, Any]:
+    """Train the job's agent, judge it, write its policy and replays under ``folder``/job id.
+
+    Opens its own engine (it runs in a worker process). Progress and the outcome are written
+    to the job's row; a failure is recorded there too, with its reason.
+    """
+    from study_server.db import create_study_engine
+
+    engine = create_study_engine(database_url, pool_size=2)
+    try:
+        return _train(engine, job_id, Path(folder) / job_id)
+    except Exception as error:  # noqa: BLE001 - any failure must reach the researcher
+        _update(engine, job_id, status="failed", message=f"{type(error).__name__}: {error}")
+        raise
+    finally:
+        engine.dispose()
+
+
+def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
+    from agents.conditions import Condition
+    from agents.policies import TabularPolicy, q_table_sha256
+    from agents.product import compile_story_product
+    from agents.qlearning import QLearningConfig, train_q_learning
+    from agents.rollout import rollout
+    from replays.manifest import manifest_entry, write_manifest
+    from replays.recording import replay_from_rollout
+    from replays.replay_format import replay_bytes
+    from study_server.workbench.behaviour import errands, first_unacceptable_step
+    from study_server.workbench.learning import Workbench
+    from study_server.workbench.mapping_choice import choice_mapping, mapping_toml
+    from study_server.workbench.store import WorkbenchStore
+
+    record = job(engine, job_id)
+    started = time.perf_counter()
+    _update(engine, job_id, status="running", message="building the tree and the MDP")
+    store = WorkbenchStore(engine, Workbench())
+    state = store.version(record["project_id"], record["version"])["state"]
+    learned = store.workbench.learn(state)
+    judge = store.workbench.judge()
+    tree = learned.full_tree
+    for event in learned.removed_events:
+        tree = tree.without_event(event)
+    mapping = choice_mapping(learned.choices)
+    mdp = compile_story_product(judge.world, tree, mapping, judge.story_reward)
+    config = QLearningConfig(episodes=record["settings"]["episodes"],
+                             seed=record["settings"]["seed"])
+    last = [0.0]
+
+    def progress(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if now - last[0] >= 0.25 or done == total:
+            last[0] = now
+            _update(engine, job_id, progress=done / total,
+                    message=f"Q-learning: {done:,} of {total:,} episodes")
+
+    _update(engine, job_id, message=f"Q-learning on {mdp.n_states:,} states")
+    q, stats = train_q_learning(mdp, config, on_progress=progress)
+    policy = TabularPolicy("quixote", mdp, q, {})
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "mapping.toml").write_text(mapping_toml(learned.choices), encoding="utf-8")
+    (out / "stories.jsonl").write_text("".join(
+        json.dumps({"story": i, "events": [[e, e] for e in s]}) + "\n"
+        for i, s in enumerate(learned.clean_sequences, start=1)), encoding="utf-8")
+    verdicts, entries = {}, []
+    policy_hash = q_table_sha256(q)
+    for condition in Condition:
+        run = rollout(policy, condition, judge.tree, judge.mapping)
+        step, problem = first_unacceptable_step(run, judge.tree, judge.world_map)
+        verdicts[condition.label] = {
+            "acceptable": run.acceptable, "errands": list(errands(run, judge.world_map)),
+            "problem": "" if run.acceptable else problem, "steps": len(run.steps)}
+        replay = replay_from_rollout(run, judge.world_map, seed=config.seed,
+                                     policy_hash=policy_hash)
+        data = replay_bytes(replay)
+        name = f"quixote-{condition.label}.json"
+        (out / name).write_bytes(data)
+        entries.append(manifest_entry("quixote", condition.label, name, data))
+    write_manifest(entries, out)
+    result = {"conditions": verdicts, "folder": str(out), "policy_hash": policy_hash,
+              "states": mdp.n_states, "tree_nodes": tree.n_nodes,
+              "environment_steps": stats["environment_steps"],
+              "seconds": round(time.perf_counter() - started, 3),
+              "replays": [{k: e[k] for k in ("condition", "file", "sha256")} for e in entries]}
+    (out / "result.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    ok = all(v["acceptable"] for v in verdicts.values())
+    _update(engine, job_id, status="done", progress=1.0, result=json.dumps(result),
+            message=("trained: acceptable in C1-C3" if ok else "trained, but NOT acceptable "
+                     "in " + ", ".join(c for c, v in verdicts.items() if not v["acceptable"])))
+    return result
+
+
+class TrainingWorker:
+    """One background process that runs the server's training jobs, one at a time."""
+
+    def __init__(self, database_url: str, folder: str | Path) -> None:
+        self.database_url = database_url
+        self.folder = Path(folder)
+        self._executor: ProcessPoolExecutor | None = None
+
+    def submit(self, job_id: str) -> Future:
+        """Run ``job_id`` in the worker process (started on first use)."""
+        if self._executor is None:
+            self._executor = ProcessPoolExecutor(
+                max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        return self._executor.submit(run_training, self.database_url, job_id,
+                                     str(self.folder))
+
+    def shutdown(self) -> None:
+        """Stop the worker process (a running job is left to finish)."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
