@@ -341,9 +341,10 @@ def _ordered(clustering: EventClustering, thresholds: Mapping[str, Any]):
     """(clean sequences, SVG, plot-graph TOML, note) of the events."""
     ordering = _optional("ordering")
     sequences = tuple(s for s in story_sequences(clustering) if s)
-    if ordering is None:
-        return (sequences, None, None, "the ordering stage (agents.story_learning.ordering) "
-                "is not installed: every story counts as clean and no plot graph is drawn")
+    if ordering is None or not hasattr(ordering, "learn_plot_graph"):
+        return (sequences, None, None, "the plot-graph stage (agents.story_learning.ordering."
+                "learn_plot_graph) is not installed: every story counts as clean and no plot "
+                "graph is drawn")
     import dataclasses
 
     config = dataclasses.replace(
