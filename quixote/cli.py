@@ -15,7 +15,8 @@ from collections.abc import Sequence
 from quixote import __version__
 
 # Pipeline order: world and agents, then replays, the study, and the analysis.
-SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli", "analysis.cli")
+SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli",
+                      "study_server.workbench.cli", "analysis.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
