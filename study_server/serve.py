@@ -49,7 +49,7 @@ def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
         raise ValueError(f"port {port!r} is not valid; expected 0-65535")
     server = waitress.create_server(app, host=host, port=port, threads=threads,
                                     max_request_body_size=max(4 * MAX_BODY_BYTES,
-                                                              UPLOAD_BODY_BYTES),
+                                                              4 * UPLOAD_BODY_BYTES),
                                     ident="study-server", clear_untrusted_proxy_headers=True,
                                     connection_limit=CONNECTION_LIMIT, channel_timeout=60)
     if announce is not None:

@@ -185,6 +185,23 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     return result
 
 
+def _worker_started(parent: int) -> None:
+    """In the worker: let go of the server's terminal and pipes, and end with the server."""
+    import os
+    import threading
+
+    quiet = os.open(os.devnull, os.O_RDWR)
+    for descriptor in (0, 1, 2):  # a pipe held open here would outlive the server
+        os.dup2(quiet, descriptor)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="watch-server", daemon=True).start()
+
+
 class TrainingWorker:
     """One background process that runs the server's training jobs, one at a time."""
 
@@ -196,8 +213,11 @@ class TrainingWorker:
     def submit(self, job_id: str) -> Future:
         """Run ``job_id`` in the worker process (started on first use)."""
         if self._executor is None:
+            import os
+
             self._executor = ProcessPoolExecutor(
-                max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+                max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                initializer=_worker_started, initargs=(os.getpid(),))
         return self._executor.submit(run_training, self.database_url, job_id,
                                      str(self.folder))
 

@@ -173,7 +173,9 @@ def overview(project: int):
 @bp.post("/api/p/<int:project>/edit")
 @researcher_only
 def edit(project: int):
-    """``{"base": n, "edit": {...}}`` -> ``{"version", "note", ...}``."""
+    """``{"base": n, "edit": {...}}`` -> ``{"version", "note", ...}`` (pasted stories may
+    make the body as large as an upload)."""
+    request.max_content_length = UPLOAD_BODY_BYTES
     body = _json()
     return jsonify(service().edit(project, body.get("base"), body.get("edit")))
 

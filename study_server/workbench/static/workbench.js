@@ -26,7 +26,11 @@
     }
     const response = await fetch(url, options);
     let data = {};
-    try { data = await response.json(); } catch (error) { data = {error: response.statusText}; }
+    try { data = await response.json(); } catch (error) {
+      data = {error: response.status === 413 ? "the upload is too large; expected at most " +
+        (document.getElementById("upload") || body).dataset.limit + " bytes" :
+        response.statusText};
+    }
     if (!response.ok) {
       const problem = new Error(data.error || ("HTTP " + response.status));
       problem.line = data.line;
@@ -42,7 +46,8 @@
   }
 
   function editOf(form, submitter) {
-    const data = new FormData(form, submitter);
+    const data = new FormData(form);
+    const pressed = submitter ? submitter.name : "";
     const op = form.dataset.op;
     const edit = {op: op};
     if (op === "rename") { edit.event = data.get("event"); edit.name = data.get("name"); }
@@ -66,7 +71,8 @@
     }
     if (op === "map") {
       edit.event = data.get("event");
-      edit.actions = data.get("none") ? [] : data.get("proposal") ? null : data.getAll("actions");
+      edit.actions = pressed === "none" ? [] : pressed === "proposal" ? null :
+        data.getAll("actions");
     }
     return edit;
   }
