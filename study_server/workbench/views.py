@@ -86,6 +86,12 @@ def _bad_edit(error: ValueError):
     return _error(400, str(error))
 
 
+@bp.errorhandler(413)
+def _too_large(_error):
+    return _error(413, f"request body too large; expected a story file or text of at most "
+                       f"{UPLOAD_LIMIT_BYTES} bytes", limit=UPLOAD_LIMIT_BYTES)
+
+
 @bp.errorhandler(KeyError)
 def _no_job(error: KeyError):
     return _error(404, str(error.args[0]) if error.args else "not found")
@@ -193,7 +199,10 @@ def upload(project: int):
     given = request.files.get("file")
     if given is None:
         return _error(400, "no file; expected a story file in the field 'file'")
-    data = given.read(UPLOAD_LIMIT_BYTES + 1)
+    try:
+        data = given.read(UPLOAD_LIMIT_BYTES + 1)
+    finally:
+        given.close()
     if len(data) > UPLOAD_LIMIT_BYTES:
         return _error(413, f"{given.filename}: too large; expected a story file of at most "
                            f"{UPLOAD_LIMIT_BYTES} bytes", limit=UPLOAD_LIMIT_BYTES)

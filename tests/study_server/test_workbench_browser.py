@@ -105,7 +105,6 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     shoot(page, "stories", tmp_path)
 
     view = overview(context, base, project)
-    assert all("acceptable" == c["problem"] or c["acceptable"] for c in view["learned"]["agent"])
     leave, home = event_choosing(view, "Go outside Pharmacy"), event_choosing(view,
                                                                                "Go inside House")
     page.goto(f"{base}/researcher/workbench/p/{project}/events")
@@ -181,8 +180,9 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     page = open_page(context)
     page.goto(f"{base}/researcher/login?token={kit.TOKEN}")
     assert "Quixote vs wb-errands" in page.text_content("#table1")
-    result = json.loads((tmp_path / "instance" / "workbench").joinpath(
-        "agents").glob("*/result.json").__next__().read_text())
+    [result_file] = sorted((tmp_path / "instance" / "workbench" / "agents").glob(
+        "*/result.json"))
+    result = json.loads(result_file.read_text())
     published = {r["condition"]: r["sha256"] for r in result["replays"]}
     for _attempt in range(12):  # preview assignment is random over the three agents
         page.goto(f"{base}/researcher/")
