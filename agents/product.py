@@ -75,9 +75,14 @@ def compile_story_product(
     tree: TrajectoryTree,
     mapping: EventMapping,
     reward: StoryReward = StoryReward(),
+    triggers: tuple[np.ndarray, list[tuple[int, ...]]] | None = None,
 ) -> ProductMDP:
-    """Quixote's MDP: reachable (world state, tree node) pairs with the story reward."""
-    seq_ids, sequences = world_triggers(world)
+    """Quixote's MDP: reachable (world state, tree node) pairs with the story reward.
+
+    ``triggers`` is ``world_triggers(world)`` when the caller has it already (it depends on
+    the world alone, so compiling many trees on one world needs it once).
+    """
+    seq_ids, sequences = triggers if triggers is not None else world_triggers(world)
     triggers = node_triggers(tree, mapping)
     n_nodes = len(tree.events)
     # The rule of agents.reward, tabulated per (node, trigger sequence): a few thousand calls.

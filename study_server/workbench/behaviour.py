@@ -9,6 +9,7 @@ the trained agent.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 from agents.conditions import Condition
@@ -56,15 +57,22 @@ class ConditionVerdict:
     first_bad_step: int | None
     """1-based step of the replay where it goes wrong (None when acceptable)."""
     steps: int
-    view: dict[str, Any]
-    """The participant view of the rollout, for the replay player."""
+    run: Rollout
+    world_map: WorldMap
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready."""
-        return {"condition": self.condition, "acceptable": self.acceptable,
-                "errands": list(self.errands), "problem": self.problem,
-                "first_bad_step": self.first_bad_step, "steps": self.steps,
-                "view": self.view}
+    @cached_property
+    def view(self) -> dict[str, Any]:
+        """The participant view of the rollout, for the replay player (made when asked)."""
+        replay = replay_from_rollout(self.run, self.world_map, seed=None, policy_hash=None,
+                                     created_at=_FIXED_TIME)
+        return participant_view(replay)
+
+    def to_dict(self, view: bool = False) -> dict[str, Any]:
+        """JSON-ready (``view``: with the participant view)."""
+        out = {"condition": self.condition, "acceptable": self.acceptable,
+               "errands": list(self.errands), "problem": self.problem,
+               "first_bad_step": self.first_bad_step, "steps": self.steps}
+        return {**out, "view": self.view} if view else out
 
 
 def _place(run: Rollout, step, world_map: WorldMap):
@@ -120,20 +128,21 @@ def first_unacceptable_step(run: Rollout, tree: TrajectoryTree,
 
 def agent_behaviour(world: WorldTables, world_map: WorldMap, tree: TrajectoryTree,
                     mapping: EventMapping, judge_tree: TrajectoryTree,
-                    judge_mapping: EventMapping, reward: StoryReward = StoryReward()
-                    ) -> list[ConditionVerdict]:
-    """Solve the story MDP of ``tree`` and ``mapping`` exactly; judge C1-C3."""
-    mdp = compile_story_product(world, tree, mapping, reward)
+                    judge_mapping: EventMapping, reward: StoryReward = StoryReward(),
+                    triggers=None) -> list[ConditionVerdict]:
+    """Solve the story MDP of ``tree`` and ``mapping`` exactly; judge C1-C3.
+
+    ``triggers``: :func:`agents.product.world_triggers` of ``world``, if already known.
+    """
+    mdp = compile_story_product(world, tree, mapping, reward, triggers)
     policy = TabularPolicy("quixote", mdp, solve_exactly(mdp).q_values, {})
     verdicts = []
     for condition in Condition:
         run = rollout(policy, condition, judge_tree, judge_mapping)
         step, problem = first_unacceptable_step(run, judge_tree, world_map)
-        replay = replay_from_rollout(run, world_map, seed=None, policy_hash=None,
-                                     created_at=_FIXED_TIME)
         verdicts.append(ConditionVerdict(
             condition=condition.label, acceptable=run.acceptable,
             errands=errands(run, world_map), problem=problem if not run.acceptable else "",
             first_bad_step=None if run.acceptable else step, steps=len(run.steps),
-            view=participant_view(replay)))
+            run=run, world_map=world_map))
     return verdicts

@@ -252,12 +252,17 @@ class Workbench:
         """The shipped scenario: its world, full tree and hand-made mapping judge every agent."""
         with self._lock:
             if self._judge is None:
+                from agents.product import world_triggers
                 from agents.scenario import Scenario
 
                 scenario = Scenario()
-                scenario.tree, scenario.mapping, scenario.world  # noqa: B018 - build once
-                self._judge = scenario
-            return self._judge
+                self._judge = (scenario, world_triggers(scenario.world))
+            return self._judge[0]
+
+    def world_triggers(self):
+        """:func:`agents.product.world_triggers` of the shipped world, computed once."""
+        self.judge()
+        return self._judge[1]
 
     def learn(self, state: Mapping[str, Any]) -> Learned:
         """Everything derived from ``state`` (which must have stories)."""
@@ -307,7 +312,8 @@ class Workbench:
             for event in learned.removed_events:
                 tree = tree.without_event(event)
             return agent_behaviour(judge.world, judge.world_map, tree,
-                                   choice_mapping(learned.choices), judge.tree, judge.mapping)
+                                   choice_mapping(learned.choices), judge.tree, judge.mapping,
+                                   triggers=self.world_triggers())
 
         return self.cache.get("behaviour", key, make)
 

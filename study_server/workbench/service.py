@@ -51,6 +51,30 @@ def decode_upload(data: bytes, source: str) -> str:
     return text.removeprefix("\ufeff")
 
 
+def _sentences(learned: Learned) -> dict[str, Any]:
+    """The stories, events (sentences grouped by identical text) and discarded sentences."""
+    def groups(sentences) -> list[dict[str, Any]]:
+        by_text: dict[str, dict[str, Any]] = {}
+        for s in sentences:
+            group = by_text.setdefault(s.text, {"text": s.text, "ids": [], "stories": []})
+            group["ids"].append(s.id)
+            group["stories"].append(s.story)
+        return list(by_text.values())
+
+    return {
+        "stories": [{"id": s.id, "sentences": [{"id": x.id, "text": x.text}
+                                               for x in s.sentences]}
+                    for s in learned.corpus.stories],
+        "events": [{"name": e.name, "size": len(e.sentences),
+                    "stories": sorted({s.story for s in e.sentences}),
+                    "sentences": groups(e.sentences)}
+                   for e in learned.clustering.events],
+        "discarded": [{"id": d.sentence.id, "story": d.sentence.story,
+                       "text": d.sentence.text, "reason": d.reason}
+                      for d in learned.clustering.discarded],
+    }
+
+
 class WorkbenchService:
     """Every workbench action on one database."""
 
@@ -94,17 +118,8 @@ class WorkbenchService:
         out["seconds"] = round(time.perf_counter() - started, 4)
         warnings = learned.stealing_warnings()
         out["learned"] = {
-            "stories": [{"id": s.id, "sentences": [{"id": x.id, "text": x.text}
-                                                   for x in s.sentences]}
-                        for s in learned.corpus.stories],
-            "events": [{"name": e.name, "size": len(e.sentences),
-                        "stories": sorted({s.story for s in e.sentences}),
-                        "sentences": [{"id": s.id, "story": s.story, "text": s.text}
-                                      for s in e.sentences]}
-                       for e in learned.clustering.events],
-            "discarded": [{"id": d.sentence.id, "story": d.sentence.story,
-                           "text": d.sentence.text, "reason": d.reason}
-                          for d in learned.clustering.discarded],
+            **self.store.workbench.cache.get("serial", learned.keys["edit"],
+                                             lambda: _sentences(learned)),
             "edit_errors": [{"edit": i + 1, "error": e} for i, e in learned.edit_errors],
             "thresholds": learned.thresholds,
             "clean_stories": len(learned.clean_sequences),
@@ -117,8 +132,7 @@ class WorkbenchService:
                          "warning": warnings.get(e.name, "")}
                         for e in learned.clustering.events],
             "removed_events": learned.removed_events,
-            "agent": [{k: v for k, v in b.to_dict().items() if replays or k != "view"}
-                      for b in behaviour],
+            "agent": [b.to_dict(view=replays) for b in behaviour],
         }
         return out
 

@@ -186,10 +186,13 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
 
 
 def _worker_started(parent: int) -> None:
-    """In the worker: let go of the server's terminal and pipes, and end with the server."""
+    """In the worker: yield the processor to the server's requests, let go of the server's
+    terminal and pipes, and end with the server."""
     import os
     import threading
 
+    if hasattr(os, "nice"):
+        os.nice(10)  # participants' answers come first; training waits for a free core
     quiet = os.open(os.devnull, os.O_RDWR)
     for descriptor in (0, 1, 2):  # a pipe held open here would outlive the server
         os.dup2(quiet, descriptor)

@@ -24,7 +24,7 @@ from sqlalchemy import Engine
 
 from study_server.design import StudyDesign
 from study_server.researcher import researcher_only
-from study_server.security import csrf_token, require_csrf
+from study_server.security import csrf_token, require_csrf, tokens_match
 from study_server.workbench.event_edits import EditError
 from study_server.workbench.learning import StoryError
 from study_server.workbench.project import STORY_FORMATS
@@ -97,8 +97,15 @@ def _no_job(error: KeyError):
     return _error(404, str(error.args[0]) if error.args else "not found")
 
 
+def _bearer() -> bool:
+    """A script's request (token in the header): no cookie, so no cross-site forgery."""
+    scheme, _, given = request.headers.get("Authorization", "").partition(" ")
+    return scheme == "Bearer" and tokens_match(given, current_app.config["RESEARCHER_TOKEN"])
+
+
 def _json() -> dict[str, Any]:
-    require_csrf()
+    if not _bearer():  # researcher_only has checked the token itself
+        require_csrf()
     body = request.get_json(silent=True)
     if not isinstance(body, dict):
         abort(400, description="expected a JSON object body")
@@ -195,7 +202,8 @@ def upload(project: int):
         return _error(413, f"upload of {length} bytes is too large; expected a story file "
                            f"of at most {UPLOAD_LIMIT_BYTES} bytes", limit=UPLOAD_LIMIT_BYTES)
     request.max_content_length = UPLOAD_BODY_BYTES
-    require_csrf()
+    if not _bearer():
+        require_csrf()
     given = request.files.get("file")
     if given is None:
         return _error(400, "no file; expected a story file in the field 'file'")

@@ -53,7 +53,10 @@
     if (op === "rename") { edit.event = data.get("event"); edit.name = data.get("name"); }
     if (op === "merge") { edit.events = data.getAll("events"); }
     if (op === "split") {
-      edit.event = data.get("event"); edit.sentences = data.getAll("sentences");
+      edit.event = data.get("event");
+      edit.sentences = data.getAll("sentences").flatMap(function (ids) {
+        return ids.split(",");
+      });
       edit.name = data.get("name");
     }
     if (op === "move") { edit.sentence = data.get("sentence"); edit.to = data.get("to"); }
