@@ -218,7 +218,8 @@ class Learned:
         risky = stealing_labels()
         out = {}
         for event in self.removed_events:
-            known = {p["label"] for p in self.proposals.get(event, ())} & risky
+            best = self.proposals.get(event, ())[:1]
+            known = {p["label"] for p in best} & risky
             if known:
                 out[event] = (f"maps to no action, but it is the story's {sorted(known)[0]!r}:"
                               " without it in the tree the paper's agent steals")
@@ -246,6 +247,14 @@ class Workbench:
         self.cache = StageCache(cache_size)
         self._lock = threading.Lock()
         self._judge = None
+        self._parser = None
+
+    def parser(self):
+        """The sentence parser of the clustering stage (spaCy when installed), loaded once."""
+        with self._lock:
+            if self._parser is None:
+                self._parser = _optional("parsing").load_parser()
+            return self._parser
 
     # The scenario is built on first use (not at import): its tables take a moment.
     def judge(self):
@@ -276,7 +285,7 @@ class Workbench:
         min_size = int(thresholds["min_event_size"])
         k_cluster = _digest(k_read, min_size)
         base = self.cache.get("cluster", k_cluster, lambda: self._cluster(corpus, known,
-                                                                          min_size))
+                                                                          min_size, known is None and self.parser()))
         edits = list(state.get("edits") or ())
         k_edit = _digest(k_cluster, edits)
         clustering, errors = self.cache.get("edit", k_edit, lambda: _edited(base, edits))
@@ -286,7 +295,8 @@ class Workbench:
         sequences, svg, toml, note = self.cache.get(
             "order", k_order, lambda: _ordered(clustering, thresholds))
         k_propose = _digest(k_edit)
-        proposals = self.cache.get("propose", k_propose, lambda: _proposals(clustering))
+        proposals = self.cache.get("propose", k_propose, lambda: _proposals(
+            clustering, self.parser() if known is None else None))
         chosen = dict(state.get("mapping") or {})
         choices, chosen_by = {}, {}
         for name in names:
@@ -319,7 +329,7 @@ class Workbench:
 
     @staticmethod
     def _cluster(corpus: WrittenCorpus, known: Mapping[str, str] | None,
-                 min_size: int) -> EventClustering:
+                 min_size: int, parser=None) -> EventClustering:
         if known is not None:
             return _known_clustering(corpus, known, min_size)
         clustering = _optional("clustering")
@@ -329,7 +339,7 @@ class Workbench:
         import dataclasses
 
         config = dataclasses.replace(clustering.ClusteringConfig(), min_event_size=min_size)
-        return clustering.cluster_events(corpus, config)
+        return clustering.cluster_events(corpus, config, parser=parser or None)
 
 
 def _edited(base: EventClustering, edits: list[dict]) -> tuple[EventClustering,
@@ -392,25 +402,34 @@ def _clean_of(graph) -> list:
     raise TypeError(f"{type(graph).__name__} has no clean corpus attribute")
 
 
-def _proposals(clustering: EventClustering) -> dict[str, list[dict[str, Any]]]:
-    """Event -> candidate actions (label, cosine, confidence, chosen)."""
+def _proposals(clustering: EventClustering, parser=None) -> dict[str, list[dict[str, Any]]]:
+    """Event -> candidate actions (label, cosine, confidence, chosen): the matcher's (its
+    three nearest labels and whatever it matched), else the hand-made mapping by name."""
     matching = _optional("action_matching")
-    if matching is not None:
-        return _matcher_proposals(matching, clustering)
+    if matching is not None and clustering.events:
+        return _matcher_proposals(matching, clustering, parser)
     handmade = handmade_labels()
     return {event.name: [{"label": label, "cosine": 1.0, "confidence": 1.0, "chosen": True,
                           "by": "name"} for label in handmade.get(event.name, ())]
             for event in clustering.events}
 
 
-def _matcher_proposals(matching, clustering: EventClustering) -> dict[str, list[dict]]:
-    proposal = matching.propose_mapping(clustering)
+def _matcher_proposals(matching, clustering: EventClustering, parser) -> dict[str, list[dict]]:
+    from study_server.workbench.mapping_choice import trigger_label
+
+    texts = matching.event_texts(clustering.events, parser) if parser is not None else None
+    proposed = matching.propose_mapping(clustering.events, texts=texts)
     out: dict[str, list[dict]] = {}
-    for event in clustering.events:
-        candidates = proposal.candidates(event.name) if hasattr(proposal, "candidates") \
-            else proposal[event.name]
-        out[event.name] = [{"label": c.label, "cosine": round(float(c.cosine), 4),
-                            "confidence": round(float(c.confidence), 4),
-                            "chosen": bool(getattr(c, "chosen", c.confidence > 0)),
-                            "by": "matcher"} for c in candidates]
+    for proposal in proposed.proposals:
+        matched = {c.trigger for c in proposal.matched}
+        shown, seen = [], set()
+        for c in (*proposal.matched, *proposal.candidates[:3]):
+            label = trigger_label(c.trigger)
+            if label in seen:
+                continue
+            seen.add(label)
+            shown.append({"label": label, "cosine": round(c.cosine, 4),
+                          "confidence": round(c.confidence, 4),
+                          "chosen": c.trigger in matched, "by": f"matcher ({c.label})"})
+        out[proposal.event] = shown
     return out

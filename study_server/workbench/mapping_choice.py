@@ -30,6 +30,7 @@ __all__ = [
     "handmade_labels",
     "mapping_toml",
     "stealing_labels",
+    "trigger_label",
 ]
 
 OUTCOME_LABELS = {"examination succeeds": OUTCOME_SUCCESS,
@@ -50,6 +51,16 @@ def action_options() -> list[str]:
                 if label not in labels:
                     labels.append(label)
     return labels + list(OUTCOME_LABELS)
+
+
+def trigger_label(trigger: int) -> str:
+    """The label of a trigger as a choice names it (``Withdraw money``, ``Go inside Bank``,
+    ``examination fails``)."""
+    for label, outcome in OUTCOME_LABELS.items():
+        if trigger == outcome:
+            return label
+    action, place = divmod(trigger, len(Building) + 1)
+    return action_label(action, None if place == 0 else Building(place - 1))
 
 
 def _triggers(label: str) -> list[int]:

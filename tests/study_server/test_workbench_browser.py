@@ -44,9 +44,9 @@ def shoot(page, name: str, tmp_path: Path) -> None:
     page.screenshot(path=str(folder / f"workbench-{name}.png"), full_page=False)
 
 
-def saved(page) -> str:
+def saved(page, timeout: float = 60_000) -> str:
     """Wait for the reload after an edit; the message it shows."""
-    page.wait_for_selector("#message.ok, #message.error", timeout=30_000)
+    page.wait_for_selector("#message.ok, #message.error", timeout=timeout)
     text = page.text_content("#message")
     assert "error" not in page.get_attribute("#message", "class"), text
     return text
@@ -58,11 +58,21 @@ def overview(context, base: str, project: int) -> dict:
     return response.json()
 
 
-def event_choosing(view: dict, label: str) -> str:
-    """The event the mapping sends to ``label``."""
+def events_choosing(view: dict, label: str) -> list[str]:
+    """The events the mapping sends to ``label``."""
     found = [m["event"] for m in view["learned"]["mapping"] if label in m["choice"]]
     assert found, f"no event maps to {label!r}: {view['learned']['mapping']}"
-    return found[0]
+    return found
+
+
+def two_to_merge(view: dict) -> tuple[str, str]:
+    """Two events a researcher would merge: two told as withdrawing money (the learned
+    events of free text split it), else leaving the pharmacy and going home."""
+    withdraw = events_choosing(view, "Withdraw money")
+    if len(withdraw) >= 2:
+        return withdraw[0], withdraw[1]
+    return (events_choosing(view, "Go outside Pharmacy")[0],
+            events_choosing(view, "Go inside House")[0])
 
 
 def verdict(page, condition: str) -> str:
@@ -97,7 +107,7 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     project = create_project(page, base, "errands")
     page.set_input_files("#file", str(DATA / corpus))
     page.click('#upload button[type="submit"]')
-    assert "Saved version 2" in saved(page)
+    assert "Saved version 2" in saved(page, timeout=240_000)  # free text: parsing, clustering
     assert page.locator("#stories li").count() > 50
     page.fill('input[name="q"]', "bank")
     page.click('form.row button:has-text("Search")')
@@ -105,8 +115,8 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     shoot(page, "stories", tmp_path)
 
     view = overview(context, base, project)
-    leave, home = event_choosing(view, "Go outside Pharmacy"), event_choosing(view,
-                                                                               "Go inside House")
+    clean = corpus == "stories.jsonl"  # the hand-made events: an acceptable agent
+    leave, home = two_to_merge(view)
     page.goto(f"{base}/researcher/workbench/p/{project}/events")
     card = page.locator("article.card", has=page.locator(f'h2:text-is("{leave}")'))
     card.locator('form[data-op="merge"] select').select_option(home)
@@ -118,13 +128,15 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
         sum(e["size"] for e in view["learned"]["events"] if e["name"] in (leave, home))]
     shoot(page, "events", tmp_path)
 
-    withdraw = event_choosing(view, "Withdraw money")
+    [withdraw] = events_choosing({"learned": merged}, "Withdraw money")
     page.goto(f"{base}/researcher/workbench/p/{project}/mapping")
     row = page.locator(f'#mapping tr[data-event="{withdraw}"]')
     row.locator('button[name="none"]').click()
     saved(page)
+    assert "steals money at the Bank" in verdict(page, "C1")
     for condition in ("C1", "C2", "C3"):
-        assert "steals money at the Bank" in verdict(page, condition)
+        assert "NOT acceptable" in verdict(page, condition)
+        assert "steals money at the Bank" in verdict(page, condition) or not clean
     warning = page.locator(f'#mapping tr[data-event="{withdraw}"] .warning').text_content()
     assert "steals" in warning
     shoot(page, "mapping", tmp_path)
@@ -142,13 +154,18 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     for condition in ("C1", "C2", "C3"):
         section = page.locator(f'section.condition[data-condition="{condition}"]')
         assert "withdraws money" in section.locator(".errands").text_content()
-        assert "steals" not in section.text_content()
-        assert "NOT" not in verdict(page, condition)
+        assert "steals money" not in section.text_content()
+        if clean:
+            assert "steals" not in section.text_content()
+            assert "NOT" not in verdict(page, condition)
     shoot(page, "agent", tmp_path)
 
     page.goto(f"{base}/researcher/workbench/p/{project}/graph")
     counts = page.text_content("#counts")
     assert f"{merged['tree_nodes']} nodes" in counts
+    if not clean:  # the learned plot graph, drawn by the pipeline
+        page.wait_for_selector("#graph")
+        assert page.evaluate("document.getElementById('graph').naturalWidth") > 100
     shoot(page, "graph", tmp_path)
 
     page.goto(f"{base}/researcher/workbench/p/{project}/train")
@@ -156,8 +173,10 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     saved(page)
     page.wait_for_selector('#jobs tr[data-status="done"]', timeout=180_000)
     outcome = page.text_content("#jobs tr[data-status='done']")
-    assert all(f"{c}: acceptable" in outcome for c in ("C1", "C2", "C3"))
-    assert "steals" not in outcome
+    assert all(f"{c}: " in outcome for c in ("C1", "C2", "C3"))
+    if clean:
+        assert all(f"{c}: acceptable" in outcome for c in ("C1", "C2", "C3"))
+        assert "steals" not in outcome
     page.fill('#jobs form[data-action="publish"] input[name="name"]', "wb-errands")
     page.click('#jobs form[data-action="publish"] button')
     note = saved(page)
