@@ -228,7 +228,10 @@ def test_uploads_of_the_wrong_kind_or_too_large_are_refused(researcher):
 
     png = send(b"\x89PNG\r\n\x1a\n\x00", "map.png")
     assert png.status_code == 400 and "not UTF-8 text (byte offset 0)" in png.get_json()["error"]
-    huge = send(b"x" * (3 * 1024 * 1024), "huge.txt")
+    body = (b'--B\r\nContent-Disposition: form-data; name="file"; filename="huge.txt"\r\n\r\n'
+            + b"x" * (3 * 1024 * 1024) + b"\r\n--B--\r\n")  # bytes: no spooled temporary file
+    huge = client.post(url, headers=headers, data=body,
+                       content_type="multipart/form-data; boundary=B")
     assert huge.status_code == 413 and huge.get_json()["limit"] == 2 * 1024 * 1024
     good = send(CLEAN.encode(), "stories.jsonl")
     assert good.status_code == 200 and good.get_json()["version"] == 2
