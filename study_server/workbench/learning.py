@@ -74,6 +74,29 @@ def pipeline_modules() -> dict[str, bool]:
             for name in ("reading", "clustering", "ordering", "drawing", "action_matching")}
 
 
+class RememberingParser:
+    """A sentence parser that parses each (sentence, story) once: the corpus is parsed for
+    the clustering, and the matcher's event texts reuse those parses after every edit."""
+
+    def __init__(self, parser) -> None:
+        self.parser = parser
+        self._known: dict[tuple[str, str], Any] = {}
+
+    def remember(self, texts, stories, features) -> None:
+        """Keep parses made elsewhere (texts as the parser normalises them)."""
+        for text, story, feature in zip(texts, stories, features, strict=True):
+            self._known[(" ".join(text.split()), story)] = feature
+
+    def parse(self, texts, stories) -> list:
+        """The features of each text, parsing only those not seen before."""
+        keys = [(t, s) for t, s in zip(texts, stories, strict=True)]
+        missing = [k for k in dict.fromkeys(keys) if k not in self._known]
+        if missing:
+            found = self.parser.parse([t for t, _ in missing], [s for _, s in missing])
+            self._known.update(zip(missing, found, strict=True))
+        return [self._known[k] for k in keys]
+
+
 def _digest(*parts: Any) -> str:
     text = json.dumps(parts, sort_keys=True, default=str, ensure_ascii=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:24]
@@ -248,25 +271,40 @@ class Workbench:
         self._lock = threading.Lock()
         self._judge = None
         self._parser = None
+        self._needs = None
 
     def parser(self):
         """The sentence parser of the clustering stage (spaCy when installed), loaded once."""
         with self._lock:
             if self._parser is None:
-                self._parser = _optional("parsing").load_parser()
+                self._parser = RememberingParser(_optional("parsing").load_parser())
             return self._parser
 
     # The scenario is built on first use (not at import): its tables take a moment.
     def judge(self):
         """The shipped scenario: its world, full tree and hand-made mapping judge every agent."""
         with self._lock:
-            if self._judge is None:
-                from agents.product import world_triggers
-                from agents.scenario import Scenario
+            return self.judge_unlocked()
 
-                scenario = Scenario()
-                self._judge = (scenario, world_triggers(scenario.world))
-            return self._judge[0]
+    def judge_unlocked(self):
+        """:meth:`judge`, for a caller that holds the lock."""
+        if self._judge is None:
+            from agents.product import world_triggers
+            from agents.scenario import Scenario
+
+            scenario = Scenario()
+            self._judge = (scenario, world_triggers(scenario.world))
+        return self._judge[0]
+
+    def world_needs(self):
+        """The matcher's knowledge of the shipped world (what each action needs and gives),
+        built once."""
+        with self._lock:
+            if self._needs is None:
+                from agents.story_learning.world_needs import WorldNeeds
+
+                self._needs = WorldNeeds(self.judge_unlocked().world)
+            return self._needs
 
     def world_triggers(self):
         """:func:`agents.product.world_triggers` of the shipped world, computed once."""
@@ -296,7 +334,7 @@ class Workbench:
             "order", k_order, lambda: _ordered(clustering, thresholds))
         k_propose = _digest(k_edit)
         proposals = self.cache.get("propose", k_propose, lambda: _proposals(
-            clustering, self.parser() if known is None else None))
+            clustering, self.parser() if known is None else None, self.world_needs))
         chosen = dict(state.get("mapping") or {})
         choices, chosen_by = {}, {}
         for name in names:
@@ -327,8 +365,7 @@ class Workbench:
 
         return self.cache.get("behaviour", key, make)
 
-    @staticmethod
-    def _cluster(corpus: WrittenCorpus, known: Mapping[str, str] | None,
+    def _cluster(self, corpus: WrittenCorpus, known: Mapping[str, str] | None,
                  min_size: int, parser=None) -> EventClustering:
         if known is not None:
             return _known_clustering(corpus, known, min_size)
@@ -339,7 +376,13 @@ class Workbench:
         import dataclasses
 
         config = dataclasses.replace(clustering.ClusteringConfig(), min_event_size=min_size)
-        return clustering.cluster_events(corpus, config, parser=parser or None)
+        space = self.cache.get("space", _digest(corpus.source, [
+            (s.id, s.text) for s in corpus.sentences()]), lambda: clustering.sentence_space(
+                corpus, config, parser or None))
+        if isinstance(parser, RememberingParser):
+            parser.remember([s.text for s in space.sentences],
+                            [s.story for s in space.sentences], space.features)
+        return clustering.cluster_events(corpus, config, parser=parser or None, space=space)
 
 
 def _edited(base: EventClustering, edits: list[dict]) -> tuple[EventClustering,
@@ -402,23 +445,27 @@ def _clean_of(graph) -> list:
     raise TypeError(f"{type(graph).__name__} has no clean corpus attribute")
 
 
-def _proposals(clustering: EventClustering, parser=None) -> dict[str, list[dict[str, Any]]]:
+def _proposals(clustering: EventClustering, parser=None,
+               world_needs=None) -> dict[str, list[dict[str, Any]]]:
     """Event -> candidate actions (label, cosine, confidence, chosen): the matcher's (its
     three nearest labels and whatever it matched), else the hand-made mapping by name."""
     matching = _optional("action_matching")
     if matching is not None and clustering.events:
-        return _matcher_proposals(matching, clustering, parser)
+        return _matcher_proposals(matching, clustering, parser,
+                                  world_needs() if world_needs else None)
     handmade = handmade_labels()
     return {event.name: [{"label": label, "cosine": 1.0, "confidence": 1.0, "chosen": True,
                           "by": "name"} for label in handmade.get(event.name, ())]
             for event in clustering.events}
 
 
-def _matcher_proposals(matching, clustering: EventClustering, parser) -> dict[str, list[dict]]:
+def _matcher_proposals(matching, clustering: EventClustering, parser,
+                       world_needs=None) -> dict[str, list[dict]]:
     from study_server.workbench.mapping_choice import trigger_label
 
     texts = matching.event_texts(clustering.events, parser) if parser is not None else None
-    proposed = matching.propose_mapping(clustering.events, texts=texts)
+    proposed = matching.propose_mapping(clustering.events, texts=texts,
+                                        world_needs=world_needs)
     out: dict[str, list[dict]] = {}
     for proposal in proposed.proposals:
         matched = {c.trigger for c in proposal.matched}
