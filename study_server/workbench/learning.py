@@ -447,16 +447,19 @@ def _clean_of(graph) -> list:
 
 def _proposals(clustering: EventClustering, parser=None,
                world_needs=None) -> dict[str, list[dict[str, Any]]]:
-    """Event -> candidate actions (label, cosine, confidence, chosen): the matcher's (its
-    three nearest labels and whatever it matched), else the hand-made mapping by name."""
-    matching = _optional("action_matching")
-    if matching is not None and clustering.events:
-        return _matcher_proposals(matching, clustering, parser,
-                                  world_needs() if world_needs else None)
+    """Event -> candidate actions (label, cosine, confidence, chosen): an event named as a
+    hand-made event is proposed its hand-made actions; the others, the matcher's (its three
+    nearest labels and whatever it matched), or nothing without the matcher."""
     handmade = handmade_labels()
-    return {event.name: [{"label": label, "cosine": 1.0, "confidence": 1.0, "chosen": True,
-                          "by": "name"} for label in handmade.get(event.name, ())]
-            for event in clustering.events}
+    out = {event.name: [{"label": label, "cosine": 1.0, "confidence": 1.0, "chosen": True,
+                         "by": "name"} for label in handmade.get(event.name, ())]
+           for event in clustering.events}
+    matching = _optional("action_matching")
+    if matching is not None and any(e.name not in handmade for e in clustering.events):
+        matched = _matcher_proposals(matching, clustering, parser,
+                                     world_needs() if world_needs else None)
+        out.update({e: p for e, p in matched.items() if e not in handmade})
+    return out
 
 
 def _matcher_proposals(matching, clustering: EventClustering, parser,

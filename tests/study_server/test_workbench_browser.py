@@ -109,9 +109,13 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     page.click('#upload button[type="submit"]')
     assert "Saved version 2" in saved(page, timeout=240_000)  # free text: parsing, clustering
     assert page.locator("#stories li").count() > 50
-    page.fill('input[name="q"]', "bank")
+    total = page.locator("#stories li").count()
+    page.fill('input[name="q"]', "office")
     page.click('form.row button:has-text("Search")')
-    assert "contain bank" in page.text_content("#found")
+    assert "contain office" in page.text_content("#found")
+    found = page.locator("#stories li")
+    assert 0 < found.count() < total
+    assert all("office" in text.lower() for text in found.all_text_contents())
     shoot(page, "stories", tmp_path)
 
     view = overview(context, base, project)
