@@ -82,14 +82,17 @@ def compile_story_product(
     mapping: EventMapping,
     reward: StoryReward = StoryReward(),
     interrupting: Sequence[bool] | None = None,
+    triggers: tuple[np.ndarray, list[tuple[int, ...]]] | None = None,
 ) -> ProductMDP:
     """Quixote's MDP: reachable (world state, tree node) pairs with the story reward.
 
     With ``interrupting`` (the nodes that start a new errand while another is unfinished,
     from :func:`agents.locality.interrupting_nodes`) and a
     :class:`~agents.reward.LocalityReward`, the locality agent's MDP: the same states.
+    ``triggers`` is ``world_triggers(world)`` when the caller has it already (it depends on
+    the world alone, so compiling many trees on one world needs it once).
     """
-    seq_ids, sequences = world_triggers(world)
+    seq_ids, sequences = triggers if triggers is not None else world_triggers(world)
     triggers = node_triggers(tree, mapping)
     n_nodes = len(tree.events)
     # The rule of agents.reward, tabulated per (node, trigger sequence): a few thousand calls.

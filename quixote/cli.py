@@ -17,7 +17,7 @@ from quixote import __version__
 
 # Pipeline order: world and agents, then replays, the study, and the analysis.
 SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli", "study_server.humans_cli",
-                      "analysis.cli")
+                      "study_server.workbench.cli", "analysis.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:

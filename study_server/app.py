@@ -36,6 +36,8 @@ from study_server.limits import DEFAULT_SESSIONS_PER_ADDRESS, DEFAULT_WINDOW_MIN
 from study_server.phases import load_phase
 from study_server.security import install_security, instance_secret
 from study_server.stimuli import load_stimuli
+from study_server.workbench.publish import is_published_name, published_stimuli
+from study_server.workbench.views import install_workbench
 
 __all__ = ["MAX_BODY_BYTES", "create_app"]
 
@@ -89,11 +91,15 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
            or sqlite_url(instance_path / "study.sqlite3"))
     replays = _resolve(app.config.get("REPLAYS") or design.replays, instance_path)
     phases = tuple(map(load_phase, design.phases))
-    shown = (design.focal_agent, *design.comparison_agents)
-    stimuli = (load_stimuli(replays, shown, design.conditions)
-               if any(phase.uses_replays for phase in phases) else {})
+    agents = (design.focal_agent, *design.comparison_agents)
+    uses_replays = any(phase.uses_replays for phase in phases)
+    stimuli = (load_stimuli(replays, [a for a in agents if not is_published_name(a)],
+                            design.conditions) if uses_replays else {})
     engine = create_study_engine(url)
     init_db(engine)
+    if uses_replays:
+        stimuli.update(published_stimuli(engine, [a for a in agents if is_published_name(a)],
+                                         design.conditions))
     key = app.config["SECRET_KEY"]
     limit = SessionLimit(app.config["NEW_SESSIONS_PER_ADDRESS"],
                          app.config["NEW_SESSIONS_WINDOW_MINUTES"])
@@ -107,4 +113,5 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     for phase in phases:
         for blueprint in phase.blueprints:
             app.register_blueprint(blueprint)
+    install_workbench(app, engine, design, instance_path)
     return app

@@ -38,6 +38,7 @@ from study_server.schema import (
     schema_version,
     sessions,
     stories,
+    workbench_tables,
 )
 
 __all__ = [
@@ -85,19 +86,20 @@ def _migrate_to_2(connection: Connection) -> None:
             connection.execute(CreateIndex(index, if_not_exists=True))
 
 
-def _add_stories(connection: Connection) -> None:
-    """The writing phase's table (tables only added: safe whatever version came before)."""
-    stories.create(connection, checkfirst=True)
-
-
-def _add_play_tables(connection: Connection) -> None:
-    """The play phase's tables (tables only added: safe whatever version came before)."""
-    for table in (plays, play_steps):
-        table.create(connection, checkfirst=True)
+def _add_tables(*tables):
+    """A migration step that creates ``tables`` where they are missing (tables only added:
+    safe whatever version came before)."""
+    def step(connection: Connection) -> None:
+        metadata.create_all(connection, tables=list(tables))
+    return step
 
 
 MIGRATIONS: dict[int, Callable[[Connection], None]] = {
-    2: _migrate_to_2, 3: _add_stories, 4: _add_play_tables}
+    2: _migrate_to_2,
+    3: _add_tables(stories),                  # the writing phase
+    4: _add_tables(plays, play_steps),        # the play phase
+    5: _add_tables(*workbench_tables),        # the workbench
+}
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
 (a version with no entry added nothing that ``create_all`` does not create); each checks
 what it adds, so none depends on the number of the one before."""

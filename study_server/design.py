@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +25,7 @@ __all__ = [
     "COMPARISON_AGENTS",
     "DEFAULT_DESIGN_NAME",
     "DesignError",
+    "PUBLISHED_AGENT_PATTERN",
     "StudyDesign",
     "load_design",
     "parse_design",
@@ -34,7 +36,11 @@ AGENTS = ("quixote", *COMPARISONS)
 COMPARISON_AGENTS = (*COMPARISONS, "locality", "human-played")
 """The agents a design may compare Quixote with: the paper's two, the locality agent, and
 the data-driven human (the most common errand sequence of people's plays; ``quixote replays
---plays DIR`` makes its replays)."""
+--plays DIR`` makes its replays); and agents published from the workbench
+(:data:`PUBLISHED_AGENT_PATTERN`)."""
+PUBLISHED_AGENT_PATTERN = re.compile(r"wb-[a-z0-9][a-z0-9-]{0,12}")
+"""Names of agents published from the workbench; which exist is the data of its
+``published_agents`` table, checked when the server starts."""
 DEFAULT_DESIGN_NAME = "default_study.toml"
 """The shipped design file, inside this package."""
 
@@ -96,7 +102,9 @@ def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
 
 def _agent_list(value: Any) -> bool:
     return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(v in COMPARISON_AGENTS for v in value))
+            and all(isinstance(v, str) and (v in COMPARISON_AGENTS
+                                            or PUBLISHED_AGENT_PATTERN.fullmatch(v))
+                    for v in value))
 
 
 def _condition_list(value: Any) -> bool:
@@ -134,7 +142,8 @@ _FIELDS: dict[str, dict[str, Validator]] = {
                    + ", ".join(repr(p) for p in PHASES)),
         "focal_agent": _choice("quixote"),
         "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
-                              + ", ".join(repr(c) for c in COMPARISON_AGENTS)),
+                              + ", ".join(repr(c) for c in COMPARISON_AGENTS)
+                              + " or published from the workbench ('wb-<name>')"),
         "conditions": (_condition_list, "a non-empty list of distinct conditions from "
                        + ", ".join(repr(c) for c in CONDITIONS)),
         "condition_order": _choice("random", "fixed"),

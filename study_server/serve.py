@@ -29,6 +29,7 @@ from waitress.channel import HTTPChannel
 from waitress.task import ErrorTask
 
 from study_server.security import SECURITY_HEADERS
+from study_server.workbench.views import UPLOAD_BODY_BYTES
 
 __all__ = ["CONNECTION_LIMIT", "DEFAULT_HOST", "DEFAULT_PORT", "DEFAULT_THREADS",
            "SERVER_BODY_LIMIT", "JsonErrorTask", "serve", "study_urls"]
@@ -41,9 +42,10 @@ and more waiting writes make bigger batches: 32 threads stored about 30% more an
 second than 8 in ``benchmarks/serve.py``."""
 CONNECTION_LIMIT = 500
 """Open connections at once (browsers keep several alive; waitress's default is 100)."""
-SERVER_BODY_LIMIT = 1024 * 1024
+SERVER_BODY_LIMIT = max(1024 * 1024, 2 * UPLOAD_BODY_BYTES)
 """waitress's own cap on a request body (it buffers at most this much per request); the
-application refuses anything over ``MAX_BODY_BYTES`` long before."""
+application refuses anything over ``MAX_BODY_BYTES`` (the workbench's uploads: over
+``UPLOAD_BODY_BYTES``) long before, with its own JSON 413."""
 
 
 class JsonErrorTask(ErrorTask):

@@ -188,8 +188,12 @@ def test_oversized_and_malformed_requests_get_the_json_error_with_security_heade
                 "too large")
     # Over waitress's own limit it answers from the headers alone (and closes), and a
     # request that is not HTTP at all: both in the same JSON form.
+    from study_server.serve import SERVER_BODY_LIMIT
+
+    over = str(SERVER_BODY_LIMIT + 1).encode()
     for request, status in [(b"POST /api/x HTTP/1.1\r\nHost: a\r\nContent-Type: "
-                             b"application/json\r\nContent-Length: 2000000\r\n\r\n", b"413"),
+                             b"application/json\r\nContent-Length: " + over + b"\r\n\r\n",
+                             b"413"),
                             (b"GARBAGE\r\n\r\n", b"400")]:
         with socket.create_connection(("127.0.0.1", study.port), timeout=10) as raw:
             raw.sendall(request)

@@ -255,11 +255,11 @@ def test_an_older_database_gains_the_play_tables(tmp_path, old_version):
         connection.execute(schema_version.insert().values(version=old_version,
                                                           applied_at=now_iso()))
     assert "plays" not in inspect(engine).get_table_names()
-    assert init_db(engine) == SCHEMA_VERSION == 4
+    assert init_db(engine) == SCHEMA_VERSION
     assert {"plays", "play_steps"} <= set(inspect(engine).get_table_names())
     with engine.connect() as connection:
         versions = connection.scalars(select(schema_version.c.version)).all()
-    assert versions == list(range(old_version, 5))
+    assert versions == list(range(old_version, SCHEMA_VERSION + 1))
     engine.dispose()
 
 

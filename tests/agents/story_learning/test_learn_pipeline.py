@@ -115,10 +115,9 @@ def test_an_empty_or_nearly_empty_tree_is_said_loudly(kept):
 
 
 def test_replays_of_a_learned_mapping_are_judged_against_the_hand_made_corpus(folder, tmp_path):
+    from agents.policies import UnactableStoriesWarning
     from agents.scenario import Scenario
     from replays.generation import record_replays
-
-    from agents.policies import UnactableStoriesWarning
 
     learned = Scenario(stories_path=folder / "stories.jsonl",
                        mapping_path=folder / "mapping.toml")
