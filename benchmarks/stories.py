@@ -8,6 +8,7 @@ corpora:
 
     python benchmarks/stories.py --corpora /tmp/crowd
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee   # how they were chosen
+    python benchmarks/stories.py --corpora /tmp/crowd --choose coffee --grid story
     python benchmarks/stories.py --corpora /tmp/crowd --scale            # 1k / 10k / 100k
 
 ``--choose NAMES`` runs the grid search that chose the constants on the named corpora only
@@ -38,8 +39,8 @@ from agents.story_learning.reading import read_stories
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 
 BASELINE = ClusteringConfig(verb_object_weight=0.0, vectors_weight=0.0, same_story_penalty=0.0,
-                            position_penalty=0.0, subject_penalty=0.0, threshold=0.8,
-                            vectors="none")
+                            position_penalty=0.0, subject_penalty=0.0, contrast_penalty=0.0,
+                            max_shared_stories=1.0, threshold=0.8, vectors="none")
 """TF-IDF of lemmas alone, average linkage, one cut (its threshold chosen like the others)."""
 DEFAULT = ClusteringConfig()
 BEST = DEFAULT
@@ -55,6 +56,14 @@ GRID = {
 }
 """The constants searched by ``--choose`` (an earlier, coarser search found the optimum
 inside these ranges)."""
+STORY_GRID = {
+    "contrast_penalty": (0.0, 0.1, 0.2, 0.3, 0.5),
+    "max_shared_stories": (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2),
+    "min_shared_stories": (1, 2, 3, 5),
+}
+"""The constants of the story constraint and of the contrast penalty, searched by ``--choose
+NAMES --grid story`` with every other constant at its default (chosen before them); on a tie
+the smaller penalty and the weaker constraint win."""
 
 
 def find_corpora(root: Path) -> dict[str, tuple[Path, Path]]:
@@ -124,8 +133,8 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
           "taken past max_points distinct sentences)")
 
 
-def choose(corpora: dict[str, tuple[Path, Path]], names: list[str]) -> None:
-    """Grid search on ``names`` only; print the winner and its scores everywhere."""
+def choose(corpora: dict[str, tuple[Path, Path]], names: list[str], grid: dict = GRID) -> None:
+    """Grid search of ``grid`` on ``names`` only; print the winner and its scores everywhere."""
     parser = load_parser("spacy")
     prepared = {}
     for name, (stories_path, gold_path) in corpora.items():
@@ -141,9 +150,9 @@ def choose(corpora: dict[str, tuple[Path, Path]], names: list[str]) -> None:
         return float(np.mean([cluster_scores(cluster_events(c, config, space=s), g).bcubed_f1
                               for c, g, s in (prepared[n] for n in on)]))
 
-    keys = list(GRID)
+    keys = list(grid)
     best, best_f1 = None, -1.0
-    for values in itertools.product(*(GRID[k] for k in keys)):
+    for values in itertools.product(*(grid[k] for k in keys)):
         config = replace(DEFAULT, **dict(zip(keys, values, strict=True)))
         f1 = mean_f1(config, names)
         if f1 > best_f1:
@@ -216,13 +225,16 @@ def main() -> None:
     parser.add_argument("--corpora", type=Path, required=True, metavar="DIR")
     parser.add_argument("--choose", metavar="NAMES", help="comma-separated corpora to choose "
                         "the constants on")
+    parser.add_argument("--grid", choices=("all", "story"), default="all",
+                        help="with --choose: every constant, or the story constraint's only")
     parser.add_argument("--scale", action="store_true", help="time 1k/10k/100k sentences")
     parser.add_argument("--scale-one", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.scale_one:
         scale_one(args.corpora, args.scale_one)
     elif args.choose:
-        choose(find_corpora(args.corpora), args.choose.split(","))
+        choose(find_corpora(args.corpora), args.choose.split(","),
+               GRID if args.grid == "all" else STORY_GRID)
     elif args.scale:
         scale(args.corpora)
     else:

@@ -7,17 +7,28 @@ The distance between two sentences ``i`` and ``j`` is
           + same_story_penalty * [i and j are of one story]
           + position_penalty * |relative position of i - relative position of j|
           + subject_penalty * [both have a subject and they differ]
+          + contrast_penalty * [one is negated and the other not, or one's verb is the
+                                other's verb's complement, or both objects have adjectives
+                                and share none]
 
 - ``tfidf``: cosine of the TF-IDF vectors (scikit-learn) of the sentences' content lemmas;
-- ``verb_object``: cosine of a bag of parse features: the verb (with its particle), the
-  object, the verb-object pair, the subject's role;
+- ``verb_object``: cosine of a bag of parse features: the verb (with its particle; "not give"
+  when the parse negates it), a negation mark, the object and the object with each of its
+  adjectives ("strong drugs"), the verb-object pair, the subject's role;
 - ``vectors``: the mean of the GloVe cosines of the two verbs and of the two objects (the
   ``glove`` extra, :mod:`agents.experiments.vectors`); 0 without vectors;
 - two sentences of one story rarely tell one event, and an event keeps its place in the
-  story: the two penalties.
+  story: the two penalties; "would not give a prescription" is not "gave a prescription",
+  nor "refused to give a prescription", nor "bought weak medicine" "bought the strong
+  medicine": the contrast penalty, from the parse (a ``neg`` dependent; an ``xcomp`` verb;
+  the object's ``amod`` dependents), never from a word list.
 
 Average linkage (:mod:`agents.story_learning.linkage`) merges clusters while their mean
-distance is at most ``threshold``; clusters of fewer than ``min_event_size`` sentences are
+distance is at most ``threshold``, except two clusters told by too many of the same stories:
+never when the stories telling both are more than ``max_shared_stories`` of the stories
+telling the rarer one (and at least ``min_shared_stories``). The same-story penalty is a mean
+over pairs of sentences and fades between two large clusters of the same stories (going to
+the bank, leaving it); the constraint does not. Clusters of fewer than ``min_event_size`` sentences are
 discarded and listed. Sentences with one :attr:`SentenceFeatures.key` (identical once names and
 stop words are gone) are one weighted point, which changes nothing in the result and lets
 large corpora through; past ``max_points`` distinct points, a random sample of them is
@@ -63,8 +74,17 @@ class ClusteringConfig:
     subject_penalty: float = 0.3
     """Added when both sentences have a subject and they differ ("Sally hands John the bag"
     is not "John hands Sally the note")."""
+    contrast_penalty: float = 0.3
+    """Added when one sentence's verb is negated and the other's not, or one's verb is the
+    verb the other's governs ("gave" and "refused to give"), or both objects have adjectives
+    and none is shared ("strong drugs", "weak medicine")."""
     threshold: float = 0.85
     """Average linkage merges two clusters while their mean distance is at most this."""
+    max_shared_stories: float = 0.2
+    """Two clusters are never merged when the stories telling both, over the stories telling
+    the rarer one, exceed this share (1: no constraint; see :mod:`.linkage`)."""
+    min_shared_stories: int = 2
+    """... and at least this many stories tell both."""
     min_event_size: int = 4
     """Clusters of fewer sentences are discarded (Li et al. keep clusters of at least 4)."""
     vectors: str = "glove"
@@ -86,6 +106,10 @@ class ClusteringConfig:
             raise ValueError(f"min_event_size must be >= 1, got {self.min_event_size}")
         if self.vectors not in ("glove", "none"):
             raise ValueError(f"vectors must be glove or none, got {self.vectors!r}")
+        if not 0.0 <= self.max_shared_stories <= 1.0:
+            raise ValueError(f"max_shared_stories must be in [0, 1], got {self.max_shared_stories}")
+        if self.min_shared_stories < 1:
+            raise ValueError(f"min_shared_stories must be >= 1, got {self.min_shared_stories}")
         if self.max_points < 2:
             raise ValueError(f"max_points must be >= 2, got {self.max_points}")
 
@@ -114,6 +138,14 @@ class SentenceSpace:
     """Point -> mean relative position of its sentences (0 first, 1 last)."""
     subjects: np.ndarray
     """Point -> a code of its subject (-1: none)."""
+    negated: np.ndarray
+    """Point -> whether its verb is negated."""
+    verb_codes: np.ndarray
+    """Point -> a code of its verb's lemma without particle (-1: none)."""
+    complements: np.ndarray
+    """Point -> the code, among the verbs', of its verb's complement (-1: none)."""
+    modifiers: sp.csr_matrix
+    """Point x adjective of its object (0/1)."""
 
     def distance(self, config: ClusteringConfig, rows: np.ndarray | None = None,
                  columns: np.ndarray | None = None) -> np.ndarray:
@@ -138,6 +170,19 @@ class SentenceSpace:
         if config.subject_penalty:
             a, b = self.subjects[rows][:, None], self.subjects[columns][None, :]
             distance += config.subject_penalty * ((a != b) & (a >= 0) & (b >= 0))
+        if config.contrast_penalty:
+            negated_a = self.negated[rows][:, None]
+            contrast = negated_a != self.negated[columns][None, :]
+            count = np.asarray(self.modifiers.sum(axis=1)).ravel()
+            shared_modifiers = (self.modifiers[rows] @ self.modifiers[columns].T).toarray()
+            verbs, complements = self.verb_codes, self.complements
+            contrast |= ((complements[rows][:, None] >= 0)
+                         & (complements[rows][:, None] == verbs[columns][None, :]))
+            contrast |= ((complements[columns][None, :] >= 0)
+                         & (complements[columns][None, :] == verbs[rows][:, None]))
+            contrast |= ((count[rows][:, None] > 0) & (count[columns][None, :] > 0)
+                         & (shared_modifiers == 0))
+            distance += config.contrast_penalty * contrast
         np.maximum(distance, 0.0, out=distance)
         if columns is rows:
             np.fill_diagonal(distance, 0.0)
@@ -152,14 +197,20 @@ def _unit_rows(matrix: sp.csr_matrix) -> sp.csr_matrix:
 
 def _parse_bag(f: SentenceFeatures) -> list[str]:
     bag = []
-    if f.verb:
-        bag.append(f"v:{f.verb}")
+    negation = "not " if f.negated else ""  # "would not give" is not "gave"
+    verb = f"{negation}{f.verb}" if f.verb else None
+    if verb:
+        bag.append(f"v:{verb}")
         if " " in f.verb:  # "pull out" is also a kind of "pull"
-            bag.append(f"v:{f.verb.split()[0]}")
+            bag.append(f"v:{negation}{f.verb.split()[0]}")
+    if f.negated:
+        bag.append("neg")
     if f.object:
         bag.append(f"o:{f.object}")
-        if f.verb:
-            bag.append(f"vo:{f.verb}|{f.object}")
+        for modifier in f.modifiers:  # "strong drugs" is not "weak drugs"
+            bag.append(f"o:{modifier} {f.object}")
+        if verb:
+            bag.append(f"vo:{verb}|{f.object}")
     if f.subject:
         bag.append(f"s:{f.subject}")
     return bag
@@ -176,6 +227,15 @@ def _bag_matrix(bags: Sequence[Sequence[str]]) -> sp.csr_matrix:
                            shape=(len(bags), max(len(vocabulary), 1)))
     matrix.sum_duplicates()
     return _unit_rows(matrix)
+
+
+def _incidence(bags: Sequence[Sequence[str]]) -> sp.csr_matrix:
+    vocabulary: dict[str, int] = {}
+    pairs = {(i, vocabulary.setdefault(t, len(vocabulary))) for i, bag in enumerate(bags)
+             for t in bag}
+    rows, cols = zip(*sorted(pairs), strict=True) if pairs else ((), ())
+    return sp.csr_matrix((np.ones(len(rows)), (rows, cols)),
+                         shape=(len(bags), max(len(vocabulary), 1)))
 
 
 def _codes(values: Sequence[str | None]) -> np.ndarray:
@@ -244,26 +304,34 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
     tfidf = sp.csr_matrix(vectorizer.transform([f.lemmas or ("",) for f in point_features]))
     if vectors is None and config.vectors_weight > 0:
         vectors = _load_vectors(config.vectors)
+    verb_codes = _codes([f.verb.split()[0] if f.verb else None for f in point_features]
+                        + [f.complement for f in point_features])
     return SentenceSpace(
         sentences=sentences, features=features, point_of=point_of, weights=weights,
         tfidf=tfidf, verb_object=_bag_matrix([_parse_bag(f) for f in point_features]),
         verbs=_word_vectors([f.verb for f in point_features], vectors),
         objects=_word_vectors([f.object if f.object != "person" else None
                                for f in point_features], vectors),
-        stories=stories, positions=positions, subjects=_codes([f.subject for f in point_features]))
+        stories=stories, positions=positions, subjects=_codes([f.subject for f in point_features]),
+        negated=np.array([f.negated for f in point_features], dtype=bool),
+        verb_codes=verb_codes[:n], complements=verb_codes[n:],
+        modifiers=_incidence([f.modifiers for f in point_features]))
 
 
 def point_labels(space: SentenceSpace, config: ClusteringConfig) -> np.ndarray:
     """Cluster label of every point (all-pairs, or a sample and nearest-point assignment)."""
     n = len(space.weights)
     if n <= config.max_points:
-        return average_linkage_labels(space.distance(config), config.threshold, space.weights)
+        return average_linkage_labels(space.distance(config), config.threshold, space.weights,
+                                      space.stories, config.max_shared_stories,
+                                      config.min_shared_stories)
     rng = np.random.default_rng(config.seed)
     sample = np.sort(rng.choice(n, size=config.max_points, replace=False,
                                 p=space.weights / space.weights.sum()))
     labels = np.full(n, -1, dtype=np.int64)
-    labels[sample] = average_linkage_labels(space.distance(config, sample), config.threshold,
-                                            space.weights[sample])
+    labels[sample] = average_linkage_labels(
+        space.distance(config, sample), config.threshold, space.weights[sample],
+        space.stories[sample], config.max_shared_stories, config.min_shared_stories)
     rest = np.setdiff1d(np.arange(n), sample)
     next_label = labels.max() + 1
     for start in range(0, len(rest), 2000):

@@ -70,11 +70,20 @@ class SentenceFeatures:
     """The preposition before ``object`` when it is a prepositional object ("into")."""
     subject: str | None
     """The subject: :data:`MAIN`, :data:`OTHER` or a lemma ("police")."""
+    negated: bool = False
+    """The verb is negated: a ``neg`` dependent of it or of a verb it governs as a clausal
+    complement ("would not give", "said she could not give")."""
+    modifiers: tuple[str, ...] = ()
+    """The object's adjectival modifiers' lemmas ("strong" in "bought the strong drugs")."""
+    complement: str | None = None
+    """The lemma of the verb the main verb takes as its open complement ("give" in "refused
+    to give him a prescription"): the sentence tells of that act, not the act."""
 
     @property
     def key(self) -> tuple:
         """Everything the clustering looks at: sentences with one key are one point."""
-        return (self.lemmas, self.verb, self.object, self.preposition, self.subject)
+        return (self.lemmas, self.verb, self.object, self.preposition, self.subject,
+                self.negated, self.modifiers, self.complement)
 
 
 class SpacyParser:
@@ -172,7 +181,9 @@ def _spacy_features(doc, names: frozenset[str], main: str | None) -> SentenceFea
         return SentenceFeatures(lemmas, None, None, None, None)
     particle = next((c.lower_ for c in verb_token.children if c.dep_ == "prt"), None)
     verb = verb_token.lemma_.lower() + (f" {particle}" if particle else "")
-    obj, prep = _object(verb_token, names)
+    obj, prep, obj_token = _object(verb_token, names)
+    modifiers = () if obj_token is None else tuple(
+        c.lemma_.lower() for c in obj_token.children if c.dep_ == "amod" and c.is_alpha)
     subject = None
     for child in verb_token.children:
         if child.dep_ in ("nsubj", "nsubjpass"):
@@ -182,7 +193,23 @@ def _spacy_features(doc, names: frozenset[str], main: str | None) -> SentenceFea
         for child in verb_token.head.children:
             if child.dep_ == "nsubj":
                 subject = _role(child.lower_, names, main) or child.lemma_.lower()
-    return SentenceFeatures(lemmas, verb, obj, prep, subject)
+    complement = next((c.lemma_.lower() for c in verb_token.children
+                       if c.dep_ == "xcomp" and c.pos_ == "VERB"), None)
+    return SentenceFeatures(lemmas, verb, obj, prep, subject, _negated(verb_token), modifiers,
+                            complement)
+
+
+def _negated(verb) -> bool:
+    """A ``neg`` dependent of ``verb`` or of the verbs of its clausal complements."""
+    stack = [verb]
+    while stack:
+        token = stack.pop()
+        for child in token.children:
+            if child.dep_ == "neg":
+                return True
+            if child.dep_ in ("xcomp", "ccomp") and child.pos_ in ("VERB", "AUX"):
+                stack.append(child)
+    return False
 
 
 def _main_verb(doc):
@@ -199,7 +226,8 @@ def _main_verb(doc):
     return root
 
 
-def _object(verb, names: frozenset[str]) -> tuple[str | None, str | None]:
+def _object(verb, names: frozenset[str]):
+    """(object lemma, preposition, object token) of ``verb``; Nones when it has none."""
     def word(token) -> str:
         return "person" if token.lower_ in names or token.pos_ == "PRON" else token.lemma_.lower()
 
@@ -210,19 +238,19 @@ def _object(verb, names: frozenset[str]) -> tuple[str | None, str | None]:
     things += [a for c in objects for a in c.children if a.dep_ == "appos"
                and word(a) != "person"]
     if things:
-        return word(things[0]), None
+        return word(things[0]), None, things[0]
     if objects:
-        return "person", None
+        return "person", None, None
     for child in verb.children:
         if child.dep_ == "prep":
             pobj = next((c for c in child.children if c.dep_ == "pobj"), None)
             if pobj is not None:
-                return word(pobj), child.lower_
+                return word(pobj), child.lower_, pobj
     for child in verb.children:
         if child.dep_ in ("acomp", "advmod") and child.is_alpha \
                 and child.lower_ not in _STOP_WORDS:
-            return word(child), None
-    return None, None
+            return word(child), None, None
+    return None, None, None
 
 
 class LexicalParser:
@@ -259,7 +287,8 @@ class LexicalParser:
         if len(content) > 1 and content[1][0] > content[0][0] + 1:
             between = words[content[0][0] + 1]
             prep = between if between in ("into", "to", "for", "at", "in", "on", "from") else None
-        return SentenceFeatures(lemmas, verb, obj, prep, subject)
+        negated = any(w in ("not", "never") or w.endswith("n't") for w in words)
+        return SentenceFeatures(lemmas, verb, obj, prep, subject, negated)
 
 
 def _stem(word: str) -> str:
