@@ -19,14 +19,15 @@ def medoid(similarity: np.ndarray, weights: Sequence[int] | None = None) -> int:
 
 
 def event_name(features: SentenceFeatures, fallback: str) -> str:
-    """Verb, preposition and object of one sentence ("walk into bank"); its first content
+    """Verb, preposition and object of one sentence ("walk into bank"), with its negation and
+    the object's adjectives ("not give prescription", "buy weak medicine"); its first content
     lemmas when the parse found no verb; ``fallback`` when it has no content at all."""
     if features.verb:
-        words = [features.verb]
+        words = ["not", features.verb] if features.negated else [features.verb]
         if features.object and features.object != "person":
             if features.preposition:
                 words.append(features.preposition)
-            words.append(features.object)
+            words += [*features.modifiers, features.object]
         elif features.object == "person" and features.preposition:
             words += [features.preposition, "someone"]
         elif features.object == "person":
