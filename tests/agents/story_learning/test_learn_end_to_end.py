@@ -91,10 +91,15 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
     _check(gold_folder, hand_made, solver)
 
 
-@pytest.mark.xfail(strict=True, reason="the clustering puts going to and leaving a building in "
-                   "one event, given and refused prescriptions in one, and strong and weak "
-                   "purchases in one: the learned tree then pays for a detour to the doctor's "
-                   "office in C1 and for no prescription, so the agent steals in C2 and C3")
+@pytest.mark.xfail(strict=True, reason="the clustering keeps going to and leaving a building, "
+                   "given and refused prescriptions and strong and weak purchases apart, but "
+                   "the mapping leaves both examination events unmatched ('examine someone' "
+                   "is 0.88-0.89 from 'Get Examined', under the 0.90 threshold) and maps "
+                   "'buy weak medicine' to buying strong drugs too: training warns of five "
+                   "tree edges the world cannot act out (a refusal right after going to the "
+                   "doctor's office, 'withdraw cash' after going to the bank), an error here, "
+                   "and the exact agent enters the doctor's office without an examination "
+                   "in C2 and C3 and steals strong drugs")
 @pytest.mark.parametrize("solver", ("exact", "q-learning"))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
