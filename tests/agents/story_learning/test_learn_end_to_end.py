@@ -95,11 +95,13 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
                    "given and refused prescriptions and strong and weak purchases apart, but "
                    "the mapping leaves both examination events unmatched ('examine someone' "
                    "is 0.88-0.89 from 'Get Examined', under the 0.90 threshold) and maps "
-                   "'buy weak medicine' to buying strong drugs too: training warns of five "
-                   "tree edges the world cannot act out (a refusal right after going to the "
-                   "doctor's office, 'withdraw cash' after going to the bank), an error here, "
-                   "and the exact agent enters the doctor's office without an examination "
-                   "in C2 and C3 and steals strong drugs")
+                   "'buy weak medicine' to buying strong drugs too; one refusal event tells "
+                   "both places and is learned to follow going to the doctor's office, so "
+                   "the 4 stories refused at the clinic first are dropped; training warns of "
+                   "five tree edges the world cannot act out (a refusal right after going to "
+                   "the doctor's office, 'withdraw cash' after going to the bank), an error "
+                   "here, and the agent (exact, and Q-learning seed 0) enters the doctor's "
+                   "office without an examination in C2 and C3 and steals strong drugs")
 @pytest.mark.parametrize("solver", ("exact", "q-learning"))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
