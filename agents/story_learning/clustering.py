@@ -28,12 +28,12 @@ distance is at most ``threshold``, except two clusters told by too many of the s
 never when the stories telling both are more than ``max_shared_stories`` of the stories
 telling the rarer one (and at least ``min_shared_stories``). The same-story penalty is a mean
 over pairs of sentences and fades between two large clusters of the same stories (going to
-the bank, leaving it); the constraint does not. Clusters of fewer than ``min_event_size`` sentences are
-discarded and listed. Sentences with one :attr:`SentenceFeatures.key` (identical once names and
+the bank, leaving it); the constraint does not. Clusters of fewer than ``min_event_size``
+sentences are discarded and listed. Sentences with one :attr:`SentenceFeatures.key` (identical once names and
 stop words are gone) are one weighted point, which changes nothing in the result and lets
 large corpora through; past ``max_points`` distinct points, a random sample of them is
 clustered and every other point joins the event of its nearest sampled point (if within
-``threshold``).
+``threshold``; the story constraint is not checked for these).
 
 The constants were chosen once, on the coffee corpus only (see ``benchmarks/stories.py``), and
 are the same for every corpus.

@@ -8,7 +8,8 @@ Two parsers behind one function, :func:`parse_sentences`:
   when it is loaded, so a different build is refused rather than silently used.
 - ``lexical``: a fallback without any model: lower-cased words, a suffix-stripping
   lemmatizer, the verb taken as the first content word after the subject and the object as
-  the next one. It knows spelling, not grammar: weaker, and :func:`load_parser` says so in a
+  the next one, negation by the words "not", "never" and "n't" (no parse to ask), and no
+  adjectives. It knows spelling, not grammar: weaker, and :func:`load_parser` says so in a
   warning.
 
 Characters are found over the whole corpus (spaCy's PERSON entities, and proper nouns that
@@ -226,7 +227,7 @@ def _main_verb(doc):
     return root
 
 
-def _object(verb, names: frozenset[str]):
+def _object(verb, names: frozenset[str]) -> tuple[str | None, str | None, object]:
     """(object lemma, preposition, object token) of ``verb``; Nones when it has none."""
     def word(token) -> str:
         return "person" if token.lower_ in names or token.pos_ == "PRON" else token.lemma_.lower()
