@@ -51,6 +51,7 @@ from agents.mapping import (
 )
 from agents.rules import STEALING_ACTIONS, Action, action_label
 from agents.story_learning.events import LearnedEvent
+from agents.story_learning.naming import PERSON
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world_map import Building
 
@@ -222,7 +223,8 @@ def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[
 
 def event_texts(events: Sequence[LearnedEvent], parser=None,
                 max_extra: int = 3) -> dict[str, str]:
-    """Event name -> the text matched: the name, then up to ``max_extra`` content lemmas
+    """Event name -> the text matched: the name (less its person placeholder,
+    :data:`~agents.story_learning.naming.PERSON`, and its distinguishing number), then up to ``max_extra`` content lemmas
     (characters' names removed by the parse) that at least :data:`SHARED_WORDS` of the
     event's sentences contain, most shared first (ties: first seen)."""
     from agents.story_learning.parsing import parse_sentences
@@ -241,7 +243,10 @@ def event_texts(events: Sequence[LearnedEvent], parser=None,
         shared = sorted((w for w, n in counts.items()
                          if n >= SHARED_WORDS * len(event.sentences) and w not in named),
                         key=lambda w: -counts[w])
-        texts[event.name] = " ".join([event.name, *shared[:max_extra]])
+        # A character says nothing of the errand, nor does the number that keeps two
+        # events' names apart ("examine someone 2").
+        said = [w for w in event.name.split() if w != PERSON and not w.strip("'").isdigit()]
+        texts[event.name] = " ".join([*said, *shared[:max_extra]])
     return texts
 
 

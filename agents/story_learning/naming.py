@@ -8,7 +8,11 @@ import numpy as np
 
 from agents.story_learning.parsing import SentenceFeatures
 
-__all__ = ["distinct_names", "event_name", "medoid"]
+__all__ = ["PERSON", "distinct_names", "event_name", "medoid"]
+
+PERSON = "someone"
+"""The word a name uses for a person as object (\"examine someone\"): a character, not
+something the sentence says about the errand."""
 
 
 def medoid(similarity: np.ndarray, weights: Sequence[int] | None = None) -> int:
@@ -29,9 +33,9 @@ def event_name(features: SentenceFeatures, fallback: str) -> str:
                 words.append(features.preposition)
             words += [*features.modifiers, features.object]
         elif features.object == "person" and features.preposition:
-            words += [features.preposition, "someone"]
+            words += [features.preposition, PERSON]
         elif features.object == "person":
-            words.append("someone")
+            words.append(PERSON)
         return " ".join(words)
     if features.lemmas:
         return " ".join(features.lemmas[:3])

@@ -147,3 +147,16 @@ def test_bad_arguments_are_refused(vectors):
         propose_mapping([_event("go home")], vectors=vectors, labels="words")
     with pytest.raises(ValueError, match="no learned events"):
         propose_mapping([], vectors=vectors)
+
+
+def test_the_matched_text_drops_the_person_placeholder_and_the_name_s_number():
+    from agents.story_learning.action_matching import event_texts
+    from agents.story_learning.parsing import load_parser
+
+    said = [Sentence(f"{k}", f"s{k}", 1, text) for k, text in enumerate(
+        ["The nurse examined me.", "A nurse examined him.", "The nurse examined her."])]
+    texts = event_texts([LearnedEvent("examine someone 2", tuple(said))],
+                        parser=load_parser("lexical"))
+    words = texts["examine someone 2"].split()
+    assert words[0] == "examine" and "someone" not in words and "2" not in words
+    assert "nurse" in words  # the words most of its sentences share still come along
