@@ -16,16 +16,11 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-import os
-import re
 import sqlite3
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
-from serve import SECRET, TOKEN, percentile, run_phase
+from serve import SECRET, TOKEN, percentile, run_phase, start_server
 
 DRAFT = ["Sam woke up with a sore throat.", "Sam put on a coat.", "Sam walked to the clinic.",
          "The nurse checked Sam's temperature.", "Sam went to the doctor's office.",
@@ -64,25 +59,6 @@ def prepare_sessions(folder: Path, database: Path, count: int) -> tuple[Path, li
     return design, clients
 
 
-def start_server(folder: Path, design: Path, database: Path, threads: int):
-    """``quixote serve --config design`` on a free loopback port, logging to a file."""
-    env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET, "QUIXOTE_RESEARCHER_TOKEN": TOKEN}
-    log = folder / "server.log"
-    with log.open("w") as output:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "quixote", "serve", "--port", "0", "--config", str(design),
-             "--instance", str(folder / "instance"), "--db", f"sqlite:///{database}",
-             "--threads", str(threads)], stdout=output, stderr=subprocess.STDOUT, env=env)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and process.poll() is None:
-        found = re.search(r"participant URL: http://127\.0\.0\.1:(\d+)/", log.read_text())
-        if found:
-            return process, int(found.group(1))
-        time.sleep(0.05)
-    process.kill()
-    raise RuntimeError("the server did not start: " + log.read_text())
-
-
 def draft_requests(clients: list[dict], saves: int) -> list:
     """``saves`` draft saves spread over the given sessions, each session's in order, the
     draft growing by a sentence a save (up to the whole ten)."""
@@ -108,7 +84,8 @@ def main() -> None:
         database = folder / "bench.sqlite3"
         design, clients = prepare_sessions(folder, database,
                                            args.clients * SESSIONS_PER_CLIENT)
-        process, port = start_server(folder, design, database, args.threads)
+        process, port = start_server(folder, folder, f"sqlite:///{database}", args.threads,
+                                     ("--config", str(design)))
         try:
             with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
                 per_client = [draft_requests(clients[i::args.clients], args.saves_per_client)
