@@ -8,6 +8,8 @@ analysis reads them (and refuses a file that lacks a required column).
 
 from __future__ import annotations
 
+import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 __all__ = [
@@ -15,16 +17,27 @@ __all__ = [
     "AnswerColumn",
     "CHOICES",
     "COMPARISONS",
+    "COMPARISON_AGENTS",
+    "PUBLISHED_AGENT_PATTERN",
     "CONDITIONS",
     "RAW_ANSWERS",
     "REQUIRED_COLUMNS",
     "column_names",
+    "comparison_agent_expected",
+    "is_comparison_agent",
+    "study_comparisons",
 ]
 
 CONDITIONS = ("C1", "C2", "C3")
 """C1: every examination succeeds; C2: the first fails; C3: every one fails."""
 COMPARISONS = ("baseline", "human")
-"""The agent Quixote is compared against."""
+"""The paper's two agents Quixote is compared against (its Tables 2 and 3)."""
+COMPARISON_AGENTS = (*COMPARISONS, "locality", "human-played")
+"""The agents a study may compare Quixote with: the paper's two, the locality agent, and
+the data-driven human (the most common errand sequence of people's plays); and agents
+published from the workbench (:data:`PUBLISHED_AGENT_PATTERN`)."""
+PUBLISHED_AGENT_PATTERN = re.compile(r"wb-[a-z0-9][a-z0-9-]{0,12}")
+"""Names of agents published from the researcher workbench (``wb-<name>``)."""
 CHOICES = ("quixote", "other", "both")
 """Which agent the participant found more humanlike (``both``: equally)."""
 RAW_ANSWERS = ("first", "second", "both")
@@ -51,7 +64,8 @@ ANSWER_COLUMNS: tuple[AnswerColumn, ...] = (
     AnswerColumn("preview", "bool", False,
                  "true for the researcher's preview sessions, which do not count"),
     AnswerColumn("condition", "str", True, "C1, C2 or C3"),
-    AnswerColumn("comparison", "str", True, "the other agent: baseline or human"),
+    AnswerColumn("comparison", "str", True, "the other agent: baseline, human, or another comparison agent of the "
+                 "study server (locality, human-played, wb-<name>)"),
     AnswerColumn("quixote_position", "int", False,
                  "1 when Quixote's replay was shown first, 2 when second; empty if unknown"),
     AnswerColumn("answer", "str", False, "the button pressed: first, second or both"),
@@ -82,6 +96,39 @@ ANSWER_COLUMNS: tuple[AnswerColumn, ...] = (
 )
 
 REQUIRED_COLUMNS = tuple(c.name for c in ANSWER_COLUMNS if c.required)
+
+
+def is_comparison_agent(name: object) -> bool:
+    """Whether ``name`` is a valid comparison agent of the study server.
+
+    Examples
+    --------
+    >>> is_comparison_agent("locality"), is_comparison_agent("wb-rooms2"), \
+    ...     is_comparison_agent("localty")
+    (True, True, False)
+    """
+    return isinstance(name, str) and (name in COMPARISON_AGENTS
+                                      or PUBLISHED_AGENT_PATTERN.fullmatch(name) is not None)
+
+
+def comparison_agent_expected() -> str:
+    """What :func:`is_comparison_agent` accepts, for refusal messages."""
+    return (", ".join(COMPARISON_AGENTS)
+            + " or an agent published from the workbench (wb-<name>)")
+
+
+def study_comparisons(agents: Iterable[str]) -> tuple[str, ...]:
+    """The comparisons of a study whose answers name ``agents``: the paper's two first, in
+    their order (always, so that a study of the paper's design keeps its tables), then
+    every other agent found, sorted.
+
+    Examples
+    --------
+    >>> study_comparisons(["wb-rooms", "human", "locality", "human"])
+    ('baseline', 'human', 'locality', 'wb-rooms')
+    """
+    found = {str(agent) for agent in agents}
+    return (*COMPARISONS, *sorted(found.difference(COMPARISONS)))
 
 
 def column_names() -> tuple[str, ...]:

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
+from analysis.answers_schema import CHOICES, CONDITIONS
 from analysis.directional import DecisiveTest, EquivalenceTest, decisive_test, equivalence_test
 from analysis.exact_multinomial import exact_multinomial_pvalue
 from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
 from analysis.intervals import ShareInterval, goodman_intervals
-from analysis.tables import check_counts
+from analysis.tables import check_counts, comparisons_of
 
 __all__ = ["ChoiceTest", "ChoiceTests", "choice_tests", "holm_adjust"]
 
@@ -184,7 +184,7 @@ def choice_tests(counts: pd.DataFrame, confidence: float = 0.95,
     counts = check_counts(counts)
     cells = []
     left_out = []
-    for comparison in COMPARISONS:
+    for comparison in comparisons_of(counts):
         for condition in CONDITIONS:
             cell = counts[(counts["comparison"] == comparison)
                           & (counts["condition"] == condition)].set_index("choice")["count"]

@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
+from analysis.answers_schema import CHOICES, CONDITIONS
 from analysis.family_of_tests import ChoiceTests
 from analysis.ranking import Ranking
 from analysis.tables import AGENT_NAMES, agent_name
@@ -37,7 +37,7 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
     tests
         The family of tests (:func:`analysis.family_of_tests.choice_tests`).
     comparison
-        ``baseline`` or ``human``.
+        ``baseline``, ``human`` or any further comparison agent of the tests.
     ax
         Axes to draw on; a new figure's when ``None``.
 
@@ -53,9 +53,10 @@ def plot_shares(tests: ChoiceTests, comparison: str, ax: Axes | None = None) -> 
     >>> len(ax.patches)
     9
     """
-    if comparison not in COMPARISONS:
+    known = tuple(dict.fromkeys(t.comparison for t in tests))
+    if comparison not in known:
         raise ValueError(f"unknown comparison {comparison!r}; expected one of "
-                         f"{', '.join(COMPARISONS)}")
+                         f"{', '.join(known)}")
     if ax is None:
         ax = Figure(figsize=(6.4, 4.0), layout="constrained").subplots()
     present = [t for t in tests if t.comparison == comparison]

@@ -24,11 +24,12 @@ form, exactly as in the CSV export.
 
 Validation
 ----------
-A missing required column, an unknown condition, comparison agent, choice or button, a value
-of the wrong type, a duplicate ``answer_id``, a participant answering one condition twice,
-and a button that contradicts the un-blinded choice are each refused with a ``ValueError``
-that names the row (counted from 1, the header not counted) and quotes the value. Columns
-outside the schema are ignored.
+A missing required column, an unknown condition, comparison agent (every agent a study
+design may name is known: :func:`analysis.answers_schema.is_comparison_agent`), choice or
+button, a value of the wrong type, a duplicate ``answer_id``, a participant answering one
+condition twice, and a button that contradicts the un-blinded choice are each refused with a
+``ValueError`` that names the row (counted from 1, the header not counted) and quotes the
+value. Columns outside the schema are ignored.
 """
 
 from __future__ import annotations
@@ -47,12 +48,13 @@ import pandas as pd
 from analysis.answers_schema import (
     ANSWER_COLUMNS,
     CHOICES,
-    COMPARISONS,
     CONDITIONS,
     RAW_ANSWERS,
     REQUIRED_COLUMNS,
     AnswerColumn,
     column_names,
+    comparison_agent_expected,
+    is_comparison_agent,
 )
 
 __all__ = [
@@ -383,7 +385,7 @@ def _row_label(answers: pd.DataFrame, index: int) -> str:
 
 def _check_domains(answers: pd.DataFrame) -> None:
     allowed: dict[str, tuple[Any, ...]] = {
-        "condition": CONDITIONS, "comparison": COMPARISONS, "choice": CHOICES,
+        "condition": CONDITIONS, "choice": CHOICES,
         "answer": RAW_ANSWERS, "quixote_position": (1, 2), "comparison_index": (1, 2, 3),
     }
     what = {"condition": "condition", "comparison": "comparison agent", "choice": "choice",
@@ -399,6 +401,13 @@ def _check_domains(answers: pd.DataFrame) -> None:
             raise _RowError(index + 1, f"{_row_label(answers, index)}: unknown {what[name]} "
                              f"{value!r}; expected one of "
                              f"{', '.join(str(v) for v in values)}")
+    agents = answers["comparison"]
+    bad = agents.notna() & ~agents.map(is_comparison_agent).astype(bool)
+    if bad.any():
+        index = int(bad.to_numpy().nonzero()[0][0])
+        raise _RowError(index + 1, f"{_row_label(answers, index)}: unknown comparison agent "
+                         f"{agents.iat[index]!r}; expected one of "
+                         f"{comparison_agent_expected()}")
 
 
 def _check_consistency(answers: pd.DataFrame) -> None:

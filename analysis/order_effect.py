@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass
 import pandas as pd
 from scipy import stats
 
-from analysis.answers_schema import COMPARISONS
+from analysis.answers_schema import study_comparisons
 from analysis.loading import without_preview
 
 __all__ = ["OrderEffect", "order_effect_frame", "order_effects", "shown_side_chosen"]
@@ -106,7 +106,7 @@ def order_effects(answers: pd.DataFrame) -> tuple[OrderEffect, ...]:
     counted = without_preview(answers)
     sides = shown_side_chosen(counted)
     effects = [_order_effect("all", sides)]
-    for comparison in COMPARISONS:
+    for comparison in study_comparisons(counted["comparison"].dropna()):
         effects.append(_order_effect(comparison, sides[counted["comparison"] == comparison]))
     return tuple(effects)
 

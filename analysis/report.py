@@ -26,13 +26,19 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.answers_schema import COMPARISONS
 from analysis.family_of_tests import ChoiceTest
 from analysis.figures import plot_ranking, plot_shares, save_figure
 from analysis.order_effect import order_effect_frame
 from analysis.participant_tests import ParticipantTest
 from analysis.study_analysis import StudyAnalysis
-from analysis.tables import AGENT_NAMES, agent_name, as_printed, choice_table, table1
+from analysis.tables import (
+    AGENT_NAMES,
+    agent_name,
+    as_printed,
+    choice_table,
+    comparisons_of,
+    table1,
+)
 
 __all__ = [
     "latex_table",
@@ -250,7 +256,7 @@ def latex_table(frame: pd.DataFrame, caption: str, label: str, index: bool = Tru
 def _tidy_tables(analysis: StudyAnalysis) -> dict[str, pd.DataFrame]:
     counts = analysis.counts
     tidy = {"table1": table1(counts)}
-    for comparison in COMPARISONS:
+    for comparison in comparisons_of(counts):
         tidy[_choice_table_name(comparison)] = choice_table(counts, comparison)
     return tidy
 
@@ -265,15 +271,17 @@ def _choice_table_name(comparison: str) -> str:
     return {"baseline": "table2", "human": "table3"}.get(comparison, f"choices_{comparison}")
 
 
-def _printed_tables(tidy: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
+def _printed_tables(tidy: dict[str, pd.DataFrame],
+                    comparisons: Sequence[str]) -> dict[str, pd.DataFrame]:
     return {"table1": as_printed(tidy["table1"]),
             **{_choice_table_name(c): as_printed(tidy[_choice_table_name(c)], c)
-               for c in COMPARISONS}}
+               for c in comparisons}}
 
 
 def render_report(analysis: StudyAnalysis, figure_names: Sequence[str] = ()) -> str:
     """The Markdown report: source, tables, tests, sentences, order effect, checks."""
-    return _render(analysis, _printed_tables(_tidy_tables(analysis)),
+    return _render(analysis, _printed_tables(_tidy_tables(analysis),
+                                             comparisons_of(analysis.counts)),
                    results_table(analysis.tests), figure_names)
 
 
@@ -287,7 +295,7 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
            if analysis.preview_left_out else "") + ".", "",
         "## Table 1: responses per comparison and condition", "",
         markdown_table(printed["table1"], index=True), "",
-        *[line for comparison in COMPARISONS for line in (
+        *[line for comparison in comparisons_of(analysis.counts) for line in (
             f"## {_choice_table_title(comparison)}", "",
             markdown_table(printed[_choice_table_name(comparison)], index=True), "")],
         "## Tests against uniform (the paper's)", "",
@@ -361,7 +369,7 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
         written.append(path)
 
     tidy = _tidy_tables(analysis)
-    printed = _printed_tables(tidy)
+    printed = _printed_tables(tidy, comparisons_of(analysis.counts))
     results = results_table(analysis.tests)
     frames = {"counts": analysis.counts, **tidy, "tests": analysis.tests.to_frame(),
               "order_effect": order_effect_frame(analysis.order_effects),
@@ -376,7 +384,7 @@ def write_report(analysis: StudyAnalysis, out_dir: str | Path) -> list[Path]:
         write(f"{name}.tex", latex_table(frame, caption, f"tab:{name}"))
     write("tests.tex", latex_table(results, TABLE_CAPTIONS["tests"], "tab:tests", index=False))
     figures = []
-    for comparison in COMPARISONS:
+    for comparison in comparisons_of(analysis.counts):
         if not any(t.comparison == comparison for t in analysis.tests):
             continue
         ax = plot_shares(analysis.tests, comparison)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import pandas as pd
 from scipy import stats
 
-from analysis.answers_schema import COMPARISONS, CONDITIONS
+from analysis.answers_schema import COMPARISONS, CONDITIONS, study_comparisons
 from analysis.exact_multinomial import exact_multinomial_pvalue
 from analysis.family_of_tests import ChoiceTests, choice_tests
 from analysis.loading import without_preview
@@ -31,7 +31,13 @@ from analysis.participant_tests import (
 )
 from analysis.ranking import Ranking, pairwise_outcomes, rank_agents
 from analysis.settings import AnalysisSettings, load_settings
-from analysis.tables import AGENT_NAMES, answers_from_counts, count_choices, table1
+from analysis.tables import (
+    agent_name,
+    answers_from_counts,
+    comparisons_of,
+    count_choices,
+    table1,
+)
 
 __all__ = ["SIGNIFICANCE_LEVEL", "StudyAnalysis", "analyze_answers", "analyze_paper"]
 
@@ -100,8 +106,9 @@ def _balance_checks(counts: pd.DataFrame) -> list[str]:
     """Per condition: were the comparison agents shown about equally often?"""
     responses = table1(counts).set_index(["comparison", "condition"])["responses"]
     sentences = []
+    comparisons = comparisons_of(counts)
     for condition in CONDITIONS:
-        shown = [int(responses[(c, condition)]) for c in COMPARISONS]
+        shown = [int(responses[(c, condition)]) for c in comparisons]
         if sum(shown) == 0:
             continue
         if len(shown) == 2:
@@ -110,22 +117,23 @@ def _balance_checks(counts: pd.DataFrame) -> list[str]:
         else:
             test = "exact multinomial test"
             pvalue = exact_multinomial_pvalue(shown)
-        against = "; ".join(f"{n} against {AGENT_NAMES.get(c, c)}"
-                            for c, n in zip(COMPARISONS, shown, strict=True))
+        against = "; ".join(f"{n} against {agent_name(c)}"
+                            for c, n in zip(comparisons, shown, strict=True))
         sentences.append(f"Assignment balance, {condition}: answers {against} ({test} of "
                          f"equal chances, p = {pvalue:.3g}).")
     return sentences
 
 
 def _left_out_checks(tests: ChoiceTests) -> list[str]:
-    return [f"Quixote vs {AGENT_NAMES.get(c, c)}, {k}: no answers, so left out of the family "
+    return [f"Quixote vs {agent_name(c)}, {k}: no answers, so left out of the family "
             f"of tests ({len(tests)} tests remain for Holm's correction)."
             for c, k in tests.left_out]
 
 
 def _participant_tests(answers: pd.DataFrame,
                        settings: AnalysisSettings) -> tuple[ParticipantTest, ...]:
-    present = [c for c in COMPARISONS if (answers["comparison"] == c).any()]
+    present = [c for c in study_comparisons(answers["comparison"].dropna())
+               if (answers["comparison"] == c).any()]
     rng = settings.permutation_seed
     return (participant_order_effect(answers, settings.permutations, rng),
             *(participant_preference(answers, c, settings.permutations, rng) for c in present))

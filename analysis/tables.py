@@ -1,8 +1,10 @@
 """The paper's Tables 1-3, as tidy DataFrames, from answers or from counts.
 
 Everything starts from the tidy *counts* frame: one row per comparison x condition x choice,
-columns ``comparison``, ``condition``, ``choice``, ``count``, with every one of the 18
-combinations present (zeros included) in the schema's order. :func:`count_choices` makes it
+columns ``comparison``, ``condition``, ``choice``, ``count``, with every combination present
+(zeros included) in the schema's order: 18 for the paper's two comparisons, 9 more for each
+further comparison agent the answers name (:func:`analysis.answers_schema.study_comparisons`
+gives their order; :func:`comparisons_of` reads it back). :func:`count_choices` makes it
 from validated answers; :func:`analysis.paper.paper_counts` reads the paper's.
 
 - Table 1: responses per comparison x condition (:func:`table1`).
@@ -16,7 +18,13 @@ from __future__ import annotations
 
 import pandas as pd
 
-from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
+from analysis.answers_schema import (
+    CHOICES,
+    CONDITIONS,
+    comparison_agent_expected,
+    is_comparison_agent,
+    study_comparisons,
+)
 from analysis.loading import without_preview
 
 __all__ = [
@@ -26,6 +34,7 @@ __all__ = [
     "as_printed",
     "check_counts",
     "choice_table",
+    "comparisons_of",
     "count_choices",
     "table1",
     "table2",
@@ -71,7 +80,8 @@ def count_choices(answers: pd.DataFrame) -> pd.DataFrame:
     (1, 18)
     """
     counted = without_preview(answers)
-    grid = pd.MultiIndex.from_product([COMPARISONS, CONDITIONS, CHOICES],
+    grid = pd.MultiIndex.from_product([study_comparisons(counted["comparison"].dropna()),
+                                       CONDITIONS, CHOICES],
                                       names=list(COUNT_COLUMNS[:3]))
     sizes = counted.groupby(list(COUNT_COLUMNS[:3])).size()
     return (sizes.reindex(grid, fill_value=0).astype("int64").rename("count").reset_index())
@@ -103,7 +113,11 @@ def check_counts(counts: pd.DataFrame) -> pd.DataFrame:
     if missing:
         raise ValueError(f"counts lack column {missing[0]!r}; expected columns "
                          f"{', '.join(COUNT_COLUMNS)}")
-    for name, allowed in zip(COUNT_COLUMNS[:3], (COMPARISONS, CONDITIONS, CHOICES), strict=True):
+    bad = counts.loc[~counts["comparison"].map(is_comparison_agent).astype(bool), "comparison"]
+    if len(bad):
+        raise ValueError(f"unknown comparison {bad.iloc[0]!r} in counts; expected one of "
+                         f"{comparison_agent_expected()}")
+    for name, allowed in zip(COUNT_COLUMNS[1:3], (CONDITIONS, CHOICES), strict=True):
         bad = counts.loc[~counts[name].isin(allowed), name]
         if len(bad):
             raise ValueError(f"unknown {name} {bad.iloc[0]!r} in counts; expected one of "
@@ -117,9 +131,23 @@ def check_counts(counts: pd.DataFrame) -> pd.DataFrame:
         row = counts[counts.duplicated(subset=keys)].iloc[0]
         raise ValueError(f"counts list {row['comparison']} {row['condition']} "
                          f"{row['choice']} twice; expected one row per combination")
-    grid = pd.MultiIndex.from_product([COMPARISONS, CONDITIONS, CHOICES], names=keys)
+    grid = pd.MultiIndex.from_product([study_comparisons(counts["comparison"]), CONDITIONS,
+                                       CHOICES], names=keys)
     tidy = counts.assign(count=values.astype("int64")).set_index(keys)["count"]
     return tidy.reindex(grid, fill_value=0).reset_index()
+
+
+def comparisons_of(counts: pd.DataFrame) -> tuple[str, ...]:
+    """The comparison agents of a tidy counts frame, in its order: the paper's two, then
+    any further agent of the study, sorted.
+
+    Examples
+    --------
+    >>> from analysis.paper import paper_counts
+    >>> comparisons_of(paper_counts())
+    ('baseline', 'human')
+    """
+    return tuple(dict.fromkeys(check_counts(counts)["comparison"]))
 
 
 def table1(counts: pd.DataFrame) -> pd.DataFrame:
@@ -146,10 +174,11 @@ def choice_table(counts: pd.DataFrame, comparison: str) -> pd.DataFrame:
     >>> choice_table(paper_counts(), "human").query("condition == 'C1'")["count"].tolist()
     [3, 9, 21]
     """
-    if comparison not in COMPARISONS:
-        raise ValueError(f"unknown comparison {comparison!r}; expected one of "
-                         f"{', '.join(COMPARISONS)}")
     counts = check_counts(counts)
+    known = comparisons_of(counts)
+    if comparison not in known:
+        raise ValueError(f"unknown comparison {comparison!r}; expected one of "
+                         f"{', '.join(known)}")
     chosen = counts[counts["comparison"] == comparison]
     return chosen[["condition", "choice", "count"]].reset_index(drop=True)
 
@@ -174,14 +203,15 @@ def as_printed(table: pd.DataFrame, comparison: str | None = None) -> pd.DataFra
     if "responses" in table.columns:
         wide = table.pivot(index="comparison", columns="condition", values="responses")
         # the paper's order (human first), then any further comparison agents
-        rows = [c for c in ("human", "baseline") if c in COMPARISONS]
-        rows += [c for c in COMPARISONS if c not in rows]
+        present = list(dict.fromkeys(table["comparison"]))
+        rows = [c for c in ("human", "baseline") if c in present]
+        rows += [c for c in present if c not in rows]
         wide = wide.reindex(index=rows, columns=list(CONDITIONS))
         wide.index = [f"Quixote vs {agent_name(c)}" for c in wide.index]
     else:
-        if comparison not in COMPARISONS:
+        if not is_comparison_agent(comparison):
             raise ValueError(f"a choice table needs its comparison, one of "
-                             f"{', '.join(COMPARISONS)}; got {comparison!r}")
+                             f"{comparison_agent_expected()}; got {comparison!r}")
         wide = table.pivot(index="condition", columns="choice", values="count")
         wide = wide.reindex(index=list(CONDITIONS), columns=list(CHOICES))
         wide.index = [f"Condition {c[1:]}" for c in wide.index]

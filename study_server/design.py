@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,7 +16,13 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from analysis.answers_schema import COMPARISONS, CONDITIONS
+from analysis.answers_schema import (
+    COMPARISON_AGENTS,
+    COMPARISONS,
+    CONDITIONS,
+    PUBLISHED_AGENT_PATTERN,
+    is_comparison_agent,
+)
 from study_server.phases import PHASES, Validator, load_phase
 
 __all__ = [
@@ -33,14 +38,11 @@ __all__ = [
 
 AGENTS = ("quixote", *COMPARISONS)
 """The study's three agents."""
-COMPARISON_AGENTS = (*COMPARISONS, "locality", "human-played")
-"""The agents a design may compare Quixote with: the paper's two, the locality agent, and
-the data-driven human (the most common errand sequence of people's plays; ``quixote replays
---plays DIR`` makes its replays); and agents published from the workbench
-(:data:`PUBLISHED_AGENT_PATTERN`)."""
-PUBLISHED_AGENT_PATTERN = re.compile(r"wb-[a-z0-9][a-z0-9-]{0,12}")
-"""Names of agents published from the workbench; which exist is the data of its
-``published_agents`` table, checked when the server starts."""
+# COMPARISON_AGENTS and PUBLISHED_AGENT_PATTERN (re-exported here) are defined once, in
+# analysis.answers_schema, so that the analysis accepts exactly the agents a design may name;
+# ``quixote replays --plays DIR`` makes the human-played agent's replays, and which wb-
+# agents exist is the data of the workbench's ``published_agents`` table, checked when the
+# server starts.
 DEFAULT_DESIGN_NAME = "default_study.toml"
 """The shipped design file, inside this package."""
 
@@ -102,9 +104,7 @@ def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
 
 def _agent_list(value: Any) -> bool:
     return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(isinstance(v, str) and (v in COMPARISON_AGENTS
-                                            or PUBLISHED_AGENT_PATTERN.fullmatch(v))
-                    for v in value))
+            and all(is_comparison_agent(v) for v in value))
 
 
 def _condition_list(value: Any) -> bool:

@@ -133,8 +133,7 @@ def _html_table(frame, index: bool) -> str:
 
 def _fragment() -> str:
     from analysis import report
-    from analysis.answers_schema import COMPARISONS
-    from analysis.tables import agent_name, as_printed, choice_table, table1
+    from analysis.tables import agent_name, as_printed, choice_table, comparisons_of, table1
 
     result, error, key, said = _analysis()
     progress = _progress(result)
@@ -146,7 +145,7 @@ def _fragment() -> str:
             table1=_html_table(as_printed(table1(counts)), index=True),
             choice_tables=[(f"Quixote vs {agent_name(c)}",
                             _html_table(as_printed(choice_table(counts, c), c), index=True))
-                           for c in COMPARISONS],
+                           for c in comparisons_of(counts)],
             tests=_html_table(report.results_table(result.tests), index=False),
             claims=_html_table(report.claims_table(result.tests), index=False),
             ranking=_html_table(report.ranking_table(result), index=False),
