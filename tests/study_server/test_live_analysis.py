@@ -114,3 +114,65 @@ def test_the_live_report_refreshes_in_chromium(app, kit, tmp_path, browser):
     finally:
         server.shutdown()
         thread.join(timeout=5)
+
+
+@pytest.fixture
+def locality_replays(tmp_path, replay_dir):
+    """The test replays plus real locality-agent replays (exact solution), one folder."""
+    import hashlib
+    import json
+    import shutil
+
+    from agents.policies import train_policy
+    from agents.rollout import rollout
+    from agents.scenario import Scenario
+    from replays.recording import replay_from_rollout
+    from replays.replay_format import write_replay
+
+    folder = tmp_path / "replays"
+    shutil.copytree(replay_dir, folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    scenario = Scenario()
+    policy = train_policy(scenario, "locality", solver="exact")
+    for condition in ("C1", "C2", "C3"):
+        run = rollout(policy, condition, scenario.tree, scenario.mapping)
+        path = write_replay(replay_from_rollout(run, scenario.world_map, seed=0,
+                                                policy_hash=None,
+                                                created_at="2026-01-01T00:00:00Z"),
+                            folder / f"locality-{condition}.json")
+        manifest["replays"].append({"agent": "locality", "condition": condition,
+                                    "file": path.name,
+                                    "sha256": hashlib.sha256(path.read_bytes()).hexdigest()})
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    return folder
+
+
+def test_the_live_report_shows_a_further_comparison_agent(make_app, kit, tmp_path,
+                                                          locality_replays):
+    app = make_app(config={"REPLAYS": str(locality_replays)},
+                   study={"comparison_agents": ["baseline", "human", "locality"]})
+    client, settings = researcher(app, kit, tmp_path)
+    answer_all(app, kit, people=6)
+    fragment = html.unescape(client.get("/researcher/analysis/fragment").get_data(as_text=True))
+    export = tmp_path / "answers.csv"
+    export.write_bytes(client.get("/researcher/answers.csv").data)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        expected = analyze_answers(load_answers(export), source=str(export),
+                                   settings=load_settings(settings))
+    assert "locality" in set(load_answers(export)["comparison"])
+    assert "Quixote vs Locality" in fragment
+    locality = [t for t in expected.tests if t.comparison == "locality"]
+    assert locality
+    for test in locality:
+        assert result_sentence(test, expected.alpha) in fragment
+    assert "locality" in {a.agent for a in expected.ranking}
+    for agent in expected.ranking:
+        assert f"{agent.strength:+.2f}" in fragment
+    assert 'alt="shares_locality"' in fragment
+    figure = client.get("/researcher/analysis/figure/shares_locality.svg")
+    assert figure.status_code == 200 and b"<svg" in figure.data[:400]
+    # the power plan covers the paper's cells only: the locality cells say so
+    progress = client.get("/researcher/analysis/progress.json").get_json()["progress"]
+    assert {c["planned"] for c in progress if c["comparison"] == "locality"} == {None}
+    assert "no plan" in fragment
