@@ -365,7 +365,8 @@ def plan_study(cells: Sequence[tuple[str, str, Sequence[float]]], target_power: 
 
 def paper_shares(counts: pd.DataFrame) -> pd.DataFrame:
     """Observed answer shares per comparison and condition (columns comparison, condition,
-    quixote, other, both), e.g. of :func:`analysis.paper.paper_counts`."""
+    quixote, other, both), e.g. of :func:`analysis.paper.paper_counts`. Only the paper's two
+    comparisons: power plans exist for the paper's cells, not for further agents."""
     counts = check_counts(counts)
     wide = counts.pivot_table(index=["comparison", "condition"], columns="choice",
                               values="count", aggfunc="sum")
