@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.experiments.matching import ActionLabel, action_labels, similarity_matrix
+from agents.experiments.matching import ActionLabel, action_labels
 from agents.mapping import (
     OUTCOME_FAILURE,
     OUTCOME_SUCCESS,
@@ -56,13 +56,18 @@ from agents.story_learning.world_needs import WorldNeeds
 from agents.world_map import Building
 
 __all__ = [
+    "CONTEXT_MARK",
     "DEFAULT_THRESHOLD",
+    "LIGHT_WORDS",
+    "MARGIN",
+    "NAME_WEIGHT",
     "NEAR_MISS",
     "NEGATION_CUES",
     "Candidate",
     "EventProposal",
     "ProposedMapping",
     "event_texts",
+    "matched_words",
     "mapping_toml",
     "propose_mapping",
 ]
@@ -81,6 +86,21 @@ NEGATION_CUES = re.compile(
     r"\b(?:not|no|never|neither|nor|without|refus\w*|declin\w*|den(?:y|ied|ies)|"
     r"turn\w* (?:me |him |her |them |us )?down)\b|n't\b", re.IGNORECASE)
 """English negation: a sentence with one of these says something did not happen."""
+
+LIGHT_WORDS = frozenset({"go", "get", "come", "do", "have", "be", "make", "to", "at", "the",
+                         "a", "an", "of", "in", "s"})
+"""Words dropped from both sides before averaging: light verbs ("get examined" says
+"examine", "go to the bank" says "bank") and the matcher's own stop words. "not" and "up"
+stay (SPEC section 8: Not Receive Prescription, Pick up)."""
+
+NAME_WEIGHT = 2.0
+"""The weight in the average of each word that says what happens (the event's name: its
+medoid's verb, modifier and object, and the shared words the parses give those roles); the
+context words weigh 1 together, however many they are (the place and the person it happens
+with, not what happens)."""
+
+MARGIN = 0.05
+"""Two labels whose cosines lie this close are told apart by the words that differ."""
 
 _PLACES = len(Building) + 1
 
@@ -221,33 +241,105 @@ def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[
     return labels, outcomes
 
 
+CONTEXT_MARK = " | "
+"""Parts an event's text: what happens (before the mark) and where or with whom (after it)."""
+
+
 def event_texts(events: Sequence[LearnedEvent], parser=None,
                 max_extra: int = 3) -> dict[str, str]:
     """Event name -> the text matched: the name (less its person placeholder,
-    :data:`~agents.story_learning.naming.PERSON`, and its distinguishing number), then up to ``max_extra`` content lemmas
-    (characters' names removed by the parse) that at least :data:`SHARED_WORDS` of the
-    event's sentences contain, most shared first (ties: first seen)."""
+    :data:`~agents.story_learning.naming.PERSON`, and its distinguishing number), then up to
+    ``max_extra`` content lemmas (characters' names removed by the parse) that at least
+    :data:`SHARED_WORDS` of the event's sentences contain, most shared first (ties: first
+    seen). A shared lemma that most of those sentences' parses give as the verb, its
+    complement, the object or the object's modifier ("give" in "refused to give me a
+    prescription") says what happens and joins the name; the others (the place, the person:
+    "clinic" in "a nurse at the clinic examined me") follow :data:`CONTEXT_MARK`."""
     from agents.story_learning.parsing import parse_sentences
 
     sentences = [s for e in events for s in e.sentences]
     features = parse_sentences([s.text for s in sentences], [s.story for s in sentences],
                                parser)
     lemmas_of = {s.id: set(f.lemmas) for s, f in zip(sentences, features, strict=True)}
+    roles_of = {s.id: {w for part in (f.verb, f.object, f.complement, *f.modifiers) if part
+                       for w in part.split()}
+                for s, f in zip(sentences, features, strict=True)}
     texts = {}
     for event in events:
         named = set(event.name.lower().split())
         counts: dict[str, int] = {}
+        roles: dict[str, int] = {}
         for s in event.sentences:
             for lemma in sorted(lemmas_of[s.id]):
                 counts[lemma] = counts.get(lemma, 0) + 1
+                roles[lemma] = roles.get(lemma, 0) + (lemma in roles_of[s.id])
         shared = sorted((w for w, n in counts.items()
                          if n >= SHARED_WORDS * len(event.sentences) and w not in named),
-                        key=lambda w: -counts[w])
+                        key=lambda w: -counts[w])[:max_extra]
         # A character says nothing of the errand, nor does the number that keeps two
         # events' names apart ("examine someone 2").
         said = [w for w in event.name.split() if w != PERSON and not w.strip("'").isdigit()]
-        texts[event.name] = " ".join([*said, *shared[:max_extra]])
+        said += [w for w in shared if roles[w] > counts[w] / 2]
+        context = [w for w in shared if w not in said]
+        texts[event.name] = " ".join(said) + (CONTEXT_MARK + " ".join(context)
+                                              if context else "")
     return texts
+
+
+def matched_words(texts: Sequence[str], parser=None) -> list[tuple[str, ...]]:
+    """What each text says, as the matcher compares it: lower-cased lemmas by ``parser``
+    (spaCy's, or the lexical fallback's stems; default:
+    :func:`~agents.story_learning.parsing.load_parser`), less :data:`LIGHT_WORDS`. A text
+    of light words only keeps them all ("go")."""
+    from agents.story_learning.parsing import load_parser
+
+    parser = parser or load_parser()
+    lowered = [" ".join(t.lower().replace("'s", " ").split()) for t in texts]
+    nlp = getattr(parser, "nlp", None)
+    if nlp is not None:
+        lemmas = [[t.lemma_.lower() for t in doc if t.is_alpha] for doc in nlp.pipe(lowered)]
+    else:
+        from agents.story_learning.parsing import _stem
+
+        lemmas = [[_stem(w) for w in re.findall(r"[a-z]+", t)] for t in lowered]
+    return [tuple(w for w in words if w not in LIGHT_WORDS) or tuple(words)
+            for words in lemmas]
+
+
+def _average(words: Sequence[str], weights: Sequence[float], vectors) -> np.ndarray | None:
+    found = [(v, w) for v, w in ((vectors.vector(x), w) for x, w in zip(words, weights,
+                                                                         strict=True))
+             if v is not None]
+    if not found:
+        return None
+    vector = np.average([v for v, _ in found], axis=0, weights=[w for _, w in found])
+    return vector / np.linalg.norm(vector)
+
+
+def _similarities(event_words: Sequence[tuple[str, ...]], named: Sequence[set[str]],
+                  label_words: Sequence[tuple[str, ...]], vectors) -> np.ndarray:
+    """Cosine ``[event, label]`` of weighted averages (:data:`NAME_WEIGHT`); ``named``: the
+    words of each event that say what happens; a label is all that."""
+    rows = []
+    for words, names in zip(event_words, named, strict=True):
+        context = sum(1 for w in words if w not in names)
+        rows.append(_average(words, [NAME_WEIGHT if w in names else 1.0 / context
+                                     for w in words], vectors))
+    columns = [_average(words, [1.0] * len(words), vectors) for words in label_words]
+    phrases = [*event_words, *label_words]
+    missing = [" ".join(p) for p, r in zip(phrases, [*rows, *columns], strict=True)
+               if r is None]
+    if missing:
+        raise ValueError(f"no word of {missing} has a vector")
+    return np.array(rows) @ np.array(columns).T
+
+
+def _told_apart(said: set[str], first: tuple[str, ...], second: tuple[str, ...]) -> int:
+    """Which of two labels the event's words choose by the words the labels do not share
+    ("weak" against "strong"): 0 or 1, or -1 when both or neither of them are said."""
+    own = [set(first) - set(second), set(second) - set(first)]
+    told = [bool(words & said) for words in own]
+    return told.index(True) if told.count(True) == 1 else -1
 
 
 def _is_stealing(trigger: int) -> bool:
@@ -263,9 +355,17 @@ def _weight(candidate: Candidate, weighting: str) -> float:
 
 
 def _propose(event: LearnedEvent, text: str, row: np.ndarray, labels: list[ActionLabel],
-             outcome_index: set[int], threshold: float) -> EventProposal:
+             outcome_index: set[int], threshold: float, said: set[str],
+             label_words: Sequence[tuple[str, ...]]) -> EventProposal:
     """One event's candidates and matches (the rules of the module docstring)."""
-    order = np.argsort(-row, kind="stable")
+    order = list(np.argsort(-row, kind="stable"))
+    passed_over = None
+    if len(order) > 1 and row[order[0]] - row[order[1]] <= MARGIN:
+        chosen = _told_apart(said, label_words[order[0]], label_words[order[1]])
+        if chosen >= 0:
+            if chosen == 1:
+                order[0], order[1] = order[1], order[0]
+            passed_over = order[1]
     candidates = tuple(Candidate(labels[j].text, labels[j].trigger, float(row[j]),
                                  (float(row[j]) - threshold) / (1.0 - threshold))
                        for j in order)
@@ -281,7 +381,7 @@ def _propose(event: LearnedEvent, text: str, row: np.ndarray, labels: list[Actio
     else:
         by_trigger: dict[int, Candidate] = {}  # one trigger once, at its best match
         for j, c in zip(order, candidates, strict=True):
-            if c.cosine >= threshold and j not in outcome_index:
+            if c.cosine >= threshold and j not in outcome_index and j != passed_over:
                 by_trigger.setdefault(c.trigger, c)
         matched = tuple(by_trigger.values())
     return EventProposal(event.name, text, candidates, matched, outcome, negated_share)
@@ -299,14 +399,15 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
                     threshold: float = DEFAULT_THRESHOLD, weighting: str = "confidence",
                     labels: str = "events", hand_made: EventMapping | None = None,
                     world_needs: WorldNeeds | None = None,
-                    texts: dict[str, str] | None = None) -> ProposedMapping:
+                    texts: dict[str, str] | None = None, parser=None) -> ProposedMapping:
     """Match each learned event onto the world's actions (see the module docstring).
 
     ``vectors``: a vectors object, or ``"glove"`` (default) / ``"lexical"``;
     ``weighting``: ``confidence`` (default), ``cosine`` or ``none``; ``hand_made``: the
     mapping whose events are the labels (default: the shipped one); ``world_needs``: the
     world's rules, for the stealing warnings (default: the shipped world); ``texts``: event
-    name -> the text matched (default: the name; :func:`event_texts` says more).
+    name -> the text matched (default: the name; :func:`event_texts` says more); ``parser``:
+    lemmatises both sides (:func:`matched_words`; default: ``load_parser()``).
     """
     if not 0.0 <= threshold < 1.0:
         raise ValueError(f"threshold must lie in [0, 1), got {threshold!r}")
@@ -318,9 +419,14 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
     hand_made = hand_made or load_mapping()
     label_list, outcome_index = _labels(labels, hand_made)
     texts = [(texts or {}).get(e.name, e.name) for e in events]
-    similarities = similarity_matrix(texts, label_list, vectors)
+    said = [t.split(CONTEXT_MARK.strip())[0] for t in texts]
+    words = matched_words([*texts, *said, *(label.text for label in label_list)], parser)
+    n = len(texts)
+    event_words, named, label_words = words[:n], [set(w) for w in words[n:2 * n]], words[2 * n:]
+    similarities = _similarities(event_words, named, label_words, vectors)
 
-    proposals = [_propose(event, text, similarities[i], label_list, outcome_index, threshold)
+    proposals = [_propose(event, text, similarities[i], label_list, outcome_index, threshold,
+                          set(event_words[i]), label_words)
                  for i, (event, text) in enumerate(zip(events, texts, strict=True))]
     triggers = {p.event: tuple(Trigger(c.trigger, _weight(c, weighting), c.cosine)
                                for c in p.matched)

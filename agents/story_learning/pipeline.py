@@ -180,7 +180,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     texts = event_texts(clustering.events, parser) if describe else None
     proposed = propose_mapping(clustering.events, vectors=vectors, threshold=threshold,
                                weighting=weighting, labels=labels, world_needs=needs,
-                               texts=texts)
+                               texts=texts, parser=parser)
     stories = [s.names for s in graph.clean_corpus()]
     full = TrajectoryTree.from_stories(stories)
     tree = full
