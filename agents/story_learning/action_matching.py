@@ -290,7 +290,8 @@ def matched_words(texts: Sequence[str], parser=None) -> list[tuple[str, ...]]:
     """What each text says, as the matcher compares it: lower-cased lemmas by ``parser``
     (spaCy's, or the lexical fallback's stems; default:
     :func:`~agents.story_learning.parsing.load_parser`), less :data:`LIGHT_WORDS`. A text
-    of light words only keeps them all ("go")."""
+    of light words only keeps them all ("go"), and an event's name and its context
+    (:data:`CONTEXT_MARK`) are each such a text."""
     from agents.story_learning.parsing import load_parser
 
     parser = parser or load_parser()
@@ -419,10 +420,13 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
     hand_made = hand_made or load_mapping()
     label_list, outcome_index = _labels(labels, hand_made)
     texts = [(texts or {}).get(e.name, e.name) for e in events]
-    said = [t.split(CONTEXT_MARK.strip())[0] for t in texts]
-    words = matched_words([*texts, *said, *(label.text for label in label_list)], parser)
+    parts = [(*t.split(CONTEXT_MARK.strip(), 1), "")[:2] for t in texts]
+    words = matched_words([*(p for part in parts for p in part),
+                           *(label.text for label in label_list)], parser)
     n = len(texts)
-    event_words, named, label_words = words[:n], [set(w) for w in words[n:2 * n]], words[2 * n:]
+    said, context = words[: 2 * n: 2], words[1: 2 * n: 2]
+    event_words = [s + c for s, c in zip(said, context, strict=True)]
+    named, label_words = [set(s) for s in said], words[2 * n:]
     similarities = _similarities(event_words, named, label_words, vectors)
 
     proposals = [_propose(event, text, similarities[i], label_list, outcome_index, threshold,
