@@ -113,3 +113,14 @@ def test_close_labels_are_told_apart_by_the_words_they_do_not_share(parser, vect
     plain = propose_mapping([_event("buy drug")], vectors=vectors, world_needs=needs,
                             parser=parser).proposal("buy drug")
     assert {c.label for c in plain.matched} == {"Buy Strong Drugs", "Buy Weak Drugs"}
+
+
+def test_a_name_of_light_words_keeps_them_apart_from_its_context(parser, vectors, needs):
+    went = _event("go", "She made her way to the bank first.", "He made his way to the bank.")
+    # Its context alone ("bank way") lies 0.94 from "Leave Bank": going is no leaving.
+    alone = propose_mapping([went], vectors=vectors, world_needs=needs, parser=parser,
+                            texts={"go": "bank way"}).proposal("go")
+    assert alone.best.label == "Leave Bank" and alone.matched
+    proposal = propose_mapping([went], vectors=vectors, world_needs=needs, parser=parser,
+                               texts={"go": "go | bank make way"}).proposal("go")
+    assert not proposal.matched
