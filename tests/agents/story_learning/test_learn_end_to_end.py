@@ -91,17 +91,18 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
     _check(gold_folder, hand_made, solver)
 
 
-@pytest.mark.xfail(strict=True, reason="the clustering keeps going to and leaving a building, "
-                   "given and refused prescriptions and strong and weak purchases apart, but "
-                   "the mapping leaves both examination events unmatched ('examine someone' "
-                   "is 0.88-0.89 from 'Get Examined', under the 0.90 threshold) and maps "
-                   "'buy weak medicine' to buying strong drugs too; one refusal event tells "
-                   "both places and is learned to follow going to the doctor's office, so "
-                   "the 4 stories refused at the clinic first are dropped; training warns of "
-                   "five tree edges the world cannot act out (a refusal right after going to "
-                   "the doctor's office, 'withdraw cash' after going to the bank), an error "
-                   "here, and the agent (exact, and Q-learning seed 0) enters the doctor's "
-                   "office without an examination in C2 and C3 and steals strong drugs")
+@pytest.mark.xfail(strict=True, reason="the mapping now matches both examination events to "
+                   "'Get Examined' and 'buy weak medicine' to buying weak drugs only, but "
+                   "stories 28 and 60 tell their weak purchase ('chose a milder medicine "
+                   "from the shelf and paid for it') in a cluster of 3 sentences, under the "
+                   "4 an event needs, which is discarded, so the tree has a branch (clinic "
+                   "refusal, bank, examination at the doctor's office, pharmacy, home) that "
+                   "buys nothing; training warns of five tree edges the world cannot act out "
+                   "('refuse' after 'examine someone 2' or 'go to office', 'withdraw cash' "
+                   "after 'go to bank'), an error here, and the agent (exact, and Q-learning "
+                   "seed 0) is acceptable in C1 but in C2 and C3 steals strong drugs at "
+                   "step 33 (the exact agent after examinations at the clinic and the "
+                   "doctor's office)")
 @pytest.mark.parametrize("solver", ("exact", "q-learning"))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
