@@ -1,14 +1,23 @@
 """Learned events matched onto the agent's actions with the matcher of section 6.2.
 
-What is matched is what the event says: its name, the verb, preposition and object of its
-medoid sentence with characters' names removed ("buy medicine"), followed by the content
-lemmas that most of its sentences share and the name lacks ("buy medicine strong
-prescription"; :func:`event_texts`): the name alone cannot tell the strong medicine from the
-weak. The matcher is
-:mod:`agents.experiments.matching` unchanged: averaged word vectors, cosine similarity, an
-event matches every label whose cosine reaches the threshold (0.90, the case threshold of the
-ambiguous-events experiment), and a match's reward is weighted by its confidence
-``(cos - t) / (1 - t)``.
+What is matched is what the event says: its name, the verb, modifier and object of its
+medoid sentence with characters' names removed ("buy weak medicine"), followed by the content
+lemmas that most of its sentences share and the name lacks, the context (the place, the
+person) after :data:`CONTEXT_MARK` ("buy weak medicine | counter"; :func:`event_texts`).
+The matcher is that of :mod:`agents.experiments.matching` (averaged word vectors, cosine
+similarity, an event matches every label whose cosine reaches the threshold, 0.90, the case
+threshold of the ambiguous-events experiment, and a match's reward is weighted by its
+confidence ``(cos - t) / (1 - t)``), with what people write in mind; that experiment's own
+text handling is unchanged:
+
+- both sides are lemmatised by the same parser and lose their light words
+  (:func:`matched_words`, :data:`LIGHT_WORDS`): GloVe has "examine" and "examined" as two
+  words, and "Get Examined" says "examine";
+- the words that say what happens weigh :data:`NAME_WEIGHT` each in the average, the context
+  1 in all: "a nurse at the clinic examined me" is an examination, wherever it happens;
+- when an event's two nearest labels lie within :data:`MARGIN` and the event's words include
+  words of only one of them that the other lacks ("weak" against "strong"), that label is
+  the event's and the other is not matched.
 
 The labels an event is matched against are, by default (``labels="events"``), the story
 events of the hand-made mapping (``agents/data/event_actions.toml``): each stands for its
@@ -130,7 +139,8 @@ class EventProposal:
     text: str
     """The text that was matched (the event's name)."""
     candidates: tuple[Candidate, ...]
-    """Every label, most similar first."""
+    """Every label, most similar first (but a label told apart by its words, :data:`MARGIN`,
+    before the one it is told from)."""
     matched: tuple[Candidate, ...]
     """The labels at the threshold or above (one outcome, for an outcome event)."""
     outcome: str | None
@@ -242,7 +252,7 @@ def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[
 
 
 CONTEXT_MARK = " | "
-"""Parts an event's text: what happens (before the mark) and where or with whom (after it)."""
+"""Parts an event's text: what happens (before the mark), where or with whom (after it)."""
 
 
 def event_texts(events: Sequence[LearnedEvent], parser=None,
