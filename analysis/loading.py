@@ -141,8 +141,9 @@ def _read_text(path: Path) -> str:
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
-        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        from agents.text_files import byte_position  # only on this error path: it loads agents
+
+        line, column = byte_position(data, error.start)
         raise ValueError(f"{path}, line {line}, column {column}: byte "
                          f"0x{data[error.start]:02X} is not UTF-8; expected a UTF-8 file as "
                          "the study server writes (re-save it as UTF-8)") from None

@@ -31,6 +31,7 @@ from pathlib import Path
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.reading import StoryFormatError
 from agents.story_learning.written import WrittenCorpus
+from agents.text_files import byte_position
 
 __all__ = ["ClusterScores", "Evaluation", "GoldClustering", "OrderingScores", "bcubed",
            "cluster_scores", "evaluate", "evaluate_files", "evaluation_text", "ordering_scores",
@@ -61,7 +62,7 @@ def read_gold(path: str | Path) -> GoldClustering:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
         raise StoryFormatError("not UTF-8 text", source=str(path),
-                               line=data[:error.start].count(b"\n") + 1,
+                               line=byte_position(data, error.start)[0],
                                offset=error.start) from None
     return read_gold_text(text, str(path))
 

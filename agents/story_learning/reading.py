@@ -27,6 +27,7 @@ from functools import cached_property
 from pathlib import Path
 
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
+from agents.text_files import byte_position
 
 __all__ = ["FORMATS", "StoryFormatError", "detect_format", "read_stories", "read_stories_text",
            "single_sentence_stories", "split_sentences"]
@@ -61,7 +62,7 @@ def read_stories(path: str | Path, format: str = "auto") -> WrittenCorpus:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        line = data[:error.start].count(b"\n") + 1
+        line, _ = byte_position(data, error.start)
         raise StoryFormatError(f"not UTF-8 text (byte {data[error.start]:#04x}); save the "
                                "file as UTF-8", source=str(path), line=line,
                                offset=error.start) from None
