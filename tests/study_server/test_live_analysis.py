@@ -5,6 +5,7 @@ from __future__ import annotations
 import html
 import re
 import threading
+import time
 import warnings
 
 import pytest
@@ -107,7 +108,12 @@ def test_the_live_report_refreshes_in_chromium(app, kit, tmp_path, browser):
         tests = client.get("/researcher/analysis/progress.json").get_json()["analysis"]["tests"]
         assert page.locator("#verdicts li").count() == len(tests) > 0
         page.wait_for_selector("img.figure")
-        page.wait_for_function("[...document.images].every(i => i.complete)")
+        # Wait for every figure to load: polled from here, because the page's CSP forbids the
+        # string evaluation wait_for_function uses while a predicate is still false.
+        deadline = time.monotonic() + 15
+        while (not page.evaluate("[...document.images].every(i => i.complete)")
+               and time.monotonic() < deadline):
+            page.wait_for_timeout(100)
         assert all(page.evaluate("[...document.images].map(i => i.naturalWidth > 0)"))
         assert problems == []  # a CSP violation (inline style, say) is a console error
         context.close()
