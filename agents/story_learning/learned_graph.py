@@ -156,7 +156,8 @@ class LearnedPlotGraph:
     kept: tuple[KeptStory, ...]
     dropped: tuple[DroppedStory, ...]
     rare: dict[str, int]
-    """Nodes told in too few stories to place (and left out), with how many told them."""
+    """Nodes told in too few stories to learn an order or exclusion from, with how many told
+    them: they are nodes of the graph without links, and stay in their stories."""
 
     def node(self, name: str) -> GraphNode:
         """The node called ``name``."""

@@ -74,10 +74,12 @@ class OrderingConfig:
     """Two events exclude each other only if at most this share of the stories of the rarer
     one tell both."""
     min_node_stories: int = 4
-    """A node (an event's first, second, ... telling) told in fewer stories is left out of the
-    graph and its tellings out of the stories: a link of a node told thrice has confidence
-    0.875, and through the transitive order one stray telling ("left the clinic" told twice)
-    would drop every story that visits the bank first."""
+    """No order or exclusion is learned for a node (an event's first, second, ... telling)
+    told in fewer stories: a link of a node told thrice has confidence 0.875, and through the
+    transitive order one stray telling ("left the clinic" told twice) would drop every story
+    that visits the bank first. The node stays in the graph, unconstrained, and in its
+    stories: a second refusal told by three storytellers is what those stories say happened
+    (left out, the story would seem to tell an examination with no outcome)."""
 
     def __post_init__(self) -> None:
         for name in ("precedence_confidence", "precedence_share", "exclusion_together"):
@@ -347,9 +349,10 @@ def learn_plot_graph(clustering: EventClustering,
     tellings = tellings_of(clustering)
     told_in = Counter(node for told in tellings.values() for node in {t.node for t in told})
     rare = {node: n for node, n in told_in.items() if n < config.min_node_stories}
-    tellings = {story: tuple(t for t in told if t.node not in rare)
-                for story, told in tellings.items()}
-    sequences = {story: tuple(t.node for t in told) for story, told in tellings.items()}
+    # Rare nodes are too rarely told to learn an order or an exclusion from: they are left
+    # out of what is learned and checked, and stay in their stories (unconstrained nodes).
+    sequences = {story: tuple(t.node for t in told if t.node not in rare)
+                 for story, told in tellings.items()}
     links = learn_precedence(sequences, config)
     evidence = precedence_links(sequences)
     exclusions = learn_exclusions(sequences, config)
@@ -364,7 +367,8 @@ def learn_plot_graph(clustering: EventClustering,
         if reason:
             dropped.append(DroppedStory(story, reason))
         else:
-            kept.append(KeptStory(story, sequences[story], tuple(t.text for t in told)))
+            kept.append(KeptStory(story, tuple(t.node for t in told),
+                                  tuple(t.text for t in told)))
     return LearnedPlotGraph(
         clustering=clustering, config=config, nodes=nodes, links=links,
         precedence=transitive_reduction(links), order=order,

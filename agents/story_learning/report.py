@@ -78,7 +78,8 @@ def report_markdown(learned: LearnedStories) -> str:
         lines += [f"| {d.sentence.id} | {d.sentence.story} | {_cell(d.sentence.text)} | "
                   f"{_cell(d.reason)} |" for d in c.discarded]
     lines += ["", f"{len(g.rare)} tellings told in fewer than {g.config.min_node_stories} "
-                  "stories, left out of the graph and the stories:", ""]
+                  "stories: too few to learn an order or an exclusion from, so the graph "
+                  "leaves them unconstrained, and they stay in their stories:", ""]
     lines += [f"- {_cell(node)}: {n} stories" for node, n in g.rare.items()] or ["- none"]
     lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]

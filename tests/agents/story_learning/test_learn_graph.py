@@ -98,5 +98,8 @@ def test_a_telling_told_in_too_few_stories_is_left_out():
     stories = [_story("Leave", "Bank", "Home")] * 9 + [_story("Leave", "Bank", "Home", "Bank")]
     graph = learn_plot_graph(clustering_of_corpus(stories))
     assert graph.rare == {"Bank (2)": 1}
-    assert "Bank (2)" not in {n.name for n in graph.nodes}
-    assert len(graph.kept) == 10 and graph.kept[-1].nodes == ("Leave", "Bank", "Home")
+    # no order is learned for it, so it constrains nothing, and its story keeps it
+    assert "Bank (2)" in {n.name for n in graph.nodes}
+    assert not any("Bank (2)" in pair for pair in graph.links)
+    assert len(graph.kept) == 10 and graph.kept[-1].nodes == ("Leave", "Bank", "Home", "Bank (2)")
+    assert [e.event for e in graph.clean_corpus()[-1].events] == ["Leave", "Bank", "Home", "Bank"]
