@@ -3,8 +3,9 @@
 Every sub-folder of ``--corpora DIR`` that holds a stories file (numbered format, its name
 containing "stories") and a gold file (name containing "gold") is one corpus. For each, the
 table gives the baseline (TF-IDF of lemmas, average linkage at one fixed cut), the default
-configuration and the best one the project ships (``BEST``), with constants fixed for all
-corpora:
+configuration (with the sentence encoder of the ``embed`` extra), the classic pipeline that
+runs without that extra, and the lexical fallback that runs with no extra at all, with
+constants fixed for all corpora:
 
     python benchmarks/stories.py --corpora /tmp/crowd
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee   # how they were chosen
@@ -15,7 +16,14 @@ corpora:
 (mean B-cubed F1) and prints the winners and their scores on every corpus, so a figure on a
 corpus the grid did not see is a held-out one. ``--scale`` resamples whole stories of every
 corpus (new story ids, sentences as written) to 1,000, 10,000 and 100,000 sentences and times
-reading, parsing, clustering and events end to end in a fresh process each, with peak memory.
+reading, parsing, clustering and events end to end in a fresh process each, with peak memory,
+for the default and for the classic pipeline.
+
+The grid of ``--choose`` searched the sentence encoder's weight with the other constants; the
+classic pipeline's constants (``agents.story_learning.clustering.CLASSIC``) are the winners of
+the same grid without it. ``--grid story`` was run after the first grid: on coffee, the
+contrast penalty ties (0.0 to 0.3 give the same F1 there) and the shipped 0.3 was kept from
+the earlier search, in which it won.
 """
 
 from __future__ import annotations
@@ -32,21 +40,29 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.story_learning.clustering import ClusteringConfig, cluster_events, sentence_space
+from agents.story_learning.clustering import (
+    ClusteringConfig,
+    classic,
+    cluster_events,
+    sentence_space,
+)
 from agents.story_learning.evaluation import cluster_scores, evaluate, read_gold
 from agents.story_learning.parsing import load_parser
 from agents.story_learning.reading import read_stories
+from agents.story_learning.sentence_vectors import load_sentence_encoder
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 
 BASELINE = ClusteringConfig(verb_object_weight=0.0, vectors_weight=0.0, same_story_penalty=0.0,
                             position_penalty=0.0, subject_penalty=0.0, contrast_penalty=0.0,
-                            max_shared_stories=1.0, threshold=0.8, vectors="none")
+                            max_shared_stories=1.0, threshold=0.8, vectors="none",
+                            sentence_weight=0.0)
 """TF-IDF of lemmas alone, average linkage, one cut (its threshold chosen like the others)."""
 DEFAULT = ClusteringConfig()
 BEST = DEFAULT
 """The best configuration the project ships (see the README for why it is the default)."""
 
 GRID = {
+    "sentence_weight": (0.0, 0.5, 1.0, 2.0),
     "verb_object_weight": (0.5, 1.0),
     "vectors_weight": (0.0, 0.5),
     "subject_penalty": (0.0, 0.3, 0.5, 0.8),
@@ -105,22 +121,25 @@ def print_table(rows: list[dict]) -> None:
 
 
 def table(corpora: dict[str, tuple[Path, Path]]) -> None:
-    parser = load_parser("spacy")
+    parser, encoder = load_parser("spacy"), load_sentence_encoder()
     rows = []
     for name, (stories_path, gold_path) in corpora.items():
         start = time.perf_counter()
         corpus, gold = read_stories(stories_path), read_gold(gold_path)
-        space = sentence_space(corpus, DEFAULT, parser)
+        space = sentence_space(corpus, replace(DEFAULT, sentence_weight=1.0), parser,
+                               encoder=encoder)
         prepared = time.perf_counter() - start
         base_space = sentence_space(corpus, BASELINE, parser)
         rows.append(scores_row(name, "baseline", corpus, gold, BASELINE, base_space, prepared))
         rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
         if BEST != DEFAULT:
             rows.append(scores_row(name, "best", corpus, gold, BEST, space, prepared))
-        fallback = replace(DEFAULT, parser="lexical")
+        rows.append(scores_row(name, "classic (no sentence encoder)", corpus, gold,
+                               classic(DEFAULT), space, prepared))
+        fallback = classic(replace(DEFAULT, parser="lexical"))
         start = time.perf_counter()
         fallback_space = sentence_space(corpus, fallback)
-        rows.append(scores_row(name, "lexical fallback", corpus, gold, fallback,
+        rows.append(scores_row(name, "lexical fallback (no extra)", corpus, gold, fallback,
                                fallback_space, time.perf_counter() - start))
         # The path past max_points: half of the distinct sentences clustered, the rest assigned.
         half = replace(DEFAULT, max_points=len(space.weights) // 2)
@@ -135,13 +154,13 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
 
 def choose(corpora: dict[str, tuple[Path, Path]], names: list[str], grid: dict = GRID) -> None:
     """Grid search of ``grid`` on ``names`` only; print the winner and its scores everywhere."""
-    parser = load_parser("spacy")
+    parser, encoder = load_parser("spacy"), load_sentence_encoder()
     prepared = {}
     for name, (stories_path, gold_path) in corpora.items():
         corpus = read_stories(stories_path)
         with_vectors = replace(DEFAULT, vectors="glove", vectors_weight=1.0)
         prepared[name] = (corpus, read_gold(gold_path),
-                          sentence_space(corpus, with_vectors, parser))
+                          sentence_space(corpus, with_vectors, parser, encoder=encoder))
     unknown = set(names) - set(prepared)
     if unknown:
         raise SystemExit(f"--choose: no corpus {sorted(unknown)}; found {sorted(prepared)}")
@@ -190,11 +209,11 @@ def resampled(corpora: dict[str, tuple[Path, Path]], size: int, seed: int = 0) -
     return WrittenCorpus(tuple(stories), f"<{size} resampled sentences>")
 
 
-def scale_one(corpora_dir: Path, size: int) -> None:
+def scale_one(corpora_dir: Path, size: int, config: str = "default") -> None:
     """One timed run, in this process (called by ``--scale`` in a fresh process a size)."""
     corpus = resampled(find_corpora(corpora_dir), size)
     start, cpu_start = time.perf_counter(), time.process_time()
-    clustering = cluster_events(corpus, DEFAULT)
+    clustering = cluster_events(corpus, DEFAULT if config == "default" else classic(DEFAULT))
     seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
@@ -205,17 +224,18 @@ def scale_one(corpora_dir: Path, size: int) -> None:
 
 
 def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
-    print("| sentences | distinct texts | seconds: load, parse, cluster, events (whole process) |"
-          " CPU seconds | peak memory | events |")
-    print("|---|---|---|---|---|---|")
-    for size in sizes:
+    print("| configuration | sentences | distinct texts | seconds: load, parse, cluster, events "
+          "(whole process) | CPU seconds | peak memory | events |")
+    print("|---|---|---|---|---|---|---|")
+    for config, size in itertools.product(("default", "classic"), sizes):
         start = time.perf_counter()
         out = subprocess.run([sys.executable, __file__, "--corpora", str(corpora_dir),
-                              "--scale-one", str(size)], capture_output=True, text=True,
-                             check=True)
+                              "--scale-one", str(size), "--scale-config", config],
+                             capture_output=True, text=True, check=True)
         wall = time.perf_counter() - start
         result = json.loads(out.stdout.strip().splitlines()[-1])
-        print(f"| {result['sentences']:,} | {result['distinct']:,} | {result['seconds']:.1f} "
+        print(f"| {config} | {result['sentences']:,} | {result['distinct']:,} | "
+              f"{result['seconds']:.1f} "
               f"({wall:.1f}) | {result['cpu_seconds']:.1f} "
               f"| {result['peak_mb']:.0f} MB | {result['events']} |")
 
@@ -229,9 +249,11 @@ def main() -> None:
                         help="with --choose: every constant, or the story constraint's only")
     parser.add_argument("--scale", action="store_true", help="time 1k/10k/100k sentences")
     parser.add_argument("--scale-one", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--scale-config", choices=("default", "classic"), default="default",
+                        help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.scale_one:
-        scale_one(args.corpora, args.scale_one)
+        scale_one(args.corpora, args.scale_one, args.scale_config)
     elif args.choose:
         choose(find_corpora(args.corpora), args.choose.split(","),
                GRID if args.grid == "all" else STORY_GRID)
@@ -239,7 +261,8 @@ def main() -> None:
         scale(args.corpora)
     else:
         print("configurations: " + json.dumps({"baseline": asdict(BASELINE),
-                                               "default": asdict(DEFAULT)}))
+                                               "default": asdict(DEFAULT),
+                                               "classic": asdict(classic(DEFAULT))}))
         table(find_corpora(args.corpora))
 
 

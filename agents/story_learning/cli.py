@@ -38,6 +38,11 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
                             "or the world's action labels")
     learn.add_argument("--map", metavar="FILE", help="the world the agent is checked in "
                        "(default: shipped)")
+    learn.add_argument("--sentences", choices=("minilm", "none"), default="minilm",
+                       help="sentence encoder of the clustering: all-MiniLM-L6-v2 (the embed "
+                            "extra; default, warns and goes on without it when it is not "
+                            "installed) or none: the classic pipeline, which starts faster "
+                            "and tells fewer paraphrases apart from other events")
     learn.set_defaults(handler=_learn)
     evaluate = subcommands.add_parser(
         "evaluate", help="score the events learned from stories against a gold clustering",
@@ -51,6 +56,11 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
     evaluate.add_argument("--gold", metavar="GOLD", required=True, help="the gold clustering")
     evaluate.add_argument("--format", choices=("auto", "plain", "numbered", "jsonl"),
                           default="auto", help="the stories' format (default: guessed)")
+    evaluate.add_argument("--sentences", choices=("minilm", "none"), default="minilm",
+                          help="sentence encoder of the clustering: all-MiniLM-L6-v2 (the embed "
+                            "extra; default, warns and goes on without it when it is not "
+                            "installed) or none: the classic pipeline, which starts faster "
+                            "and tells fewer paraphrases apart from other events")
     evaluate.add_argument("--json", action="store_true",
                           help='print {"clusters": {...}, "ordering": {...}}')
     evaluate.set_defaults(handler=_evaluate)
@@ -71,7 +81,8 @@ def _learn(args: argparse.Namespace) -> int:
                   "'quixote-study[glove]'); matching events to actions with the lexical "
                   "fallback, which knows spelling, not meaning", file=sys.stderr)
     corpus = read_stories(args.file, args.format)
-    learned = learn_stories(corpus, vectors=vectors, labels=args.labels, map_path=args.map)
+    learned = learn_stories(corpus, clustering_config=_clustering_config(args),
+                            vectors=vectors, labels=args.labels, map_path=args.map)
     out = learned.write(args.out)
     g = learned.graph
     print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "
@@ -97,6 +108,12 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     from agents.story_learning.evaluation import evaluate_files, evaluation_text
 
-    result = evaluate_files(args.file, args.gold, args.format)
+    result = evaluate_files(args.file, args.gold, args.format, _clustering_config(args))
     print(json.dumps(result.to_json()) if args.json else evaluation_text(result))
     return 0
+
+
+def _clustering_config(args: argparse.Namespace):
+    from agents.story_learning.clustering import ClusteringConfig, classic
+
+    return classic() if args.sentences == "none" else ClusteringConfig()

@@ -3,7 +3,8 @@ how alike two sentences are, average linkage cut at one distance, small clusters
 
 The distance between two sentences ``i`` and ``j`` is
 
-    d = 1 - (w_t * tfidf + w_v * verb_object + w_g * vectors) / (w_t + w_v + w_g)
+    d = 1 - (w_t * tfidf + w_v * verb_object + w_g * vectors + w_s * sentences)
+            / (w_t + w_v + w_g + w_s)
           + same_story_penalty * [i and j are of one story]
           + position_penalty * |relative position of i - relative position of j|
           + subject_penalty * [both have a subject and they differ]
@@ -17,11 +18,18 @@ The distance between two sentences ``i`` and ``j`` is
   adjectives ("strong drugs"), the verb-object pair, the subject's role;
 - ``vectors``: the mean of the GloVe cosines of the two verbs and of the two objects (the
   ``glove`` extra, :mod:`agents.experiments.vectors`); 0 without vectors;
+- ``sentences``: the cosine of the two sentences' embeddings, characters' names replaced by
+  ``someone`` (the ``embed`` extra, :mod:`agents.story_learning.sentence_vectors`); without
+  the extra the term is left out, with a warning;
 - two sentences of one story rarely tell one event, and an event keeps its place in the
   story: the two penalties; "would not give a prescription" is not "gave a prescription",
   nor "refused to give a prescription", nor "bought weak medicine" "bought the strong
   medicine": the contrast penalty, from the parse (a ``neg`` dependent; an ``xcomp`` verb;
   the object's ``amod`` dependents), never from a word list.
+
+Without the sentence encoder (``sentence_vectors="none"``, or the ``embed`` extra not
+installed), three constants differ (:data:`CLASSIC`): they were chosen on coffee too, for the
+pipeline without it.
 
 Average linkage (:mod:`agents.story_learning.linkage`) merges clusters while their mean
 distance is at most ``threshold``, except two clusters told by too many of the same stories:
@@ -53,7 +61,8 @@ from agents.story_learning.naming import distinct_names, event_name, medoid
 from agents.story_learning.parsing import SentenceFeatures, load_parser, parse_sentences
 from agents.story_learning.written import Sentence, WrittenCorpus
 
-__all__ = ["ClusteringConfig", "SentenceSpace", "cluster_events", "point_labels", "sentence_space"]
+__all__ = ["CLASSIC", "ClusteringConfig", "SentenceSpace", "classic", "cluster_events",
+           "point_labels", "sentence_space"]
 
 
 @dataclass(frozen=True)
@@ -62,7 +71,7 @@ class ClusteringConfig:
 
     tfidf_weight: float = 1.0
     """Weight of the TF-IDF cosine of content lemmas."""
-    verb_object_weight: float = 0.5
+    verb_object_weight: float = 1.0
     """Weight of the cosine of the parse's verb, object and subject features."""
     vectors_weight: float = 0.0
     """Weight of the GloVe similarity of verbs and objects (ignored when ``vectors`` is
@@ -78,7 +87,7 @@ class ClusteringConfig:
     """Added when one sentence's verb is negated and the other's not, or one's verb is the
     verb the other's governs ("gave" and "refused to give"), or both objects have adjectives
     and none is shared ("strong drugs", "weak medicine")."""
-    threshold: float = 0.85
+    threshold: float = 0.75
     """Average linkage merges two clusters while their mean distance is at most this."""
     max_shared_stories: float = 0.2
     """Two clusters are never merged when the stories telling both, over the stories telling
@@ -87,9 +96,15 @@ class ClusteringConfig:
     """... and at least this many stories tell both."""
     min_event_size: int = 4
     """Clusters of fewer sentences are discarded (Li et al. keep clusters of at least 4)."""
+    sentence_weight: float = 1.0
+    """Weight of the cosine of the sentence embeddings (ignored when ``sentence_vectors`` is
+    ``none`` or the extra is not installed)."""
     vectors: str = "glove"
     """Word vectors: ``glove`` (the extra, falls back to ``none`` with a warning) or ``none``;
     not loaded while ``vectors_weight`` is 0."""
+    sentence_vectors: str = "minilm"
+    """Sentence encoder: ``minilm`` (the ``embed`` extra, falls back to ``none`` with a
+    warning) or ``none``; not loaded while ``sentence_weight`` is 0."""
     parser: str = "auto"
     """``auto`` (spaCy if installed, else the lexical fallback), ``spacy`` or ``lexical``."""
     max_points: int = 6000
@@ -98,20 +113,36 @@ class ClusteringConfig:
     """Seed of that sample."""
 
     def __post_init__(self) -> None:
-        weights = (self.tfidf_weight, self.verb_object_weight, self.vectors_weight)
+        weights = (self.tfidf_weight, self.verb_object_weight, self.vectors_weight,
+                   self.sentence_weight)
         if min(weights) < 0 or sum(weights) <= 0:
-            raise ValueError("similarity weights (tfidf, verb_object, vectors) must be >= 0 "
-                             f"and not all 0, got {weights}")
+            raise ValueError("similarity weights (tfidf, verb_object, vectors, sentence) must "
+                             f"be >= 0 and not all 0, got {weights}")
         if self.min_event_size < 1:
             raise ValueError(f"min_event_size must be >= 1, got {self.min_event_size}")
         if self.vectors not in ("glove", "none"):
             raise ValueError(f"vectors must be glove or none, got {self.vectors!r}")
+        if self.sentence_vectors not in ("minilm", "none"):
+            raise ValueError("sentence_vectors must be minilm or none, got "
+                             f"{self.sentence_vectors!r}")
         if not 0.0 <= self.max_shared_stories <= 1.0:
             raise ValueError(f"max_shared_stories must be in [0, 1], got {self.max_shared_stories}")
         if self.min_shared_stories < 1:
             raise ValueError(f"min_shared_stories must be >= 1, got {self.min_shared_stories}")
         if self.max_points < 2:
             raise ValueError(f"max_points must be >= 2, got {self.max_points}")
+
+
+CLASSIC = {"sentence_weight": 0.0, "sentence_vectors": "none", "verb_object_weight": 0.5,
+           "threshold": 0.85}
+"""The constants that differ without the sentence encoder (chosen on coffee like the others,
+for the pipeline without it)."""
+
+
+def classic(config: ClusteringConfig | None = None) -> ClusteringConfig:
+    """``config`` (default: the shipped one) without the sentence encoder, with the constants
+    chosen for that pipeline: what runs when the ``embed`` extra is not installed."""
+    return replace(config or ClusteringConfig(), **CLASSIC)
 
 
 @dataclass(frozen=True)
@@ -132,6 +163,9 @@ class SentenceSpace:
     """Point x dimension: unit GloVe vector of the verb (zeros when unknown)."""
     objects: np.ndarray
     """Point x dimension: unit GloVe vector of the object (zeros when unknown)."""
+    embeddings: np.ndarray
+    """Point x dimension: unit embedding of the point's first sentence, names masked (no
+    columns without the encoder)."""
     stories: sp.csr_matrix
     """Point x story: how many of the point's sentences are in each story."""
     positions: np.ndarray
@@ -154,13 +188,17 @@ class SentenceSpace:
         rows = np.arange(n) if rows is None else rows
         columns = rows if columns is None else columns
         vector_weight = config.vectors_weight if self.verbs.shape[1] else 0.0
-        total = config.tfidf_weight + config.verb_object_weight + vector_weight
+        sentence_weight = config.sentence_weight if self.embeddings.shape[1] else 0.0
+        total = (config.tfidf_weight + config.verb_object_weight + vector_weight
+                 + sentence_weight)
         sim = config.tfidf_weight * (self.tfidf[rows] @ self.tfidf[columns].T).toarray()
         sim += config.verb_object_weight * (
             self.verb_object[rows] @ self.verb_object[columns].T).toarray()
         if vector_weight:
             sim += vector_weight * 0.5 * (self.verbs[rows] @ self.verbs[columns].T
                                           + self.objects[rows] @ self.objects[columns].T)
+        if sentence_weight:
+            sim += sentence_weight * (self.embeddings[rows] @ self.embeddings[columns].T)
         distance = 1.0 - sim / total
         shared = (self.stories[rows] @ self.stories[columns].T).toarray()
         shared /= np.outer(self.weights[rows], self.weights[columns])
@@ -272,8 +310,9 @@ def _load_vectors(name: str):
 
 
 def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None,
-                   parser=None, vectors=None) -> SentenceSpace:
-    """Parse ``corpus`` and build its points' features (the slow part of clustering)."""
+                   parser=None, vectors=None, encoder=None) -> SentenceSpace:
+    """Parse ``corpus`` and build its points' features (the slow part of clustering);
+    ``encoder``: a loaded :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`."""
     from sklearn.feature_extraction.text import TfidfVectorizer
 
     config = config or ClusteringConfig()
@@ -304,6 +343,12 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
     tfidf = sp.csr_matrix(vectorizer.transform([f.lemmas or ("",) for f in point_features]))
     if vectors is None and config.vectors_weight > 0:
         vectors = _load_vectors(config.vectors)
+    if encoder is None and config.sentence_weight > 0:
+        from agents.story_learning.sentence_vectors import load_sentence_encoder
+
+        encoder = load_sentence_encoder(config.sentence_vectors)
+    embeddings = (np.zeros((n, 0)) if encoder is None
+                  else encoder.encode([f.masked for f in point_features]))
     verb_codes = _codes([f.verb.split()[0] if f.verb else None for f in point_features]
                         + [f.complement for f in point_features])
     return SentenceSpace(
@@ -312,7 +357,7 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
         verbs=_word_vectors([f.verb for f in point_features], vectors),
         objects=_word_vectors([f.object if f.object != "person" else None
                                for f in point_features], vectors),
-        stories=stories, positions=positions, subjects=_codes([f.subject for f in point_features]),
+        embeddings=embeddings, stories=stories, positions=positions, subjects=_codes([f.subject for f in point_features]),
         negated=np.array([f.negated for f in point_features], dtype=bool),
         verb_codes=verb_codes[:n], complements=verb_codes[n:],
         modifiers=_incidence([f.modifiers for f in point_features]))
@@ -357,6 +402,8 @@ def cluster_events(corpus: WrittenCorpus, config: ClusteringConfig | None = None
     reuse a loaded model or a parsed corpus."""
     config = config or ClusteringConfig()
     space = space or sentence_space(corpus, config, parser, vectors)
+    if config.sentence_weight and not space.embeddings.shape[1]:
+        config = classic(config)  # no encoder (the extra is missing): the classic constants
     labels = point_labels(space, config)
     sentence_labels = labels[space.point_of]
     sizes = np.bincount(sentence_labels)

@@ -24,7 +24,7 @@ import re
 import warnings
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from importlib import metadata
 from pathlib import Path
@@ -79,6 +79,10 @@ class SentenceFeatures:
     complement: str | None = None
     """The lemma of the verb the main verb takes as its open complement ("give" in "refused
     to give him a prescription"): the sentence tells of that act, not the act."""
+    masked: str = ""
+    """The sentence as written, each character's name replaced by ``someone`` ("John
+    ordered his food" -> "someone ordered his food"): what a sentence encoder reads, so that
+    names do not dominate its similarities. Not part of :attr:`key`."""
 
     @property
     def key(self) -> tuple:
@@ -171,7 +175,14 @@ def _role(word: str, names: frozenset[str], main: str | None) -> str | None:
     return None
 
 
+def _masked(words: Sequence[tuple[str, str]], names: frozenset[str]) -> str:
+    """``(word, following whitespace)`` pairs joined, each name replaced by ``someone``."""
+    return "".join(("someone" if w.lower().removesuffix("'s") in names else w) + space
+                   for w, space in words).strip()
+
+
 def _spacy_features(doc, names: frozenset[str], main: str | None) -> SentenceFeatures:
+    masked = _masked([(t.text, t.whitespace_) for t in doc], names)
     lemmas = tuple(t.lemma_.lower() for t in doc
                    if t.is_alpha and t.lower_ not in names and t.lemma_.lower() not in _STOP_WORDS
                    and t.lower_ not in _STOP_WORDS and t.pos_ not in ("PRON", "DET", "PROPN")
@@ -179,7 +190,7 @@ def _spacy_features(doc, names: frozenset[str], main: str | None) -> SentenceFea
     lemmas = tuple(w for w in lemmas if w not in _STOP_WORDS)
     verb_token = _main_verb(doc)
     if verb_token is None:
-        return SentenceFeatures(lemmas, None, None, None, None)
+        return SentenceFeatures(lemmas, None, None, None, None, masked=masked)
     particle = next((c.lower_ for c in verb_token.children if c.dep_ == "prt"), None)
     verb = verb_token.lemma_.lower() + (f" {particle}" if particle else "")
     obj, prep, obj_token = _object(verb_token, names)
@@ -197,7 +208,7 @@ def _spacy_features(doc, names: frozenset[str], main: str | None) -> SentenceFea
     complement = next((c.lemma_.lower() for c in verb_token.children
                        if c.dep_ == "xcomp" and c.pos_ == "VERB"), None)
     return SentenceFeatures(lemmas, verb, obj, prep, subject, _negated(verb_token), modifiers,
-                            complement)
+                            complement, masked)
 
 
 def _negated(verb) -> bool:
@@ -268,9 +279,11 @@ class LexicalParser:
                           if k >= 2 and w not in lower and w not in _STOP_WORDS)
         main = _main_characters([[words[0].lower()] if words and words[0].lower() in names
                                  else [] for words in tokenized], stories)
-        return [self._features([w.lower().removesuffix("'s") for w in words], names,
-                               main[story])
-                for words, story in zip(tokenized, stories, strict=True)]
+        return [replace(self._features([w.lower().removesuffix("'s") for w in words], names,
+                                       main[story]),
+                        masked=_masked(re.findall(r"(\S+?)([.,;:!?]*\s+|[.,;:!?]*$)", text),
+                                       names))
+                for text, words, story in zip(texts, tokenized, stories, strict=True)]
 
     @staticmethod
     def _features(words: list[str], names: frozenset[str], main: str | None

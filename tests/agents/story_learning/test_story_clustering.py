@@ -155,7 +155,8 @@ def test_same_story_penalty_is_the_share_of_pairs_from_one_story(spacy_parser, e
 
 def test_baseline_is_weaker_here_too(spacy_parser, errands):
     base = ClusteringConfig(verb_object_weight=0, vectors_weight=0, same_story_penalty=0,
-                            position_penalty=0, threshold=0.8, vectors="none")
+                            position_penalty=0, threshold=0.8, vectors="none",
+                            sentence_weight=0)
     default = cluster_scores(cluster_events(errands, parser=spacy_parser), gold())
     baseline = cluster_scores(cluster_events(errands, base, parser=spacy_parser), gold())
     assert baseline.bcubed_f1 < default.bcubed_f1

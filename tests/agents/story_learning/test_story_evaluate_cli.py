@@ -81,3 +81,17 @@ def test_evaluate_text_and_bad_file(tmp_path, capsys):
                  str(tmp_path / "gold.txt")]) == 2
     err = capsys.readouterr().err
     assert "line 6" in err and "expected '<id> <sentence>'" in err and "Traceback" not in err
+
+
+def test_without_the_sentence_encoder_the_classic_pipeline_runs(tmp_path, capsys, monkeypatch):
+    from agents.story_learning.sentence_vectors import SentenceEncoder
+
+    def never(self):
+        raise AssertionError("--sentences none loaded the sentence encoder")
+
+    monkeypatch.setattr(SentenceEncoder, "model", property(never))
+    (tmp_path / "stories.txt").write_text(STORIES)
+    (tmp_path / "gold.txt").write_text(GOLD)
+    assert main(["stories", "evaluate", str(tmp_path / "stories.txt"), "--gold",
+                 str(tmp_path / "gold.txt"), "--json", "--sentences", "none"]) == 0
+    assert json.loads(capsys.readouterr().out)["clusters"]["bcubed_f1"] == 1.0
