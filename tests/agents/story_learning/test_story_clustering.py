@@ -215,5 +215,5 @@ def test_weights_other_than_the_pinned_ones_are_refused(monkeypatch):
 
     monkeypatch.setattr(parsing, "MODEL_WEIGHTS_SHA256",
                         {**parsing.MODEL_WEIGHTS_SHA256, "parser/model": "0" * 64})
-    with pytest.raises(ValueError, match="parser/model have SHA-256 .* expected 0000"):
+    with pytest.raises(ValueError, match="file parser/model has SHA-256 .* expected 0000"):
         SpacyParser().nlp  # noqa: B018
