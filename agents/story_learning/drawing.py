@@ -1,6 +1,7 @@
 """A picture of a learned plot graph: layered left to right by precedence.
 
-Events are boxes (an optional event's box is dashed and says so), precedence links are arrows
+Events are boxes (an optional event's box is dashed and says so; a node told in too few
+stories to place is grey and says so), precedence links are arrows
 (the transitive reduction), mutual exclusions are dashed red lines. A node's layer is the
 length of the longest precedence path that reaches it; within a layer, nodes are ordered by
 the mean height of their predecessors (one barycentre sweep), then by first appearance.
@@ -70,12 +71,17 @@ def draw_plot_graph(graph: LearnedPlotGraph, fmt: str = "svg") -> bytes:
     box_w, box_h = 2.3, 0.62
     for node in graph.nodes:
         label = "\n".join(textwrap.wrap(node.name, 18))
+        rare = node.name in graph.rare
         if node.name in graph.optional:
             label += "\n(optional)"
+        elif rare:
+            n = graph.rare[node.name]
+            label += f"\n(in {n} stor{'y' if n == 1 else 'ies'}: unplaced)"
         patch = FancyBboxPatch((x[node.name] - box_w / 2, y[node.name] - box_h / 2), box_w,
                                box_h, boxstyle="round,pad=0.02",
                                linestyle="--" if node.name in graph.optional else "-",
-                               facecolor="#eef3fb", edgecolor="#2f4b7c", linewidth=1.2)
+                               facecolor="#f2f2f2" if rare else "#eef3fb",
+                               edgecolor="#999999" if rare else "#2f4b7c", linewidth=1.2)
         ax.add_patch(patch)
         ax.text(x[node.name], y[node.name], label, ha="center", va="center", fontsize=7.5)
     for a, b in sorted(graph.precedence):
