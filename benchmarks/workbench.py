@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import socket
 import statistics
 import sys
@@ -54,14 +55,110 @@ def default_corpus() -> Path:
     return DATA / ("pharmacy_world_stories.txt" if ready else "stories.jsonl")
 
 
-def feedback(folder: Path, replays: Path, corpus: Path, rounds: int) -> None:
+def _app(folder: Path, replays: Path):
+    """The study server's application as ``quixote serve`` makes it (warming up)."""
     from study_server import create_app
 
-    app = create_app({"INSTANCE_PATH": folder / "feedback", "REPLAYS": str(replays),
-                      "SECRET_KEY": SECRET, "RESEARCHER_TOKEN": TOKEN})
-    client = app.test_client()
+    return create_app({"INSTANCE_PATH": folder / "feedback", "REPLAYS": str(replays),
+                       "SECRET_KEY": SECRET, "RESEARCHER_TOKEN": TOKEN,
+                       "WORKBENCH_WARM_UP": True})
+
+
+def _warmed(app, began: float) -> str:
+    """Wait for the warm-up; what it took."""
+    thread = app.extensions["workbench"].warming
+    thread.join()
+    return f"{time.perf_counter() - began:.2f} s"
+
+
+def _round_edits(ids: dict, round_: int) -> list[tuple[str, str, dict]]:
+    """(kind, the page it is made on, edit) of one round: every event edit, threshold and
+    mapping choice; each round's names (and minimum size) are new, so nothing it derives
+    was derived before, except "restore it" and "restore a version", which go back to
+    states that were."""
+    r = round_
+    return [
+        ("rename an event", "events", {"op": "rename", "event": ids["rename"],
+                                       "name": f"Going home {r}"}),
+        ("remove Withdraw Money's mapping", "mapping",
+         {"op": "map", "event": ids["withdraw"], "actions": []}),
+        ("restore it (solved before)", "mapping",
+         {"op": "map", "event": ids["withdraw"], "actions": None}),
+        ("merge two events", "events", {"op": "merge", "events": [ids["leave"], ids["home"]],
+                                        "name": f"Leave for home {r}"}),
+        ("split an event", "events", {"op": "split", "event": ids["split"],
+                                      "sentences": ids["split_off"], "name": f"Cash {r}"}),
+        ("move a sentence", "events", {"op": "move", "sentence": ids["moved"],
+                                       "to": ids["split"]}),
+        ("discard an event", "events", {"op": "discard", "event": f"Cash {r}"}),
+        ("precedence confidence (re-orders)", "graph",
+         {"op": "thresholds", "values": {"precedence_confidence": 0.70 - 0.05 * r}}),
+        ("minimum event size (re-clusters)", "graph",
+         {"op": "thresholds", "values": {"min_event_size": ids["size"] + 1 + r}}),
+        ("restore a version (derived before)", "versions",
+         {"op": "restore", "version": ids["version"]}),
+    ]
+
+
+def _timed_round(client, project: int, version: int, edits, times: dict) -> int:
+    """Send each edit as the page does and fetch that page again (and, on the plot
+    graph's page, its picture): the time until the researcher sees the effect."""
+    auth = {"Authorization": f"Bearer {TOKEN}"}
+    root = f"/researcher/workbench/p/{project}"
+    for name, where, edit in edits:
+        began = time.perf_counter()
+        done = client.post(f"/researcher/workbench/api/p/{project}/edit", headers=auth,
+                           json={"base": version, "edit": edit}).get_json()
+        assert "version" in done, (name, done)
+        version = done["version"]
+        page = client.get(f"{root}/{where}", headers=auth)
+        assert page.status_code == 200, (name, page.status_code)
+        if where == "graph":
+            assert client.get(f"{root}/graph.svg", headers=auth).status_code == 200
+        times.setdefault(name, []).append(time.perf_counter() - began)
+        began = time.perf_counter()
+        assert client.get(f"{root}/agent", headers=auth).status_code == 200
+        times.setdefault("(then the agent page, replays made)", []).append(
+            time.perf_counter() - began)
+    return version
+
+
+def _edit_ids(client, project: int, version: int) -> dict:
+    """The events the edits of :func:`_round_edits` are made on, found by their mapping."""
+    auth = {"Authorization": f"Bearer {TOKEN}"}
+    view = client.get(f"/researcher/workbench/api/p/{project}", headers=auth).get_json()
+    learned = view["learned"]
+    by_label = {label: m["event"] for m in learned["mapping"] for label in m["choice"]}
+    sizes = {e["name"]: [i for g in e["sentences"] for i in g["ids"]]
+             for e in learned["events"]}
+    withdraw = by_label["Withdraw money"]
+    buy = by_label.get("Purchase weak drugs") or by_label["Purchase strong drugs"]
+    return {"withdraw": withdraw, "leave": by_label["Go outside Pharmacy"],
+            "home": by_label["Go inside House"], "rename": by_label["Go outside Bank"],
+            "split": withdraw, "split_off": sizes[withdraw][:2], "moved": sizes[buy][0],
+            "size": learned["thresholds"]["min_event_size"], "version": version}
+
+
+def _print_times(title: str, times: dict) -> list[float]:
+    print(title)
+    for name, values in times.items():
+        figure = (f"{values[0]:.3f}" if len(values) == 1 else
+                  f"{statistics.median(values):.3f} / {max(values):.3f}")
+        print(f"  {name:<38} {figure}")
+    return [v for name, values in times.items() if not name.startswith("(") for v in values]
+
+
+def feedback(folder: Path, replays: Path, corpus: Path, rounds: int) -> None:
+    """Time every kind of edit: the first of each after a start, then ``rounds`` more,
+    then the first of each again after a restart of the server on the same database."""
     auth = {"Authorization": f"Bearer {TOKEN}"}
     root = "/researcher/workbench"
+    began = time.perf_counter()
+    app = _app(folder, replays)
+    client = app.test_client()
+    assert client.get(f"{root}/", headers=auth).status_code == 200  # starts the warm-up
+    print(f"server start, empty database: the warm-up (in the background, from the first "
+          f"workbench page) took {_warmed(app, began)}")
     project = client.post(f"{root}/api/projects", json={"name": "bench"},
                           headers=auth).get_json()["id"]
     began = time.perf_counter()
@@ -69,46 +166,37 @@ def feedback(folder: Path, replays: Path, corpus: Path, rounds: int) -> None:
                        content_type="multipart/form-data",
                        data={"file": (io.BytesIO(corpus.read_bytes()), corpus.name),
                              "base": "1"}).get_json()
-    page = client.get(f"{root}/p/{project}/agent", headers=auth)
-    cold = time.perf_counter() - began
-    assert page.status_code == 200 and "version" in done, done
+    assert "version" in done, done
+    assert client.get(f"{root}/p/{project}/stories", headers=auth).status_code == 200
+    upload = time.perf_counter() - began
+    ids = _edit_ids(client, project, done["version"])
     view = client.get(f"{root}/api/p/{project}", headers=auth).get_json()["learned"]
-    by_label = {label: m["event"] for m in view["mapping"] for label in m["choice"]}
-    withdraw, leave, home = (by_label["Withdraw money"], by_label["Go outside Pharmacy"],
-                             by_label["Go inside House"])
     print(f"corpus {corpus.name}: {len(view['stories'])} stories, {len(view['events'])} "
           f"events, tree {view['tree_nodes']} nodes")
-    print(f"first upload to verdict (cold: tables, compiled code): {cold:.2f} s")
-    size = view["thresholds"]["min_event_size"]
-    times: dict[str, list[float]] = {}
-    for round_ in range(rounds):
-        version = done["version"]
-        edits = [("remove Withdraw Money's mapping", "mapping",
-                  {"op": "map", "event": withdraw, "actions": []}),
-                 ("restore it", "mapping", {"op": "map", "event": withdraw, "actions": None}),
-                 ("merge two events", "events", {"op": "merge", "events": [leave, home]}),
-                 ("rename an event", "events", {"op": "rename", "event": leave,
-                                                "name": f"Going home {round_}"}),
-                 ("minimum event size", "graph", {"op": "thresholds",
-                                                  "values": {"min_event_size": size + 1}}),
-                 ("restore a version", "versions", {"op": "restore", "version": version})]
-        for name, where, edit in edits:
-            began = time.perf_counter()
-            done = client.post(f"{root}/api/p/{project}/edit", headers=auth,
-                               json={"base": done["version"], "edit": edit}).get_json()
-            page = client.get(f"{root}/p/{project}/{where}", headers=auth)
-            times.setdefault(name, []).append(time.perf_counter() - began)
-            assert "version" in done and page.status_code == 200, done
-            began = time.perf_counter()
-            assert client.get(f"{root}/p/{project}/agent", headers=auth).status_code == 200
-            times.setdefault("(then the agent page, replays made)", []).append(
-                time.perf_counter() - began)
-    print(f"edit -> the page again, with the verdicts, {rounds} rounds (median / max, s):")
-    for name, values in times.items():
-        print(f"  {name:<38} {statistics.median(values):.3f} / {max(values):.3f}")
-    every = sorted(v for name, values in times.items() for v in values
-                   if not name.startswith("("))
-    print(f"  {'every edit':<38} {statistics.median(every):.3f} / {every[-1]:.3f}")
+    print(f"upload (new stories: read, parsed, clustered, ordered, matched, solved) to "
+          f"its page: {upload:.2f} s")
+    first: dict[str, list[float]] = {}
+    version = _timed_round(client, project, done["version"], _round_edits(ids, 0), first)
+    every = _print_times("edit -> its page again, with the verdicts (s); the first of each "
+                         "kind since the start:", first)
+    again: dict[str, list[float]] = {}
+    for round_ in range(1, rounds + 1):
+        version = _timed_round(client, project, version, _round_edits(ids, round_), again)
+    every += _print_times(f"the next {rounds} rounds (median / max, s):", again)
+    app.extensions["quixote"].engine.dispose()
+    app.extensions["workbench"].engine.dispose()
+
+    began = time.perf_counter()
+    app = _app(folder, replays)  # a restart: the project is in the database
+    client = app.test_client()
+    print(f"restart: the warm-up (from the start, with the project's latest version) took "
+          f"{_warmed(app, began)}")
+    restarted: dict[str, list[float]] = {}
+    _timed_round(client, project, version, _round_edits(ids, rounds + 1), restarted)
+    every += _print_times("the first of each kind after the restart (s):", restarted)
+    every.sort()
+    print(f"  {'every edit':<38} {statistics.median(every):.3f} / {every[-1]:.3f} "
+          "(median / max)")
     app.extensions["quixote"].engine.dispose()
 
 
@@ -188,6 +276,10 @@ def training_beside_a_study(folder: Path, replays: Path, corpus: Path, clients: 
               f"ms, p99 {1000 * percentile(values, 0.99):.1f} ms")
 
 
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--corpus", type=Path, default=None,
@@ -196,13 +288,20 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--clients", type=int, default=4)
     parser.add_argument("--baseline-seconds", type=float, default=8.0)
+    parser.add_argument("--feedback-only", action="store_true",
+                        help="time the edits only, not training beside a study")
     args = parser.parse_args()
     corpus = args.corpus or default_corpus()
     with tempfile.TemporaryDirectory(prefix="quixote-workbench-bench-") as scratch:
         folder = Path(scratch)
         replays = make_replays(folder)
+        print(f"load average (1, 5, 15 min) at the start: {_load()}")
         feedback(folder, replays, corpus, args.rounds)
-        training_beside_a_study(folder, replays, corpus, args.clients, args.baseline_seconds)
+        print(f"load average after the edits: {_load()}")
+        if not args.feedback_only:
+            training_beside_a_study(folder, replays, corpus, args.clients,
+                                    args.baseline_seconds)
+            print(f"load average at the end: {_load()}")
 
 
 if __name__ == "__main__":

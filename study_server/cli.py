@@ -64,6 +64,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
     from study_server.serve import serve
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
+    config["WORKBENCH_WARM_UP"] = True  # a server: load the workbench's tools ahead of edits
     if args.sessions_per_address is not None:
         if args.sessions_per_address < 0:
             raise ValueError(f"--sessions-per-address {args.sessions_per_address} is not "

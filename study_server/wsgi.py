@@ -33,5 +33,6 @@ def app_from_environment() -> Flask:
     """:func:`study_server.app.create_app` configured from the environment."""
     from study_server.app import create_app
 
-    return create_app({key: os.environ[name] for name, key in _SETTINGS.items()
-                       if os.environ.get(name)})
+    return create_app({"WORKBENCH_WARM_UP": True,
+                       **{key: os.environ[name] for name, key in _SETTINGS.items()
+                          if os.environ.get(name)}})

@@ -16,7 +16,6 @@ the hand-made mapping's action when it carries a hand-made event's name.
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import threading
 from collections import OrderedDict
@@ -33,6 +32,12 @@ from study_server.workbench.mapping_choice import (
     choice_mapping,
     handmade_labels,
     stealing_labels,
+)
+from study_server.workbench.resources import (
+    RememberingParser,
+    WorkbenchResources,
+    pipeline_module,
+    pipeline_modules,
 )
 
 __all__ = [
@@ -57,75 +62,52 @@ class StoryError(ValueError):
         self.line = line
 
 
-def _optional(name: str):
-    """The module ``agents.story_learning.<name>``, or None when it is not installed."""
-    full = f"agents.story_learning.{name}"
-    try:
-        return importlib.import_module(full)
-    except ModuleNotFoundError as error:
-        if error.name in (full, "agents.story_learning"):
-            return None
-        raise
-
-
-def pipeline_modules() -> dict[str, bool]:
-    """Which stages of the free-text pipeline are installed."""
-    return {name: _optional(name) is not None
-            for name in ("reading", "clustering", "ordering", "drawing", "action_matching")}
-
-
-class RememberingParser:
-    """A sentence parser that parses each (sentence, story) once: the corpus is parsed for
-    the clustering, and the matcher's event texts reuse those parses after every edit."""
-
-    def __init__(self, parser) -> None:
-        self.parser = parser
-        self._known: dict[tuple[str, str], Any] = {}
-
-    def remember(self, texts, stories, features) -> None:
-        """Keep parses made elsewhere (texts as the parser normalises them)."""
-        for text, story, feature in zip(texts, stories, features, strict=True):
-            self._known[(" ".join(text.split()), story)] = feature
-
-    def parse(self, texts, stories) -> list:
-        """The features of each text, parsing only those not seen before."""
-        keys = [(t, s) for t, s in zip(texts, stories, strict=True)]
-        missing = [k for k in dict.fromkeys(keys) if k not in self._known]
-        if missing:
-            found = self.parser.parse([t for t, _ in missing], [s for _, s in missing])
-            self._known.update(zip(missing, found, strict=True))
-        return [self._known[k] for k in keys]
-
-
 def _digest(*parts: Any) -> str:
     text = json.dumps(parts, sort_keys=True, default=str, ensure_ascii=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:24]
 
 
 class StageCache:
-    """A bounded least-recently-used cache of stage results, safe across threads."""
+    """Stage results, each stage its own bounded least-recently-used cache (so that many
+    cheap results, the solver's, never push out the few costly ones, a corpus's parses),
+    safe across threads: a result being made by one thread is waited for, not made twice."""
 
     def __init__(self, size: int = 64) -> None:
         self._size = size
-        self._items: OrderedDict[tuple, Any] = OrderedDict()
+        self._stages: dict[str, OrderedDict[str, Any]] = {}
+        self._making: dict[tuple[str, str], threading.Lock] = {}
         self._lock = threading.Lock()
         self.misses: list[str] = []
         """The stages computed (not found), most recent last: shows what an edit re-learnt."""
 
     def get(self, stage: str, key: str, make: Callable[[], Any]) -> Any:
         """The result of ``stage`` for ``key``, made once."""
-        with self._lock:
-            if (stage, key) in self._items:
-                self._items.move_to_end((stage, key))
-                return self._items[(stage, key)]
-        value = make()
-        with self._lock:
-            self.misses.append(stage)
-            del self.misses[:-200]
-            self._items[(stage, key)] = value
-            while len(self._items) > self._size:
-                self._items.popitem(last=False)
-        return value
+        while True:
+            with self._lock:
+                items = self._stages.setdefault(stage, OrderedDict())
+                if key in items:
+                    items.move_to_end(key)
+                    return items[key]
+                making = self._making.get((stage, key))
+                if making is None:
+                    making = self._making[(stage, key)] = threading.Lock()
+                    making.acquire()
+                    break
+            with making:  # another thread makes it: wait, then look again
+                pass
+        try:
+            value = make()
+            with self._lock:
+                self.misses.append(stage)
+                del self.misses[:-200]
+                items[key] = value
+                while len(items) > self._size:
+                    items.popitem(last=False)
+            return value
+        finally:
+            with self._lock:
+                del self._making[(stage, key)]
+            making.release()
 
 
 # -- reading ----------------------------------------------------------------------------
@@ -174,7 +156,7 @@ def read_written(text: str, fmt: str, source: str) -> tuple[WrittenCorpus, dict[
     """The corpus, and sentence id -> event when the format names the events."""
     if fmt == "clean" or (fmt in ("auto", "jsonl") and _looks_clean(text)):
         return _read_clean(text, source)
-    reading = _optional("reading")
+    reading = pipeline_module("reading")
     if reading is None:
         raise StoryError(f"{source}: reading free text needs agents.story_learning.reading, "
                          "which is not installed here; upload a clean corpus "
@@ -214,7 +196,9 @@ class Learned:
     """The thresholds in effect (the state's, else the pipeline's defaults)."""
     clean_sequences: tuple[tuple[str, ...], ...]
     """The clean corpus: each story the plot graph allows, as its events."""
-    graph_svg: str | None
+    graph: Any
+    """The learned plot graph (None without the ordering stage); drawn by
+    :meth:`Workbench.graph_svg`."""
     graph_toml: str | None
     graph_note: str
     proposals: dict[str, list[dict[str, Any]]]
@@ -251,7 +235,7 @@ class Learned:
 
 def _thresholds(state: Mapping[str, Any]) -> dict[str, Any]:
     given = dict(state.get("thresholds") or {})
-    clustering, ordering = _optional("clustering"), _optional("ordering")
+    clustering, ordering = pipeline_module("clustering"), pipeline_module("ordering")
     out: dict[str, Any] = {"min_event_size": DEFAULT_MIN_EVENT_SIZE}
     if clustering is not None:
         out["min_event_size"] = clustering.ClusteringConfig().min_event_size
@@ -264,52 +248,35 @@ def _thresholds(state: Mapping[str, Any]) -> dict[str, Any]:
 
 
 class Workbench:
-    """The derivation of project states, with the stages' cache and the world's tables."""
+    """The derivation of project states, with the stages' cache and the shared resources
+    (parser, vectors, the judging scenario: :class:`WorkbenchResources`)."""
 
-    def __init__(self, cache_size: int = 64) -> None:
+    def __init__(self, cache_size: int = 64,
+                 resources: WorkbenchResources | None = None) -> None:
         self.cache = StageCache(cache_size)
-        self._lock = threading.Lock()
-        self._judge = None
-        self._parser = None
-        self._needs = None
+        self.resources = resources or WorkbenchResources()
+        self._parser: RememberingParser | None = None
+        self._parser_lock = threading.Lock()
 
-    def parser(self):
-        """The sentence parser of the clustering stage (spaCy when installed), loaded once."""
-        with self._lock:
+    def parser(self) -> RememberingParser:
+        """The sentence parser of the clustering stage (spaCy when installed), remembering
+        every sentence it parsed for this derivation."""
+        with self._parser_lock:
             if self._parser is None:
-                self._parser = RememberingParser(_optional("parsing").load_parser())
+                self._parser = RememberingParser(self.resources.parser())
             return self._parser
 
-    # The scenario is built on first use (not at import): its tables take a moment.
     def judge(self):
         """The shipped scenario: its world, full tree and hand-made mapping judge every agent."""
-        with self._lock:
-            return self.judge_unlocked()
-
-    def judge_unlocked(self):
-        """:meth:`judge`, for a caller that holds the lock."""
-        if self._judge is None:
-            from agents.product import world_triggers
-            from agents.scenario import Scenario
-
-            scenario = Scenario()
-            self._judge = (scenario, world_triggers(scenario.world))
-        return self._judge[0]
+        return self.resources.judge()
 
     def world_needs(self):
-        """The matcher's knowledge of the shipped world (what each action needs and gives),
-        built once."""
-        with self._lock:
-            if self._needs is None:
-                from agents.story_learning.world_needs import WorldNeeds
-
-                self._needs = WorldNeeds(self.judge_unlocked().world)
-            return self._needs
+        """The matcher's knowledge of the shipped world, built once."""
+        return self.resources.world_needs()
 
     def world_triggers(self):
         """:func:`agents.product.world_triggers` of the shipped world, computed once."""
-        self.judge()
-        return self._judge[1]
+        return self.resources.world_triggers()
 
     def learn(self, state: Mapping[str, Any]) -> Learned:
         """Everything derived from ``state`` (which must have stories)."""
@@ -322,19 +289,19 @@ class Workbench:
             stories["text"], stories["format"], stories["source"]))
         min_size = int(thresholds["min_event_size"])
         k_cluster = _digest(k_read, min_size)
-        base = self.cache.get("cluster", k_cluster, lambda: self._cluster(corpus, known,
-                                                                          min_size, known is None and self.parser()))
+        base = self.cache.get("cluster", k_cluster, lambda: self._cluster(
+            corpus, known, min_size, self.parser() if known is None else None))
         edits = list(state.get("edits") or ())
         k_edit = _digest(k_cluster, edits)
         clustering, errors = self.cache.get("edit", k_edit, lambda: _edited(base, edits))
         names = [e.name for e in clustering.events]
         k_order = _digest(k_edit, thresholds.get("precedence_confidence"),
                           thresholds.get("exclusion_threshold"))
-        sequences, svg, toml, note = self.cache.get(
+        sequences, graph, toml, note = self.cache.get(
             "order", k_order, lambda: _ordered(clustering, thresholds))
         k_propose = _digest(k_edit)
         proposals = self.cache.get("propose", k_propose, lambda: _proposals(
-            clustering, self.parser() if known is None else None, self.world_needs))
+            clustering, self.resources, self.parser() if known is None else None))
         chosen = dict(state.get("mapping") or {})
         choices, chosen_by = {}, {}
         for name in names:
@@ -343,33 +310,57 @@ class Workbench:
             else:
                 choices[name] = [p["label"] for p in proposals.get(name, ()) if p["chosen"]]
                 chosen_by[name] = "matcher"
-        return Learned(corpus, clustering, errors, thresholds, sequences, svg, toml, note,
+        return Learned(corpus, clustering, errors, thresholds, sequences, graph, toml, note,
                        proposals, choices, chosen_by,
                        {"read": k_read, "cluster": k_cluster, "edit": k_edit,
                         "order": k_order, "propose": k_propose})
 
     def behaviour(self, learned: Learned):
-        """What the agent will do under C1-C3 (cached on the clean corpus and the mapping)."""
+        """What the agent will do under C1-C3, cached on exactly what it is made of: the
+        clean corpus and the mapping of the events it tells (an edit that changes neither,
+        such as discarding an event no clean story tells, solves nothing)."""
         from study_server.workbench.behaviour import agent_behaviour
 
-        key = _digest(learned.keys["order"], learned.choices)
+        told = set(learned.full_tree.importance)
+        choices = {e: labels for e, labels in learned.choices.items() if e in told}
+        key = _digest(learned.clean_sequences, choices)
 
         def make():
             judge = self.judge()
             tree = learned.full_tree
             for event in learned.removed_events:
                 tree = tree.without_event(event)
-            return agent_behaviour(judge.world, judge.world_map, tree,
-                                   choice_mapping(learned.choices), judge.tree, judge.mapping,
-                                   triggers=self.world_triggers())
+            return agent_behaviour(judge.world, judge.world_map, tree, choice_mapping(choices),
+                                   judge.tree, judge.mapping, triggers=self.world_triggers())
 
         return self.cache.get("behaviour", key, make)
+
+    def graph_svg(self, learned: Learned) -> str | None:
+        """The plot graph's picture, drawn when first asked for (the verdicts do not wait
+        for it); None without the ordering or drawing stage."""
+        drawing = pipeline_module("drawing")
+        if learned.graph is None or drawing is None:
+            return None
+        return self.cache.get("draw", learned.keys["order"], lambda: drawing.draw_plot_graph(
+            learned.graph, fmt="svg").decode("utf-8"))
+
+    def _clustering_vectors(self, config):
+        """The process's GloVe table when the clustering weighs word vectors (else None:
+        without GloVe the clustering warns and goes on without, as it does alone)."""
+        if config.vectors_weight <= 0 or config.vectors != "glove":
+            return None
+        try:
+            vectors = self.resources.vectors()
+            vectors.vector("the")
+        except ValueError:
+            return None
+        return vectors
 
     def _cluster(self, corpus: WrittenCorpus, known: Mapping[str, str] | None,
                  min_size: int, parser=None) -> EventClustering:
         if known is not None:
             return _known_clustering(corpus, known, min_size)
-        clustering = _optional("clustering")
+        clustering = pipeline_module("clustering")
         if clustering is None:
             raise StoryError("clustering free text needs agents.story_learning.clustering, "
                              "which is not installed here", None)
@@ -378,7 +369,7 @@ class Workbench:
         config = dataclasses.replace(clustering.ClusteringConfig(), min_event_size=min_size)
         space = self.cache.get("space", _digest(corpus.source, [
             (s.id, s.text) for s in corpus.sentences()]), lambda: clustering.sentence_space(
-                corpus, config, parser or None))
+                corpus, config, parser or None, self._clustering_vectors(config)))
         if isinstance(parser, RememberingParser):
             parser.remember([s.text for s in space.sentences],
                             [s.story for s in space.sentences], space.features)
@@ -397,8 +388,8 @@ def _edited(base: EventClustering, edits: list[dict]) -> tuple[EventClustering,
 
 
 def _ordered(clustering: EventClustering, thresholds: Mapping[str, Any]):
-    """(clean sequences, SVG, plot-graph TOML, note) of the events."""
-    ordering = _optional("ordering")
+    """(clean sequences, plot graph, its TOML, note) of the events."""
+    ordering = pipeline_module("ordering")
     sequences = tuple(s for s in story_sequences(clustering) if s)
     if ordering is None or not hasattr(ordering, "learn_plot_graph"):
         return (sequences, None, None, "the plot-graph stage (agents.story_learning.ordering."
@@ -411,11 +402,7 @@ def _ordered(clustering: EventClustering, thresholds: Mapping[str, Any]):
         exclusion_threshold=thresholds["exclusion_threshold"])
     graph = ordering.learn_plot_graph(clustering, config)
     clean = tuple(tuple(s) for s in _clean_of(graph) if s)
-    drawing = _optional("drawing")
-    svg = None
-    if drawing is not None:
-        svg = drawing.draw_plot_graph(graph, fmt="svg").decode("utf-8")
-    return clean, svg, graph.to_toml(), ""
+    return clean, graph, graph.to_toml(), ""
 
 
 def story_sequences(clustering: EventClustering) -> list[tuple[str, ...]]:
@@ -445,30 +432,35 @@ def _clean_of(graph) -> list:
     raise TypeError(f"{type(graph).__name__} has no clean corpus attribute")
 
 
-def _proposals(clustering: EventClustering, parser=None,
-               world_needs=None) -> dict[str, list[dict[str, Any]]]:
+def _proposals(clustering: EventClustering, resources: WorkbenchResources,
+               parser: RememberingParser | None) -> dict[str, list[dict[str, Any]]]:
     """Event -> candidate actions (label, cosine, confidence, chosen): an event named as a
     hand-made event is proposed its hand-made actions; the others, the matcher's (its three
-    nearest labels and whatever it matched), or nothing without the matcher."""
+    nearest labels and whatever it matched), or nothing without the matcher. With
+    ``parser`` (free text), what each event's sentences say is matched (the matcher's
+    ``event_texts``), else the event's name alone."""
     handmade = handmade_labels()
     out = {event.name: [{"label": label, "cosine": 1.0, "confidence": 1.0, "chosen": True,
                          "by": "name"} for label in handmade.get(event.name, ())]
            for event in clustering.events}
-    matching = _optional("action_matching")
+    matching = pipeline_module("action_matching")
     if matching is not None and any(e.name not in handmade for e in clustering.events):
-        matched = _matcher_proposals(matching, clustering, parser,
-                                     world_needs() if world_needs else None)
+        matched = _matcher_proposals(matching, clustering, resources, parser)
         out.update({e: p for e, p in matched.items() if e not in handmade})
     return out
 
 
-def _matcher_proposals(matching, clustering: EventClustering, parser,
-                       world_needs=None) -> dict[str, list[dict]]:
+def _matcher_proposals(matching, clustering: EventClustering, resources: WorkbenchResources,
+                       parser: RememberingParser | None) -> dict[str, list[dict]]:
     from study_server.workbench.mapping_choice import trigger_label
 
+    # The process's one parser and one table of vectors: loading either is most of the
+    # matcher's time, and the matcher loads them afresh when not given them.
     texts = matching.event_texts(clustering.events, parser) if parser is not None else None
     proposed = matching.propose_mapping(clustering.events, texts=texts,
-                                        world_needs=world_needs)
+                                        parser=resources.parser(),
+                                        vectors=resources.vectors(),
+                                        world_needs=resources.world_needs())
     out: dict[str, list[dict]] = {}
     for proposal in proposed.proposals:
         matched = {c.trigger for c in proposal.matched}

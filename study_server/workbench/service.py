@@ -7,6 +7,7 @@ the study design agents are published into, and (in the server) the training wor
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -87,6 +88,32 @@ class WorkbenchService:
         self.store = WorkbenchStore(engine, Workbench())
         self.worker = TrainingWorker(self.database_url, self.folder / "agents") \
             if background else None
+        self.warming: threading.Thread | None = None
+        """The warm-up's thread, once :meth:`start_warm_up` started it."""
+        self._warm_up_lock = threading.Lock()
+
+    def warm_up(self, projects: int = 4) -> dict[str, float]:
+        """Make now what the first edit would otherwise wait for: the derivation's resources
+        (parser, vectors, the judging scenario, the compiled solver, the drawing), then every
+        stage of the latest version of the ``projects`` newest projects (their sentences
+        parsed and clustered, the graph drawn, the agent solved); seconds per part."""
+        seconds = self.store.workbench.resources.warm_up()
+        began = time.perf_counter()
+        for info in self.store.projects()[:projects]:
+            self.overview(info["id"], replays=True)
+            self.graph_svg(info["id"])
+        seconds["projects"] = time.perf_counter() - began
+        return seconds
+
+    def start_warm_up(self) -> threading.Thread:
+        """:meth:`warm_up` in a daemon thread, started once (the same thread after that;
+        join it to wait)."""
+        with self._warm_up_lock:
+            if self.warming is None:
+                self.warming = threading.Thread(target=self.warm_up, name="workbench-warm-up",
+                                                daemon=True)
+                self.warming.start()
+            return self.warming
 
     # -- reading ----------------------------------------------------------------------------
     def learned(self, state: dict[str, Any]) -> tuple[Learned | None, str]:
@@ -124,7 +151,8 @@ class WorkbenchService:
             "thresholds": learned.thresholds,
             "clean_stories": len(learned.clean_sequences),
             "tree_nodes": learned.full_tree.n_nodes,
-            "graph_note": learned.graph_note, "has_graph": learned.graph_svg is not None,
+            "graph_note": learned.graph_note,
+            "has_graph": learned.graph is not None and pipeline_modules()["drawing"],
             "mapping": [{"event": e.name, "proposals": learned.proposals.get(e.name, []),
                          "choice": learned.choices.get(e.name, []),
                          "chosen_by": learned.chosen_by.get(e.name),
@@ -140,7 +168,7 @@ class WorkbenchService:
         """The plot graph's picture (None when the ordering stage is not installed)."""
         info = self.store.project(project)
         learned, _ = self.learned(self.store.version(info["id"], number)["state"])
-        return None if learned is None else learned.graph_svg
+        return None if learned is None else self.store.workbench.graph_svg(learned)
 
     @staticmethod
     def options() -> list[str]:

@@ -48,12 +48,26 @@ UPLOAD_BODY_BYTES = UPLOAD_LIMIT_BYTES + 64 * 1024
 
 def install_workbench(app: Flask, engine: Engine, design: StudyDesign,
                       instance_path: Path) -> None:
-    """Register the workbench on ``app``: its service, its worker, its blueprint."""
+    """Register the workbench on ``app``: its service, its worker, its blueprint.
+
+    With ``WORKBENCH_WARM_UP`` set (``quixote serve`` sets it), the service warms up in the
+    background (:meth:`WorkbenchService.warm_up`): at once when the database holds projects,
+    else at the first workbench page a researcher opens, so that a server whose researchers never
+    open the workbench never loads what it needs."""
     fail_orphaned_jobs(engine)
-    app.extensions["workbench"] = WorkbenchService(
+    workbench = app.extensions["workbench"] = WorkbenchService(
         engine, instance_path / "workbench", design,
         background=not app.config.get("WORKBENCH_FOREGROUND", False))
     app.register_blueprint(bp)
+    if app.config.get("WORKBENCH_WARM_UP", False) and workbench.store.projects():
+        workbench.start_warm_up()
+
+
+@bp.after_request
+def _warm_up(response: Response) -> Response:
+    if response.status_code < 400 and current_app.config.get("WORKBENCH_WARM_UP", False):
+        service().start_warm_up()  # a researcher's (the token was accepted)
+    return response
 
 
 def service() -> WorkbenchService:

@@ -1,0 +1,166 @@
+"""What every derivation of the workbench shares, loaded once per process: the sentence
+parser, the word vectors, the shipped scenario that judges every agent, the matcher's
+knowledge of the world, and the world's triggers. These are models and tables, nothing
+derived from a project: what is derived is cached by :class:`~.learning.Workbench`.
+
+Each is made on first use, under its own lock (a request that needs the scenario does not
+wait for the parser). :meth:`WorkbenchResources.warm_up` makes all of them, and runs the
+compiled solver and the drawing once, so that the server can do it in the background when it
+starts rather than inside the first edit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+__all__ = ["WARM_UP_CORPUS", "WARM_UP_STORIES", "RememberingParser", "WorkbenchResources",
+           "pipeline_module", "pipeline_modules"]
+
+WARM_UP_CORPUS = "pharmacy_world_stories.txt"
+"""The shipped free-text corpus (``agents/data``), whose first stories warm the pipeline up."""
+WARM_UP_STORIES = 8
+
+
+class RememberingParser:
+    """A sentence parser that parses each (sentence, story) once: the corpus is parsed for
+    the clustering, and the matcher's event texts reuse those parses after every edit."""
+
+    def __init__(self, parser) -> None:
+        self.parser = parser
+        """The parser itself (its ``nlp``, when spaCy's, also lemmatises the matcher's words)."""
+        self._known: dict[tuple[str, str], Any] = {}
+
+    def remember(self, texts, stories, features) -> None:
+        """Keep parses made elsewhere (texts as the parser normalises them)."""
+        for text, story, feature in zip(texts, stories, features, strict=True):
+            self._known[(" ".join(text.split()), story)] = feature
+
+    def parse(self, texts, stories) -> list:
+        """The features of each text, parsing only those not seen before."""
+        keys = [(t, s) for t, s in zip(texts, stories, strict=True)]
+        missing = [k for k in dict.fromkeys(keys) if k not in self._known]
+        if missing:
+            found = self.parser.parse([t for t, _ in missing], [s for _, s in missing])
+            self._known.update(zip(missing, found, strict=True))
+        return [self._known[k] for k in keys]
+
+
+def pipeline_module(name: str):
+    """The module ``agents.story_learning.<name>``, or None when it is not installed."""
+    full = f"agents.story_learning.{name}"
+    try:
+        return importlib.import_module(full)
+    except ModuleNotFoundError as error:
+        if error.name in (full, "agents.story_learning"):
+            return None
+        raise
+
+
+def pipeline_modules() -> dict[str, bool]:
+    """Which stages of the free-text pipeline are installed."""
+    return {name: pipeline_module(name) is not None
+            for name in ("reading", "clustering", "ordering", "drawing", "action_matching")}
+
+
+class WorkbenchResources:
+    """The parser, vectors, scenario, world needs and triggers, each made once."""
+
+    _NAMES = ("parser", "vectors", "judge", "triggers", "needs")
+
+    def __init__(self) -> None:
+        self._made: dict[str, Any] = {}
+        self._locks = {name: threading.Lock() for name in self._NAMES}
+
+    def _once(self, name: str, make: Callable[[], Any]) -> Any:
+        with self._locks[name]:
+            if name not in self._made:
+                self._made[name] = make()
+            return self._made[name]
+
+    def parser(self):
+        """The clustering's sentence parser (spaCy when installed, else the lexical
+        fallback: :func:`agents.story_learning.parsing.load_parser`), loaded once."""
+        return self._once("parser", lambda: pipeline_module("parsing").load_parser())
+
+    def vectors(self):
+        """The matcher's word vectors (GloVe, the pipeline's default), one table a process."""
+        from agents.experiments.vectors import vectors_by_name
+
+        return self._once("vectors", lambda: vectors_by_name("glove"))
+
+    def judge(self):
+        """The shipped scenario: its world, full tree and hand-made mapping judge every
+        agent (its tables are built here, not at import)."""
+        from agents.scenario import Scenario
+
+        return self._once("judge", Scenario)
+
+    def world_triggers(self):
+        """:func:`agents.product.world_triggers` of the shipped world."""
+        from agents.product import world_triggers
+
+        return self._once("triggers", lambda: world_triggers(self.judge().world))
+
+    def world_needs(self):
+        """The matcher's knowledge of the shipped world (what each action needs and gives)."""
+        from agents.story_learning.world_needs import WorldNeeds
+
+        return self._once("needs", lambda: WorldNeeds(self.judge().world))
+
+    def warm_up(self) -> dict[str, float]:
+        """Load everything now; seconds per part: the parser, the vectors, every stage of
+        the free-text pipeline once on the first stories of the shipped free-text corpus
+        (its lazy imports, the matcher's world rules, the drawing), and the compiled solver
+        by solving the shipped scenario once. The derivations' caches are not touched."""
+        from study_server.workbench.behaviour import agent_behaviour
+
+        def load() -> None:
+            pipeline_modules()
+            if pipeline_module("parsing") is not None:
+                self.parser()
+            if pipeline_module("action_matching") is not None:
+                with contextlib.suppress(ValueError):  # no GloVe: the matcher says so
+                    self.vectors().vector("bank")
+
+        def solve() -> None:
+            judge = self.judge()
+            agent_behaviour(judge.world, judge.world_map, judge.tree, judge.mapping,
+                            judge.tree, judge.mapping, triggers=self.world_triggers())
+
+        seconds = {}
+        for name, part in (("load", load), ("pipeline", self._run_pipeline_once),
+                           ("solver", solve)):
+            began = time.perf_counter()
+            part()
+            seconds[name] = time.perf_counter() - began
+        return seconds
+
+    def _run_pipeline_once(self) -> None:
+        modules = {n: pipeline_module(n) for n in ("reading", "clustering", "ordering",
+                                                   "drawing", "action_matching")}
+        if modules["reading"] is None or modules["clustering"] is None:
+            return
+        raw = self.parser()
+        path = Path(__file__).resolve().parents[2] / "agents" / "data" / WARM_UP_CORPUS
+        text = "\n\n".join(path.read_text("utf-8").split("\n\n")[:WARM_UP_STORIES])
+        try:
+            corpus = modules["reading"].read_stories_text(text, WARM_UP_CORPUS)
+            events = modules["clustering"].cluster_events(corpus, parser=raw)
+            if modules["ordering"] is not None:
+                graph = modules["ordering"].learn_plot_graph(events)
+                if modules["drawing"] is not None:
+                    modules["drawing"].draw_plot_graph(graph, fmt="svg")
+            if modules["action_matching"] is not None and events.events:
+                matching = modules["action_matching"]
+                self.world_needs().gains(0)
+                matching.propose_mapping(events.events, parser=raw, vectors=self.vectors(),
+                                         world_needs=self.world_needs(),
+                                         texts=matching.event_texts(events.events, raw))
+        except ValueError:  # a stage that cannot run here fails the same way in a request
+            return
