@@ -92,7 +92,7 @@ def _round_edits(ids: dict, round_: int) -> list[tuple[str, str, dict]]:
                                        "to": ids["split"]}),
         ("discard an event", "events", {"op": "discard", "event": f"Cash {r}"}),
         ("precedence confidence (re-orders)", "graph",
-         {"op": "thresholds", "values": {"precedence_confidence": 0.70 - 0.05 * r}}),
+         {"op": "thresholds", "values": {"precedence_confidence": 0.95 - 0.02 * r}}),
         ("minimum event size (re-clusters)", "graph",
          {"op": "thresholds", "values": {"min_event_size": ids["size"] + 1 + r}}),
         ("restore a version (derived before)", "versions",

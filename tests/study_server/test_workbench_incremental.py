@@ -1,0 +1,130 @@
+"""The workbench's incremental derivation (each edit re-learns only what depends on it, from
+stage caches and remembered parses) gives exactly what a full re-learn of the same state
+gives, for every kind of edit, on the shipped free-text corpus and on the clean corpus; and
+an edit re-runs only the stages it should."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from study_server.workbench import Workbench
+from study_server.workbench.project import apply_edit, empty_state
+from study_server.workbench.resources import WorkbenchResources
+
+DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
+FIRST_STAGES = {"read", "space", "cluster"}
+"""The stages that read, parse and cluster the sentences."""
+
+
+@pytest.fixture(scope="module")
+def resources() -> WorkbenchResources:
+    """The loaded models, shared (they hold nothing derived from a project)."""
+    return WorkbenchResources()
+
+
+def stories(name: str) -> dict:
+    return {"op": "stories", "text": (DATA / name).read_text("utf-8"), "format": "auto",
+            "source": name}
+
+
+def observed(workbench: Workbench, state: dict, picture: bool = True) -> dict:
+    """Everything the pages show of ``state`` (``picture``: the plot graph's picture and
+    the rollouts' replays too, which take a third of a second to make)."""
+    learned = workbench.learn(state)
+    verdicts = workbench.behaviour(learned)
+    return {
+        "events": [(e.name, [s.id for s in e.sentences]) for e in learned.clustering.events],
+        "discarded": [(d.sentence.id, d.reason) for d in learned.clustering.discarded],
+        "edit_errors": learned.edit_errors, "thresholds": learned.thresholds,
+        "graph": learned.graph_toml, "picture": picture and workbench.graph_svg(learned),
+        "clean": learned.clean_sequences, "tree_nodes": learned.full_tree.n_nodes,
+        "proposals": learned.proposals, "choices": learned.choices,
+        "chosen_by": learned.chosen_by, "removed": learned.removed_events,
+        "warnings": learned.stealing_warnings(),
+        "verdicts": [v.to_dict(view=picture) for v in verdicts],
+    }
+
+
+def errands(workbench: Workbench, state: dict) -> list[tuple[str, ...]]:
+    return [v.errands for v in workbench.behaviour(workbench.learn(state))]
+
+
+def decisive_event(workbench: Workbench, state: dict) -> str:
+    """The first event (withdrawing money's first, paper 6.1) whose mapping removed changes
+    the agent's errands: a stale verdict of the mapping edits made on it would show."""
+    learned = workbench.learn(state)
+    told = [e.name for e in learned.clustering.events
+            if e.name in learned.full_tree.importance and learned.choices[e.name]]
+    told.sort(key=lambda e: "Withdraw money" not in learned.choices[e])
+    before = errands(workbench, state)
+    found = next((e for e in told if errands(workbench, apply_edit(
+        state, {"op": "map", "event": e, "actions": []})[0]) != before), None)
+    assert found is not None, f"no event of {told} changes the agent when unmapped"
+    return found
+
+
+def edits_of(workbench: Workbench, state: dict, mapped: str) -> list[tuple[str, dict]]:
+    """One edit of every kind, on events chosen by their shape (so that a corpus whose
+    events are named otherwise still gets each kind)."""
+    learned = workbench.learn(state)
+    events = sorted(learned.clustering.events, key=lambda e: -len(e.sentences))
+    largest, second = events[0], events[1]
+    other = next(e for e in events[2:] if len(e.sentences) >= 2)
+    size = learned.thresholds["min_event_size"]
+    return [
+        ("map to nothing", {"op": "map", "event": mapped, "actions": []}),
+        ("map to the proposal again", {"op": "map", "event": mapped, "actions": None}),
+        ("map to two actions", {"op": "map", "event": mapped,
+                                "actions": ["Go inside House", "Go outside House"]}),
+        ("rename", {"op": "rename", "event": second.name, "name": "Renamed event"}),
+        ("merge", {"op": "merge", "events": ["Renamed event", other.name],
+                   "name": "Merged event"}),
+        ("split", {"op": "split", "event": largest.name, "name": "Split off",
+                   "sentences": [s.id for s in largest.sentences[:2]]}),
+        ("move", {"op": "move", "sentence": largest.sentences[-1].id, "to": "Split off"}),
+        ("discard", {"op": "discard", "event": "Split off"}),
+        ("precedence confidence", {"op": "thresholds",
+                                   "values": {"precedence_confidence": 0.95}}),
+        ("exclusion threshold", {"op": "thresholds", "values": {"exclusion_threshold": 0.3}}),
+        ("minimum event size", {"op": "thresholds", "values": {"min_event_size": size + 1}}),
+    ]
+
+
+@pytest.mark.parametrize("corpus", ["pharmacy_world_stories.txt", "stories.jsonl"])
+def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
+    incremental = Workbench(resources=resources)
+    state = apply_edit(empty_state(), stories(corpus))[0]
+    first = observed(incremental, state)
+    assert first == observed(Workbench(resources=resources), state)
+    states = [state]
+    mapped = decisive_event(Workbench(resources=resources), state)
+    for kind, edit in edits_of(incremental, state, mapped):
+        incremental.cache.misses.clear()
+        state = apply_edit(state, edit)[0]
+        drawn = kind in ("merge", "precedence confidence", "exclusion threshold",
+                         "minimum event size")
+        found = observed(incremental, state, drawn)
+        again = incremental.cache.misses
+        assert found == observed(Workbench(resources=resources), state, drawn), kind
+        if kind == "minimum event size":
+            assert "cluster" in again and "space" not in again  # re-clustered, not re-parsed
+        else:
+            assert not FIRST_STAGES & set(again), (kind, again)
+        if kind.startswith("map"):
+            assert set(again) <= {"behaviour"}, (kind, again)
+        if kind == "map to nothing":  # a stale verdict would show
+            assert ([tuple(v["errands"]) for v in found["verdicts"]]
+                    != [tuple(v["errands"]) for v in first["verdicts"]])
+        states.append(state)
+    assert found["thresholds"]["min_event_size"] == first["thresholds"]["min_event_size"] + 1
+    assert found != first
+    # Other stories, then back to earlier versions (restores): nothing is stale.
+    other = apply_edit(state, stories("stories.jsonl"))[0]
+    assert (observed(incremental, other, False)
+            == observed(Workbench(resources=resources), other, False))
+    for old in (states[5], states[0]):
+        incremental.cache.misses.clear()
+        assert observed(incremental, old) == observed(Workbench(resources=resources), old)
+        assert incremental.cache.misses == []
