@@ -106,7 +106,7 @@ def _timed_round(client, project: int, version: int, edits, times: dict) -> int:
     auth = {"Authorization": f"Bearer {TOKEN}"}
     root = f"/researcher/workbench/p/{project}"
     for name, where, edit in edits:
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), time.process_time()
         done = client.post(f"/researcher/workbench/api/p/{project}/edit", headers=auth,
                            json={"base": version, "edit": edit}).get_json()
         assert "version" in done, (name, done)
@@ -115,11 +115,12 @@ def _timed_round(client, project: int, version: int, edits, times: dict) -> int:
         assert page.status_code == 200, (name, page.status_code)
         if where == "graph":
             assert client.get(f"{root}/graph.svg", headers=auth).status_code == 200
-        times.setdefault(name, []).append(time.perf_counter() - began)
-        began = time.perf_counter()
+        times.setdefault(name, []).append((time.perf_counter() - began,
+                                           time.process_time() - cpu))
+        began, cpu = time.perf_counter(), time.process_time()
         assert client.get(f"{root}/agent", headers=auth).status_code == 200
         times.setdefault("(then the agent page, replays made)", []).append(
-            time.perf_counter() - began)
+            (time.perf_counter() - began, time.process_time() - cpu))
     return version
 
 
@@ -140,12 +141,18 @@ def _edit_ids(client, project: int, version: int) -> dict:
 
 
 def _print_times(title: str, times: dict) -> list[float]:
+    """Print each kind's wall time (one, or median / max) and its CPU time (median): the
+    machine is shared, so the CPU time says what the edit costs, the wall time what the
+    researcher waited."""
     print(title)
     for name, values in times.items():
-        figure = (f"{values[0]:.3f}" if len(values) == 1 else
-                  f"{statistics.median(values):.3f} / {max(values):.3f}")
-        print(f"  {name:<38} {figure}")
-    return [v for name, values in times.items() if not name.startswith("(") for v in values]
+        wall = [w for w, _ in values]
+        cpu = statistics.median(c for _, c in values)
+        figure = (f"{wall[0]:.3f}" if len(wall) == 1 else
+                  f"{statistics.median(wall):.3f} / {max(wall):.3f}")
+        print(f"  {name:<38} {figure:>13}   (CPU {cpu:.3f})")
+    return [w for name, values in times.items() if not name.startswith("(")
+            for w, _ in values]
 
 
 def feedback(folder: Path, replays: Path, corpus: Path, rounds: int) -> None:

@@ -317,13 +317,14 @@ class Workbench:
 
     def behaviour(self, learned: Learned):
         """What the agent will do under C1-C3, cached on exactly what it is made of: the
-        clean corpus and the mapping of the events it tells (an edit that changes neither,
-        such as discarding an event no clean story tells, solves nothing)."""
+        clean corpus, the events removed from its tree and the mapping of the events it
+        tells, up to the events' names (:func:`_behaviour_key`). An edit that changes none
+        of them, a rename or discarding an event no clean story tells, solves nothing."""
         from study_server.workbench.behaviour import agent_behaviour
 
         told = set(learned.full_tree.importance)
         choices = {e: labels for e, labels in learned.choices.items() if e in told}
-        key = _digest(learned.clean_sequences, choices)
+        key = _behaviour_key(learned.clean_sequences, learned.removed_events, choices)
 
         def make():
             judge = self.judge()
@@ -374,6 +375,24 @@ class Workbench:
             parser.remember([s.text for s in space.sentences],
                             [s.story for s in space.sentences], space.features)
         return clustering.cluster_events(corpus, config, parser=parser or None, space=space)
+
+
+def _behaviour_key(sequences: tuple[tuple[str, ...], ...], removed: list[str],
+                   choices: Mapping[str, list[str]]) -> str:
+    """The solver's input with each event named by its first place in the clean corpus.
+
+    The tree is numbered in story order, the mapping is looked up by event, the removals are
+    made in the order given, and the verdicts are judged against the shipped corpus in its
+    own events: no number depends on what an event is called, so two states with one key
+    have one answer.
+    """
+    number: dict[str, int] = {}
+    for story in sequences:
+        for event in story:
+            number.setdefault(event, len(number))
+    return _digest([[number[e] for e in story] for story in sequences],
+                   [number[e] for e in removed],
+                   sorted((number[e], labels) for e, labels in choices.items()))
 
 
 def _edited(base: EventClustering, edits: list[dict]) -> tuple[EventClustering,

@@ -98,7 +98,7 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
     state = apply_edit(empty_state(), stories(corpus))[0]
     first = observed(incremental, state)
     assert first == observed(Workbench(resources=resources), state)
-    states = [state]
+    states, previous = [state], first
     mapped = decisive_event(Workbench(resources=resources), state)
     for kind, edit in edits_of(incremental, state, mapped):
         incremental.cache.misses.clear()
@@ -114,10 +114,14 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
             assert not FIRST_STAGES & set(again), (kind, again)
         if kind.startswith("map"):
             assert set(again) <= {"behaviour"}, (kind, again)
+        if kind == "rename" and (found["choices"][edit["name"]]
+                                 == previous["choices"][edit["event"]]):
+            assert "behaviour" not in again  # the same tree and mapping, but for a name
         if kind == "map to nothing":  # a stale verdict would show
             assert ([tuple(v["errands"]) for v in found["verdicts"]]
                     != [tuple(v["errands"]) for v in first["verdicts"]])
         states.append(state)
+        previous = found
     assert found["thresholds"]["min_event_size"] == first["thresholds"]["min_event_size"] + 1
     assert found != first
     # Other stories, then back to earlier versions (restores): nothing is stale.
