@@ -7,8 +7,10 @@ the study design agents are published into, and (in the server) the training wor
 
 from __future__ import annotations
 
+import gc
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -92,26 +94,40 @@ class WorkbenchService:
         """The warm-up's thread, once :meth:`start_warm_up` started it."""
         self._warm_up_lock = threading.Lock()
 
-    def warm_up(self, projects: int = 4) -> dict[str, float]:
+    def warm_up(self, projects: int = 4,
+                also: Callable[[], object] | None = None) -> dict[str, float]:
         """Make now what the first edit would otherwise wait for: the derivation's resources
         (parser, vectors, the judging scenario, the compiled solver, the drawing), then every
         stage of the latest version of the ``projects`` newest projects (their sentences
-        parsed and clustered, the graph drawn, the agent solved); seconds per part."""
+        parsed and clustered, the graph drawn, the agent solved), then ``also`` (the server
+        compiles its pages); seconds per part.
+
+        What it loaded lives as long as the process, so it is then moved out of the
+        garbage collector's sight (``gc.freeze``): a full collection would otherwise walk
+        the half-million objects of the models and word vectors, a pause of 0.2-0.8 s in
+        whatever request it fell on.
+        """
         seconds = self.store.workbench.resources.warm_up()
         began = time.perf_counter()
         for info in self.store.projects()[:projects]:
             self.overview(info["id"], replays=True)
             self.graph_svg(info["id"])
         seconds["projects"] = time.perf_counter() - began
+        if also is not None:
+            began = time.perf_counter()
+            also()
+            seconds["also"] = time.perf_counter() - began
+        gc.collect()
+        gc.freeze()
         return seconds
 
-    def start_warm_up(self) -> threading.Thread:
+    def start_warm_up(self, also: Callable[[], object] | None = None) -> threading.Thread:
         """:meth:`warm_up` in a daemon thread, started once (the same thread after that;
         join it to wait)."""
         with self._warm_up_lock:
             if self.warming is None:
-                self.warming = threading.Thread(target=self.warm_up, name="workbench-warm-up",
-                                                daemon=True)
+                self.warming = threading.Thread(target=self.warm_up, kwargs={"also": also},
+                                                name="workbench-warm-up", daemon=True)
                 self.warming.start()
             return self.warming
 

@@ -60,13 +60,20 @@ def install_workbench(app: Flask, engine: Engine, design: StudyDesign,
         background=not app.config.get("WORKBENCH_FOREGROUND", False))
     app.register_blueprint(bp)
     if app.config.get("WORKBENCH_WARM_UP", False) and workbench.store.projects():
-        workbench.start_warm_up()
+        workbench.start_warm_up(_page_templates(app))
+
+
+def _page_templates(app: Flask):
+    """Compile the pages' templates (Jinja compiles one when it is first rendered)."""
+    return lambda: [app.jinja_env.get_template(f"workbench/{name}.html") for name, _ in PAGES]
 
 
 @bp.after_request
 def _warm_up(response: Response) -> Response:
-    if response.status_code < 400 and current_app.config.get("WORKBENCH_WARM_UP", False):
-        service().start_warm_up()  # a researcher's (the token was accepted)
+    if (response.status_code < 400 and request.endpoint != "workbench.static"
+            and current_app.config.get("WORKBENCH_WARM_UP", False)):
+        # A researcher's request (the token was accepted): warm up, once.
+        service().start_warm_up(_page_templates(current_app._get_current_object()))
     return response
 
 

@@ -5,6 +5,7 @@ an edit re-runs only the stages it should."""
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import pytest
@@ -132,3 +133,47 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
         incremental.cache.misses.clear()
         assert observed(incremental, old) == observed(Workbench(resources=resources), old)
         assert incremental.cache.misses == []
+
+
+def test_a_server_warms_up_before_the_first_edit(make_app, kit):
+    """With ``WORKBENCH_WARM_UP`` (``quixote serve``): nothing is loaded for a study whose
+    researchers never open the workbench; the first researcher's page starts the warm-up;
+    after a restart with a project in the database, the warm-up derives its latest version,
+    so the first edit re-reads, re-parses and re-clusters nothing."""
+    auth = {"Authorization": f"Bearer {kit.TOKEN}"}
+    config = {"WORKBENCH_WARM_UP": True}
+    try:
+        app = make_app(config=config)
+        service = app.extensions["workbench"]
+        client = app.test_client()
+        assert client.get("/researcher/workbench/").status_code == 403
+        with client.get("/researcher/workbench/static/workbench.css") as style:
+            assert style.status_code == 200
+        assert service.warming is None
+        assert client.get("/researcher/workbench/", headers=auth).status_code == 200
+        service.warming.join()
+        project = client.post("/researcher/workbench/api/projects", json={"name": "errands"},
+                              headers=auth).get_json()["id"]
+        done = client.post(f"/researcher/workbench/api/p/{project}/edit", headers=auth,
+                           json={"base": 1, "edit": stories("stories.jsonl")}).get_json()
+        app.extensions["workbench"].engine.dispose()
+
+        restarted = make_app(config=config)  # the same instance folder and database
+        warming = restarted.extensions["workbench"].warming
+        assert warming is not None  # started with the server: there is a project
+        warming.join()
+        workbench = restarted.extensions["workbench"].store.workbench
+        assert {"read", "cluster", "edit", "order", "behaviour", "draw"} <= set(
+            workbench.cache.misses)
+        assert "workbench/events.html" in {t for _, t in restarted.jinja_env.cache}
+        workbench.cache.misses.clear()
+        client = restarted.test_client()
+        edited = client.post(f"/researcher/workbench/api/p/{project}/edit", headers=auth,
+                             json={"base": done["version"], "edit": {
+                                 "op": "rename", "event": "Go Home", "name": "Home"}})
+        assert edited.status_code == 200
+        assert client.get(f"/researcher/workbench/p/{project}/events",
+                          headers=auth).status_code == 200
+        assert workbench.cache.misses and not FIRST_STAGES & set(workbench.cache.misses)
+    finally:
+        gc.unfreeze()  # the warm-up froze this test process's objects out of the collector
