@@ -1,16 +1,21 @@
 """Speed of the workbench: the live feedback after an edit, and the participants' answer
 latency while an agent trains in the background of the same server.
 
-    python benchmarks/workbench.py [--corpus FILE] [--rounds 3] [--clients 4]
+    python benchmarks/workbench.py [--corpus FILE] [--rounds 3] [--clients 4] [--feedback-only]
 
-1. Live feedback: on the study server's application (a real SQLite file, Flask's test
-   client, no sockets), each edit is sent as the page sends it (``POST .../edit``) and the
+1. Live feedback: on the study server's application as ``quixote serve`` makes it (a real
+   SQLite file, Flask's test client, no sockets; the workbench warms up in the background
+   when first opened), each edit is sent as the page sends it (``POST .../edit``) and the
    page it was made on is fetched again, as the page does; that page shows the verdict per
    condition, so the time from sending the edit to having that page is the feedback. The
-   agent page (the same verdicts, with the three rollouts as replays for the player) is
-   timed after each edit too. Edits: remove Withdraw Money's mapping, restore it, merge two
-   events, rename one, change the minimum event size (re-clusters), restore a version.
-   The first derivation (cold: tables built, compiled code loaded) is reported apart.
+   plot graph's picture (which that page then loads) and the agent page (the same verdicts,
+   with the three rollouts as replays for the player) are timed apart. Every kind of edit:
+   rename, a mapping removed and restored, merge, split, move a sentence, discard, the
+   precedence confidence (re-orders), the minimum event size (re-clusters), restoring a
+   version; first the first of each kind after the start (and the upload), then
+   ``--rounds`` more rounds whose names and thresholds are new, then the first of each kind
+   after a restart of the server on the same database. Wall time and the process's CPU
+   time (the machine may be shared), and the load average.
 2. Training beside a study: a real ``quixote serve`` process; ``--clients`` scripted
    participants answer at a steady pace (one answer each per 50 ms) before and while the
    server trains an agent with the paper's Q-learning (200,000 episodes) for a workbench
@@ -101,8 +106,9 @@ def _round_edits(ids: dict, round_: int) -> list[tuple[str, str, dict]]:
 
 
 def _timed_round(client, project: int, version: int, edits, times: dict) -> int:
-    """Send each edit as the page does and fetch that page again (and, on the plot
-    graph's page, its picture): the time until the researcher sees the effect."""
+    """Send each edit as the page does and fetch that page again, which shows the three
+    verdicts: the time until the researcher sees the effect. On the plot graph's page,
+    the picture it then loads is timed apart, as is the agent page (with its replays)."""
     auth = {"Authorization": f"Bearer {TOKEN}"}
     root = f"/researcher/workbench/p/{project}"
     for name, where, edit in edits:
@@ -113,10 +119,13 @@ def _timed_round(client, project: int, version: int, edits, times: dict) -> int:
         version = done["version"]
         page = client.get(f"{root}/{where}", headers=auth)
         assert page.status_code == 200, (name, page.status_code)
-        if where == "graph":
-            assert client.get(f"{root}/graph.svg", headers=auth).status_code == 200
         times.setdefault(name, []).append((time.perf_counter() - began,
                                            time.process_time() - cpu))
+        if where == "graph":  # the browser asks for the picture once it has the page
+            began, cpu = time.perf_counter(), time.process_time()
+            assert client.get(f"{root}/graph.svg", headers=auth).status_code == 200
+            times.setdefault("(then the plot graph's picture, drawn)", []).append(
+                (time.perf_counter() - began, time.process_time() - cpu))
         began, cpu = time.perf_counter(), time.process_time()
         assert client.get(f"{root}/agent", headers=auth).status_code == 200
         times.setdefault("(then the agent page, replays made)", []).append(
@@ -240,11 +249,25 @@ def _api(port: int, method: str, path: str, body: dict | None = None) -> dict:
     return data
 
 
+def _wait_idle(pid: int, timeout: float = 60.0) -> None:
+    """Wait until process ``pid`` uses under 5 % of a core over half a second."""
+    def cpu() -> float:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        before = cpu()
+        time.sleep(0.5)
+        if cpu() - before < 0.025:
+            return
+
+
 def training_beside_a_study(folder: Path, replays: Path, corpus: Path, clients: int,
                             baseline_seconds: float) -> None:
-    database = folder / "study.sqlite3"
-    sessions = prepare_sessions(folder, replays, database, clients * 250)
-    process, port = start_server(folder, replays, database, threads=32)
+    url = f"sqlite:///{folder / 'study.sqlite3'}"
+    sessions = prepare_sessions(folder, replays, url, clients * 250)
+    process, port = start_server(folder, replays, url, threads=32)
     try:
         root = "/researcher/workbench/api"
         project = _api(port, "POST", f"{root}/projects", {"name": "bench"})["id"]
@@ -252,6 +275,7 @@ def training_beside_a_study(folder: Path, replays: Path, corpus: Path, clients: 
              {"base": 1, "edit": {"op": "stories", "text": corpus.read_text("utf-8"),
                                   "format": "auto", "source": corpus.name}})
         _api(port, "GET", f"{root}/p/{project}")  # derive once: the verdict is cached
+        _wait_idle(process.pid)  # the workbench's warm-up (once, when first opened) is done
         requests = answer_requests(sessions)
         share = len(requests) // clients
         out: list[list] = [[] for _ in range(clients)]
