@@ -134,18 +134,30 @@ def _timed_round(client, project: int, version: int, edits, times: dict) -> int:
 
 
 def _edit_ids(client, project: int, version: int) -> dict:
-    """The events the edits of :func:`_round_edits` are made on, found by their mapping."""
+    """The events the edits of :func:`_round_edits` are made on: each the event mapped to
+    the action it is named for here, else (a corpus learnt otherwise) the largest event not
+    yet chosen that is large enough for its edits."""
     auth = {"Authorization": f"Bearer {TOKEN}"}
     view = client.get(f"/researcher/workbench/api/p/{project}", headers=auth).get_json()
     learned = view["learned"]
     by_label = {label: m["event"] for m in learned["mapping"] for label in m["choice"]}
-    sizes = {e["name"]: [i for g in e["sentences"] for i in g["ids"]]
-             for e in learned["events"]}
-    withdraw = by_label["Withdraw money"]
-    buy = by_label.get("Purchase weak drugs") or by_label["Purchase strong drugs"]
-    return {"withdraw": withdraw, "leave": by_label["Go outside Pharmacy"],
-            "home": by_label["Go inside House"], "rename": by_label["Go outside Bank"],
-            "split": withdraw, "split_off": sizes[withdraw][:2], "moved": sizes[buy][0],
+    ids = {e["name"]: [i for g in e["sentences"] for i in g["ids"]] for e in learned["events"]}
+    largest_first = sorted(ids, key=lambda name: -len(ids[name]))
+    chosen: list[str] = []
+
+    def choose(*labels: str, size: int = 1) -> str:
+        for name in [by_label.get(label) for label in labels] + largest_first:
+            if name is not None and name not in chosen and len(ids[name]) >= size:
+                chosen.append(name)
+                return name
+        raise ValueError(f"no event left for an edit of {labels!r}")
+
+    withdraw = choose("Withdraw money", size=3)  # split, then a sentence moved into it
+    leave, home = choose("Go outside Pharmacy"), choose("Go inside House")
+    rename = choose("Go outside Bank")
+    buy = choose("Purchase weak drugs", "Purchase strong drugs", size=2)
+    return {"withdraw": withdraw, "leave": leave, "home": home, "rename": rename,
+            "split": withdraw, "split_off": ids[withdraw][:2], "moved": ids[buy][0],
             "size": learned["thresholds"]["min_event_size"], "version": version}
 
 

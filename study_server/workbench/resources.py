@@ -16,7 +16,7 @@ import importlib
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
+from importlib import resources
 from typing import Any
 
 __all__ = ["WARM_UP_CORPUS", "WARM_UP_STORIES", "RememberingParser", "WorkbenchResources",
@@ -25,6 +25,7 @@ __all__ = ["WARM_UP_CORPUS", "WARM_UP_STORIES", "RememberingParser", "WorkbenchR
 WARM_UP_CORPUS = "pharmacy_world_stories.txt"
 """The shipped free-text corpus (``agents/data``), whose first stories warm the pipeline up."""
 WARM_UP_STORIES = 8
+"""How many of its stories: enough for every stage to have events to work on."""
 
 
 class RememberingParser:
@@ -142,12 +143,15 @@ class WorkbenchResources:
         return seconds
 
     def _run_pipeline_once(self) -> None:
+        """Read, cluster, order, draw and match the first stories of the shipped corpus
+        with the loaded parser and vectors (nothing kept: it is the first calls' cost, the
+        lazy imports and tables, that this pays)."""
         modules = {n: pipeline_module(n) for n in ("reading", "clustering", "ordering",
                                                    "drawing", "action_matching")}
         if modules["reading"] is None or modules["clustering"] is None:
             return
         raw = self.parser()
-        path = Path(__file__).resolve().parents[2] / "agents" / "data" / WARM_UP_CORPUS
+        path = resources.files("agents") / "data" / WARM_UP_CORPUS
         text = "\n\n".join(path.read_text("utf-8").split("\n\n")[:WARM_UP_STORIES])
         try:
             corpus = modules["reading"].read_stories_text(text, WARM_UP_CORPUS)
@@ -158,7 +162,7 @@ class WorkbenchResources:
                     modules["drawing"].draw_plot_graph(graph, fmt="svg")
             if modules["action_matching"] is not None and events.events:
                 matching = modules["action_matching"]
-                self.world_needs().gains(0)
+                self.world_needs().gains(0)  # builds its table of every action's effects
                 matching.propose_mapping(events.events, parser=raw, vectors=self.vectors(),
                                          world_needs=self.world_needs(),
                                          texts=matching.event_texts(events.events, raw))
