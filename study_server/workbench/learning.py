@@ -368,9 +368,12 @@ class Workbench:
         import dataclasses
 
         config = dataclasses.replace(clustering.ClusteringConfig(), min_event_size=min_size)
+        # The whole corpus is parsed afresh (a parse depends on the other sentences: who
+        # the characters are), then remembered for the matcher's event texts.
         space = self.cache.get("space", _digest(corpus.source, [
             (s.id, s.text) for s in corpus.sentences()]), lambda: clustering.sentence_space(
-                corpus, config, parser or None, self._clustering_vectors(config)))
+                corpus, config, parser.parser if isinstance(parser, RememberingParser)
+                else parser or None, self._clustering_vectors(config)))
         if isinstance(parser, RememberingParser):
             parser.remember([s.text for s in space.sentences],
                             [s.story for s in space.sentences], space.features)

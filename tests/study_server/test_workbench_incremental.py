@@ -25,9 +25,12 @@ def resources() -> WorkbenchResources:
     return WorkbenchResources()
 
 
-def stories(name: str) -> dict:
-    return {"op": "stories", "text": (DATA / name).read_text("utf-8"), "format": "auto",
-            "source": name}
+def stories(name: str, without_first: bool = False) -> dict:
+    """The stories edit of a shipped corpus (``without_first``: less its first story)."""
+    text = (DATA / name).read_text("utf-8")
+    if without_first:
+        text = text.split("\n\n", 1)[1] if name.endswith(".txt") else text.split("\n", 1)[1]
+    return {"op": "stories", "text": text, "format": "auto", "source": name}
 
 
 def observed(workbench: Workbench, state: dict, picture: bool = True) -> dict:
@@ -125,10 +128,12 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
         previous = found
     assert found["thresholds"]["min_event_size"] == first["thresholds"]["min_event_size"] + 1
     assert found != first
-    # Other stories, then back to earlier versions (restores): nothing is stale.
-    other = apply_edit(state, stories("stories.jsonl"))[0]
-    assert (observed(incremental, other, False)
-            == observed(Workbench(resources=resources), other, False))
+    # The stories less one (their other sentences parsed before, with it), other stories,
+    # then back to earlier versions (restores): nothing is stale.
+    for text in (stories(corpus, without_first=True), stories("stories.jsonl")):
+        other = apply_edit(state, text)[0]
+        assert (observed(incremental, other, False)
+                == observed(Workbench(resources=resources), other, False))
     for old in (states[5], states[0]):
         incremental.cache.misses.clear()
         assert observed(incremental, old) == observed(Workbench(resources=resources), old)
