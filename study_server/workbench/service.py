@@ -7,7 +7,10 @@ the study design agents are published into, and (in the server) the training wor
 
 from __future__ import annotations
 
+import gc
+import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -87,6 +90,46 @@ class WorkbenchService:
         self.store = WorkbenchStore(engine, Workbench())
         self.worker = TrainingWorker(self.database_url, self.folder / "agents") \
             if background else None
+        self.warming: threading.Thread | None = None
+        """The warm-up's thread, once :meth:`start_warm_up` started it."""
+        self._warm_up_lock = threading.Lock()
+
+    def warm_up(self, projects: int = 4,
+                also: Callable[[], object] | None = None) -> dict[str, float]:
+        """Make now what the first edit would otherwise wait for: the derivation's resources
+        (parser, vectors, the judging scenario, the compiled solver, the drawing), then every
+        stage of the latest version of the ``projects`` newest projects (their sentences
+        parsed and clustered, the graph drawn, the agent solved), then ``also`` (the server
+        compiles its pages); seconds per part.
+
+        What it loaded lives as long as the process, so it is then moved out of the
+        garbage collector's sight (``gc.freeze``): a full collection would otherwise walk
+        the half-million objects of the models and word vectors, a pause of 0.2-0.8 s in
+        whatever request it fell on.
+        """
+        seconds = self.store.workbench.resources.warm_up()
+        began = time.perf_counter()
+        for info in self.store.projects()[:projects]:
+            self.overview(info["id"], replays=True)
+            self.graph_svg(info["id"])
+        seconds["projects"] = time.perf_counter() - began
+        if also is not None:
+            began = time.perf_counter()
+            also()
+            seconds["also"] = time.perf_counter() - began
+        gc.collect()
+        gc.freeze()
+        return seconds
+
+    def start_warm_up(self, also: Callable[[], object] | None = None) -> threading.Thread:
+        """:meth:`warm_up` in a daemon thread, started once (the same thread after that;
+        join it to wait)."""
+        with self._warm_up_lock:
+            if self.warming is None:
+                self.warming = threading.Thread(target=self.warm_up, kwargs={"also": also},
+                                                name="workbench-warm-up", daemon=True)
+                self.warming.start()
+            return self.warming
 
     # -- reading ----------------------------------------------------------------------------
     def learned(self, state: dict[str, Any]) -> tuple[Learned | None, str]:
@@ -124,7 +167,8 @@ class WorkbenchService:
             "thresholds": learned.thresholds,
             "clean_stories": len(learned.clean_sequences),
             "tree_nodes": learned.full_tree.n_nodes,
-            "graph_note": learned.graph_note, "has_graph": learned.graph_svg is not None,
+            "graph_note": learned.graph_note,
+            "has_graph": learned.graph is not None and pipeline_modules()["drawing"],
             "mapping": [{"event": e.name, "proposals": learned.proposals.get(e.name, []),
                          "choice": learned.choices.get(e.name, []),
                          "chosen_by": learned.chosen_by.get(e.name),
@@ -140,7 +184,7 @@ class WorkbenchService:
         """The plot graph's picture (None when the ordering stage is not installed)."""
         info = self.store.project(project)
         learned, _ = self.learned(self.store.version(info["id"], number)["state"])
-        return None if learned is None else learned.graph_svg
+        return None if learned is None else self.store.workbench.graph_svg(learned)
 
     @staticmethod
     def options() -> list[str]:
