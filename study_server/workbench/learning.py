@@ -209,6 +209,10 @@ class Learned:
     """Event -> ``researcher`` or ``matcher``."""
     keys: dict[str, str] = field(default_factory=dict)
     """Stage -> cache key (what the result depends on)."""
+    weights: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
+    """Event -> label -> (weight, similarity) of the matcher's choices: its confidence and
+    cosine, as in the mapping ``quixote stories learn`` writes (a researcher's choice weighs
+    1)."""
 
     @cached_property
     def full_tree(self) -> TrajectoryTree:
@@ -303,17 +307,20 @@ class Workbench:
         proposals = self.cache.get("propose", k_propose, lambda: _proposals(
             clustering, self.resources, self.parser() if known is None else None))
         chosen = dict(state.get("mapping") or {})
-        choices, chosen_by = {}, {}
+        choices, chosen_by, weights = {}, {}, {}
         for name in names:
             if name in chosen:
                 choices[name], chosen_by[name] = list(chosen[name]), "researcher"
             else:
-                choices[name] = [p["label"] for p in proposals.get(name, ()) if p["chosen"]]
+                picked = [p for p in proposals.get(name, ()) if p["chosen"]]
+                choices[name] = [p["label"] for p in picked]
                 chosen_by[name] = "matcher"
+                weights[name] = {p["label"]: (p.get("weight", 1.0), p.get("similarity", 1.0))
+                                 for p in picked}
         return Learned(corpus, clustering, errors, thresholds, sequences, graph, toml, note,
                        proposals, choices, chosen_by,
                        {"read": k_read, "cluster": k_cluster, "edit": k_edit,
-                        "order": k_order, "propose": k_propose})
+                        "order": k_order, "propose": k_propose}, weights)
 
     def behaviour(self, learned: Learned):
         """What the agent will do under C1-C3, cached on exactly what it is made of: the
@@ -324,14 +331,16 @@ class Workbench:
 
         told = set(learned.full_tree.importance)
         choices = {e: labels for e, labels in learned.choices.items() if e in told}
-        key = _behaviour_key(learned.clean_sequences, learned.removed_events, choices)
+        weights = {e: w for e, w in learned.weights.items() if e in told}
+        key = _behaviour_key(learned.clean_sequences, learned.removed_events, choices, weights)
 
         def make():
             judge = self.judge()
             tree = learned.full_tree
             for event in learned.removed_events:
                 tree = tree.without_event(event)
-            return agent_behaviour(judge.world, judge.world_map, tree, choice_mapping(choices),
+            return agent_behaviour(judge.world, judge.world_map, tree,
+                                   choice_mapping(choices, weights),
                                    judge.tree, judge.mapping, triggers=self.world_triggers())
 
         return self.cache.get("behaviour", key, make)
@@ -381,7 +390,8 @@ class Workbench:
 
 
 def _behaviour_key(sequences: tuple[tuple[str, ...], ...], removed: list[str],
-                   choices: Mapping[str, list[str]]) -> str:
+                   choices: Mapping[str, list[str]],
+                   weights: Mapping[str, Mapping[str, tuple[float, float]]]) -> str:
     """The solver's input with each event named by its first place in the clean corpus.
 
     The tree is numbered in story order, the mapping is looked up by event, the removals are
@@ -395,7 +405,8 @@ def _behaviour_key(sequences: tuple[tuple[str, ...], ...], removed: list[str],
             number.setdefault(event, len(number))
     return _digest([[number[e] for e in story] for story in sequences],
                    [number[e] for e in removed],
-                   sorted((number[e], labels) for e, labels in choices.items()))
+                   sorted((number[e], labels) for e, labels in choices.items()),
+                   sorted((number[e], sorted(w.items())) for e, w in weights.items()))
 
 
 def _edited(base: EventClustering, edits: list[dict]) -> tuple[EventClustering,
@@ -494,6 +505,7 @@ def _matcher_proposals(matching, clustering: EventClustering, resources: Workben
             seen.add(label)
             shown.append({"label": label, "cosine": round(c.cosine, 4),
                           "confidence": round(c.confidence, 4),
-                          "chosen": c.trigger in matched, "by": f"matcher ({c.label})"})
+                          "chosen": c.trigger in matched, "by": f"matcher ({c.label})",
+                          "weight": c.confidence, "similarity": c.cosine})
         out[proposal.event] = shown
     return out

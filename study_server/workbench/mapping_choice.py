@@ -69,13 +69,24 @@ def _triggers(label: str) -> list[int]:
     return parse_action_label(label)
 
 
-def choice_mapping(choices: Mapping[str, Iterable[str]]) -> EventMapping:
-    """The :class:`EventMapping` of event -> labels (events with no label are left out)."""
+def choice_mapping(choices: Mapping[str, Iterable[str]],
+                   weights: Mapping[str, Mapping[str, tuple[float, float]]] | None = None
+                   ) -> EventMapping:
+    """The :class:`EventMapping` of event -> labels (events with no label are left out).
+
+    ``weights``: event -> label -> (weight, similarity) of the triggers that label stands
+    for: the matcher's confidence and cosine for the labels it chose, as the mapping
+    ``quixote stories learn`` writes; a label without one (a researcher's choice) weighs 1."""
+    weights = weights or {}
     triggers: dict[str, tuple[Trigger, ...]] = {}
     for event, labels in choices.items():
-        found = sorted({t for label in labels for t in _triggers(label)})
+        found: dict[int, tuple[float, float]] = {}
+        for label in labels:
+            weight = weights.get(event, {}).get(label, (1.0, 1.0))
+            for t in _triggers(label):
+                found[t] = max(found.get(t, weight), weight)
         if found:
-            triggers[event] = tuple(Trigger(t) for t in found)
+            triggers[event] = tuple(Trigger(t, w, s) for t, (w, s) in sorted(found.items()))
     return EventMapping(triggers)
 
 

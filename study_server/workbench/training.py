@@ -136,7 +136,7 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     tree = learned.full_tree
     for event in learned.removed_events:
         tree = tree.without_event(event)
-    mapping = choice_mapping(learned.choices)
+    mapping = choice_mapping(learned.choices, learned.weights)
     mdp = compile_story_product(judge.world, tree, mapping, judge.story_reward)
     config = QLearningConfig(episodes=record["settings"]["episodes"],
                              seed=record["settings"]["seed"])

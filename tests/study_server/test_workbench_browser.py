@@ -158,10 +158,9 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     for condition in ("C1", "C2", "C3"):
         section = page.locator(f'section.condition[data-condition="{condition}"]')
         assert "withdraws money" in section.locator(".errands").text_content()
-        assert "steals money" not in section.text_content()
-        if clean:
-            assert "steals" not in section.text_content()
-            assert "NOT" not in verdict(page, condition)
+        # the exact solver's agent buys, from the hand-made events and the learned ones alike
+        assert "steals" not in section.text_content()
+        assert "NOT" not in verdict(page, condition)
     shoot(page, "agent", tmp_path)
 
     page.goto(f"{base}/researcher/workbench/p/{project}/graph")

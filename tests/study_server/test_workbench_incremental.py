@@ -182,3 +182,41 @@ def test_a_server_warms_up_before_the_first_edit(make_app, kit):
         assert workbench.cache.misses and not FIRST_STAGES & set(workbench.cache.misses)
     finally:
         gc.unfreeze()  # the warm-up froze this test process's objects out of the collector
+
+
+def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
+    """Uploaded free text gives the page the agent ``quixote stories learn`` reports: the same
+    events, clean corpus and mapping, its weights the matcher's confidences, so the same
+    errands and verdicts in C1-C3."""
+    from agents.rules import MOVE_ACTIONS
+    from agents.story_learning.pipeline import learn_stories
+    from agents.story_learning.reading import read_stories
+    from study_server.workbench.mapping_choice import choice_mapping
+
+    workbench = Workbench(resources=resources)
+    state = apply_edit(empty_state(), stories("pharmacy_world_stories.txt"))[0]
+    learned = workbench.learn(state)
+    cli = learn_stories(read_stories(DATA / "pharmacy_world_stories.txt"),
+                        parser=resources.parser(), vectors=resources.vectors())
+    assert [e.name for e in learned.clustering.events] == [
+        e.name for e in cli.clustering.events]
+    assert set(learned.clean_sequences) == {tuple(s.names) for s in cli.graph.clean_corpus()}
+    mapping = choice_mapping({e: learned.choices[e] for e in cli.proposed.mapping.triggers},
+                             learned.weights)
+    for event, triggers in cli.proposed.mapping.triggers.items():
+        assert sorted((t.trigger, round(t.weight, 9)) for t in mapping.triggers[event]) == \
+            sorted((t.trigger, round(t.weight, 9)) for t in triggers), event
+    assert any(t.weight < 0.5 for ts in mapping.triggers.values() for t in ts)
+    verdicts = workbench.behaviour(learned)
+    assert [v.acceptable for v in verdicts] == [c.acceptable for c in cli.checks] == [True] * 3
+    assert [tuple(s.label for s in v.run.steps if s.action not in MOVE_ACTIONS)
+            for v in verdicts] == [c.errand for c in cli.checks]
+    # a researcher's own choice is certain: it weighs 1
+    chosen = apply_edit(state, {"op": "map", "event": "buy strong medicine",
+                                "actions": ["Purchase strong drugs"]})[0]
+    relearned = workbench.learn(chosen)
+    assert relearned.chosen_by["buy strong medicine"] == "researcher"
+    assert "buy strong medicine" not in relearned.weights
+    weights = {t.weight for t in choice_mapping(relearned.choices, relearned.weights)
+               .triggers["buy strong medicine"]}
+    assert weights == {1.0}
