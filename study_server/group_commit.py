@@ -5,7 +5,9 @@ lock, and each of them pays for a whole transaction (``BEGIN``, the commit's flu
 for a few small statements. :class:`GroupCommit` gives a process one writer thread instead:
 a request hands it its work (a function of a connection) and waits; the writer takes every
 piece of work waiting, runs each in its own savepoint inside one write transaction, commits
-once, and only then answers each request with its own result or its own error. So:
+once, and only then answers each request with its own result or its own error. (The
+savepoints are issued on the driver's cursor: SQLAlchemy's ``begin_nested`` cost more than
+a play's step's own statements.) So:
 
 - nothing is acknowledged before the commit that stores it (a failed commit fails every
   request of the batch, and none of them was acknowledged);
@@ -28,6 +30,7 @@ from typing import TypeVar
 from sqlalchemy import Connection, Engine
 
 from study_server.db import write_transaction
+from study_server.driver_statements import driver_savepoint
 
 __all__ = ["IDLE_SECONDS", "MAX_BATCH", "GroupCommit"]
 
@@ -37,6 +40,7 @@ MAX_BATCH = 64
 """Most pieces of work committed in one transaction."""
 IDLE_SECONDS = 5.0
 """How long the writer thread waits for work before it ends."""
+_SAVEPOINT = "group_commit_work"
 
 
 class GroupCommit:
@@ -99,11 +103,15 @@ class GroupCommit:
         try:
             with write_transaction(self.engine) as connection:
                 for work, future in batch:
+                    driver_savepoint(connection, _SAVEPOINT, "begin")
                     try:
-                        with connection.begin_nested():
-                            outcomes.append((future, work(connection), None))
+                        result = work(connection)
                     except Exception as error:  # noqa: BLE001 (it is the request's to raise)
+                        driver_savepoint(connection, _SAVEPOINT, "rollback")
                         outcomes.append((future, None, error))
+                    else:
+                        driver_savepoint(connection, _SAVEPOINT, "release")
+                        outcomes.append((future, result, None))
         except BaseException as error:  # noqa: BLE001 (the commit failed: nothing is stored)
             for _, future in batch:
                 future.set_exception(error)

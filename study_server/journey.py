@@ -36,6 +36,7 @@ from analysis.answers_schema import RAW_ANSWERS
 from study_server.assignment import assign
 from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import StudyDesign
+from study_server.driver_statements import DriverStatement
 from study_server.expiry import expire_abandoned
 from study_server.group_commit import GroupCommit
 from study_server.joining import insert_session, resume, returning
@@ -374,9 +375,9 @@ class Journey:
 
     # -- helpers --------------------------------------------------------------------------
     @staticmethod
-    def _session(connection: Connection, session_id: str, lock: bool = True) -> Row:
+    def _session(connection: Connection, session_id: str, lock: bool = True) -> Any:
         query = _statements().session_locked if lock else _statements().session
-        row = connection.execute(query, {"session_id": session_id}).first()
+        row = query.first(connection, {"session_id": session_id})
         if row is None:
             raise Refused(404, "unknown session; start again from the study link")
         return row
@@ -414,8 +415,8 @@ class Journey:
 
 
 class _Statements(NamedTuple):
-    session: Select
-    session_locked: Select
+    session: DriverStatement
+    session_locked: DriverStatement
     session_comparisons: Select
     comparison: Select
     insert_answer: Insert
@@ -436,8 +437,8 @@ def _statements() -> _Statements:
         answers, answers.c.comparison_token == comparisons.c.token)
     session = select(sessions).where(sessions.c.id == bindparam("session_id"))
     return _Statements(
-        session=session,
-        session_locked=session.with_for_update(),
+        session=DriverStatement(session),
+        session_locked=DriverStatement(session.with_for_update()),
         session_comparisons=with_answer.where(
             comparisons.c.session_id == bindparam("session_id"))
         .order_by(comparisons.c.position),

@@ -31,7 +31,7 @@ import secrets
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-from sqlalchemy import Connection, Insert, Row, Select, Update, bindparam, func, select
+from sqlalchemy import Connection, Row, bindparam, func, select
 
 from agents.conditions import Condition
 from agents.env import DEFAULT_STEP_LIMIT
@@ -51,6 +51,7 @@ from agents.rules import (
 )
 from agents.world_map import Building, WorldMap
 from study_server.db import now_iso
+from study_server.driver_statements import DriverStatement
 from study_server.journey import Refused
 from study_server.schema import assignment_lock, play_steps, plays
 
@@ -207,7 +208,7 @@ class PlayEngine:
                                "one of " + ", ".join(repr(lab) for lab in PLAY_LABELS))
         action = PLAY_LABELS[label]
 
-        def store(connection: Connection, session: Row) -> dict[str, Any]:
+        def store(connection: Connection, session: Row) -> tuple[Any, Any, bool]:
             play = self._owned(connection, session_id, play_id)
             if number <= play.steps:
                 stored = self._step(connection, play_id, number)
@@ -217,7 +218,7 @@ class PlayEngine:
                     raise Refused(409, f"step {number} is already stored as "
                                        f"{stored.action!r}; a different action {sent!r} is "
                                        "refused")
-                return {**self._step_view(play, stored), "repeated": True}
+                return play, stored, True
             if play.state != "playing":
                 raise Refused(409, f"the play has ended ({play.state}); no step may follow")
             self.journey.require_phase(session, self.phase)
@@ -241,19 +242,24 @@ class PlayEngine:
                    "action": action_label(action, action_place(self.world, before, action)),
                    "examination": examination, "changed": after != before,
                    "world_state": encode_state(after), "stored_at": now}
-            connection.execute(_statements().insert_step, row)
+            statements = _statements()
+            statements.insert_step.run(connection, row)
             ended = ("home" if is_terminal(after)
                      else "step_limit" if number >= play.step_limit else None)
-            connection.execute(_statements().update_play, {
+            statements.update_play.run(connection, {
                 "play_id": play_id, "steps": number, "world_state": row["world_state"],
                 "updated_at": now, "state": ended or "playing",
                 "ended_at": now if ended else None})
             self._moved_on(connection, session, ended, now)
-            play = {**play._mapping, "steps": number, "state": ended or "playing",
-                    "world_state": row["world_state"]}
-            return {**self._step_view(_Record(play), _Record(row)), "repeated": False}
+            play = play._replace(steps=number, state=ended or "playing",
+                                 world_state=row["world_state"])
+            return play, _Record(row), False
 
-        return self.journey.step(session_id, store)
+        # The view is built here, after the commit, not in the writer that every step waits
+        # for.
+        play, stored, repeated = self.journey.step(session_id, store)
+        return {**self._step_view(play, stored), "repeated": repeated}
+
 
     def _moved_on(self, connection: Connection, session: Row, ended: str | None,
                   now: str) -> None:
@@ -294,8 +300,8 @@ class PlayEngine:
                           else None)}
 
     @staticmethod
-    def _owned(connection: Connection, session_id: str, play_id: str) -> Row:
-        play = connection.execute(_statements().play_locked, {"id": play_id}).first()
+    def _owned(connection: Connection, session_id: str, play_id: str) -> Any:
+        play = _statements().play_locked.first(connection, {"id": play_id})
         if play is None:
             raise Refused(404, f"unknown play {play_id!r}")
         if play.session_id != session_id:
@@ -303,11 +309,10 @@ class PlayEngine:
         return play
 
     @staticmethod
-    def _step(connection: Connection, play_id: str, number: int) -> Row | None:
+    def _step(connection: Connection, play_id: str, number: int) -> Any | None:
         if number < 1:
             return None
-        return connection.execute(_statements().step, {"play_id": play_id,
-                                                       "step": number}).first()
+        return _statements().step.first(connection, {"play_id": play_id, "step": number})
 
     def _before(self, connection: Connection, play_id: str, number: int) -> WorldState:
         previous = self._step(connection, play_id, number - 1)
@@ -315,24 +320,30 @@ class PlayEngine:
 
 
 class _Statements(NamedTuple):
-    play_locked: Select
-    step: Select
-    insert_step: Insert
-    update_play: Update
+    play_locked: DriverStatement
+    step: DriverStatement
+    insert_step: DriverStatement
+    update_play: DriverStatement
 
 
 @functools.cache
 def _statements() -> _Statements:
-    """The step's queries, built once (building a Core statement costs more than running
-    it on SQLite)."""
+    """The step's statements, built once and run on the driver (SQLAlchemy's execution
+    costs more than SQLite takes to run them)."""
+    step_columns = ("play_id", "step", "action", "examination", "changed", "world_state",
+                    "stored_at")
     return _Statements(
-        play_locked=select(plays).where(plays.c.id == bindparam("id")).with_for_update(),
-        step=select(play_steps).where(play_steps.c.play_id == bindparam("play_id"),
-                                      play_steps.c.step == bindparam("step")),
-        insert_step=play_steps.insert(),
-        update_play=plays.update().where(plays.c.id == bindparam("play_id")).values(
+        play_locked=DriverStatement(
+            select(plays).where(plays.c.id == bindparam("id")).with_for_update()),
+        step=DriverStatement(select(play_steps).where(
+            play_steps.c.play_id == bindparam("play_id"),
+            play_steps.c.step == bindparam("step"))),
+        insert_step=DriverStatement(play_steps.insert().values(
+            {name: bindparam(name) for name in step_columns})),
+        update_play=DriverStatement(plays.update().where(
+            plays.c.id == bindparam("play_id")).values(
             {name: bindparam(name) for name in ("steps", "world_state", "updated_at",
-                                                 "state", "ended_at")}),
+                                                 "state", "ended_at")})),
     )
 
 

@@ -1,0 +1,123 @@
+"""Core statements compiled once per dialect and run on the database driver's own cursor.
+
+SQLAlchemy's ``Connection.execute`` costs several times what SQLite takes to run a small
+statement (its execution context, events, result processing: about 0.1 ms a statement here,
+against 0.01 ms in the driver), and a play's step is a handful of small statements on the
+hot path. :class:`DriverStatement` keeps the statement written in Core (so it is the same
+on SQLite and PostgreSQL), compiles it once for each dialect it meets, and runs it on the
+driver's cursor of the connection's own transaction (the same transaction, locks and
+savepoints as every other statement on that connection). Rows come back as named tuples
+whose booleans are Python ``bool`` (SQLite stores them as 0/1), as SQLAlchemy's would.
+
+The driver's errors are raised as SQLAlchemy's (``sqlalchemy.exc.IntegrityError``, ...), so
+callers catch the same exceptions whichever path ran the statement.
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Callable, Mapping
+from typing import Any, NamedTuple
+
+from sqlalchemy import Boolean, Connection, Executable, Select
+from sqlalchemy.exc import DBAPIError
+
+__all__ = ["DriverStatement", "driver_savepoint"]
+
+
+class _Compiled(NamedTuple):
+    sql: str
+    positions: tuple[str, ...] | None
+    """Bind names in order (a positional paramstyle such as SQLite's ``?``), or None (a
+    named one such as psycopg's ``%(name)s``)."""
+    names: tuple[str, ...]
+    record: type | None
+    converters: tuple[Callable[[Any], Any] | None, ...]
+
+
+class DriverStatement:
+    """``statement`` (a Core statement with named ``bindparam``\\ s), run on the driver."""
+
+    def __init__(self, statement: Executable) -> None:
+        self.statement = statement
+        self._compiled: dict[str, _Compiled] = {}
+
+    def _for(self, connection: Connection) -> _Compiled:
+        dialect = connection.dialect
+        found = self._compiled.get(dialect.name)
+        if found is not None:
+            return found
+        compiled = self.statement.compile(dialect=dialect)
+        positions = compiled.positiontup
+        record, converters = None, ()
+        if isinstance(self.statement, Select):
+            columns = list(self.statement.selected_columns)
+            record = collections.namedtuple("Record", [column.key for column in columns])
+            converters = tuple(_boolean if isinstance(column.type, Boolean) else None
+                               for column in columns)
+        found = _Compiled(compiled.string, tuple(positions) if positions is not None else None,
+                          tuple(compiled.binds), record, converters)
+        self._compiled[dialect.name] = found  # the same value whichever thread stores it
+        return found
+
+    def _cursor(self, connection: Connection, params: Mapping[str, Any]):
+        compiled = self._for(connection)
+        values = (tuple(params[name] for name in compiled.positions)
+                  if compiled.positions is not None
+                  else {name: params[name] for name in compiled.names})
+        cursor = connection.connection.dbapi_connection.cursor()
+        try:
+            cursor.execute(compiled.sql, values)
+        except connection.dialect.loaded_dbapi.Error as error:
+            cursor.close()
+            raise DBAPIError.instance(compiled.sql, values, error,
+                                      connection.dialect.loaded_dbapi.Error,
+                                      dialect=connection.dialect) from error
+        return compiled, cursor
+
+    def first(self, connection: Connection, params: Mapping[str, Any]) -> Any | None:
+        """The first row of a ``SELECT`` (a named tuple), or None."""
+        compiled, cursor = self._cursor(connection, params)
+        try:
+            row = cursor.fetchone()
+        finally:
+            cursor.close()
+        if row is None:
+            return None
+        if any(compiled.converters):
+            row = [value if convert is None or value is None else convert(value)
+                   for convert, value in zip(compiled.converters, row, strict=True)]
+        return compiled.record(*row)
+
+    def run(self, connection: Connection, params: Mapping[str, Any]) -> int:
+        """Run an ``INSERT``/``UPDATE``/``DELETE``; the number of rows it touched."""
+        _, cursor = self._cursor(connection, params)
+        try:
+            return cursor.rowcount
+        finally:
+            cursor.close()
+
+
+def _boolean(value: Any) -> bool:
+    return bool(value)
+
+
+def driver_savepoint(connection: Connection, name: str, action: str) -> None:
+    """``SAVEPOINT name`` (``action`` ``"begin"``), ``RELEASE SAVEPOINT name``
+    (``"release"``) or ``ROLLBACK TO SAVEPOINT name`` then release (``"rollback"``), on
+    the driver's cursor of ``connection``'s transaction (SQLite and PostgreSQL spell them
+    alike)."""
+    if not name.isidentifier():
+        raise ValueError(f"savepoint name {name!r} is not valid; expected an identifier")
+    sql = {"begin": (f"SAVEPOINT {name}",),
+           "release": (f"RELEASE SAVEPOINT {name}",),
+           "rollback": (f"ROLLBACK TO SAVEPOINT {name}", f"RELEASE SAVEPOINT {name}")}
+    if action not in sql:
+        raise ValueError(f"savepoint action {action!r} is not valid; expected 'begin', "
+                         "'release' or 'rollback'")
+    cursor = connection.connection.dbapi_connection.cursor()
+    try:
+        for statement in sql[action]:
+            cursor.execute(statement)
+    finally:
+        cursor.close()
