@@ -149,8 +149,11 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
 
         @event.listens_for(engine, "begin")
         def _begin(connection) -> None:
+            # On the driver's connection: through SQLAlchemy a BEGIN costs as much as a
+            # play's step's own statements.
+            driver = connection.connection.dbapi_connection
             if not connection.get_execution_options().get(_WRITE_OPTION, False):
-                connection.exec_driver_sql("BEGIN")
+                driver.execute("BEGIN")
                 return
             write_lock.acquire()
             try:
@@ -159,7 +162,7 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
                 write_lock.release()
                 raise
             connection.info[_WRITE_OPTION] = True
-            connection.exec_driver_sql("BEGIN IMMEDIATE")
+            driver.execute("BEGIN IMMEDIATE")
 
         @event.listens_for(engine, "checkin")
         def _checkin(_dbapi_connection, record) -> None:
