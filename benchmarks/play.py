@@ -3,6 +3,7 @@ and committed, SQLite WAL with synchronous=FULL, the study's group commit) with 
 at once on loopback.
 
     python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads 32]
+                              [--start-spread-ms MS] [--workers N]
 
 Sessions already at the play phase (consented, play started, condition balanced) are written
 straight into the database first; the timed part is only HTTP requests to a real
@@ -10,9 +11,15 @@ straight into the database first; the timed part is only HTTP requests to a real
 another on one keep-alive connection (``Go outside``, then east and west), waiting for each
 acknowledgement and then ``--think-ms`` (a person presses a key a few times a second;
 ``--think-ms 0`` sends flat out, which measures the server saturated rather than people
-playing). Players run as threads in a few client processes, so that on a small machine the
-server gets the CPU. Prints the acknowledgement latency (p50, p99, max), the steps per
-second, that every acknowledged step is stored, and the disk's own fsync latency (every
+playing). Players join over the first ``--start-spread-ms`` (default: one think time),
+evenly spaced, as people playing at once do not press their first key in the same
+millisecond; ``--start-spread-ms 0`` sends every player's first step at the same instant (a
+burst of 100 steps at once, which no single process absorbs in 20 ms). Players run as
+threads in a few client processes, so that on a small machine the server gets the CPU.
+``--workers N`` serves with gunicorn (N processes of ``--threads`` threads) instead of
+``quixote serve``. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
+player's 21st step on, after the start), the steps per second, the server's CPU time per
+step, that every acknowledged step is stored, and the disk's own fsync latency (every
 acknowledged step waits for one commit, so for at least one fsync).
 """
 
@@ -21,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
+import os
 import socket
 import sqlite3
 import sys
@@ -30,9 +38,19 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from serve import SECRET, TOKEN, encode_request, percentile, read_response, start_server  # noqa: E402
+from serve import (  # noqa: E402
+    SECRET,
+    TOKEN,
+    encode_request,
+    percentile,
+    read_response,
+    start_server,
+    start_workers,
+)
 
 CLIENT_PROCESSES = 4
+SETTLED_AFTER = 20
+"""Steps of each player after which the start is over (the second p99 printed)."""
 
 
 def prepare_players(folder: Path, database: Path, design: Path, count: int) -> list[dict]:
@@ -63,7 +81,8 @@ def prepare_players(folder: Path, database: Path, design: Path, count: int) -> l
                 preview=False, state="playing", steps=0, step_limit=400, world_state=start,
                 started_at=now, updated_at=now, design_sha256=journey.design.sha256))
             players.append({"cookie": "study_session=" + signer.dumps(
-                {"sid": sid, "csrf_token": csrf}), "csrf": csrf, "play": play_id})
+                {"sid": sid, "csrf_token": csrf, "_permanent": True}), "csrf": csrf,
+                "play": play_id})  # a participant's cookie is permanent (30 days)
     journey.engine.dispose()
     return players
 
@@ -81,8 +100,7 @@ def _player(port, requests, think, start_at, out):
     encoded = [encode_request(*request) for request in requests]
     sock = socket.create_connection(("127.0.0.1", port), timeout=60)
     sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-    while time.time() < start_at:
-        time.sleep(0.001)
+    time.sleep(max(0.0, start_at - time.time()))
     buffer, latencies = b"", []
     for raw in encoded:
         began = time.perf_counter()
@@ -99,10 +117,10 @@ def _player(port, requests, think, start_at, out):
 
 def _client_process(job):
     """One client process: its players as threads; every latency and the end time."""
-    port, per_player, think, start_at = job
+    port, per_player, think, starts = job
     out: list = []
     threads = [threading.Thread(target=_player, args=(port, r, think, start_at, out))
-               for r in per_player]
+               for r, start_at in zip(per_player, starts, strict=True)]
     for thread in threads:
         thread.start()
     for thread in threads:
@@ -112,11 +130,20 @@ def _client_process(job):
     return out
 
 
+def server_cpu_seconds(pid: int) -> float:
+    """CPU seconds (user and system) of process ``pid`` and its children (gunicorn's
+    workers) so far (Linux)."""
+    def own(process: int) -> float:
+        fields = Path(f"/proc/{process}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    return own(pid) + sum(own(int(child)) for child in children)
+
+
 def fsync_latency(folder: Path, count: int = 200) -> list[float]:
     """Seconds of ``fsync`` after a 4 KiB write, ``count`` times: the disk's own floor under
     every durable acknowledgement."""
-    import os
-
     path = folder / "fsync.probe"
     descriptor = os.open(path, os.O_WRONLY | os.O_CREAT, 0o600)
     times = []
@@ -138,8 +165,17 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=120, help="steps per player")
     parser.add_argument("--think-ms", type=float, default=200.0,
                         help="pause after each acknowledgement (0: flat out)")
-    parser.add_argument("--threads", type=int, default=32, help="server threads")
+    parser.add_argument("--threads", type=int, default=32,
+                        help="server threads (per worker with --workers)")
+    parser.add_argument("--start-spread-ms", type=float, default=None,
+                        help="players join evenly over this long (default: --think-ms; 0: "
+                             "every first step at the same instant)")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="serve with gunicorn, N worker processes (default: quixote "
+                             "serve, waitress)")
     args = parser.parse_args()
+    spread = (args.think_ms if args.start_spread_ms is None else args.start_spread_ms) / 1000
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(dir=Path.cwd()) as tmp:  # on the project's disk
         folder = Path(tmp)
         database = folder / "play.sqlite3"
@@ -147,33 +183,52 @@ def main() -> None:
         design.write_text('[study]\nphases = ["play"]\n')
         disk = fsync_latency(folder)
         players = prepare_players(folder, database, design, args.players)
-        process, port = start_server(folder, folder, f"sqlite:///{database}", args.threads,
-                                     ("--config", str(design)))
+        url = f"sqlite:///{database}"
+        if args.workers:
+            os.environ["QUIXOTE_DESIGN"] = str(design)
+            process, port = start_workers(folder, folder, url, args.workers, args.threads)
+        else:
+            process, port = start_server(folder, folder, url, args.threads,
+                                         ("--config", str(design)))
         try:
             jobs = []
             start_at = time.time() + 1.0
+            starts = [start_at + spread * n / args.players for n in range(args.players)]
             for k in range(CLIENT_PROCESSES):
                 mine = [step_requests(p, args.steps) for p in players[k::CLIENT_PROCESSES]]
-                jobs.append((port, mine, args.think_ms / 1000, start_at))
+                jobs.append((port, mine, args.think_ms / 1000, starts[k::CLIENT_PROCESSES]))
+            cpu_before = server_cpu_seconds(process.pid)
             with multiprocessing.get_context("spawn").Pool(CLIENT_PROCESSES) as pool:
                 results = [r for chunk in pool.map(_client_process, jobs) for r in chunk]
+            cpu = server_cpu_seconds(process.pid) - cpu_before
         finally:
             process.terminate()
             process.wait(timeout=30)
         ended = max(r[1] for r in results)
         latencies = sorted(x for r in results for x in r[0])
+        settled = sorted(x for r in results for x in r[0][SETTLED_AFTER:])
         with sqlite3.connect(database) as connection:
             stored = connection.execute("SELECT count(*) FROM play_steps").fetchone()[0]
     elapsed = ended - start_at
-    print(f"server: waitress, {args.threads} threads; SQLite WAL, synchronous=FULL; "
-          f"{args.players} players at once on 127.0.0.1, {args.steps} steps each, "
-          f"{args.think_ms:g} ms between a step's acknowledgement and the next")
+    server = (f"gunicorn, {args.workers} workers x {args.threads} threads" if args.workers
+              else f"waitress, {args.threads} threads")
+    print(f"server: {server}; SQLite WAL, synchronous=FULL; "
+          f"{args.players} players at once on 127.0.0.1 (joining over {spread * 1e3:g} ms), "
+          f"{args.steps} steps each, {args.think_ms:g} ms between a step's acknowledgement "
+          "and the next")
     print(f"steps stored: {stored} of {len(latencies)} acknowledged; "
-          f"{len(latencies) / elapsed:.0f} steps/s")
+          f"{len(latencies) / elapsed:.0f} steps/s; server CPU {cpu / len(latencies) * 1e3:.2f} "
+          f"ms per step")
+    print(f"load average (1 min): {load_before:.2f} before the run, {os.getloadavg()[0]:.2f} "
+          "after it (the run's own processes included)")
     print(f"the disk's fsync alone: p50 {percentile(disk, 0.5) * 1e3:.2f} ms  "
           f"p99 {percentile(disk, 0.99) * 1e3:.2f} ms")
     print(f"step acknowledgement: p50 {percentile(latencies, 0.5) * 1e3:.2f} ms  "
           f"p99 {percentile(latencies, 0.99) * 1e3:.2f} ms  max {latencies[-1] * 1e3:.2f} ms")
+    if settled:
+        print(f"from each player's step {SETTLED_AFTER + 1} on: "
+              f"p50 {percentile(settled, 0.5) * 1e3:.2f} ms  "
+              f"p99 {percentile(settled, 0.99) * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

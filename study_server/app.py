@@ -68,6 +68,10 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         SESSION_COOKIE_HTTPONLY=True,
         SESSION_COOKIE_SAMESITE="Lax",
         PERMANENT_SESSION_LIFETIME=timedelta(days=30),
+        # The cookie is sent again only when the session changes: re-signing it on every
+        # request (a play's step is one) cost a tenth of a step, and a study lasts hours,
+        # not the 30 days a cookie is valid from its last change.
+        SESSION_REFRESH_EACH_REQUEST=False,
         PLAYER_JS=str(player_script_path()),
         NEW_SESSIONS_PER_ADDRESS=DEFAULT_SESSIONS_PER_ADDRESS,
         NEW_SESSIONS_WINDOW_MINUTES=DEFAULT_WINDOW_MINUTES,

@@ -125,8 +125,11 @@ def _json_error(error: HTTPException) -> tuple[Response, int]:
 
 
 def _headers(response: Response) -> Response:
-    for name, value in SECURITY_HEADERS.items():
-        response.headers.setdefault(name, value)
+    # One pass over the response's headers (a setdefault per header scans them all, on
+    # every request).
+    present = {name.lower() for name in response.headers.keys()}  # noqa: SIM118 (Headers)
+    response.headers.extend([(name, value) for name, value in SECURITY_HEADERS.items()
+                             if name.lower() not in present])
     if not request.path.startswith(_CACHEABLE):
         response.headers["Cache-Control"] = "no-store"
     return response
