@@ -27,16 +27,20 @@ __all__ = ["DriverStatement", "driver_savepoint"]
 
 class _Compiled(NamedTuple):
     sql: str
-    positions: tuple[str, ...] | None
-    """Bind names in order (a positional paramstyle such as SQLite's ``?``), or None (a
-    named one such as psycopg's ``%(name)s``)."""
-    names: tuple[str, ...]
+    positional: bool
+    """A positional paramstyle (SQLite's ``?``) rather than a named one (psycopg's
+    ``%(name)s``)."""
+    binds: tuple[tuple[str, str | None, Any], ...]
+    """Per parameter of the SQL, in order: its name there, the key of the caller's value
+    (None: a value written in the statement, such as the 1 of ``n + 1``), that value."""
     record: type | None
     converters: tuple[Callable[[Any], Any] | None, ...]
 
 
 class DriverStatement:
-    """``statement`` (a Core statement with named ``bindparam``\\ s), run on the driver."""
+    """``statement`` (a Core statement whose values are named ``bindparam``\\ s or written
+    in it), run on the driver. The values go to the driver as they are, without
+    SQLAlchemy's type processing: text, numbers, booleans and None, not JSON or dates."""
 
     def __init__(self, statement: Executable) -> None:
         self.statement = statement
@@ -48,23 +52,30 @@ class DriverStatement:
         if found is not None:
             return found
         compiled = self.statement.compile(dialect=dialect)
-        positions = compiled.positiontup
+        by_name = {name: bind for bind, name in compiled.bind_names.items()}
+        order = compiled.positiontup if compiled.positiontup is not None else list(by_name)
+        binds = tuple((name, by_name[name].key if by_name[name].required else None,
+                       None if by_name[name].required else by_name[name].value)
+                      for name in order)
         record, converters = None, ()
         if isinstance(self.statement, Select):
             columns = list(self.statement.selected_columns)
             record = collections.namedtuple("Record", [column.key for column in columns])
             converters = tuple(_boolean if isinstance(column.type, Boolean) else None
                                for column in columns)
-        found = _Compiled(compiled.string, tuple(positions) if positions is not None else None,
-                          tuple(compiled.binds), record, converters)
+        found = _Compiled(compiled.string, compiled.positiontup is not None, binds, record,
+                          converters)
         self._compiled[dialect.name] = found  # the same value whichever thread stores it
         return found
 
     def _cursor(self, connection: Connection, params: Mapping[str, Any]):
         compiled = self._for(connection)
-        values = (tuple(params[name] for name in compiled.positions)
-                  if compiled.positions is not None
-                  else {name: params[name] for name in compiled.names})
+        if compiled.positional:
+            values: Any = tuple(value if key is None else params[key]
+                                for _, key, value in compiled.binds)
+        else:
+            values = {name: value if key is None else params[key]
+                      for name, key, value in compiled.binds}
         cursor = connection.connection.dbapi_connection.cursor()
         try:
             cursor.execute(compiled.sql, values)

@@ -14,7 +14,12 @@ a play's step's own statements.) So:
 - a piece of work that raises is rolled back to its savepoint and raises in its own
   request only; the others of the batch are committed;
 - the pieces of one batch run one after another in the order they arrived, each seeing
-  what the earlier ones wrote, exactly as if each had been a transaction of its own.
+  what the earlier ones wrote, exactly as if each had been a transaction of its own;
+- a piece of work that the database refuses for a lock conflict (on PostgreSQL, two
+  servers' batches may lock the same sessions in opposite orders: a statement waits at
+  most :data:`LOCK_TIMEOUT_MS` for a row) runs again at the head of the next batch, after
+  this batch's commit released its locks (at most :data:`MAX_RETRIES` times); its request
+  waits meanwhile.
 
 With no load a batch is one piece of work, and the cost is one hand-over between threads.
 """
@@ -28,11 +33,12 @@ from concurrent.futures import Future
 from typing import TypeVar
 
 from sqlalchemy import Connection, Engine
+from sqlalchemy.exc import DBAPIError
 
 from study_server.db import write_transaction
 from study_server.driver_statements import driver_savepoint
 
-__all__ = ["IDLE_SECONDS", "MAX_BATCH", "GroupCommit"]
+__all__ = ["IDLE_SECONDS", "LOCK_TIMEOUT_MS", "MAX_BATCH", "MAX_RETRIES", "GroupCommit"]
 
 T = TypeVar("T")
 
@@ -40,6 +46,16 @@ MAX_BATCH = 64
 """Most pieces of work committed in one transaction."""
 IDLE_SECONDS = 5.0
 """How long the writer thread waits for work before it ends."""
+MAX_RETRIES = 5
+"""Most times a piece of work refused by a lock conflict runs again, in the next batch."""
+LOCK_TIMEOUT_MS = 100
+"""On PostgreSQL, how long a batch's statement waits for a row another server's batch holds
+before it gives up (and its work runs again in the next batch): a deadlock between two
+servers is then broken this soon, rather than after PostgreSQL's ``deadlock_timeout``
+(a second, and only a superuser may lower it)."""
+_LOCK_CONFLICTS = frozenset({"40P01", "40001", "55P03"})
+"""PostgreSQL's SQLSTATEs of a deadlock's victim, a serialization failure and a lock
+timeout."""
 _SAVEPOINT = "group_commit_work"
 
 
@@ -82,26 +98,41 @@ class GroupCommit:
         return future.result()
 
     def _write_until_idle(self) -> None:
+        again: list[tuple[Callable[[Connection], object], Future]] = []
+        attempts: dict[Future, int] = {}
         while True:
-            try:
-                batch = [self._queue.get(timeout=self.idle_seconds)]
-            except queue.Empty:
-                with self._lock:
-                    if self._queue.empty():
-                        self._thread = None
-                        return
-                continue
+            if again:
+                batch, again = again, []
+            else:
+                try:
+                    batch = [self._queue.get(timeout=self.idle_seconds)]
+                except queue.Empty:
+                    with self._lock:
+                        if self._queue.empty():
+                            self._thread = None
+                            return
+                    continue
             while len(batch) < self.max_batch:
                 try:
                     batch.append(self._queue.get_nowait())
                 except queue.Empty:
                     break
-            self._write(batch)
+            again = self._write(batch, attempts)
 
-    def _write(self, batch: list[tuple[Callable[[Connection], object], Future]]) -> None:
+    def _write(self, batch: list[tuple[Callable[[Connection], object], Future]],
+               attempts: dict[Future, int]) -> list[tuple[Callable[[Connection], object],
+                                                          Future]]:
+        """Commit ``batch``; answer each request, except those whose work was refused by a
+        lock conflict (returned, to run again first in the next batch, once this one's
+        locks are released)."""
         outcomes: list[tuple[Future, object, BaseException | None]] = []
+        again = []
         try:
             with write_transaction(self.engine) as connection:
+                if connection.dialect.name == "postgresql":
+                    cursor = connection.connection.dbapi_connection.cursor()
+                    cursor.execute(f"SET LOCAL lock_timeout = {LOCK_TIMEOUT_MS}")
+                    cursor.close()
                 for work, future in batch:
                     driver_savepoint(connection, _SAVEPOINT, "begin")
                     try:
@@ -114,10 +145,25 @@ class GroupCommit:
                         outcomes.append((future, result, None))
         except BaseException as error:  # noqa: BLE001 (the commit failed: nothing is stored)
             for _, future in batch:
+                attempts.pop(future, None)
                 future.set_exception(error)
-            return
-        for future, result, error in outcomes:
+            return []
+        for (work, _), (future, result, error) in zip(batch, outcomes, strict=True):
             if error is None:
+                attempts.pop(future, None)
                 future.set_result(result)
+            elif _lock_conflict(error) and attempts.get(future, 0) < MAX_RETRIES:
+                attempts[future] = attempts.get(future, 0) + 1
+                again.append((work, future))
             else:
+                attempts.pop(future, None)
                 future.set_exception(error)
+        return again
+
+
+def _lock_conflict(error: BaseException) -> bool:
+    """Whether ``error`` is a database's refusal that a later transaction would not meet:
+    the victim of a deadlock (two servers' batches locking the same rows in opposite
+    orders), a serialization failure, or a lock wait over :data:`LOCK_TIMEOUT_MS`."""
+    return (isinstance(error, DBAPIError)
+            and getattr(error.orig, "sqlstate", None) in _LOCK_CONFLICTS)

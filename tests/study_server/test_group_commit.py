@@ -1,5 +1,6 @@
 """Group commit: queued writes share one transaction, yet each succeeds or fails alone, and
-nothing is acknowledged before its commit. On SQLite and on a real PostgreSQL."""
+nothing is acknowledged before its commit. On SQLite and on a real PostgreSQL, where two
+servers' batches that lock rows in opposite orders are run again rather than refused."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ import time
 
 import pytest
 from sqlalchemy import event, text
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, OperationalError
 
 from study_server.db import create_study_engine, read_transaction, sqlite_url
-from study_server.group_commit import GroupCommit
+from study_server.group_commit import MAX_RETRIES, GroupCommit
 
 QUEUED = 10
 
@@ -190,3 +191,80 @@ def test_work_arriving_as_the_writer_ends_is_never_lost(tmp_path):
         thread.join(max(0.0, deadline - time.monotonic()))
     assert not any(thread.is_alive() for thread in threads), "a write was never committed"
     assert len(done) == 200 and rows(engine, "t") == set(done)
+
+
+@pytest.fixture
+def two_postgres_servers(postgres_url):
+    """Two engines on one PostgreSQL (as two server processes have) and a table of two
+    counters, ``x`` and ``y``."""
+    engines = [create_study_engine(postgres_url), create_study_engine(postgres_url)]
+    table = f"group_commit_{secrets.token_hex(4)}"
+    with engines[0].begin() as connection:
+        connection.execute(text(f"CREATE TABLE {table} (k TEXT PRIMARY KEY, n INTEGER)"))
+        connection.execute(text(f"INSERT INTO {table} VALUES ('x', 0), ('y', 0)"))
+    yield engines, table
+    for engine in engines:
+        engine.dispose()
+
+
+def counters(engine, table) -> dict[str, int]:
+    with read_transaction(engine) as connection:
+        return dict(connection.execute(text(f"SELECT k, n FROM {table}")).all())
+
+
+def test_a_deadlock_between_two_servers_batches_is_run_again_not_refused(
+        two_postgres_servers):
+    (engine_a, engine_b), table = two_postgres_servers
+    both_hold_one = threading.Barrier(2)
+    runs: list[str] = []
+
+    def bump_both(first: str, second: str):
+        def work(connection):
+            runs.append(first)
+            connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = :k"),
+                               {"k": first})
+            if runs.count(first) == 1:  # the first time, each holds one row: a deadlock
+                both_hold_one.wait(30)
+            connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = :k"),
+                               {"k": second})
+            return first
+        return work
+
+    outcomes: dict[str, object] = {}
+
+    def submit(writes, first, second):
+        try:
+            outcomes[first] = writes.run(bump_both(first, second))
+        except Exception as error:  # noqa: BLE001
+            outcomes[first] = error
+
+    threads = [threading.Thread(target=submit, args=(GroupCommit(engine_a), "x", "y")),
+               threading.Thread(target=submit, args=(GroupCommit(engine_b), "y", "x"))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(60)
+    assert outcomes == {"x": "x", "y": "y"}
+    assert len(runs) > 2  # one of them was refused by the lock conflict and ran again
+    assert counters(engine_a, table) == {"x": 2, "y": 2}  # the refused run left nothing
+
+
+def test_work_refused_by_lock_conflicts_every_time_fails_after_the_retries(
+        two_postgres_servers):
+    (engine_a, engine_b), table = two_postgres_servers
+    runs: list[int] = []
+
+    def bump_x(connection):
+        runs.append(1)
+        connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = 'x'"))
+
+    holder = engine_b.connect()
+    holder.execute(text(f"SELECT n FROM {table} WHERE k = 'x' FOR UPDATE"))  # held on
+    try:
+        with pytest.raises(OperationalError, match="lock timeout"):
+            GroupCommit(engine_a).run(bump_x)
+    finally:
+        holder.rollback()
+        holder.close()
+    assert len(runs) == 1 + MAX_RETRIES
+    assert counters(engine_a, table) == {"x": 0, "y": 0}
