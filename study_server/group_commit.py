@@ -2,12 +2,13 @@
 
 A database accepts one writer at a time, so under load request threads queue for the write
 lock, and each of them pays for a whole transaction (``BEGIN``, the commit's flush to disk)
-for a few small statements. :class:`GroupCommit` gives a process one writer thread instead:
-a request hands it its work (a function of a connection) and waits; the writer takes every
-piece of work waiting, runs each in its own savepoint inside one write transaction, commits
-once, and only then answers each request with its own result or its own error. (The
-savepoints are issued on the driver's cursor: SQLAlchemy's ``begin_nested`` cost more than
-a play's step's own statements.) So:
+for a few small statements. :class:`GroupCommit` lets one request thread at a time write
+for every request waiting: a request queues its work (a function of a connection); if no
+thread is writing, it becomes the leader, takes the work waiting (its own first), runs each
+piece in its own savepoint inside one write transaction, commits once, and only then
+answers each request of the batch with its own result or its own error. If more work
+arrived meanwhile, it wakes the request at the head of the queue to lead the next batch,
+and goes back to its own request. So:
 
 - nothing is acknowledged before the commit that stores it (a failed commit fails every
   request of the batch, and none of them was acknowledged);
@@ -21,16 +22,21 @@ a play's step's own statements.) So:
   this batch's commit released its locks (at most :data:`MAX_RETRIES` times); its request
   waits meanwhile.
 
-With no load a batch is one piece of work, and the cost is one hand-over between threads.
+With no load a batch is the request's own work, written in its own thread: no hand-over.
+(A dedicated writer thread cost two hand-overs a write, each a wake-up waiting for the
+interpreter's lock and a core; under ``benchmarks/play.py`` its p99 was higher in each of
+four paired runs.) A piece of work runs in whichever request thread leads its batch, so it
+must use only the connection it is given, never its request's context. The savepoints are
+issued on the driver's cursor: SQLAlchemy's ``begin_nested`` cost more than a play's
+step's own statements.
 """
 
 from __future__ import annotations
 
-import queue
 import threading
+from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Future
-from typing import TypeVar
+from typing import Any, TypeVar
 
 from sqlalchemy import Connection, Engine
 from sqlalchemy.exc import DBAPIError
@@ -38,14 +44,12 @@ from sqlalchemy.exc import DBAPIError
 from study_server.db import write_transaction
 from study_server.driver_statements import driver_savepoint
 
-__all__ = ["IDLE_SECONDS", "LOCK_TIMEOUT_MS", "MAX_BATCH", "MAX_RETRIES", "GroupCommit"]
+__all__ = ["LOCK_TIMEOUT_MS", "MAX_BATCH", "MAX_RETRIES", "GroupCommit"]
 
 T = TypeVar("T")
 
 MAX_BATCH = 64
 """Most pieces of work committed in one transaction."""
-IDLE_SECONDS = 5.0
-"""How long the writer thread waits for work before it ends."""
 MAX_RETRIES = 5
 """Most times a piece of work refused by a lock conflict runs again, in the next batch."""
 LOCK_TIMEOUT_MS = 100
@@ -59,105 +63,115 @@ timeout."""
 _SAVEPOINT = "group_commit_work"
 
 
-class GroupCommit:
-    """One writer thread for ``engine`` that commits queued work in batches.
+class _Pending:
+    """One request's work, and what became of it."""
 
-    The thread starts with the first piece of work (nothing runs at construction), ends
-    after ``idle_seconds`` without work (so an unused instance holds no thread) and starts
-    again with the next. It is a daemon: what was acknowledged is committed, and work still
-    queued when the process ends was never acknowledged.
+    __slots__ = ("attempts", "done", "error", "lead", "result", "wake", "work")
+
+    def __init__(self, work: Callable[[Connection], Any]) -> None:
+        self.work = work
+        self.wake = threading.Event()
+        """Set once the work is committed or failed, or when this request is to lead."""
+        self.lead = False
+        self.done = False
+        self.attempts = 0
+        self.result: Any = None
+        self.error: BaseException | None = None
+
+
+class GroupCommit:
+    """Batched write transactions on ``engine``, written by the requests' own threads.
+
+    Nothing runs at construction and no thread is kept: the request that finds no batch
+    being written writes one.
     """
 
-    def __init__(self, engine: Engine, max_batch: int = MAX_BATCH,
-                 idle_seconds: float = IDLE_SECONDS) -> None:
+    def __init__(self, engine: Engine, max_batch: int = MAX_BATCH) -> None:
         if isinstance(max_batch, bool) or not isinstance(max_batch, int) or max_batch < 1:
             raise ValueError(f"max_batch {max_batch!r} is not valid; expected an int >= 1")
-        if not isinstance(idle_seconds, int | float) or not idle_seconds > 0:
-            raise ValueError(f"idle_seconds {idle_seconds!r} is not valid; expected a "
-                             "number > 0")
         self.engine = engine
         self.max_batch = max_batch
-        self.idle_seconds = idle_seconds
-        self._queue: queue.SimpleQueue[tuple[Callable[[Connection], object], Future]] = (
-            queue.SimpleQueue())
         self._lock = threading.Lock()
-        self._thread: threading.Thread | None = None
+        self._waiting: deque[_Pending] = deque()
+        self._leading = False
+
+    @property
+    def queued(self) -> int:
+        """Pieces of work waiting for a batch (not those of the batch being written)."""
+        with self._lock:
+            return len(self._waiting)
 
     def run(self, work: Callable[[Connection], T]) -> T:
         """Run ``work(connection)`` in a write transaction; return its result once committed.
 
         An exception raised by ``work`` (or by the commit) is raised here.
         """
-        future: Future = Future()
-        self._queue.put((work, future))  # queued first: a writer ending now still sees it
+        pending = _Pending(work)
         with self._lock:
-            if self._thread is None:
-                self._thread = threading.Thread(target=self._write_until_idle, daemon=True,
-                                                name="group-commit")
-                self._thread.start()
-        return future.result()
+            self._waiting.append(pending)
+            pending.lead = not self._leading
+            self._leading = True
+        if not pending.lead:
+            pending.wake.wait()  # answered, or woken to lead
+        if pending.lead:
+            self._lead(pending)
+        if pending.error is not None:
+            raise pending.error
+        return pending.result
 
-    def _write_until_idle(self) -> None:
-        again: list[tuple[Callable[[Connection], object], Future]] = []
-        attempts: dict[Future, int] = {}
-        while True:
-            if again:
-                batch, again = again, []
-            else:
-                try:
-                    batch = [self._queue.get(timeout=self.idle_seconds)]
-                except queue.Empty:
+    def _lead(self, own: _Pending) -> None:
+        """Write batches from the head of the queue (where ``own`` is) until ``own`` is
+        answered; then pass the lead to the request at the head, if any."""
+        try:
+            while not own.done:
+                with self._lock:
+                    batch = [self._waiting.popleft()
+                             for _ in range(min(self.max_batch, len(self._waiting)))]
+                again = self._write(batch)
+                if again:
                     with self._lock:
-                        if self._queue.empty():
-                            self._thread = None
-                            return
-                    continue
-            while len(batch) < self.max_batch:
-                try:
-                    batch.append(self._queue.get_nowait())
-                except queue.Empty:
-                    break
-            again = self._write(batch, attempts)
+                        self._waiting.extendleft(reversed(again))
+        finally:
+            with self._lock:
+                if self._waiting:
+                    successor = self._waiting[0]
+                    successor.lead = True
+                    successor.wake.set()
+                else:
+                    self._leading = False
 
-    def _write(self, batch: list[tuple[Callable[[Connection], object], Future]],
-               attempts: dict[Future, int]) -> list[tuple[Callable[[Connection], object],
-                                                          Future]]:
-        """Commit ``batch``; answer each request, except those whose work was refused by a
-        lock conflict (returned, to run again first in the next batch, once this one's
-        locks are released)."""
-        outcomes: list[tuple[Future, object, BaseException | None]] = []
-        again = []
+    def _write(self, batch: list[_Pending]) -> list[_Pending]:
+        """Commit ``batch``; answer each of its requests, except those whose work was
+        refused by a lock conflict (returned, to run again first in the next batch, once
+        this one's locks are released)."""
+        outcomes: list[tuple[_Pending, Any, BaseException | None]] = []
         try:
             with write_transaction(self.engine) as connection:
                 if connection.dialect.name == "postgresql":
                     cursor = connection.connection.dbapi_connection.cursor()
                     cursor.execute(f"SET LOCAL lock_timeout = {LOCK_TIMEOUT_MS}")
                     cursor.close()
-                for work, future in batch:
+                for pending in batch:
                     driver_savepoint(connection, _SAVEPOINT, "begin")
                     try:
-                        result = work(connection)
+                        result = pending.work(connection)
                     except Exception as error:  # noqa: BLE001 (it is the request's to raise)
                         driver_savepoint(connection, _SAVEPOINT, "rollback")
-                        outcomes.append((future, None, error))
+                        outcomes.append((pending, None, error))
                     else:
                         driver_savepoint(connection, _SAVEPOINT, "release")
-                        outcomes.append((future, result, None))
+                        outcomes.append((pending, result, None))
         except BaseException as error:  # noqa: BLE001 (the commit failed: nothing is stored)
-            for _, future in batch:
-                attempts.pop(future, None)
-                future.set_exception(error)
-            return []
-        for (work, _), (future, result, error) in zip(batch, outcomes, strict=True):
-            if error is None:
-                attempts.pop(future, None)
-                future.set_result(result)
-            elif _lock_conflict(error) and attempts.get(future, 0) < MAX_RETRIES:
-                attempts[future] = attempts.get(future, 0) + 1
-                again.append((work, future))
-            else:
-                attempts.pop(future, None)
-                future.set_exception(error)
+            outcomes = [(pending, None, error) for pending in batch]
+        again = []
+        for pending, result, error in outcomes:
+            if (error is not None and pending.attempts < MAX_RETRIES
+                    and _lock_conflict(error)):
+                pending.attempts += 1
+                again.append(pending)
+                continue
+            pending.result, pending.error, pending.done = result, error, True
+            pending.wake.set()
         return again
 
 

@@ -73,9 +73,9 @@ def run_queued_behind_a_blocker(writes: GroupCommit, table: str, works: list,
     for thread in threads:
         thread.start()
     deadline = time.monotonic() + 30
-    while writes._queue.qsize() < len(works) and time.monotonic() < deadline:
+    while writes.queued < len(works) and time.monotonic() < deadline:
         time.sleep(0.005)
-    assert writes._queue.qsize() == len(works)
+    assert writes.queued == len(works)
     release.set()
     for thread in (first, *threads):
         thread.join(30)
@@ -147,35 +147,31 @@ def test_batches_are_capped_and_the_cap_is_validated(tmp_path):
     for bad in (0, -1, 2.5, "8", True):
         with pytest.raises(ValueError, match="max_batch"):
             GroupCommit(engine, max_batch=bad)
-    for bad in (0, -1.0, "1", None):
-        with pytest.raises(ValueError, match="idle_seconds"):
-            GroupCommit(engine, idle_seconds=bad)
 
 
-def test_the_writer_thread_ends_when_idle_and_comes_back_with_work(tmp_path):
+def test_without_load_a_write_runs_in_its_own_thread_and_no_thread_is_kept(tmp_path):
     engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
     with engine.begin() as connection:
         connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
-    writes = GroupCommit(engine, idle_seconds=0.05)
-    assert writes._thread is None  # nothing runs at construction
-    for round_ in range(3):
-        assert writes.run(insert("t", f"k{round_}")) == f"k{round_}"
-        thread = writes._thread
-        deadline = time.monotonic() + 10
-        while writes._thread is not None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert writes._thread is None
-        if thread is not None:
-            thread.join(5)
-            assert not thread.is_alive()
-    assert rows(engine, "t") == {"k0", "k1", "k2"}
+    threads_before = threading.active_count()
+    writes = GroupCommit(engine)
+    ran_in: list[int] = []
+
+    def work(connection):
+        ran_in.append(threading.get_ident())
+        return insert("t", f"k{len(ran_in)}")(connection)
+
+    assert [writes.run(work) for _ in range(3)] == ["k1", "k2", "k3"]
+    assert ran_in == [threading.get_ident()] * 3
+    assert threading.active_count() == threads_before
+    assert rows(engine, "t") == {"k1", "k2", "k3"}
 
 
-def test_work_arriving_as_the_writer_ends_is_never_lost(tmp_path):
+def test_the_lead_passes_on_and_no_write_is_ever_lost(tmp_path):
     engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
     with engine.begin() as connection:
         connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
-    writes = GroupCommit(engine, idle_seconds=0.001)  # ends between almost every write
+    writes = GroupCommit(engine, max_batch=3)  # the lead passes on often
     done: list[str] = []
 
     def writer(name):
