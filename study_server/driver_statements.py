@@ -1,9 +1,9 @@
 """Core statements compiled once per dialect and run on the database driver's own cursor.
 
-SQLAlchemy's ``Connection.execute`` costs several times what SQLite takes to run a small
-statement (its execution context, events, result processing: about 0.1 ms a statement here,
-against 0.01 ms in the driver), and a play's step is a handful of small statements on the
-hot path. :class:`DriverStatement` keeps the statement written in Core (so it is the same
+SQLAlchemy's ``Connection.execute`` costs several times what the driver takes for a small
+statement (its execution context, events, result processing: a session looked up by its key
+took 23-32 microseconds here, against 7-9 through this module), and a play's step is a
+handful of small statements on the hot path. :class:`DriverStatement` keeps the statement written in Core (so it is the same
 on SQLite and PostgreSQL), compiles it once for each dialect it meets, and runs it on the
 driver's cursor of the connection's own transaction (the same transaction, locks and
 savepoints as every other statement on that connection). Rows come back as named tuples
