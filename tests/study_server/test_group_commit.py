@@ -1,5 +1,6 @@
 """Group commit: queued writes share one transaction, yet each succeeds or fails alone, and
-nothing is acknowledged before its commit. On SQLite and on a real PostgreSQL."""
+nothing is acknowledged before its commit. On SQLite and on a real PostgreSQL, where two
+servers' batches that lock rows in opposite orders are run again rather than refused."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ import time
 
 import pytest
 from sqlalchemy import event, text
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, OperationalError
 
 from study_server.db import create_study_engine, read_transaction, sqlite_url
-from study_server.group_commit import GroupCommit
+from study_server.group_commit import MAX_RETRIES, GroupCommit
 
 QUEUED = 10
 
@@ -72,9 +73,9 @@ def run_queued_behind_a_blocker(writes: GroupCommit, table: str, works: list,
     for thread in threads:
         thread.start()
     deadline = time.monotonic() + 30
-    while writes._queue.qsize() < len(works) and time.monotonic() < deadline:
+    while writes.queued < len(works) and time.monotonic() < deadline:
         time.sleep(0.005)
-    assert writes._queue.qsize() == len(works)
+    assert writes.queued == len(works)
     release.set()
     for thread in (first, *threads):
         thread.join(30)
@@ -146,35 +147,31 @@ def test_batches_are_capped_and_the_cap_is_validated(tmp_path):
     for bad in (0, -1, 2.5, "8", True):
         with pytest.raises(ValueError, match="max_batch"):
             GroupCommit(engine, max_batch=bad)
-    for bad in (0, -1.0, "1", None):
-        with pytest.raises(ValueError, match="idle_seconds"):
-            GroupCommit(engine, idle_seconds=bad)
 
 
-def test_the_writer_thread_ends_when_idle_and_comes_back_with_work(tmp_path):
+def test_without_load_a_write_runs_in_its_own_thread_and_no_thread_is_kept(tmp_path):
     engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
     with engine.begin() as connection:
         connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
-    writes = GroupCommit(engine, idle_seconds=0.05)
-    assert writes._thread is None  # nothing runs at construction
-    for round_ in range(3):
-        assert writes.run(insert("t", f"k{round_}")) == f"k{round_}"
-        thread = writes._thread
-        deadline = time.monotonic() + 10
-        while writes._thread is not None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        assert writes._thread is None
-        if thread is not None:
-            thread.join(5)
-            assert not thread.is_alive()
-    assert rows(engine, "t") == {"k0", "k1", "k2"}
+    threads_before = threading.active_count()
+    writes = GroupCommit(engine)
+    ran_in: list[int] = []
+
+    def work(connection):
+        ran_in.append(threading.get_ident())
+        return insert("t", f"k{len(ran_in)}")(connection)
+
+    assert [writes.run(work) for _ in range(3)] == ["k1", "k2", "k3"]
+    assert ran_in == [threading.get_ident()] * 3
+    assert threading.active_count() == threads_before
+    assert rows(engine, "t") == {"k1", "k2", "k3"}
 
 
-def test_work_arriving_as_the_writer_ends_is_never_lost(tmp_path):
+def test_the_lead_passes_on_and_no_write_is_ever_lost(tmp_path):
     engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
     with engine.begin() as connection:
         connection.execute(text("CREATE TABLE t (k TEXT PRIMARY KEY)"))
-    writes = GroupCommit(engine, idle_seconds=0.001)  # ends between almost every write
+    writes = GroupCommit(engine, max_batch=3)  # the lead passes on often
     done: list[str] = []
 
     def writer(name):
@@ -190,3 +187,80 @@ def test_work_arriving_as_the_writer_ends_is_never_lost(tmp_path):
         thread.join(max(0.0, deadline - time.monotonic()))
     assert not any(thread.is_alive() for thread in threads), "a write was never committed"
     assert len(done) == 200 and rows(engine, "t") == set(done)
+
+
+@pytest.fixture
+def two_postgres_servers(postgres_url):
+    """Two engines on one PostgreSQL (as two server processes have) and a table of two
+    counters, ``x`` and ``y``."""
+    engines = [create_study_engine(postgres_url), create_study_engine(postgres_url)]
+    table = f"group_commit_{secrets.token_hex(4)}"
+    with engines[0].begin() as connection:
+        connection.execute(text(f"CREATE TABLE {table} (k TEXT PRIMARY KEY, n INTEGER)"))
+        connection.execute(text(f"INSERT INTO {table} VALUES ('x', 0), ('y', 0)"))
+    yield engines, table
+    for engine in engines:
+        engine.dispose()
+
+
+def counters(engine, table) -> dict[str, int]:
+    with read_transaction(engine) as connection:
+        return dict(connection.execute(text(f"SELECT k, n FROM {table}")).all())
+
+
+def test_a_deadlock_between_two_servers_batches_is_run_again_not_refused(
+        two_postgres_servers):
+    (engine_a, engine_b), table = two_postgres_servers
+    both_hold_one = threading.Barrier(2)
+    runs: list[str] = []
+
+    def bump_both(first: str, second: str):
+        def work(connection):
+            runs.append(first)
+            connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = :k"),
+                               {"k": first})
+            if runs.count(first) == 1:  # the first time, each holds one row: a deadlock
+                both_hold_one.wait(30)
+            connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = :k"),
+                               {"k": second})
+            return first
+        return work
+
+    outcomes: dict[str, object] = {}
+
+    def submit(writes, first, second):
+        try:
+            outcomes[first] = writes.run(bump_both(first, second))
+        except Exception as error:  # noqa: BLE001
+            outcomes[first] = error
+
+    threads = [threading.Thread(target=submit, args=(GroupCommit(engine_a), "x", "y")),
+               threading.Thread(target=submit, args=(GroupCommit(engine_b), "y", "x"))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(60)
+    assert outcomes == {"x": "x", "y": "y"}
+    assert len(runs) > 2  # one of them was refused by the lock conflict and ran again
+    assert counters(engine_a, table) == {"x": 2, "y": 2}  # the refused run left nothing
+
+
+def test_work_refused_by_lock_conflicts_every_time_fails_after_the_retries(
+        two_postgres_servers):
+    (engine_a, engine_b), table = two_postgres_servers
+    runs: list[int] = []
+
+    def bump_x(connection):
+        runs.append(1)
+        connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = 'x'"))
+
+    holder = engine_b.connect()
+    holder.execute(text(f"SELECT n FROM {table} WHERE k = 'x' FOR UPDATE"))  # held on
+    try:
+        with pytest.raises(OperationalError, match="lock timeout"):
+            GroupCommit(engine_a).run(bump_x)
+    finally:
+        holder.rollback()
+        holder.close()
+    assert len(runs) == 1 + MAX_RETRIES
+    assert counters(engine_a, table) == {"x": 0, "y": 0}
