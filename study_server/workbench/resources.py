@@ -15,6 +15,7 @@ import contextlib
 import importlib
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from importlib import resources
 from typing import Any
@@ -90,10 +91,18 @@ class WorkbenchResources:
         return self._once("parser", lambda: pipeline_module("parsing").load_parser())
 
     def vectors(self):
-        """The matcher's word vectors (GloVe, the pipeline's default), one table a process."""
-        from agents.experiments.vectors import vectors_by_name
+        """The matcher's word vectors, one table a process: GloVe, the pipeline's default,
+        or without its extra the lexical fallback, with a warning (as ``quixote stories
+        learn`` does)."""
+        from agents.experiments.vectors import GLOVE_MISSING, installed_vectors, vectors_by_name
 
-        return self._once("vectors", lambda: vectors_by_name("glove"))
+        def load():
+            name = installed_vectors()
+            if name == "lexical":
+                warnings.warn(GLOVE_MISSING, stacklevel=2)
+            return vectors_by_name(name)
+
+        return self._once("vectors", load)
 
     def judge(self):
         """The shipped scenario: its world, full tree and hand-made mapping judge every

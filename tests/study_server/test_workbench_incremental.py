@@ -220,3 +220,13 @@ def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
     weights = {t.weight for t in choice_mapping(relearned.choices, relearned.weights)
                .triggers["buy strong medicine"]}
     assert weights == {1.0}
+
+
+def test_without_glove_the_workbench_matches_with_the_lexical_fallback(monkeypatch):
+    """Like ``quixote stories learn``: GloVe's extra missing, the lexical vectors, said."""
+    import agents.experiments.vectors as vectors
+
+    monkeypatch.setattr(vectors, "installed_vectors", lambda: "lexical")
+    with pytest.warns(UserWarning, match=r"quixote-study\[glove\]"):
+        found = WorkbenchResources().vectors()
+    assert isinstance(found, vectors.LexicalVectors)
