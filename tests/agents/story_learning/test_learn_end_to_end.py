@@ -33,8 +33,10 @@ GOLD = Path(__file__).parent / "data" / "pharmacy_world_gold.txt"
 CONDITIONS = ("C1", "C2", "C3")
 
 
-def _errands(scenario: Scenario, judge: Scenario, solver: str) -> dict[str, tuple]:
-    policy = train_policy(scenario, "quixote", QLearningConfig(seed=0), solver=solver)
+def _errands(scenario: Scenario, judge: Scenario, solver: str,
+             episodes: int = QLearningConfig().episodes) -> dict[str, tuple]:
+    policy = train_policy(scenario, "quixote", QLearningConfig(seed=0, episodes=episodes),
+                          solver=solver)
     out = {}
     for condition in CONDITIONS:
         result = rollout(policy, condition, judge.tree, judge.mapping)
@@ -74,7 +76,8 @@ def gold_folder(tmp_path_factory):
     return learned.write(tmp_path_factory.mktemp("gold") / "learned")
 
 
-def _check(folder: Path, hand_made, solver: str, same_order: bool = True) -> tuple:
+def _check(folder: Path, hand_made, solver: str, same_order: bool = True,
+           episodes: int = QLearningConfig().episodes) -> tuple:
     """Train on the folder's corpus and mapping; return the edges training warned of.
     ``same_order`` False: the same errands, in an order the hand-made corpus also tells
     (its rollout is judged against the hand-made tree)."""
@@ -83,7 +86,7 @@ def _check(folder: Path, hand_made, solver: str, same_order: bool = True) -> tup
                          mapping_path=folder / "mapping.toml")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnactableStoriesWarning)
-        got = _errands(from_text, scenario, solver)
+        got = _errands(from_text, scenario, solver, episodes)
     for condition in CONDITIONS:
         assert expected[solver][condition][0], expected[solver][condition]
         assert got[condition][:2] == (True, ""), (condition, got[condition])
@@ -105,15 +108,23 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
 @pytest.mark.parametrize("solver", (
     "exact",
     pytest.param("q-learning", marks=pytest.mark.xfail(
-        strict=True, reason="the matcher's cosines for the purchases are just over its 0.9 "
-        "threshold (buy strong medicine 0.911, buy weak medicine 0.913), so their confidence "
-        "weights (0.11, 0.13) make buying pay barely more than stealing; value iteration "
-        "finds that margin, 200,000 episodes of Q-learning with seed 0 do not (it steals "
-        "weak drugs at step 34 in C2 and C3)"))))
+        strict=True, reason="after the paper's 200,000 episodes Q-learning (seed 0) has not "
+        "converged to value iteration's agent on the learned tree: it steals weak drugs at "
+        "step 34 in C2 and C3 (after 1,000,000 episodes it is acceptable: the test below); "
+        "the purchases' low confidence weights (0.11, 0.13) are not the cause: mapped by "
+        "hand at weight 1, two seeds of three still steal after 200,000 episodes"))))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
     unactable = _check(learned_folder, hand_made, solver, same_order=False)
     # Free text keeps some of its noise (a story told from the examination on, a matched
     # event that two actions trigger): training names those edges, and the agent still runs
     # the hand-made corpus's errands. Each edge is one a story tells.
+    assert all("told by" in edge for edge in unactable)
+
+
+def test_q_learning_reaches_the_hand_made_errands_on_the_learned_events_given_more_episodes(
+        learned_folder, hand_made):
+    """The learned tree needs more episodes than the hand-made one: 1,000,000 (seed 0)."""
+    unactable = _check(learned_folder, hand_made, "q-learning", same_order=False,
+                       episodes=1_000_000)
     assert all("told by" in edge for edge in unactable)
