@@ -25,6 +25,7 @@ from functools import cached_property
 from typing import Any
 
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
+from agents.story_learning.parsing import RememberingParser
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.tree import TrajectoryTree
 from study_server.workbench.event_edits import EditError, apply_event_edit
@@ -34,7 +35,6 @@ from study_server.workbench.mapping_choice import (
     stealing_labels,
 )
 from study_server.workbench.resources import (
-    RememberingParser,
     WorkbenchResources,
     pipeline_module,
     pipeline_modules,

@@ -20,37 +20,13 @@ from collections.abc import Callable
 from importlib import resources
 from typing import Any
 
-__all__ = ["WARM_UP_CORPUS", "WARM_UP_STORIES", "RememberingParser", "WorkbenchResources",
-           "pipeline_module", "pipeline_modules"]
+__all__ = ["WARM_UP_CORPUS", "WARM_UP_STORIES", "WorkbenchResources", "pipeline_module",
+           "pipeline_modules"]
 
 WARM_UP_CORPUS = "pharmacy_world_stories.txt"
 """The shipped free-text corpus (``agents/data``), whose first stories warm the pipeline up."""
 WARM_UP_STORIES = 8
 """How many of its stories: enough for every stage to have events to work on."""
-
-
-class RememberingParser:
-    """A sentence parser that parses each (sentence, story) once: the corpus is parsed for
-    the clustering, and the matcher's event texts reuse those parses after every edit."""
-
-    def __init__(self, parser) -> None:
-        self.parser = parser
-        """The parser itself (its ``nlp``, when spaCy's, also lemmatises the matcher's words)."""
-        self._known: dict[tuple[str, str], Any] = {}
-
-    def remember(self, texts, stories, features) -> None:
-        """Keep parses made elsewhere (texts as the parser normalises them)."""
-        for text, story, feature in zip(texts, stories, features, strict=True):
-            self._known[(" ".join(text.split()), story)] = feature
-
-    def parse(self, texts, stories) -> list:
-        """The features of each text, parsing only those not seen before."""
-        keys = [(t, s) for t, s in zip(texts, stories, strict=True)]
-        missing = [k for k in dict.fromkeys(keys) if k not in self._known]
-        if missing:
-            found = self.parser.parse([t for t, _ in missing], [s for _, s in missing])
-            self._known.update(zip(missing, found, strict=True))
-        return [self._known[k] for k in keys]
 
 
 def pipeline_module(name: str):
