@@ -81,7 +81,7 @@ def test_nothing_is_half_written_on_error(learned, tmp_path, monkeypatch):
     def fail(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr("agents.story_learning.drawing.draw_plot_graph", fail)
+    monkeypatch.setattr("agents.story_learning.drawing.draw_plot_graph_formats", fail)
     with pytest.raises(RuntimeError, match="disk full"):
         learned.write(out)
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
