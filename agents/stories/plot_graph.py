@@ -17,15 +17,17 @@ from __future__ import annotations
 
 import itertools
 import tomllib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from agents.text_files import read_text
 
 __all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph",
-           "transitive_closure"]
+           "reachability", "transitive_closure"]
 
 
 @dataclass(frozen=True)
@@ -102,21 +104,33 @@ class PlotGraph:
         return [pair for scene in order for pair in self.scenes[scene]]
 
 
+def reachability(edges: Iterable[tuple[str, str]],
+                 names: Sequence[str] | None = None) -> tuple[list[str], np.ndarray]:
+    """The nodes (``names``, default: those of ``edges``, sorted) and the boolean matrix
+    ``reach[i, j]``: there is a path from node i to node j along ``edges``. Computed by
+    squaring the adjacency matrix until it stops growing (a few matrix products), not by a
+    walk from every node: the story learner asks for it once per link it breaks, on graphs
+    of hundreds of events."""
+    edges = list(edges)
+    names = sorted({n for edge in edges for n in edge}) if names is None else list(names)
+    index = {name: i for i, name in enumerate(names)}
+    reach = np.zeros((len(names), len(names)), dtype=bool)
+    if edges:
+        reach[[index[a] for a, _ in edges], [index[b] for _, b in edges]] = True
+    while True:
+        paths = reach.astype(np.float32)
+        grown = reach | (paths @ paths > 0)
+        if np.array_equal(grown, reach):
+            return names, reach
+        reach = grown
+
+
 def transitive_closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
     """Every (a, b) with a path from a to b along ``edges``."""
-    successors: dict[str, set[str]] = {}
-    for a, b in edges:
-        successors.setdefault(a, set()).add(b)
-    pairs = set()
-    for start, nexts in successors.items():
-        stack, seen = list(nexts), set()
-        while stack:
-            node = stack.pop()
-            if node not in seen:
-                seen.add(node)
-                stack.extend(successors.get(node, ()))
-        pairs.update((start, node) for node in seen)
-    return frozenset(pairs)
+    names, reach = reachability(edges)
+    rows, cols = np.nonzero(reach)
+    return frozenset((names[i], names[j]) for i, j in zip(rows.tolist(), cols.tolist(),
+                                                          strict=True))
 
 
 def default_plot_graph_path() -> Path:

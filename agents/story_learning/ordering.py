@@ -28,13 +28,14 @@ The method of Li et al. (2012, 2013), on the event sequences of the stories:
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-from scipy.stats import binom
+import numpy as np
+from scipy.special import bdtr
 
-from agents.stories.plot_graph import transitive_closure
+from agents.stories.plot_graph import reachability, transitive_closure
 from agents.story_learning.events import EventClustering
 from agents.story_learning.learned_graph import (
     DroppedStory,
@@ -108,8 +109,9 @@ class PrecedenceLink:
 
     @property
     def confidence(self) -> float:
-        """``1 - P(Bin(n, 0.5) >= k)``."""
-        return float(binom.cdf(self.k - 1, self.n, 0.5))
+        """``1 - P(Bin(n, 0.5) >= k)``, i.e. ``P(Bin(n, 0.5) <= k - 1)``: the binomial CDF
+        (``scipy.special.bdtr``; ``scipy.stats`` costs a second to import)."""
+        return 0.0 if self.k == 0 else float(bdtr(self.k - 1, self.n, 0.5))
 
     @property
     def share(self) -> float:
@@ -160,11 +162,16 @@ def precedence_links(sequences: Mapping[str, Sequence[str]]) -> dict[tuple[str, 
     return links
 
 
-def _find_cycle(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]] | None:
-    """One cycle of the directed graph as its edges, or None (depth-first, deterministic)."""
+def _successors(edges: Iterable[tuple[str, str]]) -> dict[str, list[str]]:
+    """Node -> the nodes its edges lead to, sorted (so that every walk is deterministic)."""
     successors: dict[str, list[str]] = {}
     for a, b in sorted(edges):
         successors.setdefault(a, []).append(b)
+    return successors
+
+
+def _find_cycle(successors: Mapping[str, Sequence[str]]) -> list[tuple[str, str]] | None:
+    """One cycle of the directed graph as its edges, or None (depth-first, deterministic)."""
     state: dict[str, int] = {}  # 1: on the current path, 2: done
     path: list[str] = []
 
@@ -191,15 +198,13 @@ def _find_cycle(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]] | Non
     return None
 
 
-def _path(edges: Iterable[tuple[str, str]], start: str, end: str) -> list[tuple[str, str]]:
+def _path(successors: Mapping[str, Sequence[str]], start: str,
+          end: str) -> list[tuple[str, str]]:
     """The edges of one path from ``start`` to ``end`` (breadth first, sorted: deterministic)."""
-    successors: dict[str, list[str]] = {}
-    for a, b in sorted(edges):
-        successors.setdefault(a, []).append(b)
     came: dict[str, str] = {start: start}
-    queue = [start]
+    queue = deque([start])
     while queue:
-        node = queue.pop(0)
+        node = queue.popleft()
         for nxt in successors.get(node, ()):
             if nxt not in came:
                 came[nxt] = node
@@ -231,23 +236,34 @@ def learn_precedence(sequences: Mapping[str, Sequence[str]],
                  if link.confidence >= config.precedence_confidence
                  and link.share >= config.precedence_share}
     kept = set(confident)
+    names = sorted({name for pair in links for name in pair})
+    index = {name: i for i, name in enumerate(names)}
+    # contradicted[i, j]: were i -> j implied by a chain, the stories would contradict it (a
+    # pair told in order less often than the share, whose reverse is not itself confident).
+    contradicted = np.zeros((len(names), len(names)), dtype=bool)
+    for (a, b), link in links.items():
+        if link.share < config.precedence_share and (b, a) not in confident:
+            contradicted[index[a], index[b]] = True
 
-    def weakest(pairs: list[tuple[str, str]]) -> tuple[str, str]:
-        return min(pairs, key=lambda pair: (links[pair].confidence, links[pair].share, pair))
+    successors = _successors(kept)
 
-    while True:
-        cycle = _find_cycle(kept)
-        if cycle is not None:
-            kept.discard(weakest(cycle))
-            continue
-        contradicted = sorted(
-            (links[pair].share, pair) for pair in closure(kept) - kept
-            if pair in links and links[pair].share < config.precedence_share
-            and pair[::-1] not in confident)
-        if not contradicted:
+    def drop_weakest(pairs: list[tuple[str, str]]) -> None:
+        a, b = min(pairs, key=lambda pair: (links[pair].confidence, links[pair].share, pair))
+        kept.discard((a, b))
+        successors[a].remove(b)
+
+    while (cycle := _find_cycle(successors)) is not None:
+        drop_weakest(cycle)
+    while True:  # acyclic now, and dropping links makes no cycle
+        _, reach = reachability(kept, names)
+        for a, b in kept:
+            reach[index[a], index[b]] = False  # implied by a chain only
+        rows, cols = np.nonzero(reach & contradicted)
+        if not len(rows):
             return frozenset(kept)
-        _, (start, end) = contradicted[0]
-        kept.discard(weakest(_path(kept, start, end)))
+        _, (start, end) = min((links[names[i], names[j]].share, (names[i], names[j]))
+                              for i, j in zip(rows.tolist(), cols.tolist(), strict=True))
+        drop_weakest(_path(successors, start, end))
 
 
 def closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
