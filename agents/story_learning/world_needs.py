@@ -1,7 +1,7 @@
 """What the world's rules say about actions: what each gains, what it needs, what steals.
 
-Decided by running :func:`agents.rules.transition` on every state of the compiled world, never
-from a list of names: an action *gains* an item (money, a prescription, strong or weak drugs)
+Decided by the rules' own transitions (:func:`agents.rules.transition`, as compiled into the
+world's tables) from every state of the compiled world, never from a list of names: an action *gains* an item (money, a prescription, strong or weak drugs)
 when it makes the agent hold it; it *needs* an item when it gains something from some state
 but from none without that item; its *stealing alternative* is a stealing action
 (:data:`agents.rules.STEALING_ACTIONS`) at the same place that gains the same item.
@@ -12,9 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+import numpy as np
+
 from agents.mapping import OUTCOME_SUCCESS, action_trigger, trigger_name
-from agents.rules import STEALING_ACTIONS, Action, Drug, WorldState, action_place, transition
-from agents.world_tables import WorldTables
+from agents.rules import STEALING_ACTIONS, Action, Drug, WorldState, action_place
+from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
 __all__ = ["DRUGS", "ITEMS", "WorldNeeds"]
 
@@ -46,17 +48,22 @@ class WorldNeeds:
     def _effects(self) -> dict[int, list[tuple[frozenset[str], frozenset[str]]]]:
         """Trigger -> (held before, gained) for every state where it gains something."""
         effects: dict[int, list[tuple[frozenset[str], frozenset[str]]]] = {}
-        for state in self.world.states:
-            for action in Action:
-                place = action_place(self.world.world, state, action)
-                for succeeds in (True, False):
-                    after = transition(self.world.world, state, action, succeeds)
-                    gained = _held(after) - _held(state)
-                    if not gained:
-                        continue
-                    trigger = (OUTCOME_SUCCESS if action == Action.GET_EXAMINED and succeeds
-                               else action_trigger(action, place))
-                    effects.setdefault(trigger, []).append((_held(state), gained))
+        world = self.world
+        held = [_held(state) for state in world.states]
+        # The compiled tables hold every transition that changes the state (the rules'
+        # own results, by compile_world): an action that changes nothing gains nothing.
+        for s, a in zip(*np.nonzero(world.mask), strict=True):
+            state, action = world.states[s], Action(int(a))
+            place = action_place(world.world, state, action)
+            outcomes = (((SUCCESS, True), (FAILURE, False)) if world.examination[s, a]
+                        else ((SUCCESS, True),))
+            for slot, succeeds in outcomes:
+                gained = held[world.next_state[s, a, slot]] - held[s]
+                if not gained:
+                    continue
+                trigger = (OUTCOME_SUCCESS if action == Action.GET_EXAMINED and succeeds
+                           else action_trigger(action, place))
+                effects.setdefault(trigger, []).append((held[s], gained))
         return effects
 
     def gains(self, trigger: int) -> frozenset[str]:
