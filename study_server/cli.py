@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _server_arguments(parser: argparse.ArgumentParser) -> None:
-    from study_server.serve import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS
+    from study_server.listen import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS
 
     parser.add_argument("--host", default=DEFAULT_HOST)
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="0 picks a free port")

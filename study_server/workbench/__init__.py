@@ -8,7 +8,18 @@ solver shows what the agent will do (:mod:`.behaviour`); Q-learning trains it in
 background (:mod:`.training`) and publishing adds it to the study's agents (:mod:`.publish`).
 """
 
-from study_server.workbench.learning import StoryError, Workbench
-from study_server.workbench.store import Conflict, NotFound, WorkbenchStore
+from importlib import import_module
 
-__all__ = ["Conflict", "NotFound", "StoryError", "Workbench", "WorkbenchStore"]
+_HOMES = {"StoryError": "learning", "Workbench": "learning", "Conflict": "store",
+          "NotFound": "store", "WorkbenchStore": "store"}
+"""Each public name and the module it lives in, imported when first used: ``quixote``'s
+command line registers ``quixote workbench`` without loading SQLAlchemy."""
+
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'study_server.workbench' has no attribute {name!r}")
+    return getattr(import_module(f"study_server.workbench.{_HOMES[name]}"), name)
