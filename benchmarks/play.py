@@ -19,8 +19,10 @@ threads in a few client processes, so that on a small machine the server gets th
 ``--workers N`` serves with gunicorn (N processes of ``--threads`` threads) instead of
 ``quixote serve``. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
 player's 21st step on, after the start), the steps per second, the server's CPU time per
-step, that every acknowledged step is stored, and the disk's own fsync latency (every
-acknowledged step waits for one commit, so for at least one fsync).
+step, that every acknowledged step is stored, the machine's CPU use and the share its
+hypervisor took for other machines during the run (steal: on a shared virtual machine the
+latency swings with it), and the disk's own fsync latency (every acknowledged step waits for
+one commit, so for at least one fsync).
 """
 
 from __future__ import annotations
@@ -141,6 +143,26 @@ def server_cpu_seconds(pid: int) -> float:
     return own(pid) + sum(own(int(child)) for child in children)
 
 
+def cpu_times() -> list[int] | None:
+    """The machine's CPU time so far by kind (Linux ``/proc/stat``: user, nice, system, idle,
+    iowait, irq, softirq, steal, ...), or None elsewhere."""
+    try:
+        return [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return None
+
+
+def busy_and_steal(before: list[int] | None, after: list[int] | None) -> str:
+    """The share of the machine's CPU time in use, and the share the hypervisor took for other
+    machines (steal): on a virtual machine, cores it did not get while the run waited."""
+    if before is None or after is None:
+        return "not measured here"
+    spent = [b - a for a, b in zip(before, after, strict=False)]
+    total = sum(spent) or 1
+    return (f"busy {100 * (total - spent[3]) / total:.0f}%, "
+            f"taken by the hypervisor (steal) {100 * spent[7] / total:.1f}%")
+
+
 def fsync_latency(folder: Path, count: int = 200) -> list[float]:
     """Seconds of ``fsync`` after a 4 KiB write, ``count`` times: the disk's own floor under
     every durable acknowledgement."""
@@ -197,10 +219,11 @@ def main() -> None:
             for k in range(CLIENT_PROCESSES):
                 mine = [step_requests(p, args.steps) for p in players[k::CLIENT_PROCESSES]]
                 jobs.append((port, mine, args.think_ms / 1000, starts[k::CLIENT_PROCESSES]))
-            cpu_before = server_cpu_seconds(process.pid)
+            cpu_before, machine_before = server_cpu_seconds(process.pid), cpu_times()
             with multiprocessing.get_context("spawn").Pool(CLIENT_PROCESSES) as pool:
                 results = [r for chunk in pool.map(_client_process, jobs) for r in chunk]
             cpu = server_cpu_seconds(process.pid) - cpu_before
+            machine = busy_and_steal(machine_before, cpu_times())
         finally:
             process.terminate()
             process.wait(timeout=30)
@@ -221,6 +244,7 @@ def main() -> None:
           f"ms per step")
     print(f"load average (1 min): {load_before:.2f} before the run, {os.getloadavg()[0]:.2f} "
           "after it (the run's own processes included)")
+    print(f"the machine's CPU during the run: {machine}")
     print(f"the disk's fsync alone: p50 {percentile(disk, 0.5) * 1e3:.2f} ms  "
           f"p99 {percentile(disk, 0.99) * 1e3:.2f} ms")
     print(f"step acknowledgement: p50 {percentile(latencies, 0.5) * 1e3:.2f} ms  "

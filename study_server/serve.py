@@ -28,18 +28,14 @@ from flask import Flask
 from waitress.channel import HTTPChannel
 from waitress.task import ErrorTask
 
+from study_server.listen import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS
+from study_server.long_lived import freeze_long_lived
 from study_server.security import SECURITY_HEADERS
 from study_server.workbench.views import UPLOAD_BODY_BYTES
 
 __all__ = ["CONNECTION_LIMIT", "DEFAULT_HOST", "DEFAULT_PORT", "DEFAULT_THREADS",
            "SERVER_BODY_LIMIT", "JsonErrorTask", "serve", "study_urls"]
 
-DEFAULT_HOST = "127.0.0.1"
-DEFAULT_PORT = 5000
-DEFAULT_THREADS = 32
-"""Requests served at once. A thread whose write waits for the group commit costs little,
-and more waiting writes make bigger batches: 32 threads stored about 30% more answers per
-second than 8 in ``benchmarks/serve.py``."""
 CONNECTION_LIMIT = 500
 """Open connections at once (browsers keep several alive; waitress's default is 100)."""
 SERVER_BODY_LIMIT = max(1024 * 1024, 2 * UPLOAD_BODY_BYTES)
@@ -96,6 +92,7 @@ def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
                                     connection_limit=CONNECTION_LIMIT, channel_timeout=60,
                                     **proxy)
     server.channel_class = _JsonErrorChannel
+    freeze_long_lived()  # the application's modules and tables, out of the collector's walk
     if announce is not None:
         announce(study_urls(app, f"http://{host}:{server.effective_port}"))
     server.run()

@@ -23,6 +23,8 @@ import os
 
 from flask import Flask
 
+from study_server.long_lived import freeze_long_lived
+
 __all__ = ["app_from_environment"]
 
 _SETTINGS = {"QUIXOTE_DESIGN": "DESIGN", "QUIXOTE_DATABASE_URL": "DATABASE_URL",
@@ -33,6 +35,8 @@ def app_from_environment() -> Flask:
     """:func:`study_server.app.create_app` configured from the environment."""
     from study_server.app import create_app
 
-    return create_app({"WORKBENCH_WARM_UP": True,
-                       **{key: os.environ[name] for name, key in _SETTINGS.items()
-                          if os.environ.get(name)}})
+    app = create_app({"WORKBENCH_WARM_UP": True,
+                      **{key: os.environ[name] for name, key in _SETTINGS.items()
+                         if os.environ.get(name)}})
+    freeze_long_lived()  # as quixote serve does
+    return app

@@ -7,7 +7,6 @@ the study design agents are published into, and (in the server) the training wor
 
 from __future__ import annotations
 
-import gc
 import threading
 import time
 from collections.abc import Callable
@@ -17,6 +16,7 @@ from typing import Any
 from sqlalchemy import Engine
 
 from study_server.design import StudyDesign
+from study_server.long_lived import freeze_long_lived
 from study_server.workbench.event_edits import EditError
 from study_server.workbench.learning import Learned, StoryError, Workbench, pipeline_modules
 from study_server.workbench.mapping_choice import action_options
@@ -103,7 +103,7 @@ class WorkbenchService:
         compiles its pages); seconds per part.
 
         What it loaded lives as long as the process, so it is then moved out of the
-        garbage collector's sight (``gc.freeze``): a full collection would otherwise walk
+        garbage collector's sight (:func:`~study_server.long_lived.freeze_long_lived`): a full collection would otherwise walk
         the half-million objects of the models and word vectors, a pause of 0.2-0.8 s in
         whatever request it fell on.
         """
@@ -117,8 +117,7 @@ class WorkbenchService:
             began = time.perf_counter()
             also()
             seconds["also"] = time.perf_counter() - began
-        gc.collect()
-        gc.freeze()
+        freeze_long_lived()
         return seconds
 
     def start_warm_up(self, also: Callable[[], object] | None = None) -> threading.Thread:
