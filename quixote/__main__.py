@@ -2,4 +2,5 @@
 
 from quixote.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # not when a spawned process imports it (the sentence encoder's)
+    raise SystemExit(main())

@@ -68,6 +68,23 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
 
 
 def _learn(args: argparse.Namespace) -> int:
+    with _encoder(args) as encoder:
+        return _learn_with(args, encoder)
+
+
+def _encoder(args: argparse.Namespace):
+    """The sentence encoder, loading in its own process from now on (while this one loads the
+    parser and parses), as a context that ends it; or none (``--sentences none``, or the
+    extra missing)."""
+    import contextlib
+
+    from agents.story_learning.encoder_process import start_sentence_encoder
+
+    encoder = start_sentence_encoder("none" if args.sentences == "none" else "minilm")
+    return contextlib.nullcontext() if encoder is None else encoder
+
+
+def _learn_with(args: argparse.Namespace, encoder) -> int:
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.reading import read_stories
 
@@ -80,7 +97,8 @@ def _learn(args: argparse.Namespace) -> int:
             print(f"WARNING: {GLOVE_MISSING}", file=sys.stderr)
     corpus = read_stories(args.file, args.format)
     learned = learn_stories(corpus, clustering_config=_clustering_config(args),
-                            vectors=vectors, labels=args.labels, map_path=args.map)
+                            vectors=vectors, labels=args.labels, map_path=args.map,
+                            encoder=encoder)
     out = learned.write(args.out)
     g = learned.graph
     print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "
@@ -106,7 +124,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     from agents.story_learning.evaluation import evaluate_files, evaluation_text
 
-    result = evaluate_files(args.file, args.gold, args.format, _clustering_config(args))
+    with _encoder(args) as encoder:
+        result = evaluate_files(args.file, args.gold, args.format, _clustering_config(args),
+                                encoder)
     print(json.dumps(result.to_json()) if args.json else evaluation_text(result))
     return 0
 

@@ -312,7 +312,9 @@ def _load_vectors(name: str):
 def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None,
                    parser=None, vectors=None, encoder=None) -> SentenceSpace:
     """Parse ``corpus`` and build its points' features (the slow part of clustering);
-    ``encoder``: a loaded :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`."""
+    ``encoder``: a loaded :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`
+    (or one loading in its own process,
+    :class:`~agents.story_learning.encoder_process.EncoderProcess`)."""
     from sklearn.feature_extraction.text import TfidfVectorizer
 
     config = config or ClusteringConfig()
@@ -394,14 +396,14 @@ def point_labels(space: SentenceSpace, config: ClusteringConfig) -> np.ndarray:
 
 
 def cluster_events(corpus: WrittenCorpus, config: ClusteringConfig | None = None, *,
-                   parser=None, vectors=None, space: SentenceSpace | None = None
-                   ) -> EventClustering:
+                   parser=None, vectors=None, space: SentenceSpace | None = None,
+                   encoder=None) -> EventClustering:
     """The events of ``corpus``: clusters of at least ``config.min_event_size`` sentences, named
     by their medoid's verb and object, in the order of their mean place in the stories; the
-    other sentences discarded with the reason. ``parser``/``vectors``/``space`` let a caller
-    reuse a loaded model or a parsed corpus."""
+    other sentences discarded with the reason. ``parser``/``vectors``/``encoder``/``space`` let
+    a caller reuse a loaded model or a parsed corpus."""
     config = config or ClusteringConfig()
-    space = space or sentence_space(corpus, config, parser, vectors)
+    space = space or sentence_space(corpus, config, parser, vectors, encoder)
     if config.sentence_weight and not space.embeddings.shape[1]:
         config = classic(config)  # no encoder (the extra is missing): the classic constants
     labels = point_labels(space, config)

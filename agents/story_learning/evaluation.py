@@ -236,14 +236,16 @@ def evaluate(clustering: EventClustering, gold: GoldClustering) -> Evaluation:
 
 
 def evaluate_files(stories: str | Path, gold: str | Path, format: str = "auto",
-                   config=None) -> Evaluation:
+                   config=None, encoder=None) -> Evaluation:
     """Read ``stories`` and ``gold``, cluster the stories' sentences into events (``config``:
-    a :class:`~agents.story_learning.clustering.ClusteringConfig`), score them."""
+    a :class:`~agents.story_learning.clustering.ClusteringConfig`; ``encoder``: a sentence
+    encoder already loaded or loading), score them."""
     from agents.story_learning.clustering import cluster_events
     from agents.story_learning.reading import read_stories
 
     gold_clustering = read_gold(gold)
-    return evaluate(cluster_events(read_stories(stories, format), config), gold_clustering)
+    return evaluate(cluster_events(read_stories(stories, format), config, encoder=encoder),
+                    gold_clustering)
 
 
 def evaluation_text(result: Evaluation) -> str:

@@ -98,7 +98,7 @@ class LearnedStories:
     def write(self, out_dir: str | Path) -> Path:
         """Write the output folder and return its path. A folder that exists is replaced
         only when it is empty or holds nothing but these outputs (an earlier run)."""
-        from agents.story_learning.drawing import draw_plot_graph
+        from agents.story_learning.drawing import draw_plot_graph_formats
         from agents.story_learning.report import report_markdown
 
         out = Path(out_dir)
@@ -120,8 +120,8 @@ class LearnedStories:
             (staging / "stories.jsonl").write_text(self.graph.clean_corpus_jsonl(),
                                                    encoding="utf-8")
             (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
-            (staging / "plot_graph.png").write_bytes(draw_plot_graph(self.graph, "png"))
-            (staging / "plot_graph.svg").write_bytes(draw_plot_graph(self.graph, "svg"))
+            for fmt, picture in draw_plot_graph_formats(self.graph, ("png", "svg")).items():
+                (staging / f"plot_graph.{fmt}").write_bytes(picture)
             (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
             if out.exists():
                 old = out.with_name(f".{out.name}-old")
@@ -143,7 +143,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                   vectors=None, threshold: float = DEFAULT_THRESHOLD,
                   weighting: str = "confidence", labels: str = "events",
                   map_path: str | Path | None = None, check_agent: bool = True,
-                  parser=None, describe: bool = True) -> LearnedStories:
+                  parser=None, describe: bool = True, encoder=None) -> LearnedStories:
     """Run every stage on ``corpus``.
 
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
@@ -153,19 +153,23 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     judged against the hand-made corpus and mapping); ``check_agent`` False skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
     parses the sentences once for the clustering and for what each event says
     (:func:`~agents.story_learning.action_matching.event_texts`; ``describe`` False matches
-    the names alone).
+    the names alone); ``encoder``: the clustering's sentence encoder, already loaded or
+    loading (:func:`~agents.story_learning.encoder_process.start_sentence_encoder`; default:
+    loaded when the clustering needs it).
     """
     from agents.world_map import load_map
     from agents.world_tables import compile_world
 
     if describe or clustering is None:
-        from agents.story_learning.parsing import load_parser
+        from agents.story_learning.parsing import RememberingParser, load_parser
 
         parser = parser or load_parser()
+        if not isinstance(parser, RememberingParser):  # the events' texts reuse the parses
+            parser = RememberingParser(parser)
     if clustering is None:
         from agents.story_learning.clustering import cluster_events
 
-        clustering = cluster_events(corpus, clustering_config, parser=parser)
+        clustering = cluster_events(corpus, clustering_config, parser=parser, encoder=encoder)
     elif clustering.corpus is not corpus and clustering.corpus != corpus:
         raise ValueError("the clustering is of another corpus")
     if not clustering.events:

@@ -104,6 +104,7 @@ def test_without_the_extra_the_clustering_warns_and_runs_without_the_term(monkey
     with pytest.raises(ValueError, match="sentence_vectors must be"):
         ClusteringConfig(sentence_vectors="bert")
 
+
 def test_the_vectors_are_the_reference_runners(encoder):
     """The model's pipeline run here (transformer, masked mean, unit length) gives what the
     sentence-transformers library gives for the same model files."""
@@ -122,3 +123,27 @@ def test_the_vectors_are_the_reference_runners(encoder):
     np.testing.assert_allclose(ours, reference, atol=1e-5)
     assert not np.allclose(ours[0], ours[1], atol=0.1)  # the texts do differ
 
+
+def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
+    from agents.story_learning.encoder_process import start_sentence_encoder
+
+    texts = ["Someone paid for the medicine.", "", "He walked home."]
+    with start_sentence_encoder("minilm") as process:
+        np.testing.assert_allclose(process.encode(texts), encoder.encode(texts), atol=1e-6)
+        child = process._process
+    assert child.poll() is not None  # closed: the child has ended
+    with pytest.raises(ValueError, match="has been closed"):
+        process.encode(texts)
+    assert start_sentence_encoder("none") is None
+
+
+def test_the_encoder_process_warns_like_the_encoder_when_the_extra_is_missing(monkeypatch):
+    import importlib.util
+
+    from agents.story_learning import encoder_process
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(encoder_process.importlib.util, "find_spec",
+                        lambda name: None if name == "transformers" else real(name))
+    with pytest.warns(UserWarning, match="without sentence embeddings"):
+        assert encoder_process.start_sentence_encoder("minilm") is None
