@@ -102,20 +102,23 @@ def scores_row(name: str, label: str, corpus, gold, config, space, seconds=None)
     result = evaluate(cluster_events(corpus, config, space=space), gold)
     row = {"corpus": name, "config": label, **result.to_json()["clusters"],
            "order_p": result.ordering.precision, "order_r": result.ordering.recall,
+           "order_all_p": result.ordering_all_sentences.precision,
+           "order_all_r": result.ordering_all_sentences.recall,
            "seconds": (seconds or 0.0) + time.perf_counter() - start}
     return row
 
 
 def print_table(rows: list[dict]) -> None:
     header = ("corpus", "config", "sentences", "events", "purity", "inv.pur", "B3 P", "B3 R",
-              "B3 F1", "ARI", "order P", "order R", "seconds")
+              "B3 F1", "ARI", "order P", "order R", "order P (all)", "order R (all)",
+              "seconds")
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for r in rows:
         cells = [r["corpus"], r["config"], str(r["sentences"]), str(r["events"])]
         cells += [f"{r[k]:.3f}" for k in ("purity", "inverse_purity", "bcubed_precision",
                                           "bcubed_recall", "bcubed_f1", "ari", "order_p",
-                                          "order_r")]
+                                          "order_r", "order_all_p", "order_all_r")]
         cells.append(f"{r['seconds']:.1f}")
         print("| " + " | ".join(cells) + " |")
 
@@ -146,7 +149,9 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         rows.append(scores_row(name, "default, half sampled", corpus, gold, half, space,
                                prepared))
     print_table(rows)
-    print("\nseconds: reading, parsing and features of the corpus (model loaded once before), "
+    print("\norder P/R: the learned order on the gold file's sentences, as the gold order and "
+          "the cluster scores; (all): learned from every sentence of the stories")
+    print("seconds: reading, parsing and features of the corpus (model loaded once before), "
           "plus clustering and scoring. 'half sampled': all-pairs clustering of a random half "
           "of the distinct sentences, the others joining their nearest one's event (the path "
           "taken past max_points distinct sentences)")

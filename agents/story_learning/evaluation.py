@@ -17,7 +17,13 @@ a sentence the clustering discarded counts as a cluster of its own:
 Ordering: precedence is learned (:func:`agents.story_learning.ordering.learn_precedence`,
 default settings) from the learned events' story sequences, each learned event then renamed
 to its majority gold event (pairs that fall inside one gold event are dropped); it is
-compared with the precedence learned the same way from the gold events' sequences.
+compared with the precedence learned the same way from the gold events' sequences. Like the
+cluster scores, both orders are learned from the gold file's sentences: the public gold files
+leave out a third of the sentences (coffee: 158 of 428), many of which the clustering rightly
+puts in an event, and counted there an event seems told in stories where its gold event is
+not, so that its order with events of those stories is scored against a gold order that no
+story could teach. The order learned from every sentence is reported too
+(:attr:`Evaluation.ordering_all_sentences`, in the text output).
 """
 
 from __future__ import annotations
@@ -134,9 +140,13 @@ class OrderingScores:
 class Evaluation:
     clusters: ClusterScores
     ordering: OrderingScores
+    """On the gold file's sentences."""
+    ordering_all_sentences: OrderingScores
+    """The learned order from every sentence of the stories (see :func:`ordering_scores`)."""
 
     def to_json(self) -> dict:
-        """``{"clusters": {...}, "ordering": {"precision", "recall"}}``."""
+        """``{"clusters": {...}, "ordering": {"precision", "recall"}}`` (the command's
+        contract; the order from every sentence is in the text output)."""
         c = self.clusters
         return {"clusters": {"purity": c.purity, "inverse_purity": c.inverse_purity,
                              "bcubed_precision": c.bcubed_precision,
@@ -194,34 +204,47 @@ def cluster_scores(clustering: EventClustering, gold: GoldClustering) -> Cluster
         events=len(clustering.events), sentences=len(learned))
 
 
-def _gold_sequences(corpus: WrittenCorpus, gold_of: Mapping[str, str]) -> dict:
-    """Story id -> its gold events in story order (as :meth:`EventClustering.sequences`)."""
+def _sequences(corpus: WrittenCorpus, event_of: Mapping[str, str]) -> dict:
+    """Story id -> its events in story order (as :meth:`EventClustering.sequences`), counting
+    only the sentences ``event_of`` labels."""
     members: dict[str, list] = {}
     rest = []
     for sentence in corpus.sentences():
-        if sentence.id in gold_of:
-            members.setdefault(gold_of[sentence.id], []).append(sentence)
+        if sentence.id in event_of:
+            members.setdefault(event_of[sentence.id], []).append(sentence)
         else:
-            rest.append(DiscardedSentence(sentence, "not in the gold file"))
+            rest.append(DiscardedSentence(sentence, "not scored"))
     return EventClustering(corpus, tuple(LearnedEvent(name, tuple(s)) for name, s in
                                          members.items()), tuple(rest)).sequences()
 
 
 def ordering_scores(clustering: EventClustering, gold: GoldClustering,
-                    config=None) -> OrderingScores:
-    """The ordering scores of the module's doc (``config``: an ``OrderingConfig``)."""
+                    config=None, sentences: str = "gold") -> OrderingScores:
+    """The ordering scores of the module's doc (``config``: an ``OrderingConfig``).
+
+    ``sentences``: ``gold`` (the default) learns the learned events' order from the gold
+    file's sentences only, as the gold order is learned and as the cluster scores count;
+    ``all`` learns it from every sentence of the stories, those the gold file leaves out
+    too (an event then seems told in stories whose sentence no annotator labelled, and its
+    order with an event told there is counted against a gold order that could not be
+    learned)."""
     from agents.story_learning.ordering import learn_precedence
 
+    if sentences not in ("gold", "all"):
+        raise ValueError(f"sentences {sentences!r}; expected 'gold' or 'all'")
     scored, learned, gold_labels = _scored_labels(clustering, gold)
     votes: dict[str, Counter] = {}
     for event, truth in zip(learned, gold_labels, strict=True):
         votes.setdefault(event, Counter())[truth] += 1
     majority = {event: max(c.items(), key=lambda kv: (kv[1], kv[0]))[0]
                 for event, c in votes.items()}
+    event_of = clustering.event_of()
+    learned_sequences = (clustering.sequences() if sentences == "all" else _sequences(
+        clustering.corpus, {i: event_of[i] for i in scored if i in event_of}))
     learned_pairs = {(majority[a], majority[b])
-                     for a, b in learn_precedence(clustering.sequences(), config)
+                     for a, b in learn_precedence(learned_sequences, config)
                      if a in majority and b in majority and majority[a] != majority[b]}
-    gold_pairs = set(learn_precedence(_gold_sequences(
+    gold_pairs = set(learn_precedence(_sequences(
         clustering.corpus, dict(zip(scored, gold_labels, strict=True))), config))
     hits = len(learned_pairs & gold_pairs)
     return OrderingScores(
@@ -232,7 +255,8 @@ def ordering_scores(clustering: EventClustering, gold: GoldClustering,
 
 def evaluate(clustering: EventClustering, gold: GoldClustering) -> Evaluation:
     """Cluster and ordering scores of ``clustering`` against ``gold``."""
-    return Evaluation(cluster_scores(clustering, gold), ordering_scores(clustering, gold))
+    return Evaluation(cluster_scores(clustering, gold), ordering_scores(clustering, gold),
+                      ordering_scores(clustering, gold, sentences="all"))
 
 
 def evaluate_files(stories: str | Path, gold: str | Path, format: str = "auto",
@@ -250,11 +274,13 @@ def evaluate_files(stories: str | Path, gold: str | Path, format: str = "auto",
 
 def evaluation_text(result: Evaluation) -> str:
     """The scores as lines a person reads."""
-    c, o = result.clusters, result.ordering
+    c, o, every = result.clusters, result.ordering, result.ordering_all_sentences
     return "\n".join([
         f"{c.events} learned events; {c.sentences} sentences of the gold file scored",
         f"purity {c.purity:.3f}, inverse purity {c.inverse_purity:.3f}",
         f"B-cubed precision {c.bcubed_precision:.3f}, recall {c.bcubed_recall:.3f}, "
         f"F1 {c.bcubed_f1:.3f}; adjusted Rand index {c.ari:.3f}",
         f"ordering: precision {o.precision:.3f}, recall {o.recall:.3f} "
-        f"({o.learned} learned precedence pairs, {o.gold} from the gold events)"])
+        f"({o.learned} learned precedence pairs, {o.gold} from the gold events)",
+        f"ordering learned from every sentence: precision {every.precision:.3f}, "
+        f"recall {every.recall:.3f}"])

@@ -165,3 +165,21 @@ def test_scores_do_not_depend_on_label_names():
     values = {cluster_scores(clustering(dict(zip(names, groups, strict=True))), gold)
               for names in itertools.permutations(["p", "q", "r"])}
     assert len(values) == 1
+
+
+def test_the_learned_order_counts_the_gold_files_sentences_like_the_gold_order():
+    # "b" holds two order sentences and "10 Cy left", which the gold file leaves out; Cy's
+    # "8 Cy ordered a cake" is discarded. Counted on every sentence, story 3 tells b after
+    # c (pay), so b < c is told first in 2 stories of 3 (confidence 0.5) and not learned;
+    # on the gold file's sentences story 3 tells no b, and b < c (2 of 2, confidence 0.75)
+    # is learned, as the gold order has it.
+    learned = clustering({"a": ["1", "4", "7"], "b": ["2", "5", "10"], "c": ["3", "6", "9"]})
+    gold = read_gold_text(GOLD, "g")
+    on_gold = ordering_scores(learned, gold)
+    every = ordering_scores(learned, gold, sentences="all")
+    assert (on_gold.precision, on_gold.recall, on_gold.learned) == (1, 1, 3)
+    assert (every.precision, every.recall, every.learned) == (1, pytest.approx(2 / 3), 2)
+    result = evaluate(learned, gold)
+    assert result.ordering == on_gold and result.ordering_all_sentences == every
+    with pytest.raises(ValueError, match="expected 'gold' or 'all'"):
+        ordering_scores(learned, gold, sentences="some")
