@@ -15,9 +15,11 @@ constants fixed for all corpora:
 ``--choose NAMES`` runs the grid search that chose the constants on the named corpora only
 (mean B-cubed F1) and prints the winners and their scores on every corpus, so a figure on a
 corpus the grid did not see is a held-out one. ``--scale`` resamples whole stories of every
-corpus (new story ids, sentences as written) to 1,000, 10,000 and 100,000 sentences and times
-reading, parsing, clustering and events end to end in a fresh process each, with peak memory,
-for the default and for the classic pipeline.
+corpus (sentences as written) to 1,000, 10,000 and 100,000 sentences, writes each in the
+numbered format and times ``quixote stories learn`` on it end to end (a fresh process: models
+loaded, parse, events, graph, clean corpus, mapping, the exact agent's check, pictures and
+report), with peak memory, for the default and for the classic pipeline (``--sentences
+none``). Run it from the project's folder (it runs ``python -m quixote``).
 
 The grid of ``--choose`` searched the sentence encoder's weight with the other constants; the
 classic pipeline's constants (``agents.story_learning.clustering.CLASSIC``) are the winners of
@@ -34,6 +36,7 @@ import json
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -214,35 +217,48 @@ def resampled(corpora: dict[str, tuple[Path, Path]], size: int, seed: int = 0) -
     return WrittenCorpus(tuple(stories), f"<{size} resampled sentences>")
 
 
-def scale_one(corpora_dir: Path, size: int, config: str = "default") -> None:
-    """One timed run, in this process (called by ``--scale`` in a fresh process a size)."""
-    corpus = resampled(find_corpora(corpora_dir), size)
-    start, cpu_start = time.perf_counter(), time.process_time()
-    clustering = cluster_events(corpus, DEFAULT if config == "default" else classic(DEFAULT))
-    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
-    print(json.dumps({"sentences": corpus.sentence_count, "distinct": distinct,
-                      "seconds": seconds, "cpu_seconds": cpu,
-                      "peak_mb": peak, "events": len(clustering.events),
-                      "discarded": len(clustering.discarded)}))
+def write_numbered(corpus: WrittenCorpus, path: Path) -> None:
+    """``corpus`` in the numbered format (ids 0, 1, ... in file order), as the crowd's files."""
+    lines, n = [], 0
+    for story in corpus.stories:
+        for sentence in story.sentences:
+            lines.append(f"{n} {' '.join(sentence.text.split())}")
+            n += 1
+        lines.append("###")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
-    print("| configuration | sentences | distinct texts | seconds: load, parse, cluster, events "
-          "(whole process) | CPU seconds | peak memory | events |")
-    print("|---|---|---|---|---|---|---|")
-    for config, size in itertools.product(("default", "classic"), sizes):
-        start = time.perf_counter()
-        out = subprocess.run([sys.executable, __file__, "--corpora", str(corpora_dir),
-                              "--scale-one", str(size), "--scale-config", config],
-                             capture_output=True, text=True, check=True)
-        wall = time.perf_counter() - start
-        result = json.loads(out.stdout.strip().splitlines()[-1])
-        print(f"| {config} | {result['sentences']:,} | {result['distinct']:,} | "
-              f"{result['seconds']:.1f} "
-              f"({wall:.1f}) | {result['cpu_seconds']:.1f} "
-              f"| {result['peak_mb']:.0f} MB | {result['events']} |")
+    """``quixote stories learn`` end to end (a fresh process: imports, models, parse, events,
+    graph, clean corpus, mapping, the exact agent's check, pictures, report) on resampled
+    corpora, wall time and the largest process's peak memory."""
+    print("| configuration | sentences | distinct texts | seconds, whole command | "
+          "peak memory (largest process) | events |")
+    print("|---|---|---|---|---|---|")
+    corpora = find_corpora(corpora_dir)
+    with tempfile.TemporaryDirectory() as tmp:
+        for size in sizes:
+            corpus = resampled(corpora, size)
+            path = Path(tmp, f"stories-{size}.txt")
+            write_numbered(corpus, path)
+            distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
+            for config, extra in (("default", []), ("classic", ["--sentences", "none"])):
+                out = Path(tmp, f"out-{size}-{config}")
+                before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+                start = time.perf_counter()
+                run = subprocess.run([sys.executable, "-m", "quixote", "stories", "learn",
+                                      str(path), "--out", str(out), *extra],
+                                     capture_output=True, text=True)
+                wall = time.perf_counter() - start
+                # Exit 1: the tree came out empty (crowd errands are not Pharmacy World's).
+                if run.returncode not in (0, 1) or not (out / "events.json").is_file():
+                    raise SystemExit(f"stories learn failed ({run.returncode}):\n{run.stderr}")
+                peak = max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+                events = len(json.loads((out / "events.json").read_text())["events"])
+                print(f"| {config} | {corpus.sentence_count:,} | {distinct:,} | {wall:.1f} | "
+                      f"{peak / 1024:.0f} MB | {events} |")
+    print("\npeak memory: the largest of the command's processes so far in this run (the "
+          "default's encoder runs in a second process)")
 
 
 def main() -> None:
@@ -253,13 +269,8 @@ def main() -> None:
     parser.add_argument("--grid", choices=("all", "story"), default="all",
                         help="with --choose: every constant, or the story constraint's only")
     parser.add_argument("--scale", action="store_true", help="time 1k/10k/100k sentences")
-    parser.add_argument("--scale-one", type=int, help=argparse.SUPPRESS)
-    parser.add_argument("--scale-config", choices=("default", "classic"), default="default",
-                        help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.scale_one:
-        scale_one(args.corpora, args.scale_one, args.scale_config)
-    elif args.choose:
+    if args.choose:
         choose(find_corpora(args.corpora), args.choose.split(","),
                GRID if args.grid == "all" else STORY_GRID)
     elif args.scale:
