@@ -23,7 +23,6 @@ import subprocess
 import sys
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +38,7 @@ __all__ = ["EncoderProcess", "main", "start_sentence_encoder"]
 
 class EncoderProcess:
     """:class:`~agents.story_learning.sentence_vectors.SentenceEncoder` in a child process
-    (``python -m agents.story_learning.encoder_process``), started (and loading the model) at
+    (:func:`main` of this module in a new interpreter), started (and loading the model) at
     construction. ``encode`` waits for it; ``close`` ends it (also a context manager).
 
     The two talk through the child's standard input and output, one pickled request or reply
@@ -48,13 +47,13 @@ class EncoderProcess:
     name = "minilm"
 
     def __init__(self) -> None:
-        import agents
-
-        home = str(Path(agents.__file__).resolve().parent.parent)  # where this code lives
-        path = os.pathsep.join(p for p in (home, os.environ.get("PYTHONPATH")) if p)
+        # The child imports from this process's own path, in its order: the same code (a
+        # checkout, or the installed package) whoever started this one and from where.
+        start = (f"import sys; sys.path[:] = {list(sys.path)!r}; "
+                 f"from {__name__} import main; main()")
         self._process: subprocess.Popen | None = subprocess.Popen(
-            [sys.executable, "-m", __name__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-            env={**os.environ, "PYTHONPATH": path, "HF_HUB_OFFLINE": "1"})
+            [sys.executable, "-c", start], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            env={**os.environ, "HF_HUB_OFFLINE": "1"})
 
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """Unit vectors, one row per text (as ``SentenceEncoder.encode``)."""
