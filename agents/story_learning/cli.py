@@ -96,7 +96,7 @@ def _learn_with(args: argparse.Namespace, encoder) -> int:
         if vectors == "lexical":
             print(f"WARNING: {GLOVE_MISSING}", file=sys.stderr)
     corpus = read_stories(args.file, args.format)
-    learned = learn_stories(corpus, clustering_config=_clustering_config(args),
+    learned = learn_stories(corpus, clustering_config=_clustering_config(args, encoder),
                             vectors=vectors, labels=args.labels, map_path=args.map,
                             encoder=encoder)
     out = learned.write(args.out)
@@ -125,13 +125,16 @@ def _evaluate(args: argparse.Namespace) -> int:
     from agents.story_learning.evaluation import evaluate_files, evaluation_text
 
     with _encoder(args) as encoder:
-        result = evaluate_files(args.file, args.gold, args.format, _clustering_config(args),
+        result = evaluate_files(args.file, args.gold, args.format,
+                                _clustering_config(args, encoder),
                                 encoder)
     print(json.dumps(result.to_json()) if args.json else evaluation_text(result))
     return 0
 
 
-def _clustering_config(args: argparse.Namespace):
+def _clustering_config(args: argparse.Namespace, encoder):
+    """The shipped constants; the classic pipeline's without an encoder (``--sentences none``,
+    or the extra missing, which :func:`_encoder` has already said)."""
     from agents.story_learning.clustering import ClusteringConfig, classic
 
-    return classic() if args.sentences == "none" else ClusteringConfig()
+    return classic() if args.sentences == "none" or encoder is None else ClusteringConfig()
