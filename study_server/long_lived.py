@@ -5,7 +5,7 @@ server holds the application's modules, the compiled world's tables and, once th
 has warmed up, the parser's and encoder's models: a full collection then stops every request
 thread for the length of that walk. Measured under ``benchmarks/play.py`` (100 players), the
 three full collections of a run took 57-82 ms each, every one in some player's step; after
-:func:`freeze_long_lived` at start they took 2-3 ms. What is frozen is never collected, so
+:func:`freeze_long_lived` at start they took 1.9-3.4 ms. What is frozen is never collected, so
 this is for what lives as long as the process, called once it is built (and again after the
 workbench has loaded its models).
 """

@@ -117,9 +117,9 @@ def without_encoder_warning(error: Exception | str) -> str:
     return f"{error}; clustering without sentence embeddings (weaker on paraphrases)"
 
 
-def load_sentence_encoder(name: str = "minilm", warn: bool = True) -> SentenceEncoder | None:
+def load_sentence_encoder(name: str = "minilm") -> SentenceEncoder | None:
     """``minilm`` (loaded now; without the extra: None, with a warning that the clustering is
-    weaker without it, unless ``warn`` is False) or ``none``."""
+    weaker without it) or ``none``."""
     if name == "none":
         return None
     if name != "minilm":
@@ -128,7 +128,6 @@ def load_sentence_encoder(name: str = "minilm", warn: bool = True) -> SentenceEn
     try:
         encoder.model  # noqa: B018 -- load now, so a missing extra is known here
     except ValueError as error:
-        if warn:
-            warnings.warn(without_encoder_warning(error), stacklevel=2)
+        warnings.warn(without_encoder_warning(error), stacklevel=2)
         return None
     return encoder

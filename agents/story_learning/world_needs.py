@@ -1,10 +1,11 @@
 """What the world's rules say about actions: what each gains, what it needs, what steals.
 
 Decided by the rules' own transitions (:func:`agents.rules.transition`, as compiled into the
-world's tables) from every state of the compiled world, never from a list of names: an action *gains* an item (money, a prescription, strong or weak drugs)
-when it makes the agent hold it; it *needs* an item when it gains something from some state
-but from none without that item; its *stealing alternative* is a stealing action
-(:data:`agents.rules.STEALING_ACTIONS`) at the same place that gains the same item.
+world's tables) from every state of the compiled world, never from a list of names: an action
+*gains* an item (money, a prescription, strong or weak drugs) when it makes the agent hold
+it; it *needs* an item when it gains something from some state but from none without that
+item; its *stealing alternative* is a stealing action (:data:`agents.rules.STEALING_ACTIONS`)
+at the same place that gains the same item.
 """
 
 from __future__ import annotations
