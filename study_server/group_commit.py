@@ -19,8 +19,10 @@ and goes back to its own request. So:
 - a piece of work that the database refuses for a lock conflict (on PostgreSQL, two
   servers' batches may lock the same sessions in opposite orders: a statement waits at
   most :data:`LOCK_TIMEOUT_MS` for a row) runs again at the head of the next batch, after
-  this batch's commit released its locks (at most :data:`MAX_RETRIES` times); its request
-  waits meanwhile.
+  this batch's commit released its locks and a random pause (at most :data:`MAX_RETRIES`
+  times); its request waits meanwhile. The pause, drawn anew each time from a range that
+  doubles with each retry, keeps two servers refused together from running again together
+  and colliding once more, every time.
 
 With no load a batch is the request's own work, written in its own thread: no hand-over.
 (A dedicated writer thread cost two hand-overs a write, each a wake-up waiting for the
@@ -33,7 +35,9 @@ step's own statements.
 
 from __future__ import annotations
 
+import random
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -44,7 +48,7 @@ from sqlalchemy.exc import DBAPIError
 from study_server.db import write_transaction
 from study_server.driver_statements import driver_savepoint
 
-__all__ = ["LOCK_TIMEOUT_MS", "MAX_BATCH", "MAX_RETRIES", "GroupCommit"]
+__all__ = ["LOCK_TIMEOUT_MS", "MAX_BATCH", "MAX_RETRIES", "RETRY_PAUSE_MS", "GroupCommit"]
 
 T = TypeVar("T")
 
@@ -57,6 +61,9 @@ LOCK_TIMEOUT_MS = 100
 before it gives up (and its work runs again in the next batch): a deadlock between two
 servers is then broken this soon, rather than after PostgreSQL's ``deadlock_timeout``
 (a second, and only a superuser may lower it)."""
+RETRY_PAUSE_MS = 20
+"""Before a refused piece of work runs again for the n-th time, its batch's leader pauses
+for a time drawn uniformly from 0 to ``RETRY_PAUSE_MS * 2 ** (n - 1)`` milliseconds."""
 _LOCK_CONFLICTS = frozenset({"40P01", "40001", "55P03"})
 """PostgreSQL's SQLSTATEs of a deadlock's victim, a serialization failure and a lock
 timeout."""
@@ -94,6 +101,7 @@ class GroupCommit:
         self._lock = threading.Lock()
         self._waiting: deque[_Pending] = deque()
         self._leading = False
+        self._pauses = random.Random()
 
     @property
     def queued(self) -> int:
@@ -129,6 +137,9 @@ class GroupCommit:
                              for _ in range(min(self.max_batch, len(self._waiting)))]
                 again = self._write(batch)
                 if again:
+                    retry = max(pending.attempts for pending in again)
+                    time.sleep(self._pauses.uniform(0, RETRY_PAUSE_MS * 2 ** (retry - 1))
+                               / 1000)
                     with self._lock:
                         self._waiting.extendleft(reversed(again))
         finally:
