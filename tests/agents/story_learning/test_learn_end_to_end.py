@@ -34,9 +34,8 @@ CONDITIONS = ("C1", "C2", "C3")
 
 
 def _errands(scenario: Scenario, judge: Scenario, solver: str,
-             episodes: int = QLearningConfig().episodes) -> dict[str, tuple]:
-    policy = train_policy(scenario, "quixote", QLearningConfig(seed=0, episodes=episodes),
-                          solver=solver)
+             config: QLearningConfig = QLearningConfig(seed=0)) -> dict[str, tuple]:
+    policy = train_policy(scenario, "quixote", config, solver=solver)
     out = {}
     for condition in CONDITIONS:
         result = rollout(policy, condition, judge.tree, judge.mapping)
@@ -77,7 +76,7 @@ def gold_folder(tmp_path_factory):
 
 
 def _check(folder: Path, hand_made, solver: str, same_order: bool = True,
-           episodes: int = QLearningConfig().episodes) -> tuple:
+           config: QLearningConfig = QLearningConfig(seed=0)) -> tuple:
     """Train on the folder's corpus and mapping; return the edges training warned of.
     ``same_order`` False: the same errands, in an order the hand-made corpus also tells
     (its rollout is judged against the hand-made tree)."""
@@ -86,7 +85,7 @@ def _check(folder: Path, hand_made, solver: str, same_order: bool = True,
                          mapping_path=folder / "mapping.toml")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnactableStoriesWarning)
-        got = _errands(from_text, scenario, solver, episodes)
+        got = _errands(from_text, scenario, solver, config)
     for condition in CONDITIONS:
         assert expected[solver][condition][0], expected[solver][condition]
         assert got[condition][:2] == (True, ""), (condition, got[condition])
@@ -112,7 +111,8 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         "converged to value iteration's agent on the learned tree: it steals weak drugs at "
         "step 34 in C2 and C3 (after 1,000,000 episodes it is acceptable: the test below); "
         "the purchases' low confidence weights (0.11, 0.13) are not the cause: mapped by "
-        "hand at weight 1, two seeds of three still steal after 200,000 episodes"))))
+        "hand at weight 1, two seeds of three still steal after 200,000 episodes; with "
+        "expected outcomes it is acceptable after 200,000: the last test"))))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
     unactable = _check(learned_folder, hand_made, solver, same_order=False)
@@ -126,5 +126,17 @@ def test_q_learning_reaches_the_hand_made_errands_on_the_learned_events_given_mo
         learned_folder, hand_made):
     """The learned tree needs more episodes than the hand-made one: 1,000,000 (seed 0)."""
     unactable = _check(learned_folder, hand_made, "q-learning", same_order=False,
-                       episodes=1_000_000)
+                       config=QLearningConfig(seed=0, episodes=1_000_000))
+    assert all("told by" in edge for edge in unactable)
+
+
+def test_q_learning_with_expected_outcomes_reaches_the_hand_made_errands_in_200000_episodes(
+        learned_folder, hand_made):
+    """The paper's 200,000 episodes suffice on the learned events (seed 0) when an
+    examination is updated towards the mean of its two outcomes (``--expected-outcomes``):
+    the noise of the drawn outcome is what kept plain Q-learning from converging."""
+    config = QLearningConfig(seed=0, expected_outcomes=True)
+    assert config.episodes == 200_000
+    unactable = _check(learned_folder, hand_made, "q-learning", same_order=False,
+                       config=config)
     assert all("told by" in edge for edge in unactable)
