@@ -3,7 +3,7 @@ and committed, SQLite WAL with synchronous=FULL, the study's group commit) with 
 at once on loopback.
 
     python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads 32]
-                              [--start-spread-ms MS] [--workers N]
+                              [--start-spread-ms MS] [--workers N [--server granian]]
 
 Sessions already at the play phase (consented, play started, condition balanced) are written
 straight into the database first; the timed part is only HTTP requests to a real
@@ -17,7 +17,9 @@ millisecond; ``--start-spread-ms 0`` sends every player's first step at the same
 burst of 100 steps at once, which no single process absorbs in 20 ms). Players run as
 threads in a few client processes, so that on a small machine the server gets the CPU.
 ``--workers N`` serves with gunicorn (N processes of ``--threads`` threads) instead of
-``quixote serve``. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
+``quixote serve``; with ``--server granian`` (not a dependency: ``pip install granian``),
+with granian, whose HTTP is Rust, N processes calling the application from ``--threads``
+threads each. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
 player's 21st step on, after the start), the steps per second, the server's CPU time per
 step, that every acknowledged step is stored, the machine's CPU use and the share its
 hypervisor took for other machines during the run (steal: on a shared virtual machine the
@@ -195,6 +197,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=0,
                         help="serve with gunicorn, N worker processes (default: quixote "
                              "serve, waitress)")
+    parser.add_argument("--server", choices=("gunicorn", "granian"), default="gunicorn",
+                        help="the server of --workers")
     args = parser.parse_args()
     spread = (args.think_ms if args.start_spread_ms is None else args.start_spread_ms) / 1000
     load_before = os.getloadavg()[0]
@@ -208,7 +212,8 @@ def main() -> None:
         url = f"sqlite:///{database}"
         if args.workers:
             os.environ["QUIXOTE_DESIGN"] = str(design)
-            process, port = start_workers(folder, folder, url, args.workers, args.threads)
+            process, port = start_workers(folder, folder, url, args.workers, args.threads,
+                                          args.server)
         else:
             process, port = start_server(folder, folder, url, args.threads,
                                          ("--config", str(design)))
@@ -233,7 +238,7 @@ def main() -> None:
         with sqlite3.connect(database) as connection:
             stored = connection.execute("SELECT count(*) FROM play_steps").fetchone()[0]
     elapsed = ended - start_at
-    server = (f"gunicorn, {args.workers} workers x {args.threads} threads" if args.workers
+    server = (f"{args.server}, {args.workers} workers x {args.threads} threads" if args.workers
               else f"waitress, {args.threads} threads")
     print(f"server: {server}; SQLite WAL, synchronous=FULL; "
           f"{args.players} players at once on 127.0.0.1 (joining over {spread * 1e3:g} ms), "

@@ -103,8 +103,10 @@ def start_server(folder: Path, replays: Path, url: str, threads: int,
     raise RuntimeError("the server did not start: " + log.read_text())
 
 
-def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int):
-    """gunicorn with ``workers`` processes of ``threads`` threads on a free loopback port."""
+def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int,
+                  server: str = "gunicorn"):
+    """``server`` (gunicorn or granian) with ``workers`` processes of ``threads`` threads on
+    a free loopback port."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -112,15 +114,21 @@ def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: 
            "QUIXOTE_INSTANCE": str(folder / "instance"), "QUIXOTE_REPLAYS": str(replays),
            "QUIXOTE_DATABASE_URL": url}
     log = folder / "server.log"
+    command = {
+        "gunicorn": ["--bind", f"127.0.0.1:{port}", "--workers", str(workers), "--worker-class",
+                     "gthread", "--threads", str(threads), "--backlog", "512",
+                     "study_server.wsgi:app_from_environment()"],
+        "granian": ["--interface", "wsgi", "--factory", "--host", "127.0.0.1", "--port",
+                    str(port), "--workers", str(workers), "--blocking-threads", str(threads),
+                    "--backlog", "512", "--no-access-log",
+                    "study_server.wsgi:app_from_environment"]}[server]
+    booted = {"gunicorn": "Booting worker", "granian": "Spawning worker"}[server]
     with log.open("w") as output:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "gunicorn", "--bind", f"127.0.0.1:{port}", "--workers",
-             str(workers), "--worker-class", "gthread", "--threads", str(threads),
-             "--backlog", "512", "study_server.wsgi:app_from_environment()"],
-            stdout=output, stderr=subprocess.STDOUT, env=env)
+        process = subprocess.Popen([sys.executable, "-m", server, *command],
+                                   stdout=output, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
-        if log.read_text().count("Booting worker") >= workers:
+        if log.read_text().count(booted) >= workers:
             try:
                 with socket.create_connection(("127.0.0.1", port), timeout=1) as probe:
                     probe.sendall(encode_request("GET", "/healthz", None, {}))
@@ -131,7 +139,7 @@ def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: 
                 pass
         time.sleep(0.1)
     process.kill()
-    raise RuntimeError("gunicorn did not start: " + log.read_text())
+    raise RuntimeError(f"{server} did not start: " + log.read_text())
 
 
 def encode_request(method: str, path: str, body: str | None, headers: dict) -> bytes:
