@@ -3,7 +3,7 @@ and committed, SQLite WAL with synchronous=FULL, the study's group commit) with 
 at once on loopback.
 
     python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads 32]
-                              [--start-spread-ms MS] [--workers N [--server granian]]
+                              [--start-spread-ms MS] [--server granian] [--workers N]
 
 Sessions already at the play phase (consented, play started, condition balanced) are written
 straight into the database first; the timed part is only HTTP requests to a real
@@ -16,10 +16,9 @@ evenly spaced, as people playing at once do not press their first key in the sam
 millisecond; ``--start-spread-ms 0`` sends every player's first step at the same instant (a
 burst of 100 steps at once, which no single process absorbs in 20 ms). Players run as
 threads in a few client processes, so that on a small machine the server gets the CPU.
-``--workers N`` serves with gunicorn (N processes of ``--threads`` threads) instead of
-``quixote serve``; with ``--server granian`` (not a dependency: ``pip install granian``),
-with granian, whose HTTP is Rust, N processes calling the application from ``--threads``
-threads each. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
+``--server granian`` serves with ``quixote serve --server granian`` (the ``granian``
+extra) instead of waitress; ``--workers N`` with gunicorn (N processes of ``--threads``
+threads) instead of ``quixote serve``. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
 player's 21st step on, after the start), the steps per second, the server's CPU time per
 step, that every acknowledged step is stored, the machine's CPU use and the share its
 hypervisor took for other machines during the run (steal: on a shared virtual machine the
@@ -189,16 +188,17 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=120, help="steps per player")
     parser.add_argument("--think-ms", type=float, default=200.0,
                         help="pause after each acknowledgement (0: flat out)")
-    parser.add_argument("--threads", type=int, default=32,
-                        help="server threads (per worker with --workers)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="server threads (per worker with --workers; default: the "
+                             "server's)")
+    parser.add_argument("--server", choices=("waitress", "granian"), default="waitress",
+                        help="quixote serve --server (granian: the granian extra)")
     parser.add_argument("--start-spread-ms", type=float, default=None,
                         help="players join evenly over this long (default: --think-ms; 0: "
                              "every first step at the same instant)")
     parser.add_argument("--workers", type=int, default=0,
                         help="serve with gunicorn, N worker processes (default: quixote "
                              "serve, waitress)")
-    parser.add_argument("--server", choices=("gunicorn", "granian"), default="gunicorn",
-                        help="the server of --workers")
     args = parser.parse_args()
     spread = (args.think_ms if args.start_spread_ms is None else args.start_spread_ms) / 1000
     load_before = os.getloadavg()[0]
@@ -212,11 +212,11 @@ def main() -> None:
         url = f"sqlite:///{database}"
         if args.workers:
             os.environ["QUIXOTE_DESIGN"] = str(design)
-            process, port = start_workers(folder, folder, url, args.workers, args.threads,
-                                          args.server)
+            process, port = start_workers(folder, folder, url, args.workers,
+                                          args.threads or 32)
         else:
             process, port = start_server(folder, folder, url, args.threads,
-                                         ("--config", str(design)))
+                                         ("--config", str(design), "--server", args.server))
         try:
             jobs = []
             start_at = time.time() + 1.0
@@ -238,8 +238,9 @@ def main() -> None:
         with sqlite3.connect(database) as connection:
             stored = connection.execute("SELECT count(*) FROM play_steps").fetchone()[0]
     elapsed = ended - start_at
-    server = (f"{args.server}, {args.workers} workers x {args.threads} threads" if args.workers
-              else f"waitress, {args.threads} threads")
+    server = (f"gunicorn, {args.workers} workers x {args.threads or 32} threads"
+              if args.workers else
+              f"{args.server}, {args.threads or 'its default number of'} threads")
     print(f"server: {server}; SQLite WAL, synchronous=FULL; "
           f"{args.players} players at once on 127.0.0.1 (joining over {spread * 1e3:g} ms), "
           f"{args.steps} steps each, {args.think_ms:g} ms between a step's acknowledgement "

@@ -81,17 +81,18 @@ def prepare_sessions(folder: Path, replays: Path, url: str, count: int) -> list[
     return clients
 
 
-def start_server(folder: Path, replays: Path, url: str, threads: int,
+def start_server(folder: Path, replays: Path, url: str, threads: int | None,
                  extra: tuple[str, ...] = ()):
-    """``quixote serve`` on a free loopback port (``extra``: more arguments, e.g. a
-    ``--config``); its output goes to a log file."""
+    """``quixote serve`` on a free loopback port (``threads`` None: the server's default;
+    ``extra``: more arguments, e.g. a ``--config`` or ``--server granian``); its output goes
+    to a log file."""
     env = {**os.environ, "QUIXOTE_SECRET_KEY": SECRET, "QUIXOTE_RESEARCHER_TOKEN": TOKEN}
     log = folder / "server.log"
     with log.open("w") as output:
         process = subprocess.Popen(
             [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
-             str(folder / "instance"), "--replays", str(replays), "--db", url, "--threads",
-             str(threads), *extra],
+             str(folder / "instance"), "--replays", str(replays), "--db", url,
+             *(["--threads", str(threads)] if threads else []), *extra],
             stdout=output, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
@@ -103,10 +104,8 @@ def start_server(folder: Path, replays: Path, url: str, threads: int,
     raise RuntimeError("the server did not start: " + log.read_text())
 
 
-def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int,
-                  server: str = "gunicorn"):
-    """``server`` (gunicorn or granian) with ``workers`` processes of ``threads`` threads on
-    a free loopback port."""
+def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int):
+    """gunicorn with ``workers`` processes of ``threads`` threads on a free loopback port."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -114,21 +113,15 @@ def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: 
            "QUIXOTE_INSTANCE": str(folder / "instance"), "QUIXOTE_REPLAYS": str(replays),
            "QUIXOTE_DATABASE_URL": url}
     log = folder / "server.log"
-    command = {
-        "gunicorn": ["--bind", f"127.0.0.1:{port}", "--workers", str(workers), "--worker-class",
-                     "gthread", "--threads", str(threads), "--backlog", "512",
-                     "study_server.wsgi:app_from_environment()"],
-        "granian": ["--interface", "wsgi", "--factory", "--host", "127.0.0.1", "--port",
-                    str(port), "--workers", str(workers), "--blocking-threads", str(threads),
-                    "--backlog", "512", "--no-access-log",
-                    "study_server.wsgi:app_from_environment"]}[server]
-    booted = {"gunicorn": "Booting worker", "granian": "Spawning worker"}[server]
     with log.open("w") as output:
-        process = subprocess.Popen([sys.executable, "-m", server, *command],
-                                   stdout=output, stderr=subprocess.STDOUT, env=env)
+        process = subprocess.Popen(
+            [sys.executable, "-m", "gunicorn", "--bind", f"127.0.0.1:{port}", "--workers",
+             str(workers), "--worker-class", "gthread", "--threads", str(threads),
+             "--backlog", "512", "study_server.wsgi:app_from_environment()"],
+            stdout=output, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
-        if log.read_text().count(booted) >= workers:
+        if log.read_text().count("Booting worker") >= workers:
             try:
                 with socket.create_connection(("127.0.0.1", port), timeout=1) as probe:
                     probe.sendall(encode_request("GET", "/healthz", None, {}))
@@ -139,7 +132,7 @@ def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: 
                 pass
         time.sleep(0.1)
     process.kill()
-    raise RuntimeError(f"{server} did not start: " + log.read_text())
+    raise RuntimeError("gunicorn did not start: " + log.read_text())
 
 
 def encode_request(method: str, path: str, body: str | None, headers: dict) -> bytes:
@@ -266,10 +259,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clients", type=int, default=32)
     parser.add_argument("--answers-per-client", type=int, default=150)
-    parser.add_argument("--threads", type=int, default=32,
-                        help="server threads (per worker with --workers)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="server threads (per worker with --workers; default: the "
+                             "server's)")
+    parser.add_argument("--server", choices=("waitress", "granian"), default="waitress",
+                        help="quixote serve --server (granian: the granian extra)")
     parser.add_argument("--workers", type=int, default=0,
-                        help="gunicorn worker processes instead of one waitress process")
+                        help="gunicorn worker processes instead of one quixote serve")
     parser.add_argument("--db", metavar="URL", help="a PostgreSQL database to use (emptied "
                         "first) instead of a fresh SQLite file")
     args = parser.parse_args()
@@ -285,9 +281,11 @@ def main() -> None:
                                    args.clients * sessions_per_client + IN_PROCESS_SESSIONS)
         clients, alone = clients[:-IN_PROCESS_SESSIONS], clients[-IN_PROCESS_SESSIONS:]
         if args.workers:
-            process, port = start_workers(folder, replays, url, args.workers, args.threads)
+            process, port = start_workers(folder, replays, url, args.workers,
+                                          args.threads or 32)
         else:
-            process, port = start_server(folder, replays, url, args.threads)
+            process, port = start_server(folder, replays, url, args.threads,
+                                         ("--server", args.server))
         try:
             with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
                 per_client = [answer_requests(clients[i::args.clients])
@@ -308,8 +306,9 @@ def main() -> None:
             storage = f"SQLite {mode}, synchronous=FULL"
     answers_rate = len(answer_lat) / answer_time
     hello_rate = len(hello_lat) / hello_time
-    server = (f"gunicorn, {args.workers} workers x {args.threads} threads" if args.workers
-              else f"waitress, {args.threads} threads")
+    server = (f"gunicorn, {args.workers} workers x {args.threads or 32} threads"
+              if args.workers else
+              f"{args.server}, {args.threads or 'its default number of'} threads")
     print(f"server: {server}; {storage}; {args.clients} concurrent clients on 127.0.0.1")
     print(f"answers stored: {stored} of {len(answer_lat)} acknowledged")
     print(f"answer endpoint:  {answers_rate:8.0f} answers/s  p50 "

@@ -1,9 +1,10 @@
 """Subcommands of ``quixote`` contributed by the ``study_server`` package: ``serve`` (a study
-design, with waitress) and ``demo`` (the default study on freshly made replays)."""
+design, with waitress or granian) and ``demo`` (the default study on freshly made replays)."""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 from pathlib import Path
 
@@ -36,14 +37,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _server_arguments(parser: argparse.ArgumentParser) -> None:
-    from study_server.listen import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS
+    from study_server.listen import (
+        DEFAULT_GRANIAN_THREADS,
+        DEFAULT_HOST,
+        DEFAULT_PORT,
+        DEFAULT_THREADS,
+    )
 
     parser.add_argument("--host", default=DEFAULT_HOST)
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="0 picks a free port")
     parser.add_argument("--instance", metavar="DIR", help="instance folder (keys, SQLite "
                         "database; default $QUIXOTE_INSTANCE, else ./instance)")
-    parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="server threads "
-                        f"(default {DEFAULT_THREADS})")
+    parser.add_argument("--server", choices=("waitress", "granian"), default="waitress",
+                        help="waitress (default: pure Python, everywhere) or granian (the "
+                        "granian extra: HTTP in Rust; a shorter tail under load)")
+    parser.add_argument("--threads", type=int, default=None, help="threads serving requests "
+                        f"(default {DEFAULT_THREADS} with waitress, {DEFAULT_GRANIAN_THREADS} "
+                        "with granian)")
     parser.add_argument("--sessions-per-address", type=int, metavar="N", default=None,
                         help="new sessions one address may start per hour (default 30; 0: "
                              "no limit)")
@@ -61,6 +71,7 @@ def _announce(urls: dict[str, str]) -> None:
 
 def _run(args: argparse.Namespace, config: dict) -> int:
     from study_server.app import create_app
+    from study_server.listen import DEFAULT_THREADS
     from study_server.serve import serve
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
@@ -70,8 +81,22 @@ def _run(args: argparse.Namespace, config: dict) -> int:
             raise ValueError(f"--sessions-per-address {args.sessions_per_address} is not "
                              "valid; expected 0 (no limit) or more")
         config["NEW_SESSIONS_PER_ADDRESS"] = args.sessions_per_address
+    if args.server == "granian":
+        from study_server.granian_serve import serve_granian
+        from study_server.listen import DEFAULT_GRANIAN_THREADS
+
+        if args.trusted_proxy:
+            raise ValueError("--trusted-proxy is waitress's; serve behind a reverse proxy "
+                             "with --server waitress")
+        if importlib.util.find_spec("granian") is None:
+            raise ValueError("--server granian needs the granian extra: pip install "
+                             "'quixote-study[granian]'")
+        threads = DEFAULT_GRANIAN_THREADS if args.threads is None else args.threads
+        serve_granian(config, args.host, args.port, threads, announce=_announce)
+        return 0
     app = create_app(config)
-    serve(app, args.host, args.port, args.threads, announce=_announce,
+    threads = DEFAULT_THREADS if args.threads is None else args.threads
+    serve(app, args.host, args.port, threads, announce=_announce,
           trusted_proxy=args.trusted_proxy)
     return 0
 

@@ -185,7 +185,8 @@ class ServerProcess:
              "--db", f"sqlite:///{self.database}",
              *(["--threads", str(self.threads)] if self.threads else []),
              *(["--config", str(self.design)] if self.design else []), *self.extra],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+            start_new_session=True)  # a group of its own: granian's worker is in it too
         deadline = time.monotonic() + 60
         for line in self.process.stdout:
             found = re.search(r"participant URL: http://127\.0\.0\.1:(\d+)/", line)
@@ -203,7 +204,9 @@ class ServerProcess:
         return self
 
     def kill(self, sig=9) -> None:
-        self.process.send_signal(sig)
+        """Send ``sig`` to every process of the server (granian's worker with its serving
+        process) at once, and wait for the serving one."""
+        os.killpg(self.process.pid, sig)
         self.process.wait(timeout=30)
         self._drain.wait(timeout=30)
 

@@ -8,6 +8,8 @@ import http.client
 import json
 import sqlite3
 
+import pytest
+
 PLAYERS = 100
 
 
@@ -34,11 +36,14 @@ def stored(database) -> dict[tuple[str, int], list[str]]:
     return found
 
 
+@pytest.mark.parametrize("server_kind", ("waitress", "granian"))
 def test_kill_9_during_100_plays_loses_no_acknowledged_step(tmp_path, server_process,
-                                                             http_participant, kit):
+                                                             http_participant, kit,
+                                                             server_kind):
     database = tmp_path / "plays.sqlite3"
     design = kit.write_design(tmp_path, study={"phases": ["play"]})
-    server = server_process(database, design=design)
+    server = server_process(database, design=design,
+                            extra=("--sessions-per-address", "0", "--server", server_kind))
     acknowledged: list[tuple[str, int, str]] = []
     people = [http_participant(server.port, f"player{n}", seed=n) for n in range(PLAYERS)]
 
@@ -60,7 +65,8 @@ def test_kill_9_during_100_plays_loses_no_acknowledged_step(tmp_path, server_pro
         assert connection.execute("PRAGMA integrity_check").fetchone() == ("ok",)
         players = connection.execute("SELECT count(*) FROM plays").fetchone()[0]
     assert players >= 50  # most players were playing when the server died (here: all 100)
-    restarted = server_process(database, design=design)
+    restarted = server_process(database, design=design,
+                               extra=("--sessions-per-address", "0", "--server", server_kind))
     survivor = next(p for p in people if getattr(p, "play_id", None))
     survivor.reconnect(restarted.port)
     mine = [n for p, n, _ in acknowledged if p == survivor.play_id]
