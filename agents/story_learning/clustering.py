@@ -49,7 +49,7 @@ are the same for every corpus.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -309,14 +309,23 @@ def _load_vectors(name: str):
     return vectors
 
 
+def _embeddings_later(encoder, texts: list[str]) -> Callable[[], np.ndarray]:
+    """The function that returns the texts' embeddings (no columns without an encoder): an
+    encoder in its own process starts on them now."""
+    if encoder is None:
+        return lambda: np.zeros((len(texts), 0))
+    if hasattr(encoder, "submit"):
+        return encoder.submit(texts)
+    return lambda: encoder.encode(texts)
+
+
 def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None,
                    parser=None, vectors=None, encoder=None) -> SentenceSpace:
     """Parse ``corpus`` and build its points' features (the slow part of clustering);
     ``encoder``: a loaded :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`
     (or one loading in its own process,
-    :class:`~agents.story_learning.encoder_process.EncoderProcess`)."""
-    from sklearn.feature_extraction.text import TfidfVectorizer
-
+    :class:`~agents.story_learning.encoder_process.EncoderProcess`, which encodes while the
+    other features are built)."""
     config = config or ClusteringConfig()
     sentences = tuple(corpus.sentences())
     if not sentences:
@@ -338,19 +347,20 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
                              [story_ids[s.story] for s in sentences])),
                             shape=(n, len(story_ids)))
     stories.sum_duplicates()
-    # IDF over every sentence, as if no point had been merged.
-    vectorizer = TfidfVectorizer(analyzer=lambda lemmas: lemmas, norm="l2", sublinear_tf=True)
-    vectorizer.fit([f.lemmas or ("",) for f in features])
     point_features = [features[i] for i in first]
-    tfidf = sp.csr_matrix(vectorizer.transform([f.lemmas or ("",) for f in point_features]))
     if vectors is None and config.vectors_weight > 0:
         vectors = _load_vectors(config.vectors)
     if encoder is None and config.sentence_weight > 0:
         from agents.story_learning.sentence_vectors import load_sentence_encoder
 
         encoder = load_sentence_encoder(config.sentence_vectors)
-    embeddings = (np.zeros((n, 0)) if encoder is None
-                  else encoder.encode([f.masked for f in point_features]))
+    embeddings = _embeddings_later(encoder, [f.masked for f in point_features])
+    from sklearn.feature_extraction.text import TfidfVectorizer
+
+    # IDF over every sentence, as if no point had been merged.
+    vectorizer = TfidfVectorizer(analyzer=lambda lemmas: lemmas, norm="l2", sublinear_tf=True)
+    vectorizer.fit([f.lemmas or ("",) for f in features])
+    tfidf = sp.csr_matrix(vectorizer.transform([f.lemmas or ("",) for f in point_features]))
     verb_codes = _codes([f.verb.split()[0] if f.verb else None for f in point_features]
                         + [f.complement for f in point_features])
     return SentenceSpace(
@@ -359,7 +369,7 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
         verbs=_word_vectors([f.verb for f in point_features], vectors),
         objects=_word_vectors([f.object if f.object != "person" else None
                                for f in point_features], vectors),
-        embeddings=embeddings, stories=stories, positions=positions, subjects=_codes([f.subject for f in point_features]),
+        embeddings=embeddings(), stories=stories, positions=positions, subjects=_codes([f.subject for f in point_features]),
         negated=np.array([f.negated for f in point_features], dtype=bool),
         verb_codes=verb_codes[:n], complements=verb_codes[n:],
         modifiers=_incidence([f.modifiers for f in point_features]))

@@ -19,10 +19,12 @@ are the subject of a verb) and never count as content words; as a subject they b
 
 from __future__ import annotations
 
+import contextlib
 import re
+import sys
 import warnings
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
@@ -92,6 +94,23 @@ class SentenceFeatures:
                 self.negated, self.modifiers, self.complement)
 
 
+@contextlib.contextmanager
+def _torch_hidden() -> Iterator[None]:
+    """Import spaCy without torch, when torch is not imported yet: thinc imports it (about
+    2 s) only to wrap PyTorch layers, which the pinned model, a CNN, has none of. An import
+    of torch in the block fails as if it were not installed; after it, torch imports as
+    usual (thinc keeps believing it absent, which only its PyTorch wrappers would see)."""
+    if "torch" in sys.modules:
+        yield
+        return
+    sys.modules["torch"] = None  # type: ignore[assignment] -- Python's "not importable"
+    try:
+        yield
+    finally:
+        if sys.modules.get("torch", False) is None:
+            del sys.modules["torch"]
+
+
 class SpacyParser:
     """spaCy's small English model from the pinned package, loaded and checked on first use."""
 
@@ -104,7 +123,8 @@ class SpacyParser:
     def nlp(self):
         """The loaded pipeline, without the components no feature needs."""
         try:
-            import spacy  # noqa: F401
+            with _torch_hidden():
+                import spacy  # noqa: F401
             model = __import__(MODEL_PACKAGE)
         except ImportError:
             raise ValueError("the spaCy parser needs the optional extra: "

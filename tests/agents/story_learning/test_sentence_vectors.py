@@ -130,7 +130,7 @@ def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
     texts = ["Someone paid for the medicine.", "", "He walked home."]
     with start_sentence_encoder("minilm") as process:
         np.testing.assert_allclose(process.encode(texts), encoder.encode(texts), atol=1e-6)
-        child = process._process
+        child = process._worker._process
     assert child.poll() is not None  # closed: the child has ended
     with pytest.raises(ValueError, match="has been closed"):
         process.encode(texts)
