@@ -68,8 +68,10 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
 
 
 def _learn(args: argparse.Namespace) -> int:
-    with _encoder(args) as encoder:
-        return _learn_with(args, encoder)
+    from agents.story_learning.drawing_process import DrawingProcess
+
+    with _encoder(args) as encoder, DrawingProcess() as painter:
+        return _learn_with(args, encoder, painter)
 
 
 def _encoder(args: argparse.Namespace):
@@ -84,7 +86,7 @@ def _encoder(args: argparse.Namespace):
     return contextlib.nullcontext() if encoder is None else encoder
 
 
-def _learn_with(args: argparse.Namespace, encoder) -> int:
+def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.reading import read_stories
 
@@ -98,7 +100,7 @@ def _learn_with(args: argparse.Namespace, encoder) -> int:
     corpus = read_stories(args.file, args.format)
     learned = learn_stories(corpus, clustering_config=_clustering_config(args, encoder),
                             vectors=vectors, labels=args.labels, map_path=args.map,
-                            encoder=encoder)
+                            encoder=encoder, painter=painter)
     out = learned.write(args.out)
     g = learned.graph
     print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "

@@ -11,12 +11,35 @@ from __future__ import annotations
 
 import io
 import textwrap
+from dataclasses import dataclass
 
 from agents.story_learning.learned_graph import LearnedPlotGraph
 
-__all__ = ["draw_plot_graph", "draw_plot_graph_formats", "layers"]
+__all__ = ["GraphOutline", "draw_outline", "draw_plot_graph", "draw_plot_graph_formats",
+           "layers"]
 
 FORMATS = ("png", "svg")
+
+
+@dataclass(frozen=True)
+class GraphOutline:
+    """What the picture of a plot graph shows, and nothing else (small to send to a drawing
+    process, where the graph with its clustering and corpus is not)."""
+
+    names: tuple[str, ...]
+    """The nodes, in the graph's order."""
+    precedence: frozenset[tuple[str, str]]
+    optional: frozenset[str]
+    rare: dict[str, int]
+    excluded_pairs: tuple[tuple[str, str], ...]
+    stories: int
+    """Stories kept and dropped."""
+
+    @classmethod
+    def of(cls, graph: LearnedPlotGraph) -> GraphOutline:
+        return cls(tuple(n.name for n in graph.nodes), graph.precedence, graph.optional,
+                   dict(graph.rare), tuple(graph.excluded_pairs()),
+                   len(graph.kept) + len(graph.dropped))
 
 
 def layers(nodes: list[str], edges: frozenset[tuple[str, str]]) -> dict[str, int]:
@@ -44,7 +67,12 @@ def draw_plot_graph(graph: LearnedPlotGraph, fmt: str = "svg") -> bytes:
 
 def draw_plot_graph_formats(graph: LearnedPlotGraph, formats=FORMATS) -> dict[str, bytes]:
     """The graph drawn once and saved in each of ``formats`` (``png``, ``svg``): format ->
-    bytes.
+    bytes (:func:`draw_outline` of its outline)."""
+    return draw_outline(GraphOutline.of(graph), formats)
+
+
+def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
+    """The outlined graph drawn once and saved in each of ``formats``: format -> bytes.
 
     The boxes and arrows are added as plain artists (the axes' limits are set here, so
     matplotlib need not grow them patch by patch), and an arrow is drawn from box edge to box
@@ -57,7 +85,7 @@ def draw_plot_graph_formats(graph: LearnedPlotGraph, formats=FORMATS) -> dict[st
     from matplotlib.figure import Figure  # not pyplot: no global figure, no backend switch
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
-    names = [n.name for n in graph.nodes]
+    names = list(graph.names)
     layer = layers(names, graph.precedence)
     columns: dict[int, list[str]] = {}
     for name in names:
@@ -82,27 +110,27 @@ def draw_plot_graph_formats(graph: LearnedPlotGraph, formats=FORMATS) -> dict[st
     fig = Figure(figsize=(width, height))
     ax = fig.subplots()
     box_w, box_h = 2.3, 0.62
-    for node in graph.nodes:
-        label = "\n".join(textwrap.wrap(node.name, 18))
-        rare = node.name in graph.rare
-        if node.name in graph.optional:
+    for name in names:
+        label = "\n".join(textwrap.wrap(name, 18))
+        rare = name in graph.rare
+        if name in graph.optional:
             label += "\n(optional)"
         elif rare:
-            n = graph.rare[node.name]
+            n = graph.rare[name]
             label += f"\n(in {n} stor{'y' if n == 1 else 'ies'}: unplaced)"
-        patch = FancyBboxPatch((x[node.name] - box_w / 2, y[node.name] - box_h / 2), box_w,
+        patch = FancyBboxPatch((x[name] - box_w / 2, y[name] - box_h / 2), box_w,
                                box_h, boxstyle="round,pad=0.02",
-                               linestyle="--" if node.name in graph.optional else "-",
+                               linestyle="--" if name in graph.optional else "-",
                                facecolor="#f2f2f2" if rare else "#eef3fb",
                                edgecolor="#999999" if rare else "#2f4b7c", linewidth=1.2)
         ax.add_artist(patch)
-        ax.text(x[node.name], y[node.name], label, ha="center", va="center", fontsize=7.5)
+        ax.text(x[name], y[name], label, ha="center", va="center", fontsize=7.5)
     for a, b in sorted(graph.precedence):
         ax.add_artist(FancyArrowPatch((x[a] + box_w / 2, y[a]), (x[b] - box_w / 2, y[b]),
                                       arrowstyle="-|>", mutation_scale=10, color="#444444",
                                       linewidth=0.9, connectionstyle="arc3,rad=0.05",
                                       shrinkA=0, shrinkB=0))
-    for a, b in graph.excluded_pairs():
+    for a, b in graph.excluded_pairs:
         # Bowed, so that a line between far layers passes round the boxes between them.
         ax.add_artist(FancyArrowPatch((x[a], y[a]), (x[b], y[b]), arrowstyle="-",
                                       linestyle=(0, (4, 3)), color="#c0392b", linewidth=1.0,
@@ -115,8 +143,8 @@ def draw_plot_graph_formats(graph: LearnedPlotGraph, formats=FORMATS) -> dict[st
     ys = list(y.values()) or [0.0]
     ax.set_ylim(max(ys) + 1.0, min(ys) - 1.0)
     ax.set_axis_off()
-    ax.set_title(f"Plot graph learned from {len(graph.kept) + len(graph.dropped)} stories "
-                 f"({len(graph.nodes)} events)", fontsize=9)
+    ax.set_title(f"Plot graph learned from {graph.stories} stories ({len(names)} events)",
+                 fontsize=9)
     pictures = {}
     with matplotlib.rc_context({"svg.hashsalt": "quixote", "svg.fonttype": "path"}):
         for fmt in formats:

@@ -11,7 +11,8 @@ from __future__ import annotations
 import json
 import shutil
 import tempfile
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from agents.story_learning.action_matching import (
@@ -58,6 +59,10 @@ class LearnedStories:
     unpaid: dict[str, list[str]]
     checks: tuple[ConditionCheck, ...]
     """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
+    png: Callable[[], dict[str, bytes]] | None = field(default=None, compare=False,
+                                                      repr=False)
+    """The PNG being drawn in a drawing process (waits for ``{"png": bytes}``); None: drawn
+    by :meth:`write` with the SVG."""
 
     @property
     def empty(self) -> bool:
@@ -120,7 +125,11 @@ class LearnedStories:
             (staging / "stories.jsonl").write_text(self.graph.clean_corpus_jsonl(),
                                                    encoding="utf-8")
             (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
-            for fmt, picture in draw_plot_graph_formats(self.graph, ("png", "svg")).items():
+            pictures = draw_plot_graph_formats(self.graph,
+                                               ("svg",) if self.png else ("png", "svg"))
+            if self.png:
+                pictures |= self.png()
+            for fmt, picture in pictures.items():
                 (staging / f"plot_graph.{fmt}").write_bytes(picture)
             (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
             if out.exists():
@@ -143,7 +152,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                   vectors=None, threshold: float = DEFAULT_THRESHOLD,
                   weighting: str = "confidence", labels: str = "events",
                   map_path: str | Path | None = None, check_agent: bool = True,
-                  parser=None, describe: bool = True, encoder=None) -> LearnedStories:
+                  parser=None, describe: bool = True, encoder=None,
+                  painter=None) -> LearnedStories:
     """Run every stage on ``corpus``.
 
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
@@ -155,7 +165,9 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     (:func:`~agents.story_learning.action_matching.event_texts`; ``describe`` False matches
     the names alone); ``encoder``: the clustering's sentence encoder, already loaded or
     loading (:func:`~agents.story_learning.encoder_process.start_sentence_encoder`; default:
-    loaded when the clustering needs it).
+    loaded when the clustering needs it); ``painter``: a
+    :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws the PNG
+    while the rest is learned (default: :meth:`LearnedStories.write` draws it).
     """
     from agents.world_map import load_map
     from agents.world_tables import compile_world
@@ -179,6 +191,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if not graph.kept:
         raise ValueError(f"{corpus.source}: the learned plot graph allows none of the "
                          f"{len(graph.dropped)} stories")
+    png = painter.submit(graph, ("png",)) if painter is not None else None
     world = compile_world(load_map(map_path))
     needs = WorldNeeds(world)
     texts = event_texts(clustering.events, parser) if describe else None
@@ -202,4 +215,4 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
             reference = (hand_made.tree, hand_made.mapping)
         checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
-                          unpaid_preconditions(proposed.mapping, tree, needs), checks)
+                          unpaid_preconditions(proposed.mapping, tree, needs), checks, png)
