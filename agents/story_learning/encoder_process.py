@@ -1,13 +1,14 @@
 """The sentence encoder loaded in a process of its own, while this one parses.
 
 A one-shot command (``quixote stories learn``, ``stories evaluate``) pays for the encoder's
-libraries before its first sentence: importing transformers and torch takes about 5 s, spaCy
-and its model about 2 s more, one after the other in one interpreter (imports hold the
-interpreter's lock, so a thread does not help). Started first, :class:`EncoderProcess` loads
-the encoder on the other core while this process loads spaCy and parses the stories; the
-clustering sends the texts as soon as they are parsed, builds its other features while they
-are encoded, and the embeddings come back through a pipe. The encoder, its files' check and its vectors are those of
-:class:`~agents.story_learning.sentence_vectors.SentenceEncoder`, unchanged.
+libraries before its first sentence: importing torch takes about 1.5 s and loading the model
+a little more, spaCy and its model about 2 s, one after the other in one interpreter (imports
+hold the interpreter's lock, so a thread does not help). Started first, :class:`EncoderProcess`
+loads the encoder on the other core while this process loads spaCy and parses the stories;
+the clustering sends the texts as soon as they are parsed, builds its other features while
+they are encoded, and the embeddings come back through a pipe. The encoder, its files' check
+and its vectors are those of :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`,
+unchanged.
 
 A server, which keeps the encoder loaded between requests, loads it in its own process
 instead (:func:`~agents.story_learning.sentence_vectors.load_sentence_encoder`).
@@ -41,8 +42,7 @@ class EncoderProcess:
     name = "minilm"
 
     def __init__(self) -> None:
-        self._worker = WorkerProcess(__name__, "the sentence encoder",
-                                     env={"HF_HUB_OFFLINE": "1"})
+        self._worker = WorkerProcess(__name__, "the sentence encoder")
 
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """Unit vectors, one row per text (as ``SentenceEncoder.encode``)."""
@@ -96,7 +96,7 @@ def start_sentence_encoder(name: str = "minilm") -> EncoderProcess | None:
     if name != "minilm":
         raise ValueError(f"unknown sentence encoder {name!r}; expected minilm or none")
     if not all(importlib.util.find_spec(module) is not None
-               for module in ("transformers", "torch", ENCODER_PACKAGE)):
+               for module in ("torch", "tokenizers", "safetensors", ENCODER_PACKAGE)):
         warnings.warn(without_encoder_warning(EXTRA_MISSING), stacklevel=2)
         return None
     return EncoderProcess()

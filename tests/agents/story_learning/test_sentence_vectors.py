@@ -144,6 +144,6 @@ def test_the_encoder_process_warns_like_the_encoder_when_the_extra_is_missing(mo
 
     real = importlib.util.find_spec
     monkeypatch.setattr(encoder_process.importlib.util, "find_spec",
-                        lambda name: None if name == "transformers" else real(name))
+                        lambda name: None if name == "tokenizers" else real(name))
     with pytest.warns(UserWarning, match="without sentence embeddings"):
         assert encoder_process.start_sentence_encoder("minilm") is None
