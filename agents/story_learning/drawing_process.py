@@ -1,10 +1,11 @@
-"""The plot graph's pictures drawn in a process of their own, while this one goes on.
+"""The plot graph's pictures drawn in processes of their own, while this one goes on.
 
-Drawing a hundred events takes matplotlib about a second for the PNG alone, after about half
-a second of imports. Started with the command, :class:`DrawingProcess` imports matplotlib
-while this process parses; once the plot graph is learned, it draws the PNG while this
-process matches the events onto actions, checks the agent and draws the SVG. The pictures are
-those of :func:`~agents.story_learning.drawing.draw_plot_graph_formats`, byte for byte.
+Drawing a hundred events takes matplotlib about a second for the PNG and half a second for
+the SVG, after about half a second of imports. Started with the command,
+:class:`DrawingProcess` imports matplotlib in one child per format while this process parses;
+once the plot graph is learned, they draw both pictures at once while this process matches
+the events onto actions and checks the agent. The pictures are those of
+:func:`~agents.story_learning.drawing.draw_plot_graph_formats`, byte for byte.
 """
 
 from __future__ import annotations
@@ -19,21 +20,32 @@ __all__ = ["DrawingProcess", "main"]
 
 
 class DrawingProcess:
-    """:func:`~agents.story_learning.drawing.draw_outline` in a child process (:func:`main`
-    of this module), started (and importing matplotlib) at construction. ``close`` ends it
-    (also a context manager)."""
+    """:func:`~agents.story_learning.drawing.draw_outline` in child processes (:func:`main`
+    of this module), one per format of ``formats``, started (and importing matplotlib) at
+    construction. ``close`` ends them (also a context manager)."""
 
-    def __init__(self) -> None:
-        self._worker = WorkerProcess(__name__, "the plot graph's drawing")
+    def __init__(self, formats: Sequence[str] = FORMATS) -> None:
+        self._workers: dict[str, WorkerProcess] = {}
+        try:
+            for fmt in formats:
+                if fmt not in FORMATS:
+                    raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
+                self._workers[fmt] = WorkerProcess(__name__, f"the plot graph's {fmt} drawing")
+        except BaseException:
+            self.close()
+            raise
 
-    def submit(self, graph: LearnedPlotGraph, formats: Sequence[str] = FORMATS
-               ) -> Callable[[], dict[str, bytes]]:
-        """Send ``graph``'s outline now; return the function that waits for its pictures
-        (format -> bytes). One graph at a time."""
-        return self._worker.submit((GraphOutline.of(graph), tuple(formats)))
+    def submit(self, graph: LearnedPlotGraph) -> Callable[[], dict[str, bytes]]:
+        """Send ``graph``'s outline to every child now; return the function that waits for
+        the pictures (format -> bytes). One graph at a time."""
+        outline = GraphOutline.of(graph)
+        pending = {fmt: worker.submit((outline, (fmt,)))
+                   for fmt, worker in self._workers.items()}
+        return lambda: {fmt: wait()[fmt] for fmt, wait in pending.items()}
 
     def close(self) -> None:
-        self._worker.close()
+        for worker in self._workers.values():
+            worker.close()
 
     def __enter__(self) -> DrawingProcess:
         return self
@@ -43,7 +55,7 @@ class DrawingProcess:
 
 
 def main() -> None:
-    """The child: import matplotlib, then draw each (outline, formats) sent."""
+    """A child: import matplotlib, then draw each (outline, formats) sent."""
     serve(_drawer)
 
 

@@ -59,10 +59,10 @@ class LearnedStories:
     unpaid: dict[str, list[str]]
     checks: tuple[ConditionCheck, ...]
     """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
-    png: Callable[[], dict[str, bytes]] | None = field(default=None, compare=False,
-                                                      repr=False)
-    """The PNG being drawn in a drawing process (waits for ``{"png": bytes}``); None: drawn
-    by :meth:`write` with the SVG."""
+    pictures: Callable[[], dict[str, bytes]] | None = field(default=None, compare=False,
+                                                           repr=False)
+    """The pictures being drawn in drawing processes (waits for format -> bytes); None:
+    drawn by :meth:`write`."""
 
     @property
     def empty(self) -> bool:
@@ -125,10 +125,8 @@ class LearnedStories:
             (staging / "stories.jsonl").write_text(self.graph.clean_corpus_jsonl(),
                                                    encoding="utf-8")
             (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
-            pictures = draw_plot_graph_formats(self.graph,
-                                               ("svg",) if self.png else ("png", "svg"))
-            if self.png:
-                pictures |= self.png()
+            pictures = (self.pictures() if self.pictures
+                        else draw_plot_graph_formats(self.graph, ("png", "svg")))
             for fmt, picture in pictures.items():
                 (staging / f"plot_graph.{fmt}").write_bytes(picture)
             (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
@@ -166,8 +164,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     the names alone); ``encoder``: the clustering's sentence encoder, already loaded or
     loading (:func:`~agents.story_learning.encoder_process.start_sentence_encoder`; default:
     loaded when the clustering needs it); ``painter``: a
-    :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws the PNG
-    while the rest is learned (default: :meth:`LearnedStories.write` draws it).
+    :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws the pictures
+    while the rest is learned (default: :meth:`LearnedStories.write` draws them).
     """
     from agents.world_map import load_map
     from agents.world_tables import compile_world
@@ -191,7 +189,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if not graph.kept:
         raise ValueError(f"{corpus.source}: the learned plot graph allows none of the "
                          f"{len(graph.dropped)} stories")
-    png = painter.submit(graph, ("png",)) if painter is not None else None
+    pictures = painter.submit(graph) if painter is not None else None
     world = compile_world(load_map(map_path))
     needs = WorldNeeds(world)
     texts = event_texts(clustering.events, parser) if describe else None
@@ -215,4 +213,4 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
             reference = (hand_made.tree, hand_made.mapping)
         checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
-                          unpaid_preconditions(proposed.mapping, tree, needs), checks, png)
+                          unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures)

@@ -1,0 +1,61 @@
+"""The plot graph drawn in child processes: the same bytes as drawn here, one child per
+format, a failure in a child raised here, closed for good; and through the pipeline."""
+
+import os
+
+import pytest
+
+from agents.stories import load_corpus
+from agents.story_learning.drawing import GraphOutline, draw_outline, draw_plot_graph_formats
+from agents.story_learning.drawing_process import DrawingProcess
+from agents.story_learning.known_events import clustering_of_corpus
+from agents.story_learning.ordering import learn_plot_graph
+
+
+@pytest.fixture(scope="module")
+def graph():
+    return learn_plot_graph(clustering_of_corpus(load_corpus(), "shipped corpus"))
+
+
+def test_the_children_draw_the_same_bytes_as_this_process(graph):
+    expected = draw_plot_graph_formats(graph)
+    with DrawingProcess() as painter:
+        pids = {fmt: worker._process.pid for fmt, worker in painter._workers.items()}
+        pictures = painter.submit(graph)()
+        assert painter.submit(graph)() == pictures  # a second graph, the same children
+    assert set(pictures) == {"png", "svg"}
+    assert pictures == expected
+    assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
+    with pytest.raises(ValueError, match="has been closed"):
+        painter.submit(graph)
+
+
+def test_the_outline_draws_what_the_graph_draws(graph):
+    assert draw_outline(GraphOutline.of(graph), ("svg",)) == draw_plot_graph_formats(
+        graph, ("svg",))
+
+
+def test_a_failure_in_a_child_is_raised_here(graph):
+    with DrawingProcess(("svg",)) as painter:
+        outline = GraphOutline.of(graph)
+        wait = painter._workers["svg"].submit((outline, ("gif",)))
+        with pytest.raises(RuntimeError, match="the plot graph's svg drawing failed: "
+                                               "ValueError: picture format 'gif'"):
+            wait()
+    with pytest.raises(ValueError, match="picture format 'gif'"):
+        DrawingProcess(("png", "gif"))
+
+
+def test_the_pipeline_writes_the_pictures_the_children_drew(graph, tmp_path):
+    from agents.story_learning.pipeline import learn_stories
+
+    clustering = graph.clustering
+    with DrawingProcess() as painter:
+        learned = learn_stories(clustering.corpus, clustering=clustering, describe=False,
+                                check_agent=False, vectors="lexical", painter=painter)
+        assert learned.pictures is not None
+        out = learned.write(tmp_path / "out")
+    alone = learn_stories(clustering.corpus, clustering=clustering, describe=False,
+                          check_agent=False, vectors="lexical").write(tmp_path / "alone")
+    for name in ("plot_graph.png", "plot_graph.svg"):
+        assert (out / name).read_bytes() == (alone / name).read_bytes()
