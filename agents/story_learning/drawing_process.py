@@ -2,21 +2,33 @@
 
 Drawing a hundred events takes matplotlib about a second for the PNG and half a second for
 the SVG, after about half a second of imports. Started with the command,
-:class:`DrawingProcess` imports matplotlib in one child per format while this process parses;
-once the plot graph is learned, they draw both pictures at once while this process matches
-the events onto actions and checks the agent. The pictures are those of
+:class:`DrawingProcess` imports matplotlib in one child per format it is given while this
+process parses; once the plot graph is learned, they draw while this process matches the
+events onto actions and checks the agent. ``stories learn`` draws the PNG so, and the SVG
+itself after the mapping: a child for each costs a second of processor time more at the
+start, which a machine of two cores pays for. The pictures are those of
 :func:`~agents.story_learning.drawing.draw_plot_graph_formats`, byte for byte.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 from agents.story_learning.drawing import FORMATS, GraphOutline, draw_outline
 from agents.story_learning.learned_graph import LearnedPlotGraph
 from agents.story_learning.worker_process import WorkerProcess, serve
 
-__all__ = ["DrawingProcess", "main"]
+__all__ = ["DrawingProcess", "PendingPictures", "main"]
+
+
+@dataclass(frozen=True)
+class PendingPictures:
+    """Pictures being drawn in child processes."""
+
+    formats: tuple[str, ...]
+    wait: Callable[[], dict[str, bytes]]
+    """Waits for them: format -> bytes."""
 
 
 class DrawingProcess:
@@ -35,13 +47,14 @@ class DrawingProcess:
             self.close()
             raise
 
-    def submit(self, graph: LearnedPlotGraph) -> Callable[[], dict[str, bytes]]:
-        """Send ``graph``'s outline to every child now; return the function that waits for
-        the pictures (format -> bytes). One graph at a time."""
+    def submit(self, graph: LearnedPlotGraph) -> PendingPictures:
+        """Send ``graph``'s outline to every child now; return its pictures, pending. One
+        graph at a time."""
         outline = GraphOutline.of(graph)
         pending = {fmt: worker.submit((outline, (fmt,)))
                    for fmt, worker in self._workers.items()}
-        return lambda: {fmt: wait()[fmt] for fmt, wait in pending.items()}
+        return PendingPictures(tuple(pending),
+                               lambda: {fmt: wait()[fmt] for fmt, wait in pending.items()})
 
     def close(self) -> None:
         for worker in self._workers.values():

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import shutil
 import tempfile
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +25,7 @@ from agents.story_learning.agent_check import (
     exact_agent_checks,
     unpaid_preconditions,
 )
+from agents.story_learning.drawing_process import PendingPictures
 from agents.story_learning.events import EventClustering
 from agents.story_learning.learned_graph import LearnedPlotGraph
 from agents.story_learning.ordering import OrderingConfig, learn_plot_graph
@@ -59,10 +59,8 @@ class LearnedStories:
     unpaid: dict[str, list[str]]
     checks: tuple[ConditionCheck, ...]
     """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
-    pictures: Callable[[], dict[str, bytes]] | None = field(default=None, compare=False,
-                                                           repr=False)
-    """The pictures being drawn in drawing processes (waits for format -> bytes); None:
-    drawn by :meth:`write`."""
+    pictures: PendingPictures | None = field(default=None, compare=False, repr=False)
+    """Pictures being drawn in drawing processes; :meth:`write` draws the others."""
 
     @property
     def empty(self) -> bool:
@@ -125,8 +123,11 @@ class LearnedStories:
             (staging / "stories.jsonl").write_text(self.graph.clean_corpus_jsonl(),
                                                    encoding="utf-8")
             (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
-            pictures = (self.pictures() if self.pictures
-                        else draw_plot_graph_formats(self.graph, ("png", "svg")))
+            elsewhere = self.pictures.formats if self.pictures else ()
+            here = [fmt for fmt in ("png", "svg") if fmt not in elsewhere]
+            pictures = draw_plot_graph_formats(self.graph, here) if here else {}
+            if self.pictures:
+                pictures |= self.pictures.wait()
             for fmt, picture in pictures.items():
                 (staging / f"plot_graph.{fmt}").write_bytes(picture)
             (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
@@ -164,8 +165,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     the names alone); ``encoder``: the clustering's sentence encoder, already loaded or
     loading (:func:`~agents.story_learning.encoder_process.start_sentence_encoder`; default:
     loaded when the clustering needs it); ``painter``: a
-    :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws the pictures
-    while the rest is learned (default: :meth:`LearnedStories.write` draws them).
+    :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws its formats
+    while the rest is learned (:meth:`LearnedStories.write` draws the others).
     """
     from agents.world_map import load_map
     from agents.world_tables import compile_world

@@ -1,5 +1,6 @@
 """The plot graph drawn in child processes: the same bytes as drawn here, one child per
-format, a failure in a child raised here, closed for good; and through the pipeline."""
+format, a failure in a child raised here, closed for good; and through the pipeline, which
+draws the formats no child draws."""
 
 import os
 
@@ -21,8 +22,10 @@ def test_the_children_draw_the_same_bytes_as_this_process(graph):
     expected = draw_plot_graph_formats(graph)
     with DrawingProcess() as painter:
         pids = {fmt: worker._process.pid for fmt, worker in painter._workers.items()}
-        pictures = painter.submit(graph)()
-        assert painter.submit(graph)() == pictures  # a second graph, the same children
+        pending = painter.submit(graph)
+        assert pending.formats == ("png", "svg")
+        pictures = pending.wait()
+        assert painter.submit(graph).wait() == pictures  # a second graph, the same children
     assert set(pictures) == {"png", "svg"}
     assert pictures == expected
     assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
@@ -46,14 +49,16 @@ def test_a_failure_in_a_child_is_raised_here(graph):
         DrawingProcess(("png", "gif"))
 
 
-def test_the_pipeline_writes_the_pictures_the_children_drew(graph, tmp_path):
+@pytest.mark.parametrize("formats", [("png",), ("png", "svg")])
+def test_the_pipeline_writes_the_pictures_the_children_drew_and_draws_the_rest(
+        graph, tmp_path, formats):
     from agents.story_learning.pipeline import learn_stories
 
     clustering = graph.clustering
-    with DrawingProcess() as painter:
+    with DrawingProcess(formats) as painter:
         learned = learn_stories(clustering.corpus, clustering=clustering, describe=False,
                                 check_agent=False, vectors="lexical", painter=painter)
-        assert learned.pictures is not None
+        assert learned.pictures.formats == formats
         out = learned.write(tmp_path / "out")
     alone = learn_stories(clustering.corpus, clustering=clustering, describe=False,
                           check_agent=False, vectors="lexical").write(tmp_path / "alone")
