@@ -12,6 +12,7 @@ start, which a machine of two cores pays for. The pictures are those of
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -28,7 +29,7 @@ class PendingPictures:
 
     formats: tuple[str, ...]
     wait: Callable[[], dict[str, bytes]]
-    """Waits for them: format -> bytes."""
+    """Waits for them the first time: format -> bytes (the same afterwards)."""
 
 
 class DrawingProcess:
@@ -53,8 +54,8 @@ class DrawingProcess:
         outline = GraphOutline.of(graph)
         pending = {fmt: worker.submit((outline, (fmt,)))
                    for fmt, worker in self._workers.items()}
-        return PendingPictures(tuple(pending),
-                               lambda: {fmt: wait()[fmt] for fmt, wait in pending.items()})
+        return PendingPictures(tuple(pending), functools.cache(
+            lambda: {fmt: wait()[fmt] for fmt, wait in pending.items()}))
 
     def close(self) -> None:
         for worker in self._workers.values():

@@ -60,7 +60,9 @@ def test_the_pipeline_writes_the_pictures_the_children_drew_and_draws_the_rest(
                                 check_agent=False, vectors="lexical", painter=painter)
         assert learned.pictures.formats == formats
         out = learned.write(tmp_path / "out")
+    assert learned.write(tmp_path / "again") == tmp_path / "again"  # the children's, kept
     alone = learn_stories(clustering.corpus, clustering=clustering, describe=False,
                           check_agent=False, vectors="lexical").write(tmp_path / "alone")
     for name in ("plot_graph.png", "plot_graph.svg"):
         assert (out / name).read_bytes() == (alone / name).read_bytes()
+        assert (tmp_path / "again" / name).read_bytes() == (alone / name).read_bytes()
