@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from agents.story_learning.drawing import FORMATS, GraphOutline, draw_outline
 from agents.story_learning.learned_graph import LearnedPlotGraph
-from agents.story_learning.worker_process import WorkerProcess, serve
+from agents.story_learning.worker_process import ClosedOnExit, WorkerProcess, serve
 
 __all__ = ["DrawingProcess", "PendingPictures", "main"]
 
@@ -32,7 +32,7 @@ class PendingPictures:
     """Waits for them the first time: format -> bytes (the same afterwards)."""
 
 
-class DrawingProcess:
+class DrawingProcess(ClosedOnExit):
     """:func:`~agents.story_learning.drawing.draw_outline` in child processes (:func:`main`
     of this module), one per format of ``formats``, started (and importing matplotlib) at
     construction. ``close`` ends them (also a context manager)."""
@@ -60,13 +60,6 @@ class DrawingProcess:
     def close(self) -> None:
         for worker in self._workers.values():
             worker.close()
-
-    def __enter__(self) -> DrawingProcess:
-        return self
-
-    def __exit__(self, *_exc) -> None:
-        self.close()
-
 
 def main() -> None:
     """A child: import matplotlib, then draw each (outline, formats) sent."""

@@ -28,12 +28,12 @@ from agents.story_learning.sentence_vectors import (
     SentenceEncoder,
     without_encoder_warning,
 )
-from agents.story_learning.worker_process import WorkerProcess, serve
+from agents.story_learning.worker_process import ClosedOnExit, WorkerProcess, serve
 
 __all__ = ["EncoderProcess", "main", "start_sentence_encoder"]
 
 
-class EncoderProcess:
+class EncoderProcess(ClosedOnExit):
     """:class:`~agents.story_learning.sentence_vectors.SentenceEncoder` in a child process
     (:func:`main` of this module, a :class:`~agents.story_learning.worker_process.WorkerProcess`),
     started (and loading the model) at construction. ``encode`` waits for it (``submit``
@@ -64,13 +64,6 @@ class EncoderProcess:
 
     def close(self) -> None:
         self._worker.close()
-
-    def __enter__(self) -> EncoderProcess:
-        return self
-
-    def __exit__(self, *_exc) -> None:
-        self.close()
-
 
 def main() -> None:
     """The child: load the encoder, then answer each list of texts with its vectors."""

@@ -16,11 +16,25 @@ import pickle
 import subprocess
 import sys
 from collections.abc import Callable
+from typing import Self
 
-__all__ = ["WorkerProcess", "serve"]
+__all__ = ["ClosedOnExit", "WorkerProcess", "serve"]
 
 
-class WorkerProcess:
+class ClosedOnExit:
+    """A context manager whose ``close`` runs on leaving the ``with`` block."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.close()
+
+
+class WorkerProcess(ClosedOnExit):
     """The child ``main()`` of ``module``, started at construction; ``what`` names it in
     errors ("the sentence encoder"). ``env``: variables added to this process's for it.
     ``close`` ends it (also a context manager)."""
@@ -83,12 +97,6 @@ class WorkerProcess:
             with contextlib.suppress(OSError):
                 stream.close()
         self._process = None
-
-    def __enter__(self) -> WorkerProcess:
-        return self
-
-    def __exit__(self, *_exc) -> None:
-        self.close()
 
 
 def serve(prepare: Callable[[], Callable[[object], object]]) -> None:
