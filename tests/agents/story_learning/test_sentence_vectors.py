@@ -130,7 +130,7 @@ def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
     texts = ["Someone paid for the medicine.", "", "He walked home."]
     with start_sentence_encoder("minilm") as process:
         np.testing.assert_allclose(process.encode(texts), encoder.encode(texts), atol=1e-6)
-        child = process._process
+        child = process._worker._process
     assert child.poll() is not None  # closed: the child has ended
     with pytest.raises(ValueError, match="has been closed"):
         process.encode(texts)
@@ -144,6 +144,6 @@ def test_the_encoder_process_warns_like_the_encoder_when_the_extra_is_missing(mo
 
     real = importlib.util.find_spec
     monkeypatch.setattr(encoder_process.importlib.util, "find_spec",
-                        lambda name: None if name == "transformers" else real(name))
+                        lambda name: None if name == "tokenizers" else real(name))
     with pytest.warns(UserWarning, match="without sentence embeddings"):
         assert encoder_process.start_sentence_encoder("minilm") is None
