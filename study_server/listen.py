@@ -15,7 +15,7 @@ DEFAULT_THREADS = 32
 """Requests served at once. A thread whose write waits for the group commit costs little,
 and more waiting writes make bigger batches: 32 threads stored about 30% more answers per
 second than 8 in ``benchmarks/serve.py``."""
-DEFAULT_GRANIAN_THREADS = 8
+DEFAULT_GRANIAN_THREADS = 5
 """Threads calling the application under granian (``--server granian``), whose connections
 are served in Rust: every thread running Python at once makes the group commit's writer wait
 longer for the interpreter's lock (see :mod:`study_server.granian_serve`)."""
