@@ -4,6 +4,7 @@ servers' batches that lock rows in opposite orders are run again rather than ref
 
 from __future__ import annotations
 
+import random
 import secrets
 import threading
 import time
@@ -13,7 +14,7 @@ from sqlalchemy import event, text
 from sqlalchemy.exc import IntegrityError, OperationalError
 
 from study_server.db import create_study_engine, read_transaction, sqlite_url
-from study_server.group_commit import MAX_RETRIES, GroupCommit
+from study_server.group_commit import MAX_RETRIES, RETRY_PAUSE_MS, GroupCommit
 
 QUEUED = 10
 
@@ -254,13 +255,24 @@ def test_work_refused_by_lock_conflicts_every_time_fails_after_the_retries(
         runs.append(1)
         connection.execute(text(f"UPDATE {table} SET n = n + 1 WHERE k = 'x'"))
 
+    class RecordedPauses(random.Random):
+        ranges: list[tuple[float, float]] = []
+
+        def uniform(self, a, b):
+            self.ranges.append((a, b))
+            return super().uniform(a, b)
+
+    writes = GroupCommit(engine_a)
+    writes._pauses = RecordedPauses(0)
     holder = engine_b.connect()
     holder.execute(text(f"SELECT n FROM {table} WHERE k = 'x' FOR UPDATE"))  # held on
     try:
         with pytest.raises(OperationalError, match="lock timeout"):
-            GroupCommit(engine_a).run(bump_x)
+            writes.run(bump_x)
     finally:
         holder.rollback()
         holder.close()
     assert len(runs) == 1 + MAX_RETRIES
     assert counters(engine_a, table) == {"x": 0, "y": 0}
+    # Before each run again, a pause drawn from a range that doubles with each retry.
+    assert RecordedPauses.ranges == [(0, RETRY_PAUSE_MS * 2 ** n) for n in range(MAX_RETRIES)]
