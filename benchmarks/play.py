@@ -2,7 +2,7 @@
 and committed, SQLite WAL with synchronous=FULL, the study's group commit) with 100 players
 at once on loopback.
 
-    python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads 32]
+    python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads N]
                               [--start-spread-ms MS] [--server granian] [--workers N]
 
 Sessions already at the play phase (consented, play started, condition balanced) are written
@@ -18,8 +18,8 @@ burst of 100 steps at once, which no single process absorbs in 20 ms). Players r
 threads in a few client processes, so that on a small machine the server gets the CPU.
 ``--server granian`` serves with ``quixote serve --server granian`` (the ``granian``
 extra) instead of waitress; ``--workers N`` with gunicorn (N processes of ``--threads``
-threads) instead of ``quixote serve``. Prints the acknowledgement latency (p50, p99, max; and the p99 from each
-player's 21st step on, after the start), the steps per second, the server's CPU time per
+threads) instead of ``quixote serve``. Prints the acknowledgement latency (p50, p99, max;
+and the p99 from each player's 21st step on, after the start), the steps per second, the server's CPU time per
 step, that every acknowledged step is stored, the machine's CPU use and the share its
 hypervisor took for other machines during the run (steal: on a shared virtual machine the
 latency swings with it), and the disk's own fsync latency (every acknowledged step waits for

@@ -2,5 +2,5 @@
 
 from quixote.cli import main
 
-if __name__ == "__main__":  # not when a spawned process imports it (the sentence encoder's)
+if __name__ == "__main__":  # not when another process imports the module
     raise SystemExit(main())

@@ -61,6 +61,7 @@ class DrawingProcess(ClosedOnExit):
         for worker in self._workers.values():
             worker.close()
 
+
 def main() -> None:
     """A child: import matplotlib, then draw each (outline, formats) sent."""
     serve(_drawer)

@@ -23,8 +23,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from agents.story_learning.sentence_vectors import (
-    ENCODER_PACKAGE,
     EXTRA_MISSING,
+    EXTRA_MODULES,
     SentenceEncoder,
     without_encoder_warning,
 )
@@ -65,6 +65,7 @@ class EncoderProcess(ClosedOnExit):
     def close(self) -> None:
         self._worker.close()
 
+
 def main() -> None:
     """The child: load the encoder, then answer each list of texts with its vectors."""
     serve(_loaded_encoder)
@@ -88,8 +89,7 @@ def start_sentence_encoder(name: str = "minilm") -> EncoderProcess | None:
         return None
     if name != "minilm":
         raise ValueError(f"unknown sentence encoder {name!r}; expected minilm or none")
-    if not all(importlib.util.find_spec(module) is not None
-               for module in ("torch", "tokenizers", "safetensors", ENCODER_PACKAGE)):
+    if not all(importlib.util.find_spec(module) is not None for module in EXTRA_MODULES):
         warnings.warn(without_encoder_warning(EXTRA_MISSING), stacklevel=2)
         return None
     return EncoderProcess()

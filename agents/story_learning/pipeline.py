@@ -101,7 +101,7 @@ class LearnedStories:
     def write(self, out_dir: str | Path) -> Path:
         """Write the output folder and return its path. A folder that exists is replaced
         only when it is empty or holds nothing but these outputs (an earlier run)."""
-        from agents.story_learning.drawing import draw_plot_graph_formats
+        from agents.story_learning.drawing import FORMATS, draw_plot_graph_formats
         from agents.story_learning.report import report_markdown
 
         out = Path(out_dir)
@@ -124,7 +124,7 @@ class LearnedStories:
                                                    encoding="utf-8")
             (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
             elsewhere = self.pictures.formats if self.pictures else ()
-            here = [fmt for fmt in ("png", "svg") if fmt not in elsewhere]
+            here = [fmt for fmt in FORMATS if fmt not in elsewhere]
             pictures = draw_plot_graph_formats(self.graph, here) if here else {}
             if self.pictures:
                 pictures |= self.pictures.wait()
