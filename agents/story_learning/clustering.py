@@ -56,6 +56,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
+from agents.story_learning.hidden_imports import imported_without
 from agents.story_learning.linkage import average_linkage_labels
 from agents.story_learning.naming import distinct_names, event_name, medoid
 from agents.story_learning.parsing import SentenceFeatures, load_parser, parse_sentences
@@ -355,7 +356,8 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
 
         encoder = load_sentence_encoder(config.sentence_vectors)
     embeddings = _embeddings_later(encoder, [f.masked for f in point_features])
-    from sklearn.feature_extraction.text import TfidfVectorizer
+    with imported_without("pandas"):  # for data frames, which it is never given here
+        from sklearn.feature_extraction.text import TfidfVectorizer
 
     # IDF over every sentence, as if no point had been merged.
     vectorizer = TfidfVectorizer(analyzer=lambda lemmas: lemmas, norm="l2", sublinear_tf=True)

@@ -19,16 +19,15 @@ are the subject of a verb) and never count as content words; as a subject they b
 
 from __future__ import annotations
 
-import contextlib
 import re
-import sys
 import warnings
 from collections import Counter
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
+from agents.story_learning.hidden_imports import imported_without
 from agents.story_learning.pinned_models import check_pinned_model
 
 __all__ = ["MAIN", "MODEL_PACKAGE", "MODEL_VERSION", "OTHER", "LexicalParser",
@@ -94,23 +93,6 @@ class SentenceFeatures:
                 self.negated, self.modifiers, self.complement)
 
 
-@contextlib.contextmanager
-def _torch_hidden() -> Iterator[None]:
-    """Import spaCy without torch, when torch is not imported yet: thinc imports it (about
-    2 s) only to wrap PyTorch layers, which the pinned model, a CNN, has none of. An import
-    of torch in the block fails as if it were not installed; after it, torch imports as
-    usual (thinc keeps believing it absent, which only its PyTorch wrappers would see)."""
-    if "torch" in sys.modules:
-        yield
-        return
-    sys.modules["torch"] = None  # type: ignore[assignment] -- Python's "not importable"
-    try:
-        yield
-    finally:
-        if sys.modules.get("torch", False) is None:
-            del sys.modules["torch"]
-
-
 class SpacyParser:
     """spaCy's small English model from the pinned package, loaded and checked on first use."""
 
@@ -123,7 +105,7 @@ class SpacyParser:
     def nlp(self):
         """The loaded pipeline, without the components no feature needs."""
         try:
-            with _torch_hidden():
+            with imported_without("torch"):  # thinc's PyTorch layers: none here
                 import spacy  # noqa: F401
             model = __import__(MODEL_PACKAGE)
         except ImportError:
