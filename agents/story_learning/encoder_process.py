@@ -8,7 +8,9 @@ loads the encoder on the other core while this process loads spaCy and parses th
 the clustering sends the texts as soon as they are parsed, builds its other features while
 they are encoded, and the embeddings come back through a pipe. The encoder, its files' check
 and its vectors are those of :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`,
-unchanged.
+unchanged. Its threads of torch sleep as soon as a batch's matrix products are done
+(OpenMP's passive wait policy, unless the environment sets one): by default they spin for a
+while, waiting for more work, on the core this process needs.
 
 A server, which keeps the encoder loaded between requests, loads it in its own process
 instead (:func:`~agents.story_learning.sentence_vectors.load_sentence_encoder`).
@@ -17,6 +19,7 @@ instead (:func:`~agents.story_learning.sentence_vectors.load_sentence_encoder`).
 from __future__ import annotations
 
 import importlib.util
+import os
 import warnings
 from collections.abc import Callable, Sequence
 
@@ -42,7 +45,8 @@ class EncoderProcess(ClosedOnExit):
     name = "minilm"
 
     def __init__(self) -> None:
-        self._worker = WorkerProcess(__name__, "the sentence encoder")
+        self._worker = WorkerProcess(__name__, "the sentence encoder", env={
+            "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "PASSIVE")})
 
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """Unit vectors, one row per text (as ``SentenceEncoder.encode``)."""

@@ -137,6 +137,23 @@ def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
     assert start_sentence_encoder("none") is None
 
 
+@pytest.mark.parametrize(("set_by_user", "expected"), [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
+def test_the_encoder_process_lets_its_threads_sleep_unless_the_environment_says(
+        monkeypatch, set_by_user, expected):
+    from pathlib import Path
+
+    from agents.story_learning.encoder_process import EncoderProcess
+
+    if set_by_user is None:
+        monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+    else:
+        monkeypatch.setenv("OMP_WAIT_POLICY", set_by_user)
+    with EncoderProcess() as process:
+        assert process.encode(["He paid."]).shape == (1, 384)  # loaded: its exec is over
+        environ = Path(f"/proc/{process._worker._process.pid}/environ").read_bytes()
+    assert f"OMP_WAIT_POLICY={expected}".encode() in environ.split(b"\0")
+
+
 def test_the_encoder_process_warns_like_the_encoder_when_the_extra_is_missing(monkeypatch):
     import importlib.util
 
