@@ -70,8 +70,8 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
 def _learn(args: argparse.Namespace) -> int:
     from agents.story_learning.drawing_process import DrawingProcess
 
-    # The PNG (a second for a hundred events) beside; the SVG here, after the mapping.
-    with _encoder(args) as encoder, DrawingProcess(("png",)) as painter:
+    # Both pictures beside (a second or two for a hundred events), from the plot graph on.
+    with _encoder(args) as encoder, DrawingProcess() as painter:
         return _learn_with(args, encoder, painter)
 
 

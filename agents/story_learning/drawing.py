@@ -19,6 +19,8 @@ __all__ = ["GraphOutline", "draw_outline", "draw_plot_graph", "draw_plot_graph_f
            "layers"]
 
 FORMATS = ("png", "svg")
+DPI = 110
+"""The PNG's resolution (the SVG's sizes are the same in inches)."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,7 @@ def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
         if fmt not in FORMATS:
             raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
     import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure  # not pyplot: no global figure, no backend switch
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
@@ -145,11 +148,15 @@ def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
     ax.set_axis_off()
     ax.set_title(f"Plot graph learned from {graph.stories} stories ({len(names)} events)",
                  fontsize=9)
+    # The tight box once, not once per format: bbox_inches="tight" lays every text out again.
+    fig.set_dpi(DPI)
+    tight = fig.get_tightbbox(FigureCanvasAgg(fig).get_renderer()).padded(
+        matplotlib.rcParams["savefig.pad_inches"])
     pictures = {}
     with matplotlib.rc_context({"svg.hashsalt": "quixote", "svg.fonttype": "path"}):
         for fmt in formats:
             buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, dpi=110, bbox_inches="tight",
+            fig.savefig(buffer, format=fmt, dpi=DPI, bbox_inches=tight,
                         metadata={"Date": None} if fmt == "svg" else {})
             pictures[fmt] = buffer.getvalue()
     return pictures

@@ -1,13 +1,14 @@
-"""The plot graph's pictures drawn in processes of their own, while this one goes on.
+"""The plot graph's pictures drawn in a process of its own, while this one goes on.
 
-Drawing a hundred events takes matplotlib about a second for the PNG and half a second for
-the SVG, after about half a second of imports. Started with the command,
-:class:`DrawingProcess` imports matplotlib in one child per format it is given while this
-process parses; once the plot graph is learned, they draw while this process matches the
-events onto actions and checks the agent. ``stories learn`` draws the PNG so, and the SVG
-itself after the mapping: a child for each costs a second of processor time more at the
-start, which a machine of two cores pays for. The pictures are those of
-:func:`~agents.story_learning.drawing.draw_plot_graph_formats`, byte for byte.
+Drawing a hundred events takes matplotlib about a second, and saving each format a little
+more, after about half a second of imports. Started with the command, :class:`DrawingProcess`
+imports matplotlib in a child while this process parses; once the plot graph is learned, the
+child draws it once and saves every format while this process matches the events onto
+actions and checks the agent, so this process never imports matplotlib. (The PNG in a child
+and the SVG here took this process's core for a second and a half of imports and drawing, on
+a machine of two cores; a child for each format, a second of processor time more at the
+start.) The pictures are those of :func:`~agents.story_learning.drawing.draw_plot_graph_formats`,
+byte for byte.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ __all__ = ["DrawingProcess", "PendingPictures", "main"]
 
 @dataclass(frozen=True)
 class PendingPictures:
-    """Pictures being drawn in child processes."""
+    """Pictures being drawn in a child process."""
 
     formats: tuple[str, ...]
     wait: Callable[[], dict[str, bytes]]
@@ -33,33 +34,25 @@ class PendingPictures:
 
 
 class DrawingProcess(ClosedOnExit):
-    """:func:`~agents.story_learning.drawing.draw_outline` in child processes (:func:`main`
-    of this module), one per format of ``formats``, started (and importing matplotlib) at
-    construction. ``close`` ends them (also a context manager)."""
+    """:func:`~agents.story_learning.drawing.draw_outline` of every format of ``formats`` in
+    one child process (:func:`main` of this module), started (and importing matplotlib) at
+    construction. ``close`` ends it (also a context manager)."""
 
     def __init__(self, formats: Sequence[str] = FORMATS) -> None:
-        self._workers: dict[str, WorkerProcess] = {}
-        try:
-            for fmt in formats:
-                if fmt not in FORMATS:
-                    raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
-                self._workers[fmt] = WorkerProcess(__name__, f"the plot graph's {fmt} drawing")
-        except BaseException:
-            self.close()
-            raise
+        for fmt in formats:
+            if fmt not in FORMATS:
+                raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
+        self.formats = tuple(formats)
+        self._worker = WorkerProcess(__name__, "the plot graph's drawing")
 
     def submit(self, graph: LearnedPlotGraph) -> PendingPictures:
-        """Send ``graph``'s outline to every child now; return its pictures, pending. One
+        """Send ``graph``'s outline to the child now; return its pictures, pending. One
         graph at a time."""
-        outline = GraphOutline.of(graph)
-        pending = {fmt: worker.submit((outline, (fmt,)))
-                   for fmt, worker in self._workers.items()}
-        return PendingPictures(tuple(pending), functools.cache(
-            lambda: {fmt: wait()[fmt] for fmt, wait in pending.items()}))
+        pending = self._worker.submit((GraphOutline.of(graph), self.formats))
+        return PendingPictures(self.formats, functools.cache(pending))
 
     def close(self) -> None:
-        for worker in self._workers.values():
-            worker.close()
+        self._worker.close()
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
-"""The plot graph drawn in child processes: the same bytes as drawn here, one child per
-format, a failure in a child raised here, closed for good; and through the pipeline, which
-draws the formats no child draws."""
+"""The plot graph drawn in a child process: the same bytes as drawn here, every format in one
+child, a failure in the child raised here, closed for good; and through the pipeline, which
+draws the formats the child does not."""
 
 import os
 
@@ -18,17 +18,18 @@ def graph():
     return learn_plot_graph(clustering_of_corpus(load_corpus(), "shipped corpus"))
 
 
-def test_the_children_draw_the_same_bytes_as_this_process(graph):
+def test_the_child_draws_the_same_bytes_as_this_process(graph):
     expected = draw_plot_graph_formats(graph)
     with DrawingProcess() as painter:
-        pids = {fmt: worker._process.pid for fmt, worker in painter._workers.items()}
+        child = painter._worker._process
         pending = painter.submit(graph)
         assert pending.formats == ("png", "svg")
         pictures = pending.wait()
-        assert painter.submit(graph).wait() == pictures  # a second graph, the same children
+        assert painter.submit(graph).wait() == pictures  # a second graph, the same child
+        assert child.poll() is None and child.pid != os.getpid()
     assert set(pictures) == {"png", "svg"}
     assert pictures == expected
-    assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
+    assert child.poll() is not None  # closed: the child has ended
     with pytest.raises(ValueError, match="has been closed"):
         painter.submit(graph)
 
@@ -38,19 +39,20 @@ def test_the_outline_draws_what_the_graph_draws(graph):
         graph, ("svg",))
 
 
-def test_a_failure_in_a_child_is_raised_here(graph):
+def test_a_failure_in_the_child_is_raised_here(graph):
     with DrawingProcess(("svg",)) as painter:
         outline = GraphOutline.of(graph)
-        wait = painter._workers["svg"].submit((outline, ("gif",)))
-        with pytest.raises(RuntimeError, match="the plot graph's svg drawing failed: "
+        wait = painter._worker.submit((outline, ("gif",)))
+        with pytest.raises(RuntimeError, match="the plot graph's drawing failed: "
                                                "ValueError: picture format 'gif'"):
             wait()
+        assert painter.submit(graph).wait().keys() == {"svg"}  # the child goes on
     with pytest.raises(ValueError, match="picture format 'gif'"):
         DrawingProcess(("png", "gif"))
 
 
 @pytest.mark.parametrize("formats", [("png",), ("png", "svg")])
-def test_the_pipeline_writes_the_pictures_the_children_drew_and_draws_the_rest(
+def test_the_pipeline_writes_the_pictures_the_child_drew_and_draws_the_rest(
         graph, tmp_path, formats):
     from agents.story_learning.pipeline import learn_stories
 
@@ -60,7 +62,7 @@ def test_the_pipeline_writes_the_pictures_the_children_drew_and_draws_the_rest(
                                 check_agent=False, vectors="lexical", painter=painter)
         assert learned.pictures.formats == formats
         out = learned.write(tmp_path / "out")
-    assert learned.write(tmp_path / "again") == tmp_path / "again"  # the children's, kept
+    assert learned.write(tmp_path / "again") == tmp_path / "again"  # the child's, kept
     alone = learn_stories(clustering.corpus, clustering=clustering, describe=False,
                           check_agent=False, vectors="lexical").write(tmp_path / "alone")
     for name in ("plot_graph.png", "plot_graph.svg"):
