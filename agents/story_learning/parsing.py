@@ -12,8 +12,9 @@ Two parsers behind one function, :func:`parse_sentences`:
   adjectives. It knows spelling, not grammar: weaker, and :func:`load_parser` says so in a
   warning.
 
-Characters are found over the whole corpus (spaCy's PERSON entities, and proper nouns that
-are the subject of a verb) and never count as content words; as a subject they become a role:
+Characters are found over the whole corpus (spaCy's PERSON entities, read in the first few
+sentences of each proper noun, and proper nouns that are the subject of a verb) and never
+count as content words; as a subject they become a role:
 ``<main>`` (see :func:`_main_characters`; also "I", "we", "he", "she") or ``<other>``.
 """
 
@@ -93,6 +94,13 @@ class SentenceFeatures:
                 self.negated, self.modifiers, self.complement)
 
 
+NAMES_SAMPLE = 5
+"""Sentences per proper noun that the entity recognizer reads (:func:`_recognize_people`).
+On six crowd corpora, the shipped free text and a 10,000-sentence resample, the characters
+found are the same as with every sentence read (already with 3; with 1, one word differs on
+airport), from 10-48 sentences read instead of 138-1,683 distinct ones."""
+
+
 class SpacyParser:
     """spaCy's small English model from the pinned package, loaded and checked on first use."""
 
@@ -122,7 +130,8 @@ class SpacyParser:
         index: dict[str, int] = {}
         for text in texts:
             index.setdefault(text, len(index))
-        docs = list(self.nlp.pipe(list(index), batch_size=self.batch_size))
+        docs = list(self.nlp.pipe(list(index), batch_size=self.batch_size, disable=["ner"]))
+        _recognize_people(self.nlp.get_pipe("ner"), docs, self.batch_size)
         names = _spacy_names(docs)
         mentions = [[t.lower_ for t in doc if t.lower_ in names and t.dep_.startswith("nsubj")]
                     for doc in docs]
@@ -135,6 +144,23 @@ class SpacyParser:
                 cache[key] = _spacy_features(docs[key[0]], names, key[1])
             out.append(cache[key])
         return out
+
+
+def _recognize_people(ner, docs, batch_size: int) -> None:
+    """Run the entity recognizer ``ner`` on the first :data:`NAMES_SAMPLE` of ``docs`` that
+    each proper noun appears in, and on no other: its PERSON entities count only through
+    their proper nouns (:func:`_spacy_names`), a character's name recurs sentence after
+    sentence, and the recognizer took half of the parse's time. The other docs have no
+    entities."""
+    seen: Counter[str] = Counter()
+    chosen = []
+    for doc in docs:
+        forms = {t.lower_ for t in doc if t.pos_ == "PROPN"}
+        if any(seen[form] < NAMES_SAMPLE for form in forms):
+            chosen.append(doc)
+            seen.update(forms)
+    for _ in ner.pipe(chosen, batch_size=batch_size):  # sets each doc's entities
+        pass
 
 
 def _spacy_names(docs) -> frozenset[str]:

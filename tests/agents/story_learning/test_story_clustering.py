@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,6 +102,37 @@ def test_identical_texts_parse_once_and_alike(spacy_parser):
     features = parse_sentences(["Ana paid.", "Ana  paid.", "Ana paid."], ["1", "2", "3"],
                                spacy_parser)
     assert features[0] == features[1] == features[2]
+
+
+def test_the_entity_recognizer_reads_a_few_sentences_per_proper_noun(spacy_parser):
+    from agents.story_learning.parsing import NAMES_SAMPLE, _recognize_people
+
+    nlp = spacy_parser.nlp
+    texts = [f"Mary walked to shop number {n}." for n in range(NAMES_SAMPLE + 3)]
+    texts += ["The clerk smiled.", "Then Mary met Tom Baker at the bank."]
+    docs = list(nlp.pipe(texts, disable=["ner"]))
+    _recognize_people(nlp.get_pipe("ner"), docs, 16)
+    read = [doc.has_annotation("ENT_IOB") for doc in docs]
+    # Mary's first sentences, not her later ones nor the one without a proper noun; the
+    # last for Tom Baker's sake
+    assert read == [True] * NAMES_SAMPLE + [False] * 3 + [False, True]
+    assert {"mary", "tom", "baker"} <= {t.lower_ for doc in docs for e in doc.ents
+                                        if e.label_ == "PERSON" for t in e}
+
+
+def test_the_characters_are_those_of_every_sentence_read(spacy_parser):
+    from agents.story_learning.parsing import _recognize_people, _spacy_names
+
+    nlp = spacy_parser.nlp
+    path = Path(__file__).parents[3] / "agents" / "data" / "pharmacy_world_stories.txt"
+    corpus = read_stories_text(path.read_text(encoding="utf-8"), "free text")
+    texts = list(dict.fromkeys(" ".join(s.text.split()) for s in corpus.sentences()))
+    every = _spacy_names(list(nlp.pipe(texts)))
+    docs = list(nlp.pipe(texts, disable=["ner"]))
+    _recognize_people(nlp.get_pipe("ner"), docs, 256)
+    assert sum(doc.has_annotation("ENT_IOB") for doc in docs) < len(docs) / 2
+    assert len(every) >= 5  # the free text names its characters
+    assert _spacy_names(docs) == every
 
 
 def test_lexical_fallback_features():
