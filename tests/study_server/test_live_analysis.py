@@ -104,9 +104,15 @@ def test_the_live_report_refreshes_in_chromium(app, kit, tmp_path, browser):
         page.goto(f"{base}/researcher/analysis/")
         assert "no answers to analyse" in page.inner_text("#no-analysis")
         answer_all(app, kit, people=4)
-        page.wait_for_selector("#verdicts li", timeout=15_000)
         tests = client.get("/researcher/analysis/progress.json").get_json()["analysis"]["tests"]
-        assert page.locator("#verdicts li").count() == len(tests) > 0
+        assert len(tests) > 0
+        # A refresh while the answers were being stored shows fewer verdicts: wait for one
+        # that shows them all (polled, as the figures below).
+        deadline = time.monotonic() + 15
+        while (page.locator("#verdicts li").count() != len(tests)
+               and time.monotonic() < deadline):
+            page.wait_for_timeout(100)
+        assert page.locator("#verdicts li").count() == len(tests)
         page.wait_for_selector("img.figure")
         # Wait for every figure to load: polled from here, because the page's CSP forbids the
         # string evaluation wait_for_function uses while a predicate is still false.
