@@ -40,6 +40,8 @@ import threading
 import time
 from pathlib import Path
 
+from study_server.listen import DEFAULT_THREADS
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from serve import (  # noqa: E402
     SECRET,
@@ -47,6 +49,7 @@ from serve import (  # noqa: E402
     encode_request,
     percentile,
     read_response,
+    server_label,
     start_server,
     start_workers,
 )
@@ -213,7 +216,7 @@ def main() -> None:
         if args.workers:
             os.environ["QUIXOTE_DESIGN"] = str(design)
             process, port = start_workers(folder, folder, url, args.workers,
-                                          args.threads or 32)
+                                          args.threads or DEFAULT_THREADS)
         else:
             process, port = start_server(folder, folder, url, args.threads,
                                          ("--config", str(design), "--server", args.server))
@@ -238,9 +241,7 @@ def main() -> None:
         with sqlite3.connect(database) as connection:
             stored = connection.execute("SELECT count(*) FROM play_steps").fetchone()[0]
     elapsed = ended - start_at
-    server = (f"gunicorn, {args.workers} workers x {args.threads or 32} threads"
-              if args.workers else
-              f"{args.server}, {args.threads or 'its default number of'} threads")
+    server = server_label(args.server, args.workers, args.threads)
     print(f"server: {server}; SQLite WAL, synchronous=FULL; "
           f"{args.players} players at once on 127.0.0.1 (joining over {spread * 1e3:g} ms), "
           f"{args.steps} steps each, {args.think_ms:g} ms between a step's acknowledgement "

@@ -35,6 +35,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from study_server.listen import DEFAULT_THREADS
+
 SECRET = "benchmark-secret-key"
 TOKEN = "benchmark-researcher-token"
 IN_PROCESS_SESSIONS = 300
@@ -102,6 +104,14 @@ def start_server(folder: Path, replays: Path, url: str, threads: int | None,
         time.sleep(0.05)
     process.kill()
     raise RuntimeError("the server did not start: " + log.read_text())
+
+
+def server_label(server: str, workers: int, threads: int | None) -> str:
+    """What served a run, as the benchmarks print it (``threads`` None: the server's
+    default)."""
+    if workers:
+        return f"gunicorn, {workers} workers x {threads or DEFAULT_THREADS} threads"
+    return f"{server}, {threads or 'its default number of'} threads"
 
 
 def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int):
@@ -282,7 +292,7 @@ def main() -> None:
         clients, alone = clients[:-IN_PROCESS_SESSIONS], clients[-IN_PROCESS_SESSIONS:]
         if args.workers:
             process, port = start_workers(folder, replays, url, args.workers,
-                                          args.threads or 32)
+                                          args.threads or DEFAULT_THREADS)
         else:
             process, port = start_server(folder, replays, url, args.threads,
                                          ("--server", args.server))
@@ -306,9 +316,7 @@ def main() -> None:
             storage = f"SQLite {mode}, synchronous=FULL"
     answers_rate = len(answer_lat) / answer_time
     hello_rate = len(hello_lat) / hello_time
-    server = (f"gunicorn, {args.workers} workers x {args.threads or 32} threads"
-              if args.workers else
-              f"{args.server}, {args.threads or 'its default number of'} threads")
+    server = server_label(args.server, args.workers, args.threads)
     print(f"server: {server}; {storage}; {args.clients} concurrent clients on 127.0.0.1")
     print(f"answers stored: {stored} of {len(answer_lat)} acknowledged")
     print(f"answer endpoint:  {answers_rate:8.0f} answers/s  p50 "

@@ -4,7 +4,6 @@ design, with waitress or granian) and ``demo`` (the default study on freshly mad
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -88,9 +87,6 @@ def _run(args: argparse.Namespace, config: dict) -> int:
         if args.trusted_proxy:
             raise ValueError("--trusted-proxy is waitress's; serve behind a reverse proxy "
                              "with --server waitress")
-        if importlib.util.find_spec("granian") is None:
-            raise ValueError("--server granian needs the granian extra: pip install "
-                             "'quixote-study[granian]'")
         threads = DEFAULT_GRANIAN_THREADS if args.threads is None else args.threads
         serve_granian(config, args.host, args.port, threads, announce=_announce)
         return 0

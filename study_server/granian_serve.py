@@ -93,8 +93,8 @@ def serve_granian(config: dict, host: str, port: int, threads: int = DEFAULT_GRA
         from granian.constants import Interfaces
         from granian.server import Server
     except ImportError:
-        raise RuntimeError("granian is not installed: pip install 'quixote-study[granian]' "
-                           "(or serve with --server waitress)") from None
+        raise ValueError("--server granian needs the granian extra: pip install "
+                         "'quixote-study[granian]' (or serve with --server waitress)") from None
 
     from study_server.app import create_app
 
@@ -109,12 +109,6 @@ def serve_granian(config: dict, host: str, port: int, threads: int = DEFAULT_GRA
                     blocking_threads=threads, log_access=False)
     server.serve(target_loader=partial(_worker_application, config, host, port, announce),
                  wrap_loader=False)
-
-
-def _free_port(host: str) -> int:
-    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as probe:
-        probe.bind((host, 0))
-        return probe.getsockname()[1]
 
 
 def _announce_when_listening(host: str, port: int, urls: dict[str, str],
