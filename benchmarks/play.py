@@ -3,7 +3,7 @@ and committed, SQLite WAL with synchronous=FULL, the study's group commit) with 
 at once on loopback.
 
     python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads N]
-                              [--start-spread-ms MS] [--server granian] [--workers N]
+                              [--start-spread-ms MS] [--server auto|waitress|granian] [--workers N]
 
 Sessions already at the play phase (consented, play started, condition balanced) are written
 straight into the database first; the timed part is only HTTP requests to a real
@@ -16,8 +16,8 @@ evenly spaced, as people playing at once do not press their first key in the sam
 millisecond; ``--start-spread-ms 0`` sends every player's first step at the same instant (a
 burst of 100 steps at once, which no single process absorbs in 20 ms). Players run as
 threads in a few client processes, so that on a small machine the server gets the CPU.
-``--server granian`` serves with ``quixote serve --server granian`` (the ``granian``
-extra) instead of waitress; ``--workers N`` with gunicorn (N processes of ``--threads``
+``--server`` is passed to ``quixote serve`` (default ``auto``: granian where the ``granian``
+extra is installed, else waitress); ``--workers N`` with gunicorn (N processes of ``--threads``
 threads) instead of ``quixote serve``. Prints the acknowledgement latency (p50, p99, max;
 and the p99 from each player's 21st step on, after the start), the steps per second, the server's CPU time per
 step, that every acknowledged step is stored, the machine's CPU use and the share its
@@ -46,6 +46,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from serve import (  # noqa: E402
     SECRET,
     TOKEN,
+    add_server_argument,
     encode_request,
     percentile,
     read_response,
@@ -194,14 +195,13 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None,
                         help="server threads (per worker with --workers; default: the "
                              "server's)")
-    parser.add_argument("--server", choices=("waitress", "granian"), default="waitress",
-                        help="quixote serve --server (granian: the granian extra)")
+    add_server_argument(parser)
     parser.add_argument("--start-spread-ms", type=float, default=None,
                         help="players join evenly over this long (default: --think-ms; 0: "
                              "every first step at the same instant)")
     parser.add_argument("--workers", type=int, default=0,
                         help="serve with gunicorn, N worker processes (default: quixote "
-                             "serve, waitress)")
+                             "serve)")
     args = parser.parse_args()
     spread = (args.think_ms if args.start_spread_ms is None else args.start_spread_ms) / 1000
     load_before = os.getloadavg()[0]

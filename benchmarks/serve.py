@@ -4,7 +4,8 @@ acknowledged, several answers sharing one commit under load: group commit), and 
 same server's bare ``/healthz`` endpoint in the same run.
 
     python benchmarks/serve.py [--clients 32] [--answers-per-client 150] [--threads 32]
-                               [--workers N] [--db postgresql+psycopg://...]
+                               [--server auto|waitress|granian] [--workers N]
+                               [--db postgresql+psycopg://...]
 
 Sessions ready to answer (consented, pairs assigned, both replays reported ended) are
 written straight into the database first; the timed part is only HTTP requests to a real
@@ -12,8 +13,9 @@ written straight into the database first; the timed part is only HTTP requests t
 processes, each with one keep-alive connection, sending one request after another; they
 send pre-encoded bytes and read each response with a few lines of parsing, so that on a
 small machine the clients' CPU goes to the server rather than to ``http.client``. Last, the
-cost of one answer without HTTP: ``Journey.answer`` called in one thread. ``--threads 8``
-against the default 32 shows what the thread count does to the group commit.
+cost of one answer without HTTP: ``Journey.answer`` called in one thread. ``--server waitress
+--threads 8`` against waitress's default 32 shows what the thread count does to the group
+commit.
 
 ``--workers N`` serves the same study with gunicorn instead: N worker processes (gthread,
 ``--threads`` each) built by ``study_server.wsgi``, sharing the SQLite file through its
@@ -35,7 +37,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from study_server.listen import DEFAULT_THREADS
+from study_server.listen import DEFAULT_THREADS, SERVERS, chosen_server
 
 SECRET = "benchmark-secret-key"
 TOKEN = "benchmark-researcher-token"
@@ -106,12 +108,21 @@ def start_server(folder: Path, replays: Path, url: str, threads: int | None,
     raise RuntimeError("the server did not start: " + log.read_text())
 
 
+def add_server_argument(parser: argparse.ArgumentParser) -> None:
+    """``--server``, passed on to ``quixote serve`` (``auto`` by default, as there)."""
+    parser.add_argument("--server", choices=SERVERS, default="auto",
+                        help="quixote serve --server (default auto: granian if the granian "
+                             "extra is installed, else waitress)")
+
+
 def server_label(server: str, workers: int, threads: int | None) -> str:
-    """What served a run, as the benchmarks print it (``threads`` None: the server's
-    default)."""
+    """What served a run, as the benchmarks print it (``server`` as ``--server`` names it;
+    ``threads`` None: the server's default)."""
     if workers:
         return f"gunicorn, {workers} workers x {threads or DEFAULT_THREADS} threads"
-    return f"{server}, {threads or 'its default number of'} threads"
+    chosen = chosen_server(server)
+    how = " (--server auto)" if server == "auto" else ""
+    return f"{chosen}{how}, {threads or 'its default number of'} threads"
 
 
 def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int):
@@ -272,8 +283,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None,
                         help="server threads (per worker with --workers; default: the "
                              "server's)")
-    parser.add_argument("--server", choices=("waitress", "granian"), default="waitress",
-                        help="quixote serve --server (granian: the granian extra)")
+    add_server_argument(parser)
     parser.add_argument("--workers", type=int, default=0,
                         help="gunicorn worker processes instead of one quixote serve")
     parser.add_argument("--db", metavar="URL", help="a PostgreSQL database to use (emptied "

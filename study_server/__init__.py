@@ -4,8 +4,10 @@ researcher a live view and exports.
 
 Third stage of the pipeline: replays -> study -> answers. ``create_app`` builds the
 application from a study design (``default_study.toml`` is the paper's, with balanced
-assignment); ``quixote serve`` and ``quixote demo`` serve it with waitress. The database view
-``answers_export`` holds every answer in the columns of ``analysis.answers_schema``.
+assignment); ``quixote serve`` and ``quixote demo`` serve it with granian where the
+``granian`` extra is installed on Linux, else with waitress
+(``study_server.listen.chosen_server``). The database view ``answers_export`` holds every
+answer in the columns of ``analysis.answers_schema``.
 """
 
 from importlib import import_module

@@ -13,7 +13,7 @@ __all__ = ["register"]
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's subcommands to the ``quixote`` parser."""
     serve = subparsers.add_parser(
-        "serve", help="serve a study (waitress, 127.0.0.1:5000 by default)",
+        "serve", help="serve a study (granian if installed, else waitress; 127.0.0.1:5000)",
         description="Serve the user study of a design file with a production WSGI server.",
     )
     serve.add_argument("--config", metavar="FILE", help="study design (default: shipped)")
@@ -41,15 +41,17 @@ def _server_arguments(parser: argparse.ArgumentParser) -> None:
         DEFAULT_HOST,
         DEFAULT_PORT,
         DEFAULT_THREADS,
+        SERVERS,
     )
 
     parser.add_argument("--host", default=DEFAULT_HOST)
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="0 picks a free port")
     parser.add_argument("--instance", metavar="DIR", help="instance folder (keys, SQLite "
                         "database; default $QUIXOTE_INSTANCE, else ./instance)")
-    parser.add_argument("--server", choices=("waitress", "granian"), default="waitress",
-                        help="waitress (default: pure Python, everywhere) or granian (the "
-                        "granian extra: HTTP in Rust; a shorter tail under load)")
+    parser.add_argument("--server", choices=SERVERS, default="auto",
+                        help="granian (the granian extra: HTTP in Rust, a shorter tail under "
+                        "load) or waitress (pure Python, everywhere); auto, the default: "
+                        "granian if it is installed, on Linux, without --trusted-proxy")
     parser.add_argument("--threads", type=int, default=None, help="threads serving requests "
                         f"(default {DEFAULT_THREADS} with waitress, {DEFAULT_GRANIAN_THREADS} "
                         "with granian)")
@@ -69,9 +71,7 @@ def _announce(urls: dict[str, str]) -> None:
 
 
 def _run(args: argparse.Namespace, config: dict) -> int:
-    from study_server.app import create_app
-    from study_server.listen import DEFAULT_THREADS
-    from study_server.serve import serve
+    from study_server.listen import chosen_server
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
     config["WORKBENCH_WARM_UP"] = True  # a server: load the workbench's tools ahead of edits
@@ -80,7 +80,10 @@ def _run(args: argparse.Namespace, config: dict) -> int:
             raise ValueError(f"--sessions-per-address {args.sessions_per_address} is not "
                              "valid; expected 0 (no limit) or more")
         config["NEW_SESSIONS_PER_ADDRESS"] = args.sessions_per_address
-    if args.server == "granian":
+    server = chosen_server(args.server, args.trusted_proxy)
+    print(f"serving with {server}" + (" (--server auto)" if args.server == "auto" else ""),
+          flush=True)
+    if server == "granian":
         from study_server.granian_serve import serve_granian
         from study_server.listen import DEFAULT_GRANIAN_THREADS
 
@@ -90,6 +93,10 @@ def _run(args: argparse.Namespace, config: dict) -> int:
         threads = DEFAULT_GRANIAN_THREADS if args.threads is None else args.threads
         serve_granian(config, args.host, args.port, threads, announce=_announce)
         return 0
+    from study_server.app import create_app
+    from study_server.listen import DEFAULT_THREADS
+    from study_server.serve import serve
+
     app = create_app(config)
     threads = DEFAULT_THREADS if args.threads is None else args.threads
     serve(app, args.host, args.port, threads, announce=_announce,

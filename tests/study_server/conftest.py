@@ -188,7 +188,9 @@ class ServerProcess:
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
             start_new_session=True)  # a group of its own: granian's worker is in it too
         deadline = time.monotonic() + 60
+        self.announced = []  # what it printed up to its URLs
         for line in self.process.stdout:
+            self.announced.append(line)
             found = re.search(r"participant URL: http://127\.0\.0\.1:(\d+)/", line)
             if found:
                 self.port = int(found.group(1))
@@ -235,6 +237,13 @@ def server_process(tmp_path, replay_dir):
     for server in started:
         server.stop()
 
+
+@pytest.fixture
+def without_granian(monkeypatch):
+    """granian as if it were not installed, for the test."""
+    for name in [m for m in sys.modules if m == "granian" or m.startswith("granian.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "granian", None)
 
 def postgres_tool(name: str) -> str | None:
     """A PostgreSQL server program: on PATH, else where Debian puts it (newest version)."""

@@ -118,10 +118,7 @@ def test_trusted_proxy_is_refused_with_granian(tmp_path, capsys):
 
 
 def test_without_the_extra_the_command_says_so_and_writes_nothing(tmp_path, capsys,
-                                                                  monkeypatch):
-    for name in [m for m in sys.modules if m == "granian" or m.startswith("granian.")]:
-        monkeypatch.delitem(sys.modules, name)
-    monkeypatch.setitem(sys.modules, "granian", None)  # as if it were not installed
+                                                                  without_granian):
     assert main(["serve", "--server", "granian", "--port", "0",
                  "--instance", str(tmp_path / "instance")]) == 2
     assert "--server granian needs the granian extra" in capsys.readouterr().err
