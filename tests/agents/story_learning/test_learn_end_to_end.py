@@ -109,10 +109,11 @@ def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
     pytest.param("q-learning", marks=pytest.mark.xfail(
         strict=True, reason="after the paper's 200,000 episodes Q-learning (seed 0) has not "
         "converged to value iteration's agent on the learned tree: it steals weak drugs at "
-        "step 34 in C2 and C3 (after 1,000,000 episodes it is acceptable: the test below); "
-        "the purchases' low confidence weights (0.11, 0.13) are not the cause: mapped by "
-        "hand at weight 1, two seeds of three still steal after 200,000 episodes; with "
-        "expected outcomes it is acceptable after 200,000: the last test"))))
+        "step 34 in C2 and C3 (seeds 0-4 all steal in C2 or C3). After the clinic's failed "
+        "examination its Q-values at the pharmacy's door are -4.7 to 0.7 where value "
+        "iteration's are 11.7 to 13.7: those states are learned too little. After 1,000,000 "
+        "episodes it is acceptable (the test below), and after 200,000 with either option "
+        "(the last test)"))))
 def test_the_learned_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         learned_folder, hand_made, solver):
     unactable = _check(learned_folder, hand_made, solver, same_order=False)
@@ -130,12 +131,14 @@ def test_q_learning_reaches_the_hand_made_errands_on_the_learned_events_given_mo
     assert all("told by" in edge for edge in unactable)
 
 
-def test_q_learning_with_expected_outcomes_reaches_the_hand_made_errands_in_200000_episodes(
-        learned_folder, hand_made):
-    """The paper's 200,000 episodes suffice on the learned events (seed 0) when an
-    examination is updated towards the mean of its two outcomes (``--expected-outcomes``):
-    the noise of the drawn outcome is what kept plain Q-learning from converging."""
-    config = QLearningConfig(seed=0, expected_outcomes=True)
+@pytest.mark.parametrize("option", ("expected_outcomes", "optimistic"))
+def test_q_learning_with_either_option_reaches_the_hand_made_errands_in_200000_episodes(
+        learned_folder, hand_made, option):
+    """The paper's 200,000 episodes suffice on the learned events (seed 0) with either of
+    Q-learning's two options: an examination updated towards the mean of its two outcomes
+    (``--expected-outcomes``), or Q started at the story reward still to pay
+    (``--optimistic``), which has the states after a failed examination tried."""
+    config = QLearningConfig(seed=0, **{option: True})
     assert config.episodes == 200_000
     unactable = _check(learned_folder, hand_made, "q-learning", same_order=False,
                        config=config)
