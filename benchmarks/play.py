@@ -3,7 +3,8 @@ and committed, SQLite WAL with synchronous=FULL, the study's group commit) with 
 at once on loopback.
 
     python benchmarks/play.py [--players 100] [--steps 120] [--think-ms 200] [--threads N]
-                              [--start-spread-ms MS] [--server auto|waitress|granian] [--workers N]
+                              [--start-spread-ms MS] [--server auto|waitress|granian]
+                              [--workers N]
 
 Sessions already at the play phase (consented, play started, condition balanced) are written
 straight into the database first; the timed part is only HTTP requests to a real
@@ -16,14 +17,15 @@ evenly spaced, as people playing at once do not press their first key in the sam
 millisecond; ``--start-spread-ms 0`` sends every player's first step at the same instant (a
 burst of 100 steps at once, which no single process absorbs in 20 ms). Players run as
 threads in a few client processes, so that on a small machine the server gets the CPU.
-``--server`` is passed to ``quixote serve`` (default ``auto``: granian where the ``granian``
-extra is installed, else waitress); ``--workers N`` with gunicorn (N processes of ``--threads``
-threads) instead of ``quixote serve``. Prints the acknowledgement latency (p50, p99, max;
-and the p99 from each player's 21st step on, after the start), the steps per second, the server's CPU time per
-step, that every acknowledged step is stored, the machine's CPU use and the share its
-hypervisor took for other machines during the run (steal: on a shared virtual machine the
-latency swings with it), and the disk's own fsync latency (every acknowledged step waits for
-one commit, so for at least one fsync).
+``--server`` is passed to ``quixote serve`` (default ``auto``: granian where the
+``granian`` extra is installed, else waitress); ``--workers N`` serves with gunicorn (N
+processes of ``--threads`` threads) instead of ``quixote serve``. Prints the
+acknowledgement latency (p50, p99, max; and the p99 from each player's 21st step on, after
+the start), the steps per second, the server's CPU time per step, that every acknowledged
+step is stored, the machine's CPU use and the share its hypervisor took for other machines
+during the run (steal: on a shared virtual machine the latency swings with it), and the
+disk's own fsync latency (every acknowledged step waits for one commit, so for at least one
+fsync).
 """
 
 from __future__ import annotations

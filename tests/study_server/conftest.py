@@ -245,6 +245,7 @@ def without_granian(monkeypatch):
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "granian", None)
 
+
 def postgres_tool(name: str) -> str | None:
     """A PostgreSQL server program: on PATH, else where Debian puts it (newest version)."""
     found = shutil.which(name)
