@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from functools import partial
 from pathlib import Path
 
 __all__ = ["register"]
@@ -64,7 +65,8 @@ def _server_arguments(parser: argparse.ArgumentParser) -> None:
                         "participant's address)")
 
 
-def _announce(urls: dict[str, str]) -> None:
+def _announce(server: str, urls: dict[str, str]) -> None:
+    print(f"serving with {server}", flush=True)
     print(f"participant URL: {urls['participant']}", flush=True)
     print(f"researcher URL:  {urls['researcher']}", flush=True)
     print(f"researcher token: in {urls['token']} (never printed)", flush=True)
@@ -81,8 +83,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
                              "valid; expected 0 (no limit) or more")
         config["NEW_SESSIONS_PER_ADDRESS"] = args.sessions_per_address
     server = chosen_server(args.server, args.trusted_proxy)
-    print(f"serving with {server}" + (" (--server auto)" if args.server == "auto" else ""),
-          flush=True)
+    announce = partial(_announce, server + (" (--server auto)" if args.server == "auto" else ""))
     if server == "granian":
         from study_server.granian_serve import serve_granian
         from study_server.listen import DEFAULT_GRANIAN_THREADS
@@ -91,7 +92,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
             raise ValueError("--trusted-proxy is waitress's; serve behind a reverse proxy "
                              "with --server waitress")
         threads = DEFAULT_GRANIAN_THREADS if args.threads is None else args.threads
-        serve_granian(config, args.host, args.port, threads, announce=_announce)
+        serve_granian(config, args.host, args.port, threads, announce=announce)
         return 0
     from study_server.app import create_app
     from study_server.listen import DEFAULT_THREADS
@@ -99,7 +100,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
 
     app = create_app(config)
     threads = DEFAULT_THREADS if args.threads is None else args.threads
-    serve(app, args.host, args.port, threads, announce=_announce,
+    serve(app, args.host, args.port, threads, announce=announce,
           trusted_proxy=args.trusted_proxy)
     return 0
 

@@ -106,7 +106,7 @@ def serve_granian(config: dict, host: str, port: int, threads: int = DEFAULT_GRA
     checked.extensions["quixote"].engine.dispose()
     port = port or _free_port(host)
     server = Server("study", address=host, port=port, interface=Interfaces.WSGI, workers=1,
-                    blocking_threads=threads, log_access=False)
+                    blocking_threads=threads, websockets=False, log_access=False)
     server.serve(target_loader=partial(_worker_application, config, host, port, announce),
                  wrap_loader=False)
 
