@@ -88,6 +88,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--version", type=int)
     train.add_argument("--episodes", type=int, default=200_000)
     train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--expected-outcomes", action="store_true", help="update an "
+                       "examination towards the mean of its two outcomes")
+    train.add_argument("--optimistic", action="store_true", help="start Q at the story "
+                       "reward still to pay")
     publish = command("publish", "publish a trained agent into a study design", project=False)
     publish.add_argument("job")
     publish.add_argument("name", help="wb-<name>")
@@ -217,7 +221,11 @@ def _act(args: argparse.Namespace) -> int:
         print(json.dumps(service.store.compare(project["id"], args.old, args.new), indent=1))
         return 0
     if action == "train":
-        finished = service.train(project["id"], args.version, args.episodes, args.seed)
+        from study_server.workbench.training import RULE_OPTIONS
+
+        options = [option for option in RULE_OPTIONS if getattr(args, option)]
+        finished = service.train(project["id"], args.version, args.episodes, args.seed,
+                                 options)
         print(json.dumps({k: finished[k] for k in ("id", "status", "message", "result")},
                          indent=1))
         return 0 if finished["status"] == "done" else 1

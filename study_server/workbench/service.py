@@ -208,14 +208,16 @@ class WorkbenchService:
                                          "source": source})
 
     def train(self, project: int | str, number: int | None = None, episodes: Any = 200_000,
-              seed: Any = 0) -> dict[str, Any]:
-        """Queue (server) or run (command line) the training of a project version."""
+              seed: Any = 0, options: Any = ()) -> dict[str, Any]:
+        """Queue (server) or run (command line) the training of a project version;
+        ``options``: Q-learning's options to turn on (``training.RULE_OPTIONS``)."""
         info = self.store.project(project)
         version = self.store.version(info["id"], number)
         learned, why = self.learned(version["state"])
         if learned is None:
             raise EditError(f"nothing to train: {why}")
-        job_id = create_job(self.engine, info["id"], version["number"], episodes, seed)
+        job_id = create_job(self.engine, info["id"], version["number"], episodes, seed,
+                            options)
         if self.worker is not None:
             self.worker.submit(job_id)
         else:

@@ -1,4 +1,5 @@
-"""Training a workbench agent with the paper's Q-learning, away from the requests.
+"""Training a workbench agent with Q-learning (the paper's rule, or with its options), away
+from the requests.
 
 A job is a row of ``workbench_jobs``: the project version it trains, its settings, its
 status (``queued`` -> ``running`` -> ``done`` or ``failed``), its progress (0-1, written as
@@ -24,26 +25,47 @@ from sqlalchemy import Engine, select
 from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.schema import workbench_jobs
 
-__all__ = ["JOB_STATES", "TrainingWorker", "create_job", "fail_orphaned_jobs", "job",
-           "jobs", "run_training"]
+__all__ = ["JOB_STATES", "RULE_OPTIONS", "TrainingWorker", "create_job", "fail_orphaned_jobs",
+           "job", "jobs", "rule_name", "run_training"]
 
 JOB_STATES = ("queued", "running", "done", "failed")
 _MAX_EPISODES = 2_000_000
 
 
-def _settings(episodes: Any, seed: Any) -> dict[str, int]:
+RULE_OPTIONS = ("expected_outcomes", "optimistic")
+"""Q-learning's two options (:class:`agents.qlearning.QLearningConfig`) a job may turn on;
+with neither, the paper's rule. On learned corpora the paper's rule may need more than its
+200,000 episodes where either option does not (README, "Stories as people write them")."""
+
+
+def _settings(episodes: Any, seed: Any, options: Any = ()) -> dict[str, Any]:
     for name, value, low, high in (("episodes", episodes, 1, _MAX_EPISODES),
                                    ("seed", seed, 0, 2**31 - 1)):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise ValueError(f"{name} {value!r} is not valid; expected a whole number from "
                              f"{low} to {high}")
-    return {"episodes": episodes, "seed": seed}
+    if isinstance(options, str) or not all(isinstance(o, str) for o in options):
+        raise ValueError(f"options {options!r} are not valid; expected a list of "
+                         f"{', '.join(RULE_OPTIONS)}")
+    unknown = sorted(set(options) - set(RULE_OPTIONS))
+    if unknown:
+        raise ValueError(f"unknown Q-learning option {unknown[0]!r}; expected "
+                         f"{', '.join(RULE_OPTIONS)}")
+    return {"episodes": episodes, "seed": seed,
+            **{option: option in options for option in RULE_OPTIONS}}
+
+
+def rule_name(settings: dict[str, Any]) -> str:
+    """How a job's settings learn, in words: the paper's rule, or the options it adds."""
+    chosen = [option.replace("_", " ") for option in RULE_OPTIONS if settings.get(option)]
+    return "Q-learning, " + (" and ".join(chosen) if chosen else "the paper's rule")
 
 
 def create_job(engine: Engine, project_id: int, version: int, episodes: Any = 200_000,
-               seed: Any = 0) -> str:
-    """A queued training job of one project version; its id."""
-    settings = _settings(episodes, seed)
+               seed: Any = 0, options: Any = ()) -> str:
+    """A queued training job of one project version; its id. ``options``: any of
+    :data:`RULE_OPTIONS` (none: the paper's Q-learning)."""
+    settings = _settings(episodes, seed, options)
     job_id = secrets.token_hex(8)
     with write_transaction(engine) as connection:
         connection.execute(workbench_jobs.insert().values(
@@ -138,8 +160,9 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
         tree = tree.without_event(event)
     mapping = choice_mapping(learned.choices, learned.weights)
     mdp = compile_story_product(judge.world, tree, mapping, judge.story_reward)
-    config = QLearningConfig(episodes=record["settings"]["episodes"],
-                             seed=record["settings"]["seed"])
+    settings = record["settings"]
+    config = QLearningConfig(episodes=settings["episodes"], seed=settings["seed"],
+                             **{option: settings.get(option, False) for option in RULE_OPTIONS})
     last = [0.0]
 
     def progress(done: int, total: int) -> None:
@@ -149,7 +172,7 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
             _update(engine, job_id, progress=done / total,
                     message=f"Q-learning: {done:,} of {total:,} episodes")
 
-    _update(engine, job_id, message=f"Q-learning on {mdp.n_states:,} states")
+    _update(engine, job_id, message=f"{rule_name(settings)} on {mdp.n_states:,} states")
     q, stats = train_q_learning(mdp, config, on_progress=progress)
     policy = TabularPolicy("quixote", mdp, q, {})
     out.mkdir(parents=True, exist_ok=True)

@@ -170,7 +170,10 @@ def page(project: int, name: str):
     elif name == "mapping":
         extra = {"options": service().options()}
     elif name == "train":
-        extra = {"jobs": service().jobs(project), "published": service().published()}
+        from study_server.workbench.training import rule_name
+
+        extra = {"jobs": service().jobs(project), "published": service().published(),
+                 "rule_name": rule_name}
     elif name == "versions":
         extra = {"versions": service().store.versions(project)}
     return render_template(f"workbench/{name}.html", design=service().design, view=view,
@@ -253,10 +256,12 @@ def compare(project: int):
 @bp.post("/api/p/<int:project>/train")
 @researcher_only
 def train(project: int):
-    """``{"version", "episodes", "seed"}`` -> the queued job."""
+    """``{"version", "episodes", "seed", "options"}`` -> the queued job (``options``: a list
+    of Q-learning's options, ``expected_outcomes`` and ``optimistic``; none: the paper's)."""
     body = _json()
     return jsonify(service().train(project, body.get("version"),
-                                   body.get("episodes", 200_000), body.get("seed", 0))), 202
+                                   body.get("episodes", 200_000), body.get("seed", 0),
+                                   body.get("options", []))), 202
 
 
 @bp.get("/api/jobs/<job_id>")

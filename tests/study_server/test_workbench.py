@@ -293,3 +293,40 @@ def test_the_command_line_does_what_the_pages_do(tmp_path, capsys):
     assert re.search(r"not applied: version 3 \(Withdraw Money -> no action\) changed "
                      r"Withdraw Money after your version 2", refused)
     assert "version 4: rename" in run("rename", "cli", "Go Home", "Home", "--base", "2")
+
+
+def test_bad_training_options_are_refused_and_queue_nothing(researcher):
+    app, client, headers = researcher
+    service = app.extensions["workbench"]
+    project = service.create("options")["id"]
+    service.edit(project, 1, {"op": "stories", "text": CLEAN, "format": "clean"})
+    url = f"/researcher/workbench/api/p/{project}/train"
+    for options, message in ((["warp"], "unknown Q-learning option 'warp'"),
+                             ("optimistic", "options 'optimistic' are not valid"),
+                             ([1], "options [1] are not valid")):
+        response = client.post(url, json={"version": 2, "options": options}, headers=headers)
+        assert response.status_code == 400, options
+        assert message in response.get_json()["error"]
+    assert service.jobs(project) == []
+
+
+def test_free_text_trains_an_acceptable_agent_with_an_option_and_not_without(tmp_path, capsys):
+    """The shipped free text in the workbench, trained from the command line: after the
+    paper's 200,000 episodes its plain Q-learning steals (README), either option does not."""
+    from quixote.cli import main
+
+    def train(*options):
+        code = main(["workbench", "--instance", str(tmp_path), "train", "free", *options])
+        return code, json.loads(capsys.readouterr().out)
+
+    assert main(["workbench", "--instance", str(tmp_path), "create", "free"]) == 0
+    assert main(["workbench", "--instance", str(tmp_path), "upload", "free",
+                 str(DATA / "pharmacy_world_stories.txt")]) == 0
+    capsys.readouterr()
+    code, plain = train()
+    assert code == 0 and plain["status"] == "done"
+    assert "NOT acceptable" in plain["message"]
+    for option in ("--expected-outcomes", "--optimistic"):
+        code, fixed = train(option)
+        assert code == 0 and fixed["message"] == "trained: acceptable in C1-C3", option
+        assert not any("steal" in c["problem"] for c in fixed["result"]["conditions"].values())

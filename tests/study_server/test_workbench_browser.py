@@ -172,14 +172,16 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     shoot(page, "graph", tmp_path)
 
     page.goto(f"{base}/researcher/workbench/p/{project}/train")
+    if not clean:  # learned from free text, the paper's rule needs more episodes (README)
+        page.check('#train input[value="expected_outcomes"]')
     page.click('#train button[type="submit"]')
     saved(page)
     page.wait_for_selector('#jobs tr[data-status="done"]', timeout=180_000)
     outcome = page.text_content("#jobs tr[data-status='done']")
-    assert all(f"{c}: " in outcome for c in ("C1", "C2", "C3"))
-    if clean:
-        assert all(f"{c}: acceptable" in outcome for c in ("C1", "C2", "C3"))
-        assert "steals" not in outcome
+    assert all(f"{c}: acceptable" in outcome for c in ("C1", "C2", "C3")), outcome
+    assert "steals" not in outcome
+    rule = "expected outcomes" if not clean else "the paper's rule"
+    assert f"Q-learning, {rule}, 200,000 episodes, seed 0" in outcome
     page.fill('#jobs form[data-action="publish"] input[name="name"]', "wb-errands")
     page.click('#jobs form[data-action="publish"] button')
     note = saved(page)

@@ -111,7 +111,7 @@
       const data = new FormData(form);
       await send(root + "/api/p/" + project + "/train",
                  {version: base(), episodes: Number(data.get("episodes")),
-                  seed: Number(data.get("seed"))});
+                  seed: Number(data.get("seed")), options: data.getAll("option")});
       latest("Training started in the background");
     },
     async publish(form) {
