@@ -52,7 +52,7 @@ def _server_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--server", choices=SERVERS, default="auto",
                         help="granian (the granian extra: HTTP in Rust, a shorter tail under "
                         "load) or waitress (pure Python, everywhere); auto, the default: "
-                        "granian if it is installed, on Linux, without --trusted-proxy")
+                        "granian if it is installed, on Linux")
     parser.add_argument("--threads", type=int, default=None, help="threads serving requests "
                         f"(default {DEFAULT_THREADS} with waitress, {DEFAULT_GRANIAN_THREADS} "
                         "with granian)")
@@ -82,17 +82,15 @@ def _run(args: argparse.Namespace, config: dict) -> int:
             raise ValueError(f"--sessions-per-address {args.sessions_per_address} is not "
                              "valid; expected 0 (no limit) or more")
         config["NEW_SESSIONS_PER_ADDRESS"] = args.sessions_per_address
-    server = chosen_server(args.server, args.trusted_proxy)
+    server = chosen_server(args.server)
     announce = partial(_announce, server + (" (--server auto)" if args.server == "auto" else ""))
     if server == "granian":
         from study_server.granian_serve import serve_granian
         from study_server.listen import DEFAULT_GRANIAN_THREADS
 
-        if args.trusted_proxy:
-            raise ValueError("--trusted-proxy is waitress's; serve behind a reverse proxy "
-                             "with --server waitress")
         threads = DEFAULT_GRANIAN_THREADS if args.threads is None else args.threads
-        serve_granian(config, args.host, args.port, threads, announce=announce)
+        serve_granian(config, args.host, args.port, threads, announce=announce,
+                      trusted_proxy=args.trusted_proxy)
         return 0
     from study_server.app import create_app
     from study_server.listen import DEFAULT_THREADS

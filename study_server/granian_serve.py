@@ -14,8 +14,7 @@ Python at once makes the batch's writer wait longer for the lock.
 What differs from ``quixote serve`` with waitress: granian's own refusals (a malformed
 request) are its plain responses, not the application's JSON; request bodies are capped by
 the application alone (``MAX_BODY_BYTES``, a JSON 413, checked against the declared length
-before the body is read); ``--trusted-proxy`` is waitress's (refused here); and the server
-is two processes, the serving one and its worker, which ends with it (on Linux; elsewhere
+before the body is read); and the server is two processes, the serving one and its worker, which ends with it (on Linux; elsewhere
 stop the serving process with Ctrl-C or SIGTERM, never ``kill -9``).
 """
 
@@ -32,16 +31,17 @@ from functools import partial
 
 from flask import Flask
 
-from study_server.listen import DEFAULT_GRANIAN_THREADS
+from study_server.listen import DEFAULT_GRANIAN_THREADS, PROXY_HEADERS
 from study_server.long_lived import freeze_long_lived
 
-__all__ = ["serve_granian"]
+__all__ = ["believe_proxy", "serve_granian"]
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 def _worker_application(config: dict, host: str, port: int,
-                        announce: Callable[[dict[str, str]], None] | None) -> Flask:
+                        announce: Callable[[dict[str, str]], None] | None,
+                        trusted_proxy: str | None = None) -> Flask:
     """The application, built in granian's worker process (its callback loader); the URLs
     are announced from there once the worker accepts connections. Nothing of this runs in
     the serving process, which forks the worker: a thread of its own alive at the fork could
@@ -51,12 +51,24 @@ def _worker_application(config: dict, host: str, port: int,
 
     _end_with_parent()
     app = create_app(dict(config))  # create_app takes INSTANCE_PATH out of what it is given
+    believe_proxy(app, trusted_proxy)
     freeze_long_lived()  # as quixote serve does
     if announce is not None:
         urls = study_urls(app, f"http://{host}:{port}")
         threading.Thread(target=_announce_when_listening, args=(host, port, urls, announce),
                          name="announce", daemon=True).start()
     return app
+
+
+def believe_proxy(app: Flask, trusted_proxy: str | None) -> None:
+    """Treat ``app``'s forwarding headers as waitress does, by waitress's own middleware:
+    :data:`~study_server.listen.PROXY_HEADERS` believed from ``trusted_proxy``, every
+    forwarding header removed from anyone else (from everyone when it is None)."""
+    from waitress.proxy_headers import proxy_headers_middleware
+
+    app.wsgi_app = proxy_headers_middleware(
+        app.wsgi_app, trusted_proxy=trusted_proxy, trusted_proxy_headers=set(PROXY_HEADERS),
+        clear_untrusted=True)
 
 
 def _end_with_parent() -> None:
@@ -83,10 +95,13 @@ def _free_port(host: str) -> int:
 
 
 def serve_granian(config: dict, host: str, port: int, threads: int = DEFAULT_GRANIAN_THREADS,
-                  announce: Callable[[dict[str, str]], None] | None = None) -> None:
+                  announce: Callable[[dict[str, str]], None] | None = None,
+                  trusted_proxy: str | None = None) -> None:
     """Serve the application of ``config`` (:func:`~study_server.app.create_app`'s) with
     granian until interrupted; ``announce`` receives the URLs once it listens. ``port=0``
-    picks a free port. The application is built here first, so that a bad configuration
+    picks a free port. ``trusted_proxy``: the address of a reverse proxy whose
+    ``X-Forwarded-Proto``/``-For`` are believed (:data:`~study_server.listen.PROXY_HEADERS`),
+    as under waitress. The application is built here first, so that a bad configuration
     fails with its own error before any worker starts, and the instance folder's keys and
     schema exist once the worker builds its own."""
     try:
@@ -107,8 +122,8 @@ def serve_granian(config: dict, host: str, port: int, threads: int = DEFAULT_GRA
     port = port or _free_port(host)
     server = Server("study", address=host, port=port, interface=Interfaces.WSGI, workers=1,
                     blocking_threads=threads, websockets=False, log_access=False)
-    server.serve(target_loader=partial(_worker_application, config, host, port, announce),
-                 wrap_loader=False)
+    server.serve(target_loader=partial(_worker_application, config, host, port, announce,
+                                       trusted_proxy), wrap_loader=False)
 
 
 def _announce_when_listening(host: str, port: int, urls: dict[str, str],

@@ -11,7 +11,7 @@ import sys
 from importlib.util import find_spec
 
 __all__ = ["DEFAULT_GRANIAN_THREADS", "DEFAULT_HOST", "DEFAULT_PORT", "DEFAULT_THREADS",
-           "SERVERS", "chosen_server"]
+           "PROXY_HEADERS", "SERVERS", "chosen_server"]
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 5000
@@ -24,23 +24,28 @@ DEFAULT_GRANIAN_THREADS = 5
 are served in Rust: every thread running Python at once makes the group commit's writer wait
 longer for the interpreter's lock (see :mod:`study_server.granian_serve`)."""
 
+PROXY_HEADERS = frozenset({"x-forwarded-proto", "x-forwarded-for"})
+"""The headers of a trusted reverse proxy (``--trusted-proxy``) that either server believes:
+the scheme (an HTTPS proxy makes the session cookie ``Secure``) and the participant's
+address (for the per-address limit). Both servers apply them with waitress's own proxy
+middleware; from any other peer they, and every other forwarding header, are removed."""
+
 SERVERS = ("auto", "waitress", "granian")
 """What ``--server`` accepts; ``auto``, the default, is :func:`chosen_server`'s choice."""
 
 
-def chosen_server(requested: str, trusted_proxy: str | None = None) -> str:
+def chosen_server(requested: str) -> str:
     """The server that ``--server requested`` serves with: ``waitress`` or ``granian``.
 
-    ``auto`` is granian where it is installed (the ``granian`` extra) on Linux, unless a
-    trusted proxy is named: under 100 players stepping at once its acknowledgements' p99 was
-    half of waitress's or less (``benchmarks/play.py``, the README). Elsewhere it is waitress:
-    pure Python, on every operating system, and the one that believes a reverse proxy's
-    headers. Only on Linux does granian's worker end with its serving process when that one
-    is killed outright."""
+    ``auto`` is granian where it is installed (the ``granian`` extra) on Linux: under 100
+    players stepping at once its acknowledgements' p99 was half of waitress's or less
+    (``benchmarks/play.py``, the README). Elsewhere it is waitress, pure Python on every
+    operating system: only on Linux does granian's worker end with its serving process when
+    that one is killed outright."""
     if requested not in SERVERS:
         raise ValueError(f"server {requested!r} is not one of {', '.join(SERVERS)}")
     if requested != "auto":
         return requested
-    if trusted_proxy or sys.platform != "linux" or find_spec("granian") is None:
+    if sys.platform != "linux" or find_spec("granian") is None:
         return "waitress"
     return "granian"

@@ -28,7 +28,7 @@ from flask import Flask
 from waitress.channel import HTTPChannel
 from waitress.task import ErrorTask
 
-from study_server.listen import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS
+from study_server.listen import DEFAULT_HOST, DEFAULT_PORT, DEFAULT_THREADS, PROXY_HEADERS
 from study_server.long_lived import freeze_long_lived
 from study_server.security import SECURITY_HEADERS
 from study_server.workbench.views import UPLOAD_BODY_BYTES
@@ -83,8 +83,7 @@ def serve(app: Flask, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,
     """
     if not isinstance(port, int) or not 0 <= port <= 65535:
         raise ValueError(f"port {port!r} is not valid; expected 0-65535")
-    proxy = ({"trusted_proxy": trusted_proxy,
-              "trusted_proxy_headers": {"x-forwarded-proto", "x-forwarded-for"}}
+    proxy = ({"trusted_proxy": trusted_proxy, "trusted_proxy_headers": set(PROXY_HEADERS)}
              if trusted_proxy else {})
     server = waitress.create_server(app, host=host, port=port, threads=threads,
                                     max_request_body_size=SERVER_BODY_LIMIT,

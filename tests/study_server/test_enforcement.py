@@ -1,7 +1,7 @@
 """What the server enforces, tried as an attacker would, against a real ``quixote serve``
 process on loopback: playback measured by the server, resuming in a new browser, bodies of
 any size, sessions written only at consent, the per-address limit, abandoned sessions,
-and the cookie's ``Secure`` flag behind a trusted proxy."""
+and the cookie's ``Secure`` flag behind a trusted proxy; under waitress and granian alike."""
 
 from __future__ import annotations
 
@@ -98,14 +98,16 @@ def rows(database, query: str) -> list[tuple]:
         return connection.execute(query).fetchall()
 
 
-@pytest.fixture(scope="module")
-def study(tmp_path_factory, replay_dir, kit):
-    """One server for the module: the default study at :data:`SPEED`, no per-address limit,
-    behind a trusted proxy at 127.0.0.1."""
+@pytest.fixture(scope="module", params=("waitress", "granian"))
+def study(request, tmp_path_factory, replay_dir, kit):
+    """One server for the module, each of the two in turn: the default study at
+    :data:`SPEED`, no per-address limit, behind a trusted proxy at 127.0.0.1."""
     folder = tmp_path_factory.mktemp("enforcement")
     design = kit.write_design(folder, stimulus={"playback_speed": SPEED})
     server = kit.ServerProcess(folder, replay_dir, folder / "study.sqlite3", 8, design, (
-        "--sessions-per-address", "0", "--trusted-proxy", "127.0.0.1")).start()
+        "--sessions-per-address", "0", "--trusted-proxy", "127.0.0.1",
+        "--server", request.param)).start()
+    server.kind = request.param
     yield server
     server.stop()
 
@@ -186,14 +188,15 @@ def test_oversized_and_malformed_requests_get_the_json_error_with_security_heade
         body = json.dumps({"answer": "both", "pad": "x" * size})
         refused(person.send("POST", f"/api/comparisons/{token}/answer", body), 413,
                 "too large")
-    # Over waitress's own limit it answers from the headers alone (and closes), and a
-    # request that is not HTTP at all: both in the same JSON form.
+    # Over waitress's own limit a body is refused from the headers alone (by waitress, or by
+    # the application under granian), and a request that is not HTTP at all: in the same
+    # JSON form, except granian's own refusal of the latter (a 400 with an empty body).
     from study_server.serve import SERVER_BODY_LIMIT
 
     over = str(SERVER_BODY_LIMIT + 1).encode()
-    for request, status in [(b"POST /api/x HTTP/1.1\r\nHost: a\r\nContent-Type: "
-                             b"application/json\r\nContent-Length: " + over + b"\r\n\r\n",
-                             b"413"),
+    for request, status in [(f"POST /api/comparisons/{token}/answer HTTP/1.1\r\nHost: a\r\n"
+                             "Content-Type: application/json\r\nContent-Length: ".encode()
+                             + over + b"\r\n\r\n", b"413"),
                             (b"GARBAGE\r\n\r\n", b"400")]:
         with socket.create_connection(("127.0.0.1", study.port), timeout=10) as raw:
             raw.sendall(request)
@@ -201,8 +204,13 @@ def test_oversized_and_malformed_requests_get_the_json_error_with_security_heade
             while chunk := raw.recv(65536):
                 reply += chunk
         head, _, body = reply.partition(b"\r\n\r\n")
-        assert head.split(b" ")[1] == status and b"application/json" in head, head
-        assert b"Content-Security-Policy" in head and json.loads(body)["status"] == int(status)
+        assert head.split(b" ")[1] == status, head
+        if study.kind == "granian" and status == b"400":
+            assert body == b"" and b"content-length: 0" in head.lower(), reply
+            continue
+        assert b"application/json" in head.lower(), head
+        assert b"content-security-policy" in head.lower(), head
+        assert json.loads(body)["status"] == int(status)
 
 
 def test_opening_the_link_writes_nothing_until_consent(study):
@@ -259,3 +267,37 @@ def test_bots_are_limited_per_address_and_abandoned_sessions_give_their_slots_ba
         "X-Forwarded-Proto": "https"})
     assert "Secure" not in headers["set-cookie"]
 
+
+
+def _consent(port: int, forwarded: dict[str, str]):
+    """A new participant's consent, sent with ``forwarded`` headers: the response."""
+    person = Browser(port)
+    assert person.open_link() == 200
+    return person.send("POST", "/consent", form={"choice": "agree"}, headers=forwarded)
+
+
+@pytest.mark.parametrize("server_kind", ("waitress", "granian"))
+def test_either_server_believes_the_trusted_proxy_s_headers_and_no_one_else_s(
+        tmp_path, server_process, server_kind):
+    """The scheme and the participant's address come from the trusted proxy alone, under
+    waitress and granian alike; one new session an address."""
+    limit = ("--sessions-per-address", "1", "--server", server_kind)
+    behind = server_process(tmp_path / "behind.sqlite3",
+                            extra=(*limit, "--trusted-proxy", "127.0.0.1"))
+    status, headers, _ = Browser(behind.port).send("GET", "/", headers={
+        "X-Forwarded-Proto": "https"})
+    assert status == 303 and "; Secure" in headers["set-cookie"]
+    assert _consent(behind.port, {"X-Forwarded-For": "203.0.113.1"})[0] == 303
+    assert _consent(behind.port, {"X-Forwarded-For": "203.0.113.2"})[0] == 303
+    refused(_consent(behind.port, {"X-Forwarded-For": "198.51.100.9, 203.0.113.1"}), 429,
+            "too many new sessions from this address")  # the proxy's own hop is the last
+    assert rows(behind.database, "SELECT count(*) FROM sessions") == [(2,)]
+
+    elsewhere = server_process(tmp_path / "elsewhere.sqlite3",
+                               extra=(*limit, "--trusted-proxy", "192.0.2.7"))
+    _, headers, _ = Browser(elsewhere.port).send("GET", "/", headers={
+        "X-Forwarded-Proto": "https"})
+    assert "Secure" not in headers["set-cookie"]
+    assert _consent(elsewhere.port, {"X-Forwarded-For": "203.0.113.1"})[0] == 303
+    refused(_consent(elsewhere.port, {"X-Forwarded-For": "203.0.113.2"}), 429,
+            "too many new sessions from this address")  # both are 127.0.0.1 to it

@@ -111,12 +111,6 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def test_trusted_proxy_is_refused_with_granian(tmp_path, capsys):
-    assert main(["serve", "--server", "granian", "--trusted-proxy", "10.0.0.1",
-                 "--instance", str(tmp_path / "instance")]) == 2
-    assert "--trusted-proxy is waitress's" in capsys.readouterr().err
-
-
 def test_without_the_extra_the_command_says_so_and_writes_nothing(tmp_path, capsys,
                                                                   without_granian):
     assert main(["serve", "--server", "granian", "--port", "0",
@@ -133,3 +127,34 @@ def test_without_the_extra_the_command_says_so_and_writes_nothing(tmp_path, caps
 def test_bad_settings_are_refused_before_anything_starts(port, threads, message):
     with pytest.raises(ValueError, match=message):
         serve_granian({}, "127.0.0.1", port, threads)
+
+
+
+@pytest.mark.parametrize(("trusted", "peer", "believed"), (
+    ("10.0.0.5", "10.0.0.5", True),
+    ("10.0.0.5", "10.0.0.6", False),
+    (None, "10.0.0.5", False),
+))
+def test_forwarding_headers_reach_the_application_only_from_the_trusted_proxy(
+        trusted, peer, believed):
+    from flask import Flask, jsonify, request
+
+    from study_server.granian_serve import believe_proxy
+
+    app = Flask("echo")
+
+    @app.get("/")
+    def echo():
+        return jsonify(scheme=request.scheme, address=request.remote_addr,
+                       forwarded=sorted(k for k, _ in request.headers.items()
+                                        if "forward" in k.lower()))
+
+    believe_proxy(app, trusted)
+    got = app.test_client().get("/", environ_base={"REMOTE_ADDR": peer}, headers={
+        "X-Forwarded-Proto": "https", "X-Forwarded-For": "198.51.100.1, 203.0.113.7",
+        "X-Forwarded-Host": "evil.example", "Forwarded": "for=192.0.2.1"}).get_json()
+    if believed:
+        assert got["scheme"] == "https" and got["address"] == "203.0.113.7"
+        assert "X-Forwarded-Host" not in got["forwarded"] and "Forwarded" not in got["forwarded"]
+    else:
+        assert got == {"scheme": "http", "address": peer, "forwarded": []}

@@ -17,7 +17,6 @@ GRANIAN = find_spec("granian") is not None
 def test_a_named_server_is_the_one_served_with(named, without_granian):
     # named, granian is chosen even where it is missing (serve_granian refuses it then)
     assert chosen_server(named) == named
-    assert chosen_server(named, trusted_proxy="10.0.0.1") == named
 
 
 def test_auto_is_waitress_without_the_granian_extra(without_granian, monkeypatch):
@@ -29,8 +28,6 @@ def test_auto_is_waitress_without_the_granian_extra(without_granian, monkeypatch
 def test_auto_is_granian_where_it_is_installed_on_linux(monkeypatch):
     monkeypatch.setattr(sys, "platform", "linux")
     assert chosen_server("auto") == "granian"
-    # waitress alone believes a reverse proxy's headers
-    assert chosen_server("auto", trusted_proxy="10.0.0.1") == "waitress"
     # elsewhere granian's worker outlives a serving process killed outright
     monkeypatch.setattr(sys, "platform", "darwin")
     assert chosen_server("auto") == "waitress"
@@ -46,6 +43,6 @@ def test_an_unknown_server_is_refused():
 def test_quixote_serve_says_which_server_auto_chose(tmp_path, server_process):
     server = server_process(tmp_path / "study.sqlite3")
     assert "serving with granian (--server auto)\n" in server.announced
-    with_proxy = server_process(tmp_path / "proxied.sqlite3", extra=(
-        "--sessions-per-address", "0", "--trusted-proxy", "127.0.0.1"))
-    assert "serving with waitress (--server auto)\n" in with_proxy.announced
+    named = server_process(tmp_path / "named.sqlite3",
+                           extra=("--sessions-per-address", "0", "--server", "waitress"))
+    assert "serving with waitress\n" in named.announced
