@@ -1,4 +1,5 @@
-"""A real server process on loopback: 200 participants at once, and kill -9 under load."""
+"""A real server process on loopback: 200 participants at once (the default server), and
+kill -9 under load (each server)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import sqlite3
 import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
+
+import pytest
 
 LOAD_PARTICIPANTS = 200
 
@@ -53,10 +56,12 @@ def test_200_participants_at_once_each_answer_stored_once_and_balanced(
     assert elapsed < 90
 
 
+@pytest.mark.parametrize("server_kind", ("waitress", "granian"))
 def test_kill_9_under_load_loses_no_acknowledged_answer(tmp_path, server_process,
-                                                         http_participant, kit):
+                                                         http_participant, kit, server_kind):
     database = tmp_path / "crash.sqlite3"
-    server = server_process(database)
+    server = server_process(database,
+                            extra=("--sessions-per-address", "0", "--server", server_kind))
     acknowledged: list[tuple[str, str]] = []
     people = [http_participant(server.port, f"crash{n}", seed=n) for n in range(80)]
 
