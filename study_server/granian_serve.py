@@ -14,8 +14,10 @@ Python at once makes the batch's writer wait longer for the lock.
 What differs from ``quixote serve`` with waitress: granian's own refusals (a malformed
 request) are its plain responses, not the application's JSON; request bodies are capped by
 the application alone (``MAX_BODY_BYTES``, a JSON 413, checked against the declared length
-before the body is read); and the server is two processes, the serving one and its worker, which ends with it (on Linux; elsewhere
-stop the serving process with Ctrl-C or SIGTERM, never ``kill -9``).
+before the body is read); and the server is two processes, the serving one and its worker,
+which ends with it (on Linux; elsewhere stop the serving process with Ctrl-C or SIGTERM,
+never ``kill -9``). A trusted proxy's headers are treated as waitress treats them, by
+waitress's own middleware (:func:`believe_proxy`).
 """
 
 from __future__ import annotations

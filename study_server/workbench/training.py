@@ -44,7 +44,7 @@ def _settings(episodes: Any, seed: Any, options: Any = ()) -> dict[str, Any]:
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
             raise ValueError(f"{name} {value!r} is not valid; expected a whole number from "
                              f"{low} to {high}")
-    if isinstance(options, str) or not all(isinstance(o, str) for o in options):
+    if not isinstance(options, list | tuple) or not all(isinstance(o, str) for o in options):
         raise ValueError(f"options {options!r} are not valid; expected a list of "
                          f"{', '.join(RULE_OPTIONS)}")
     unknown = sorted(set(options) - set(RULE_OPTIONS))

@@ -303,6 +303,8 @@ def test_bad_training_options_are_refused_and_queue_nothing(researcher):
     url = f"/researcher/workbench/api/p/{project}/train"
     for options, message in ((["warp"], "unknown Q-learning option 'warp'"),
                              ("optimistic", "options 'optimistic' are not valid"),
+                             ({"optimistic": True}, "are not valid"),
+                             (None, "options None are not valid"),
                              ([1], "options [1] are not valid")):
         response = client.post(url, json={"version": 2, "options": options}, headers=headers)
         assert response.status_code == 400, options
