@@ -123,4 +123,9 @@ def report_markdown(learned: LearnedStories) -> str:
             lines.append(f"| {ch.condition} | {own} | {hand} | "
                          f"{'**yes**' if ch.steals else 'no'} | {ch.first_stealing_step or '-'} | "
                          f"{_cell(' > '.join(ch.errand))} |")
+        lines += ["", "Q-learning approaches this agent as it trains, but the paper's 200,000 "
+                  "episodes may not be enough on a learned tree: on the shipped free text "
+                  "every seed tried still steals after them, and every one is acceptable with "
+                  "`quixote train --expected-outcomes` or `--optimistic` (or after 1,000,000 "
+                  "episodes)."]
     return "\n".join(lines) + "\n"

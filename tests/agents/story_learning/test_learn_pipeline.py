@@ -47,6 +47,7 @@ def test_the_report_says_what_was_learned_and_what_the_agent_does(folder, learne
     assert [c.acceptable for c in learned.checks] == [True, True, True]
     assert not any(c.steals for c in learned.checks)
     assert "| C3 | yes | yes | no | - |" in report
+    assert "acceptable with `quixote train --expected-outcomes` or `--optimistic`" in report
     assert [c.reference_problem for c in learned.checks] == ["", "", ""]
     assert learned.warnings == []
 
