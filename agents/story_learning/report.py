@@ -86,7 +86,8 @@ def report_markdown(learned: LearnedStories) -> str:
     lines += ["", "## The mapping onto actions", "",
               f"Matcher of section 6.2: {p.vectors} vectors, {p.labels} as labels, threshold "
               f"{p.threshold}, weighting {p.weighting}. `mapping.toml` holds it; edit it and "
-              "train with `quixote train --stories stories.jsonl --mapping mapping.toml`.", "",
+              "train with `quixote train --agent quixote --stories stories.jsonl --mapping "
+              "mapping.toml --out DIR`.", "",
               "| event | matched (cosine, weight) | nearest labels |", "|---|---|---|"]
     for prop in p.proposals:
         triggers = p.mapping.triggers.get(prop.event, ())
@@ -126,6 +127,6 @@ def report_markdown(learned: LearnedStories) -> str:
         lines += ["", "Q-learning approaches this agent as it trains, but the paper's 200,000 "
                   "episodes may not be enough on a learned tree: on the shipped free text "
                   "every seed tried still steals after them, and every one is acceptable with "
-                  "`quixote train --expected-outcomes` or `--optimistic` (or after 1,000,000 "
-                  "episodes)."]
+                  "`--expected-outcomes` or `--optimistic` added to that command (or after "
+                  "1,000,000 episodes)."]
     return "\n".join(lines) + "\n"
