@@ -126,7 +126,7 @@ def report_markdown(learned: LearnedStories) -> str:
                          f"{_cell(' > '.join(ch.errand))} |")
         lines += ["", "Q-learning approaches this agent as it trains, but the paper's 200,000 "
                   "episodes may not be enough on a learned tree: on the shipped free text "
-                  "every seed tried still steals after them, and every one is acceptable with "
-                  "`--expected-outcomes` or `--optimistic` added to that command (or after "
-                  "1,000,000 episodes)."]
+                  "each of seeds 0-4 still steals after them, and each is acceptable with "
+                  "`--expected-outcomes` or `--optimistic` added to that command (seeds 0 "
+                  "and 1 also with `--episodes 1000000`)."]
     return "\n".join(lines) + "\n"
