@@ -43,6 +43,11 @@ large corpora through; past ``max_points`` distinct points, a random sample of t
 clustered and every other point joins the event of its nearest sampled point (if within
 ``threshold``; the story constraint is not checked for these).
 
+With a grid of constants (``ClusteringConfig.consensus``; :data:`CONSENSUS`, the best
+configuration the project ships, is ``quixote stories learn --clustering consensus``), every
+setting of the grid is clustered by this linkage, and the events are those the settings agree
+on (:mod:`agents.story_learning.consensus`).
+
 The constants were chosen once, on the coffee corpus only (see ``benchmarks/stories.py``), and
 are the same for every corpus.
 """
@@ -62,8 +67,8 @@ from agents.story_learning.naming import distinct_names, event_name, medoid
 from agents.story_learning.parsing import SentenceFeatures, load_parser, parse_sentences
 from agents.story_learning.written import Sentence, WrittenCorpus
 
-__all__ = ["CLASSIC", "ClusteringConfig", "SentenceSpace", "classic", "cluster_events",
-           "point_labels", "sentence_space"]
+__all__ = ["CLASSIC", "CONSENSUS", "ClusteringConfig", "SentenceSpace", "classic",
+           "cluster_events", "consensus", "point_labels", "sentence_space"]
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,13 @@ class ClusteringConfig:
     """Distinct sentences clustered all-pairs; beyond, a sample of this many is."""
     seed: int = 0
     """Seed of that sample."""
+    consensus: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    """A grid of constants (``(("threshold", (0.7, 0.8)), ...)``): when given, the events
+    are those the grid's settings agree on (:mod:`.consensus`) instead of one cut; empty
+    (the default): one cut."""
+    consensus_cut: float = 0.7
+    """With a grid: two clusters merge while they are one event in at least ``1 -
+    consensus_cut`` of its settings, on average over their sentences."""
 
     def __post_init__(self) -> None:
         weights = (self.tfidf_weight, self.verb_object_weight, self.vectors_weight,
@@ -132,12 +144,43 @@ class ClusteringConfig:
             raise ValueError(f"min_shared_stories must be >= 1, got {self.min_shared_stories}")
         if self.max_points < 2:
             raise ValueError(f"max_points must be >= 2, got {self.max_points}")
+        for key, values in self.consensus:
+            if key not in CONSENSUS_KEYS:
+                raise ValueError(f"consensus: {key!r} cannot be varied; one of "
+                                 f"{', '.join(CONSENSUS_KEYS)}")
+            if not values:
+                raise ValueError(f"consensus: no values for {key!r}")
+        if not 0.0 < self.consensus_cut <= 1.0:
+            raise ValueError(f"consensus_cut must be in (0, 1], got {self.consensus_cut}")
+
+
+CONSENSUS_KEYS = ("tfidf_weight", "verb_object_weight", "vectors_weight", "sentence_weight",
+                  "same_story_penalty", "position_penalty", "subject_penalty",
+                  "contrast_penalty", "threshold")
+"""The constants a consensus grid may vary."""
 
 
 CLASSIC = {"sentence_weight": 0.0, "sentence_vectors": "none", "verb_object_weight": 0.5,
            "threshold": 0.85}
 """The constants that differ without the sentence encoder (chosen on coffee like the others,
 for the pipeline without it)."""
+
+
+CONSENSUS = {"consensus": (("sentence_weight", (0.0, 0.5, 1.0, 2.0)),
+                           ("verb_object_weight", (0.5, 1.0)),
+                           ("position_penalty", (0.5, 0.7, 1.0)),
+                           ("threshold", (0.65, 0.7, 0.75, 0.8, 0.85, 0.9))),
+             "consensus_cut": 0.7}
+"""The best configuration the project ships (``quixote stories learn --clustering
+consensus``): the events that 144 settings of the encoder's, the parse's and the position's
+weights and of the cut agree on, the other constants as shipped. Grid and cut chosen on coffee
+only, among candidate grids (``benchmarks/stories.py --choose coffee --grid consensus``)."""
+
+
+def consensus(config: ClusteringConfig | None = None) -> ClusteringConfig:
+    """``config`` (default: the shipped one) clustered by :data:`CONSENSUS`: slower (every
+    setting of the grid is clustered) and, on the crowd corpora, better."""
+    return replace(config or ClusteringConfig(), **CONSENSUS)
 
 
 def classic(config: ClusteringConfig | None = None) -> ClusteringConfig:
@@ -377,20 +420,30 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
         modifiers=_incidence([f.modifiers for f in point_features]))
 
 
+def _all_pairs_labels(space: SentenceSpace, config: ClusteringConfig,
+                      rows: np.ndarray) -> np.ndarray:
+    """Labels of points ``rows`` clustered together: one cut, or the grid's consensus."""
+    if config.consensus:
+        from agents.story_learning.consensus import consensus_labels
+
+        return consensus_labels(space, config, rows)
+    return average_linkage_labels(space.distance(config, rows), config.threshold,
+                                  space.weights[rows], space.stories[rows],
+                                  config.max_shared_stories, config.min_shared_stories)
+
+
 def point_labels(space: SentenceSpace, config: ClusteringConfig) -> np.ndarray:
-    """Cluster label of every point (all-pairs, or a sample and nearest-point assignment)."""
+    """Cluster label of every point (all-pairs, or a sample and nearest-point assignment;
+    with a consensus grid, the sample's consensus and the nearest point by ``config``'s own
+    distance and cut)."""
     n = len(space.weights)
     if n <= config.max_points:
-        return average_linkage_labels(space.distance(config), config.threshold, space.weights,
-                                      space.stories, config.max_shared_stories,
-                                      config.min_shared_stories)
+        return _all_pairs_labels(space, config, np.arange(n))
     rng = np.random.default_rng(config.seed)
     sample = np.sort(rng.choice(n, size=config.max_points, replace=False,
                                 p=space.weights / space.weights.sum()))
     labels = np.full(n, -1, dtype=np.int64)
-    labels[sample] = average_linkage_labels(
-        space.distance(config, sample), config.threshold, space.weights[sample],
-        space.stories[sample], config.max_shared_stories, config.min_shared_stories)
+    labels[sample] = _all_pairs_labels(space, config, sample)
     rest = np.setdiff1d(np.arange(n), sample)
     next_label = labels.max() + 1
     for start in range(0, len(rest), 2000):
