@@ -38,11 +38,7 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
                             "or the world's action labels")
     learn.add_argument("--map", metavar="FILE", help="the world the agent is checked in "
                        "(default: shipped)")
-    learn.add_argument("--sentences", choices=("minilm", "none"), default="minilm",
-                       help="sentence encoder of the clustering: all-MiniLM-L6-v2 (the embed "
-                            "extra; default, warns and goes on without it when it is not "
-                            "installed) or none: the classic pipeline, which starts faster "
-                            "and tells fewer paraphrases apart from other events")
+    _add_clustering_arguments(learn)
     learn.set_defaults(handler=_learn)
     evaluate = subcommands.add_parser(
         "evaluate", help="score the events learned from stories against a gold clustering",
@@ -56,15 +52,23 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
     evaluate.add_argument("--gold", metavar="GOLD", required=True, help="the gold clustering")
     evaluate.add_argument("--format", choices=("auto", "plain", "numbered", "jsonl"),
                           default="auto", help="the stories' format (default: guessed)")
-    evaluate.add_argument("--sentences", choices=("minilm", "none"), default="minilm",
-                          help="sentence encoder of the clustering: all-MiniLM-L6-v2 (the embed "
-                            "extra; default, warns and goes on without it when it is not "
-                            "installed) or none: the classic pipeline, which starts faster "
-                            "and tells fewer paraphrases apart from other events")
+    _add_clustering_arguments(evaluate)
     evaluate.add_argument("--json", action="store_true",
                           help='print {"clusters": {...}, "ordering": {...}}')
     evaluate.set_defaults(handler=_evaluate)
     return subcommands
+
+
+def _add_clustering_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--sentences", choices=("minilm", "none"), default="minilm",
+                        help="sentence encoder of the clustering: all-MiniLM-L6-v2 (the embed "
+                             "extra; default, warns and goes on without it when it is not "
+                             "installed) or none: the classic pipeline, which starts faster "
+                             "and tells fewer paraphrases apart from other events")
+    parser.add_argument("--clustering", choices=("one-cut", "consensus"), default="one-cut",
+                        help="one-cut (default): average linkage cut once; consensus: the "
+                             "events that 144 settings of the constants agree on, the best "
+                             "configuration on the crowd corpora, a few seconds slower")
 
 
 def _learn(args: argparse.Namespace) -> int:
@@ -137,7 +141,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 def _clustering_config(args: argparse.Namespace, encoder):
     """The shipped constants; the classic pipeline's without an encoder (``--sentences none``,
-    or the extra missing, which :func:`_encoder` has already said)."""
-    from agents.story_learning.clustering import ClusteringConfig, classic
+    or the extra missing, which :func:`_encoder` has already said); by the consensus grid
+    with ``--clustering consensus``."""
+    from agents.story_learning.clustering import ClusteringConfig, classic, consensus
 
-    return classic() if args.sentences == "none" or encoder is None else ClusteringConfig()
+    config = classic() if args.sentences == "none" or encoder is None else ClusteringConfig()
+    return consensus(config) if args.clustering == "consensus" else config
