@@ -3,13 +3,15 @@
 Every sub-folder of ``--corpora DIR`` that holds a stories file (numbered format, its name
 containing "stories") and a gold file (name containing "gold") is one corpus. For each, the
 table gives the baseline (TF-IDF of lemmas, average linkage at one fixed cut), the default
-configuration (with the sentence encoder of the ``embed`` extra), the classic pipeline that
-runs without that extra, and the lexical fallback that runs with no extra at all, with
-constants fixed for all corpora:
+configuration (with the sentence encoder of the ``embed`` extra), the best configuration (the
+consensus of a grid of settings, ``--clustering consensus``), the classic pipeline that runs
+without that extra, and the lexical fallback that runs with no extra at all, with constants
+fixed for all corpora:
 
     python benchmarks/stories.py --corpora /tmp/crowd
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee   # how they were chosen
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee --grid story
+    python benchmarks/stories.py --corpora /tmp/crowd --choose coffee --grid consensus
     python benchmarks/stories.py --corpora /tmp/crowd --scale            # 1k / 10k / 100k
 
 ``--choose NAMES`` runs the grid search that chose the constants on the named corpora only
@@ -18,14 +20,16 @@ corpus the grid did not see is a held-out one. ``--scale`` resamples whole stori
 corpus (sentences as written) to 1,000, 10,000 and 100,000 sentences, writes each in the
 numbered format and times ``quixote stories learn`` on it end to end (a fresh process: models
 loaded, parse, events, graph, clean corpus, mapping, the exact agent's check, pictures and
-report), with peak memory, for the default and for the classic pipeline (``--sentences
-none``). Run it from the project's folder (it runs ``python -m quixote``).
+report), with peak memory, for the default, the classic pipeline (``--sentences none``) and
+the best configuration (``--clustering consensus``). Run it from the project's folder (it
+runs ``python -m quixote``).
 
 The grid of ``--choose`` searched the sentence encoder's weight with the other constants; the
 classic pipeline's constants (``agents.story_learning.clustering.CLASSIC``) are the winners of
 the same grid without it. ``--grid story`` was run after the first grid: on coffee, the
 contrast penalty ties (0.0 to 0.3 give the same F1 there) and the shipped 0.3 was kept from
-the earlier search, in which it won.
+the earlier search, in which it won. ``--grid consensus`` chooses the best configuration's
+grid and cut (``CONSENSUS_GRID``) with the shipped constants around them.
 """
 
 from __future__ import annotations
@@ -44,9 +48,11 @@ from pathlib import Path
 import numpy as np
 
 from agents.story_learning.clustering import (
+    CONSENSUS,
     ClusteringConfig,
     classic,
     cluster_events,
+    consensus,
     sentence_space,
 )
 from agents.story_learning.evaluation import cluster_scores, evaluate, read_gold
@@ -61,8 +67,9 @@ BASELINE = ClusteringConfig(verb_object_weight=0.0, vectors_weight=0.0, same_sto
                             sentence_weight=0.0)
 """TF-IDF of lemmas alone, average linkage, one cut (its threshold chosen like the others)."""
 DEFAULT = ClusteringConfig()
-BEST = DEFAULT
-"""The best configuration the project ships (see the README for why it is the default)."""
+BEST = consensus(DEFAULT)
+"""The best configuration the project ships (``--clustering consensus``; the README says
+why it is not the default)."""
 
 GRID = {
     "sentence_weight": (0.0, 0.5, 1.0, 2.0),
@@ -83,6 +90,29 @@ STORY_GRID = {
 """The constants of the story constraint and of the contrast penalty, searched by ``--choose
 NAMES --grid story`` with every other constant at its default (chosen before them); on a tie
 the smaller penalty and the weaker constraint win."""
+
+
+_ENCODER = ("sentence_weight", (0.5, 1.0, 2.0))
+_PARSE = ("verb_object_weight", (0.5, 1.0))
+_POSITION = ("position_penalty", (0.5, 0.7, 1.0))
+_CUTS = ("threshold", (0.7, 0.75, 0.8, 0.85))
+CONSENSUS_GRID = {
+    "consensus": (
+        (_ENCODER, ("threshold", (0.7, 0.75, 0.8))),
+        (("threshold", (0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9)),),
+        (_ENCODER, _PARSE, _CUTS, _POSITION),
+        (_ENCODER, _PARSE, ("threshold", (0.7, 0.75, 0.8, 0.85, 0.9)), _POSITION),
+        (_ENCODER, _PARSE, _CUTS, ("same_story_penalty", (0.2, 0.4, 0.6))),
+        (_ENCODER, _PARSE, _CUTS, ("subject_penalty", (0.0, 0.3, 0.5))),
+        (_ENCODER, _PARSE, _CUTS, _POSITION, ("same_story_penalty", (0.2, 0.4, 0.6))),
+        (("sentence_weight", (0.0, 0.5, 1.0, 2.0)), _PARSE, _POSITION,
+         ("threshold", (0.75, 0.8, 0.85, 0.9, 0.95, 1.0))),
+        CONSENSUS["consensus"],
+    ),
+    "consensus_cut": (0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7),
+}
+"""The consensus grids and cuts searched by ``--choose NAMES --grid consensus`` (each grid
+varies some of the constants around their defaults; the last is the one shipped)."""
 
 
 def find_corpora(root: Path) -> dict[str, tuple[Path, Path]]:
@@ -139,7 +169,8 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         rows.append(scores_row(name, "baseline", corpus, gold, BASELINE, base_space, prepared))
         rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
         if BEST != DEFAULT:
-            rows.append(scores_row(name, "best", corpus, gold, BEST, space, prepared))
+            rows.append(scores_row(name, "best (consensus)", corpus, gold, BEST, space,
+                                   prepared))
         rows.append(scores_row(name, "classic (no sentence encoder)", corpus, gold,
                                classic(DEFAULT), space, prepared))
         fallback = classic(replace(DEFAULT, parser="lexical"))
@@ -242,7 +273,8 @@ def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
             path = Path(tmp, f"stories-{size}.txt")
             write_numbered(corpus, path)
             distinct = len({" ".join(s.text.split()) for s in corpus.sentences()})
-            for config, extra in (("default", []), ("classic", ["--sentences", "none"])):
+            for config, extra in (("default", []), ("classic", ["--sentences", "none"]),
+                                  ("best (consensus)", ["--clustering", "consensus"])):
                 out = Path(tmp, f"out-{size}-{config}")
                 before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
                 start = time.perf_counter()
@@ -261,24 +293,28 @@ def scale(corpora_dir: Path, sizes=(1_000, 10_000, 100_000)) -> None:
           "default's encoder runs in a second process)")
 
 
+GRIDS = {"all": GRID, "story": STORY_GRID, "consensus": CONSENSUS_GRID}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--corpora", type=Path, required=True, metavar="DIR")
     parser.add_argument("--choose", metavar="NAMES", help="comma-separated corpora to choose "
                         "the constants on")
-    parser.add_argument("--grid", choices=("all", "story"), default="all",
-                        help="with --choose: every constant, or the story constraint's only")
+    parser.add_argument("--grid", choices=tuple(GRIDS), default="all",
+                        help="with --choose: every constant, the story constraint's only, or "
+                             "the consensus grid and its cut")
     parser.add_argument("--scale", action="store_true", help="time 1k/10k/100k sentences")
     args = parser.parse_args()
     if args.choose:
-        choose(find_corpora(args.corpora), args.choose.split(","),
-               GRID if args.grid == "all" else STORY_GRID)
+        choose(find_corpora(args.corpora), args.choose.split(","), GRIDS[args.grid])
     elif args.scale:
         scale(args.corpora)
     else:
         print("configurations: " + json.dumps({"baseline": asdict(BASELINE),
                                                "default": asdict(DEFAULT),
-                                               "classic": asdict(classic(DEFAULT))}))
+                                               "classic": asdict(classic(DEFAULT)),
+                                               "best": asdict(BEST)}))
         table(find_corpora(args.corpora))
 
 
