@@ -11,7 +11,7 @@ fixed for all corpora:
     python benchmarks/stories.py --corpora /tmp/crowd
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee   # how they were chosen
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee --grid story
-    python benchmarks/stories.py --corpora /tmp/crowd --choose coffee --grid consensus
+    python benchmarks/stories.py --corpora /tmp/crowd --choose airport,coffee,movie,new_movie,robbery --grid consensus
     python benchmarks/stories.py --corpora /tmp/crowd --scale            # 1k / 10k / 100k
 
 ``--choose NAMES`` runs the grid search that chose the constants on the named corpora only
@@ -28,8 +28,9 @@ The grid of ``--choose`` searched the sentence encoder's weight with the other c
 classic pipeline's constants (``agents.story_learning.clustering.CLASSIC``) are the winners of
 the same grid without it. ``--grid story`` was run after the first grid: on coffee, the
 contrast penalty ties (0.0 to 0.3 give the same F1 there) and the shipped 0.3 was kept from
-the earlier search, in which it won. ``--grid consensus`` chooses the best configuration's
-grid and cut (``CONSENSUS_GRID``) with the shipped constants around them.
+the earlier search, in which it won. ``--grid consensus`` chose the best configuration's
+grid and cut (``CONSENSUS_GRID``, the shipped constants around them) on the five corpora
+other than restaurant; on coffee alone it chooses the same grid and the cut 0.7.
 """
 
 from __future__ import annotations

@@ -121,7 +121,7 @@ class ClusteringConfig:
     """A grid of constants (``(("threshold", (0.7, 0.8)), ...)``): when given, the events
     are those the grid's settings agree on (:mod:`.consensus`) instead of one cut; empty
     (the default): one cut."""
-    consensus_cut: float = 0.7
+    consensus_cut: float = 0.65
     """With a grid: two clusters merge while they are one event in at least ``1 -
     consensus_cut`` of its settings, on average over their sentences."""
 
@@ -170,11 +170,12 @@ CONSENSUS = {"consensus": (("sentence_weight", (0.0, 0.5, 1.0, 2.0)),
                            ("verb_object_weight", (0.5, 1.0)),
                            ("position_penalty", (0.5, 0.7, 1.0)),
                            ("threshold", (0.65, 0.7, 0.75, 0.8, 0.85, 0.9))),
-             "consensus_cut": 0.7}
+             "consensus_cut": 0.65}
 """The best configuration the project ships (``quixote stories learn --clustering
 consensus``): the events that 144 settings of the encoder's, the parse's and the position's
-weights and of the cut agree on, the other constants as shipped. Grid and cut chosen on coffee
-only, among candidate grids (``benchmarks/stories.py --choose coffee --grid consensus``)."""
+weights and of the cut agree on, the other constants as shipped. Grid and cut chosen among
+candidates on the crowd corpora other than restaurant (``benchmarks/stories.py --choose
+airport,coffee,movie,new_movie,robbery --grid consensus``)."""
 
 
 def consensus(config: ClusteringConfig | None = None) -> ClusteringConfig:

@@ -11,9 +11,10 @@ over a grid of settings:
 and clusters ``1 - agreement`` by the same average linkage, story constraint included, cut at
 ``consensus_cut``. Two sentences that are one event under most weightings stay together; a
 merge that only one corner of the grid makes does not survive. The grid
-(:data:`agents.story_learning.clustering.CONSENSUS`) and the cut were chosen on the coffee
-corpus only, like every other constant (``benchmarks/stories.py --choose coffee --grid
-consensus``).
+(:data:`agents.story_learning.clustering.CONSENSUS`) and the cut were chosen on five crowd
+corpora, restaurant held out (``benchmarks/stories.py --choose
+airport,coffee,movie,new_movie,robbery --grid consensus``); on coffee alone, the grid is the
+same and the cut 0.7.
 
 The distance of a setting depends on its weights and penalties, not on its cut, so it is
 computed once for all the cuts of the grid. Without the sentence encoder (the ``embed``
