@@ -11,8 +11,9 @@ fixed for all corpora:
     python benchmarks/stories.py --corpora /tmp/crowd
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee   # how they were chosen
     python benchmarks/stories.py --corpora /tmp/crowd --choose coffee --grid story
-    python benchmarks/stories.py --corpora /tmp/crowd --choose airport,coffee,movie,new_movie,robbery --grid consensus
     python benchmarks/stories.py --corpora /tmp/crowd --scale            # 1k / 10k / 100k
+    # with movie and new_movie in the folder too:
+    python benchmarks/stories.py --corpora /tmp/crowd --choose airport,coffee,movie,new_movie,robbery --grid consensus
 
 ``--choose NAMES`` runs the grid search that chose the constants on the named corpora only
 (mean B-cubed F1) and prints the winners and their scores on every corpus, so a figure on a
