@@ -18,7 +18,8 @@ same and the cut 0.7.
 
 The distance of a setting depends on its weights and penalties, not on its cut, so it is
 computed once for all the cuts of the grid. Without the sentence encoder (the ``embed``
-extra missing) the grid's encoder weights change nothing, and the other constants still vary.
+extra missing) the grid's encoder weights change nothing: settings that differ only there are
+clustered once and counted for each.
 """
 
 from __future__ import annotations
@@ -52,27 +53,35 @@ def agreement(space: SentenceSpace, config: ClusteringConfig,
     weights, stories = space.weights[rows], space.stories[rows]
     total = np.zeros((len(rows), len(rows)))
     grid = settings(config)
-    by_distance: dict[tuple, list[ClusteringConfig]] = {}
-    for setting in grid:  # one distance for all the cuts of a weighting
-        by_distance.setdefault(_distance_key(setting), []).append(setting)
-    for group in by_distance.values():
-        distance = space.distance(group[0], rows)
-        for setting in group:
-            labels = average_linkage_labels(distance, setting.threshold, weights, stories,
+    by_distance: dict[tuple, dict[float, int]] = {}
+    first: dict[tuple, ClusteringConfig] = {}
+    for setting in grid:  # one distance for all the cuts of a weighting, each cut once
+        key = _distance_key(space, setting)
+        first.setdefault(key, setting)
+        cuts = by_distance.setdefault(key, {})
+        cuts[setting.threshold] = cuts.get(setting.threshold, 0) + 1
+    for key, cuts in by_distance.items():
+        setting = first[key]
+        distance = space.distance(setting, rows)
+        for threshold, count in cuts.items():
+            labels = average_linkage_labels(distance, threshold, weights, stories,
                                             setting.max_shared_stories,
                                             setting.min_shared_stories)
             sizes = np.bincount(labels, weights=weights)
             # Only events count: sentences left in a small cluster agree with nobody.
             event = np.where(sizes[labels] >= setting.min_event_size, labels, -1)
-            total += (event[:, None] == event[None, :]) & (event[:, None] >= 0)
+            total += count * ((event[:, None] == event[None, :]) & (event[:, None] >= 0))
     return total / len(grid)
 
 
-def _distance_key(config: ClusteringConfig) -> tuple:
-    """What the distance of a setting depends on (everything but its cut)."""
-    return (config.tfidf_weight, config.verb_object_weight, config.vectors_weight,
-            config.sentence_weight, config.same_story_penalty, config.position_penalty,
-            config.subject_penalty, config.contrast_penalty)
+def _distance_key(space: SentenceSpace, config: ClusteringConfig) -> tuple:
+    """What the distance of a setting depends on: everything but its cut, and not the weight
+    of a channel the space lacks (no encoder, no word vectors)."""
+    sentence = config.sentence_weight if space.embeddings.shape[1] else 0.0
+    vectors = config.vectors_weight if space.verbs.shape[1] else 0.0
+    return (config.tfidf_weight, config.verb_object_weight, vectors, sentence,
+            config.same_story_penalty, config.position_penalty, config.subject_penalty,
+            config.contrast_penalty)
 
 
 def consensus_labels(space: SentenceSpace, config: ClusteringConfig,

@@ -123,3 +123,12 @@ def test_the_command_clusters_by_consensus_when_asked(tmp_path, capsys):
     by_command = json.loads(capsys.readouterr().out)
     assert by_command == evaluate_files(STORIES, GOLD, config=consensus()).to_json()
     assert by_command != evaluate_files(STORIES, GOLD).to_json()
+
+
+def test_without_the_encoder_its_weights_in_the_grid_change_nothing(corpus_and_space):
+    _, space = corpus_and_space
+    assert space.embeddings.shape[1] == 0  # BASE loads no encoder
+    with_weights = replace(BASE, consensus=GRID + (("sentence_weight", (0.0, 1.0, 2.0)),))
+    assert len(settings(with_weights)) == 3 * len(settings(replace(BASE, consensus=GRID)))
+    assert np.array_equal(agreement(space, with_weights),
+                          agreement(space, replace(BASE, consensus=GRID)))
