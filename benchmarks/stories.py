@@ -181,9 +181,10 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         rows.append(scores_row(name, "lexical fallback (no extra)", corpus, gold, fallback,
                                fallback_space, time.perf_counter() - start))
         # The path past max_points: half of the distinct sentences clustered, the rest assigned.
-        half = replace(DEFAULT, max_points=len(space.weights) // 2)
-        rows.append(scores_row(name, "default, half sampled", corpus, gold, half, space,
-                               prepared))
+        for label, config in (("default", DEFAULT), ("best", BEST)):
+            half = replace(config, max_points=len(space.weights) // 2)
+            rows.append(scores_row(name, f"{label}, half sampled", corpus, gold, half, space,
+                                   prepared))
     print_table(rows)
     print("\norder P/R: the learned order on the gold file's sentences, as the gold order and "
           "the cluster scores; (all): learned from every sentence of the stories")
