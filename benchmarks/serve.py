@@ -37,7 +37,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from study_server.listen import DEFAULT_THREADS, SERVERS, chosen_server
+from study_server.listen import DEFAULT_THREADS, SERVERS, server_description
 
 SECRET = "benchmark-secret-key"
 TOKEN = "benchmark-researcher-token"
@@ -120,9 +120,7 @@ def server_label(server: str, workers: int, threads: int | None) -> str:
     ``threads`` None: the server's default)."""
     if workers:
         return f"gunicorn, {workers} workers x {threads or DEFAULT_THREADS} threads"
-    chosen = chosen_server(server)
-    how = " (--server auto)" if server == "auto" else ""
-    return f"{chosen}{how}, {threads or 'its default number of'} threads"
+    return f"{server_description(server)}, {threads or 'its default number of'} threads"
 
 
 def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: int):

@@ -170,9 +170,8 @@ def table(corpora: dict[str, tuple[Path, Path]]) -> None:
         base_space = sentence_space(corpus, BASELINE, parser)
         rows.append(scores_row(name, "baseline", corpus, gold, BASELINE, base_space, prepared))
         rows.append(scores_row(name, "default", corpus, gold, DEFAULT, space, prepared))
-        if BEST != DEFAULT:
-            rows.append(scores_row(name, "best (consensus)", corpus, gold, BEST, space,
-                                   prepared))
+        rows.append(scores_row(name, "best (consensus)", corpus, gold, BEST, space,
+                               prepared))
         rows.append(scores_row(name, "classic (no sentence encoder)", corpus, gold,
                                classic(DEFAULT), space, prepared))
         fallback = classic(replace(DEFAULT, parser="lexical"))

@@ -73,7 +73,7 @@ def _announce(server: str, urls: dict[str, str]) -> None:
 
 
 def _run(args: argparse.Namespace, config: dict) -> int:
-    from study_server.listen import chosen_server
+    from study_server.listen import chosen_server, server_description
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
     config["WORKBENCH_WARM_UP"] = True  # a server: load the workbench's tools ahead of edits
@@ -83,7 +83,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
                              "valid; expected 0 (no limit) or more")
         config["NEW_SESSIONS_PER_ADDRESS"] = args.sessions_per_address
     server = chosen_server(args.server)
-    announce = partial(_announce, server + (" (--server auto)" if args.server == "auto" else ""))
+    announce = partial(_announce, server_description(args.server))
     if server == "granian":
         from study_server.granian_serve import serve_granian
         from study_server.listen import DEFAULT_GRANIAN_THREADS

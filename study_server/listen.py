@@ -11,7 +11,7 @@ import sys
 from importlib.util import find_spec
 
 __all__ = ["DEFAULT_GRANIAN_THREADS", "DEFAULT_HOST", "DEFAULT_PORT", "DEFAULT_THREADS",
-           "PROXY_HEADERS", "SERVERS", "chosen_server"]
+           "PROXY_HEADERS", "SERVERS", "chosen_server", "server_description"]
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 5000
@@ -49,3 +49,9 @@ def chosen_server(requested: str) -> str:
     if sys.platform != "linux" or find_spec("granian") is None:
         return "waitress"
     return "granian"
+
+
+def server_description(requested: str) -> str:
+    """:func:`chosen_server`'s choice in words, saying when ``auto`` made it: ``granian
+    (--server auto)``."""
+    return chosen_server(requested) + (" (--server auto)" if requested == "auto" else "")

@@ -268,7 +268,6 @@ def test_bots_are_limited_per_address_and_abandoned_sessions_give_their_slots_ba
     assert "Secure" not in headers["set-cookie"]
 
 
-
 def _consent(port: int, forwarded: dict[str, str]):
     """A new participant's consent, sent with ``forwarded`` headers: the response."""
     person = Browser(port)

@@ -129,7 +129,6 @@ def test_bad_settings_are_refused_before_anything_starts(port, threads, message)
         serve_granian({}, "127.0.0.1", port, threads)
 
 
-
 @pytest.mark.parametrize(("trusted", "peer", "believed"), (
     ("10.0.0.5", "10.0.0.5", True),
     ("10.0.0.5", "10.0.0.6", False),

@@ -46,3 +46,11 @@ def test_quixote_serve_says_which_server_auto_chose(tmp_path, server_process):
     named = server_process(tmp_path / "named.sqlite3",
                            extra=("--sessions-per-address", "0", "--server", "waitress"))
     assert "serving with waitress\n" in named.announced
+
+
+def test_the_description_says_when_auto_chose(without_granian, monkeypatch):
+    from study_server.listen import server_description
+
+    monkeypatch.setattr(sys, "platform", "linux")
+    assert server_description("auto") == "waitress (--server auto)"
+    assert server_description("granian") == "granian"
