@@ -17,6 +17,7 @@ setting gives one (a dict of answers per ``(comparison, condition)``, or the pat
 from __future__ import annotations
 
 import json
+import threading
 import warnings
 from pathlib import Path
 from typing import Any
@@ -38,8 +39,18 @@ _STATE = "quixote_live_analysis"
 """Key of this view's per-application cache in ``app.extensions``."""
 
 
+@bp.record_once
+def _new_state(state) -> None:
+    # The lock lets one request at a time recompute the analysis: the others wait and read
+    # its result from the cache. It is also what keeps the warnings right, because
+    # warnings.catch_warnings changes the process's filters, not the thread's: a second
+    # recording begun inside the first would take the first's warnings, and the first's end
+    # would restore the filters under the second.
+    state.app.extensions[_STATE] = {"lock": threading.Lock()}
+
+
 def _cache() -> dict[str, Any]:
-    return current_app.extensions.setdefault(_STATE, {})
+    return current_app.extensions[_STATE]
 
 
 def _settings():
@@ -78,14 +89,23 @@ def _analysis():
     """The current analysis (``None`` before the first answer that counts), the refusal if
     there is none, the key of the answers it was made from, and its warnings (one line
     each)."""
-    engine = journey().engine
-    with read_transaction(engine) as connection:
-        key = tuple(connection.execute(select(func.count(), func.max(answers.c.answered_at))
-                                       ).one())
-        cache = _cache()
-        if cache.get("key") == key:
-            return cache["analysis"], cache["error"], key, cache["warnings"]
-        rows = answer_rows(connection)
+    cache = _cache()
+    with cache["lock"]:
+        with read_transaction(journey().engine) as connection:
+            key = tuple(connection.execute(
+                select(func.count(), func.max(answers.c.answered_at))).one())
+            if cache.get("key") == key:
+                return cache["analysis"], cache["error"], key, cache["warnings"]
+            rows = answer_rows(connection)
+        result, error, said = _analyse(rows)
+        cache.update(key=key, analysis=result, error=error, warnings=said)
+    return result, error, key, said
+
+
+def _analyse(rows):
+    """``analyze_answers`` on the export's rows: the analysis or the refusal, and the
+    warnings it raised (one line each). Call it under the cache's lock (see
+    :func:`_new_state`)."""
     import pandas as pd
 
     from analysis.answers_schema import column_names
@@ -101,9 +121,8 @@ def _analysis():
                                      settings=_settings())
         except ValueError as refusal:
             error = str(refusal)
-    said = list(dict.fromkeys(" ".join(str(w.message).split()) for w in caught))
-    cache.update(key=key, analysis=result, error=error, warnings=said)
-    return result, error, key, said
+    return result, error, list(dict.fromkeys(" ".join(str(w.message).split())
+                                             for w in caught))
 
 
 def _progress(result) -> list[dict[str, Any]]:

@@ -188,3 +188,44 @@ def test_the_live_report_shows_a_further_comparison_agent(make_app, kit, tmp_pat
     progress = client.get("/researcher/analysis/progress.json").get_json()["progress"]
     assert {c["planned"] for c in progress if c["comparison"] == "locality"} == {None}
     assert "no plan" in fragment
+
+
+
+def at_once(clients, url):
+    """Every client's GET of ``url``, all started together, each in a thread of its own;
+    what a request raised is returned in place of its reply."""
+    start = threading.Barrier(len(clients))
+    replies = [None] * len(clients)
+
+    def get(index, client):
+        start.wait()
+        try:
+            replies[index] = client.get(url)
+        except Exception as error:  # noqa: BLE001 - returned, and failed on by the caller
+            replies[index] = error
+
+    threads = [threading.Thread(target=get, args=pair) for pair in enumerate(clients)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=60)
+    return replies
+
+
+def test_concurrent_refreshes_each_get_the_report_and_its_warnings(app, kit, tmp_path):
+    """Several researchers' pages refreshing at once, while answers arrive: every refresh
+    gets the report with its warnings. The warnings are recorded through a process-wide
+    filter, which one refresh must not undo under another (under this suite's filter, which
+    makes a warning an error, that was a 500)."""
+    researcher(app, kit, tmp_path)
+    clients = [app.test_client() for _ in range(4)]
+    for client in clients:
+        assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    for round_ in range(4):
+        answer_all(app, kit, people=1, prefix=f"round{round_}-")
+        replies = at_once(clients, "/researcher/analysis/progress.json")
+        assert [getattr(r, "status_code", r) for r in replies] == [200] * len(clients)
+        said = [r.get_json()["warnings"] for r in replies]
+        assert said[0] and all(s == said[0] for s in said), said
+        assert [r.get_json()["analysis"]["evaluations"] for r in replies] == (
+            [3 * (round_ + 1)] * len(clients))
