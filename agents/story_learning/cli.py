@@ -8,6 +8,12 @@ import argparse
 import sys
 from pathlib import Path
 
+from agents.story_learning.clustering_names import (
+    CLUSTERINGS,
+    DEFAULT_CLUSTERING,
+    named_clustering,
+)
+
 __all__ = ["register_stories_subcommands"]
 
 
@@ -65,7 +71,7 @@ def _add_clustering_arguments(parser: argparse.ArgumentParser) -> None:
                              "extra; default, warns and goes on without it when it is not "
                              "installed) or none: the classic pipeline, which starts faster "
                              "and tells fewer paraphrases apart from other events")
-    parser.add_argument("--clustering", choices=("one-cut", "consensus"), default="one-cut",
+    parser.add_argument("--clustering", choices=CLUSTERINGS, default=DEFAULT_CLUSTERING,
                         help="one-cut (default): average linkage cut once; consensus: the "
                              "events that 144 settings of the constants agree on, the best "
                              "configuration on the crowd corpora, a few seconds slower")
@@ -143,7 +149,7 @@ def _clustering_config(args: argparse.Namespace, encoder):
     """The shipped constants; the classic pipeline's without an encoder (``--sentences none``,
     or the extra missing, which :func:`_encoder` has already said); by the consensus grid
     with ``--clustering consensus``."""
-    from agents.story_learning.clustering import ClusteringConfig, classic, consensus
+    from agents.story_learning.clustering import ClusteringConfig, classic
 
     config = classic() if args.sentences == "none" or encoder is None else ClusteringConfig()
-    return consensus(config) if args.clustering == "consensus" else config
+    return named_clustering(args.clustering, config)

@@ -11,6 +11,8 @@ import json
 import sys
 from pathlib import Path
 
+from agents.story_learning.clustering_names import CLUSTERINGS
+
 __all__ = ["register"]
 
 
@@ -65,10 +67,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     move.add_argument("sentence")
     move.add_argument("to")
     command("discard", "discard an event", base=True).add_argument("event")
-    thresholds = command("thresholds", "set learning thresholds", base=True)
+    thresholds = command("thresholds", "set learning thresholds and the clustering",
+                         base=True)
     thresholds.add_argument("--precedence-confidence", type=float)
     thresholds.add_argument("--exclusion-threshold", type=float)
     thresholds.add_argument("--min-event-size", type=int)
+    thresholds.add_argument("--clustering", choices=CLUSTERINGS,
+                            help="one-cut (the default) or consensus, as quixote stories "
+                                 "learn --clustering")
     mapping = command("map", "choose the actions of an event", base=True)
     mapping.add_argument("event")
     mapping.add_argument("actions", nargs="*", help="action labels, e.g. 'Withdraw money'")
@@ -129,7 +135,8 @@ def _edit(args: argparse.Namespace) -> dict | None:
     if name == "thresholds":
         values = {k: v for k, v in (("precedence_confidence", args.precedence_confidence),
                                     ("exclusion_threshold", args.exclusion_threshold),
-                                    ("min_event_size", args.min_event_size)) if v is not None}
+                                    ("min_event_size", args.min_event_size),
+                                    ("clustering", args.clustering)) if v is not None}
         return {"op": "thresholds", "values": values}
     if name == "map":
         actions = None if args.proposal else [] if args.none else list(args.actions)

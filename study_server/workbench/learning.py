@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
+from agents.story_learning.clustering_names import DEFAULT_CLUSTERING, named_clustering
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.parsing import RememberingParser
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
@@ -243,6 +244,7 @@ def _thresholds(state: Mapping[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {"min_event_size": DEFAULT_MIN_EVENT_SIZE}
     if clustering is not None:
         out["min_event_size"] = clustering.ClusteringConfig().min_event_size
+        out["clustering"] = DEFAULT_CLUSTERING
     if ordering is not None:
         defaults = ordering.OrderingConfig()
         out["precedence_confidence"] = defaults.precedence_confidence
@@ -292,9 +294,10 @@ class Workbench:
         corpus, known = self.cache.get("read", k_read, lambda: read_written(
             stories["text"], stories["format"], stories["source"]))
         min_size = int(thresholds["min_event_size"])
-        k_cluster = _digest(k_read, min_size)
+        named = thresholds.get("clustering", DEFAULT_CLUSTERING)
+        k_cluster = _digest(k_read, min_size, None if known is not None else named)
         base = self.cache.get("cluster", k_cluster, lambda: self._cluster(
-            corpus, known, min_size, self.parser() if known is None else None))
+            corpus, known, min_size, self.parser() if known is None else None, named))
         edits = list(state.get("edits") or ())
         k_edit = _digest(k_cluster, edits)
         clustering, errors = self.cache.get("edit", k_edit, lambda: _edited(base, edits))
@@ -367,7 +370,10 @@ class Workbench:
         return vectors
 
     def _cluster(self, corpus: WrittenCorpus, known: Mapping[str, str] | None,
-                 min_size: int, parser=None) -> EventClustering:
+                 min_size: int, parser=None,
+                 named: str = DEFAULT_CLUSTERING) -> EventClustering:
+        """The events: those ``known`` (a clean corpus), else the clustering ``named``
+        (:mod:`agents.story_learning.clustering_names`) of the sentences."""
         if known is not None:
             return _known_clustering(corpus, known, min_size)
         clustering = pipeline_module("clustering")
@@ -376,7 +382,8 @@ class Workbench:
                              "which is not installed here", None)
         import dataclasses
 
-        config = dataclasses.replace(clustering.ClusteringConfig(), min_event_size=min_size)
+        config = named_clustering(named, dataclasses.replace(clustering.ClusteringConfig(),
+                                                             min_event_size=min_size))
         # The whole corpus is parsed afresh (a parse depends on the other sentences: who
         # the characters are), then remembered for the matcher's event texts.
         space = self.cache.get("space", _digest(corpus.source, [

@@ -1,7 +1,7 @@
 """A workbench project's state, as plain JSON, and the edits that change it.
 
 The state is everything the researcher decided: the stories (text and format), the
-learning thresholds, the edits of the learned events (replayed in order on the clustering),
+learning thresholds and the clustering, the edits of the learned events (replayed in order on the clustering),
 and the chosen actions per event. Everything else (events, plot graph, tree, agent) is
 derived from it by :mod:`study_server.workbench.learning`. :func:`apply_edit` changes the
 state structurally; whether an event edit fits the events is checked on the derived events.
@@ -14,9 +14,11 @@ import json
 from collections.abc import Mapping
 from typing import Any
 
+from agents.story_learning.clustering_names import CLUSTERINGS
 from study_server.workbench.event_edits import EVENT_OPS, EditError, edit_touches
 
 __all__ = [
+    "CHOICES",
     "MAX_STORY_BYTES",
     "STORY_FORMATS",
     "THRESHOLDS",
@@ -37,6 +39,9 @@ THRESHOLDS: dict[str, tuple[type, float, float]] = {
     "exclusion_threshold": (float, 0.0, 1.0),
 }
 """Threshold -> (type, lowest, highest); an absent threshold takes the pipeline's default."""
+CHOICES: dict[str, tuple[str, ...]] = {"clustering": CLUSTERINGS}
+"""Setting -> its choices, set like the thresholds (``clustering``: one cut or the
+consensus, :mod:`agents.story_learning.clustering_names`); absent, the pipeline's default."""
 
 
 def empty_state() -> dict[str, Any]:
@@ -66,17 +71,23 @@ def _stories(edit: Mapping[str, Any]) -> dict[str, Any]:
 def _thresholds(edit: Mapping[str, Any], current: Mapping[str, Any]) -> dict[str, Any]:
     out = dict(current)
     values = edit.get("values")
+    known = sorted({*THRESHOLDS, *CHOICES})
     if not isinstance(values, dict) or not values:
         raise EditError(f"threshold values {values!r} are not valid; expected some of "
-                        f"{sorted(THRESHOLDS)!r}")
+                        f"{known!r}")
     for name, value in values.items():
-        if name not in THRESHOLDS:
-            raise EditError(f"threshold {name!r} is not known; expected one of "
-                            f"{sorted(THRESHOLDS)!r}")
-        kind, low, high = THRESHOLDS[name]
+        if name not in THRESHOLDS and name not in CHOICES:
+            raise EditError(f"threshold {name!r} is not known; expected one of {known!r}")
         if value is None:
             out.pop(name, None)
             continue
+        if name in CHOICES:
+            if value not in CHOICES[name]:
+                raise EditError(f"{name} = {value!r} is not valid; expected one of "
+                                f"{CHOICES[name]!r}")
+            out[name] = value
+            continue
+        kind, low, high = THRESHOLDS[name]
         ok = (isinstance(value, int | float) and not isinstance(value, bool)
               and low <= value <= high and (kind is float or float(value).is_integer()))
         if not ok:

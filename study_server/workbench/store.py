@@ -31,7 +31,7 @@ from study_server.workbench.project import apply_edit, describe_edit, empty_stat
 
 __all__ = ["Conflict", "NotFound", "WorkbenchStore", "compare_states"]
 
-_ALL_EVENTS = ("stories", "threshold:min_event_size")
+_ALL_EVENTS = ("stories", "threshold:min_event_size", "threshold:clustering")
 """Changes after which every event may be another: they conflict with any event edit."""
 
 

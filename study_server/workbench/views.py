@@ -167,6 +167,10 @@ def page(project: int, name: str):
                    if not q or q in s["id"].lower()
                    or any(q in x["text"].lower() for x in s["sentences"])]
         extra = {"search": request.args.get("q", ""), "found": stories}
+    elif name == "graph":
+        from agents.story_learning.clustering_names import DESCRIPTIONS
+
+        extra = {"clusterings": DESCRIPTIONS}
     elif name == "mapping":
         extra = {"options": service().options()}
     elif name == "train":

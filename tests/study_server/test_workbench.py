@@ -124,6 +124,9 @@ def test_bad_edits_are_refused_naming_the_value(store):
         store.edit(project, 2, {"op": "map", "event": "Go Home", "actions": ["Fly home"]})
     with pytest.raises(EditError, match="min_event_size = 0.5 is not valid"):
         store.edit(project, 2, {"op": "thresholds", "values": {"min_event_size": 0.5}})
+    with pytest.raises(EditError, match=r"clustering = 'median' is not valid; expected one "
+                                        r"of \('one-cut', 'consensus'\)"):
+        store.edit(project, 2, {"op": "thresholds", "values": {"clustering": "median"}})
     with pytest.raises(EditError, match="base version '2' is not valid"):
         store.edit(project, "2", {"op": "discard", "event": "Go Home"})
     with pytest.raises(StoryError, match="line 2") as error:
@@ -293,6 +296,13 @@ def test_the_command_line_does_what_the_pages_do(tmp_path, capsys):
     assert re.search(r"not applied: version 3 \(Withdraw Money -> no action\) changed "
                      r"Withdraw Money after your version 2", refused)
     assert "version 4: rename" in run("rename", "cli", "Go Home", "Home", "--base", "2")
+    # a clean corpus names its events: the clustering setting is kept, and changes none
+    before = json.loads(run("show", "cli", "--json"))
+    assert "version 5: thresholds clustering = consensus" in run(
+        "thresholds", "cli", "--clustering", "consensus")
+    after = json.loads(run("show", "cli", "--json"))
+    assert after["learned"]["thresholds"]["clustering"] == "consensus"
+    assert after["learned"]["events"] == before["learned"]["events"]
 
 
 def test_bad_training_options_are_refused_and_queue_nothing(researcher):

@@ -193,6 +193,17 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     page.wait_for_selector("#diff:not([hidden])")
     assert "mapping" in page.text_content("#diff")
     shoot(page, "versions", tmp_path)
+    # The clustering, chosen on the plot graph's form: free text is clustered again by the
+    # consensus; a clean corpus names its events, and keeps them.
+    before = overview(context, base, project)["learned"]
+    page.goto(f"{base}/researcher/workbench/p/{project}/graph")
+    page.select_option('#thresholds select[name="clustering"]', "consensus")
+    page.click('#thresholds button[type="submit"]')
+    assert "clustering = consensus" in saved(page, timeout=120_000)
+    assert page.input_value('#thresholds select[name="clustering"]') == "consensus"
+    agreed = overview(context, base, project)["learned"]
+    assert agreed["thresholds"]["clustering"] == "consensus"
+    assert (agreed["events"] == before["events"]) == clean
     assert page.problems == []
 
     # The published design, served: the new agent is compared blind in a preview session.

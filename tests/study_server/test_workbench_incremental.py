@@ -230,3 +230,37 @@ def test_without_glove_the_workbench_matches_with_the_lexical_fallback(monkeypat
     with pytest.warns(UserWarning, match=r"quixote-study\[glove\]"):
         found = WorkbenchResources().vectors()
     assert isinstance(found, vectors.LexicalVectors)
+
+
+def test_the_workbench_s_consensus_is_the_one_stories_learn_clusters(resources):
+    """The clustering setting: the consensus (``quixote stories learn --clustering
+    consensus``) re-clusters the parsed sentences, parses nothing again, and gives the events
+    and the verdicts ``stories learn`` reports; on this corpus, other events than one cut's.
+    Setting it back to one cut finds one cut's results in the cache."""
+    from agents.story_learning.clustering_names import named_clustering
+    from agents.story_learning.pipeline import learn_stories
+    from agents.story_learning.reading import read_stories
+
+    workbench = Workbench(resources=resources)
+    state = apply_edit(empty_state(), stories("pharmacy_world_stories.txt"))[0]
+    one_cut = observed(workbench, state, picture=False)
+    assert one_cut["thresholds"]["clustering"] == "one-cut"
+    workbench.cache.misses.clear()
+    agreed, touched = apply_edit(state, {"op": "thresholds",
+                                         "values": {"clustering": "consensus"}})
+    assert touched == ["threshold:clustering"]
+    found = observed(workbench, agreed, picture=False)
+    assert "cluster" in workbench.cache.misses
+    assert not {"read", "space"} & set(workbench.cache.misses)  # re-clustered, not re-parsed
+    assert found == observed(Workbench(resources=resources), agreed, picture=False)
+    assert found["events"] != one_cut["events"]
+    cli = learn_stories(read_stories(DATA / "pharmacy_world_stories.txt"),
+                        clustering_config=named_clustering("consensus"),
+                        parser=resources.parser(), vectors=resources.vectors())
+    assert found["events"] == [(e.name, [s.id for s in e.sentences])
+                               for e in cli.clustering.events]
+    assert [v["acceptable"] for v in found["verdicts"]] == [c.acceptable for c in cli.checks]
+    workbench.cache.misses.clear()
+    back = apply_edit(agreed, {"op": "thresholds", "values": {"clustering": None}})[0]
+    assert observed(workbench, back, picture=False) == one_cut
+    assert "cluster" not in workbench.cache.misses

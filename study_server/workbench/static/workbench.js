@@ -71,6 +71,9 @@
       for (const input of form.querySelectorAll("input[type=number]:not([disabled])")) {
         edit.values[input.name] = Number(input.value);
       }
+      for (const select of form.querySelectorAll("select:not([disabled])")) {
+        edit.values[select.name] = select.value;
+      }
     }
     if (op === "map") {
       edit.event = data.get("event");

@@ -117,6 +117,23 @@ def test_bad_grids_are_refused(field, value, message):
         settings(ClusteringConfig(**{field: value}))
 
 
+def test_the_configurations_by_name_are_the_shipped_ones():
+    from agents.story_learning.clustering_names import (
+        CLUSTERINGS,
+        DESCRIPTIONS,
+        named_clustering,
+    )
+
+    base = ClusteringConfig(min_event_size=3)
+    assert named_clustering("one-cut", base) == base
+    assert named_clustering("consensus", base) == consensus(base)
+    assert set(DESCRIPTIONS) == set(CLUSTERINGS)
+    assert f"consensus of {len(settings(consensus()))} settings" in DESCRIPTIONS["consensus"]
+    with pytest.raises(ValueError, match=r"clustering 'median' is not known; expected one "
+                                         r"of \('one-cut', 'consensus'\)"):
+        named_clustering("median")
+
+
 def test_the_command_clusters_by_consensus_when_asked(tmp_path, capsys):
     assert main(["stories", "evaluate", str(STORIES), "--gold", str(GOLD), "--json",
                  "--clustering", "consensus"]) == 0
