@@ -174,10 +174,10 @@ def page(project: int, name: str):
     elif name == "mapping":
         extra = {"options": service().options()}
     elif name == "train":
-        from study_server.workbench.training import rule_name
+        from study_server.workbench.training import RULE_OPTIONS, rule_name
 
         extra = {"jobs": service().jobs(project), "published": service().published(),
-                 "rule_name": rule_name}
+                 "rule_name": rule_name, "rule_options": RULE_OPTIONS}
     elif name == "versions":
         extra = {"versions": service().store.versions(project)}
     return render_template(f"workbench/{name}.html", design=service().design, view=view,

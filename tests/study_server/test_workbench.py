@@ -320,6 +320,10 @@ def test_bad_training_options_are_refused_and_queue_nothing(researcher):
         assert response.status_code == 400, options
         assert message in response.get_json()["error"]
     assert service.jobs(project) == []
+    # the page offers a box for each option the API takes, and no other
+    page = client.get(f"/researcher/workbench/p/{project}/train").get_data(as_text=True)
+    assert re.findall(r'name="option" value="([a-z_]+)"> ([A-Za-z ]+)</label>', page) == [
+        ("expected_outcomes", "Expected outcomes"), ("optimistic", "Optimistic start")]
 
 
 def test_free_text_trains_an_acceptable_agent_with_an_option_and_not_without(tmp_path, capsys):
