@@ -1,8 +1,8 @@
 """A workbench project's state, as plain JSON, and the edits that change it.
 
 The state is everything the researcher decided: the stories (text and format), the
-learning thresholds and the clustering, the edits of the learned events (replayed in order on the clustering),
-and the chosen actions per event. Everything else (events, plot graph, tree, agent) is
+learning thresholds and the clustering, the edits of the learned events (replayed in order
+on the clustering), and the chosen actions per event. Everything else (events, plot graph, tree, agent) is
 derived from it by :mod:`study_server.workbench.learning`. :func:`apply_edit` changes the
 state structurally; whether an event edit fits the events is checked on the derived events.
 """

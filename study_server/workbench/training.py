@@ -34,8 +34,9 @@ _MAX_EPISODES = 2_000_000
 
 RULE_OPTIONS = {"expected_outcomes": "Expected outcomes", "optimistic": "Optimistic start"}
 """Q-learning's two options (:class:`agents.qlearning.QLearningConfig`) a job may turn on,
-with the label the Train page gives each; with neither, the paper's rule. On learned corpora the paper's rule may need more than its
-200,000 episodes where either option does not (README, "Stories as people write them")."""
+with the label the Train page gives each; with neither, the paper's rule. On learned corpora
+the paper's rule may need more than its 200,000 episodes where either option does not
+(README, "Stories as people write them")."""
 
 
 def _settings(episodes: Any, seed: Any, options: Any = ()) -> dict[str, Any]:

@@ -190,7 +190,6 @@ def test_the_live_report_shows_a_further_comparison_agent(make_app, kit, tmp_pat
     assert "no plan" in fragment
 
 
-
 def at_once(clients, url):
     """Every client's GET of ``url``, all started together, each in a thread of its own;
     what a request raised is returned in place of its reply."""
@@ -216,7 +215,7 @@ def test_concurrent_refreshes_each_get_the_report_and_its_warnings(app, kit, tmp
     """Several researchers' pages refreshing at once, while answers arrive: every refresh
     gets the report with its warnings. The warnings are recorded through a process-wide
     filter, which one refresh must not undo under another (under this suite's filter, which
-    makes a warning an error, that was a 500)."""
+    makes a warning an error, that would be a 500)."""
     researcher(app, kit, tmp_path)
     clients = [app.test_client() for _ in range(4)]
     for client in clients:

@@ -77,6 +77,15 @@ def test_a_later_edit_applies_to_the_newer_version_or_is_refused(store):
         store.edit(project, 3, {"op": "map", "event": "Home", "actions": []})
 
 
+def test_another_clustering_conflicts_with_the_event_edits_made_before_it(store):
+    project = with_stories(store)
+    store.edit(project, 2, {"op": "thresholds", "values": {"clustering": "consensus"}})
+    with pytest.raises(Conflict, match=r"version 3 \(thresholds clustering = consensus\) "
+                                       r"changed clustering after your version 2"):
+        store.edit(project, 2, {"op": "rename", "event": "Go Home", "name": "Home"})
+    assert store.version(project)["number"] == 3
+
+
 def test_concurrent_edits_lose_nothing(store):
     project = with_stories(store)
     events = ["Leave House", "Go To Clinic", "Go To Bank", "Go To Pharmacy", "Leave Clinic",
