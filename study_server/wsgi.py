@@ -9,8 +9,8 @@ Each worker builds its own application (its own database pool and group-commit w
 the workers share the study through the database: SQLite's file lock (its busy timeout
 arbitrates between processes) or PostgreSQL. ``quixote serve`` (one process, granian or
 waitress) stays the default; ``benchmarks/serve.py --workers N`` measures this instead.
-Settings come from the environment: ``QUIXOTE_DESIGN`` (a design file; default the shipped one),
-``QUIXOTE_DATABASE_URL``, ``QUIXOTE_REPLAYS``, ``QUIXOTE_INSTANCE``, and the keys'
+Settings come from the environment: ``QUIXOTE_DESIGN`` (a design file; default the shipped
+one), ``QUIXOTE_DATABASE_URL``, ``QUIXOTE_REPLAYS``, ``QUIXOTE_INSTANCE``, and the keys'
 ``QUIXOTE_SECRET_KEY`` / ``QUIXOTE_RESEARCHER_TOKEN`` (else the instance folder's files,
 which every worker then reads alike). The application's own body cap and JSON errors hold
 here too, but gunicorn's own refusals (a malformed request, say) are its plain pages, and

@@ -25,6 +25,7 @@ clustered once and counted for each.
 from __future__ import annotations
 
 import itertools
+from collections import Counter
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -53,15 +54,12 @@ def agreement(space: SentenceSpace, config: ClusteringConfig,
     weights, stories = space.weights[rows], space.stories[rows]
     total = np.zeros((len(rows), len(rows)))
     grid = settings(config)
-    by_distance: dict[tuple, dict[float, int]] = {}
-    first: dict[tuple, ClusteringConfig] = {}
-    for setting in grid:  # one distance for all the cuts of a weighting, each cut once
-        key = _distance_key(space, setting)
-        first.setdefault(key, setting)
-        cuts = by_distance.setdefault(key, {})
-        cuts[setting.threshold] = cuts.get(setting.threshold, 0) + 1
-    for key, cuts in by_distance.items():
-        setting = first[key]
+    # One distance for all the cuts of a weighting (its first setting's), each cut once.
+    by_distance: dict[tuple, tuple[ClusteringConfig, Counter[float]]] = {}
+    for setting in grid:
+        _, cuts = by_distance.setdefault(_distance_key(space, setting), (setting, Counter()))
+        cuts[setting.threshold] += 1
+    for setting, cuts in by_distance.values():
         distance = space.distance(setting, rows)
         for threshold, count in cuts.items():
             labels = average_linkage_labels(distance, threshold, weights, stories,

@@ -58,7 +58,7 @@ def _settings(episodes: Any, seed: Any, options: Any = ()) -> dict[str, Any]:
 
 def rule_name(settings: dict[str, Any]) -> str:
     """How a job's settings learn, in words: the paper's rule, or the options it adds."""
-    chosen = [option.replace("_", " ") for option in RULE_OPTIONS if settings.get(option)]
+    chosen = [label.lower() for option, label in RULE_OPTIONS.items() if settings.get(option)]
     return "Q-learning, " + (" and ".join(chosen) if chosen else "the paper's rule")
 
 
