@@ -33,6 +33,7 @@ from agents.mapping import (
     action_trigger,
     trigger_name,
 )
+from agents.numerics import DECIMALS, stable
 from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
 from agents.world_map import Building
 
@@ -108,7 +109,7 @@ def similarity_matrix(events: Iterable[str], labels: Iterable[ActionLabel], vect
     if centre:
         matrix = matrix - matrix.mean(axis=0)
     matrix /= np.linalg.norm(matrix, axis=1, keepdims=True)
-    return matrix[: len(events)] @ matrix[len(events):].T
+    return stable(matrix[: len(events)] @ matrix[len(events):].T)
 
 
 def match_events(events: Iterable[str], labels: list[ActionLabel], similarities: np.ndarray,
@@ -122,7 +123,8 @@ def match_events(events: Iterable[str], labels: list[ActionLabel], similarities:
             cosine = float(similarities[i, j])
             if cosine >= threshold:
                 matches.append(EventMatch(event, label.text, label.trigger, cosine,
-                                          (cosine - threshold) / (1.0 - threshold)))
+                                          round((cosine - threshold) / (1.0 - threshold),
+                                                DECIMALS)))
     return matches
 
 

@@ -58,6 +58,7 @@ from agents.mapping import (
     load_mapping,
     trigger_name,
 )
+from agents.numerics import DECIMALS, stable
 from agents.rules import STEALING_ACTIONS, Action, action_label
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
@@ -342,7 +343,7 @@ def _similarities(event_words: Sequence[tuple[str, ...]], named: Sequence[set[st
                if r is None]
     if missing:
         raise ValueError(f"no word of {missing} has a vector")
-    return np.array(rows) @ np.array(columns).T
+    return stable(np.array(rows) @ np.array(columns).T)
 
 
 def _told_apart(said: set[str], first: tuple[str, ...], second: tuple[str, ...]) -> int:
@@ -378,7 +379,8 @@ def _propose(event: LearnedEvent, text: str, row: np.ndarray, labels: list[Actio
                 order[0], order[1] = order[1], order[0]
             passed_over = order[1]
     candidates = tuple(Candidate(labels[j].text, labels[j].trigger, float(row[j]),
-                                 (float(row[j]) - threshold) / (1.0 - threshold))
+                                 round((float(row[j]) - threshold) / (1.0 - threshold),
+                                       DECIMALS))
                        for j in order)
     negated = sum(1 for s in event.sentences if NEGATION_CUES.search(s.text))
     negated_share = negated / len(event.sentences) if event.sentences else 0.0

@@ -60,6 +60,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.sparse as sp
 
+from agents.numerics import stable
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.hidden_imports import imported_without
 from agents.story_learning.linkage import average_linkage_labels
@@ -269,7 +270,7 @@ class SentenceSpace:
         np.maximum(distance, 0.0, out=distance)
         if columns is rows:
             np.fill_diagonal(distance, 0.0)
-        return distance
+        return stable(distance)  # the same merges on every processor's kernels
 
 
 def _unit_rows(matrix: sp.csr_matrix) -> sp.csr_matrix:

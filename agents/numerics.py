@@ -1,0 +1,26 @@
+"""Numbers that come out the same on every machine.
+
+Matrix products (numpy's OpenBLAS, torch's kernels) are computed by code chosen for the
+processor at run time: an AVX-512 machine, an AVX2 one and a generic build add the same
+products in different orders, so a cosine can differ in its last bits (``0.9999999999999956``
+here, ``1.0000000000000022`` there). Those bits reach the reward through a match's weight,
+and plain Q-learning, whose exact ties and near ties are chaotic, can then learn another
+agent from the same stories and seed. Every similarity and distance that such a kernel
+computes is therefore rounded to :data:`DECIMALS` places before anything is decided from
+it: far finer than any threshold or report (three places), far coarser than the kernels'
+differences (about 1e-15).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["DECIMALS", "stable"]
+
+DECIMALS = 6
+"""Decimal places kept of a similarity or distance computed by a processor-dependent kernel."""
+
+
+def stable(values: np.ndarray) -> np.ndarray:
+    """``values`` rounded to :data:`DECIMALS` places (a new array; float64)."""
+    return np.round(np.asarray(values, dtype=np.float64), DECIMALS)
