@@ -227,6 +227,7 @@ def _tree(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
+    from agents.optimality import compare_with_exact
     from agents.policies import UnactableStoriesWarning, save_policy, train_policy
     from agents.qlearning import QLearningConfig
 
@@ -244,11 +245,18 @@ def _train(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnactableStoriesWarning)  # told above
         policy = train_policy(scenario, args.agent, config, solver=args.solver, progress=True)
+    optimality = None
+    if args.solver == "q-learning":  # value iteration costs a fraction of Q-learning's time
+        optimality = compare_with_exact(policy)
+        policy.metadata["optimality"] = optimality.to_dict()
     policy.metadata["seconds"]["total_process"] = round(time.perf_counter() - started, 4)
     save_policy(policy, args.out)
     seconds = policy.metadata["seconds"]
     print(f"{args.agent}: {policy.mdp.n_states} states, tables {seconds['build_tables']:.2f} s, "
           f"{args.solver} {seconds['learn']:.2f} s -> {args.out}")
+    if optimality is not None:
+        for line in optimality.lines():
+            print(f"  {line}")
     return 0
 
 

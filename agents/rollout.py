@@ -8,6 +8,7 @@ stealing action and that event sequence is a root-to-leaf path of the full tree.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from agents.conditions import Condition, parse_condition
@@ -18,7 +19,7 @@ from agents.rules import STEALING_ACTIONS, Action, WorldState, action_label, act
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS
 
-__all__ = ["Rollout", "RolloutStep", "judge", "rollout", "translate"]
+__all__ = ["Rollout", "RolloutStep", "judge", "rollout", "translate", "walk"]
 
 
 @dataclass(frozen=True)
@@ -100,9 +101,11 @@ def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree) -> tuple[bool, s
     return True, ""
 
 
-def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
-            mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT) -> Rollout:
-    """Run ``policy`` with examinations forced by ``condition``; judge against ``tree``.
+def walk(policy: Policy, condition: Condition | str,
+         max_steps: int = DEFAULT_STEP_LIMIT) -> Iterator[tuple[int, Action, int, int]]:
+    """The product states a policy walks through with examinations forced by ``condition``:
+    ``(state, action, outcome slot, next state)`` per step, until a terminal state or
+    ``max_steps``.
 
     A policy with a ``begin(condition)`` method is told the condition first (the data-driven
     human agent has one plan per condition).
@@ -113,21 +116,37 @@ def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
     mdp = policy.mdp
     world = mdp.world
     p = 0
-    steps = []
-    total = 0.0
-    while not mdp.terminal[p] and len(steps) < max_steps:
+    for _ in range(max_steps):
+        if mdp.terminal[p]:
+            return
         state = world.states[mdp.world_state[p]]
         action = Action(policy.act(p, state))
         if not mdp.mask[p, action]:
             raise ValueError(f"{policy.agent} chose {action.name}, which changes nothing in "
                              f"{state}")
-        examination = None
         slot = SUCCESS
         if mdp.examination[p, action]:
-            succeeds = condition.exam_succeeds(state.examinations)
-            examination = "success" if succeeds else "failure"
-            slot = SUCCESS if succeeds else FAILURE
+            slot = SUCCESS if condition.exam_succeeds(state.examinations) else FAILURE
         p2 = int(mdp.next_state[p, action, slot])
+        yield p, action, slot, p2
+        p = p2
+
+
+def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
+            mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT) -> Rollout:
+    """Run ``policy`` with examinations forced by ``condition`` (:func:`walk`); judge against
+    ``tree``."""
+    condition = parse_condition(condition)
+    mdp = policy.mdp
+    world = mdp.world
+    p = 0
+    steps = []
+    total = 0.0
+    for p, action, slot, p2 in walk(policy, condition, max_steps):
+        state = world.states[mdp.world_state[p]]
+        examination = None
+        if mdp.examination[p, action]:
+            examination = "success" if slot == SUCCESS else "failure"
         steps.append(RolloutStep(
             state=state,
             action=action,

@@ -56,7 +56,7 @@ def main() -> None:
                     for seed in range(args.seeds):
                         config = QLearningConfig(seed=seed, **SETTINGS[name])
                         policy = train_policy(member.scenario, agent, config)
-                        good.append(learning_agrees(policy, solution, member.scenario))
+                        good.append(learning_agrees(policy, solution))
                     totals[name][0] += sum(good)
                     totals[name][1] += len(good)
                     failed = [s for s, ok in enumerate(good) if not ok]

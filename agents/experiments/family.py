@@ -15,14 +15,12 @@ from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.conditions import Condition
+from agents.optimality import compare_with_exact
 from agents.policies import TabularPolicy
-from agents.rollout import rollout
 from agents.scenario import Scenario
 from agents.solver import ExactSolution
 from agents.stories import generate_corpus, load_corpus, load_plot_graph, write_corpus
 from agents.text_files import read_text
-from agents.world_tables import FAILURE, SUCCESS
 
 __all__ = ["FamilyMember", "learning_agrees", "load_family"]
 
@@ -79,18 +77,8 @@ def load_family(path: str | Path, work_dir: str | Path, only: Collection[str] | 
     return family
 
 
-def learning_agrees(policy: TabularPolicy, solution: ExactSolution, scenario: Scenario) -> bool:
+def learning_agrees(policy: TabularPolicy, solution: ExactSolution) -> bool:
     """Whether every greedy action along the policy's C1-C3 rollouts is optimal
-    (``Q*(s, a) >= V*(s) - 1e-6``, by ``solution`` of the policy's MDP) and each gets home."""
-    mdp = policy.mdp
-    for condition in Condition:
-        played = rollout(policy, condition, scenario.tree, scenario.mapping)
-        state = 0
-        for step in played.steps:
-            if not solution.is_optimal(state, int(step.action)):
-                return False
-            slot = FAILURE if step.examination == "failure" else SUCCESS
-            state = int(mdp.next_state[state, int(step.action), slot])
-        if not played.terminated:
-            return False
-    return True
+    (``Q*(s, a) >= V*(s) - 1e-6``, by ``solution`` of the policy's MDP) and each gets home
+    (:func:`agents.optimality.compare_with_exact`)."""
+    return compare_with_exact(policy, solution).optimal

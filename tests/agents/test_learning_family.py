@@ -63,10 +63,10 @@ def test_the_bank_first_near_tie(family):
     assert len(c1.steps) == 45
     # The paper's learner (random ties included) goes to the doctor's office instead.
     paper = train_policy(scenario, "quixote", QLearningConfig(seed=0))
-    assert not learning_agrees(paper, solution, scenario)
+    assert not learning_agrees(paper, solution)
     for seed in range(5):
         fixed = train_policy(scenario, "quixote", QLearningConfig(seed=seed, **FIXED))
-        assert learning_agrees(fixed, solution, scenario), seed
+        assert learning_agrees(fixed, solution), seed
 
 
 @pytest.mark.parametrize(("member", "agent"), [("moved buildings", "quixote"),
@@ -75,4 +75,4 @@ def test_moved_buildings_and_walls(family, member, agent):
     scenario = family[member]
     solution = solve_exactly(scenario.mdp_for(agent))
     policy = train_policy(scenario, agent, QLearningConfig(seed=1, **FIXED))
-    assert learning_agrees(policy, solution, scenario)
+    assert learning_agrees(policy, solution)
