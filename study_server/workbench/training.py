@@ -137,6 +137,7 @@ def run_training(database_url: str, job_id: str, folder: str | Path) -> dict[str
 
 def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     from agents.conditions import Condition
+    from agents.optimality import compare_with_exact
     from agents.policies import TabularPolicy, q_table_sha256
     from agents.product import compile_story_product
     from agents.qlearning import QLearningConfig, train_q_learning
@@ -196,16 +197,26 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
         (out / name).write_bytes(data)
         entries.append(manifest_entry("quixote", condition.label, name, data))
     write_manifest(entries, out)
+    optimality = compare_with_exact(policy)
     result = {"conditions": verdicts, "folder": str(out), "policy_hash": policy_hash,
+              "optimality": optimality.to_dict(),
               "states": mdp.n_states, "tree_nodes": tree.n_nodes,
               "environment_steps": stats["environment_steps"],
               "seconds": round(time.perf_counter() - started, 3),
               "replays": [{k: e[k] for k in ("condition", "file", "sha256")} for e in entries]}
     (out / "result.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     ok = all(v["acceptable"] for v in verdicts.values())
+    message = ("trained: acceptable in C1-C3" if ok else "trained, but NOT acceptable in "
+               + ", ".join(c for c, v in verdicts.items() if not v["acceptable"]))
+    if optimality.optimal:
+        message += "; Q-learning's agent equals value iteration's"
+    else:
+        message += ("; Q-learning's agent differs from value iteration's in "
+                    + ", ".join(c.condition.label for c in optimality.conditions
+                                if not c.optimal)
+                    + " (more episodes, or an option, reach the optimum)")
     _update(engine, job_id, status="done", progress=1.0, result=json.dumps(result),
-            message=("trained: acceptable in C1-C3" if ok else "trained, but NOT acceptable "
-                     "in " + ", ".join(c for c, v in verdicts.items() if not v["acceptable"])))
+            message=message)
     return result
 
 

@@ -335,9 +335,13 @@ def test_bad_training_options_are_refused_and_queue_nothing(researcher):
         ("expected_outcomes", "Expected outcomes"), ("optimistic", "Optimistic start")]
 
 
-def test_free_text_trains_an_acceptable_agent_with_an_option_and_not_without(tmp_path, capsys):
-    """The shipped free text in the workbench, trained from the command line: after the
-    paper's 200,000 episodes its plain Q-learning steals (README), either option does not."""
+def test_free_text_trains_an_acceptable_agent_with_an_option_and_says_if_it_is_optimal(
+        tmp_path, capsys):
+    """The shipped free text in the workbench, trained from the command line. Plain
+    Q-learning after the paper's 200,000 episodes may or may not reach value iteration's agent
+    on a learned tree (a near tie: README); whichever it does, the job says so, per condition.
+    Either option reaches it and is acceptable."""
+    from agents.conditions import Condition
     from quixote.cli import main
 
     def train(*options):
@@ -350,8 +354,15 @@ def test_free_text_trains_an_acceptable_agent_with_an_option_and_not_without(tmp
     capsys.readouterr()
     code, plain = train()
     assert code == 0 and plain["status"] == "done"
-    assert "NOT acceptable" in plain["message"]
+    optimality = plain["result"]["optimality"]
+    assert sorted(optimality) == [c.label for c in Condition]
+    differs = [c for c, v in optimality.items() if not v["optimal"]]
+    if differs:
+        assert f"differs from value iteration's in {', '.join(differs)}" in plain["message"]
+    else:
+        assert plain["message"].endswith("Q-learning's agent equals value iteration's")
     for option in ("--expected-outcomes", "--optimistic"):
         code, fixed = train(option)
-        assert code == 0 and fixed["message"] == "trained: acceptable in C1-C3", option
+        assert code == 0 and fixed["message"] == ("trained: acceptable in C1-C3; Q-learning's "
+                                                  "agent equals value iteration's"), option
         assert not any("steal" in c["problem"] for c in fixed["result"]["conditions"].values())
