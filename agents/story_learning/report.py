@@ -125,8 +125,8 @@ def report_markdown(learned: LearnedStories) -> str:
                          f"{'**yes**' if ch.steals else 'no'} | {ch.first_stealing_step or '-'} | "
                          f"{_cell(' > '.join(ch.errand))} |")
         lines += ["", "Q-learning approaches this agent as it trains, but the paper's 200,000 "
-                  "episodes may not be enough on a learned tree: on the shipped free text "
-                  "each of seeds 0-4 still steals after them, and each is acceptable with "
-                  "`--expected-outcomes` or `--optimistic` added to that command (seeds 0 "
-                  "and 1 also with `--episodes 1000000`)."]
+                  "episodes may not be enough on a learned tree, where two errands can almost "
+                  "tie: `quixote train` on this folder says in each condition whether its "
+                  "agent equals value iteration's, and where not, `--expected-outcomes`, "
+                  "`--optimistic` or more `--episodes` bring it there."]
     return "\n".join(lines) + "\n"
