@@ -70,8 +70,8 @@ BASELINE = ClusteringConfig(verb_object_weight=0.0, vectors_weight=0.0, same_sto
 """TF-IDF of lemmas alone, average linkage, one cut (its threshold chosen like the others)."""
 DEFAULT = ClusteringConfig()
 BEST = consensus(DEFAULT)
-"""The best configuration the project ships (``--clustering consensus``; the README says
-why it is not the default)."""
+"""The best configuration the project ships (``--clustering consensus``; docs/stories-and-agents.md
+says why it is not the default)."""
 
 GRID = {
     "sentence_weight": (0.0, 0.5, 1.0, 2.0),

@@ -7,7 +7,7 @@ connections, the parsing and the sending happen in Rust, outside that lock, and 
 application runs in ``threads`` threads of one worker process, so the study's group commit,
 its database pool and its caches are built once, as under waitress. Under
 ``benchmarks/play.py`` (100 players stepping at once) the acknowledgement's p99 was about
-half or less of waitress's in interleaved runs (see the README). Few threads serve best: a
+half or less of waitress's in interleaved runs (see docs/measurements.md). Few threads serve best: a
 request waiting for the group commit costs a thread little, but every thread that runs
 Python at once makes the batch's writer wait longer for the lock.
 

@@ -39,7 +39,7 @@ def chosen_server(requested: str) -> str:
 
     ``auto`` is granian where it is installed (the ``granian`` extra) on Linux: under 100
     players stepping at once its acknowledgements' p99 was half of waitress's or less
-    (``benchmarks/play.py``, the README). Elsewhere it is waitress, pure Python on every
+    (``benchmarks/play.py``, docs/measurements.md). Elsewhere it is waitress, pure Python on every
     operating system: only on Linux does granian's worker end with its serving process when
     that one is killed outright."""
     if requested not in SERVERS:

@@ -36,7 +36,7 @@ RULE_OPTIONS = {"expected_outcomes": "Expected outcomes", "optimistic": "Optimis
 """Q-learning's two options (:class:`agents.qlearning.QLearningConfig`) a job may turn on,
 with the label the Train page gives each; with neither, the paper's rule. On learned corpora
 the paper's rule may need more than its 200,000 episodes where either option does not
-(README, "Stories as people write them")."""
+(docs/stories-and-agents.md, "Stories as people write them")."""
 
 
 def _settings(episodes: Any, seed: Any, options: Any = ()) -> dict[str, Any]:

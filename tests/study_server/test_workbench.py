@@ -337,7 +337,8 @@ def test_bad_training_options_are_refused_and_queue_nothing(researcher):
 
 def test_free_text_trains_an_acceptable_agent_with_an_option_and_not_without(tmp_path, capsys):
     """The shipped free text in the workbench, trained from the command line: after the
-    paper's 200,000 episodes its plain Q-learning steals (README), either option does not."""
+    paper's 200,000 episodes its plain Q-learning steals (docs/stories-and-agents.md), either
+    option does not."""
     from quixote.cli import main
 
     def train(*options):

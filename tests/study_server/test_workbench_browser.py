@@ -4,7 +4,8 @@ say so, restore it and see the agent buy, train, publish, then open the study wi
 agent in a preview session. And the bad inputs: a file of the wrong kind, a huge upload, an
 edit of an event another tab deleted, two tabs editing at once.
 
-``QUIXOTE_SCREENSHOTS=DIR`` saves a screenshot of each page there (the README's pictures).
+``QUIXOTE_SCREENSHOTS=DIR`` saves a screenshot of each page there (the pictures of
+docs/workbench.md).
 """
 
 from __future__ import annotations
@@ -172,7 +173,8 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     shoot(page, "graph", tmp_path)
 
     page.goto(f"{base}/researcher/workbench/p/{project}/train")
-    if not clean:  # learned from free text, the paper's rule needs more episodes (README)
+    # learned from free text, the paper's rule needs more episodes (docs/stories-and-agents.md)
+    if not clean:
         page.check('#train input[value="expected_outcomes"]')
     page.click('#train button[type="submit"]')
     saved(page)
