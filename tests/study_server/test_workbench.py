@@ -339,7 +339,7 @@ def test_free_text_trains_an_acceptable_agent_with_an_option_and_says_if_it_is_o
         tmp_path, capsys):
     """The shipped free text in the workbench, trained from the command line. Plain
     Q-learning after the paper's 200,000 episodes may or may not reach value iteration's agent
-    on a learned tree (a near tie: README); whichever it does, the job says so, per condition.
+    on a learned tree (a near tie: docs/stories-and-agents.md); whichever it does, the job says so, per condition.
     Either option reaches it and is acceptable."""
     from agents.conditions import Condition
     from quixote.cli import main
