@@ -41,3 +41,4 @@ nav:
   - Robustness: robustness.md
   - Deploy: deploy.md
   - Measurements: measurements.md
+  - Same seed, same agent, on every machine: reproducibility.md

@@ -10,7 +10,9 @@ the environment that changes which compiled code does the arithmetic:
 - ``aten-default``: ``ATEN_CPU_CAPABILITY=default`` (torch's kernels without AVX);
 - ``one-thread`` / ``two-threads``: every thread pool (OpenMP, OpenBLAS, MKL, numba) at 1 or 2;
 - ``blas-prescott`` / ``blas-sandybridge``: ``OPENBLAS_CORETYPE`` set to an older processor,
-  so numpy's matrix products run the kernels another machine would run.
+  so numpy's matrix products run the kernels another machine would run;
+- ``elsewhere``: all of these at once (Sandybridge's kernels, generic numba, torch without
+  AVX, one thread).
 
 Prints the SHA-256 of every file of the learned folder and of the Q-table per variant, then
 ``identical`` or each file that differs, and exits 1 when any does.
@@ -38,6 +40,8 @@ VARIANTS: dict[str, dict[str, str]] = {
     "two-threads": dict.fromkeys(_POOLS, "2"),
     "blas-prescott": {"OPENBLAS_CORETYPE": "Prescott"},
     "blas-sandybridge": {"OPENBLAS_CORETYPE": "Sandybridge"},
+    "elsewhere": {"OPENBLAS_CORETYPE": "Sandybridge", "NUMBA_CPU_NAME": "generic",
+                  "ATEN_CPU_CAPABILITY": "default", **dict.fromkeys(_POOLS, "1")},
 }
 """Each variant's environment, added to this process's."""
 
