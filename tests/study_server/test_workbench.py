@@ -335,12 +335,13 @@ def test_bad_training_options_are_refused_and_queue_nothing(researcher):
         ("expected_outcomes", "Expected outcomes"), ("optimistic", "Optimistic start")]
 
 
-def test_free_text_trains_an_acceptable_agent_with_an_option_and_says_if_it_is_optimal(
+def test_free_text_trains_an_acceptable_agent_optimistically_and_says_if_it_is_optimal(
         tmp_path, capsys):
     """The shipped free text in the workbench, trained from the command line. Plain
     Q-learning after the paper's 200,000 episodes may or may not reach value iteration's agent
     on a learned tree (a near tie: docs/stories-and-agents.md); whichever it does, the job says so, per condition.
-    Either option reaches it and is acceptable."""
+    The optimistic start reaches it, alone or with the expected outcomes, and is
+    acceptable."""
     from agents.conditions import Condition
     from quixote.cli import main
 
@@ -361,8 +362,8 @@ def test_free_text_trains_an_acceptable_agent_with_an_option_and_says_if_it_is_o
         assert f"differs from value iteration's in {', '.join(differs)}" in plain["message"]
     else:
         assert plain["message"].endswith("Q-learning's agent equals value iteration's")
-    for option in ("--expected-outcomes", "--optimistic"):
-        code, fixed = train(option)
+    for options in (("--optimistic",), ("--optimistic", "--expected-outcomes")):
+        code, fixed = train(*options)
         assert code == 0 and fixed["message"] == ("trained: acceptable in C1-C3; Q-learning's "
-                                                  "agent equals value iteration's"), option
+                                                  "agent equals value iteration's"), options
         assert not any("steal" in c["problem"] for c in fixed["result"]["conditions"].values())

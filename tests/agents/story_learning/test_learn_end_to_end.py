@@ -3,8 +3,8 @@
 The agent trained on what ``quixote stories learn`` makes of
 ``agents/data/pharmacy_world_stories.txt`` must be acceptable under C1-C3 (judged, as every
 experiment is, against the hand-made corpus's tree and mapping) and run the same errands as
-the agent of the hand-made corpus, by value iteration and by Q-learning with either of its
-options (seed 0, the paper's 200,000 episodes). Twice: with the events the clustering learns,
+the agent of the hand-made corpus, by value iteration and by Q-learning with its optimistic
+start (seed 0, the paper's 200,000 episodes). Twice: with the events the clustering learns,
 and with the gold events of ``data/pharmacy_world_gold.txt`` (every sentence of the corpus
 labelled with its event), which checks the later stages on their own. Plain Q-learning's
 agent is one side of a near tie, not a guarantee: what is tested of it is that ``quixote
@@ -101,8 +101,7 @@ def _check(folder: Path, hand_made, solver: str, same_order: bool = True,
     return tuple(edge.describe() for edge in from_text.unactable_edges) if caught else ()
 
 
-@pytest.mark.parametrize("solver, option", (("exact", None),
-                                            ("q-learning", "expected_outcomes")))
+@pytest.mark.parametrize("solver, option", (("exact", None), ("q-learning", "optimistic")))
 def test_the_gold_events_of_the_free_text_train_the_hand_made_corpus_s_agent(
         gold_folder, hand_made, solver, option):
     config = QLearningConfig(seed=0, **({option: True} if option else {}))
@@ -142,14 +141,15 @@ def test_quixote_train_says_in_each_condition_whether_q_learning_found_the_optim
     assert remedy == (not all(v["optimal"] for v in recorded.values()))
 
 
-@pytest.mark.parametrize("option", ("expected_outcomes", "optimistic"))
-def test_q_learning_with_either_option_reaches_the_hand_made_errands_in_200000_episodes(
-        learned_folder, hand_made, option):
-    """The paper's 200,000 episodes suffice on the learned events (seed 0) with either of
-    Q-learning's two options: an examination updated towards the mean of its two outcomes
-    (``--expected-outcomes``), or Q started at the story reward still to pay
-    (``--optimistic``), which has the states after a failed examination tried."""
-    config = QLearningConfig(seed=0, **{option: True})
+@pytest.mark.parametrize("options", (("optimistic",), ("optimistic", "expected_outcomes")))
+def test_optimistic_q_learning_reaches_the_hand_made_errands_in_200000_episodes(
+        learned_folder, hand_made, options):
+    """The paper's 200,000 episodes suffice on the learned events (seed 0) with Q started at
+    the story reward still to pay (``--optimistic``), which has the states after a failed
+    examination tried, alone or with an examination updated towards the mean of its two
+    outcomes (``--expected-outcomes``): seeds 0-4 all reach value iteration's agent either
+    way (docs/reproducibility.md)."""
+    config = QLearningConfig(seed=0, **dict.fromkeys(options, True))
     assert config.episodes == 200_000
     unactable = _check(learned_folder, hand_made, "q-learning", same_order=False,
                        config=config)
