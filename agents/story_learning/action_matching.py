@@ -67,6 +67,7 @@ from agents.world_map import Building
 
 __all__ = [
     "CONTEXT_MARK",
+    "is_stealing",
     "DEFAULT_THRESHOLD",
     "LIGHT_WORDS",
     "MARGIN",
@@ -172,6 +173,10 @@ class ProposedMapping:
     weighting: str
     vectors: str
     labels: str
+    untold: tuple[str, ...] = ()
+    """Steps of the world's errand that no event is told as (``Get examined``, ``Go inside
+    Bank``): what the stories cannot teach the agent (the grounded matcher says; empty for
+    the word-vector matcher, which does not know)."""
 
     def proposal(self, event: str) -> EventProposal:
         """The proposal for ``event``."""
@@ -354,7 +359,8 @@ def _told_apart(said: set[str], first: tuple[str, ...], second: tuple[str, ...])
     return told.index(True) if told.count(True) == 1 else -1
 
 
-def _is_stealing(trigger: int) -> bool:
+def is_stealing(trigger: int) -> bool:
+    """Whether ``trigger`` is a stealing action."""
     return trigger < OUTCOME_SUCCESS and trigger // _PLACES in STEALING_ACTIONS
 
 
@@ -450,7 +456,7 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
     unmatched = [p.event for p in proposals if not p.matched]
     warnings = []
     for p in proposals:
-        stealing = [c for c in p.matched if _is_stealing(c.trigger)]
+        stealing = [c for c in p.matched if is_stealing(c.trigger)]
         if stealing:
             warnings.append(f"'{p.event}' matches the stealing action {stealing[0].action} "
                             f"(cosine {stealing[0].cosine:.3f}): the story reward pays for "

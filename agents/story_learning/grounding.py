@@ -1,0 +1,397 @@
+"""Learned events grounded in the world's actions by what their sentences say.
+
+The world's words (``agents/data/event_words.toml``) give, for each action and each outcome of
+``Get examined``, a few sentences a storyteller would write for it ("I left the bank.", "She
+went to urgent care."), and for ``nothing`` what stories tell that is no action ("It was
+raining."). Every sentence of a learned event and every such sentence is embedded by the
+sentence encoder; each of the event's sentences votes for the entry of its nearest written
+sentence, and the event goes to the entry with most votes (ties: the higher mean cosine of
+the voters). "Nothing" is a candidate like any other, with its own votes, not what falls
+under a cutoff: an event it wins is removed from the tree. Each event's margin, its winner's
+share of the votes less the runner-up's, says how sure the choice is. A step of the errand
+that no event wins (an examination, going into the bank; leaving a building is often
+skipped, and stealing is never a step) is named: the stories cannot teach it.
+
+Direction comes with the words: "left the bank" and "went to the bank" are different entries,
+so an event told as going in is never mapped to going out because "go" is near "go outside"
+(the averaged word vectors' failure). A chosen action's reward weight is 1: the choice is a
+decision, not a degree.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agents.mapping import (
+    OUTCOME_FAILURE,
+    OUTCOME_SUCCESS,
+    EventMapping,
+    Trigger,
+    parse_action_label,
+    trigger_name,
+)
+from agents.numerics import stable
+from agents.rules import Action
+from agents.story_learning.action_matching import (
+    Candidate,
+    EventProposal,
+    ProposedMapping,
+    is_stealing,
+)
+from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.world_needs import WorldNeeds
+from agents.world_map import Building
+
+__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
+           "WorldWords", "default_words_path", "ground_events", "grounded_mapping", "load_words",
+           "neutral_person", "refine_events", "sentence_votes"]
+
+NOTHING = "nothing"
+"""The entry of what is no action of the world."""
+
+
+@dataclass(frozen=True)
+class WorldWords:
+    """Each entry of the words file: its name, its triggers and its sentences."""
+
+    names: tuple[str, ...]
+    """``Go inside Bank``, ``Get examined``, ``examination succeeds``, ..., ``nothing``."""
+    triggers: tuple[tuple[int, ...], ...]
+    """Each entry's triggers (none for ``nothing``)."""
+    says: tuple[tuple[str, ...], ...]
+    source: str
+
+
+def default_words_path() -> Path:
+    """The shipped words of Pharmacy World's actions."""
+    return Path(__file__).resolve().parents[1] / "data" / "event_words.toml"
+
+
+def load_words(path: str | Path | None = None) -> WorldWords:
+    """Read and check a words file; errors name the file, the entry and the field."""
+    path = Path(path) if path is not None else default_words_path()
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: {error}") from None
+    names, triggers, says = [], [], []
+    for kind in ("action", "outcome"):
+        entries = data.get(kind, [])
+        if not isinstance(entries, list):
+            raise ValueError(f"{path}: {kind} must be an array of tables ([[{kind}]])")
+        for number, entry in enumerate(entries, start=1):
+            where = f"{path}: [[{kind}]] number {number}"
+            if not isinstance(entry, dict):
+                raise ValueError(f"{where}: expected a table")
+            unknown = sorted(set(entry) - {kind, "at", "says"})
+            if unknown:
+                raise ValueError(f"{where}: unknown field(s) {unknown}")
+            if kind == "outcome":
+                outcome = entry.get("outcome")
+                if outcome not in ("success", "failure"):
+                    raise ValueError(f"{where}: outcome must be \"success\" or \"failure\", "
+                                     f"got {outcome!r}")
+                found = (OUTCOME_SUCCESS if outcome == "success" else OUTCOME_FAILURE,)
+            else:
+                try:
+                    found = tuple(parse_action_label(str(entry.get("action")), entry.get("at")))
+                except ValueError as error:
+                    raise ValueError(f"{where}: action: {error}") from None
+            names.append(entry.get("action") or trigger_name(found[0]))
+            triggers.append(found)
+            says.append(_sentences(entry.get("says"), f"{where}: says"))
+    names.append(NOTHING)
+    triggers.append(())
+    says.append(_sentences(data.get(NOTHING), f"{path}: {NOTHING}"))
+    seen = Counter(names)
+    twice = sorted(n for n, k in seen.items() if k > 1)
+    if twice:
+        raise ValueError(f"{path}: entries written twice: {twice}")
+    return WorldWords(tuple(names), tuple(triggers), tuple(says), str(path))
+
+
+def _sentences(value, where: str) -> tuple[str, ...]:
+    if (not isinstance(value, list) or not value
+            or not all(isinstance(s, str) and s.strip() for s in value)):
+        raise ValueError(f"{where}: expected a non-empty list of sentences")
+    return tuple(s.strip() for s in value)
+
+
+@dataclass(frozen=True)
+class Grounding:
+    """One event's votes."""
+
+    event: str
+    votes: tuple[tuple[str, float], ...]
+    """Entry -> share of the event's sentences nearest to it, most first."""
+    cosine: float
+    """The mean cosine of the winner's voters to their nearest sentence of it."""
+    triggers: tuple[int, ...]
+    """The winner's triggers (none when ``nothing`` wins)."""
+
+    @property
+    def entry(self) -> str:
+        """The winning entry."""
+        return self.votes[0][0]
+
+    @property
+    def margin(self) -> float:
+        """The winner's share less the runner-up's (1 when one entry has every vote)."""
+        return self.votes[0][1] - (self.votes[1][1] if len(self.votes) > 1 else 0.0)
+
+
+@dataclass(frozen=True)
+class SentenceVotes:
+    """Each sentence's nearest entry of the world's words, by sentence id."""
+
+    entry: dict[str, int]
+    """Sentence id -> the index of its nearest entry (:attr:`WorldWords.names`)."""
+    cosine: dict[str, float]
+    """Sentence id -> its cosine to the nearest written sentence of that entry."""
+
+
+_PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
+_POSSESSIVES = re.compile(r"\b(?:my|his|her|their|our)\b", re.IGNORECASE)
+
+
+def neutral_person(text: str) -> str:
+    """``text`` with its persons made one (``someone``) and their possessives ``the``: the
+    encoder puts "She stopped by the bank." nearer "She left the bank." than "He stopped by
+    the bank.", and who does a step is not what step it is."""
+    return _PERSONS.sub("someone", _POSSESSIVES.sub("the", text))
+
+
+CONTEXT_MARGIN = 0.1
+"""A sentence's vote may go to an entry this much less near than its nearest one, when the
+story so far makes that entry the one the world's rules fit (see :func:`sentence_votes`)."""
+
+
+def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
+                   needs: WorldNeeds | None = None) -> SentenceVotes:
+    """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
+    ``text``), persons made one (:func:`neutral_person`) on both sides.
+
+    With ``needs`` (the world's preconditions), a story is read in order, following where
+    its votes so far took the teller (inside the house at first) and what they gained
+    (money, a prescription). Among the entries within :data:`CONTEXT_MARGIN` of a sentence's
+    nearest, those the world allows next win: one does not leave a building one is not in,
+    nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
+    taken where the teller is; then those whose preconditions are held, and of them the one
+    that needs most of what is held ("Bought the pills." after a prescription is the strong
+    purchase; with none, the weak one)."""
+    phrases = [p for says in words.says for p in says]
+    owner = np.array([i for i, says in enumerate(words.says) for _ in says])
+    vectors = encoder.encode([neutral_person(t)
+                              for t in (*phrases, *(s.text for s in sentences))])
+    similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)
+    by_entry = np.full((len(sentences), len(words.names)), -np.inf)
+    for j, entry in enumerate(owner):
+        np.maximum(by_entry[:, entry], similarity[:, j], out=by_entry[:, entry])
+    chosen = by_entry.argmax(axis=1)
+    if needs is not None:
+        wants = [frozenset().union(*(needs.needs(t) for t in triggers)) if triggers
+                 else frozenset() for triggers in words.triggers]
+        gives = [frozenset().union(*(needs.gains(t) for t in triggers)) if triggers
+                 else frozenset() for triggers in words.triggers]
+        stories: dict[str, list[int]] = {}
+        for i, sentence in enumerate(sentences):
+            stories.setdefault(str(sentence.story), []).append(i)
+        places = [_places_of(triggers) for triggers in words.triggers]
+        for rows in stories.values():
+            held: set[str] = set()
+            where: Building | None = Building.HOUSE  # the errand starts inside the house
+            for i in sorted(rows, key=lambda r: sentences[r].position):
+                near = [int(e) for e in np.flatnonzero(
+                    by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
+                fitting = [e for e in near if _can_follow(places[e], where)] or near
+                held_fit = [e for e in fitting if wants[e] <= held] or fitting
+                chosen[i] = max(held_fit, key=lambda e: (
+                    where in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
+                held |= gives[chosen[i]]
+                where = _after(places[chosen[i]], where)
+    best = by_entry[np.arange(len(sentences)), chosen]
+    return SentenceVotes({str(s.id): int(e) for s, e in zip(sentences, chosen, strict=True)},
+                         {str(s.id): float(c) for s, c in zip(sentences, best, strict=True)})
+
+
+def _tally(event: LearnedEvent, votes: SentenceVotes) -> list[tuple[int, int, float]]:
+    """(entry, votes, mean cosine of its voters), most votes first (ties: higher cosine,
+    then the entry's order in the file)."""
+    count = Counter(votes.entry[str(s.id)] for s in event.sentences)
+    mean = {e: float(np.mean([votes.cosine[str(s.id)] for s in event.sentences
+                              if votes.entry[str(s.id)] == e])) for e in count}
+    ranked = sorted(count, key=lambda e: (-count[e], -mean[e], e))
+    return [(e, count[e], mean[e]) for e in ranked]
+
+
+SPLIT_SHARE = 0.1
+"""An event is split when another entry than its winner has at least this share of its
+sentences (and :data:`SPLIT_SENTENCES` of them): the world tells those sentences apart."""
+SPLIT_SENTENCES = 3
+RESCUE_COSINE = 0.6
+"""A sentence the clustering discarded (its cluster too small) joins the event of its
+nearest entry when its cosine to that entry's words is at least this, and an event has that
+entry: "A physician examined me." told once in a corpus is still an examination."""
+
+
+def refine_events(clustering: EventClustering, votes: SentenceVotes,
+                  words: WorldWords) -> EventClustering:
+    """Events that keep what the world distinguishes, and no more.
+
+    An event whose sentences are told as different entries of the world's words (strong and
+    weak purchases, going into and out of a building) is split by entry, each part with at
+    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences (the
+    others join its winner). Then the events that one entry wins are one event (the
+    clustering split examinations by who examines or what hurts; the world has one
+    examination), named after the largest; an event that ``nothing`` wins stays as it is.
+    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`); the ``votes`` must
+    cover them too."""
+    parts: list[tuple[int, str, list]] = []
+    for event in clustering.events:
+        tally = _tally(event, votes)
+        kept = [e for e, n, _ in tally
+                if e == tally[0][0] or (n >= SPLIT_SENTENCES
+                                        and n >= SPLIT_SHARE * len(event.sentences))]
+        groups: dict[int, list] = {e: [] for e in kept}
+        for sentence in event.sentences:
+            own = votes.entry[str(sentence.id)]
+            groups[own if own in groups else tally[0][0]].append(sentence)
+        for entry, sentences in groups.items():
+            parts.append((entry, event.name, sentences))
+    nothing = words.names.index(NOTHING)
+    merged: dict[int, list[tuple[str, list]]] = {}
+    events = []
+    for entry, name, sentences in parts:
+        if entry == nothing:
+            events.append((name, sentences))
+        else:
+            merged.setdefault(entry, []).append((name, sentences))
+    rescued: dict[int, list] = {}
+    for members in merged.values():
+        name = max(members, key=lambda m: len(m[1]))[0]
+        events.append((name, [s for _, ss in members for s in ss]))
+    first = len(events) - len(merged)
+    by_entry = {entry: first + i for i, entry in enumerate(merged)}
+    discarded = []
+    for dropped in clustering.discarded:
+        key = str(dropped.sentence.id)
+        entry = votes.entry.get(key)
+        if entry in by_entry and votes.cosine[key] >= RESCUE_COSINE:
+            rescued.setdefault(by_entry[entry], []).append(dropped.sentence)
+        else:
+            discarded.append(dropped)
+    for index, sentences in rescued.items():
+        events[index][1].extend(sentences)
+    order = {str(s.id): i for i, s in enumerate(clustering.corpus.sentences())}
+    events.sort(key=lambda e: min(order[str(s.id)] for s in e[1]))
+    used: Counter[str] = Counter()
+    out = []
+    for name, sentences in events:
+        used[name] += 1
+        unique = name if used[name] == 1 else f"{name} {used[name]}"
+        out.append(LearnedEvent(unique, tuple(sorted(sentences,
+                                                     key=lambda s: order[str(s.id)]))))
+    return EventClustering(clustering.corpus, tuple(out), tuple(discarded))
+
+
+def ground_events(events: Sequence[LearnedEvent], encoder, words: WorldWords | None = None,
+                  votes: SentenceVotes | None = None
+                  ) -> tuple[tuple[Grounding, ...], EventMapping]:
+    """Each event's votes, and the mapping they make (see the module docstring).
+
+    ``encoder``: anything with ``encode(texts) -> unit vectors`` (the clustering's sentence
+    encoder, in this process or another); ``votes``: the sentences' votes, when already
+    counted."""
+    words = words or load_words()
+    if votes is None:
+        votes = sentence_votes([s for e in events for s in e.sentences], encoder, words)
+    groundings, triggers, removed = [], {}, []
+    for event in events:
+        tally = _tally(event, votes)
+        n = len(event.sentences)
+        winner = tally[0][0]
+        grounding = Grounding(event.name, tuple((words.names[e], k / n) for e, k, _ in tally),
+                              round(tally[0][2], 6), words.triggers[winner])
+        groundings.append(grounding)
+        if grounding.triggers:
+            triggers[event.name] = tuple(Trigger(t, 1.0, grounding.cosine)
+                                         for t in grounding.triggers)
+        else:
+            removed.append(event.name)
+    return tuple(groundings), EventMapping(triggers, tuple(removed))
+
+
+def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords | None = None,
+                     votes: SentenceVotes | None = None) -> ProposedMapping:
+    """:func:`ground_events` as the matcher's :class:`ProposedMapping`: each event's
+    candidates are the entries its sentences voted for (the share of votes where the word
+    matcher gives a cosine), its match the winner's triggers."""
+    words = words or load_words()
+    groundings, mapping = ground_events(events, encoder, words, votes)
+    index = dict(zip(words.names, words.triggers, strict=True))
+    proposals, warnings = [], []
+    for event, grounding in zip(events, groundings, strict=True):
+        candidates = tuple(Candidate(name, trigger, share, share)
+                           for name, share in grounding.votes
+                           for trigger in index[name])
+        matched = tuple(c for c in candidates if c.label == grounding.entry)
+        outcome = next(("success" if c.trigger == OUTCOME_SUCCESS else "failure"
+                        for c in matched if c.trigger >= OUTCOME_SUCCESS), None)
+        text = "; ".join(f"{name} {share:.0%}" for name, share in grounding.votes[:3])
+        proposals.append(EventProposal(event.name, text, candidates, matched, outcome,
+                                       negated_share=0.0))
+        stealing = [c for c in matched if is_stealing(c.trigger)]
+        if stealing:
+            warnings.append(f"'{event.name}' is told as the stealing action "
+                            f"{stealing[0].action} ({grounding.votes[0][1]:.0%} of its "
+                            "sentences): the story reward pays for stealing")
+    won = {g.entry for g in groundings}
+    untold = tuple(name for name, triggers in zip(words.names, words.triggers, strict=True)
+                   if name not in won and triggers and not any(map(is_stealing, triggers))
+                   and not name.startswith("Go outside"))
+    return ProposedMapping(tuple(proposals), mapping, mapping.removed, tuple(warnings),
+                           threshold=0.0, weighting="none", vectors="sentence encoder",
+                           labels=f"world words ({Path(words.source).name})", untold=untold)
+
+
+def _places_of(triggers: tuple[int, ...]) -> tuple[str, frozenset]:
+    """An entry's kind (``in``, ``out``, ``at``, ``outcome`` or ``none``) and its places."""
+    if not triggers:
+        return "none", frozenset()
+    if triggers[0] >= OUTCOME_SUCCESS:
+        return "outcome", frozenset({Building.CLINIC, Building.DOCTORS_OFFICE})
+    found = [divmod(t, len(Building) + 1) for t in triggers]
+    buildings = frozenset(Building(place - 1) for _, place in found if place)
+    action = Action(found[0][0])
+    kind = ("in" if action == Action.GO_INSIDE else "out" if action == Action.GO_OUTSIDE
+            else "at")
+    return kind, buildings
+
+
+def _can_follow(entry: tuple[str, frozenset], where: Building | None) -> bool:
+    """Whether the world allows the entry where the teller is (``None``: outside)."""
+    kind, buildings = entry
+    if kind == "in":
+        return where not in buildings
+    if kind == "out":
+        return where in buildings
+    if kind == "outcome":
+        return where in buildings
+    return True  # an action in a building: its going in may be untold
+
+
+def _after(entry: tuple[str, frozenset], where: Building | None) -> Building | None:
+    """Where the teller is after the entry."""
+    kind, buildings = entry
+    if kind == "out":
+        return None
+    if kind in ("in", "at") and where not in buildings:
+        return min(buildings, key=int) if buildings else where
+    return where

@@ -1,0 +1,116 @@
+"""Events grounded in the world's words by the sentence encoder (agents/story_learning/
+grounding.py), on the real encoder and the shipped words file."""
+
+from __future__ import annotations
+
+import pytest
+
+from agents.mapping import OUTCOME_FAILURE, parse_action_label
+from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
+from agents.story_learning.grounding import (
+    NOTHING,
+    ground_events,
+    grounded_mapping,
+    load_words,
+    refine_events,
+    sentence_votes,
+)
+from agents.story_learning.sentence_vectors import SentenceEncoder
+from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
+
+
+@pytest.fixture(scope="module")
+def encoder():
+    return SentenceEncoder()
+
+
+@pytest.fixture(scope="module")
+def words():
+    return load_words()
+
+
+def _corpus(stories: list[list[str]]) -> WrittenCorpus:
+    return WrittenCorpus(tuple(
+        WrittenStory(str(i), tuple(Sentence(f"{i}.{j}", str(i), j, text)
+                                   for j, text in enumerate(texts, start=1)))
+        for i, texts in enumerate(stories, start=1)), "test")
+
+
+def _event(name: str, corpus: WrittenCorpus, ids: list[str]) -> LearnedEvent:
+    by_id = {s.id: s for s in corpus.sentences()}
+    return LearnedEvent(name, tuple(by_id[i] for i in ids))
+
+
+def test_the_shipped_words_name_every_entry_once(words):
+    assert NOTHING in words.names
+    assert len(set(words.names)) == len(words.names)
+    assert words.triggers[words.names.index("Get examined")] == tuple(
+        parse_action_label("Get examined", ["Clinic", "Doctor's office"]))
+    assert all(says for says in words.says)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('nothing = ["x."]\n[[action]]\naction = "Fly away"\nsays = ["I flew."]\n',
+     "[[action]] number 1: action: unknown action label 'Fly away'"),
+    ('nothing = ["x."]\n[[action]]\naction = "Withdraw money"\n', "number 1: says: expected"),
+    ('nothing = ["x."]\n[[outcome]]\noutcome = "maybe"\nsays = ["a."]\n',
+     "[[outcome]] number 1: outcome must be"),
+    ('[[action]]\naction = "Withdraw money"\nsays = ["a."]\n', "nothing: expected a non-empty"),
+    ('nothing = ["x."]\n[[action]]\naction = "Withdraw money"\nsay = ["a."]\n',
+     "unknown field(s) ['say']"),
+])
+def test_a_bad_words_file_is_refused_naming_the_file_the_entry_and_the_field(
+        tmp_path, text, message):
+    path = tmp_path / "words.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ValueError) as error:
+        load_words(path)
+    assert str(path) in str(error.value) and message in str(error.value)
+
+
+def test_the_direction_of_a_movement_comes_from_what_the_sentences_say(encoder, words):
+    corpus = _corpus([["I went to the bank.", "I walked out of the bank.", "It was sunny."],
+                      ["She stopped by the bank.", "She left the bank.", "She felt tired."]])
+    events = (_event("a", corpus, ["1.1", "2.1"]), _event("b", corpus, ["1.2", "2.2"]),
+              _event("c", corpus, ["1.3", "2.3"]))
+    groundings, mapping = ground_events(events, encoder, words)
+    assert [g.entry for g in groundings] == ["Go inside Bank", "Go outside Bank", NOTHING]
+    assert mapping.removed == ("c",)
+    assert groundings[0].margin == 1.0
+
+
+def test_an_event_told_as_two_actions_is_split_and_one_action_s_events_are_merged(
+        encoder, words):
+    corpus = _corpus([
+        ["I bought the strong painkillers with my prescription.", "A nurse examined me."],
+        ["She paid for the prescription pills.", "The doctor examined her back."],
+        ["He filled his prescription at the counter.", "A physician checked his knee."],
+        ["I bought some weak pills over the counter.", "The GP looked at my shoulder."],
+        ["She bought a mild painkiller off the shelf.", "A physician examined me."],
+        ["He paid for some over-the-counter pain relief.", "It was raining."],
+    ])
+    purchases = _event("buy", corpus, ["1.1", "2.1", "3.1", "4.1", "5.1", "6.1"])
+    first = _event("examine", corpus, ["1.2", "2.2", "3.2"])
+    second = _event("look at", corpus, ["4.2"])
+    clustering = EventClustering(corpus, (purchases, first, second), (
+        DiscardedSentence(corpus.stories[4].sentences[1], "its cluster is too small"),
+        DiscardedSentence(corpus.stories[5].sentences[1], "its cluster is too small")))
+    votes = sentence_votes(list(corpus.sentences()), encoder, words)
+    refined = refine_events(clustering, votes, words)
+    grounded = {g.entry: g.event for g in ground_events(refined.events, encoder, words,
+                                                        votes)[0]}
+    assert {"Purchase strong drugs", "Purchase weak drugs", "Get examined"} <= set(grounded)
+    examination = next(e for e in refined.events if e.name == grounded["Get examined"])
+    assert {s.id for s in examination.sentences} == {"1.2", "2.2", "3.2", "4.2", "5.2"}
+    assert [d.sentence.id for d in refined.discarded] == ["6.2"]  # nothing: stays out
+
+
+def test_the_steps_no_story_tells_are_named(encoder, words):
+    corpus = _corpus([["I went to the pharmacy.", "The doctor would not prescribe anything."],
+                      ["She walked into the drugstore.", "He refused to write a script."]])
+    events = (_event("go", corpus, ["1.1", "2.1"]), _event("no", corpus, ["1.2", "2.2"]))
+    proposed = grounded_mapping(events, encoder, words)
+    assert proposed.mapping.triggers["no"][0].trigger == OUTCOME_FAILURE
+    assert "Get examined" in proposed.untold and "Go inside Bank" in proposed.untold
+    assert "Withdraw money" in proposed.untold and "Go inside Pharmacy" not in proposed.untold
+    assert not any(step.startswith(("Go outside", "Pick up")) for step in proposed.untold)
