@@ -230,12 +230,18 @@ def _train(args: argparse.Namespace) -> int:
     from agents.optimality import compare_with_exact
     from agents.policies import UnactableStoriesWarning, save_policy, train_policy
     from agents.qlearning import QLearningConfig
+    from agents.story_learning.learned_folder import WARNINGS_FILE
 
     started = time.perf_counter()
     config = QLearningConfig(episodes=args.episodes, seed=args.seed, alpha=args.alpha,
                              alpha_end=args.alpha_end, expected_outcomes=args.expected_outcomes,
                              optimistic=args.optimistic)
     scenario = _scenario(args)
+    learned_warnings = Path(scenario.stories_path).with_name(WARNINGS_FILE)
+    if learned_warnings.is_file():  # a folder of quixote stories learn: say what it said
+        said = learned_warnings.read_text(encoding="utf-8").splitlines()
+        for line in said:
+            print(f"quixote train: warning from {learned_warnings}: {line}", file=sys.stderr)
     unactable = [] if args.agent == "baseline" else scenario.unactable_edges
     if unactable:  # before training, one line each
         print(f"quixote train: warning: {len(unactable)} tree edge(s) cannot be acted out in "

@@ -35,6 +35,12 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
                        "nothing is written on error)")
     learn.add_argument("--format", choices=("auto", "plain", "numbered", "jsonl"),
                        default="auto", help="the file's format (default: guessed)")
+    learn.add_argument("--matcher", choices=("sentences", "vectors"), default="sentences",
+                       help="how events become actions: sentences (default) grounds each "
+                            "event in the world's words (agents/data/event_words.toml) by what "
+                            "its sentences say, with the sentence encoder; vectors matches its "
+                            "name by averaged word vectors and a threshold (the only one "
+                            "without the encoder, as with --sentences none)")
     learn.add_argument("--vectors", choices=("auto", "glove", "lexical"), default="auto",
                        help="word vectors of the event-to-action matcher: GloVe 6B 50d (the "
                             "glove extra) or the lexical fallback, which knows spelling only; "
@@ -111,7 +117,8 @@ def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
     corpus = read_stories(args.file, args.format)
     learned = learn_stories(corpus, clustering_config=_clustering_config(args, encoder),
                             vectors=vectors, labels=args.labels, map_path=args.map,
-                            encoder=encoder, painter=painter)
+                            encoder=encoder, painter=painter,
+                            matcher="vectors" if encoder is None else args.matcher)
     out = learned.write(args.out)
     g = learned.graph
     print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "

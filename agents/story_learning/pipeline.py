@@ -2,7 +2,7 @@
 
 :func:`learn_stories` runs every stage; :meth:`LearnedStories.write` writes the output folder
 (``events.json``, ``plot_graph.toml``, ``stories.jsonl``, ``mapping.toml``,
-``plot_graph.png``, ``plot_graph.svg``, ``report.md``) into a temporary folder beside it
+``plot_graph.png``, ``plot_graph.svg``, ``report.md``, ``warnings.txt``) into a temporary folder beside it
 first and renames it into place, so a failure leaves nothing half-written.
 """
 
@@ -11,9 +11,11 @@ from __future__ import annotations
 import json
 import shutil
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from agents.feasibility import unactable_edges
+from agents.mapping import EventMapping
 from agents.story_learning.action_matching import (
     DEFAULT_THRESHOLD,
     ProposedMapping,
@@ -27,17 +29,30 @@ from agents.story_learning.agent_check import (
 )
 from agents.story_learning.drawing_process import PendingPictures
 from agents.story_learning.events import EventClustering
-from agents.story_learning.learned_graph import LearnedPlotGraph
+from agents.story_learning.grounding import (
+    grounded_mapping,
+    load_words,
+    refine_events,
+    sentence_votes,
+)
+from agents.story_learning.learned_folder import OUTPUT_FILES, WARNINGS_FILE
+from agents.story_learning.learned_graph import DroppedStory, LearnedPlotGraph
 from agents.story_learning.ordering import OrderingConfig, learn_plot_graph
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
-from agents.tree import TrajectoryTree
+from agents.tree import TrajectoryTree, skipped_events
+from agents.world_tables import WorldTables
 
-__all__ = ["NEARLY_EMPTY", "OUTPUT_FILES", "LearnedStories", "learn_stories"]
+__all__ = ["MATCHERS", "NEARLY_EMPTY", "OUTPUT_FILES", "WARNINGS_FILE", "LearnedStories",
+           "learn_stories"]
 
-OUTPUT_FILES = ("events.json", "plot_graph.toml", "stories.jsonl", "mapping.toml",
-                "plot_graph.png", "plot_graph.svg", "report.md")
-"""What :meth:`LearnedStories.write` writes."""
+MATCHERS = ("auto", "sentences", "vectors")
+"""The values ``matcher=`` accepts (:func:`learn_stories`)."""
+
+
+ACTABLE_SHARE = 0.5
+"""Stories the world cannot act out are dropped only while at least this share of the kept
+stories is left (:func:`without_unactable_stories`)."""
 
 NEARLY_EMPTY = 0.5
 """Warn loudly when fewer than this share of the clean corpus's tellings keep a mapped event."""
@@ -70,7 +85,7 @@ class LearnedStories:
     @property
     def warnings(self) -> list[str]:
         """What a researcher must know before training, loudest first."""
-        out = []
+        out = [f"no story tells '{step}'" for step in self.proposed.untold]
         if self.empty:
             out.append("the tree is empty: no event of the clean corpus matches an action, so "
                        "the stories reward nothing; edit mapping.toml or the stories")
@@ -131,6 +146,8 @@ class LearnedStories:
             for fmt, picture in pictures.items():
                 (staging / f"plot_graph.{fmt}").write_bytes(picture)
             (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
+            (staging / WARNINGS_FILE).write_text("".join(f"{w}\n" for w in self.warnings),
+                                                 encoding="utf-8")
             if out.exists():
                 old = out.with_name(f".{out.name}-old")
                 if old.exists():
@@ -152,7 +169,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                   weighting: str = "confidence", labels: str = "events",
                   map_path: str | Path | None = None, check_agent: bool = True,
                   parser=None, describe: bool = True, encoder=None,
-                  painter=None) -> LearnedStories:
+                  painter=None, matcher: str = "auto", words=None) -> LearnedStories:
     """Run every stage on ``corpus``.
 
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
@@ -167,6 +184,13 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     loaded when the clustering needs it); ``painter``: a
     :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws its formats
     while the rest is learned (:meth:`LearnedStories.write` draws the others).
+
+    ``matcher``: how events become actions. ``sentences`` grounds each event in the world's
+    words by what its sentences say (:mod:`~agents.story_learning.grounding`; ``words``: a
+    :class:`~agents.story_learning.grounding.WorldWords`, default the shipped file), with
+    ``encoder``; ``vectors`` matches its name by averaged word vectors
+    (:func:`~agents.story_learning.action_matching.propose_mapping`); ``auto`` (default) is
+    ``sentences`` when there is an encoder, else ``vectors``.
     """
     from agents.world_map import load_map
     from agents.world_tables import compile_world
@@ -177,6 +201,12 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
         parser = parser or load_parser()
         if not isinstance(parser, RememberingParser):  # the events' texts reuse the parses
             parser = RememberingParser(parser)
+    if matcher not in MATCHERS:
+        raise ValueError(f"matcher {matcher!r}; expected one of {', '.join(MATCHERS)}")
+    if encoder is None and matcher != "vectors":
+        from agents.story_learning.sentence_vectors import load_sentence_encoder
+
+        encoder = load_sentence_encoder()  # None, with a warning, without the embed extra
     if clustering is None:
         from agents.story_learning.clustering import cluster_events
 
@@ -186,17 +216,32 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if not clustering.events:
         raise ValueError(f"{corpus.source}: no sentence joined an event "
                          f"({len(clustering.discarded)} discarded); nothing to learn from")
+    if matcher == "sentences" and encoder is None:
+        raise ValueError("the sentences matcher needs the sentence encoder (the embed extra)")
+    grounded = matcher == "sentences" or (matcher == "auto" and encoder is not None)
+    world = compile_world(load_map(map_path))
+    needs = WorldNeeds(world)
+    votes = None
+    if grounded:
+        words = words or load_words()
+        votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
+                                *(d.sentence for d in clustering.discarded)], encoder, words,
+                               needs)
+        clustering = refine_events(clustering, votes, words)
     graph = learn_plot_graph(clustering, ordering_config)
     if not graph.kept:
         raise ValueError(f"{corpus.source}: the learned plot graph allows none of the "
                          f"{len(graph.dropped)} stories")
     pictures = painter.submit(graph) if painter is not None else None
-    world = compile_world(load_map(map_path))
-    needs = WorldNeeds(world)
-    texts = event_texts(clustering.events, parser) if describe else None
-    proposed = propose_mapping(clustering.events, vectors=vectors, threshold=threshold,
-                               weighting=weighting, labels=labels, world_needs=needs,
-                               texts=texts, parser=parser)
+    if grounded:
+        proposed = grounded_mapping(clustering.events, encoder, words, votes)
+    else:
+        texts = event_texts(clustering.events, parser) if describe else None
+        proposed = propose_mapping(clustering.events, vectors=vectors, threshold=threshold,
+                                   weighting=weighting, labels=labels, world_needs=needs,
+                                   texts=texts, parser=parser)
+    if grounded:
+        graph = without_unactable_stories(graph, proposed.mapping, world)
     stories = [s.names for s in graph.clean_corpus()]
     full = TrajectoryTree.from_stories(stories)
     tree = full
@@ -215,3 +260,47 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
         checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
                           unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures)
+
+
+def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
+                              world: WorldTables) -> LearnedPlotGraph:
+    """The graph with the kept stories that the world cannot act out honestly dropped, each
+    with the edge that cannot be acted out (:func:`agents.feasibility.unactable_edges`:
+    buying drugs in a story that never gets money, say). Trained on, such a story teaches the
+    agent to reach its end some other way, which is stealing; the stories that can be acted
+    out teach the errand. When fewer than :data:`ACTABLE_SHARE` of them would be left, the
+    stories all miss a step of the errand (no story tells the bank, say), and the graph is
+    left as it is for the warnings to name that step."""
+    dropped = list(graph.dropped)
+    kept = list(graph.kept)
+    while kept:
+        stories = [[_event_of(graph, node) for node in story.nodes] for story in kept]
+        tree = TrajectoryTree.from_stories(stories)
+        for event in mapping.removed:
+            tree = tree.without_event(event)
+        edges = unactable_edges(world, tree, mapping, skipped_events(
+            [e for e in story if e not in mapping.removed] for story in stories))
+        if not edges:
+            break
+        bad = {edge.node: edge for edge in edges}
+        still = []
+        for story, events in zip(kept, stories, strict=True):
+            node, edge = 0, None
+            for event in (e for e in events if e not in mapping.removed):
+                node = tree.child(node, event)
+                if node in bad:
+                    edge = bad[node]
+                    break
+            if edge is None:
+                still.append(story)
+            else:
+                dropped.append(DroppedStory(story.story, "the world cannot act it out: "
+                                            + edge.describe().split(" (")[0]))
+        if len(still) < ACTABLE_SHARE * len(graph.kept):
+            return graph  # the errand itself is missing a step: the warnings say which
+        kept = still
+    return replace(graph, kept=tuple(kept), dropped=tuple(dropped))
+
+
+def _event_of(graph: LearnedPlotGraph, node: str) -> str:
+    return graph.node(node).event
