@@ -179,7 +179,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     ``text``), persons made one (:func:`neutral_person`) on both sides.
 
     With ``needs`` (the world's preconditions), a story is read in order, following where
-    its votes so far took the teller (inside the house at first) and what they gained
+    its votes so far took the teller (first where the world starts: inside the house) and
+    what they gained
     (money, a prescription). Among the entries within :data:`CONTEXT_MARGIN` of a sentence's
     nearest, those the world allows next win: one does not leave a building one is not in,
     nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
@@ -204,9 +205,11 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         for i, sentence in enumerate(sentences):
             stories.setdefault(str(sentence.story), []).append(i)
         places = [_places_of(triggers) for triggers in words.triggers]
+        inside = needs.world.states[0].inside
+        start: Building | None = None if inside < 0 else Building(inside)
         for rows in stories.values():
             held: set[str] = set()
-            where: Building | None = Building.HOUSE  # the errand starts inside the house
+            where = start  # where the world's errand starts
             for i in sorted(rows, key=lambda r: sentences[r].position):
                 near = [int(e) for e in np.flatnonzero(
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
