@@ -49,7 +49,7 @@ from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world_map import Building
 
-__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
+__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
            "WorldWords", "default_words_path", "ground_events", "grounded_mapping", "load_words",
            "neutral_person", "refine_events", "sentence_votes"]
 
@@ -168,6 +168,10 @@ def neutral_person(text: str) -> str:
     return _PERSONS.sub("someone", _POSSESSIVES.sub("the", text))
 
 
+VOTE_FLOOR = 0.35
+"""A sentence whose nearest entry is less near than this votes ``nothing``: it is like no
+step of the world ("I mixed the flour and the butter.")."""
+
 CONTEXT_MARGIN = 0.1
 """A sentence's vote may go to an entry this much less near than its nearest one, when the
 story so far makes that entry the one the world's rules fit (see :func:`sentence_votes`)."""
@@ -178,6 +182,11 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
     ``text``), persons made one (:func:`neutral_person`) on both sides.
 
+    The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
+    their words would make the story reward pay for stealing, and a story that does tell a
+    theft teaches nothing a believable agent should do, so its sentence goes to the nearest
+    honest entry or to ``nothing``.
+
     With ``needs`` (the world's preconditions), a story is read in order, following where
     its votes so far took the teller (first where the world starts: inside the house) and
     what they gained
@@ -187,8 +196,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
     purchase; with none, the weak one)."""
-    phrases = [p for says in words.says for p in says]
-    owner = np.array([i for i, says in enumerate(words.says) for _ in says])
+    voting = [i for i, triggers in enumerate(words.triggers)
+              if not any(map(is_stealing, triggers))]
+    phrases = [p for i in voting for p in words.says[i]]
+    owner = np.array([i for i in voting for _ in words.says[i]])
     vectors = encoder.encode([neutral_person(t)
                               for t in (*phrases, *(s.text for s in sentences))])
     similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)
@@ -220,6 +231,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 held |= gives[chosen[i]]
                 where = _after(places[chosen[i]], where)
     best = by_entry[np.arange(len(sentences)), chosen]
+    chosen[best < VOTE_FLOOR] = words.names.index(NOTHING)  # near nothing the world does
     return SentenceVotes({str(s.id): int(e) for s, e in zip(sentences, chosen, strict=True)},
                          {str(s.id): float(c) for s, c in zip(sentences, best, strict=True)})
 

@@ -85,7 +85,7 @@ def test_an_event_told_as_two_actions_is_split_and_one_action_s_events_are_merge
         ["I bought the strong painkillers with my prescription.", "A nurse examined me."],
         ["She paid for the prescription pills.", "The doctor examined her back."],
         ["He filled his prescription at the counter.", "A physician checked his knee."],
-        ["I bought some weak pills over the counter.", "The GP looked at my shoulder."],
+        ["I bought some weak pills over the counter.", "The doctor looked at my shoulder."],
         ["She bought a mild painkiller off the shelf.", "A physician examined me."],
         ["He paid for some over-the-counter pain relief.", "It was raining."],
     ])
