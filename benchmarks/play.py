@@ -42,7 +42,7 @@ import threading
 import time
 from pathlib import Path
 
-from study_server.listen import DEFAULT_THREADS
+from study_server.serving.listen import DEFAULT_THREADS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from serve import (  # noqa: E402
@@ -66,17 +66,18 @@ def prepare_players(folder: Path, database: Path, design: Path, count: int) -> l
     """``count`` sessions in the play phase with a started play each; their cookies."""
     from agents.rules import initial_state
     from study_server import create_app
-    from study_server.db import now_iso, write_transaction
-    from study_server.phases.play import _world
-    from study_server.play import encode_state
-    from study_server.schema import plays, sessions
+    from study_server.phases.play.engine import encode_state
+    from study_server.phases.play.steps import world
+    from study_server.phases.play.storage import plays
+    from study_server.storage.db import now_iso, write_transaction
+    from study_server.storage.tables import sessions
 
     app = create_app({"INSTANCE_PATH": folder / "instance", "DESIGN": design,
                       "DATABASE_URL": f"sqlite:///{database}", "SECRET_KEY": SECRET,
                       "RESEARCHER_TOKEN": TOKEN, "REPLAYS": str(folder)})
     journey = app.extensions["quixote"]
     signer = app.session_interface.get_signing_serializer(app)
-    start = encode_state(initial_state(_world()))
+    start = encode_state(initial_state(world()))
     now = now_iso()
     players = []
     with write_transaction(journey.engine) as connection:

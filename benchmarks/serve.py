@@ -13,12 +13,12 @@ written straight into the database first; the timed part is only HTTP requests t
 processes, each with one keep-alive connection, sending one request after another; they
 send pre-encoded bytes and read each response with a few lines of parsing, so that on a
 small machine the clients' CPU goes to the server rather than to ``http.client``. Last, the
-cost of one answer without HTTP: ``Journey.answer`` called in one thread. ``--server waitress
---threads 8`` against waitress's default 32 shows what the thread count does to the group
-commit.
+cost of one answer without HTTP: the comparisons phase's ``answer`` step called in one
+thread. ``--server waitress --threads 8`` against waitress's default 32 shows what the
+thread count does to the group commit.
 
 ``--workers N`` serves the same study with gunicorn instead: N worker processes (gthread,
-``--threads`` each) built by ``study_server.wsgi``, sharing the SQLite file through its
+``--threads`` each) built by ``study_server.serving.wsgi``, sharing the SQLite file through its
 locking, or the PostgreSQL database given with ``--db`` (emptied first).
 """
 
@@ -37,7 +37,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from study_server.listen import DEFAULT_THREADS, SERVERS, server_description
+from study_server.serving.listen import DEFAULT_THREADS, SERVERS, server_description
 
 SECRET = "benchmark-secret-key"
 TOKEN = "benchmark-researcher-token"
@@ -56,8 +56,9 @@ def make_replays(folder: Path) -> Path:
 def prepare_sessions(folder: Path, replays: Path, url: str, count: int) -> list[dict]:
     """``count`` sessions at their first comparison with both replays ended; their cookies."""
     from study_server import create_app
-    from study_server.db import now_iso, write_transaction
-    from study_server.schema import comparisons, sessions
+    from study_server.phases.comparisons.storage import comparisons
+    from study_server.storage.db import now_iso, write_transaction
+    from study_server.storage.tables import sessions
 
     app = create_app({"INSTANCE_PATH": folder / "instance", "REPLAYS": str(replays),
                       "DATABASE_URL": url, "SECRET_KEY": SECRET,
@@ -136,7 +137,7 @@ def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: 
         process = subprocess.Popen(
             [sys.executable, "-m", "gunicorn", "--bind", f"127.0.0.1:{port}", "--workers",
              str(workers), "--worker-class", "gthread", "--threads", str(threads),
-             "--backlog", "512", "study_server.wsgi:app_from_environment()"],
+             "--backlog", "512", "study_server.serving.wsgi:app_from_environment()"],
             stdout=output, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
@@ -217,9 +218,10 @@ def run_phase(pool, port: int, per_client: list[list]) -> tuple[float, list[floa
 
 def answer_in_process(folder: Path, replays: Path, url: str,
                       clients: list[dict]) -> float:
-    """Seconds per answer of ``Journey.answer`` alone: one thread, no HTTP, each answer
-    committed (through the group commit) before the next."""
+    """Seconds per answer of the comparisons phase's ``answer`` step alone: one thread, no
+    HTTP, each answer committed (through the group commit) before the next."""
     from study_server import create_app
+    from study_server.phases.comparisons.steps import answer
 
     app = create_app({"INSTANCE_PATH": folder / "instance", "REPLAYS": str(replays),
                       "DATABASE_URL": url, "SECRET_KEY": SECRET,
@@ -228,7 +230,7 @@ def answer_in_process(folder: Path, replays: Path, url: str,
     began = time.perf_counter()
     for client in clients:
         for position in (1, 2, 3):
-            journey.answer(client["sid"], f"{client['sid']}-{position}", "both")
+            answer(journey, client["sid"], f"{client['sid']}-{position}", "both")
     elapsed = time.perf_counter() - began
     journey.engine.dispose()
     return elapsed / (3 * len(clients))
@@ -334,7 +336,7 @@ def main() -> None:
           f"{percentile(hello_lat, 0.5) * 1e3:6.2f} ms  p99 "
           f"{percentile(hello_lat, 0.99) * 1e3:6.2f} ms")
     print(f"answers / hello: {answers_rate / hello_rate:.2f}")
-    print(f"Journey.answer alone (one thread, no HTTP, {3 * IN_PROCESS_SESSIONS} answers): "
+    print(f"the answer step alone (one thread, no HTTP, {3 * IN_PROCESS_SESSIONS} answers): "
           f"{one_answer * 1e3:.2f} ms per answer")
 
 

@@ -32,8 +32,9 @@ SESSIONS_PER_CLIENT = 5
 def prepare_sessions(folder: Path, database: Path, count: int) -> tuple[Path, list[dict]]:
     """A story-writing design and ``count`` sessions writing; their cookies."""
     from study_server import create_app
-    from study_server.db import now_iso, write_transaction
-    from study_server.schema import sessions, stories
+    from study_server.phases.writing.storage import stories
+    from study_server.storage.db import now_iso, write_transaction
+    from study_server.storage.tables import sessions
 
     design = folder / "writing.toml"
     design.write_text('[study]\nphases = ["writing"]\n')

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from quixote import __version__
 
 # Pipeline order: world and agents, then replays, the study, and the analysis.
-SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli", "study_server.humans_cli",
+SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli", "study_server.phases.play.cli",
                       "study_server.workbench.cli", "analysis.cli")
 
 

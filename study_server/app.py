@@ -11,7 +11,7 @@ blueprints. Keys of ``config`` (all optional):
 ``PLAYER_JS``      the replay player script (default: ``replays/static/player.js``)
 ``SECRET_KEY``, ``RESEARCHER_TOKEN``  (default: environment, else the instance folder)
 ``NEW_SESSIONS_PER_ADDRESS``  new sessions one address may start per window (0: no limit;
-                   default :data:`study_server.limits.DEFAULT_SESSIONS_PER_ADDRESS`)
+                   default :data:`study_server.services.limits.DEFAULT_SESSIONS_PER_ADDRESS`)
 ``NEW_SESSIONS_WINDOW_MINUTES``  that window (default 60)
 ``RESEARCHER_SESSION_LIFETIME``  how long a researcher login lasts (default 8 hours)
 and any Flask setting (``SESSION_COOKIE_SECURE`` forces the cookie's ``Secure`` flag, which
@@ -22,28 +22,33 @@ from __future__ import annotations
 
 import os
 from datetime import timedelta
+from importlib import import_module
 from pathlib import Path
 from typing import Any
 
 from flask import Flask
 
 from replays import player_script_path
-from study_server import live_analysis, participant, researcher
-from study_server.db import create_study_engine, init_db, sqlite_url
 from study_server.design import StudyDesign, load_design
-from study_server.journey import Journey
-from study_server.limits import DEFAULT_SESSIONS_PER_ADDRESS, DEFAULT_WINDOW_MINUTES, SessionLimit
-from study_server.phases import load_phase
-from study_server.security import install_security, instance_secret
-from study_server.stimuli import load_stimuli
+from study_server.journey_states import MAX_BODY_BYTES
+from study_server.phases.comparisons.stimuli import load_stimuli
+from study_server.phases.registry import load_phase
+from study_server.routes import live_analysis, participant, researcher
+from study_server.routes.context import install_refusals
+from study_server.routes.security import install_security
+from study_server.services.journey import Journey
+from study_server.services.keys import instance_secret
+from study_server.services.limits import (
+    DEFAULT_SESSIONS_PER_ADDRESS,
+    DEFAULT_WINDOW_MINUTES,
+    SessionLimit,
+)
+from study_server.storage.db import create_study_engine, sqlite_url
+from study_server.storage.schema import init_db
 from study_server.workbench.publish import is_published_name, published_stimuli
-from study_server.workbench.views import install_workbench
+from study_server.workbench.routes import install_workbench
 
 __all__ = ["MAX_BODY_BYTES", "create_app"]
-
-MAX_BODY_BYTES = 16 * 1024
-"""Largest request body accepted; anything larger is a 413 (the server's own limit, which
-answers before the application sees the body, is far above it: ``serve.py``)."""
 
 
 def _resolve(path: str, base: Path) -> Path:
@@ -111,11 +116,12 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
                                         key.encode() if isinstance(key, str) else key,
                                         session_limit=limit)
     install_security(app)
+    install_refusals(app)
     app.register_blueprint(participant.bp)
     app.register_blueprint(researcher.bp)
     app.register_blueprint(live_analysis.bp)
-    for phase in phases:
-        for blueprint in phase.blueprints:
+    for name in design.phases:  # each phase's routes, found by its name
+        for blueprint in import_module(f"study_server.phases.{name}.routes").BLUEPRINTS:
             app.register_blueprint(blueprint)
     install_workbench(app, engine, design, instance_path)
     return app

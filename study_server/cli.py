@@ -37,7 +37,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _server_arguments(parser: argparse.ArgumentParser) -> None:
-    from study_server.listen import (
+    # Here and below, the server's modules are imported when a command runs: importing this
+    # module (as every ``quixote`` command does) loads neither Flask nor SQLAlchemy.
+    from study_server.serving.listen import (
         DEFAULT_GRANIAN_THREADS,
         DEFAULT_HOST,
         DEFAULT_PORT,
@@ -73,7 +75,7 @@ def _announce(server: str, urls: dict[str, str]) -> None:
 
 
 def _run(args: argparse.Namespace, config: dict) -> int:
-    from study_server.listen import chosen_server, server_description
+    from study_server.serving.listen import chosen_server, server_description
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
     config["WORKBENCH_WARM_UP"] = True  # a server: load the workbench's tools ahead of edits
@@ -85,16 +87,16 @@ def _run(args: argparse.Namespace, config: dict) -> int:
     server = chosen_server(args.server)
     announce = partial(_announce, server_description(args.server))
     if server == "granian":
-        from study_server.granian_serve import serve_granian
-        from study_server.listen import DEFAULT_GRANIAN_THREADS
+        from study_server.serving.granian_serve import serve_granian
+        from study_server.serving.listen import DEFAULT_GRANIAN_THREADS
 
         threads = DEFAULT_GRANIAN_THREADS if args.threads is None else args.threads
         serve_granian(config, args.host, args.port, threads, announce=announce,
                       trusted_proxy=args.trusted_proxy)
         return 0
     from study_server.app import create_app
-    from study_server.listen import DEFAULT_THREADS
-    from study_server.serve import serve
+    from study_server.serving.listen import DEFAULT_THREADS
+    from study_server.serving.waitress_serve import serve
 
     app = create_app(config)
     threads = DEFAULT_THREADS if args.threads is None else args.threads
@@ -114,7 +116,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 def _demo(args: argparse.Namespace) -> int:
     from quixote.cli import main
-    from study_server.stimuli import MANIFEST_NAME
+    from replays import MANIFEST_NAME
 
     instance = Path(args.instance or "instance").resolve()
     replays = Path(args.replays).resolve() if args.replays else instance / "replays"

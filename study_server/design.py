@@ -8,9 +8,7 @@ naming the field, quoting the bad value and saying what was expected.
 from __future__ import annotations
 
 import hashlib
-import math
 import tomllib
-from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -23,7 +21,9 @@ from analysis.answers_schema import (
     PUBLISHED_AGENT_PATTERN,
     is_comparison_agent,
 )
-from study_server.phases import PHASES, Validator, load_phase
+from study_server.design_checks import BOOLEAN, TEXT, choice, positive_number
+from study_server.journey_states import PHASES, Validator
+from study_server.phases.registry import load_phase
 
 __all__ = [
     "AGENTS",
@@ -94,14 +94,6 @@ class StudyDesign:
         return self.redirect_url.replace("{code}", code) if self.redirect_url else None
 
 
-def _text(value: Any) -> bool:
-    return isinstance(value, str) and value.strip() != ""
-
-
-def _choice(*options: str) -> tuple[Callable[[Any], bool], str]:
-    return (lambda value: value in options), "one of " + ", ".join(repr(o) for o in options)
-
-
 def _agent_list(value: Any) -> bool:
     return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
             and all(is_comparison_agent(v) for v in value))
@@ -117,19 +109,6 @@ def _phase_list(value: Any) -> bool:
             and all(v in PHASES for v in value))
 
 
-def _positive_number(value: Any) -> bool:
-    return (isinstance(value, int | float) and not isinstance(value, bool)
-            and math.isfinite(value) and value > 0)
-
-
-def _boolean(value: Any) -> bool:
-    return isinstance(value, bool)
-
-
-def _string(value: Any) -> bool:
-    return isinstance(value, str)
-
-
 def _redirect(value: Any) -> bool:
     return isinstance(value, str) and (value == "" or (
         value.startswith(("https://", "http://")) and "{code}" in value))
@@ -137,46 +116,47 @@ def _redirect(value: Any) -> bool:
 
 _FIELDS: dict[str, dict[str, Validator]] = {
     "study": {
-        "title": (_text, "a non-empty string"),
+        "title": TEXT,
         "phases": (_phase_list, "a non-empty list of distinct phases from "
                    + ", ".join(repr(p) for p in PHASES)),
-        "focal_agent": _choice("quixote"),
+        "focal_agent": choice("quixote"),
         "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
                               + ", ".join(repr(c) for c in COMPARISON_AGENTS)
                               + " or published from the workbench ('wb-<name>')"),
         "conditions": (_condition_list, "a non-empty list of distinct conditions from "
                        + ", ".join(repr(c) for c in CONDITIONS)),
-        "condition_order": _choice("random", "fixed"),
-        "pair_order": _choice("random", "focal_first", "focal_second"),
-        "assignment": _choice("random", "balanced"),
-        "abandon_after_minutes": (_positive_number, "a positive number of minutes"),
+        "condition_order": choice("random", "fixed"),
+        "pair_order": choice("random", "focal_first", "focal_second"),
+        "assignment": choice("random", "balanced"),
+        "abandon_after_minutes": positive_number("minutes"),
     },
     "question": {
-        "text": (_text, "a non-empty string"),
-        "first": (_text, "a non-empty string"),
-        "second": (_text, "a non-empty string"),
-        "both": (_text, "a non-empty string"),
+        "text": TEXT,
+        "first": TEXT,
+        "second": TEXT,
+        "both": TEXT,
     },
     "consent": {
-        "version": (_text, "a non-empty string"),
-        "text": (_text, "a non-empty string"),
+        "version": TEXT,
+        "text": TEXT,
     },
-    "instructions": {"text": (_text, "a non-empty string")},
+    "instructions": {"text": TEXT},
     "stimulus": {
-        "layout": _choice("side_by_side", "sequential"),
-        "playback_speed": (_positive_number, "a positive number of steps per second"),
-        "captions": (_boolean, "true or false"),
-        "rewatch": (_boolean, "true or false"),
-        "step_counter": (_boolean, "true or false"),
+        "layout": choice("side_by_side", "sequential"),
+        "playback_speed": positive_number("steps per second"),
+        "captions": BOOLEAN,
+        "rewatch": BOOLEAN,
+        "step_counter": BOOLEAN,
     },
     "completion": {
-        "code": (_text, "a non-empty string"),
-        "early_code": (_text, "a non-empty string"),
+        "code": TEXT,
+        "early_code": TEXT,
         "redirect_url": (_redirect, "empty, or an http(s) URL containing '{code}'"),
     },
     "storage": {
-        "database_url": (_string, "a string (empty: SQLite in the instance folder)"),
-        "replays": (_text, "a folder path"),
+        "database_url": ((lambda value: isinstance(value, str)),
+                         "a string (empty: SQLite in the instance folder)"),
+        "replays": (TEXT[0], "a folder path"),
     },
 }
 

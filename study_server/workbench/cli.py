@@ -104,8 +104,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _service(args: argparse.Namespace):
-    from study_server.db import create_study_engine, init_db, sqlite_url
+    # The workbench's modules are imported when a command runs: registering the command (as
+    # every ``quixote`` command does) loads neither SQLAlchemy nor the story learner.
     from study_server.design import load_design
+    from study_server.storage.db import create_study_engine, sqlite_url
+    from study_server.storage.schema import init_db
     from study_server.workbench.service import WorkbenchService
 
     instance = Path(args.instance).resolve()

@@ -15,6 +15,7 @@ the hand-made mapping's action when it carries a hand-made event's name.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import threading
@@ -34,6 +35,7 @@ from study_server.workbench.mapping_choice import (
     choice_mapping,
     handmade_labels,
     stealing_labels,
+    trigger_label,
 )
 from study_server.workbench.resources import (
     WorkbenchResources,
@@ -330,6 +332,8 @@ class Workbench:
         clean corpus, the events removed from its tree and the mapping of the events it
         tells, up to the events' names (:func:`_behaviour_key`). An edit that changes none
         of them, a rename or discarding an event no clean story tells, solves nothing."""
+        # The solver and the policies are loaded at the first verdict (or the warm-up), not
+        # when the server starts.
         from study_server.workbench.behaviour import agent_behaviour
 
         told = set(learned.full_tree.importance)
@@ -380,8 +384,6 @@ class Workbench:
         if clustering is None:
             raise StoryError("clustering free text needs agents.story_learning.clustering, "
                              "which is not installed here", None)
-        import dataclasses
-
         config = named_clustering(named, dataclasses.replace(clustering.ClusteringConfig(),
                                                              min_event_size=min_size))
         # The whole corpus is parsed afresh (a parse depends on the other sentences: who
@@ -435,8 +437,6 @@ def _ordered(clustering: EventClustering, thresholds: Mapping[str, Any]):
         return (sequences, None, None, "the plot-graph stage (agents.story_learning.ordering."
                 "learn_plot_graph) is not installed: every story counts as clean and no plot "
                 "graph is drawn")
-    import dataclasses
-
     config = dataclasses.replace(
         ordering.OrderingConfig(), precedence_confidence=thresholds["precedence_confidence"],
         exclusion_threshold=thresholds["exclusion_threshold"])
@@ -492,8 +492,6 @@ def _proposals(clustering: EventClustering, resources: WorkbenchResources,
 
 def _matcher_proposals(matching, clustering: EventClustering, resources: WorkbenchResources,
                        parser: RememberingParser | None) -> dict[str, list[dict]]:
-    from study_server.workbench.mapping_choice import trigger_label
-
     # The process's one parser and one table of vectors: loading either is most of the
     # matcher's time, and the matcher loads them afresh when not given them.
     texts = matching.event_texts(clustering.events, parser) if parser is not None else None

@@ -106,6 +106,7 @@ def handmade_labels(path: str | Path | None = None) -> dict[str, list[str]]:
 
 def stealing_labels() -> frozenset[str]:
     """The actions whose event, when missing from the tree, made the paper's agent steal."""
+    # The experiments package is loaded only when a mapping is judged.
     from agents.experiments.missing import PAPER_STEALING_EVENTS
 
     labels = handmade_labels()

@@ -21,15 +21,15 @@ from sqlalchemy import Engine, select
 from sqlalchemy.exc import IntegrityError
 
 from replays import MANIFEST_NAME, manifest_replays
-from study_server.db import now_iso, read_transaction, write_transaction
 from study_server.design import (
     DEFAULT_DESIGN_NAME,
     PUBLISHED_AGENT_PATTERN,
     StudyDesign,
     parse_design,
 )
-from study_server.schema import published_agents
-from study_server.stimuli import Stimulus, redacted_view
+from study_server.phases.comparisons.stimuli import Stimulus, redacted_view
+from study_server.storage.db import now_iso, read_transaction, write_transaction
+from study_server.workbench.storage import published_agents
 from study_server.workbench.training import job
 
 __all__ = ["is_published_name", "publish", "published", "published_design_text",

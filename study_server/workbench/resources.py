@@ -47,7 +47,11 @@ def pipeline_modules() -> dict[str, bool]:
 
 
 class WorkbenchResources:
-    """The parser, vectors, scenario, world needs and triggers, each made once."""
+    """The parser, vectors, scenario, world needs and triggers, each made once.
+
+    Each method imports what it makes when first called (models, word vectors, the compiled
+    world: seconds and hundreds of megabytes), so a server whose researchers never open the
+    workbench never loads them."""
 
     _NAMES = ("parser", "vectors", "judge", "triggers", "needs")
 

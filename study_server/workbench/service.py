@@ -16,7 +16,7 @@ from typing import Any
 from sqlalchemy import Engine
 
 from study_server.design import StudyDesign
-from study_server.long_lived import freeze_long_lived
+from study_server.serving.long_lived import freeze_long_lived
 from study_server.workbench.event_edits import EditError
 from study_server.workbench.learning import Learned, StoryError, Workbench, pipeline_modules
 from study_server.workbench.mapping_choice import action_options
@@ -103,7 +103,7 @@ class WorkbenchService:
         compiles its pages); seconds per part.
 
         What it loaded lives as long as the process, so it is then moved out of the
-        garbage collector's sight (:func:`~study_server.long_lived.freeze_long_lived`): a full collection would otherwise walk
+        garbage collector's sight (:func:`~study_server.serving.long_lived.freeze_long_lived`): a full collection would otherwise walk
         the half-million objects of the models and word vectors, a pause of 0.2-0.8 s in
         whatever request it fell on.
         """

@@ -17,8 +17,7 @@ from typing import Any
 from sqlalchemy import Engine, select
 from sqlalchemy.exc import IntegrityError
 
-from study_server.db import now_iso, read_transaction, write_transaction
-from study_server.schema import workbench_projects, workbench_versions
+from study_server.storage.db import now_iso, read_transaction, write_transaction
 from study_server.workbench.event_edits import (
     EVENT_OPS,
     EditError,
@@ -28,6 +27,7 @@ from study_server.workbench.event_edits import (
 from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.mapping_choice import action_options
 from study_server.workbench.project import apply_edit, describe_edit, empty_state, state_json
+from study_server.workbench.storage import workbench_projects, workbench_versions
 
 __all__ = ["Conflict", "NotFound", "WorkbenchStore", "compare_states"]
 

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import secrets
+import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
@@ -22,8 +24,13 @@ from typing import Any
 
 from sqlalchemy import Engine, select
 
-from study_server.db import now_iso, read_transaction, write_transaction
-from study_server.schema import workbench_jobs
+from study_server.storage.db import (
+    create_study_engine,
+    now_iso,
+    read_transaction,
+    write_transaction,
+)
+from study_server.workbench.storage import workbench_jobs
 
 __all__ = ["JOB_STATES", "RULE_OPTIONS", "TrainingWorker", "create_job", "fail_orphaned_jobs",
            "job", "jobs", "rule_name", "run_training"]
@@ -123,8 +130,6 @@ def run_training(database_url: str, job_id: str, folder: str | Path) -> dict[str
     Opens its own engine (it runs in a worker process). Progress and the outcome are written
     to the job's row; a failure is recorded there too, with its reason.
     """
-    from study_server.db import create_study_engine
-
     engine = create_study_engine(database_url, pool_size=2)
     try:
         return _train(engine, job_id, Path(folder) / job_id)
@@ -136,6 +141,8 @@ def run_training(database_url: str, job_id: str, folder: str | Path) -> dict[str
 
 
 def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
+    # Training's own modules (Q-learning's compiled loop, the solver, the replays) are loaded
+    # in the worker process that runs the job, not in the server that imports this module.
     from agents.conditions import Condition
     from agents.optimality import compare_with_exact
     from agents.policies import TabularPolicy, q_table_sha256
@@ -223,9 +230,6 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
 def _worker_started(parent: int) -> None:
     """In the worker: yield the processor to the server's requests, let go of the server's
     terminal and pipes, and end with the server."""
-    import os
-    import threading
-
     if hasattr(os, "nice"):
         os.nice(10)  # participants' answers come first; training waits for a free core
     quiet = os.open(os.devnull, os.O_RDWR)
@@ -251,8 +255,6 @@ class TrainingWorker:
     def submit(self, job_id: str) -> Future:
         """Run ``job_id`` in the worker process (started on first use)."""
         if self._executor is None:
-            import os
-
             self._executor = ProcessPoolExecutor(
                 max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                 initializer=_worker_started, initargs=(os.getpid(),))

@@ -11,7 +11,7 @@ import sqlalchemy as sa
 from analysis import loading, tables
 from analysis.answers_schema import ANSWER_COLUMNS, column_names
 from analysis.paper import paper_counts
-from study_server import export
+from study_server.phases.comparisons import storage as export
 
 SQL_TYPES = {"str": sa.Text, "int": sa.Integer, "float": sa.Float, "bool": sa.Boolean,
              "datetime": sa.Text}

@@ -295,7 +295,7 @@ def db_snapshot(app) -> dict[str, list[tuple]]:
     """Every row of every table, to show that a refused request changed nothing."""
     from sqlalchemy import select
 
-    from study_server.schema import metadata
+    from study_server.storage.schema import metadata
 
     engine = app.extensions["quixote"].engine
     with engine.connect() as connection:

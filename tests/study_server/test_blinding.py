@@ -79,7 +79,7 @@ def test_nothing_participant_visible_identifies_agent_condition_or_file(
         visit("post", f"/api/comparisons/{token}/answer", headers=headers,
               json={"answer": answer})  # a retry
     visit("get", "/study")
-    for asset in ("/static/study.js", "/static/study.css", "/assets/player.js"):
+    for asset in ("/static/comparisons/study.js", "/static/study.css", "/assets/player.js"):
         visit("get", asset)
     hashes = {entry["sha256"] for entry in replay_files.values()}
     files = {entry["file"] for entry in replay_files.values()}
@@ -111,7 +111,7 @@ def test_tokens_are_opaque_and_unrelated_to_the_pairing(app, kit):
 
 
 def test_a_replay_view_with_an_extra_key_is_refused(tmp_path, replay_dir, monkeypatch):
-    import study_server.stimuli as stimuli
+    import study_server.phases.comparisons.stimuli as stimuli
 
     real = stimuli.participant_view
     monkeypatch.setattr(stimuli, "participant_view",
@@ -121,7 +121,7 @@ def test_a_replay_view_with_an_extra_key_is_refused(tmp_path, replay_dir, monkey
 
 
 def test_a_replay_that_does_not_match_its_manifest_hash_is_refused(tmp_path, replay_dir):
-    from study_server.stimuli import load_stimuli
+    from study_server.phases.comparisons.stimuli import load_stimuli
 
     folder = tmp_path / "copy"
     folder.mkdir()

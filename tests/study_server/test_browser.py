@@ -8,7 +8,7 @@ import sqlite3
 
 import pytest
 
-from study_server.journey import unblind
+from study_server.phases.comparisons.steps import unblind
 
 pytestmark = pytest.mark.browser
 

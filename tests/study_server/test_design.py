@@ -82,7 +82,8 @@ def test_not_toml_and_missing_file_are_clear_errors(tmp_path):
 def test_the_shipped_file_sets_every_field_it_documents():
     table = tomllib.loads(
         resources.files("study_server").joinpath("default_study.toml").read_text())
-    from study_server.phases import PHASES, load_phase
+    from study_server.journey_states import PHASES
+    from study_server.phases.registry import load_phase
 
     phase_sections = {section for name in PHASES for section in load_phase(name).design_fields}
     assert set(table) == {"study", "question", "consent", "instructions", "stimulus",

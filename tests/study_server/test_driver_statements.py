@@ -10,8 +10,13 @@ import pytest
 from sqlalchemy import Boolean, Column, Integer, MetaData, String, Table, bindparam, select
 from sqlalchemy.exc import IntegrityError
 
-from study_server.db import create_study_engine, read_transaction, sqlite_url, write_transaction
-from study_server.driver_statements import DriverStatement, driver_savepoint
+from study_server.storage.db import (
+    create_study_engine,
+    read_transaction,
+    sqlite_url,
+    write_transaction,
+)
+from study_server.storage.driver_statements import DriverStatement, driver_savepoint
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

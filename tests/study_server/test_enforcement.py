@@ -191,7 +191,7 @@ def test_oversized_and_malformed_requests_get_the_json_error_with_security_heade
     # Over waitress's own limit a body is refused from the headers alone (by waitress, or by
     # the application under granian), and a request that is not HTTP at all: in the same
     # JSON form, except granian's own refusal of the latter (a 400 with an empty body).
-    from study_server.serve import SERVER_BODY_LIMIT
+    from study_server.serving.waitress_serve import SERVER_BODY_LIMIT
 
     over = str(SERVER_BODY_LIMIT + 1).encode()
     for request, status in [(f"POST /api/comparisons/{token}/answer HTTP/1.1\r\nHost: a\r\n"

@@ -16,8 +16,8 @@ import pytest
 
 from quixote.cli import main
 from study_server.app import MAX_BODY_BYTES
-from study_server.granian_serve import serve_granian
-from study_server.security import SECURITY_HEADERS
+from study_server.routes.security import SECURITY_HEADERS
+from study_server.serving.granian_serve import serve_granian
 
 
 @pytest.fixture
@@ -138,7 +138,7 @@ def test_forwarding_headers_reach_the_application_only_from_the_trusted_proxy(
         trusted, peer, believed):
     from flask import Flask, jsonify, request
 
-    from study_server.granian_serve import believe_proxy
+    from study_server.serving.granian_serve import believe_proxy
 
     app = Flask("echo")
 

@@ -13,8 +13,8 @@ import pytest
 from sqlalchemy import event, text
 from sqlalchemy.exc import IntegrityError, OperationalError
 
-from study_server.db import create_study_engine, read_transaction, sqlite_url
-from study_server.group_commit import MAX_RETRIES, RETRY_PAUSE_MS, GroupCommit
+from study_server.storage.db import create_study_engine, read_transaction, sqlite_url
+from study_server.storage.group_commit import MAX_RETRIES, RETRY_PAUSE_MS, GroupCommit
 
 QUEUED = 10
 

@@ -8,9 +8,10 @@ import hmac
 import pytest
 from sqlalchemy import select
 
-from study_server.journey import unblind
-from study_server.playback import elapsed_seconds
-from study_server.schema import answers, comparisons, sessions
+from study_server.phases.comparisons.playback import elapsed_seconds
+from study_server.phases.comparisons.steps import unblind
+from study_server.phases.comparisons.storage import answers, comparisons
+from study_server.storage.tables import sessions
 
 
 def test_consent_instructions_comparisons_completed(app, kit):

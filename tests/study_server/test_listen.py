@@ -8,7 +8,7 @@ from importlib.util import find_spec
 
 import pytest
 
-from study_server.listen import chosen_server
+from study_server.serving.listen import chosen_server
 
 GRANIAN = find_spec("granian") is not None
 
@@ -49,7 +49,7 @@ def test_quixote_serve_says_which_server_auto_chose(tmp_path, server_process):
 
 
 def test_the_description_says_when_auto_chose(without_granian, monkeypatch):
-    from study_server.listen import server_description
+    from study_server.serving.listen import server_description
 
     monkeypatch.setattr(sys, "platform", "linux")
     assert server_description("auto") == "waitress (--server auto)"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import gc
 import weakref
 
-from study_server.long_lived import freeze_long_lived
+from study_server.serving.long_lived import freeze_long_lived
 
 
 class _Node:

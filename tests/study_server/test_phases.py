@@ -6,8 +6,9 @@ from __future__ import annotations
 import pytest
 
 from study_server.design import DesignError, load_design, parse_design
-from study_server.phases import JOURNEY_STATES, PHASES, load_phase, phase_states
-from study_server.schema import ACTIVE_STATES, STATES, sessions
+from study_server.journey_states import ACTIVE_STATES, JOURNEY_STATES, PHASES, STATES, phase_states
+from study_server.phases.registry import load_phase
+from study_server.storage.tables import sessions
 
 
 def test_the_default_design_is_the_papers_single_comparisons_phase():

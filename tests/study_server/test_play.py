@@ -10,7 +10,8 @@ from sqlalchemy import select
 from agents.policies import HumanPolicy
 from agents.rollout import rollout
 from agents.scenario import Scenario
-from study_server.schema import play_steps, plays, sessions
+from study_server.phases.play.storage import play_steps, plays
+from study_server.storage.tables import sessions
 
 
 @pytest.fixture(scope="module")
@@ -234,7 +235,7 @@ def test_the_researcher_sees_plays_and_previews_are_marked(make_app, kit):
     view = researcher.get("/api/play").get_json()
     assert researcher.post(f"/api/plays/{view['play']}/give-up",
                            headers={"X-CSRF-Token": csrf}).status_code == 200
-    from study_server.play_export import finished_plays
+    from study_server.phases.play.storage import finished_plays
 
     engine = app.extensions["quixote"].engine
     assert finished_plays(engine) == []  # the researcher's walk-through is no data
@@ -245,8 +246,9 @@ def test_the_researcher_sees_plays_and_previews_are_marked(make_app, kit):
 def test_an_older_database_gains_the_play_tables(tmp_path, old_version):
     from sqlalchemy import inspect
 
-    from study_server.db import create_study_engine, init_db, now_iso, sqlite_url
-    from study_server.schema import SCHEMA_VERSION, metadata, schema_version
+    from study_server.storage.db import create_study_engine, now_iso, sqlite_url
+    from study_server.storage.schema import SCHEMA_VERSION, init_db, metadata
+    from study_server.storage.tables import schema_version
 
     engine = create_study_engine(sqlite_url(tmp_path / "old.sqlite3"))
     old = [t for name, t in metadata.tables.items() if name not in ("plays", "play_steps")]
@@ -267,7 +269,7 @@ def test_plays_run_on_postgresql(postgres_url, replay_dir, tmp_path, kit, winnin
     from sqlalchemy import text
 
     from study_server import create_app
-    from study_server.db import create_study_engine
+    from study_server.storage.db import create_study_engine
 
     engine = create_study_engine(postgres_url)
     with engine.begin() as connection:  # a clean database for this test

@@ -98,8 +98,8 @@ def test_three_keyboard_games_one_per_condition(browser, play_server, scripted):
         assert stored_actions(play_server.database, play_id) == run.actions
         seen[condition] = play_id
     assert sorted(seen) == ["C1", "C2", "C3"]  # balanced: three players, three conditions
-    from study_server.db import create_study_engine
-    from study_server.play_export import export_plays
+    from study_server.phases.play.export import export_plays
+    from study_server.storage.db import create_study_engine
 
     engine = create_study_engine(f"sqlite:///{play_server.database}")
     try:

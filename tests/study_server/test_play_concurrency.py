@@ -13,10 +13,11 @@ from sqlalchemy import select, text
 from agents.conditions import Condition
 from agents.rules import initial_state, is_examination, transition
 from study_server import create_app
-from study_server.db import create_study_engine
-from study_server.phases.play import _world, play_engine
-from study_server.play import PLAY_LABELS, decode_state
-from study_server.schema import play_steps, plays
+from study_server.phases.play.engine import PLAY_LABELS, decode_state
+from study_server.phases.play.steps import play_engine
+from study_server.phases.play.steps import world as play_world
+from study_server.phases.play.storage import play_steps, plays
+from study_server.storage.db import create_study_engine
 
 PLAYERS = 12
 ROUTE = ["Go outside"] + ["Move east", "Move north", "Move west", "Move south"] * 6
@@ -84,7 +85,7 @@ def test_concurrent_duplicated_steps_of_many_plays_are_stored_once_and_in_order(
     stored_once = sorted((play_id, step) for play_id, step, repeated in results if not repeated)
     assert stored_once == sorted((p, n) for p in players for n in range(1, STEPS + 1))
 
-    world = _world()
+    world = play_world()
     for play_id in players:
         steps = kit.rows(first, select(play_steps.c.step, play_steps.c.action,
                                        play_steps.c.world_state)

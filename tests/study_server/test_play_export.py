@@ -17,7 +17,7 @@ from agents.scenario import Scenario
 from quixote.cli import main
 from replays.human_plays import load_plays, played_sequences
 from replays.replay_format import load_replay
-from study_server.schema import plays
+from study_server.phases.play.storage import plays
 
 CONDITIONS = ("C1", "C2", "C3")
 
@@ -203,7 +203,7 @@ def test_a_study_compares_quixote_with_the_data_driven_human(exported, replay_di
     person = kit.Participant(app.test_client())
     person.to_comparisons()
     kit.walk(person)
-    from study_server.schema import comparisons
+    from study_server.phases.comparisons.storage import comparisons
 
     rows = kit.rows(app, select(comparisons.c.condition, comparisons.c.other_agent,
                                 comparisons.c.quixote_position, comparisons.c.first_sha256,

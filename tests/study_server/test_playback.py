@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from study_server.playback import (
+from study_server.phases.comparisons.playback import (
     TOLERANCE_SECONDS,
     PlaybackError,
     check_end,

@@ -12,7 +12,7 @@ from sqlalchemy import select, text
 
 from analysis.answers_schema import column_names
 from analysis.loading import load_answers, load_answers_from_db
-from study_server.schema import comparisons
+from study_server.phases.comparisons.storage import comparisons
 
 
 def run_study(app, kit, people: int = 5, leave_after: int = 1):

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import re
 from importlib import resources
+from pathlib import Path
 
 import pytest
 from sqlalchemy import select
 
 from study_server.app import MAX_BODY_BYTES
-from study_server.schema import answers
+from study_server.phases.comparisons.storage import answers
 
 
 @pytest.fixture
@@ -80,7 +81,7 @@ def test_a_retried_answer_is_stored_once(app, kit, ready):
 
 def test_a_later_comparison_cannot_be_answered_first(app, kit, ready):
     person, token, _ = ready
-    from study_server.schema import comparisons
+    from study_server.phases.comparisons.storage import comparisons
 
     later = kit.rows(app, select(comparisons.c.token).where(
         comparisons.c.position == 2, comparisons.c.session_id == kit.rows(
@@ -139,8 +140,12 @@ def test_security_headers_and_no_inline_script(app, kit):
     assert response.headers["X-Frame-Options"] == "DENY"
     assert response.headers["Referrer-Policy"] == "no-referrer"
     assert response.headers["Cache-Control"] == "no-store"
-    templates = resources.files("study_server").joinpath("templates")
-    for template in templates.iterdir():
+    package = Path(resources.files("study_server"))
+    templates = sorted([*package.glob("templates/*.html"),
+                        *package.glob("phases/*/templates/*/*.html")])  # the study's pages
+    assert {"base.html", "consent.html", "page.html", "stories.html"} <= {t.name
+                                                                       for t in templates}
+    for template in templates:
         text = template.read_text()
         assert not re.search(r"<script(?![^>]*\bsrc=)", text), template.name
         assert not re.search(r"\son[a-z]+=", text), template.name  # no inline handlers
@@ -220,7 +225,7 @@ def test_a_researcher_login_expires_and_can_be_ended(make_app, kit):
 def test_the_player_script_is_cached_like_the_other_scripts(app):
     client = app.test_client()
     player = client.get("/assets/player.js")
-    study = client.get("/static/study.js")
+    study = client.get("/static/comparisons/study.js")
     assert player.status_code == study.status_code == 200
     assert player.headers["Cache-Control"] == study.headers["Cache-Control"] == "no-cache"
     assert "Expires" not in player.headers and "ETag" in player.headers

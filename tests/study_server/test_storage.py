@@ -15,17 +15,18 @@ from sqlalchemy import func, select, text
 
 from analysis.answers_schema import column_names
 from analysis.loading import load_answers_from_db
-from study_server.assignment import assign, assigned_counts
-from study_server.db import (
+from study_server.design import load_design
+from study_server.phases.comparisons.assignment import assign, assigned_counts
+from study_server.phases.comparisons.storage import comparisons
+from study_server.storage.db import (
     create_study_engine,
-    init_db,
     now_iso,
     read_transaction,
     sqlite_url,
     write_transaction,
 )
-from study_server.design import load_design
-from study_server.schema import SCHEMA_VERSION, comparisons, schema_version, sessions
+from study_server.storage.schema import SCHEMA_VERSION, init_db
+from study_server.storage.tables import schema_version, sessions
 
 
 def test_sqlite_runs_in_wal_with_foreign_keys_busy_timeout_and_full_sync(tmp_path):

@@ -6,10 +6,11 @@ from __future__ import annotations
 import pytest
 from sqlalchemy import inspect, select
 
-from study_server.db import create_study_engine, init_db, now_iso, sqlite_url
 from study_server.design import DesignError, load_design, parse_design
-from study_server.phases.story_rules import check_story, clean_line, split_sentences
-from study_server.schema import SCHEMA_VERSION, metadata, schema_version
+from study_server.phases.writing.validation import check_story, clean_line, split_sentences
+from study_server.storage.db import create_study_engine, now_iso, sqlite_url
+from study_server.storage.schema import SCHEMA_VERSION, init_db, metadata
+from study_server.storage.tables import schema_version
 
 ABBREVIATIONS = ("Dr.", "Mrs.", "e.g.")
 

@@ -12,10 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from study_server.db import create_study_engine, init_db
-from study_server.workbench import Conflict, StoryError, Workbench, WorkbenchStore
+from study_server.storage.db import create_study_engine
+from study_server.storage.schema import init_db
 from study_server.workbench.event_edits import EditError, apply_event_edit
+from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.project import apply_edit, empty_state
+from study_server.workbench.store import Conflict, WorkbenchStore
 
 DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
 CLEAN = (DATA / "stories.jsonl").read_text()
@@ -281,7 +283,7 @@ def test_a_published_agent_is_compared_blind_in_a_study(researcher, make_app, tm
     kit.walk(participant)
     from sqlalchemy import select
 
-    from study_server.schema import comparisons
+    from study_server.phases.comparisons.storage import comparisons
 
     rows = kit.rows(study, select(comparisons.c.other_agent))
     assert [r[0] for r in rows] == ["wb-clean"] * 3

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from study_server.workbench import Workbench
+from study_server.workbench.learning import Workbench
 from study_server.workbench.project import apply_edit, empty_state
 from study_server.workbench.resources import WorkbenchResources
 

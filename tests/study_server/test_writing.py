@@ -12,8 +12,9 @@ import pytest
 from sqlalchemy import select, text
 
 from study_server import create_app
-from study_server.db import create_study_engine
-from study_server.schema import metadata, stories
+from study_server.phases.writing.storage import stories
+from study_server.storage.db import create_study_engine
+from study_server.storage.schema import metadata
 
 STORY = ["Sam woke up with a cough.", "Sam walked to the clinic.", "Dr. Lee examined Sam.",
          "Sam bought the medicine at the pharmacy.", "Sam went home."]

@@ -1,0 +1,58 @@
+"""The play phase: the participant plays Pharmacy World themself (:mod:`.engine`).
+
+State ``playing``. On arrival the play is started and its condition assigned (balanced
+across players); the participant walks and acts with the keyboard or touch buttons, every
+step applied and stored by the server; the play ends at home with drugs, at the step limit,
+or when the player gives up, and that step moves the participant on (to the comparisons
+when the play comes first, else to the end). Listed before or after ``comparisons`` in
+``[study] phases``, or alone for a play-only study; the paper's default design leaves it out.
+Its design section is ``[play]`` (the text above the game, its consent paragraph, the step
+limit); it stores the tables ``plays`` and ``play_steps`` (schema version 4, :mod:`.storage`);
+its page is ``play/page.html`` with ``static/play.js``; its steps are :mod:`.steps`, its
+routes :mod:`.routes`; ``quixote humans`` (:mod:`.cli`) exports the plays as replays
+(:mod:`.export`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from study_server.design_checks import TEXT, whole_number
+from study_server.journey_states import Phase
+
+__all__ = ["PHASE", "PlaySettings"]
+
+_MAX_STEP_LIMIT = 2000
+
+
+@dataclass(frozen=True)
+class PlaySettings:
+    """The ``[play]`` section of a design."""
+
+    text: str
+    """Shown above the game."""
+    consent_text: str
+    """Added to the consent text when the design lists the play phase."""
+    step_limit: int
+    """Most steps of one play (a flood of steps ends the play here)."""
+
+
+def _settings(values: dict[str, Any]) -> tuple[PlaySettings, list[str]]:
+    return PlaySettings(values["play.text"].strip(), values["play.consent_text"].strip(),
+                        values["play.step_limit"]), []
+
+
+PHASE = Phase(
+    name="play",
+    state="playing",
+    template="play/page.html",
+    start_label="Start playing",
+    design_fields={"play": {
+        "text": TEXT,
+        "consent_text": TEXT,
+        "step_limit": whole_number(1, _MAX_STEP_LIMIT, "of steps"),
+    }},
+    settings=_settings,
+    researcher_links=(("plays.json (the play phase)", "play.researcher_plays"),),
+)

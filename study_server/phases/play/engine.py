@@ -1,0 +1,354 @@
+"""Real people play Pharmacy World: the server-authoritative play engine.
+
+A participant's browser sends one step at a time, ``{"step": n, "action": label}``, where
+``n`` is the client's step number (1, 2, ...) and ``label`` one of the action table's labels
+(``Move north``, ``Go inside``, ``Request money``, ...; the building of ``Go inside`` and
+``Go outside`` is the one the player is at). The server decides everything else:
+
+- the step is applied with :func:`agents.rules.transition`; an examination's outcome is the
+  one the play's condition forces (:meth:`agents.conditions.Condition.exam_succeeds`), and
+  the condition (C1-C3) is assigned by the server when the play starts, to the condition
+  with the fewest plays so far (ties at random), so conditions stay balanced across players;
+- a label that is not in the action table is refused (400), and so is one that is not
+  available where the player is (409: ``Request money`` in the Pharmacy). An available
+  action whose preconditions do not hold is a step that changes nothing, as in the world's
+  rules (it costs a step);
+- a step is stored before it is acknowledged (in the study's group commit); a step number
+  already stored with the same action is acknowledged again without storing it twice (a
+  retried request), with another action it is refused (409), and a step number that skips
+  ahead is refused (409);
+- a play ends at home with drugs (``home``), at its step limit (``step_limit``: the bound on
+  the steps of one play), or when the player gives up (``gave_up``); no step follows.
+
+Nothing a client sends is stored when it is refused. The player never learns the condition.
+"""
+
+from __future__ import annotations
+
+import functools
+import random
+import secrets
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+from sqlalchemy import Connection, Row, bindparam, func, select
+
+from agents.conditions import Condition
+from agents.env import DEFAULT_STEP_LIMIT
+from agents.rules import (
+    Action,
+    Drug,
+    Request,
+    WorldState,
+    action_label,
+    action_place,
+    actions_at,
+    initial_state,
+    inventory_text,
+    is_examination,
+    is_terminal,
+    transition,
+)
+from agents.world_map import Building, WorldMap
+from study_server.journey_states import PhaseJourney
+from study_server.phases.play.storage import ENDINGS, play_steps, plays
+from study_server.services.refusal import Refused
+from study_server.storage.db import now_iso
+from study_server.storage.driver_statements import DriverStatement
+from study_server.storage.tables import assignment_lock
+
+__all__ = [
+    "ENDINGS",
+    "PLAY_LABELS",
+    "PlayEngine",
+    "decode_state",
+    "encode_state",
+    "play_caption",
+]
+
+PLAY_LABELS = {action_label(action): action for action in Action}
+"""The labels a client may send: the action table's, without a building."""
+_TOUCH_SECONDS = 60.0
+_OUTCOME_WORDS = {True: "the examination gives a prescription",
+                  False: "the examination gives no prescription"}
+
+
+def encode_state(state: WorldState) -> str:
+    """A world state as stored: its nine fields as integers, comma-joined."""
+    return ",".join(str(int(value)) for value in state)
+
+
+def decode_state(text: str) -> WorldState:
+    """The inverse of :func:`encode_state`."""
+    x, y, inside, money, prescription, drug, request, clinic, doctor = map(int, text.split(","))
+    return WorldState(x, y, inside, bool(money), bool(prescription), Drug(drug),
+                      Request(request), bool(clinic), bool(doctor))
+
+
+def play_caption(label: str, changed: bool, examination: str | None,
+                 after: WorldState) -> str:
+    """What happened, for the player: ``Get examined: the examination gives no
+    prescription``, ``Withdraw money: nothing happens``, ``Go inside House: home with strong
+    drugs``."""
+    if examination is not None:
+        return f"{label}: {_OUTCOME_WORDS[examination == 'success']}"
+    if not changed:
+        return f"{label}: nothing happens"
+    if is_terminal(after):
+        return f"{label}: home with {after.drug.name.lower()} drugs"
+    return label
+
+
+@dataclass(frozen=True)
+class PlayEngine:
+    """Plays of one study over its database, inside its participants' journey.
+
+    ``journey`` (:class:`study_server.services.journey.Journey`) runs every write (its group commit,
+    the session row locked), checks that the participant is at the play phase, and moves
+    them on when the play ends, in the same transaction.
+    """
+
+    world: WorldMap
+    journey: PhaseJourney
+    step_limit: int = DEFAULT_STEP_LIMIT
+    phase: str = "play"
+    """The phase's name in the design."""
+
+    @property
+    def conditions(self) -> tuple[str, ...]:
+        """The conditions a play may be assigned: the design's."""
+        return tuple(self.journey.design.conditions)
+
+    # -- what the player sees -------------------------------------------------------------
+    def map_view(self) -> dict[str, Any]:
+        """The map in the participant replay's form (what the replay player draws)."""
+        world = self.world
+        return {"width": world.width, "height": world.height,
+                "walls": [[x, y] for x, y in sorted(world.walls)],
+                "buildings": [{"name": b.title, "x": world.buildings[b][0],
+                               "y": world.buildings[b][1]} for b in Building]}
+
+    def state_view(self, state: WorldState) -> dict[str, Any]:
+        """Where the player is, what they carry, and the actions they may send here."""
+        place = None if state.inside < 0 else Building(state.inside)
+        return {"x": state.x, "y": state.y, "inside": place.title if place is not None else None,
+                "inventory": {"money": state.money, "prescription": state.prescription,
+                              "drug": None if state.drug == Drug.NONE else state.drug.name.lower()},
+                "carrying": inventory_text(state),
+                "available": [action_label(a) for a in actions_at(place)]}
+
+    def _view(self, connection: Connection, play: Row) -> dict[str, Any]:
+        """The play as its player sees it, with a frame per step for the drawing."""
+        rows = connection.execute(select(play_steps).where(play_steps.c.play_id == play.id)
+                                  .order_by(play_steps.c.step)).all()
+        start = self.state_view(initial_state(self.world))
+        frames = [{**start, "caption": None}]
+        for row in rows:
+            frames.append({**self.state_view(decode_state(row.world_state)),
+                           "caption": play_caption(row.action, row.changed, row.examination,
+                                                   decode_state(row.world_state))})
+        return {"play": play.id, "steps": play.steps, "step_limit": play.step_limit,
+                "ended": play.state if play.state in ENDINGS else None,
+                "state": self.state_view(decode_state(play.world_state)),
+                "caption": frames[-1]["caption"], "frames": frames}
+
+    # -- starting -------------------------------------------------------------------------
+    def start(self, connection: Connection, session_id: str, preview: bool) -> Row:
+        """The session's play, created (condition assigned, balanced) if it has none.
+
+        Runs inside the caller's write transaction.
+        """
+        found = connection.execute(select(plays).where(plays.c.session_id == session_id)).first()
+        if found is not None:
+            return found
+        condition = self._assign(connection, preview)
+        now = now_iso()
+        play_id = secrets.token_urlsafe(16)
+        connection.execute(plays.insert().values(
+            id=play_id, session_id=session_id, condition=condition, preview=preview,
+            state="playing", steps=0, step_limit=self.step_limit,
+            world_state=encode_state(initial_state(self.world)), started_at=now,
+            updated_at=now, design_sha256=self.journey.design.sha256))
+        return connection.execute(select(plays).where(plays.c.id == play_id)).one()
+
+    def _assign(self, connection: Connection, preview: bool) -> str:
+        """The condition with the fewest (non-preview) plays; ties at random."""
+        rng = random.SystemRandom()
+        if preview:
+            return rng.choice(self.conditions)
+        if connection.dialect.name == "postgresql":
+            connection.execute(select(assignment_lock).with_for_update())
+        counts = dict.fromkeys(self.conditions, 0)
+        query = (select(plays.c.condition, func.count()).where(plays.c.preview.is_(False))
+                 .group_by(plays.c.condition))
+        for condition, n in connection.execute(query):
+            if condition in counts:
+                counts[condition] = n
+        fewest = min(counts.values())
+        return rng.choice([c for c, n in counts.items() if n == fewest])
+
+    # -- reading --------------------------------------------------------------------------
+    def current(self, connection: Connection, session_id: str) -> dict[str, Any] | None:
+        """The session's play as the player sees it, or None before it started."""
+        play = connection.execute(select(plays).where(plays.c.session_id == session_id)).first()
+        if play is None:
+            return None
+        return self._view(connection, play)
+
+    # -- steps ----------------------------------------------------------------------------
+    def step(self, session_id: str, play_id: Any, number: Any, label: Any) -> dict[str, Any]:
+        """Apply and store step ``number`` (``label``) of ``play_id``; its result."""
+        if not isinstance(play_id, str) or not 1 <= len(play_id) <= 64:
+            raise Refused(400, f"play {play_id!r} is not valid; expected the play's token")
+        if isinstance(number, bool) or not isinstance(number, int) or number < 1:
+            raise Refused(400, f"step {number!r} is not valid; expected the step's number, "
+                               "an integer from 1")
+        if label not in PLAY_LABELS:
+            raise Refused(400, f"action {label!r} is not an action of Pharmacy World; expected "
+                               "one of " + ", ".join(repr(lab) for lab in PLAY_LABELS))
+        action = PLAY_LABELS[label]
+
+        def store(connection: Connection, session: Row) -> tuple[Any, Any, bool]:
+            play = self._owned(connection, session_id, play_id)
+            if number <= play.steps:
+                stored = self._step(connection, play_id, number)
+                sent = action_label(action, action_place(
+                    self.world, self._before(connection, play_id, number), action))
+                if stored.action != sent:
+                    raise Refused(409, f"step {number} is already stored as "
+                                       f"{stored.action!r}; a different action {sent!r} is "
+                                       "refused")
+                return play, stored, True
+            if play.state != "playing":
+                raise Refused(409, f"the play has ended ({play.state}); no step may follow")
+            self.journey.require_phase(session, self.phase)
+            if number != play.steps + 1:
+                raise Refused(409, f"step {number} is out of order; expected step "
+                                   f"{play.steps + 1}")
+            before = decode_state(play.world_state)
+            place = None if before.inside < 0 else Building(before.inside)
+            if action not in actions_at(place):
+                where = f"inside the {place.title}" if place is not None else "outside"
+                raise Refused(409, f"{label!r} is not available {where}; available here: "
+                              + ", ".join(action_label(a) for a in actions_at(place)))
+            condition = Condition(play.condition)
+            examination = None
+            succeeds = condition.exam_succeeds(before.examinations)
+            if is_examination(before, action):
+                examination = "success" if succeeds else "failure"
+            after = transition(self.world, before, action, exam_succeeds=succeeds)
+            now = now_iso()
+            row = {"play_id": play_id, "step": number,
+                   "action": action_label(action, action_place(self.world, before, action)),
+                   "examination": examination, "changed": after != before,
+                   "world_state": encode_state(after), "stored_at": now}
+            statements = _statements()
+            statements.insert_step.run(connection, row)
+            ended = ("home" if is_terminal(after)
+                     else "step_limit" if number >= play.step_limit else None)
+            statements.update_play.run(connection, {
+                "play_id": play_id, "steps": number, "world_state": row["world_state"],
+                "updated_at": now, "state": ended or "playing",
+                "ended_at": now if ended else None})
+            self._moved_on(connection, session, ended, now)
+            play = play._replace(steps=number, state=ended or "playing",
+                                 world_state=row["world_state"])
+            return play, _Record(row), False
+
+        # The view is built here, after the commit, not in the writer that every step waits
+        # for.
+        play, stored, repeated = self.journey.step(session_id, store)
+        return {**self._step_view(play, stored), "repeated": repeated}
+
+
+    def _moved_on(self, connection: Connection, session: Row, ended: str | None,
+                  now: str) -> None:
+        """The play ended: the journey goes on to its next phase (or the end). Else the
+        session is marked active, at most once a minute (a step is the hot path)."""
+        if ended:
+            self.journey.advance(connection, session)
+        elif session.updated_at < now_iso(-_TOUCH_SECONDS) or session.updated_at > now:
+            self.journey.touch(connection, session.id)
+
+    def give_up(self, session_id: str, play_id: Any) -> dict[str, Any]:
+        """End the play as given up (a play already ended stays as it ended)."""
+        if not isinstance(play_id, str) or not 1 <= len(play_id) <= 64:
+            raise Refused(400, f"play {play_id!r} is not valid; expected the play's token")
+
+        def store(connection: Connection, session: Row) -> dict[str, Any]:
+            play = self._owned(connection, session_id, play_id)
+            if play.state == "playing":
+                self.journey.require_phase(session, self.phase)
+                now = now_iso()
+                connection.execute(plays.update().where(plays.c.id == play_id).values(
+                    state="gave_up", ended_at=now, updated_at=now))
+                self._moved_on(connection, session, "gave_up", now)
+                return {"play": play_id, "ended": "gave_up", "steps": play.steps}
+            return {"play": play_id, "ended": play.state, "steps": play.steps}
+
+        return self.journey.step(session_id, store)
+
+    # -- helpers --------------------------------------------------------------------------
+    def _step_view(self, play, step) -> dict[str, Any]:
+        after = decode_state(step.world_state)
+        return {"play": play.id, "step": step.step, "action": step.action,
+                "changed": bool(step.changed),
+                "caption": play_caption(step.action, bool(step.changed), step.examination,
+                                        after),
+                "state": self.state_view(after),
+                "ended": (play.state if play.state in ENDINGS and step.step == play.steps
+                          else None)}
+
+    @staticmethod
+    def _owned(connection: Connection, session_id: str, play_id: str) -> Any:
+        play = _statements().play_locked.first(connection, {"id": play_id})
+        if play is None:
+            raise Refused(404, f"unknown play {play_id!r}")
+        if play.session_id != session_id:
+            raise Refused(403, f"play {play_id!r} belongs to another participant")
+        return play
+
+    @staticmethod
+    def _step(connection: Connection, play_id: str, number: int) -> Any | None:
+        if number < 1:
+            return None
+        return _statements().step.first(connection, {"play_id": play_id, "step": number})
+
+    def _before(self, connection: Connection, play_id: str, number: int) -> WorldState:
+        previous = self._step(connection, play_id, number - 1)
+        return decode_state(previous.world_state) if previous else initial_state(self.world)
+
+
+class _Statements(NamedTuple):
+    play_locked: DriverStatement
+    step: DriverStatement
+    insert_step: DriverStatement
+    update_play: DriverStatement
+
+
+@functools.cache
+def _statements() -> _Statements:
+    """The step's statements, built once and run on the driver (SQLAlchemy's execution
+    costs more than SQLite takes to run them)."""
+    step_columns = ("play_id", "step", "action", "examination", "changed", "world_state",
+                    "stored_at")
+    return _Statements(
+        play_locked=DriverStatement(
+            select(plays).where(plays.c.id == bindparam("id")).with_for_update()),
+        step=DriverStatement(select(play_steps).where(
+            play_steps.c.play_id == bindparam("play_id"),
+            play_steps.c.step == bindparam("step"))),
+        insert_step=DriverStatement(play_steps.insert().values(
+            {name: bindparam(name) for name in step_columns})),
+        update_play=DriverStatement(plays.update().where(
+            plays.c.id == bindparam("play_id")).values(
+            {name: bindparam(name) for name in ("steps", "world_state", "updated_at",
+                                                 "state", "ended_at")})),
+    )
+
+
+class _Record:
+    """Attribute access to a mapping (a row written in this transaction)."""
+
+    def __init__(self, values) -> None:
+        self.__dict__.update(values)

@@ -1,0 +1,83 @@
+"""The play phase's storage: its tables ``plays`` (a participant playing Pharmacy World) and
+``play_steps`` (each acknowledged step of a play, once; schema version 4), and the finished
+plays read back (for ``quixote humans``: :mod:`.export`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy import Boolean, Column, Engine, ForeignKey, Integer, String, Table, select
+
+from study_server.storage.db import read_transaction
+from study_server.storage.tables import metadata, sessions
+
+__all__ = ["ENDINGS", "StoredPlay", "finished_plays", "play_steps", "plays"]
+
+ENDINGS = ("home", "step_limit", "gave_up")
+"""How a play ends (the ``state`` of a finished play)."""
+
+plays = Table(
+    "plays", metadata,
+    Column("id", String(32), primary_key=True, doc="opaque token naming the play"),
+    Column("session_id", String(32), ForeignKey("sessions.id"), nullable=False, unique=True),
+    Column("condition", String(2), nullable=False, index=True,
+           doc="C1-C3, assigned by the server; forces the examinations' outcomes"),
+    Column("preview", Boolean, nullable=False),
+    Column("state", String(16), nullable=False,
+           doc="playing, then home, step_limit or gave_up"),
+    Column("steps", Integer, nullable=False, doc="acknowledged steps so far"),
+    Column("step_limit", Integer, nullable=False),
+    Column("world_state", String(64), nullable=False,
+           doc="the world state after the last step (agents.rules.WorldState, comma-joined)"),
+    Column("started_at", String(32), nullable=False),
+    Column("updated_at", String(32), nullable=False),
+    Column("ended_at", String(32), nullable=True),
+    Column("design_sha256", String(64), nullable=False),
+)
+
+play_steps = Table(
+    "play_steps", metadata,
+    Column("play_id", String(32), ForeignKey("plays.id"), primary_key=True),
+    Column("step", Integer, primary_key=True, doc="1-based, the client's step number"),
+    Column("action", String(40), nullable=False, doc="the full label, e.g. 'Go inside Bank'"),
+    Column("examination", String(8), nullable=True, doc="success or failure"),
+    Column("changed", Boolean, nullable=False),
+    Column("world_state", String(64), nullable=False, doc="the world state after the step"),
+    Column("stored_at", String(32), nullable=False),
+)
+
+
+@dataclass(frozen=True)
+class StoredPlay:
+    """A finished play as the database holds it."""
+
+    play_id: str
+    participant: str
+    """The session's pseudonym (a keyed hash of PROLIFIC_PID, or of the session)."""
+    condition: str
+    outcome: str
+    labels: tuple[str, ...]
+    preview: bool
+
+
+def finished_plays(engine: Engine, include_preview: bool = False) -> list[StoredPlay]:
+    """Every finished play, oldest first, with its steps' full action labels in order."""
+    left = (plays.c.state == "playing") & (sessions.c.state == "ended_early")
+    query = (select(plays.c.id, plays.c.condition, plays.c.state, plays.c.preview,
+                    sessions.c.participant)
+             .join(sessions, sessions.c.id == plays.c.session_id)
+             .where(plays.c.state.in_(ENDINGS) | left)
+             .order_by(plays.c.started_at, plays.c.id))
+    if not include_preview:
+        query = query.where(plays.c.preview.is_(False))
+    with read_transaction(engine) as connection:
+        rows = connection.execute(query).all()
+        labels: dict[str, list[str]] = {row.id: [] for row in rows}
+        steps = (select(play_steps.c.play_id, play_steps.c.action)
+                 .order_by(play_steps.c.play_id, play_steps.c.step))
+        for play_id, action in connection.execute(steps):
+            if play_id in labels:
+                labels[play_id].append(action)
+    return [StoredPlay(row.id, row.participant, row.condition,
+                       row.state if row.state in ENDINGS else "gave_up",
+                       tuple(labels[row.id]), bool(row.preview)) for row in rows]

@@ -1,0 +1,14 @@
+"""The refusal of a participant's request (re-exported by :mod:`study_server.services.journey`)."""
+
+from __future__ import annotations
+
+__all__ = ["Refused"]
+
+
+class Refused(Exception):
+    """A participant's request that is not allowed: nothing was changed."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
