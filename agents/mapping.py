@@ -5,7 +5,8 @@ Clinic, ``Go inside Bank`` from the Bank's cell) or an examination's outcome. An
 :class:`EventMapping` says which triggers each story event corresponds to, each with a weight
 (1 for the hand-made mapping; a match's confidence for the robustness experiments' matcher).
 
-File format: ``agents/data/event_actions.toml``. Two additions serve mappings proposed by a
+File format: ``agents/data/event_actions.toml``, read by :func:`load_mapping` and written by
+:func:`mapping_toml`. Two additions serve mappings proposed by a
 matcher (``quixote stories learn`` writes them): an event may map to several actions, as an
 array of tables (``"buy medicine" = [{ action = "Purchase strong drugs" }, { action = "Pick up
 strong drugs" }]``), each table may carry ``weight`` and ``similarity`` (default 1); and a
@@ -16,9 +17,12 @@ but removed from the tree (paper 6.1).
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+
+import tomlkit
 
 from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
 from agents.text_files import read_text
@@ -32,6 +36,7 @@ __all__ = [
     "action_trigger",
     "default_mapping_path",
     "load_mapping",
+    "mapping_toml",
     "parse_action_label",
     "trigger_name",
 ]
@@ -219,3 +224,52 @@ def _parse_event_spec(spec, where: str) -> list[Trigger]:
         if any(divmod(t, _PLACES)[0] in MOVE_ACTIONS for t in found):
             raise ValueError(f"{where}: moves are no story events, got {spec['action']!r}")
     return [Trigger(t, numbers["weight"], numbers["similarity"]) for t in found]
+
+
+def _trigger_table(trigger: Trigger) -> tomlkit.items.InlineTable:
+    """One trigger as the file writes it: ``{ action = ..., at = [...], weight, similarity }``
+    or ``{ outcome = ..., weight, similarity }``."""
+    table = tomlkit.inline_table()
+    if trigger.trigger in (OUTCOME_SUCCESS, OUTCOME_FAILURE):
+        table["outcome"] = "success" if trigger.trigger == OUTCOME_SUCCESS else "failure"
+    else:
+        action, place = divmod(trigger.trigger, _PLACES)
+        building = Building(place - 1) if place else None
+        if Action(action) in (Action.GO_INSIDE, Action.GO_OUTSIDE) or building is None:
+            table["action"] = action_label(action, building)
+        else:
+            table["action"] = action_label(action)
+            table["at"] = [building.title]
+    table["weight"] = float(trigger.weight)
+    table["similarity"] = float(trigger.similarity)
+    return table
+
+
+def mapping_toml(mapping: EventMapping, header: Sequence[str] = (),
+                 comments: Mapping[str, str] | None = None) -> str:
+    """``mapping`` as a mapping file (the format :func:`load_mapping` reads, which reads it
+    back equal): ``header`` lines as comments on top, and ``comments[event]`` as a comment
+    above that event's line."""
+    document = tomlkit.document()
+    for line in header:
+        document.add(tomlkit.comment(line.removeprefix("#").strip()))
+    if header:
+        document.add(tomlkit.nl())
+    events = tomlkit.table()
+    for event, triggers in mapping.triggers.items():
+        if comments and event in comments:
+            events.add(tomlkit.comment(f"{event}: {comments[event]}"))
+        if len(triggers) == 1:
+            events.add(event, _trigger_table(triggers[0]))
+        else:
+            specs = tomlkit.array()
+            specs.multiline(True)
+            specs.extend(_trigger_table(t) for t in triggers)
+            events.add(event, specs)
+    document.add("events", events)
+    removed = tomlkit.table()
+    removed.add(tomlkit.comment("Events that matched no action: removed from the tree "
+                                "(paper 6.1)."))
+    removed.add("events", list(mapping.removed))
+    document.add("removed", removed)
+    return tomlkit.dumps(document)

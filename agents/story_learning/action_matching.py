@@ -56,10 +56,11 @@ from agents.mapping import (
     EventMapping,
     Trigger,
     load_mapping,
+    mapping_toml,
     trigger_name,
 )
 from agents.numerics import DECIMALS, stable
-from agents.rules import STEALING_ACTIONS, Action, action_label
+from agents.rules import STEALING_ACTIONS
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
 from agents.story_learning.world_needs import WorldNeeds
@@ -78,7 +79,6 @@ __all__ = [
     "ProposedMapping",
     "event_texts",
     "matched_words",
-    "mapping_toml",
     "propose_mapping",
 ]
 
@@ -190,47 +190,9 @@ class ProposedMapping:
             "# to several as an array of tables; `weight` multiplies its reward, `similarity`",
             "# breaks ties between children of one node. Cosines are in the comments.",
         ]
-        return mapping_toml(self.mapping, header, {p.event: p for p in self.proposals})
-
-
-def _trigger_spec(trigger: Trigger) -> str:
-    numbers = f"weight = {float(trigger.weight)!r}, similarity = {float(trigger.similarity)!r}"
-    if trigger.trigger == OUTCOME_SUCCESS:
-        return f'{{ outcome = "success", {numbers} }}'
-    if trigger.trigger == OUTCOME_FAILURE:
-        return f'{{ outcome = "failure", {numbers} }}'
-    action, place = divmod(trigger.trigger, _PLACES)
-    building = Building(place - 1) if place else None
-    if Action(action) in (Action.GO_INSIDE, Action.GO_OUTSIDE) or building is None:
-        return f'{{ action = "{action_label(action, building)}", {numbers} }}'
-    return (f'{{ action = "{action_label(action)}", at = ["{building.title}"], '
-            f"{numbers} }}")
-
-
-def _key(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def mapping_toml(mapping: EventMapping, header: Sequence[str] = (),
-                 proposals: dict[str, EventProposal] | None = None) -> str:
-    """A mapping as TOML in the format :func:`agents.mapping.load_mapping` reads."""
-    lines = [*header, "", "[events]"]
-    for event, triggers in mapping.triggers.items():
-        proposal = (proposals or {}).get(event)
-        if proposal is not None:
-            lines.append(f"# {event}: " + "; ".join(
-                f"{c.label} {c.cosine:.3f}" for c in proposal.candidates[:4]))
-        specs = [_trigger_spec(t) for t in triggers]
-        if len(specs) == 1:
-            lines.append(f"{_key(event)} = {specs[0]}")
-        else:
-            lines.append(f"{_key(event)} = [")
-            lines += [f"  {s}," for s in specs]
-            lines.append("]")
-    lines += ["", "[removed]",
-              "# Events that matched no action: removed from the tree (paper 6.1).",
-              "events = [" + ", ".join(_key(e) for e in mapping.removed) + "]", ""]
-    return "\n".join(lines)
+        return mapping_toml(self.mapping, header, {
+            p.event: "; ".join(f"{c.label} {c.cosine:.3f}" for c in p.candidates[:4])
+            for p in self.proposals})
 
 
 def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[int]]:

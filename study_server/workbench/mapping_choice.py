@@ -28,7 +28,6 @@ __all__ = [
     "action_options",
     "choice_mapping",
     "handmade_labels",
-    "mapping_toml",
     "stealing_labels",
     "trigger_label",
 ]
@@ -111,24 +110,3 @@ def stealing_labels() -> frozenset[str]:
 
     labels = handmade_labels()
     return frozenset(label for event in PAPER_STEALING_EVENTS for label in labels[event])
-
-
-def mapping_toml(choices: Mapping[str, Iterable[str]]) -> str:
-    """The choice in the format of ``agents/data/event_actions.toml`` (one action each;
-    an event with several is written once per action it is known by, the first kept)."""
-    def quoted(text: str) -> str:
-        return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-    lines = ["# Written by the workbench: each learned event and the action it stands for.",
-             "", "[events]"]
-    for event, labels in choices.items():
-        labels = list(labels)
-        if not labels:
-            continue
-        label = labels[0]
-        if label in OUTCOME_LABELS:
-            spec = "success" if OUTCOME_LABELS[label] == OUTCOME_SUCCESS else "failure"
-            lines.append(f"{quoted(event)} = {{ outcome = {quoted(spec)} }}")
-        else:
-            lines.append(f"{quoted(event)} = {{ action = {quoted(label)} }}")
-    return "\n".join(lines) + "\n"

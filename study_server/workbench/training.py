@@ -144,6 +144,7 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     # Training's own modules (Q-learning's compiled loop, the solver, the replays) are loaded
     # in the worker process that runs the job, not in the server that imports this module.
     from agents.conditions import Condition
+    from agents.mapping import mapping_toml
     from agents.optimality import compare_with_exact
     from agents.policies import TabularPolicy, q_table_sha256
     from agents.product import compile_story_product
@@ -154,7 +155,7 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     from replays.replay_format import replay_bytes
     from study_server.workbench.behaviour import errands, first_unacceptable_step
     from study_server.workbench.learning import Workbench
-    from study_server.workbench.mapping_choice import choice_mapping, mapping_toml
+    from study_server.workbench.mapping_choice import choice_mapping
     from study_server.workbench.store import WorkbenchStore
 
     record = job(engine, job_id)
@@ -185,7 +186,9 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     q, stats = train_q_learning(mdp, config, on_progress=progress)
     policy = TabularPolicy("quixote", mdp, q, {})
     out.mkdir(parents=True, exist_ok=True)
-    (out / "mapping.toml").write_text(mapping_toml(learned.choices), encoding="utf-8")
+    (out / "mapping.toml").write_text(mapping_toml(mapping, header=[
+        "Written by the workbench: each learned event and the actions the agent was trained "
+        "with."]), encoding="utf-8")
     (out / "stories.jsonl").write_text("".join(
         json.dumps({"story": i, "events": [[e, e] for e in s]}) + "\n"
         for i, s in enumerate(learned.clean_sequences, start=1)), encoding="utf-8")

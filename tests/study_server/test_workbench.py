@@ -262,6 +262,12 @@ def test_a_published_agent_is_compared_blind_in_a_study(researcher, make_app, tm
     finished = service.train(project, episodes=200_000, seed=0)
     assert finished["status"] == "done", finished["message"]
     assert all(v["acceptable"] for v in finished["result"]["conditions"].values())
+    from agents.mapping import load_mapping
+    from study_server.workbench.mapping_choice import choice_mapping
+
+    learned = service.store.workbench.learn(service.store.version(project)["state"])
+    written = Path(finished["result"]["folder"], "mapping.toml")
+    assert load_mapping(written) == choice_mapping(learned.choices, learned.weights)
     response = client.post(f"/researcher/workbench/api/jobs/{finished['id']}/publish",
                            json={"name": "wb-clean"}, headers=headers)
     assert response.status_code == 201, response.get_json()

@@ -11,12 +11,13 @@ from agents.mapping import (
     OUTCOME_SUCCESS,
     action_trigger,
     load_mapping,
+    mapping_toml,
     trigger_name,
 )
 from agents.rules import Action
 from agents.scenario import Scenario
 from agents.stories import load_corpus
-from agents.story_learning.action_matching import NEGATION_CUES, mapping_toml, propose_mapping
+from agents.story_learning.action_matching import NEGATION_CUES, propose_mapping
 from agents.story_learning.agent_check import unpaid_preconditions
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.known_events import clustering_of_corpus
