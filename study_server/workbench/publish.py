@@ -11,12 +11,12 @@ compares it blind with Quixote like the built-in agents.
 from __future__ import annotations
 
 import json
-import tomllib
 from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import tomlkit
 from sqlalchemy import Engine, select
 from sqlalchemy.exc import IntegrityError
 
@@ -51,30 +51,20 @@ def published(engine: Engine) -> list[dict[str, Any]]:
     return rows
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str) and "\n" in value:
-        return '"""\n' + value.replace("\\", "\\\\").replace('"""', '\\"""') + '"""'
-    return json.dumps(value, ensure_ascii=False)
-
-
 def published_design_text(design: StudyDesign, agent: str) -> str:
-    """The design's TOML with ``agent`` added to ``comparison_agents``."""
+    """The design's TOML with ``agent`` added to ``comparison_agents``: the design file itself,
+    its comments and layout kept, edited by tomlkit."""
     source = Path(design.source)
     text = (source.read_text("utf-8") if source.is_file() else
             resources.files("study_server").joinpath(DEFAULT_DESIGN_NAME).read_text("utf-8"))
-    table = tomllib.loads(text)
-    study = table.setdefault("study", {})
+    document = tomlkit.parse(text)
+    if "study" not in document:
+        document["study"] = tomlkit.table()
+    study = document["study"]
     agents = list(study.get("comparison_agents", design.comparison_agents))
     study["comparison_agents"] = [*agents, agent] if agent not in agents else agents
-    lines = [f"# {design.title}: the design of {source.name}, with the workbench agent "
-             f"{agent} added to study.comparison_agents.", ""]
-    for section, values in table.items():
-        lines.append(f"[{section}]")
-        lines += [f"{key} = {_toml_value(value)}" for key, value in values.items()]
-        lines.append("")
-    out = "\n".join(lines)
+    out = (f"# {design.title}: the design of {source.name}, with the workbench agent {agent} "
+           f"added to study.comparison_agents.\n\n" + tomlkit.dumps(document))
     parse_design(out, f"<design with {agent}>")  # what is written must be a valid design
     return out
 

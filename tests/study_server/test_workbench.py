@@ -295,6 +295,23 @@ def test_a_published_agent_is_compared_blind_in_a_study(researcher, make_app, tm
     assert [r[0] for r in rows] == ["wb-clean"] * 3
 
 
+def test_a_published_design_is_its_source_with_the_agent_added(tmp_path):
+    from study_server.design import load_design, parse_design
+    from study_server.workbench.publish import published_design_text
+
+    source = tmp_path / "study.toml"
+    source.write_text('# my study\n[study]\ntitle = "Say \\"which\\""\n'
+                      'comparison_agents = ["human"]  # one agent\n'
+                      '[consent]\ntext = """\nLine one.\nLine "two", \\\\ three.\n"""\n')
+    design = load_design(source)
+    text = published_design_text(design, "wb-x")
+    assert "# my study" in text and "# one agent" in text  # the source's comments are kept
+    again = parse_design(text)
+    assert again.comparison_agents == ("human", "wb-x")
+    assert (again.title, again.consent_text) == (design.title, design.consent_text)
+    assert published_design_text(again, "wb-x").count("wb-x") == 2  # the title line, the list
+
+
 def test_the_command_line_does_what_the_pages_do(tmp_path, capsys):
     from quixote.cli import main
 
