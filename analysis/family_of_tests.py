@@ -26,7 +26,7 @@ from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_
 from analysis.intervals import ShareInterval, goodman_intervals
 from analysis.tables import check_counts, comparisons_of
 
-__all__ = ["ChoiceTest", "ChoiceTests", "choice_tests", "holm_adjust"]
+__all__ = ["ChoiceTest", "ChoiceTests", "choice_tests", "holm_adjust", "holm_adjusted"]
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ def holm_adjust(pvalues: Sequence[float]) -> tuple[float, ...]:
     """Holm's step-down adjusted p-values, in the order given.
 
     The i-th smallest p-value (from 0) is multiplied by (m - i), made non-decreasing along
-    the sorted order and capped at 1.
+    the sorted order and capped at 1 (:func:`holm_adjusted`).
 
     Examples
     --------
@@ -158,12 +158,28 @@ def holm_adjust(pvalues: Sequence[float]) -> tuple[float, ...]:
     values = np.asarray(pvalues, dtype=float)
     if values.ndim != 1 or np.any(~np.isfinite(values)) or np.any((values < 0) | (values > 1)):
         raise ValueError(f"expected p-values between 0 and 1, got {pvalues!r}")
-    m = values.size
-    order = np.argsort(values, kind="stable")
-    stepped = np.maximum.accumulate(values[order] * (m - np.arange(m)))
-    adjusted = np.empty(m)
-    adjusted[order] = np.minimum(stepped, 1.0)
-    return tuple(float(p) for p in adjusted)
+    return tuple(float(p) for p in holm_adjusted(values))
+
+
+def holm_adjusted(pvalues: np.ndarray) -> np.ndarray:
+    """Holm's adjusted p-values along the last axis, each row one family (a simulated
+    study's claims, say); Holm at level alpha rejects exactly where the adjusted p-value is
+    at most alpha. The procedure itself, written once (:func:`holm_adjust` checks its input
+    and calls it).
+
+    Examples
+    --------
+    >>> holm_adjusted(np.array([[0.01, 0.04, 0.03], [0.5, 0.01, 0.02]])).round(6).tolist()
+    [[0.03, 0.06, 0.06], [0.5, 0.03, 0.04]]
+    """
+    values = np.asarray(pvalues, dtype=float)
+    m = values.shape[-1]
+    order = np.argsort(values, axis=-1, kind="stable")
+    ordered = np.take_along_axis(values, order, axis=-1)
+    stepped = np.minimum(np.maximum.accumulate(ordered * (m - np.arange(m)), axis=-1), 1.0)
+    adjusted = np.empty_like(stepped)
+    np.put_along_axis(adjusted, order, stepped, axis=-1)
+    return adjusted
 
 
 def choice_tests(counts: pd.DataFrame, confidence: float = 0.95,

@@ -47,6 +47,7 @@ from scipy.special import gammaln
 
 from analysis.answers_schema import CHOICES, COMPARISONS, CONDITIONS
 from analysis.exact_multinomial import compositions
+from analysis.family_of_tests import holm_adjusted
 from analysis.goodness_of_fit import uniform_chisquare
 from analysis.tables import check_counts
 
@@ -302,17 +303,6 @@ def _required_answers(cells: Sequence[Sequence[float]], target_power: float,
     return results
 
 
-def _holm_rejections(pvalues: np.ndarray, alpha: float) -> np.ndarray:
-    """Per row of p-values (one study, one column per claim): which Holm rejects."""
-    m = pvalues.shape[1]
-    order = np.argsort(pvalues, axis=1, kind="stable")
-    ordered = np.take_along_axis(pvalues, order, axis=1)
-    passed = np.cumprod(ordered <= alpha / (m - np.arange(m)), axis=1).astype(bool)
-    rejected = np.empty_like(passed)
-    np.put_along_axis(rejected, order, passed, axis=1)
-    return rejected
-
-
 def plan_study(cells: Sequence[tuple[str, str, Sequence[float]]], target_power: float = 0.8,
                alpha: float = 0.05, test: str = "chisquare", max_n: int = 200,
                exact_up_to: int = 400, simulations: int = 4000, seed: int = 0,
@@ -350,7 +340,7 @@ def plan_study(cells: Sequence[tuple[str, str, Sequence[float]]], target_power: 
         pvalues[:, column], holds[:, column] = _claim_holds(samples, test, 1.0, _direction(
             probabilities))
     # Holm on the p-values; a decisive claim must also point the claimed way
-    claimed = _holm_rejections(pvalues, alpha) & holds
+    claimed = (holm_adjusted(pvalues) <= alpha) & holds
     planned = tuple(
         CellPlan(c, k, sh, a, h, cell_power(sh, common, alpha, test, exact_up_to,
                                             simulations, generator),

@@ -262,3 +262,20 @@ def test_results_are_immutable_and_become_frames():
     assert table[["quixote", "other", "both"]].to_numpy().tolist() == [list(c) for c in
                                                                        PAPER_CELLS]
     assert table["pvalue"].tolist() == [t.chisquare.pvalue for t in tests]
+
+
+@given(st.lists(st.lists(st.floats(0, 1), min_size=4, max_size=4), min_size=1, max_size=8),
+       st.sampled_from([0.01, 0.05, 0.1]))
+@settings(max_examples=60, deadline=None)
+def test_holm_on_many_families_is_holm_on_each_and_rejects_as_the_step_down_rule(rows, alpha):
+    pvalues = np.array(rows)
+    adjusted = family_of_tests.holm_adjusted(pvalues)
+    for row, got in zip(rows, adjusted, strict=True):
+        assert tuple(got) == family_of_tests.holm_adjust(row)
+        order = np.argsort(row, kind="stable")  # reject the i-th smallest while p <= a/(m-i)
+        passed = np.cumprod([row[j] <= alpha / (len(row) - i) for i, j in enumerate(order)])
+        step_down = np.empty(len(row), dtype=bool)
+        step_down[order] = passed.astype(bool)
+        boundary = np.isclose(np.array(row)[order] * (len(row) - np.arange(len(row))), alpha)
+        if not boundary.any():  # p x (m - i) = alpha exactly is one rounding either way
+            assert ((got <= alpha) == step_down).all()
