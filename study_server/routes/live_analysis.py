@@ -13,9 +13,9 @@ setting gives one (a dict of answers per ``(comparison, condition)``, or the pat
 ``quixote power --json`` file). ``ANALYSIS_SETTINGS`` names another settings file;
 ``LIVE_REFRESH_SECONDS`` (default 10) sets how often the page re-reads the report.
 
-The analysis package (pandas, scipy, matplotlib: seconds to import) is imported inside the
-functions below, at the first live report: a server whose researcher never opens it never
-loads it.
+The analysis's tests and figures (scipy, matplotlib: seconds to import) are imported inside
+the functions below, at the first live report: a server whose researcher never opens it
+never loads them.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from typing import Any
 from flask import Blueprint, Response, abort, current_app, jsonify, render_template
 from sqlalchemy import func, select
 
+from study_server.phases.comparisons.answer_tables import answers_frame
 from study_server.phases.comparisons.storage import answer_rows, answers
 from study_server.routes.context import journey, researcher_only
 from study_server.storage.db import read_transaction
@@ -109,18 +110,13 @@ def _analyse(rows):
     """``analyze_answers`` on the export's rows: the analysis or the refusal, and the
     warnings it raised (one line each). Call it under the cache's lock (see
     :func:`_new_state`)."""
-    import pandas as pd
-
-    from analysis.answers_schema import column_names
-    from analysis.loading import validate_answers
     from analysis.study_analysis import analyze_answers
 
     result, error = None, None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            frame = pd.DataFrame(rows, columns=list(column_names()))
-            result = analyze_answers(validate_answers(frame), source="the study database",
+            result = analyze_answers(answers_frame(rows), source="the study database",
                                      settings=_settings())
         except ValueError as refusal:
             error = str(refusal)

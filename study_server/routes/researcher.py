@@ -25,12 +25,12 @@ from flask import (
     url_for,
 )
 
+from study_server.phases.comparisons.answer_tables import live_table1
 from study_server.phases.comparisons.storage import (
     answer_rows,
     answers_csv,
     answers_json,
     participant_rows,
-    table1,
 )
 from study_server.routes.context import journey, researcher_only
 from study_server.routes.security import csrf_token, require_csrf
@@ -75,7 +75,7 @@ def overview():
     """Table 1, the participants, the export links and the preview button."""
     design = journey().design
     with read_transaction(journey().engine) as connection:
-        table = table1(connection, design.comparison_agents, design.conditions)
+        table = live_table1(connection, design.comparison_agents, design.conditions)
         people = participant_rows(connection, design.abandon_after_minutes)
     links = [(label, url_for(endpoint)) for phase in journey().phases
              for label, endpoint in phase.researcher_links]
@@ -89,7 +89,7 @@ def table1_json():
     """Answers per comparison agent x condition (preview sessions excluded)."""
     with read_transaction(journey().engine) as connection:
         design = journey().design
-        return jsonify(table1(connection, design.comparison_agents, design.conditions))
+        return jsonify(live_table1(connection, design.comparison_agents, design.conditions))
 
 
 @bp.get("/participants.json")

@@ -48,6 +48,21 @@ def test_table1_counts_answers_per_comparison_and_condition(app, kit):
         assert f'data-agent="{agent}" data-condition="{condition}">{n}<' in page
 
 
+def test_table1_is_the_reports_table1_of_the_exported_answers(app, kit, tmp_path):
+    from analysis.tables import count_choices, table1
+
+    run_study(app, kit)
+    client = researcher(app, kit)
+    path = tmp_path / "answers.csv"
+    path.write_bytes(client.get("/researcher/answers.csv").data)
+    report = {(r.comparison, r.condition): r.responses
+              for r in table1(count_choices(load_answers(path))).itertuples()}
+    live = client.get("/researcher/table1.json").get_json()["counts"]
+    assert {(a, c): n for a, row in live.items() for c, n in row.items()} == {
+        cell: n for cell, n in report.items() if n or cell[0] in live}
+    assert sum(report.values()) == 16
+
+
 def test_participants_and_their_states(app, kit):
     run_study(app, kit, people=2)
     people = researcher(app, kit).get("/researcher/participants.json").get_json()["participants"]

@@ -1,5 +1,6 @@
 """The comparisons phase's storage: its tables, and what the researcher reads of them (the
-answers in the analysis's columns, Table 1, the participants with their states).
+answers in the analysis's columns, the participants with their states; Table 1 is counted
+from the answers by the analysis package: :mod:`.answer_tables`).
 
 Tables: ``comparisons`` (one pair shown to one participant) and ``answers`` (at most one per
 comparison). The view ``answers_export`` (:data:`VIEWS`) has exactly the columns of
@@ -36,7 +37,7 @@ from study_server.storage.db import now_iso
 from study_server.storage.tables import metadata, sessions
 
 __all__ = ["VIEWS", "answer_rows", "answers", "answers_csv", "answers_export_query",
-           "answers_json", "comparisons", "participant_rows", "table1"]
+           "answers_json", "comparisons", "participant_rows"]
 
 comparisons = Table(
     "comparisons", metadata,
@@ -148,21 +149,6 @@ def answers_csv(rows: list[dict[str, Any]]) -> str:
 def answers_json(rows: list[dict[str, Any]]) -> str:
     """The answers as a JSON array of objects keyed by the schema's columns."""
     return json.dumps(rows, indent=1)
-
-
-def table1(connection: Connection, comparison_agents: tuple[str, ...],
-           conditions: tuple[str, ...]) -> dict[str, Any]:
-    """The paper's Table 1, live: answers per comparison agent x condition (no previews)."""
-    query = (select(comparisons.c.other_agent, comparisons.c.condition, func.count())
-             .select_from(answers.join(comparisons,
-                                       answers.c.comparison_token == comparisons.c.token)
-                          .join(sessions, comparisons.c.session_id == sessions.c.id))
-             .where(sessions.c.preview.is_(False))
-             .group_by(comparisons.c.other_agent, comparisons.c.condition))
-    counts = {agent: dict.fromkeys(conditions, 0) for agent in comparison_agents}
-    for agent, condition, n in connection.execute(query):
-        counts.setdefault(agent, {})[condition] = n
-    return {"conditions": list(conditions), "counts": counts}
 
 
 def participant_rows(connection: Connection,
