@@ -26,13 +26,15 @@ import numpy as np
 
 from agents.text_files import read_text
 
-__all__ = ["PlotGraph", "Telling", "default_plot_graph_path", "load_plot_graph",
+__all__ = ["PlotGraph", "ToldOrdering", "default_plot_graph_path", "load_plot_graph",
            "reachability", "transitive_closure"]
 
 
 @dataclass(frozen=True)
-class Telling:
-    """One ordering of scenes and how many storytellers told it."""
+class ToldOrdering:
+    """One ordering of scenes and how many storytellers told it (a ``[[tellings]]`` table of
+    the file; one telling of an event in one story is
+    :class:`agents.story_learning.learned_graph.Telling`)."""
 
     order: tuple[str, ...]
     storytellers: int
@@ -55,7 +57,8 @@ class PlotGraph:
     skip_share: float
     fully_told_share: float
     seed: int
-    tellings: tuple[Telling, ...]
+    tellings: tuple[ToldOrdering, ...]
+    """The orderings told, each with its storytellers (the file's ``[[tellings]]``)."""
     untold_orderings: str = "refused"
     """``refused``: every legal ordering must be told; ``allowed``: only told ones are."""
 
@@ -199,7 +202,7 @@ def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True)
         fully_told_share=float(optional.get("fully_told_share", 1.0)),
         seed=int(optional.get("seed", 0)),
         tellings=tuple(
-            Telling(tuple(t.get("order", [])), int(t.get("storytellers", 0)))
+            ToldOrdering(tuple(t.get("order", [])), int(t.get("storytellers", 0)))
             for t in data.get("tellings", [])
         ),
         untold_orderings=untold,
