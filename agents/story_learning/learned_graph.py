@@ -24,6 +24,8 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
+import tomlkit
+
 from agents.stories.corpus import Story, StoryEvent
 from agents.story_learning.events import EventClustering
 
@@ -125,15 +127,6 @@ def _slug(text: str) -> str:
     return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_") or "event"
 
 
-def _toml_string(text: str) -> str:
-    # JSON's string escapes are TOML basic-string escapes.
-    return json.dumps(text, ensure_ascii=False)
-
-
-def _toml_list(items) -> str:
-    return "[" + ", ".join(_toml_string(i) for i in items) + "]"
-
-
 @dataclass(frozen=True)
 class LearnedPlotGraph:
     """Nodes, precedence, exclusions and optional events learned from one clustering."""
@@ -191,55 +184,70 @@ class LearnedPlotGraph:
         return "\n".join(lines) + "\n"
 
     def to_toml(self) -> str:
-        """The graph in the project's plot-graph format (see the module docstring)."""
+        """The graph in the project's plot-graph format (see the module docstring), written
+        with tomlkit."""
         scene = {n.name: n.scene for n in self.nodes}
-        lines = [
-            "# A plot graph learned from written stories by `quixote stories learn`",
-            f"# from {self.clustering.corpus.source}.",
-            "#",
-            "# Each scene is one learned event; an event told a second time in one story (a",
-            "# second examination) is a scene of its own, \"<event> (2)\". A scene's sentence is",
-            "# the event's most common one. The tellings are the clean corpus: every story the",
-            "# graph allows, grouped by ordering. The graph allows more orderings than were told",
-            "# (storytellers skip steps), hence untold_orderings = \"allowed\".",
-            "# Precedence is transitive and, as drawn, transitively reduced.",
-            'untold_orderings = "allowed"',
+        document = tomlkit.document()
+        for line in (
+            "A plot graph learned from written stories by `quixote stories learn`",
+            f"from {self.clustering.corpus.source}.",
             "",
-        ]
+            "Each scene is one learned event; an event told a second time in one story (a",
+            "second examination) is a scene of its own, \"<event> (2)\". A scene's sentence is",
+            "the event's most common one. The tellings are the clean corpus: every story the",
+            "graph allows, grouped by ordering. The graph allows more orderings than were told",
+            "(storytellers skip steps), hence untold_orderings = \"allowed\".",
+            "Precedence is transitive and, as drawn, transitively reduced.",
+        ):
+            document.add(tomlkit.comment(line))
+        document.add("untold_orderings", "allowed")
+        scenes = tomlkit.table(is_super_table=True)
         for node in self.nodes:
-            lines += [f"[scenes.{node.scene}]",
-                      f"events = [[{_toml_string(node.event)}, {_toml_string(node.sentence)}]]",
-                      ""]
+            table = tomlkit.table()
+            table.add("events", [[node.event, node.sentence]])
+            scenes.add(node.scene, table)
+        document.add("scenes", scenes)
         everywhere = [n.scene for n in self.nodes
                       if self.kept and all(n.name in s.nodes for s in self.kept)]
-        lines += ["[constraints]",
-                  "# Scenes every story of the clean corpus tells.",
-                  f"required = {_toml_list(everywhere)}",
-                  "# Events that exclude each other (mutual information, told together less "
-                  "than chance).",
-                  "exclusive = [" + ", ".join(_toml_list([scene[a], scene[b]])
-                                              for a, b in self.excluded_pairs()) + "]",
-                  "precedence = ["]
+        constraints = tomlkit.table()
+        constraints.add(tomlkit.comment("Scenes every story of the clean corpus tells."))
+        constraints.add("required", everywhere)
+        constraints.add(tomlkit.comment("Events that exclude each other (mutual information, "
+                                        "told together less than chance)."))
+        constraints.add("exclusive", [[scene[a], scene[b]] for a, b in self.excluded_pairs()])
         befores: dict[str, list[str]] = {}
         for a, b in sorted(self.precedence):
             befores.setdefault(a, []).append(b)
+        precedence = tomlkit.array()
+        precedence.multiline(True)
         for node in self.nodes:
             if node.name in befores:
-                afters = sorted(scene[b] for b in befores[node.name])
-                lines.append(f"  {{ before = {_toml_string(node.scene)}, "
-                             f"after = {_toml_list(afters)} }},")
-        lines += ["]", "",
-                  "[optional]",
-                  "# Optional events in Li et al.'s sense (mutually exclusive with a later "
-                  "event). The",
-                  "# tellings already hold every skipped step, so nothing more is skipped.",
-                  f"events = {_toml_list(sorted({self.node(n).event for n in self.optional}))}",
-                  "skip_share = 0.0", "fully_told_share = 1.0", "seed = 0", ""]
+                link = tomlkit.inline_table()
+                link.update({"before": node.scene,
+                             "after": sorted(scene[b] for b in befores[node.name])})
+                precedence.append(link)
+        constraints.add("precedence", precedence)
+        document.add("constraints", constraints)
+        optional = tomlkit.table()
+        optional.add(tomlkit.comment("Optional events in Li et al.'s sense (mutually exclusive "
+                                     "with a later event). The"))
+        optional.add(tomlkit.comment("tellings already hold every skipped step, so nothing "
+                                     "more is skipped."))
+        optional.add("events", sorted({self.node(n).event for n in self.optional}))
+        optional.add("skip_share", 0.0)
+        optional.add("fully_told_share", 1.0)
+        optional.add("seed", 0)
+        document.add("optional", optional)
         told = Counter(story.nodes for story in self.kept)
-        first = {}
+        first: dict[tuple[str, ...], int] = {}
         for story in self.kept:
             first.setdefault(story.nodes, len(first))
+        tellings = tomlkit.aot()
         for order in sorted(told, key=lambda o: (-told[o], first[o])):
-            lines += ["[[tellings]]", f"order = {_toml_list(scene[n] for n in order)}",
-                      f"storytellers = {told[order]}"]
-        return "\n".join(lines) + "\n"
+            telling = tomlkit.table()
+            telling.add("order", [scene[n] for n in order])
+            telling.add("storytellers", told[order])
+            tellings.append(telling)
+        if tellings:
+            document.add("tellings", tellings)
+        return tomlkit.dumps(document)
