@@ -51,7 +51,8 @@ SECURITY_HEADERS = {
     "Cross-Origin-Opener-Policy": "same-origin",
     "Permissions-Policy": "camera=(), microphone=(), geolocation=()",
 }
-"""Sent with every response (the server's own refusals too, see ``serve.py``)."""
+"""Sent with every response (the server's own refusals too:
+:mod:`study_server.serving.waitress_serve`)."""
 _CACHEABLE = ("/static/", "/assets/")
 """Paths of scripts and styles: revalidated (ETag), not ``no-store``."""
 
