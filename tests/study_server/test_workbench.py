@@ -12,10 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from study_server.db import create_study_engine, init_db
-from study_server.workbench import Conflict, StoryError, Workbench, WorkbenchStore
+from study_server.storage.db import create_study_engine
+from study_server.storage.schema import init_db
 from study_server.workbench.event_edits import EditError, apply_event_edit
+from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.project import apply_edit, empty_state
+from study_server.workbench.store import Conflict, WorkbenchStore
 
 DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
 CLEAN = (DATA / "stories.jsonl").read_text()
@@ -260,6 +262,12 @@ def test_a_published_agent_is_compared_blind_in_a_study(researcher, make_app, tm
     finished = service.train(project, episodes=200_000, seed=0)
     assert finished["status"] == "done", finished["message"]
     assert all(v["acceptable"] for v in finished["result"]["conditions"].values())
+    from agents.mapping import load_mapping
+    from study_server.workbench.mapping_choice import choice_mapping
+
+    learned = service.store.workbench.learn(service.store.version(project)["state"])
+    written = Path(finished["result"]["folder"], "mapping.toml")
+    assert load_mapping(written) == choice_mapping(learned.choices, learned.weights)
     response = client.post(f"/researcher/workbench/api/jobs/{finished['id']}/publish",
                            json={"name": "wb-clean"}, headers=headers)
     assert response.status_code == 201, response.get_json()
@@ -281,10 +289,27 @@ def test_a_published_agent_is_compared_blind_in_a_study(researcher, make_app, tm
     kit.walk(participant)
     from sqlalchemy import select
 
-    from study_server.schema import comparisons
+    from study_server.phases.comparisons.storage import comparisons
 
     rows = kit.rows(study, select(comparisons.c.other_agent))
     assert [r[0] for r in rows] == ["wb-clean"] * 3
+
+
+def test_a_published_design_is_its_source_with_the_agent_added(tmp_path):
+    from study_server.design import load_design, parse_design
+    from study_server.workbench.publish import published_design_text
+
+    source = tmp_path / "study.toml"
+    source.write_text('# my study\n[study]\ntitle = "Say \\"which\\""\n'
+                      'comparison_agents = ["human"]  # one agent\n'
+                      '[consent]\ntext = """\nLine one.\nLine "two", \\\\ three.\n"""\n')
+    design = load_design(source)
+    text = published_design_text(design, "wb-x")
+    assert "# my study" in text and "# one agent" in text  # the source's comments are kept
+    again = parse_design(text)
+    assert again.comparison_agents == ("human", "wb-x")
+    assert (again.title, again.consent_text) == (design.title, design.consent_text)
+    assert published_design_text(again, "wb-x").count("wb-x") == 2  # the title line, the list
 
 
 def test_the_command_line_does_what_the_pages_do(tmp_path, capsys):
