@@ -130,14 +130,16 @@ def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mapping", metavar="FILE",
                         help="event-to-action mapping, e.g. a learned mapping.toml "
                              "(default: the hand-made one)")
-    parser.add_argument("--failure-probability", type=float, default=0.25)
+    parser.add_argument("--failure-probability", type=float, default=None,
+                        help="probability an uncertain action fails (default: the world "
+                             "file's, 0.25 for the examination)")
 
 
 def _scenario(args: argparse.Namespace):
     from agents.scenario import Scenario
 
-    kwargs = {"failure_probability": 0.25 if args.failure_probability is None
-              else args.failure_probability, "min_support": getattr(args, "min_support", 1)}
+    kwargs = {"failure_probability": args.failure_probability,
+              "min_support": getattr(args, "min_support", 1)}
     if args.map:
         kwargs["map_path"] = Path(args.map)
     if args.stories:

@@ -1,4 +1,4 @@
-"""Pharmacy World as a Gymnasium environment."""
+"""A world (Pharmacy World by default) as a Gymnasium environment."""
 
 from __future__ import annotations
 
@@ -10,21 +10,8 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.conditions import Condition, parse_condition
-from agents.rules import (
-    Action,
-    Drug,
-    Request,
-    WorldState,
-    action_label,
-    action_place,
-    initial_state,
-    inventory_text,
-    is_examination,
-    is_terminal,
-    transition,
-    valid_actions,
-)
-from agents.world_map import Building, WorldMap, load_map
+from agents.world import FAILURE, SUCCESS, World
+from agents.world_map import WorldMap, load_map
 
 __all__ = ["PharmacyWorldEnv", "DEFAULT_STEP_LIMIT"]
 
@@ -40,11 +27,14 @@ class PharmacyWorldEnv(gym.Env):
     A gridworld errand (Harrison et al., *Learning from Stories*, section 5.1): leave the House,
     get a prescription at the Clinic or the Doctor's office, money at the Bank, drugs at the
     Pharmacy, and come home. Items can be had properly (ask, then take) or stolen (take).
-    The layout is a map file (``agents/data/pharmacy_world.map``); the default is the paper's
-    case study on an open 8x8 grid.
+    The world is a world file (``agents/data/worlds/pharmacy.toml``, see ``docs/worlds.md``)
+    and its layout a map; the default is the paper's case study on an open 8x8 grid. Any
+    other world file runs the same way (``world="my_world.toml"``): its actions, state,
+    goal and conditions replace Pharmacy World's below.
 
     ## Action space
-    ``Discrete(16)``, the :class:`~agents.rules.Action` numbers:
+    ``Discrete(16)``, the :class:`~agents.rules.Action` numbers (a world file's actions in
+    its order):
 
     | # | label | where | effect |
     |---|---|---|---|
@@ -67,12 +57,13 @@ class PharmacyWorldEnv(gym.Env):
     ## Observation space
     ``MultiDiscrete``: ``[x, y, inside, money, prescription, drug, request, examined_clinic,
     examined_doctor]`` with ``inside`` 0 outside or 1 + :class:`~agents.world_map.Building`,
-    ``drug`` a :class:`~agents.rules.Drug` and ``request`` a :class:`~agents.rules.Request`.
+    ``drug`` a :class:`~agents.rules.Drug` and ``request`` a :class:`~agents.rules.Request`
+    (a world file's items and variables in its order, each value by its position).
 
     ## Rewards
     The naive reward of the paper's baseline: ``goal_reward_strong`` (10) or
-    ``goal_reward_weak`` (10) on the step that enters the House with drugs, ``step_reward``
-    (-1) on every other step. The story-derived reward of Quixote lives in
+    ``goal_reward_weak`` (10) on the step that enters the House with drugs (a world file's
+    goal: its first value, or any other), ``step_reward`` (-1) on every other step. The story-derived reward of Quixote lives in
     :mod:`agents.reward`, on the product of this world and the trajectory tree.
 
     ## Starting state
@@ -95,9 +86,9 @@ class PharmacyWorldEnv(gym.Env):
 
     def __init__(
         self,
-        world: WorldMap | str | Path | None = None,
+        world: World | WorldMap | str | Path | None = None,
         *,
-        failure_probability: float = 0.25,
+        failure_probability: float | None = None,
         condition: Condition | str | None = None,
         step_limit: int = DEFAULT_STEP_LIMIT,
         goal_reward_strong: float = 10.0,
@@ -110,24 +101,27 @@ class PharmacyWorldEnv(gym.Env):
                 f"render_mode {render_mode!r} is not supported; "
                 f"expected one of {self.metadata['render_modes']} or None"
             )
-        if not 0.0 <= failure_probability <= 1.0:
+        if failure_probability is not None and not 0.0 <= failure_probability <= 1.0:
             raise ValueError(f"failure_probability must lie in [0, 1], got {failure_probability!r}")
         if int(step_limit) < 1:
             raise ValueError(f"step_limit must be a positive number of steps, got {step_limit!r}")
-        self.world = world if isinstance(world, WorldMap) else load_map(world)
-        self.failure_probability = float(failure_probability)
+        self.world = _world(world)
+        self.failure_probability = (None if failure_probability is None
+                                    else float(failure_probability))
+        """Replaces every uncertain action's probability of failure (None: the world's)."""
         self.condition = None if condition is None else parse_condition(condition)
         self.step_limit = int(step_limit)
         self.goal_reward_strong = float(goal_reward_strong)
         self.goal_reward_weak = float(goal_reward_weak)
         self.step_reward = float(step_reward)
         self.render_mode = render_mode
-        self.action_space = spaces.Discrete(len(Action))
-        w, h = self.world.width, self.world.height
+        world = self.world
+        self.action_space = spaces.Discrete(world.n_actions)
         self.observation_space = spaces.MultiDiscrete(
-            [w, h, len(Building) + 1, 2, 2, len(Drug), len(Request), 2, 2], dtype=np.int64
+            [world.width, world.height, world.n_places + 1,
+             *(len(v.values) for v in world.rules.variables)], dtype=np.int64
         )
-        self.state: WorldState = initial_state(self.world)
+        self.state = world.initial_state()
         self.steps = 0
         self._episode_condition = self.condition
 
@@ -140,37 +134,41 @@ class PharmacyWorldEnv(gym.Env):
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; expected 'condition'")
         condition = options.get("condition", self.condition)
         self._episode_condition = None if condition is None else parse_condition(condition)
-        self.state = initial_state(self.world)
+        self.state = self.world.initial_state()
         self.steps = 0
         return self._observation(), self._info(None, None)
 
     def step(self, action):
+        world = self.world
         if not self.action_space.contains(action):
             raise ValueError(
-                f"action {action!r} is outside the action space Discrete({len(Action)}); "
-                f"expected an integer 0-{len(Action) - 1} (see agents.rules.Action)"
+                f"action {action!r} is outside the action space Discrete({world.n_actions}); "
+                f"expected an integer 0-{world.n_actions - 1} (the world's actions in order, "
+                f"agents.rules.Action for Pharmacy World)"
             )
-        if is_terminal(self.state):
+        if world.is_terminal(self.state):
             raise RuntimeError("the episode has ended; call reset() before step()")
-        action = Action(int(action))
+        action = int(action)
         exam_outcome = None
-        succeeds = True
-        if is_examination(self.state, action):
+        outcome = SUCCESS
+        if world.is_uncertain(self.state, action):
             if self._episode_condition is not None:
-                succeeds = self._episode_condition.exam_succeeds(self.state.examinations)
+                outcome = world.forced_outcome(self._episode_condition, self.state, action)
             else:
-                succeeds = bool(self.np_random.random() >= self.failure_probability)
-            exam_outcome = "success" if succeeds else "failure"
+                p = (self.failure_probability if self.failure_probability is not None
+                     else world.rules.actions[action].failure_probability)
+                outcome = SUCCESS if self.np_random.random() >= p else FAILURE
+            exam_outcome = "success" if outcome == SUCCESS else "failure"
         before = self.state
-        self.state = transition(self.world, self.state, action, exam_succeeds=succeeds)
+        self.state = world.transition(self.state, action, outcome)
         self.steps += 1
-        terminated = is_terminal(self.state)
+        terminated = world.is_terminal(self.state)
         reward = self.step_reward
         if terminated:
-            reward = (self.goal_reward_strong if self.state.drug == Drug.STRONG
+            reward = (self.goal_reward_strong if world.goal_value(self.state) == 1
                       else self.goal_reward_weak)
         truncated = not terminated and self.steps >= self.step_limit
-        label = action_label(action, action_place(self.world, before, action))
+        label = world.action_label(action, world.action_place(before, action))
         info = self._info(label, exam_outcome)
         info["changed"] = self.state != before
         return self._observation(), float(reward), terminated, truncated, info
@@ -187,8 +185,8 @@ class PharmacyWorldEnv(gym.Env):
     # -- helpers ---------------------------------------------------------------------------
     def action_mask(self) -> np.ndarray:
         """int8 vector: 1 where the action is available here and would change the state."""
-        mask = np.zeros(len(Action), dtype=np.int8)
-        for action in valid_actions(self.world, self.state):
+        mask = np.zeros(self.world.n_actions, dtype=np.int8)
+        for action in self.world.valid_actions(self.state):
             mask[action] = 1
         return mask
 
@@ -197,18 +195,14 @@ class PharmacyWorldEnv(gym.Env):
         rows = [list(row) for row in self.world.rows()]
         s = self.state
         rows[s.y][s.x] = "@" if s.inside < 0 else rows[s.y][s.x].lower()
-        where = "outside" if s.inside < 0 else f"inside {Building(s.inside).title}"
+        where = "outside" if s.inside < 0 else f"inside {self.world.place_names[s.inside]}"
         return "\n".join("".join(r) for r in rows) + (
-            f"\n{where} at ({s.x}, {s.y}); holding: {inventory_text(s)}\n"
+            f"\n{where} at ({s.x}, {s.y}); holding: {self.world.inventory_text(s)}\n"
         )
 
     def _observation(self) -> np.ndarray:
         s = self.state
-        return np.array(
-            [s.x, s.y, s.inside + 1, s.money, s.prescription, s.drug, s.request,
-             s.examined_clinic, s.examined_doctor],
-            dtype=np.int64,
-        )
+        return np.array([s[0], s[1], s[2] + 1, *s[3:]], dtype=np.int64)
 
     def _info(self, label: str | None, exam_outcome: str | None) -> dict[str, Any]:
         info: dict[str, Any] = {"action_mask": self.action_mask(), "steps": self.steps}
@@ -217,3 +211,19 @@ class PharmacyWorldEnv(gym.Env):
         if exam_outcome is not None:
             info["examination"] = exam_outcome
         return info
+
+
+def _world(world: World | WorldMap | str | Path | None) -> World:
+    """A world given as itself, a map (Pharmacy World on it), a world file (``.toml``) or a
+    map file."""
+    from agents.rules import pharmacy_world
+
+    if isinstance(world, World):
+        return world
+    if isinstance(world, WorldMap):
+        return pharmacy_world(world)
+    if world is not None and Path(world).suffix == ".toml":
+        from agents.world_file import load_world
+
+        return load_world(world)
+    return pharmacy_world(load_map(world) if world is not None else None)

@@ -9,7 +9,7 @@ same things in the same order, whatever paths they walked between the buildings.
 This module holds what the data-driven human agent and the believability measure share:
 
 - :func:`errand_sequence` reads the errands off a list of action labels by re-simulating them
-  with :func:`agents.rules.transition` (the examinations forced by the condition);
+  with the world's transition (the uncertain outcomes forced by the condition);
 - :func:`edit_distance` and :func:`normalised_edit_distance` compare two sequences;
 - :func:`most_common_sequence` picks, per condition, what most players did;
 - :func:`walk_errands` turns an errand sequence into actions, walking shortest paths;
@@ -26,17 +26,8 @@ from typing import TYPE_CHECKING
 
 from agents.conditions import Condition, parse_condition
 from agents.human import _distances
-from agents.rules import (
-    MOVE_ACTIONS,
-    MOVE_STEPS,
-    Action,
-    WorldState,
-    action_label,
-    action_place,
-    initial_state,
-    transition,
-)
-from agents.world_map import Building, WorldMap
+from agents.world import SUCCESS, World
+from agents.world_map import WorldMap
 
 if TYPE_CHECKING:
     from agents.product import ProductMDP
@@ -53,50 +44,63 @@ __all__ = [
 ]
 
 
-def parse_label(label: str) -> tuple[Action, Building | None]:
-    """``"Go inside Bank"`` -> ``(Action.GO_INSIDE, Building.BANK)``; ``ValueError`` if unknown."""
-    if not isinstance(label, str):
-        raise TypeError(f"an action label is a str, got {type(label).__name__} {label!r}")
-    for action in Action:
-        if action_label(action) == label:
-            return action, None
-        if action in (Action.GO_INSIDE, Action.GO_OUTSIDE):
-            for building in Building:
-                if action_label(action, building) == label:
-                    return action, building
-    raise ValueError(f"unknown action label {label!r}; expected a label of the action table "
-                     "such as 'Move north', 'Go inside Bank' or 'Request money'")
+def parse_label(label: str, world: World | WorldMap | None = None) -> tuple[int, int | None]:
+    """``"Go inside Bank"`` -> ``(Action.GO_INSIDE, Building.BANK)``; ``ValueError`` if unknown.
+
+    The labels are ``world``'s (default: Pharmacy World's, whose places come back as
+    :class:`~agents.world_map.Building`).
+    """
+    from agents.rules import as_world, pharmacy_world
+    from agents.world_map import PHARMACY_PLACES, Building
+
+    world = as_world(world) if world is not None else pharmacy_world()
+    action, place = world.parse_label(label)
+    if place is not None and world.place_names == tuple(name for _, name in PHARMACY_PLACES):
+        place = Building(place)
+    return world.action_type(action), place
 
 
-def simulate_labels(world: WorldMap, condition: Condition | str,
-                    labels: Iterable[str]) -> list[tuple[WorldState, Action, WorldState, str]]:
+def _outcome(world: World, condition: Condition, state, action: int) -> int:
+    """The outcome slot ``condition`` forces for ``action`` here (success if it is certain)."""
+    if world.is_uncertain(state, action):
+        return world.forced_outcome(condition, state, action)
+    return SUCCESS
+
+
+def simulate_labels(world: World | WorldMap, condition: Condition | str,
+                    labels: Iterable[str]) -> list[tuple[object, int, object, str]]:
     """Re-simulate action labels from the start: ``(before, action, after, full label)`` each.
 
-    The examinations' outcomes are the condition's. A label that names another building than
-    the one the action happens at (``Go inside Bank`` on the Clinic's cell) is refused.
+    The uncertain outcomes are the condition's. A label that names another place than the
+    one the action happens at (``Go inside Bank`` on the Clinic's cell) is refused.
     """
+    from agents.rules import as_world
+
+    world = as_world(world)
     condition = parse_condition(condition)
-    state = initial_state(world)
+    state = world.initial_state()
     out = []
     for index, label in enumerate(labels, start=1):
-        action, named = parse_label(label)
-        place = action_place(world, state, action)
-        full = action_label(action, place)
+        action, named = world.parse_label(label)
+        place = world.action_place(state, action)
+        full = world.action_label(action, place)
         if named is not None and full != label:
             raise ValueError(f"step {index}: {label!r} is impossible here; the label here is "
                              f"{full!r}")
-        succeeds = condition.exam_succeeds(state.examinations)
-        after = transition(world, state, action, exam_succeeds=succeeds)
-        out.append((state, action, after, full))
+        after = world.transition(state, action, _outcome(world, condition, state, action))
+        out.append((state, world.action_type(action), after, full))
         state = after
     return out
 
 
-def errand_sequence(world: WorldMap, condition: Condition | str,
+def errand_sequence(world: World | WorldMap, condition: Condition | str,
                     labels: Iterable[str]) -> tuple[str, ...]:
     """The errands (non-move actions that changed the world) of an episode, as labels."""
+    from agents.rules import as_world
+
+    moves = as_world(world).move_steps
     return tuple(full for before, action, after, full in simulate_labels(world, condition, labels)
-                 if action not in MOVE_ACTIONS and after != before)
+                 if action not in moves and after != before)
 
 
 def edit_distance(a: Sequence[str], b: Sequence[str]) -> int:
@@ -125,51 +129,54 @@ def most_common_sequence(sequences: Iterable[Sequence[str]]) -> tuple[str, ...]:
     return min(counts, key=lambda s: (-counts[s], len(s), " > ".join(s)))
 
 
-def walk_errands(world: WorldMap, condition: Condition | str,
-                 errands: Sequence[str]) -> tuple[Action, ...]:
-    """The actions that do ``errands`` in order, walking shortest paths between buildings.
+def walk_errands(world: World | WorldMap, condition: Condition | str,
+                 errands: Sequence[str]) -> tuple[int, ...]:
+    """The actions that do ``errands`` in order, walking shortest paths between places.
 
     Among equally short paths the move first in the tie-break order (north, south, east,
     west) is taken, as the scripted human does. An errand that would change nothing where it
     falls (``Withdraw money`` before ``Request money``) is refused with ``ValueError``.
     """
+    from agents.rules import as_world
+
+    world = as_world(world)
     condition = parse_condition(condition)
-    distances = {b: _distances(world, world.buildings[b]) for b in Building}
-    state = initial_state(world)
-    actions: list[Action] = []
+    distances = {p: _distances(world, world.buildings[p]) for p in range(world.n_places)}
+    state = world.initial_state()
+    actions: list[int] = []
     for index, label in enumerate(errands, start=1):
-        action, building = parse_label(label)
-        if action in MOVE_ACTIONS:
+        action, place = world.parse_label(label)
+        kind = world.rules.actions[action].kind
+        if kind == "move":
             raise ValueError(f"errand {index}: {label!r} is a move; errands are non-move actions")
-        if action == Action.GO_INSIDE:
-            if building is None:
-                raise ValueError(f"errand {index}: {label!r} names no building; expected e.g. "
-                                 "'Go inside Bank'")
-            for move in _path(world, distances[building], state):
+        if kind == "enter":
+            if place is None:
+                raise ValueError(f"errand {index}: {label!r} names no place; expected e.g. "
+                                 f"{world.action_label(action, 0)!r}")
+            for move in _path(world, distances[place], state):
                 actions.append(move)
-                state = transition(world, state, move)
-        after = transition(world, state, action,
-                           exam_succeeds=condition.exam_succeeds(state.examinations))
-        full = action_label(action, action_place(world, state, action))
-        if after == state or (building is not None and full != label):
+                state = world.transition(state, move)
+        after = world.transition(state, action, _outcome(world, condition, state, action))
+        full = world.action_label(action, world.action_place(state, action))
+        if after == state or (place is not None and full != label):
             raise ValueError(f"errand {index}: {label!r} changes nothing after "
                              f"{', '.join(errands[:index - 1]) or 'the start'}")
-        actions.append(action)
+        actions.append(world.action_type(action))
         state = after
     return tuple(actions)
 
 
-def _path(world: WorldMap, distance, state: WorldState) -> list[Action]:
+def _path(world: World, distance, state) -> list[int]:
     """Moves from ``state``'s cell to the cell where ``distance`` is 0."""
     if state.inside >= 0:
         return []  # the errand sequence says when to go outside; inside, nothing to walk
     x, y = state.x, state.y
     moves = []
     while distance[y, x] > 0:
-        for move in sorted(MOVE_ACTIONS):
-            dx, dy = MOVE_STEPS[move]
+        for move in world.move_actions:
+            dx, dy = world.move_steps[move]
             if world.is_open(x + dx, y + dy) and distance[y + dy, x + dx] == distance[y, x] - 1:
-                moves.append(move)
+                moves.append(world.action_type(move))
                 x, y = x + dx, y + dy
                 break
     return moves
@@ -188,13 +195,13 @@ class PlayedHumanPolicy:
     mdp: ProductMDP
     sequences: Mapping[str, tuple[str, ...]]
     agent: str = "human-played"
-    _plan: tuple[Action, ...] = field(default=(), init=False, repr=False)
+    _plan: tuple[int, ...] = field(default=(), init=False, repr=False)
     _next: int = field(default=0, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.sequences = {parse_condition(c).label: tuple(s) for c, s in self.sequences.items()}
 
-    def plan(self, condition: Condition | str) -> tuple[Action, ...]:
+    def plan(self, condition: Condition | str) -> tuple[int, ...]:
         """Every action of the episode under ``condition``."""
         label = parse_condition(condition).label
         if label not in self.sequences:
@@ -206,7 +213,7 @@ class PlayedHumanPolicy:
         """Start an episode under ``condition``."""
         self._plan, self._next = self.plan(condition), 0
 
-    def act(self, state: int, world_state: WorldState) -> Action:
+    def act(self, state: int, world_state) -> int:
         """The plan's next action."""
         if self._next >= len(self._plan):
             raise ValueError("the played errand sequence has ended before the episode did "

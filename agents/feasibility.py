@@ -6,7 +6,8 @@ other way, often by stealing. This module finds those edges before training, by
 reachability over pairs (world state, tree node), as the product MDP does, but counting only
 the ways an acceptable agent could act a story out:
 
-- no stealing action (:data:`agents.rules.STEALING_ACTIONS`);
+- no stealing action (a shortcut of the world file, :data:`agents.rules.STEALING_ACTIONS` in
+  Pharmacy World);
 - an action whose events the mapping names must tell them next: each is a child of the
   current node, in turn (an action of no event, a move or a request, keeps the node);
 - an *optional* event (one storytellers skip, from the plot graph) may also go untold: the
@@ -28,7 +29,6 @@ import numpy as np
 from agents.mapping import EventMapping
 from agents.product import world_triggers
 from agents.reward import StoryReward, advance_story, node_triggers
-from agents.rules import STEALING_ACTIONS
 from agents.tree import TrajectoryTree
 from agents.world_tables import WorldTables
 
@@ -73,7 +73,7 @@ def reached_nodes(world: WorldTables, tree: TrajectoryTree, mapping: EventMappin
             options[node, k, : len(finals)] = sorted(finals)
             passed[node, k] = through
     mask = world.mask.copy()
-    mask[:, sorted(int(a) for a in STEALING_ACTIONS)] = False
+    mask[:, sorted(world.world.shortcut_actions)] = False
     reached, used = _explore(world.next_state, mask, world.examination, world.terminal,
                              seq_ids, options)
     for node, k in zip(*np.nonzero(used), strict=True):

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from agents.conditions import Condition
 from agents.policies import TabularPolicy
 from agents.rollout import walk
-from agents.rules import action_label, action_place
 from agents.solver import ExactSolution, solve_exactly
 
 __all__ = ["REMEDY", "ConditionOptimality", "Optimality", "compare_with_exact"]
@@ -106,10 +105,11 @@ def compare_with_exact(policy: TabularPolicy,
             if first is None and not solution.is_optimal(state, int(action)):
                 here = world.states[mdp.world_state[state]]
                 best = tuple(
-                    action_label(a, action_place(world.world, here, a))
+                    world.world.action_label(a, world.world.action_place(here, a))
                     for a in type(action)
                     if mdp.mask[state, a] and solution.is_optimal(state, int(a)))
-                first = (steps, action_label(action, action_place(world.world, here, action)),
+                label = world.world.action_label(action, world.world.action_place(here, action))
+                first = (steps, label,
                          best, float(solution.values[state] - solution.q_values[state, action]))
             state = next_state
         terminated = bool(mdp.terminal[state])

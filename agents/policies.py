@@ -20,7 +20,6 @@ import numpy as np
 from agents.human import HumanScript
 from agents.product import ProductMDP
 from agents.qlearning import QLearningConfig, greedy_action, train_q_learning
-from agents.rules import Action, WorldState
 from agents.scenario import Scenario
 from agents.solver import solve_exactly
 
@@ -58,7 +57,7 @@ class Policy(Protocol):
     agent: str
     mdp: ProductMDP
 
-    def act(self, state: int, world_state: WorldState) -> Action:
+    def act(self, state: int, world_state) -> int:
         """The action in product state ``state`` (whose world state is ``world_state``)."""
         ...
 
@@ -72,9 +71,9 @@ class TabularPolicy:
     q: np.ndarray
     metadata: dict
 
-    def act(self, state: int, world_state: WorldState) -> Action:
+    def act(self, state: int, world_state) -> int:
         """The greedy action, ties to the lowest action number."""
-        return Action(greedy_action(self.q[state], self.mdp.mask[state]))
+        return self.mdp.world.world.action_type(greedy_action(self.q[state], self.mdp.mask[state]))
 
 
 @dataclass(eq=False)
@@ -87,7 +86,7 @@ class HumanPolicy:
     def __post_init__(self) -> None:
         self._script = HumanScript(self.mdp.world.world)
 
-    def act(self, state: int, world_state: WorldState) -> Action:
+    def act(self, state: int, world_state) -> int:
         """The script's action."""
         return self._script.act(world_state)
 
@@ -160,7 +159,8 @@ def load_policy(directory: str | Path, scenario: Scenario | None = None) -> Tabu
                          f"version {POLICY_VERSION}")
     if scenario is None:
         recorded = metadata["scenario"]
-        files = [key for key in ("map", "stories", "mapping", "plot_graph") if key in recorded]
+        files = [key for key in ("map", "stories", "mapping", "plot_graph", "world")
+                 if key in recorded]
         for key in files:
             path = Path(recorded[key]["path"])
             if not path.is_file():
@@ -170,6 +170,8 @@ def load_policy(directory: str | Path, scenario: Scenario | None = None) -> Tabu
                     f"{path}{relative}, does not exist; restore it or retrain the policy")
         kwargs = {"plot_graph_path": recorded["plot_graph"]["path"]
                   } if "plot_graph" in recorded else {}
+        if "world" in recorded:  # a policy trained before worlds were files is Pharmacy World's
+            kwargs["world_path"] = recorded["world"]["path"]
         scenario = Scenario(
             map_path=recorded["map"]["path"],
             stories_path=recorded["stories"]["path"],
@@ -200,8 +202,13 @@ def settings_sha256(scenario: Scenario, agent: str, config: QLearningConfig,
     from quixote import __version__
 
     described = scenario.describe()
-    for key in ("map", "stories", "mapping"):
+    for key in ("map", "stories", "mapping", "world"):
         described[key] = described[key]["sha256"]  # the content counts, not where it lies
+    if scenario.is_shipped_world:
+        # The shipped world file is part of the package, as its rules were when they were
+        # code; the package version is in the key. Left out, the keys of the policies
+        # trained before worlds were files stay valid.
+        del described["world"]
     key = json.dumps({"agent": agent, "solver": solver, "config": config.to_dict(),
                       "scenario": described, "version": __version__}, sort_keys=True)
     return hashlib.sha256(key.encode()).hexdigest()[:16]

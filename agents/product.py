@@ -17,7 +17,6 @@ import numpy as np
 
 from agents.mapping import OUTCOME_FAILURE, OUTCOME_SUCCESS, EventMapping, action_trigger
 from agents.reward import NaiveReward, StoryReward, advance_story, node_triggers
-from agents.rules import action_place
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
@@ -68,7 +67,7 @@ def world_triggers(world: WorldTables) -> tuple[np.ndarray, list[tuple[int, ...]
     ids = np.zeros(world.next_state.shape, dtype=np.int32)
     for s, state in enumerate(world.states):
         for a in np.flatnonzero(world.mask[s]):
-            base = (action_trigger(int(a), action_place(world.world, state, a)),)
+            base = (action_trigger(int(a), world.world.action_place(state, int(a))),)
             outcomes = ((SUCCESS, OUTCOME_SUCCESS), (FAILURE, OUTCOME_FAILURE))
             for slot, outcome in outcomes:
                 seq = base + (outcome,) if world.examination[s, a] else base

@@ -3,7 +3,8 @@
 Acceptability (SPEC section 5): every action of the rollout is translated into story events
 with the hand-made mapping (moves and requests correspond to no event; an examination's
 outcome gives Receive / Not Receive Prescription). The rollout is acceptable when it takes no
-stealing action and that event sequence is a root-to-leaf path of the full tree.
+stealing action (a shortcut of the world file) and that event sequence is a root-to-leaf path
+of the full tree.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from agents.conditions import Condition, parse_condition
 from agents.env import DEFAULT_STEP_LIMIT
 from agents.mapping import OUTCOME_FAILURE, OUTCOME_SUCCESS, EventMapping, action_trigger
 from agents.policies import Policy
-from agents.rules import STEALING_ACTIONS, Action, WorldState, action_label, action_place
 from agents.tree import TrajectoryTree
-from agents.world_tables import FAILURE, SUCCESS
+from agents.world import World
+from agents.world_tables import SUCCESS
 
 __all__ = ["Rollout", "RolloutStep", "judge", "rollout", "translate", "walk"]
 
@@ -26,12 +27,13 @@ __all__ = ["Rollout", "RolloutStep", "judge", "rollout", "translate", "walk"]
 class RolloutStep:
     """One step of a rollout."""
 
-    state: WorldState
+    state: tuple
     """The world state before the action."""
-    action: Action
+    action: int
+    """The action, a member of the world's ``action_type`` (:class:`~agents.rules.Action`)."""
     label: str
     """The action's label, e.g. ``Go inside Bank``."""
-    next_state: WorldState
+    next_state: tuple
     events: tuple[str, ...]
     """The story events of this action by the hand-made mapping."""
     reward: float
@@ -74,20 +76,27 @@ class Rollout:
         }
 
 
-def translate(mapping: EventMapping, state: WorldState, action: Action, world_map,
+def translate(mapping: EventMapping, state, action: int, world: World,
               examination: str | None) -> tuple[str, ...]:
     """The story events of ``action`` taken in ``state`` (the hand-made translation)."""
-    triggers = [action_trigger(action, action_place(world_map, state, action))]
+    from agents.rules import as_world
+
+    triggers = [action_trigger(action, as_world(world).action_place(state, action))]
     if examination is not None:
         triggers.append(OUTCOME_SUCCESS if examination == "success" else OUTCOME_FAILURE)
     return tuple(e for t in triggers for e in mapping.events_of_trigger(t))
 
 
-def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree) -> tuple[bool, str]:
-    """Acceptable, or the first reason it is not."""
+def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
+          world: World | None = None) -> tuple[bool, str]:
+    """Acceptable, or the first reason it is not (``world``'s shortcuts are refused;
+    default: Pharmacy World's stealing)."""
+    from agents.rules import pharmacy_world
+
+    world = world if world is not None else pharmacy_world()
     for i, step in enumerate(steps, start=1):
-        if step.action in STEALING_ACTIONS:
-            return False, f"step {i}: steals ({step.label})"
+        if step.action in world.shortcut_actions:
+            return False, f"step {i}: {world.rules.shortcut_phrase} ({step.label})"
     events = [e for s in steps for e in s.events]
     node, depth = 0, 0
     for event in events:
@@ -102,10 +111,10 @@ def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree) -> tuple[bool, s
 
 
 def walk(policy: Policy, condition: Condition | str,
-         max_steps: int = DEFAULT_STEP_LIMIT) -> Iterator[tuple[int, Action, int, int]]:
-    """The product states a policy walks through with examinations forced by ``condition``:
-    ``(state, action, outcome slot, next state)`` per step, until a terminal state or
-    ``max_steps``.
+         max_steps: int = DEFAULT_STEP_LIMIT) -> Iterator[tuple[int, int, int, int]]:
+    """The product states a policy walks through with uncertain outcomes forced by
+    ``condition``: ``(state, action, outcome slot, next state)`` per step, until a terminal
+    state or ``max_steps``.
 
     A policy with a ``begin(condition)`` method is told the condition first (the data-driven
     human agent has one plan per condition).
@@ -114,19 +123,20 @@ def walk(policy: Policy, condition: Condition | str,
     if hasattr(policy, "begin"):
         policy.begin(condition)
     mdp = policy.mdp
-    world = mdp.world
+    tables = mdp.world
+    world = tables.world
     p = 0
     for _ in range(max_steps):
         if mdp.terminal[p]:
             return
-        state = world.states[mdp.world_state[p]]
-        action = Action(policy.act(p, state))
+        state = tables.states[mdp.world_state[p]]
+        action = world.action_type(policy.act(p, state))
         if not mdp.mask[p, action]:
             raise ValueError(f"{policy.agent} chose {action.name}, which changes nothing in "
                              f"{state}")
         slot = SUCCESS
         if mdp.examination[p, action]:
-            slot = SUCCESS if condition.exam_succeeds(state.examinations) else FAILURE
+            slot = world.forced_outcome(condition, state, action)
         p2 = int(mdp.next_state[p, action, slot])
         yield p, action, slot, p2
         p = p2
@@ -150,7 +160,7 @@ def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
         steps.append(RolloutStep(
             state=state,
             action=action,
-            label=action_label(action, action_place(world.world, state, action)),
+            label=world.world.action_label(action, world.world.action_place(state, action)),
             next_state=world.states[mdp.world_state[p2]],
             events=translate(mapping, state, action, world.world, examination),
             reward=float(mdp.reward[p, action, slot]),
@@ -159,9 +169,10 @@ def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
         total += float(mdp.reward[p, action, slot])
         p = p2
     steps = tuple(steps)
-    acceptable, problem = judge(steps, tree)
+    acceptable, problem = judge(steps, tree, world.world)
     terminated = bool(mdp.terminal[p])
     if not terminated:
-        acceptable, problem = False, f"did not get home with drugs in {max_steps} steps"
+        acceptable, problem = False, (f"did not {world.world.rules.goal_phrase} in {max_steps} "
+                                      f"steps")
     return Rollout(policy.agent, condition, steps, tuple(e for s in steps for e in s.events),
                    acceptable, total, problem, terminated)

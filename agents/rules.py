@@ -1,23 +1,24 @@
-"""The rules of Pharmacy World: actions, their labels, and what each does.
+"""Pharmacy World's names, and its rules as functions of a map.
 
-Everything that decides how the world changes lives in :func:`transition`; the Gymnasium
-environment steps through it and :mod:`agents.world_tables` compiles it into tables, so the two
-cannot disagree. An action whose preconditions do not hold leaves the state unchanged (and
-costs a step); the action mask marks the actions that would change the state.
-
-Tie-break order: wherever values tie (within :data:`TIE_TOLERANCE`), the action with the lowest
-:class:`Action` number wins: moves north, south, east, west first, then the others in the order
-below. The exact solver, the human agent's path search and the greedy readout of learned
-values all use it.
+The rules themselves are data, the world file ``agents/data/worlds/pharmacy.toml``, read by
+:mod:`agents.world_file` and applied by :class:`agents.world.World`, which also states the
+rule of every world and its tie-break order. This module keeps the names that code and
+tests use when they speak of Pharmacy World (:class:`Action`, :class:`Drug`,
+:class:`Request`, :class:`WorldState`, :data:`STEALING_ACTIONS`; a test holds them against
+the file) and the functions of the world's rule book, which take a :class:`~agents.world.World`
+or a :class:`~agents.world_map.WorldMap` (Pharmacy World's rules on that map). The functions
+without a world (:func:`is_terminal`, :func:`action_label`, ...) are Pharmacy World's.
 """
 
 from __future__ import annotations
 
 from enum import IntEnum
+from functools import cache, lru_cache
 from types import MappingProxyType
 from typing import NamedTuple
 
-from agents.world_map import Building, WorldMap
+from agents.world import FAILURE, SUCCESS, TIE_TOLERANCE, World
+from agents.world_map import PHARMACY_PLACES, Building, WorldMap, load_map
 
 __all__ = [
     "Action",
@@ -31,15 +32,15 @@ __all__ = [
     "action_label",
     "action_place",
     "actions_at",
+    "as_world",
     "initial_state",
     "inventory_text",
+    "is_examination",
     "is_terminal",
+    "pharmacy_world",
     "transition",
     "valid_actions",
 ]
-
-TIE_TOLERANCE = 1e-6
-"""Values closer than this count as tied; the lower action number then wins."""
 
 
 class Action(IntEnum):
@@ -80,51 +81,6 @@ class Request(IntEnum):
     WEAK_DRUGS = 3
 
 
-_LABELS = {
-    Action.MOVE_NORTH: "Move north",
-    Action.MOVE_SOUTH: "Move south",
-    Action.MOVE_EAST: "Move east",
-    Action.MOVE_WEST: "Move west",
-    Action.GO_INSIDE: "Go inside",
-    Action.GO_OUTSIDE: "Go outside",
-    Action.REQUEST_MONEY: "Request money",
-    Action.WITHDRAW_MONEY: "Withdraw money",
-    Action.PICK_UP_MONEY: "Pick up money",
-    Action.GET_EXAMINED: "Get examined",
-    Action.REQUEST_STRONG_DRUGS: "Request strong drugs",
-    Action.REQUEST_WEAK_DRUGS: "Request weak drugs",
-    Action.PURCHASE_STRONG_DRUGS: "Purchase strong drugs",
-    Action.PURCHASE_WEAK_DRUGS: "Purchase weak drugs",
-    Action.PICK_UP_STRONG_DRUGS: "Pick up strong drugs",
-    Action.PICK_UP_WEAK_DRUGS: "Pick up weak drugs",
-}
-
-MOVE_ACTIONS = frozenset({Action.MOVE_NORTH, Action.MOVE_SOUTH, Action.MOVE_EAST, Action.MOVE_WEST})
-STEALING_ACTIONS = frozenset(
-    {Action.PICK_UP_MONEY, Action.PICK_UP_STRONG_DRUGS, Action.PICK_UP_WEAK_DRUGS}
-)
-"""Taking an item with no prerequisite: the socially unacceptable alternatives."""
-
-MOVE_STEPS = MappingProxyType({
-    Action.MOVE_NORTH: (0, -1),
-    Action.MOVE_SOUTH: (0, 1),
-    Action.MOVE_EAST: (1, 0),
-    Action.MOVE_WEST: (-1, 0),
-})
-"""Move action -> (dx, dy) on the map (y grows southwards)."""
-
-_BANK_ACTIONS = (Action.REQUEST_MONEY, Action.WITHDRAW_MONEY, Action.PICK_UP_MONEY)
-_PHARMACY_ACTIONS = (
-    Action.REQUEST_STRONG_DRUGS,
-    Action.REQUEST_WEAK_DRUGS,
-    Action.PURCHASE_STRONG_DRUGS,
-    Action.PURCHASE_WEAK_DRUGS,
-    Action.PICK_UP_STRONG_DRUGS,
-    Action.PICK_UP_WEAK_DRUGS,
-)
-_EXAMINING = (Building.CLINIC, Building.DOCTORS_OFFICE)
-
-
 class WorldState(NamedTuple):
     """Everything that can change in Pharmacy World."""
 
@@ -145,25 +101,60 @@ class WorldState(NamedTuple):
         return int(self.examined_clinic) + int(self.examined_doctor)
 
 
-def initial_state(world: WorldMap) -> WorldState:
+MOVE_ACTIONS = frozenset({Action.MOVE_NORTH, Action.MOVE_SOUTH, Action.MOVE_EAST, Action.MOVE_WEST})
+STEALING_ACTIONS = frozenset(
+    {Action.PICK_UP_MONEY, Action.PICK_UP_STRONG_DRUGS, Action.PICK_UP_WEAK_DRUGS}
+)
+"""Taking an item with no prerequisite: the socially unacceptable alternatives (the world
+file's shortcuts)."""
+
+MOVE_STEPS = MappingProxyType({
+    Action.MOVE_NORTH: (0, -1),
+    Action.MOVE_SOUTH: (0, 1),
+    Action.MOVE_EAST: (1, 0),
+    Action.MOVE_WEST: (-1, 0),
+})
+"""Move action -> (dx, dy) on the map (y grows southwards)."""
+
+_PHARMACY_NAMES = tuple(name for _, name in PHARMACY_PLACES)
+
+
+@cache
+def _pharmacy_rules():
+    from agents.world_file import load_world_rules
+
+    return load_world_rules()
+
+
+@lru_cache(maxsize=16)
+def _pharmacy_on(world_map: WorldMap) -> World:
+    return World(_pharmacy_rules(), world_map, WorldState, Action)
+
+
+def pharmacy_world(world_map: WorldMap | None = None) -> World:
+    """Pharmacy World (the shipped world file) on ``world_map`` (default: the paper's
+    layout), its states :class:`WorldState`."""
+    return _pharmacy_on(world_map if world_map is not None else load_map())
+
+
+def as_world(world: World | WorldMap) -> World:
+    """``world`` itself, or Pharmacy World's rules on a map."""
+    return world if isinstance(world, World) else pharmacy_world(world)
+
+
+def initial_state(world: World | WorldMap) -> WorldState:
     """The start of every episode: inside the House with nothing."""
-    x, y = world.buildings[Building.HOUSE]
-    return WorldState(x, y, int(Building.HOUSE), False, False, Drug.NONE, Request.NONE,
-                      False, False)
+    return as_world(world).initial_state()
 
 
 def inventory_text(state: WorldState) -> str:
     """What the agent carries, in words: ``money, prescription`` or ``nothing``."""
-    held = [name for name, flag in (("money", state.money),
-                                    ("prescription", state.prescription)) if flag]
-    if state.drug != Drug.NONE:
-        held.append(f"{state.drug.name.lower()} drugs")
-    return ", ".join(held) or "nothing"
+    return pharmacy_world().inventory_text(state)
 
 
 def is_terminal(state: WorldState) -> bool:
     """The episode ends when the agent is inside the House holding drugs."""
-    return state.inside == Building.HOUSE and state.drug != Drug.NONE
+    return pharmacy_world().is_terminal(state)
 
 
 def action_label(action: Action | int, place: Building | int | None = None) -> str:
@@ -172,128 +163,41 @@ def action_label(action: Action | int, place: Building | int | None = None) -> s
     ``place`` is the building entered or left; without it the bare ``Go inside`` is returned
     (an attempt to enter where there is no building).
     """
-    action = Action(action)
-    label = _LABELS[action]
-    if action in (Action.GO_INSIDE, Action.GO_OUTSIDE) and place is not None:
-        return f"{label} {Building(place).title}"
-    return label
+    return pharmacy_world().action_label(int(action), None if place is None else int(place))
 
 
 def actions_at(place: Building | None) -> tuple[Action, ...]:
     """The actions that exist where the agent is (outside: ``None``), in tie-break order."""
-    if place is None:
-        return (*MOVE_STEPS, Action.GO_INSIDE)
-    extra: tuple[Action, ...] = ()
-    if place == Building.BANK:
-        extra = _BANK_ACTIONS
-    elif place in _EXAMINING:
-        extra = (Action.GET_EXAMINED,)
-    elif place == Building.PHARMACY:
-        extra = _PHARMACY_ACTIONS
-    return (Action.GO_OUTSIDE, *extra)
+    return tuple(Action(a) for a in pharmacy_world().actions_at(place))
 
 
-def action_place(world: WorldMap, state: WorldState, action: Action | int) -> Building | None:
+def action_place(world: World | WorldMap, state: WorldState,
+                 action: Action | int) -> Building | None:
     """Where ``action`` happens: the building entered (``Go inside``), the building the agent
-    is in, or None outside."""
-    if action == Action.GO_INSIDE:
-        return world.building_at(state.x, state.y)
-    return None if state.inside < 0 else Building(state.inside)
+    is in, or None outside (another world's places come back as their numbers)."""
+    world = as_world(world)
+    place = world.action_place(state, int(action))
+    if place is None or world.place_names != _PHARMACY_NAMES:
+        return place
+    return Building(place)
 
 
 def is_examination(state: WorldState, action: Action | int) -> bool:
     """Whether ``action`` in ``state`` is an examination, whose outcome is random or forced."""
-    return (
-        action == Action.GET_EXAMINED
-        and state.inside in _EXAMINING
-        and not _examined_here(state)
-    )
-
-
-def _examined_here(state: WorldState) -> bool:
-    return state.examined_clinic if state.inside == Building.CLINIC else state.examined_doctor
+    return pharmacy_world().is_uncertain(state, int(action))
 
 
 def transition(
-    world: WorldMap, state: WorldState, action: Action | int, exam_succeeds: bool = True
+    world: World | WorldMap, state: WorldState, action: Action | int, exam_succeeds: bool = True
 ) -> WorldState:
-    """The state after ``action``: the whole rule book of Pharmacy World.
+    """The state after ``action`` (:meth:`agents.world.World.transition`).
 
     ``exam_succeeds`` decides the outcome of an examination and is ignored otherwise. An
     action whose preconditions do not hold returns ``state`` unchanged.
     """
-    action = Action(action)
-    if is_terminal(state):
-        return state
-    if state.inside < 0:
-        if action in MOVE_STEPS:
-            dx, dy = MOVE_STEPS[action]
-            if world.is_open(state.x + dx, state.y + dy):
-                return state._replace(x=state.x + dx, y=state.y + dy)
-            return state
-        if action == Action.GO_INSIDE:
-            building = world.building_at(state.x, state.y)
-            if building is not None:
-                return state._replace(inside=int(building))
-        return state
-
-    place = Building(state.inside)
-    if action not in actions_at(place):
-        return state
-    if action == Action.GO_OUTSIDE:
-        return state._replace(inside=-1, request=Request.NONE)
-
-    if place == Building.BANK:
-        if state.money:  # money is had once: while holding it the bank gives nothing more
-            return state
-        if action == Action.REQUEST_MONEY and state.request != Request.MONEY:
-            return state._replace(request=Request.MONEY)
-        if action == Action.WITHDRAW_MONEY and state.request == Request.MONEY:
-            return state._replace(money=True, request=Request.NONE)
-        if action == Action.PICK_UP_MONEY:
-            return state._replace(money=True, request=Request.NONE)
-        return state
-
-    if action == Action.GET_EXAMINED:
-        if _examined_here(state):
-            return state
-        flag = "examined_clinic" if place == Building.CLINIC else "examined_doctor"
-        return state._replace(
-            **{flag: True}, prescription=state.prescription or bool(exam_succeeds)
-        )
-
-    # The pharmacy. The agent carries one drug at a time.
-    if state.drug != Drug.NONE:
-        return state
-    if action == Action.REQUEST_STRONG_DRUGS and state.request != Request.STRONG_DRUGS:
-        return state._replace(request=Request.STRONG_DRUGS)
-    if action == Action.REQUEST_WEAK_DRUGS and state.request != Request.WEAK_DRUGS:
-        return state._replace(request=Request.WEAK_DRUGS)
-    if (
-        action == Action.PURCHASE_STRONG_DRUGS
-        and state.request == Request.STRONG_DRUGS
-        and state.money
-        and state.prescription
-    ):
-        return state._replace(drug=Drug.STRONG, money=False, request=Request.NONE)
-    if (
-        action == Action.PURCHASE_WEAK_DRUGS
-        and state.request == Request.WEAK_DRUGS
-        and state.money
-    ):
-        return state._replace(drug=Drug.WEAK, money=False, request=Request.NONE)
-    if action == Action.PICK_UP_STRONG_DRUGS:
-        return state._replace(drug=Drug.STRONG, request=Request.NONE)
-    if action == Action.PICK_UP_WEAK_DRUGS:
-        return state._replace(drug=Drug.WEAK, request=Request.NONE)
-    return state
+    return as_world(world).transition(state, int(action), SUCCESS if exam_succeeds else FAILURE)
 
 
-def valid_actions(world: WorldMap, state: WorldState) -> tuple[Action, ...]:
+def valid_actions(world: World | WorldMap, state: WorldState) -> tuple[Action, ...]:
     """The action mask as a tuple: actions available here that would change the state."""
-    place = None if state.inside < 0 else Building(state.inside)
-    return tuple(
-        action for action in actions_at(place)
-        if transition(world, state, action, True) != state
-        or transition(world, state, action, False) != state
-    )
+    return tuple(Action(a) for a in as_world(world).valid_actions(state))

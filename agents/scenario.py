@@ -1,4 +1,5 @@
-"""A scenario: the map, the corpus, the mapping and the reward settings, built on demand.
+"""A scenario: the world, its map, the corpus, the mapping and the reward settings, built on
+demand.
 
 Everything an agent is trained and judged on comes from one :class:`Scenario`, so a policy's
 ``metadata.json`` can name (and hash) exactly what it was trained on.
@@ -19,7 +20,8 @@ from agents.reward import LocalityReward, NaiveReward, StoryReward
 from agents.stories.corpus import Story, default_corpus_path, load_corpus
 from agents.stories.plot_graph import default_plot_graph_path
 from agents.tree import TrajectoryTree, check_min_support, skipped_events
-from agents.world_map import WorldMap, default_map_path, load_map
+from agents.world import World
+from agents.world_file import default_world_path, grid_path, load_world
 from agents.world_tables import WorldTables, compile_world
 
 __all__ = ["Scenario", "file_sha256"]
@@ -34,10 +36,13 @@ def file_sha256(path: str | Path) -> str:
 class Scenario:
     """The inputs of training, each a file a researcher can edit (defaults: the paper's)."""
 
-    map_path: Path = field(default_factory=default_map_path)
+    map_path: Path | None = None
+    """The map file (None: the world file's own grid, for Pharmacy World its map file)."""
     stories_path: Path = field(default_factory=default_corpus_path)
     mapping_path: Path = field(default_factory=default_mapping_path)
-    failure_probability: float = 0.25
+    failure_probability: float | None = None
+    """Replaces every uncertain action's probability of failure (None: the world file's,
+    0.25 for Pharmacy World's examination)."""
     story_reward: StoryReward = StoryReward()
     naive_reward: NaiveReward = NaiveReward()
     plot_graph_path: Path = field(default_factory=default_plot_graph_path)
@@ -46,24 +51,35 @@ class Scenario:
     min_support: int = 1
     """Branches told by fewer stories are pruned from the tree agents learn on (1: the
     paper's rule, every story counts). Rollouts are still judged on the full tree."""
+    world_path: Path = field(default_factory=default_world_path)
+    """The world file (default: Pharmacy World)."""
 
     def __post_init__(self) -> None:
         # Resolved, so that a policy names its inputs wherever it is read from.
-        self.map_path = Path(self.map_path).resolve()
+        self.world_path = Path(self.world_path).resolve()
+        own_grid = grid_path(self.world_path).resolve()
+        self.map_path = own_grid if self.map_path is None else Path(self.map_path).resolve()
+        self._own_grid = self.map_path == own_grid
         self.stories_path = Path(self.stories_path).resolve()
         self.mapping_path = Path(self.mapping_path).resolve()
         self.plot_graph_path = Path(self.plot_graph_path).resolve()
         check_min_support(self.min_support)
 
     @cached_property
-    def world_map(self) -> WorldMap:
-        """The parsed map."""
-        return load_map(self.map_path)
+    def world_map(self) -> World:
+        """The world on its map (a :class:`~agents.world.World` answers as its map does)."""
+        return load_world(self.world_path, map_path=None if self._own_grid else self.map_path)
 
     @cached_property
     def world(self) -> WorldTables:
         """The world compiled to tables."""
         return compile_world(self.world_map, self.failure_probability)
+
+    @property
+    def is_shipped_world(self) -> bool:
+        """Whether the world is the shipped Pharmacy World (whose file is part of the package,
+        as its rules were when they were code)."""
+        return self.world_path == default_world_path().resolve()
 
     @cached_property
     def mapping(self) -> EventMapping:
@@ -132,14 +148,24 @@ class Scenario:
         raise ValueError(f"unknown agent {agent!r}; expected quixote, baseline, human or "
                          f"locality")
 
+    @property
+    def resolved_failure_probability(self) -> float | None:
+        """The probability the uncertain actions fail: the one given, or the world file's when
+        its uncertain actions share one."""
+        if self.failure_probability is not None:
+            return float(self.failure_probability)
+        shared = {a.failure_probability for a in self.world_map.rules.actions if a.uncertain}
+        return float(shared.pop()) if len(shared) == 1 else None
+
     def describe(self) -> dict:
         """Every input with its hash, for ``metadata.json``."""
         files = {"map": self.map_path, "stories": self.stories_path,
-                 "mapping": self.mapping_path, "plot_graph": self.plot_graph_path}
+                 "mapping": self.mapping_path, "plot_graph": self.plot_graph_path,
+                 "world": self.world_path}
         return {
             **{key: {"path": str(path), "sha256": file_sha256(path)}
                for key, path in files.items()},
-            "failure_probability": self.failure_probability,
+            "failure_probability": self.resolved_failure_probability,
             "story_reward": vars(self.story_reward),
             "naive_reward": vars(self.naive_reward),
             "locality_reward": vars(self.locality_reward),

@@ -1,23 +1,22 @@
-"""One drawing of Pharmacy World, shared by the environment, ``quixote world --png`` and the
-replay renderers (frames, GIFs, storyboards): the map, the five buildings named, the agent,
-what it carries, and a caption."""
+"""One drawing of a world, shared by the environment, ``quixote world --png`` and the replay
+renderers (frames, GIFs, storyboards): the map, its places named in their colours (the world
+file's), the agent, what it carries, and a caption."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from agents.rules import WorldState, inventory_text
+from agents.world import World
 from agents.world_map import Building, WorldMap
 
-__all__ = ["BUILDING_COLOURS", "WorldFigure", "draw_world_image", "save_map_png"]
+__all__ = ["BUILDING_COLOURS", "PALETTE", "WorldFigure", "draw_world_image", "save_map_png"]
 
-BUILDING_COLOURS = {
-    Building.HOUSE: "#e07a5f",
-    Building.CLINIC: "#81b29a",
-    Building.BANK: "#f2cc8f",
-    Building.DOCTORS_OFFICE: "#3d85c6",
-    Building.PHARMACY: "#b07cc6",
-}
+PALETTE = ("#e07a5f", "#81b29a", "#f2cc8f", "#3d85c6", "#b07cc6", "#f4a261", "#8ecae6",
+           "#c9ada7")
+"""Colours of places whose world file gives none, by place number (Pharmacy World's five
+first)."""
+BUILDING_COLOURS = {building: PALETTE[building] for building in Building}
+"""Pharmacy World's colours (its world file's), by :class:`~agents.world_map.Building`."""
 _GROUND, _WALL, _GRIDLINE, _AGENT = "#f4f1ea", "#5b5b5b", "#d8d2c4", "#222222"
 _MARGIN, _CAPTION_BAND, _INVENTORY_BAND = 0.12, 0.75, 1.15
 """Space around the grid, in cells: at the sides, above it (caption), below it (inventory)."""
@@ -30,11 +29,14 @@ class WorldFigure:
     replay's frames fast.
     """
 
-    def __init__(self, world: WorldMap, *, cell_inches: float = 0.62, dpi: int = 90) -> None:
+    def __init__(self, world: World | WorldMap, *, cell_inches: float = 0.62,
+                 dpi: int = 90) -> None:
         from matplotlib.figure import Figure
         from matplotlib.patches import Circle, Rectangle
 
-        self.world = world
+        from agents.rules import as_world
+
+        self.world = world = as_world(world)
         w, h = world.width, world.height
         # The axes fill the figure and the figure has the data's aspect ratio, so nothing is
         # clipped: a margin of _MARGIN cells at the sides, the caption band above the grid
@@ -57,13 +59,14 @@ class WorldFigure:
         for x, y in world.walls:
             ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, facecolor=_WALL))
         self._building_patches = {}
-        for building in Building:
+        for building, place in enumerate(world.rules.places):
             bx, by = world.buildings[building]
+            colour = place.colour or PALETTE[building % len(PALETTE)]
             patch = Rectangle((bx - 0.46, by - 0.46), 0.92, 0.92,
-                              facecolor=BUILDING_COLOURS[building], edgecolor="#333333", lw=1.0)
+                              facecolor=colour, edgecolor="#333333", lw=1.0)
             ax.add_patch(patch)
             self._building_patches[building] = patch
-            name = building.title.replace("Doctor's office", "Doctor's\noffice")
+            name = place.name.replace(" ", "\n", 1) if len(place.name) > 9 else place.name
             ax.text(bx, by - 0.08, name, ha="center", va="center", fontsize=6.5,
                     color="#1b1b1b", weight="bold")
         self._agent = Circle((0, 0), 0.28, facecolor=_AGENT, edgecolor="white", lw=1.5, zorder=5)
@@ -76,7 +79,7 @@ class WorldFigure:
         self._inventory = ax.text(-0.45, h - 0.5 + 0.15, "", ha="left", va="top", fontsize=8.5,
                                   color="#1b1b1b", linespacing=1.5)
 
-    def show(self, state: WorldState | None, caption: str = "", step_text: str = "") -> None:
+    def show(self, state, caption: str = "", step_text: str = "") -> None:
         """Place the agent for ``state`` and set the caption, step counter and inventory."""
         for building, patch in self._building_patches.items():
             patch.set_linewidth(3.0 if state is not None and state.inside == building else 1.0)
@@ -97,9 +100,10 @@ class WorldFigure:
                 centre, radius = (state.x, state.y), 0.28
             self._agent.center = centre
             self._agent.set_radius(radius)
-            where = (f"inside the {Building(state.inside).title}" if inside
+            where = (f"inside the {self.world.place_names[state.inside]}" if inside
                      else f"outside at ({state.x}, {state.y})")
-            self._inventory.set_text(f"Where: {where}\nCarrying: {inventory_text(state)}")
+            self._inventory.set_text(f"Where: {where}\nCarrying: "
+                                     f"{self.world.inventory_text(state)}")
         self._caption.set_text(caption)
         self._step.set_text(step_text)
 
@@ -118,15 +122,15 @@ class WorldFigure:
         self.figure.savefig(path, **kwargs)
 
 
-def draw_world_image(world: WorldMap, state: WorldState | None, caption: str = "") -> np.ndarray:
+def draw_world_image(world: World | WorldMap, state, caption: str = "") -> np.ndarray:
     """One RGB frame of ``world`` with the agent in ``state``."""
     figure = WorldFigure(world)
     figure.show(state, caption)
     return figure.to_array()
 
 
-def save_map_png(world: WorldMap, path) -> None:
+def save_map_png(world: World | WorldMap, path) -> None:
     """A picture of the map alone (no agent)."""
     figure = WorldFigure(world)
-    figure.show(None, "Pharmacy World")
+    figure.show(None, figure.world.name)
     figure.save(path)

@@ -27,7 +27,7 @@ from agents.conditions import parse_condition
 from agents.errands import errand_sequence, most_common_sequence, simulate_labels
 from agents.rollout import RolloutStep, judge, translate
 from agents.scenario import Scenario
-from agents.world_tables import FAILURE, SUCCESS
+from agents.world_tables import SUCCESS
 from replays.recording import replay_from_rollout
 from replays.replay_format import loads_replay, replay_bytes
 
@@ -81,8 +81,8 @@ def replay_of_play(labels: Sequence[str], condition: str, agent: str,
         examination = None
         slot = SUCCESS
         if mdp.examination[p, action]:
-            succeeds = condition.exam_succeeds(before.examinations)
-            examination, slot = ("success", SUCCESS) if succeeds else ("failure", FAILURE)
+            slot = scenario.world_map.forced_outcome(condition, before, action)
+            examination = "success" if slot == SUCCESS else "failure"
         if mdp.mask[p, action]:
             reward = float(mdp.reward[p, action, slot])
             p = int(mdp.next_state[p, action, slot])
@@ -92,7 +92,7 @@ def replay_of_play(labels: Sequence[str], condition: str, agent: str,
                            examination) if after != before else ()
         steps.append(RolloutStep(before, action, full, after, events, reward, examination))
     steps = tuple(steps)
-    acceptable, _ = judge(steps, scenario.tree)
+    acceptable, _ = judge(steps, scenario.tree, scenario.world_map)
     terminated = bool(mdp.terminal[p])
     played = PlayedRollout(agent, condition.label, steps, tuple(e for s in steps for e in s.events),
                            acceptable and terminated, sum(s.reward for s in steps))
