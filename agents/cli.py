@@ -16,12 +16,28 @@ __all__ = ["register"]
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's subcommands to the ``quixote`` parser."""
     world = subparsers.add_parser(
-        "world", help="print the map, its legend and the action table",
-        description="Print Pharmacy World's map, its legend and the action table.",
+        "world", help="print the map, its legend and the action table; check a world file",
+        description="Print a world's map, its legend and the action table (default: Pharmacy "
+                    "World). 'check FILE': say in one line what is wrong with a world file, "
+                    "naming file, line and field, or print the world (map, actions, a "
+                    "shortest honest errand per condition).",
     )
-    world.add_argument("--map", metavar="FILE", help="a map file (default: the paper's layout)")
+    world.add_argument("--world", metavar="FILE", help="a world file (default: Pharmacy World, "
+                       "agents/data/worlds/pharmacy.toml)")
+    world.add_argument("--map", metavar="FILE", help="a map file (default: the world's own)")
     world.add_argument("--png", metavar="FILE", help="also write a picture of the map")
-    world.set_defaults(handler=_world)
+    world.set_defaults(handler=_world, world_command=None)
+    world_commands = world.add_subparsers(dest="world_command", metavar="{check}")
+    check = world_commands.add_parser(
+        "check", help="check a world file by its schema, its meaning and a search of its "
+                      "states",
+        description="Check a world file: its JSON Schema, every name it uses, its effects, "
+                    "shortcuts and conditions, and by search that the goal can be reached "
+                    "without a shortcut in every condition. Print what is wrong in one line, "
+                    "or the world.")
+    check.add_argument("file", metavar="FILE", help="the world file")
+    check.add_argument("--map", metavar="FILE", dest="check_map",
+                       help="check it on this map file instead of its own grid")
 
     stories = subparsers.add_parser(
         "stories", help="regenerate the story corpus from the plot graph, or learn one from "
@@ -150,26 +166,32 @@ def _scenario(args: argparse.Namespace):
 
 
 def _world(args: argparse.Namespace) -> int:
-    from agents.rules import Action, action_label, actions_at
-    from agents.world_map import BUILDING_LETTERS, Building, load_map
+    from agents.world_file import load_world
 
-    world = load_map(args.map)
-    print(f"Pharmacy World, {world.width} x {world.height} (x to the right, y down)\n")
+    if args.world_command == "check":
+        from agents.world_check import check_world, describe_world
+
+        world = load_world(args.file, map_path=args.check_map)
+        tables, errands = check_world(world)
+        print(describe_world(world, tables, errands), end="")
+        return 0
+    world = load_world(args.world, map_path=args.map)
+    print(f"{world.name}, {world.width} x {world.height} (x to the right, y down)\n")
     for y, row in enumerate(world.rows()):
         print(f"  {y:>2} {row}")
     print("\nLegend: . open ground   # wall")
-    for letter, building in BUILDING_LETTERS.items():
-        x, y = world.buildings[building]
-        print(f"  {letter}  {building.title:<16} door at ({x}, {y})")
+    for number, place in enumerate(world.rules.places):
+        x, y = world.buildings[number]
+        print(f"  {place.letter}  {place.name:<16} door at ({x}, {y})")
     print("\nActions:")
-    places = [("outside", None), *((b.title, b) for b in Building)]
+    places = [("outside", None), *((name, p) for p, name in enumerate(world.place_names))]
     for where, place in places:
         labels = []
-        for action in actions_at(place):
-            if action == Action.GO_INSIDE:
-                labels.append("Go inside <building>")
+        for action in world.actions_at(place):
+            if world.rules.actions[action].kind == "enter":
+                labels.append(f"{world.rules.actions[action].label} <place>")
             else:
-                labels.append(action_label(action, place))
+                labels.append(world.action_label(action, place))
         print(f"  {where:<16} {', '.join(labels)}")
     if args.png:
         import matplotlib

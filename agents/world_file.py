@@ -48,11 +48,13 @@ __all__ = [
     "WORLD_VERSION",
     "WorldFileError",
     "default_world_path",
+    "field_name",
     "grid_path",
     "load_world",
     "load_world_rules",
     "parse_world_rules",
     "read_world_schema",
+    "refusal",
 ]
 
 WORLD_FORMAT = "quixote-world"
@@ -74,6 +76,11 @@ class WorldFileError(ValueError):
         where = f"{source}: line {line}" if line is not None else source
         super().__init__(f"{where}: {field}: {message}" if field else f"{where}: {message}")
         self.source, self.line, self.field = source, line, field
+
+
+def refusal(rules: WorldRules, path: Sequence[str | int], message: str) -> WorldFileError:
+    """The error for ``path`` of a loaded world's file (found after loading, by a search)."""
+    return WorldFileError(str(rules.source), rules.line(path), field_name(path), message)
 
 
 def default_world_path() -> Path:
@@ -235,7 +242,8 @@ class _Reader:
             conditions=self.conditions(actions, uncertain), human=self.human(actions, names),
             goal_phrase=data.get("phrases", {}).get("goal", "reach the goal"),
             shortcut_phrase=data.get("phrases", {}).get("shortcut", "takes a shortcut"),
-            map_text=map_text, map_source=map_source, map_first_line=first_line)
+            map_text=map_text, map_source=map_source, map_first_line=first_line,
+            lines=self.lines)
         self.check_start(rules)
         return rules
 

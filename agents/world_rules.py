@@ -7,8 +7,9 @@ answers what happens. The file format and its validation live in :mod:`agents.wo
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 __all__ = [
     "ActionRule",
@@ -190,6 +191,13 @@ class WorldRules:
     """Where the grid was read, for errors (``pharmacy_world.map`` or the world file)."""
     map_first_line: int = 1
     """The line of the grid's first row in ``map_source``."""
+    lines: Any = field(default=None, compare=False, repr=False)
+    """Where each key is written (:class:`agents.toml_lines.KeyLines`), for errors found
+    after loading (by a search over the world's states)."""
+
+    def line(self, path) -> int | None:
+        """The line of a key path of the file (None when unknown)."""
+        return None if self.lines is None else self.lines.line(path)
 
     def action(self, key: str) -> ActionRule:
         """The action of ``key`` (``KeyError`` if none)."""

@@ -125,10 +125,12 @@ def compile_world(world: World | WorldMap,
                                          next_state[:, :, FAILURE])
     terminal = np.array([world.is_terminal(s) for s in states])
     if not terminal.any():
-        rules = world.rules
-        raise ValueError(f"{rules.source}: goal: no sequence of actions reaches the goal "
-                         f"(inside the {rules.goal.at}{_holding_text(rules.goal)}) from the "
-                         f"start; {n} states are reachable")
+        from agents.world_file import refusal
+
+        goal = world.rules.goal
+        raise refusal(world.rules, ["goal"], f"no sequence of actions reaches the goal (inside "
+                                             f"the {goal.at}{_holding_text(goal)}) from the "
+                                             f"start; {n} states are reachable")
     goal_value = np.array([world.goal_value(s) for s in states], dtype=np.int8)
     shared = {fail[a] for a in uncertain}
     return WorldTables(
