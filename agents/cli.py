@@ -60,6 +60,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Build the trajectory tree; print its size and event importances.",
     )
     tree.add_argument("--stories", metavar="FILE", help="story corpus (default: shipped)")
+    tree.add_argument("--world", metavar="FILE",
+                      help="the world whose actions --mapping names (default: Pharmacy World)")
     tree.add_argument("--mapping", metavar="FILE",
                       help="check the corpus's events against this mapping and remove the "
                            "events it removes (default: a given --stories file is taken as "
@@ -141,7 +143,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", metavar="FILE", help="map file (default: shipped)")
+    parser.add_argument("--world", metavar="FILE",
+                        help="world file (default: Pharmacy World); another world needs its "
+                             "own --stories and --mapping")
+    parser.add_argument("--map", metavar="FILE", help="map file (default: the world's own)")
     parser.add_argument("--stories", metavar="FILE", help="story corpus (default: shipped)")
     parser.add_argument("--mapping", metavar="FILE",
                         help="event-to-action mapping, e.g. a learned mapping.toml "
@@ -156,6 +161,8 @@ def _scenario(args: argparse.Namespace):
 
     kwargs = {"failure_probability": args.failure_probability,
               "min_support": getattr(args, "min_support", 1)}
+    if args.world:
+        kwargs["world_path"] = Path(args.world)
     if args.map:
         kwargs["map_path"] = Path(args.map)
     if args.stories:
@@ -227,7 +234,15 @@ def _tree(args: argparse.Namespace) -> int:
     from agents.stories import load_corpus
     from agents.tree import TrajectoryTree
 
-    mapping = load_mapping(args.mapping) if args.mapping else None
+    world = None
+    if args.world:
+        from agents.world_file import load_world
+
+        world = load_world(args.world)
+        if not args.mapping:
+            raise ValueError("--world names the world whose actions a mapping names; give "
+                             "--mapping FILE too (and --stories FILE)")
+    mapping = load_mapping(args.mapping, world) if args.mapping else None
     if mapping is not None:
         stories = load_corpus(args.stories, mapping.vocabulary)
     else:
@@ -289,14 +304,14 @@ def _rollout(args: argparse.Namespace) -> int:
     from agents.rollout import rollout
 
     if args.policy:
-        given = [flag for flag, value in (("--map", args.map),
+        given = [flag for flag, value in (("--world", args.world), ("--map", args.map),
                                           ("--failure-probability", args.failure_probability))
                  if value is not None]
         if given:
             raise ValueError(f"{' and '.join(given)} cannot change a trained policy: it acts "
-                             f"on the map and failure probability it was trained with (see "
-                             f"its metadata.json); train another with quixote train "
-                             f"{' '.join(given)} ...")
+                             f"in the world, on the map and with the failure probability it "
+                             f"was trained with (see its metadata.json); train another with "
+                             f"quixote train {' '.join(given)} ...")
         policy = load_policy(args.policy)
         scenario_tree, mapping = _judging_inputs(args, policy)
     else:
@@ -308,16 +323,26 @@ def _rollout(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
-    print(f"{result.agent} in {result.condition.label} ({result.condition.description}): "
+    world = policy.mdp.world.world
+    print(f"{result.agent} in {result.condition.label} "
+          f"({world.condition_description(result.condition)}): "
           f"{len(result.steps)} steps, return {result.total_return:.2f}, "
           f"{'acceptable' if result.acceptable else 'NOT acceptable: ' + result.problem}")
     if result.agent != "baseline":
-        print("  (the story reward pays for every event: a failed examination adds events, so "
-              "returns under C2 and C3 exceed C1's)")
+        what = ("a failed examination adds events, so returns under C2 and C3 exceed C1's"
+                if world.rules.source.samefile(_shipped_world()) else
+                "a story with more events pays more, so returns differ between conditions")
+        print(f"  (the story reward pays for every event: {what})")
     for i, step in enumerate(result.steps, start=1):
         events = f"  [{', '.join(step.events)}]" if step.events else ""
         print(f"  {i:>3} {step.label}{events}")
     return 0
+
+
+def _shipped_world() -> Path:
+    from agents.world_file import default_world_path
+
+    return default_world_path()
 
 
 def _human_policy(args: argparse.Namespace, scenario):
@@ -337,13 +362,20 @@ def _judging_inputs(args: argparse.Namespace, policy):
     one trained with another mapping (a learned one) on the hand-made corpus and mapping,
     unless --stories and --mapping say otherwise: a proposed mapping may give one action
     several events, which the hand-made translation of actions into events does not allow.
+    A policy of another world than Pharmacy World is judged on its own corpus and mapping.
     """
     from agents.mapping import default_mapping_path
     from agents.scenario import Scenario
+    from agents.world_file import default_world_path
 
     recorded = policy.metadata["scenario"]
     hand_made = Path(recorded["mapping"]["path"]).resolve() == default_mapping_path().resolve()
     kwargs = {"map_path": recorded["map"]["path"]}
+    if "world" in recorded:
+        kwargs["world_path"] = recorded["world"]["path"]
+    if not policy.mdp.world.world.rules.source.samefile(default_world_path()):
+        hand_made = True  # another world's mapping is its own: there is no other to judge by
+        kwargs.setdefault("mapping_path", recorded["mapping"]["path"])
     if args.mapping:
         kwargs["mapping_path"] = args.mapping
     if args.stories:

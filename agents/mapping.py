@@ -1,32 +1,42 @@
-"""The correspondence between story events and what happens in Pharmacy World.
+"""The correspondence between story events and what happens in a world (Pharmacy World by
+default).
 
 What the world can report is a *trigger*: an action taken at a place (``Get examined`` in the
-Clinic, ``Go inside Bank`` from the Bank's cell) or an examination's outcome. An
+Clinic, ``Go inside Bank`` from the Bank's cell) or an uncertain action's outcome. An
 :class:`EventMapping` says which triggers each story event corresponds to, each with a weight
 (1 for the hand-made mapping; a match's confidence for the robustness experiments' matcher).
+A trigger is a number (:class:`TriggerCodes`): action x (places + 1) + place + 1, then the two
+outcomes; the module's constants are Pharmacy World's.
 
 File format: ``agents/data/event_actions.toml``. Two additions serve mappings proposed by a
 matcher (``quixote stories learn`` writes them): an event may map to several actions, as an
 array of tables (``"buy medicine" = [{ action = "Purchase strong drugs" }, { action = "Pick up
 strong drugs" }]``), each table may carry ``weight`` and ``similarity`` (default 1); and a
 ``[removed]`` table lists ``events`` that correspond to no action: they are corpus vocabulary
-but removed from the tree (paper 6.1).
+but removed from the tree (paper 6.1). The labels are those of the world the mapping is read
+for (:func:`load_mapping`'s ``world``).
 """
 
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
+from agents.rules import MOVE_ACTIONS, Action
 from agents.text_files import read_text
 from agents.world_map import Building
 
+if TYPE_CHECKING:
+    from agents.world import World
+
 __all__ = [
     "EventMapping",
+    "PHARMACY_CODES",
     "Trigger",
+    "TriggerCodes",
     "OUTCOME_SUCCESS",
     "OUTCOME_FAILURE",
     "action_trigger",
@@ -41,23 +51,66 @@ OUTCOME_SUCCESS = len(Action) * _PLACES
 OUTCOME_FAILURE = OUTCOME_SUCCESS + 1
 
 
-def action_trigger(action: Action | int, place: Building | int | None) -> int:
+@dataclass(frozen=True)
+class TriggerCodes:
+    """How one world numbers its triggers."""
+
+    places: int
+    """The world's places + 1 (outside)."""
+    actions: int
+
+    @classmethod
+    def of(cls, world: World | None) -> TriggerCodes:
+        """The codes of ``world`` (None: Pharmacy World's)."""
+        return PHARMACY_CODES if world is None else cls(world.n_places + 1, world.n_actions)
+
+    @property
+    def success(self) -> int:
+        """The trigger of an uncertain action's success."""
+        return self.actions * self.places
+
+    @property
+    def failure(self) -> int:
+        """The trigger of an uncertain action's failure."""
+        return self.success + 1
+
+    def action(self, action: int, place: int | None) -> int:
+        """The trigger of ``action`` taken at ``place`` (``None`` or -1: outside)."""
+        place = -1 if place is None else int(place)
+        return int(action) * self.places + place + 1
+
+    def split(self, trigger: int) -> tuple[int, int | None]:
+        """(action, place or None) of an action's trigger."""
+        action, place = divmod(trigger, self.places)
+        return action, None if place == 0 else place - 1
+
+
+PHARMACY_CODES = TriggerCodes(_PLACES, len(Action))
+"""Pharmacy World's trigger numbers (:data:`OUTCOME_SUCCESS` and the others)."""
+
+
+def action_trigger(action: Action | int, place: Building | int | None,
+                   codes: TriggerCodes = PHARMACY_CODES) -> int:
     """The trigger number of ``action`` taken at ``place`` (``None`` or -1: outside)."""
-    place = -1 if place is None else int(place)
-    return int(action) * _PLACES + place + 1
+    return codes.action(action, place)
 
 
-def trigger_name(trigger: int) -> str:
+def trigger_name(trigger: int, world: World | None = None) -> str:
     """A readable name: ``Go inside Bank``, ``Get examined @ Clinic``, ``examination succeeds``."""
-    if trigger == OUTCOME_SUCCESS:
-        return "examination succeeds"
-    if trigger == OUTCOME_FAILURE:
-        return "examination fails"
-    action, place = divmod(trigger, _PLACES)
-    building = None if place == 0 else Building(place - 1)
-    label = action_label(action, building)
-    if building is not None and Action(action) not in (Action.GO_INSIDE, Action.GO_OUTSIDE):
-        label += f" @ {building.title}"
+    from agents.rules import pharmacy_world
+
+    world = world if world is not None else pharmacy_world()
+    codes = TriggerCodes.of(world)
+    uncertain = ("examination" if codes == PHARMACY_CODES
+                 else " or ".join(world.action_label(a) for a in sorted(world.uncertain_actions)))
+    if trigger == codes.success:
+        return f"{uncertain} succeeds"
+    if trigger == codes.failure:
+        return f"{uncertain} fails"
+    action, place = codes.split(trigger)
+    label = world.action_label(action, place)
+    if place is not None and world.rules.actions[action].kind not in ("enter", "exit"):
+        label += f" @ {world.place_names[place]}"
     return label
 
 
@@ -73,45 +126,58 @@ class Trigger:
     """When one trigger matches several children of a node, the most similar child wins."""
 
 
-def _all_labels() -> dict[str, list[int]]:
+def _all_labels(world: World | None = None) -> dict[str, list[int]]:
     """Every action label -> the triggers that carry it (moves included)."""
+    from agents.rules import pharmacy_world
+
+    world = world if world is not None else pharmacy_world()
+    codes = TriggerCodes.of(world)
     labels: dict[str, list[int]] = {}
-    for building in [None, *Building]:
-        for action in actions_at(building):
-            if action == Action.GO_INSIDE:
-                for target in Building:
-                    labels.setdefault(action_label(action, target), []).append(
-                        action_trigger(action, target))
+    for place in [None, *range(world.n_places)]:
+        for action in world.actions_at(place):
+            if world.rules.actions[action].kind == "enter":
+                for target in range(world.n_places):
+                    labels.setdefault(world.action_label(action, target), []).append(
+                        codes.action(action, target))
             else:
-                labels.setdefault(action_label(action, building), []).append(
-                    action_trigger(action, building))
+                labels.setdefault(world.action_label(action, place), []).append(
+                    codes.action(action, place))
     return labels
 
 
-def parse_action_label(label: str, at: list[str] | None = None) -> list[int]:
-    """The triggers of an action label (restricted to the buildings ``at``), else ValueError."""
-    labels = _all_labels()
+def parse_action_label(label: str, at: list[str] | None = None,
+                       world: World | None = None) -> list[int]:
+    """The triggers of an action label (restricted to the places ``at``), else ValueError."""
+    from agents.rules import pharmacy_world
+
+    world = world if world is not None else pharmacy_world()
+    labels = _all_labels(world)
     if label not in labels:
         raise ValueError(f"unknown action label {label!r}; expected one of {sorted(labels)}")
     triggers = labels[label]
     if at is None:
         return triggers
-    titles = {b.title: b for b in Building}
+    titles = {name: number for number, name in enumerate(world.place_names)}
+    codes = TriggerCodes.of(world)
     chosen = []
     for name in at:
         if name not in titles:
             raise ValueError(f"unknown building {name!r}; expected one of {sorted(titles)}")
-        trigger = action_trigger(parse_action_label_action(label), titles[name])
+        trigger = codes.action(parse_action_label_action(label, world), titles[name])
         if trigger not in triggers:
             raise ValueError(f"action {label!r} does not exist in the {name}")
         chosen.append(trigger)
     return chosen
 
 
-def parse_action_label_action(label: str) -> Action:
-    """The :class:`Action` behind a label (``Go inside Bank`` -> ``GO_INSIDE``)."""
-    for action in Action:
-        if label == action_label(action) or label.startswith(action_label(action) + " "):
+def parse_action_label_action(label: str, world: World | None = None) -> int:
+    """The action behind a label (``Go inside Bank`` -> ``GO_INSIDE``)."""
+    from agents.rules import pharmacy_world
+
+    world = world if world is not None else pharmacy_world()
+    for action in world.action_type:
+        if label == world.action_label(action) or label.startswith(
+                world.action_label(action) + " "):
             return action
     raise ValueError(f"unknown action label {label!r}")
 
@@ -123,6 +189,10 @@ class EventMapping:
     triggers: dict[str, tuple[Trigger, ...]]
     removed: tuple[str, ...] = ()
     """Events of the corpus that correspond to no action: removed from the tree (paper 6.1)."""
+    codes: TriggerCodes = PHARMACY_CODES
+    """How the world the mapping was read for numbers its triggers."""
+    entering: frozenset[int] = field(default=frozenset({int(Action.GO_INSIDE)}))
+    """That world's actions of going inside (whose trigger names the place entered)."""
 
     @property
     def events(self) -> tuple[str, ...]:
@@ -137,8 +207,8 @@ class EventMapping:
     def go_to_building(self, event: str) -> int | None:
         """The building an event enters (a ``Go inside X`` trigger), if it is such an event."""
         for t in self.triggers.get(event, ()):
-            action, place = divmod(t.trigger, _PLACES)
-            if t.trigger < OUTCOME_SUCCESS and action == Action.GO_INSIDE and place > 0:
+            action, place = divmod(t.trigger, self.codes.places)
+            if t.trigger < self.codes.success and action in self.entering and place > 0:
                 return place - 1
         return None
 
@@ -151,9 +221,10 @@ class EventMapping:
         triggers = self.triggers.get(event, ())
         if building is None:
             return triggers
+        places, outcomes = self.codes.places, self.codes.success
         here = tuple(t for t in triggers
-                     if t.trigger >= OUTCOME_SUCCESS or t.trigger % _PLACES in (0, building + 1))
-        placed = {t.trigger % _PLACES for t in triggers if t.trigger < OUTCOME_SUCCESS}
+                     if t.trigger >= outcomes or t.trigger % places in (0, building + 1))
+        placed = {t.trigger % places for t in triggers if t.trigger < outcomes}
         return here if here and len(placed) > 1 else triggers
 
     def events_of_trigger(self, trigger: int) -> tuple[str, ...]:
@@ -166,8 +237,9 @@ def default_mapping_path() -> Path:
     return Path(str(resources.files("agents") / "data" / "event_actions.toml"))
 
 
-def load_mapping(path: str | Path | None = None) -> EventMapping:
-    """Read and validate a mapping file against the world's actions."""
+def load_mapping(path: str | Path | None = None, world: World | None = None) -> EventMapping:
+    """Read and validate a mapping file against the actions of ``world`` (default: Pharmacy
+    World)."""
     path = Path(path) if path is not None else default_mapping_path()
     try:
         data = tomllib.loads(read_text(path))
@@ -182,7 +254,7 @@ def load_mapping(path: str | Path | None = None) -> EventMapping:
         specs = spec if isinstance(spec, list) and spec else [spec]
         found: list[Trigger] = []
         for one in specs:
-            found += _parse_event_spec(one, where)
+            found += _parse_event_spec(one, where, world)
         triggers[event] = tuple(found)
     table = data.get("removed", {})
     removed = table.get("events", []) if isinstance(table, dict) else table
@@ -191,10 +263,13 @@ def load_mapping(path: str | Path | None = None) -> EventMapping:
     both = sorted(set(removed) & set(triggers))
     if both:
         raise ValueError(f"{path}: event(s) {both} are both mapped and removed")
-    return EventMapping(triggers, tuple(removed))
+    if world is None:
+        return EventMapping(triggers, tuple(removed))
+    entering = frozenset(i for i, a in enumerate(world.rules.actions) if a.kind == "enter")
+    return EventMapping(triggers, tuple(removed), TriggerCodes.of(world), entering)
 
 
-def _parse_event_spec(spec, where: str) -> list[Trigger]:
+def _parse_event_spec(spec, where: str, world: World | None = None) -> list[Trigger]:
     """The triggers of one ``{ action = ..., at = ..., weight = ..., similarity = ... }`` or
     ``{ outcome = ... }`` table."""
     if not isinstance(spec, dict) or ("action" in spec) == ("outcome" in spec):
@@ -210,12 +285,15 @@ def _parse_event_spec(spec, where: str) -> list[Trigger]:
         outcome = spec["outcome"]
         if outcome not in ("success", "failure"):
             raise ValueError(f"{where}: outcome {outcome!r}; expected 'success' or 'failure'")
-        found = [OUTCOME_SUCCESS if outcome == "success" else OUTCOME_FAILURE]
+        codes = TriggerCodes.of(world)
+        found = [codes.success if outcome == "success" else codes.failure]
     else:
         try:
-            found = parse_action_label(spec["action"], spec.get("at"))
+            found = parse_action_label(spec["action"], spec.get("at"), world)
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
-        if any(divmod(t, _PLACES)[0] in MOVE_ACTIONS for t in found):
+        codes = TriggerCodes.of(world)
+        moves = MOVE_ACTIONS if world is None else frozenset(world.move_actions)
+        if any(codes.split(t)[0] in moves for t in found):
             raise ValueError(f"{where}: moves are no story events, got {spec['action']!r}")
     return [Trigger(t, numbers["weight"], numbers["similarity"]) for t in found]

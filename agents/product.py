@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from agents.mapping import OUTCOME_FAILURE, OUTCOME_SUCCESS, EventMapping, action_trigger
+from agents.mapping import EventMapping, TriggerCodes
 from agents.reward import NaiveReward, StoryReward, advance_story, node_triggers
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
@@ -63,12 +63,13 @@ def world_triggers(world: WorldTables) -> tuple[np.ndarray, list[tuple[int, ...]
     The trigger of an action is the action at its place (the building entered, for
     ``Go inside``); an examination adds its outcome.
     """
+    codes = TriggerCodes.of(world.world)
     sequences: dict[tuple[int, ...], int] = {(): 0}
     ids = np.zeros(world.next_state.shape, dtype=np.int32)
     for s, state in enumerate(world.states):
         for a in np.flatnonzero(world.mask[s]):
-            base = (action_trigger(int(a), world.world.action_place(state, int(a))),)
-            outcomes = ((SUCCESS, OUTCOME_SUCCESS), (FAILURE, OUTCOME_FAILURE))
+            base = (codes.action(int(a), world.world.action_place(state, int(a))),)
+            outcomes = ((SUCCESS, codes.success), (FAILURE, codes.failure))
             for slot, outcome in outcomes:
                 seq = base + (outcome,) if world.examination[s, a] else base
                 ids[s, a, slot] = sequences.setdefault(seq, len(sequences))
@@ -91,6 +92,10 @@ def compile_story_product(
     ``triggers`` is ``world_triggers(world)`` when the caller has it already (it depends on
     the world alone, so compiling many trees on one world needs it once).
     """
+    if mapping.codes != TriggerCodes.of(world.world):
+        raise ValueError(f"the mapping was read for another world than "
+                         f"{world.world.name}; load it with that world "
+                         f"(agents.mapping.load_mapping(path, world))")
     seq_ids, sequences = triggers if triggers is not None else world_triggers(world)
     triggers = node_triggers(tree, mapping)
     n_nodes = len(tree.events)

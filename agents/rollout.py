@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from agents.conditions import Condition, parse_condition
 from agents.env import DEFAULT_STEP_LIMIT
-from agents.mapping import OUTCOME_FAILURE, OUTCOME_SUCCESS, EventMapping, action_trigger
+from agents.mapping import EventMapping
 from agents.policies import Policy
 from agents.tree import TrajectoryTree
 from agents.world import World
@@ -81,9 +81,10 @@ def translate(mapping: EventMapping, state, action: int, world: World,
     """The story events of ``action`` taken in ``state`` (the hand-made translation)."""
     from agents.rules import as_world
 
-    triggers = [action_trigger(action, as_world(world).action_place(state, action))]
+    codes = mapping.codes
+    triggers = [codes.action(action, as_world(world).action_place(state, action))]
     if examination is not None:
-        triggers.append(OUTCOME_SUCCESS if examination == "success" else OUTCOME_FAILURE)
+        triggers.append(codes.success if examination == "success" else codes.failure)
     return tuple(e for t in triggers for e in mapping.events_of_trigger(t))
 
 

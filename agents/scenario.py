@@ -83,8 +83,13 @@ class Scenario:
 
     @cached_property
     def mapping(self) -> EventMapping:
-        """The event-to-action mapping (default: the hand-made one)."""
-        return load_mapping(self.mapping_path)
+        """The event-to-action mapping (default: the hand-made one), read for the world."""
+        if self.is_shipped_world:
+            return load_mapping(self.mapping_path)
+        if self.mapping_path == default_mapping_path().resolve():
+            raise ValueError(f"{self.world_path}: the shipped mapping is Pharmacy World's; give "
+                             f"this world's stories and mapping (--stories FILE --mapping FILE)")
+        return load_mapping(self.mapping_path, self.world_map)
 
     @cached_property
     def stories(self) -> list[Story]:

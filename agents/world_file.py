@@ -147,8 +147,12 @@ def load_world(path: str | Path | None = None, *, map_path: str | Path | None = 
     return World(rules, world_map, state_type)
 
 
-def parse_world_rules(text: str, source: str | Path = "<world>") -> WorldRules:
-    """Check a world file's text; ``source`` is its path (a grid file is relative to it)."""
+def parse_world_rules(text: str, source: str | Path = "<world>",
+                      grid_text: str | None = None) -> WorldRules:
+    """Check a world file's text; ``source`` is its path (a grid file is relative to it).
+
+    ``grid_text`` is the grid when it is known already (a replay records it), so that a grid
+    file is not read."""
     source = Path(source)
     try:
         data = tomllib.loads(text)
@@ -156,7 +160,7 @@ def parse_world_rules(text: str, source: str | Path = "<world>") -> WorldRules:
         raise WorldFileError(str(source), None, "", f"not valid TOML: {error}") from None
     lines = key_lines(text)
     _check_schema(data, str(source), lines)
-    return _Reader(data, source, lines, text).rules()
+    return _Reader(data, source, lines, text, grid_text).rules()
 
 
 def _check_schema(data: dict, source: str, lines: KeyLines) -> None:
@@ -216,8 +220,10 @@ def _a(types) -> str:
 class _Reader:
     """The meaning of a schema-valid world file, checked as it is built."""
 
-    def __init__(self, data: dict, source: Path, lines: KeyLines, text: str) -> None:
+    def __init__(self, data: dict, source: Path, lines: KeyLines, text: str,
+                 grid_text: str | None = None) -> None:
         self.data, self.source, self.lines, self.text = data, source, lines, text
+        self.grid_text = grid_text
         self.variables: dict[str, Variable] = {}
 
     def fail(self, path: Sequence[str | int], message: str):
@@ -261,6 +267,8 @@ class _Reader:
 
     def grid(self) -> tuple[str, str, int]:
         grid = self.data["grid"]
+        if self.grid_text is not None:
+            return self.grid_text, str(self.source), 1
         if "file" in grid:
             path = self.source.parent / grid["file"]
             try:

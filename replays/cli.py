@@ -37,6 +37,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--media", default="all", metavar="KINDS",
                         help="rendered outputs per replay: a comma-separated list of html, gif, "
                              "mp4, storyboard, or all (default), or none")
+    parser.add_argument("--world", metavar="FILE",
+                        help="world file (default: Pharmacy World); another world needs its "
+                             "own --stories and --mapping, and its replays are rendered "
+                             "without the HTML player")
     parser.add_argument("--stories", metavar="FILE",
                         help="story corpus to train on (default: shipped), e.g. a learned "
                              "stories.jsonl")
@@ -71,7 +75,10 @@ def _replays(args: argparse.Namespace) -> int:
         from replays.replay_format import load_replay
 
         source = Path(args.render)
-        for path in write_media_many([(load_replay(source), source.stem)], out, kinds):
+        replay = load_replay(source)
+        if "world" in replay["metadata"] and args.media == "all":  # no HTML player for it
+            kinds = tuple(kind for kind in kinds if kind != "html")
+        for path in write_media_many([(replay, source.stem)], out, kinds):
             print(f"wrote {path}")
         return 0
 
@@ -84,6 +91,13 @@ def _replays(args: argparse.Namespace) -> int:
     )
 
     inputs = {}
+    if args.world:
+        inputs["world_path"] = Path(args.world)
+        if "html" in kinds:
+            if args.media != "all":
+                raise ValueError("--media html: the HTML player draws Pharmacy World only; "
+                                 "choose gif, mp4 or storyboard for another world")
+            kinds = tuple(kind for kind in kinds if kind != "html")
     if args.stories:
         inputs["stories_path"] = Path(args.stories)
     if args.mapping:
@@ -98,7 +112,7 @@ def _replays(args: argparse.Namespace) -> int:
                                cache_dir=args.cache or DEFAULT_CACHE_DIR,
                                scenario=Scenario(**inputs), report=print,
                                played_errands=played,
-                               judge=Scenario() if args.mapping else None)
+                               judge=Scenario() if args.mapping and not args.world else None)
     write_replays(generated, out)
     for item in generated:
         summary = item.replay["summary"]

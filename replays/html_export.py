@@ -37,6 +37,10 @@ def replay_html(replay: dict[str, Any], *, speed: float = 2.0, captions: bool = 
                 blind: bool = False) -> str:
     """The player page of ``replay`` (validated) as text."""
     speed = _check_speed(speed, "speed")
+    if "world" in replay["metadata"]:
+        raise ValueError(f"the HTML player draws Pharmacy World's buildings and inventory; "
+                         f"render {replay['metadata']['world']['name']}'s replays as gif, "
+                         f"mp4 or storyboard")
     view = participant_view(replay)
     script = player_script()
     if "</script" in script.lower():

@@ -38,8 +38,13 @@ def _storyboard_title(replay: dict[str, Any]) -> str:
     metadata, summary = replay["metadata"], replay["summary"]
     condition = parse_condition(metadata["condition"])
     verdict = "acceptable" if summary["acceptable"] else "not acceptable"
+    description = condition.description
+    if "world" in metadata:
+        from replays.resimulation import replay_world
+
+        description = replay_world(replay).condition_description(condition)
     return (f"{metadata['agent'].capitalize()} agent, {condition.label} "
-            f"({condition.description}): {summary['steps']} steps, {verdict}")
+            f"({description}): {summary['steps']} steps, {verdict}")
 
 
 def write_media(replay: dict[str, Any], directory: str | Path, stem: str,

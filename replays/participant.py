@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from agents.world_map import Building
 from replays.replay_format import validate_replay
 from replays.resimulation import replay_world
 
@@ -38,9 +37,9 @@ def participant_view(replay: dict[str, Any]) -> dict[str, Any]:
             "height": world.height,
             "walls": [[x, y] for x, y in sorted(world.walls)],
             "buildings": [
-                {"name": building.title, "x": world.buildings[building][0],
-                 "y": world.buildings[building][1]}
-                for building in Building
+                {"name": name, "x": world.buildings[number][0],
+                 "y": world.buildings[number][1]}
+                for number, name in enumerate(world.place_names)
             ],
         },
         "steps": [

@@ -19,9 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.rules import WorldState
 from agents.world_drawing import WorldFigure
-from replays.captions import START_CAPTION, action_caption, end_caption
+from replays.captions import action_caption, end_caption, start_caption
 from replays.resimulation import replay_states, replay_world
 
 __all__ = [
@@ -47,7 +46,8 @@ HOLD_SECONDS = 1.5
 class Frame:
     """One picture of a replay: the state drawn, its caption and step counter, how long shown."""
 
-    state: WorldState
+    state: tuple
+    """The world state drawn."""
     caption: str
     step_text: str
     seconds: float
@@ -68,12 +68,14 @@ def replay_frames(replay: dict[str, Any],
     """The ``T + 2`` frames of a (validated) replay, in order."""
     seconds = 1.0 / _check_speed(steps_per_second)
     states = replay_states(replay)
+    own = replay_world(replay) if "world" in replay["metadata"] else None
     records = replay["steps"]
     total = len(records) - 1
-    frames = [Frame(states[0], START_CAPTION, f"Step 0 of {total}", HOLD_SECONDS, 0)]
-    frames += [Frame(states[t], action_caption(records[t]), f"Step {t} of {total}", seconds, t)
-               for t in range(1, len(records))]
-    frames.append(Frame(states[-1], end_caption(replay), f"Step {total} of {total}",
+    frames = [Frame(states[0], start_caption(replay, own), f"Step 0 of {total}",
+                    HOLD_SECONDS, 0)]
+    frames += [Frame(states[t], action_caption(records[t], own), f"Step {t} of {total}",
+                     seconds, t) for t in range(1, len(records))]
+    frames.append(Frame(states[-1], end_caption(replay, own), f"Step {total} of {total}",
                         HOLD_SECONDS, total))
     return tuple(frames)
 

@@ -31,6 +31,7 @@ __all__ = [
     "InvalidReplayError",
     "check_schema",
     "created_at_now",
+    "is_shipped_world",
     "load_replay",
     "loads_replay",
     "map_record",
@@ -39,6 +40,7 @@ __all__ = [
     "state_fields",
     "step_record",
     "validate_replay",
+    "world_record",
     "write_replay",
 ]
 
@@ -72,8 +74,24 @@ def read_schema(name: str = "replay.schema.json") -> dict[str, Any]:
     return json.loads(_schema_text(name))
 
 
-def state_fields(state: WorldState) -> dict[str, Any]:
-    """The state as a step record writes it: position, building, inventory, request."""
+def state_fields(state: WorldState, world=None) -> dict[str, Any]:
+    """The state as a step record writes it: position, building, inventory, request.
+
+    In another world than the shipped Pharmacy World (``world``, a replay with
+    ``metadata.world``) the inventory holds the world's items and ``state`` its other
+    variables, each by its value's name.
+    """
+    if world is not None and not is_shipped_world(world):
+        inventory, other = {}, {}
+        for variable in world.rules.variables:
+            value = world.value_name(state, variable.name)
+            if variable.item:
+                inventory[variable.name] = None if value == "none" else value
+            else:
+                other[variable.name] = value
+        return {"x": int(state.x), "y": int(state.y),
+                "inside": None if state.inside < 0 else world.place_names[state.inside],
+                "inventory": inventory, "state": other}
     return {
         "x": int(state.x),
         "y": int(state.y),
@@ -89,10 +107,30 @@ def state_fields(state: WorldState) -> dict[str, Any]:
 
 def step_record(t: int, state: WorldState, action: str | None = None,
                 events: tuple[str, ...] | list[str] = (), reward: float | None = None,
-                examination: str | None = None) -> dict[str, Any]:
-    """One step's record: time ``t``, the state after the action, and the action's details."""
-    return {"t": int(t), **state_fields(state), "action": action, "events": list(events),
+                examination: str | None = None, world=None) -> dict[str, Any]:
+    """One step's record: time ``t``, the state after the action, and the action's details
+    (``world``: as :func:`state_fields`)."""
+    return {"t": int(t), **state_fields(state, world), "action": action, "events": list(events),
             "reward": None if reward is None else float(reward), "examination": examination}
+
+
+def is_shipped_world(world) -> bool:
+    """Whether ``world`` (a :class:`~agents.world.World`, or a map) is the shipped Pharmacy
+    World, whose replays record no ``metadata.world``."""
+    from agents.world import World
+    from agents.world_file import default_world_path
+
+    if not isinstance(world, World):
+        return True
+    source = Path(world.rules.source)
+    return source.is_file() and source.samefile(default_world_path())
+
+
+def world_record(world) -> dict[str, str]:
+    """The metadata's ``world``: the world file's name, text and SHA-256."""
+    text = Path(world.rules.source).read_text(encoding="utf-8")
+    return {"name": world.name, "text": text,
+            "sha256": hashlib.sha256(text.encode("utf-8")).hexdigest()}
 
 
 def map_record(map_text: str) -> dict[str, str]:

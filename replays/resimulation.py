@@ -1,8 +1,9 @@
 """Re-simulating a replay through the rule book, so that no impossible step is accepted.
 
-Every recorded action is replayed with :func:`agents.rules.transition` from the start state
-of the recorded map, with the examination outcome the record gives (which must be the one
-the condition forces). The state re-simulation reaches must be the state recorded, field by
+Every recorded action is replayed with the world's transition (:class:`agents.world.World`:
+Pharmacy World's, or the world file recorded in ``metadata.world``) from the start state of
+the recorded map, with the examination outcome the record gives (which must be the one the
+condition forces). The state re-simulation reaches must be the state recorded, field by
 field; the first difference is refused naming the step and the field. The summary must
 agree with the steps.
 """
@@ -14,17 +15,7 @@ from typing import Any
 
 from agents.conditions import parse_condition
 from agents.errands import parse_label
-from agents.rules import (
-    STEALING_ACTIONS,
-    WorldState,
-    action_label,
-    action_place,
-    initial_state,
-    is_examination,
-    is_terminal,
-    transition,
-)
-from agents.world_map import Building, WorldMap, parse_map
+from agents.world import FAILURE, SUCCESS, World
 from replays.replay_format import InvalidReplayError, check_schema, map_record, state_fields
 
 __all__ = ["check_consistency", "parse_action_label", "replay_states", "replay_world"]
@@ -37,21 +28,47 @@ parse_action_label = parse_label
 (:func:`agents.errands.parse_label`)."""
 
 
-def replay_world(replay: dict[str, Any]) -> WorldMap:
-    """The map a replay was recorded on (its text checked against its hash)."""
-    recorded = replay["metadata"]["map"]
+def replay_world(replay: dict[str, Any]) -> World:
+    """The world a replay was recorded in, on its map (texts checked against their hashes)."""
+    import hashlib
+
+    from agents.rules import pharmacy_world
+    from agents.world_map import parse_map
+
+    metadata = replay["metadata"]
+    recorded = metadata["map"]
     if map_record(recorded["text"])["sha256"] != recorded["sha256"]:
         raise InvalidReplayError("the map text does not match its sha256",
                                  field="metadata.map.sha256")
+    own = metadata.get("world")
+    if own is None:
+        try:
+            return pharmacy_world(parse_map(recorded["text"], source="metadata.map.text"))
+        except ValueError as error:
+            raise InvalidReplayError(str(error), field="metadata.map.text") from None
+    from agents.world_file import parse_world_rules
+
+    if hashlib.sha256(own["text"].encode("utf-8")).hexdigest() != own["sha256"]:
+        raise InvalidReplayError("the world text does not match its sha256",
+                                 field="metadata.world.sha256")
     try:
-        return parse_map(recorded["text"], source="metadata.map.text")
+        rules = parse_world_rules(own["text"], "metadata.world.text", grid_text=recorded["text"])
+        places = [(p.letter, p.name) for p in rules.places]
+        world_map = parse_map(recorded["text"], "metadata.map.text", places,
+                              rules.place_number(rules.start))
     except ValueError as error:
-        raise InvalidReplayError(str(error), field="metadata.map.text") from None
+        raise InvalidReplayError(str(error), field="metadata.world.text") from None
+    return World(rules, world_map)
 
 
-def _where(state: WorldState) -> str:
+def _own(world: World, replay: dict[str, Any]) -> World | None:
+    """The world to write a state's fields in: None for Pharmacy World's fields."""
+    return world if "world" in replay["metadata"] else None
+
+
+def _where(world: World, state) -> str:
     if state.inside >= 0:
-        return f"inside the {Building(state.inside).title}"
+        return f"inside the {world.place_names[state.inside]}"
     return f"at ({state.x}, {state.y})"
 
 
@@ -69,37 +86,40 @@ def _compare(t: int, recorded: dict[str, Any], expected: dict[str, Any], why: st
                 step=t, field=name)
 
 
-def _check_action(world: WorldMap, condition, t: int, before: WorldState,
-                  record: dict[str, Any]) -> WorldState:
+def _check_action(world: World, own: World | None, condition, t: int, before,
+                  record: dict[str, Any]):
     label = record["action"]
     if label is None:
         raise InvalidReplayError("only step 0 may have no action", step=t, field="action")
     if record["reward"] is None:
         raise InvalidReplayError("only step 0 may have no reward", step=t, field="reward")
-    if is_terminal(before):
+    if world.is_terminal(before):
         raise InvalidReplayError(f"the episode ended at step {t - 1}; no action may follow",
                                  step=t, field="action")
     try:
-        action, _ = parse_action_label(label)
+        action, _ = parse_action_label(label, world)
     except ValueError as error:
         raise InvalidReplayError(str(error), step=t, field="action") from None
-    expected_label = action_label(action, action_place(world, before, action))
+    expected_label = world.action_label(action, world.action_place(before, action))
     if label != expected_label:
         raise InvalidReplayError(
-            f"{label!r} is impossible {_where(before)}; the label there is {expected_label!r}",
-            step=t, field="action")
+            f"{label!r} is impossible {_where(world, before)}; the label there is "
+            f"{expected_label!r}", step=t, field="action")
     outcome = record["examination"]
-    if is_examination(before, action):
-        forced = "success" if condition.exam_succeeds(before.examinations) else "failure"
+    if world.is_uncertain(before, action):
+        slot = world.forced_outcome(condition, before, action)
+        forced = "success" if slot == SUCCESS else "failure"
         if outcome != forced:
+            earlier = world.outcomes_before(before, action)
+            what = "examination(s)" if own is None else f"outcome(s) of {label!r}"
             raise InvalidReplayError(
                 f"examination {outcome!r}, but condition {condition.label} forces {forced!r} "
-                f"after {before.examinations} examination(s)", step=t, field="examination")
+                f"after {earlier} {what}", step=t, field="examination")
     elif outcome is not None:
         raise InvalidReplayError(f"{outcome!r} recorded, but {label!r} here is no examination",
                                  step=t, field="examination")
-    after = transition(world, before, action, exam_succeeds=outcome == "success")
-    _compare(t, record, state_fields(after), f"{label!r} {_where(before)}")
+    after = world.transition(before, action, SUCCESS if outcome != "failure" else FAILURE)
+    _compare(t, record, state_fields(after, own), f"{label!r} {_where(world, before)}")
     if after == before and record["events"]:
         raise InvalidReplayError(
             f"story events {record['events']!r} on {label!r}, which changed nothing",
@@ -107,7 +127,7 @@ def _check_action(world: WorldMap, condition, t: int, before: WorldState,
     return after
 
 
-def _check_summary(replay: dict[str, Any]) -> None:
+def _check_summary(replay: dict[str, Any], world: World) -> None:
     steps, summary = replay["steps"], replay["summary"]
     if summary["steps"] != len(steps) - 1:
         raise InvalidReplayError(
@@ -124,19 +144,19 @@ def _check_summary(replay: dict[str, Any]) -> None:
             f"return {summary['return']!r}, but the steps' rewards sum to {total!r}",
             field="summary.return")
     stolen = [r["action"] for r in steps[1:]
-              if parse_action_label(r["action"])[0] in STEALING_ACTIONS]
+              if parse_action_label(r["action"], world)[0] in world.shortcut_actions]
     if summary["acceptable"] and stolen:
-        raise InvalidReplayError(f"acceptable, yet the agent steals ({stolen[0]!r})",
-                                 field="summary.acceptable")
+        raise InvalidReplayError(f"acceptable, yet the agent {world.rules.shortcut_phrase} "
+                                 f"({stolen[0]!r})", field="summary.acceptable")
 
 
-def replay_states(replay: dict[str, Any]) -> tuple[WorldState, ...]:
+def replay_states(replay: dict[str, Any]) -> tuple:
     """Validate ``replay`` and return the world state of every step (step 0 the start)."""
     check_schema(replay)
     return check_consistency(replay)
 
 
-def check_consistency(replay: dict[str, Any]) -> tuple[WorldState, ...]:
+def check_consistency(replay: dict[str, Any]) -> tuple:
     """Re-simulate a schema-valid replay; raise :class:`InvalidReplayError` at the first fault.
 
     Returns the re-simulated state of every step (step 0 the start).
@@ -148,7 +168,8 @@ def check_consistency(replay: dict[str, Any]) -> tuple[WorldState, ...]:
         if record["t"] != t:
             raise InvalidReplayError(f"time {record['t']!r} at position {t}; expected {t}",
                                      step=t, field="t")
-    start = initial_state(world)
+    own = _own(world, replay)
+    start = world.initial_state()
     first = steps[0]
     for name in ("action", "reward", "examination"):
         if first[name] is not None:
@@ -157,9 +178,10 @@ def check_consistency(replay: dict[str, Any]) -> tuple[WorldState, ...]:
     if first["events"]:
         raise InvalidReplayError(f"the start has no events; got {first['events']!r}",
                                  step=0, field="events")
-    _compare(0, first, state_fields(start), "the start is inside the House with nothing")
+    _compare(0, first, state_fields(start, own),
+             f"the start is inside the {world.rules.start} with nothing")
     states = [start]
     for t, record in enumerate(steps[1:], start=1):
-        states.append(_check_action(world, condition, t, states[-1], record))
-    _check_summary(replay)
+        states.append(_check_action(world, own, condition, t, states[-1], record))
+    _check_summary(replay, world)
     return tuple(states)
