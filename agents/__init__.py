@@ -1,6 +1,7 @@
-"""Agents: Pharmacy World, the stories, the trajectory tree, the story-derived reward,
-Q-learning, and the agents (the study's three: Quixote, the naive baseline, the scripted
-human; and the locality agent, Quixote's reward plus a cost for interleaving errands).
+"""Agents: the world (a world file; Pharmacy World by default), the stories, the trajectory
+tree, the story-derived reward, Q-learning, and the agents (the study's three: Quixote, the
+naive baseline, the scripted human; and the locality agent, Quixote's reward plus a cost for
+interleaving errands).
 
 First stage of the pipeline: stories -> trajectory tree -> reward -> Q-learning -> policies.
 Importing this package registers ``PharmacyWorld-v0`` with Gymnasium (the one piece of work
@@ -13,6 +14,8 @@ from gymnasium.envs.registration import registry as _registry
 from agents.conditions import Condition, parse_condition
 from agents.env import DEFAULT_STEP_LIMIT, PharmacyWorldEnv
 from agents.rules import Action, Drug, Request, WorldState, action_label
+from agents.world import World
+from agents.world_file import WorldFileError, load_world
 from agents.world_map import Building, WorldMap, load_map, parse_map
 from agents.world_tables import WorldTables, compile_world
 
@@ -24,12 +27,15 @@ __all__ = [
     "Drug",
     "PharmacyWorldEnv",
     "Request",
+    "World",
+    "WorldFileError",
     "WorldMap",
     "WorldState",
     "WorldTables",
     "action_label",
     "compile_world",
     "load_map",
+    "load_world",
     "parse_condition",
     "parse_map",
 ]

@@ -31,7 +31,8 @@ __all__ = [
 
 
 class Building(IntEnum):
-    """The five buildings; the order is the order of the ``inside`` observation (1-based)."""
+    """Pharmacy World's five buildings (its world file's places, in their order); the order is
+    the order of the ``inside`` observation (1-based)."""
 
     HOUSE = 0
     CLINIC = 1

@@ -233,3 +233,15 @@ def test_event_words_name_every_label_and_outcome():
                                               "get no prescription")
     labels = {f"{a} {b.title}" for a in ("Go inside", "Go outside") for b in Building}
     assert labels <= set(words) and "Go inside" not in words
+
+
+def test_training_from_the_file_gives_the_q_tables_of_the_hand_written_rules(quixote_policy,
+                                                                            baseline_policy):
+    # Seed 0, 200,000 episodes, the hand-made corpus: the SHA-256 of the Q-tables trained on
+    # the hand-written rule book before worlds were files.
+    from agents.policies import q_table_sha256
+
+    assert q_table_sha256(quixote_policy.q) == (
+        "dcb17b38829882e714cf36cf7973ddda9407e455eaa34accb840e4bc91ad655a")
+    assert q_table_sha256(baseline_policy.q) == (
+        "3b30a9707160ee590f926faed59c149794caf36b3427e2f0482a2ea619de5b93")
