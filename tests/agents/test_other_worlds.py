@@ -1,6 +1,7 @@
 """Bread World, a tiny third world (tests/agents/data/worlds/tiny.toml), through the whole
 chain: nothing the project does depends on Pharmacy World. Trained end to end by value
-iteration; ``--world FILE`` on every command that takes the world."""
+iteration (what the method guarantees, not one seed of Q-learning); ``--world FILE`` on
+every command that takes the world."""
 
 from __future__ import annotations
 
@@ -15,7 +16,6 @@ from gymnasium.utils.env_checker import check_env
 from agents.env import PharmacyWorldEnv
 from agents.mapping import TriggerCodes
 from agents.policies import HumanPolicy, train_policy
-from agents.qlearning import QLearningConfig
 from agents.rollout import rollout
 from agents.scenario import Scenario
 from agents.world_file import load_world
@@ -84,13 +84,6 @@ def test_value_iteration_trains_every_agent_of_bread_world(scenario):
         assert result.problem == "step 7: grabs unpaid bread (Grab fresh bread)"
 
 
-def test_q_learning_reaches_value_iterations_agent_in_bread_world(scenario):
-    from agents.optimality import compare_with_exact
-
-    policy = train_policy(scenario, "quixote", QLearningConfig(episodes=20_000, seed=0))
-    assert compare_with_exact(policy).optimal
-
-
 def test_the_shipped_mapping_is_refused_for_another_world():
     with pytest.raises(ValueError, match="the shipped mapping is Pharmacy World's; give this "
                                          "world's stories and mapping"):
@@ -133,9 +126,10 @@ def test_replays_take_the_world(tmp_path, capsys):
     assert main(["replays", "--out", str(out), "--episodes", "20000", "--cache",
                  str(tmp_path / "cache"), "--media", "none", *INPUTS]) == 0
     printed = capsys.readouterr().out
-    assert "quixote-C2.json     21 steps, acceptable" in printed
-    assert "baseline-C1.json    13 steps, NOT acceptable" in printed
-    replay = load_replay(out / "quixote-C2.json")
+    assert len(list(out.glob("*-C?.json"))) == 12
+    assert "human-C2.json       21 steps, acceptable" in printed  # scripted: no seed decides
+    assert "baseline-C1.json    13 steps, NOT acceptable" in printed  # the shortcut, far ahead
+    replay = load_replay(out / "human-C2.json")
     assert replay["metadata"]["world"]["name"] == "Bread World"
     assert replay["steps"][-1]["inventory"] == {"coin": False, "bread": "stale"}
     assert replay["steps"][-1]["state"] == {"asked_baker": True, "fresh_promised": False}
@@ -145,12 +139,12 @@ def test_replays_take_the_world(tmp_path, capsys):
     with pytest.raises(InvalidReplayError, match="step 8, field 'examination': examination "
                                                  "'success', but condition C2 forces 'failure'"):
         load_replay(tmp_path / "bad.json")
-    assert main(["replays", "--show", str(out / "quixote-C2.json")]) == 0
+    assert main(["replays", "--show", str(out / "human-C2.json")]) == 0
     shown = capsys.readouterr().out
     assert "(Bread World: the baker has none the first time asked)" in shown
     assert "Ask for fresh bread: the baker has none left" in shown and "stale bread" in shown
     rendered = tmp_path / "rendered"
-    assert main(["replays", "--render", str(out / "quixote-C2.json"), "--out", str(rendered),
+    assert main(["replays", "--render", str(out / "human-C2.json"), "--out", str(rendered),
                  "--media", "gif,storyboard"]) == 0
     assert sorted(p.name for p in rendered.iterdir()) == [
-        "quixote-C2-storyboard.png", "quixote-C2.gif"]
+        "human-C2-storyboard.png", "human-C2.gif"]
