@@ -27,6 +27,7 @@ from agents.experiments.missing import (
 )
 from agents.experiments.vectors import LexicalVectors, tokenize
 from agents.mapping import OUTCOME_SUCCESS, load_mapping
+from agents.numerics import DECIMALS
 from agents.tree import TrajectoryTree
 
 stories = st.lists(st.lists(st.sampled_from("ABCDE"), min_size=1, max_size=6),
@@ -110,15 +111,17 @@ def test_matcher_threshold_semantics():
     sims = similarity_matrix(["Buy drugs"], labels, HandMadeVectors())
     a = np.array([1, 0, 1]) / np.sqrt(2)
     b = np.array([1, 0.2, 1]) / np.linalg.norm([1, 0.2, 1])
-    assert sims[0, 0] == pytest.approx(a @ b)
-    assert sims[0, 1] == pytest.approx(a @ (np.array([0, 2, 1]) / 2 / np.linalg.norm([0, 1, .5])))
+    rounded = 10.0 ** -DECIMALS  # similarities are rounded (agents/numerics.py)
+    assert sims[0, 0] == pytest.approx(a @ b, abs=rounded)
+    assert sims[0, 1] == pytest.approx(
+        a @ (np.array([0, 2, 1]) / 2 / np.linalg.norm([0, 1, .5])), abs=rounded)
     several = match_events(["Buy drugs"], labels, sims, 0.3)
     assert [m.trigger for m in several] == [1, 2]
     only = match_events(["Buy drugs"], labels, sims, float(sims[0, 0]))
     assert [m.trigger for m in only] == [1] and only[0].confidence == pytest.approx(0.0)
     assert match_events(["Buy drugs"], labels, sims, 0.999) == []
     m = several[1]
-    assert m.confidence == pytest.approx((m.cosine - 0.3) / 0.7)
+    assert m.confidence == pytest.approx((m.cosine - 0.3) / 0.7, abs=rounded)
     with pytest.raises(ValueError, match="threshold must lie in"):
         match_events(["Buy drugs"], labels, sims, 1.0)
 

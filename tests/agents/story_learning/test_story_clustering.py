@@ -11,6 +11,7 @@ from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial.distance import pdist, squareform
 from sklearn.metrics import adjusted_rand_score
 
+from agents.numerics import DECIMALS
 from agents.story_learning.clustering import ClusteringConfig, cluster_events, sentence_space
 from agents.story_learning.evaluation import cluster_scores, read_gold_text
 from agents.story_learning.linkage import average_linkage_labels
@@ -182,7 +183,9 @@ def test_same_story_penalty_is_the_share_of_pairs_from_one_story(spacy_parser, e
                for q in (a, b)]
     pairs = [(x.story == y.story) for x in members[0] for y in members[1]]
     assert len(members[0]) > 1  # identical once stop words and names are gone: one point
-    assert added[a, b] == pytest.approx(config.same_story_penalty * sum(pairs) / len(pairs))
+    # both distances are rounded to agents.numerics.DECIMALS places: their difference to twice
+    assert added[a, b] == pytest.approx(config.same_story_penalty * sum(pairs) / len(pairs),
+                                        abs=2 * 10.0 ** -DECIMALS)
 
 
 def test_baseline_is_weaker_here_too(spacy_parser, errands):
