@@ -32,6 +32,7 @@ validation:
 nav:
   - Overview: index.md
   - Pharmacy World: pharmacy-world.md
+  - Worlds as data: worlds.md
   - Stories, the tree, and the agents: stories-and-agents.md
   - Replays: replays.md
   - Run a study: run-a-study.md
