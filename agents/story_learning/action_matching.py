@@ -173,6 +173,9 @@ class ProposedMapping:
     weighting: str
     vectors: str
     labels: str
+    matcher: str = "vectors"
+    """Which matcher proposed it: ``vectors`` (this module's) or ``sentences``
+    (:mod:`agents.story_learning.grounding`)."""
     untold: tuple[str, ...] = ()
     """Steps of the world's errand that no event is told as (``Get examined``, ``Go inside
     Bank``): what the stories cannot teach the agent (the grounded matcher says; empty for
@@ -187,13 +190,22 @@ class ProposedMapping:
 
     def to_toml(self) -> str:
         """``mapping.toml``: the format of ``agents/data/event_actions.toml``."""
+        if self.matcher == "sentences":
+            made = [f"# Learned events -> Pharmacy World actions, grounded in the {self.labels}",
+                    "# by the sentence encoder: each event goes to the entry most of its",
+                    "# sentences voted for (agents/story_learning/grounding.py)."]
+            scores = "Each event's share of votes per entry is in the comments."
+        else:
+            made = ["# Learned events -> Pharmacy World actions, proposed by the word-vector "
+                    "matcher",
+                    f"# ({self.vectors} vectors, {self.labels} labels, threshold "
+                    f"{self.threshold}, weighting {self.weighting})."]
+            scores = "Cosines are in the comments."
         header = [
-            "# Learned events -> Pharmacy World actions, proposed by the word-vector matcher",
-            f"# ({self.vectors} vectors, {self.labels} labels, threshold {self.threshold}, "
-            f"weighting {self.weighting}).",
+            *made,
             "# Edit freely: each event maps to one action (or an outcome of `Get examined`), or",
             "# to several as an array of tables; `weight` multiplies its reward, `similarity`",
-            "# breaks ties between children of one node. Cosines are in the comments.",
+            f"# breaks ties between children of one node. {scores}",
         ]
         return mapping_toml(self.mapping, header, {
             p.event: "; ".join(f"{c.label} {c.cosine:.3f}" for c in p.candidates[:4])

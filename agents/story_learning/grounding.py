@@ -4,9 +4,10 @@ The world's words (``agents/data/event_words.toml``) give, for each action and e
 ``Get examined``, a few sentences a storyteller would write for it ("I left the bank.", "She
 went to urgent care."), and for ``nothing`` what stories tell that is no action ("It was
 raining."). Every sentence of a learned event and every such sentence is embedded by the
-sentence encoder; each of the event's sentences votes for the entry of its nearest written
-sentence, and the event goes to the entry with most votes (ties: the higher mean cosine of
-the voters). "Nothing" is a candidate like any other, with its own votes, not what falls
+sentence encoder; each sentence votes for the entry of its nearest written sentence, read in
+its story's order against the world's rules (:func:`sentence_votes`), and the event goes to
+the entry with most votes (ties: the higher mean cosine of the voters). Before that, the
+events are refined by the votes (:func:`refine_events`). "Nothing" is a candidate like any other, with its own votes, not what falls
 under a cutoff: an event it wins is removed from the tree. Each event's margin, its winner's
 share of the votes less the runner-up's, says how sure the choice is. A step of the errand
 that no event wins (an examination, going into the bank; leaving a building is often
@@ -373,7 +374,8 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
                    and not name.startswith("Go outside"))
     return ProposedMapping(tuple(proposals), mapping, mapping.removed, tuple(warnings),
                            threshold=0.0, weighting="none", vectors="sentence encoder",
-                           labels=f"world words ({Path(words.source).name})", untold=untold)
+                           labels=f"world words ({Path(words.source).name})", matcher="sentences",
+                           untold=untold)
 
 
 def _places_of(triggers: tuple[int, ...]) -> tuple[str, frozenset]:
