@@ -6,7 +6,7 @@ The method of Li et al. (2012, 2013), on the event sequences of the stories:
   link's confidence is ``1 - P(Bin(n, 0.5) >= k)``: how unlikely ``k`` or more would be if
   the storytellers put the two in a random order. A link is kept when its confidence reaches
   :attr:`OrderingConfig.precedence_confidence` *and* at least
-  :attr:`OrderingConfig.precedence_share` of those stories agree, and at most
+  :attr:`OrderingConfig.precedence_share` of those stories agree, and (when set) at most
   :attr:`OrderingConfig.max_reverse` tell the reverse. (The share and the reverse are our
   addition: with many stories a 58/42 split is "confident", yet storytellers who go to the
   bank before or after the clinic follow no rule. The shipped corpus has such a pair: bank
@@ -47,6 +47,7 @@ from agents.story_learning.learned_graph import (
 )
 
 __all__ = [
+    "GROUNDED_ORDERING",
     "Exclusion",
     "OrderingConfig",
     "PrecedenceLink",
@@ -69,10 +70,12 @@ class OrderingConfig:
     0.55-0.75)."""
     precedence_share: float = 0.75
     """... and when at least this share ``k / n`` of the stories telling both agree."""
-    max_reverse: int = 1
-    """... and when at most this many stories tell B before A: an order that several writers
-    tell is never made illegal, however many tell the other (a quarter of the writers go to
-    the doctor's office first, or to the bank first; both are legal errands)."""
+    max_reverse: int | None = None
+    """... and, when set, when at most this many stories tell B before A: an order that
+    several writers tell is never made illegal, however many tell the other (a quarter of
+    the writers go to the doctor's office first, or to the bank first; both are legal
+    errands). None: no such bound (the constants chosen on the crowd corpora);
+    :data:`GROUNDED_ORDERING` sets it to 1."""
     exclusion_threshold: float = 0.05
     """Mutual information (bits) of two events' presence above which they may exclude each
     other (Li et al.'s 0.05)."""
@@ -92,8 +95,9 @@ class OrderingConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0.0 <= value <= 1.0):
                 raise ValueError(f"OrderingConfig.{name} must lie in [0, 1], got {value!r}")
-        if not (isinstance(self.max_reverse, int) and self.max_reverse >= 0):
-            raise ValueError("OrderingConfig.max_reverse must be an integer >= 0, got "
+        if self.max_reverse is not None and not (isinstance(self.max_reverse, int)
+                                                 and self.max_reverse >= 0):
+            raise ValueError("OrderingConfig.max_reverse must be None or an integer >= 0, got "
                              f"{self.max_reverse!r}")
         if not (isinstance(self.min_node_stories, int) and self.min_node_stories >= 1):
             raise ValueError("OrderingConfig.min_node_stories must be an integer >= 1, got "
@@ -102,6 +106,12 @@ class OrderingConfig:
                 and self.exclusion_threshold >= 0.0):
             raise ValueError("OrderingConfig.exclusion_threshold must be a number >= 0, got "
                              f"{self.exclusion_threshold!r}")
+
+
+GROUNDED_ORDERING = OrderingConfig(max_reverse=1)
+"""The ordering of events grounded in the world (``quixote stories learn``'s default,
+:mod:`agents.story_learning.grounding`): no precedence where more than one story tells the
+reverse. Chosen with the grounding on the development corpora of ``benchmarks/corpora/``."""
 
 
 @dataclass(frozen=True)
@@ -243,7 +253,7 @@ def learn_precedence(sequences: Mapping[str, Sequence[str]],
     confident = {pair for pair, link in links.items()
                  if link.confidence >= config.precedence_confidence
                  and link.share >= config.precedence_share
-                 and link.n - link.k <= config.max_reverse}
+                 and (config.max_reverse is None or link.n - link.k <= config.max_reverse)}
     kept = set(confident)
     names = sorted({name for pair in links for name in pair})
     index = {name: i for i, name in enumerate(names)}
@@ -251,8 +261,8 @@ def learn_precedence(sequences: Mapping[str, Sequence[str]],
     # pair told in order less often than the share, whose reverse is not itself confident).
     contradicted = np.zeros((len(names), len(names)), dtype=bool)
     for (a, b), link in links.items():
-        if ((link.share < config.precedence_share or link.n - link.k > config.max_reverse)
-                and (b, a) not in confident):
+        reversed_often = config.max_reverse is not None and link.n - link.k > config.max_reverse
+        if (link.share < config.precedence_share or reversed_often) and (b, a) not in confident:
             contradicted[index[a], index[b]] = True
 
     successors = _successors(kept)

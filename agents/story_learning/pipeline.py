@@ -37,7 +37,7 @@ from agents.story_learning.grounding import (
 )
 from agents.story_learning.learned_folder import OUTPUT_FILES, WARNINGS_FILE
 from agents.story_learning.learned_graph import DroppedStory, LearnedPlotGraph
-from agents.story_learning.ordering import OrderingConfig, learn_plot_graph
+from agents.story_learning.ordering import GROUNDED_ORDERING, OrderingConfig, learn_plot_graph
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
 from agents.tree import TrajectoryTree, skipped_events
@@ -228,7 +228,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                                 *(d.sentence for d in clustering.discarded)], encoder, words,
                                needs)
         clustering = refine_events(clustering, votes, words)
-    graph = learn_plot_graph(clustering, ordering_config)
+    graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded
+                                                            else None))
     if not graph.kept:
         raise ValueError(f"{corpus.source}: the learned plot graph allows none of the "
                          f"{len(graph.dropped)} stories")

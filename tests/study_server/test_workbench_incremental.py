@@ -185,9 +185,10 @@ def test_a_server_warms_up_before_the_first_edit(make_app, kit):
 
 
 def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
-    """Uploaded free text gives the page the agent ``quixote stories learn`` reports: the same
-    events, clean corpus and mapping, its weights the matcher's confidences, so the same
-    errands and verdicts in C1-C3."""
+    """Uploaded free text gives the page the agent ``quixote stories learn --matcher vectors``
+    reports (the workbench matches with the word-vector matcher): the same events, clean
+    corpus and mapping, its weights the matcher's confidences, so the same errands and
+    verdicts in C1-C3."""
     from agents.rules import MOVE_ACTIONS
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.reading import read_stories
@@ -197,7 +198,8 @@ def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
     state = apply_edit(empty_state(), stories("pharmacy_world_stories.txt"))[0]
     learned = workbench.learn(state)
     cli = learn_stories(read_stories(DATA / "pharmacy_world_stories.txt"),
-                        parser=resources.parser(), vectors=resources.vectors())
+                        parser=resources.parser(), vectors=resources.vectors(),
+                        matcher="vectors")
     assert [e.name for e in learned.clustering.events] == [
         e.name for e in cli.clustering.events]
     assert set(learned.clean_sequences) == {tuple(s.names) for s in cli.graph.clean_corpus()}
@@ -256,7 +258,8 @@ def test_the_workbench_s_consensus_is_the_one_stories_learn_clusters(resources):
     assert found["events"] != one_cut["events"]
     cli = learn_stories(read_stories(DATA / "pharmacy_world_stories.txt"),
                         clustering_config=named_clustering("consensus"),
-                        parser=resources.parser(), vectors=resources.vectors())
+                        parser=resources.parser(), vectors=resources.vectors(),
+                        matcher="vectors")
     assert found["events"] == [(e.name, [s.id for s in e.sentences])
                                for e in cli.clustering.events]
     assert [v["acceptable"] for v in found["verdicts"]] == [c.acceptable for c in cli.checks]

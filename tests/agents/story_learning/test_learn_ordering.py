@@ -11,6 +11,7 @@ from sklearn.metrics import mutual_info_score
 
 from agents.stories import load_corpus, load_plot_graph
 from agents.story_learning.ordering import (
+    GROUNDED_ORDERING,
     OrderingConfig,
     closure,
     learn_exclusions,
@@ -44,22 +45,25 @@ def test_confidence_is_the_binomial_tail_of_the_agreeing_stories():
 
 @pytest.mark.parametrize(("k", "n"), [(3, 3), (4, 5), (8, 10), (2, 2), (5, 6), (9, 10),
                                       (18, 20)])
-@pytest.mark.parametrize("max_reverse", [1, 2])
+@pytest.mark.parametrize("max_reverse", [None, 1, 2])
 def test_a_link_is_kept_exactly_when_confidence_share_and_reverse_allow_it(k, n, max_reverse):
     seqs = _sequences(*["A B"] * k, *["B A"] * (n - k))
     config = OrderingConfig(precedence_confidence=0.8, precedence_share=0.75,
                             max_reverse=max_reverse)
     expected = (_exact_confidence(k, n) >= 0.8 and k / n >= 0.75
-                and n - k <= max_reverse)
+                and (max_reverse is None or n - k <= max_reverse))
     assert (("A", "B") in learn_precedence(seqs, config)) is expected
 
 
 def test_an_order_several_writers_tell_stays_legal_however_many_tell_the_other():
-    """A quarter of the writers go to the doctor's office first: no precedence, by default."""
+    """A quarter of the writers go to the doctor's office first: no precedence where the
+    grounded pipeline orders events (the crowd-chosen default has no such bound)."""
     seqs = _sequences(*["A B"] * 30, *["B A"] * 10)
     assert precedence_links(seqs)[("A", "B")].confidence > 0.99
-    assert learn_precedence(seqs) == frozenset()
-    assert learn_precedence(_sequences(*["A B"] * 30, "B A")) == {("A", "B")}
+    assert learn_precedence(seqs, GROUNDED_ORDERING) == frozenset()
+    assert learn_precedence(seqs) == {("A", "B")}
+    assert learn_precedence(_sequences(*["A B"] * 30, "B A"), GROUNDED_ORDERING) == {
+        ("A", "B")}
     with pytest.raises(ValueError, match="max_reverse"):
         OrderingConfig(max_reverse=-1)
 
@@ -68,8 +72,7 @@ def test_many_stories_make_a_weak_majority_confident_but_the_share_rejects_it():
     seqs = _sequences(*["A B"] * 58, *["B A"] * 42)
     assert precedence_links(seqs)[("A", "B")].confidence > 0.9
     assert learn_precedence(seqs) == frozenset()
-    assert learn_precedence(seqs, OrderingConfig(precedence_share=0.5, max_reverse=42)) == {
-        ("A", "B")}
+    assert learn_precedence(seqs, OrderingConfig(precedence_share=0.5)) == {("A", "B")}
 
 
 def test_a_cycle_is_broken_at_its_least_confident_link():
