@@ -186,7 +186,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     while the rest is learned (:meth:`LearnedStories.write` draws the others).
 
     ``matcher``: how events become actions. ``sentences`` grounds each event in the world's
-    words by what its sentences say (:mod:`~agents.story_learning.grounding`; ``words``: a
+    words by what its sentences say, and refines the events it clustered (not those given as
+    ``clustering``) by the same votes (:mod:`~agents.story_learning.grounding`; ``words``: a
     :class:`~agents.story_learning.grounding.WorldWords`, default the shipped file), with
     ``encoder``; ``vectors`` matches its name by averaged word vectors
     (:func:`~agents.story_learning.action_matching.propose_mapping`); ``auto`` (default) is
@@ -207,6 +208,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
         from agents.story_learning.sentence_vectors import load_sentence_encoder
 
         encoder = load_sentence_encoder()  # None, with a warning, without the embed extra
+    clustered_here = clustering is None  # a researcher's own events are not refined
     if clustering is None:
         from agents.story_learning.clustering import cluster_events
 
@@ -227,7 +229,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
         votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
                                 *(d.sentence for d in clustering.discarded)], encoder, words,
                                needs)
-        clustering = refine_events(clustering, votes, words)
+        if clustered_here:
+            clustering = refine_events(clustering, votes, words)
     graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded
                                                             else None))
     if not graph.kept:
