@@ -33,8 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agents.story_learning.evaluation import GoldClustering, evaluate
-from agents.story_learning.reading import read_stories
+from agents.story_learning.reading import read_stories_text
 from agents.story_learning.written import WrittenCorpus
+from agents.world_map import Building
 
 CORPORA = Path(__file__).resolve().parent / "corpora"
 OTHER = "Other"
@@ -68,7 +69,7 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
         blocks.append("\n".join(texts) if story["layout"] == "lines" else " ".join(texts))
     text = "\n\n".join(blocks) + "\n"
     name = f"{path.parent.parent.name}/{path.parent.name}"
-    corpus = read_stories_text_file(text, name)
+    corpus = read_stories_text(text, name, "plain")
     if len(corpus.stories) != len(stories):
         raise SystemExit(f"{path}: {len(stories)} stories written, {len(corpus.stories)} read")
     events: dict[str, list[str]] = {}
@@ -96,17 +97,8 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
                           sum(len(s["sentences"]) for s in stories))
 
 
-def read_stories_text_file(text: str, name: str) -> WrittenCorpus:
-    """``text`` read as the plain format, from a file as a researcher would give it."""
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / f"{name.replace('/', '-')}.txt"
-        path.write_text(text, encoding="utf-8")
-        return read_stories(path, "plain")
-
-
 _PLACE = re.compile(r"^(Go To|Leave) (.+)$")
-_BUILDING = {"House": "House", "Clinic": "Clinic", "Doctor's Office": "Doctor's office",
-             "Bank": "Bank", "Pharmacy": "Pharmacy"}
+_BUILDING = {b.title.title(): b.title for b in Building}  # "Doctor's Office" -> "Doctor's office"
 
 
 def opposite_movements(learned, gold: GoldClustering) -> list[str]:

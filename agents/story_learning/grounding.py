@@ -33,6 +33,7 @@ import numpy as np
 from agents.mapping import (
     OUTCOME_FAILURE,
     OUTCOME_SUCCESS,
+    PHARMACY_CODES,
     EventMapping,
     Trigger,
     parse_action_label,
@@ -384,8 +385,8 @@ def _places_of(triggers: tuple[int, ...]) -> tuple[str, frozenset]:
         return "none", frozenset()
     if triggers[0] >= OUTCOME_SUCCESS:
         return "outcome", frozenset({Building.CLINIC, Building.DOCTORS_OFFICE})
-    found = [divmod(t, len(Building) + 1) for t in triggers]
-    buildings = frozenset(Building(place - 1) for _, place in found if place)
+    found = [PHARMACY_CODES.split(t) for t in triggers]
+    buildings = frozenset(Building(place) for _, place in found if place is not None)
     action = Action(found[0][0])
     kind = ("in" if action == Action.GO_INSIDE else "out" if action == Action.GO_OUTSIDE
             else "at")
