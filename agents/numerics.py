@@ -7,18 +7,28 @@ here, ``1.0000000000000022`` there). Those bits reach the reward through a match
 and plain Q-learning, whose exact ties and near ties are chaotic, can then learn another
 agent from the same stories and seed. Every similarity and distance that such a kernel
 computes is therefore rounded to :data:`DECIMALS` places before anything is decided from
-it: far finer than any threshold or report (three places), far coarser than the kernels'
-differences (about 1e-15).
+it: far finer than any threshold or report (three places), far coarser than the float64
+kernels' differences (about 1e-15).
+
+The sentence encoder computes in float32, where the kernels differ far more: torch's AVX2
+kernels and its generic ones (``ATEN_CPU_CAPABILITY=default``) gave cosines of the shipped
+free text's sentences up to 3.4e-7 apart (median 5.5e-8). Rounding cannot make such a value
+the same everywhere (one on a rounding boundary goes either way), so a figure that only
+reports the encoder's cosines (a grounded event's similarity in the mapping file) is written
+to :data:`ENCODER_DECIMALS` places, where a difference of 3.4e-7 moves the last digit for at
+most about one value in 1,500; a decision from them differs only between candidates that close.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["DECIMALS", "stable"]
+__all__ = ["DECIMALS", "ENCODER_DECIMALS", "stable"]
 
 DECIMALS = 6
 """Decimal places kept of a similarity or distance computed by a processor-dependent kernel."""
+ENCODER_DECIMALS = 3
+"""Decimal places written of a figure that reports the float32 sentence encoder's cosines."""
 
 
 def stable(values: np.ndarray) -> np.ndarray:

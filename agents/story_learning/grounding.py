@@ -39,7 +39,7 @@ from agents.mapping import (
     parse_action_label,
     trigger_name,
 )
-from agents.numerics import stable
+from agents.numerics import ENCODER_DECIMALS, stable
 from agents.rules import Action
 from agents.story_learning.action_matching import (
     Candidate,
@@ -335,7 +335,7 @@ def ground_events(events: Sequence[LearnedEvent], encoder, words: WorldWords | N
         n = len(event.sentences)
         winner = tally[0][0]
         grounding = Grounding(event.name, tuple((words.names[e], k / n) for e, k, _ in tally),
-                              round(tally[0][2], 6), words.triggers[winner])
+                              round(tally[0][2], ENCODER_DECIMALS), words.triggers[winner])
         groundings.append(grounding)
         if grounding.triggers:
             triggers[event.name] = tuple(Trigger(t, 1.0, grounding.cosine)
