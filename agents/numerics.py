@@ -12,11 +12,11 @@ kernels' differences (about 1e-15).
 
 The sentence encoder computes in float32, where the kernels differ far more: torch's AVX2
 kernels and its generic ones (``ATEN_CPU_CAPABILITY=default``) gave cosines of the shipped
-free text's sentences up to 3.4e-7 apart (median 5.5e-8). Rounding cannot make such a value
+free text's sentences up to 4.1e-7 apart (median 5.5e-8). Rounding cannot make such a value
 the same everywhere (one on a rounding boundary goes either way), so a figure that only
 reports the encoder's cosines (a grounded event's similarity in the mapping file) is written
-to :data:`ENCODER_DECIMALS` places, where a difference of 3.4e-7 moves the last digit for at
-most about one value in 1,500; a decision from them differs only between candidates that close.
+to :data:`ENCODER_DECIMALS` places, where a difference of 4.1e-7 moves the last digit for at
+most about one value in 1,200; a decision from them differs only between candidates that close.
 """
 
 from __future__ import annotations
