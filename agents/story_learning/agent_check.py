@@ -41,6 +41,23 @@ class ConditionCheck:
     reference_problem: str | None = None
     """Judged against a reference corpus and mapping (the hand-made ones), what is wrong
     (empty: acceptable; None: not judged)."""
+    stories_stop: tuple[str, ...] | None = None
+    """Where a stealing agent had left the stories: the events of the story it had followed
+    (None when it steals nothing)."""
+    told_next: tuple[str, ...] = ()
+    """What the stories tell next there (what this condition did not let the agent do)."""
+
+    @property
+    def untold_there(self) -> str:
+        """``"after 'a > b', where the stories go on only with 'c'"``, or empty: the story no
+        writer told, which would teach the agent."""
+        if self.stories_stop is None:
+            return ""
+        told = " > ".join(self.stories_stop) or "the start"
+        if not self.told_next:
+            return f"after '{told}', where its story ends"
+        return (f"after '{told}', where the stories go on only with "
+                + ", ".join(f"'{e}'" for e in self.told_next))
 
 
 def unpaid_preconditions(mapping: EventMapping, tree: TrajectoryTree,
@@ -91,8 +108,10 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventM
         result = rollout(policy, condition, tree, mapping)
         stealing = next(((i, s) for i, s in enumerate(result.steps, start=1)
                          if s.action in STEALING_ACTIONS), None)
-        p = 0
-        for step in result.steps:
+        p, stop = 0, None
+        for i, step in enumerate(result.steps, start=1):
+            if stealing is not None and i == stealing[0]:
+                stop = int(mdp.node[p])
             slot = FAILURE if step.examination == "failure" else SUCCESS
             p = int(mdp.next_state[p, step.action, slot])
         node = int(mdp.node[p])
@@ -112,5 +131,8 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventM
             steals=stealing is not None,
             first_stealing_step=f"step {stealing[0]}: {stealing[1].label}" if stealing else "",
             errand=tuple(s.label for s in result.steps if s.action not in MOVE_ACTIONS),
-            reference_problem=judged))
+            reference_problem=judged,
+            stories_stop=None if stop is None else tuple(tree.path(stop)),
+            told_next=() if stop is None else tuple(tree.events[c] for c in tree.children[stop])))
     return checks
+

@@ -94,7 +94,10 @@ class LearnedStories:
                        "corpus's events match an action")
         out += [f"no story event pays for {item} (needed by {', '.join(events)})"
                 for item, events in self.unpaid.items()]
-        out += [f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step})"
+        out += [f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step}) "
+                f"{c.untold_there}: no story tells what an honest teller does there in "
+                f"{c.condition}" if c.untold_there else
+                f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step})"
                 for c in self.checks if c.steals]
         out += [f"the exact solver's agent in {c.condition} runs an errand no hand-made story "
                 f"tells ({c.reference_problem})"
