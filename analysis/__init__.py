@@ -4,9 +4,10 @@ next) computed from the study's stored answers, with plots and reports.
 Last stage of the pipeline: answers -> tables, tests, figures. In reading order:
 ``settings`` (the researcher's choices, ``data/analysis.toml``), ``loading`` (answers from
 an export or the database, validated), ``tables`` (Tables 1-3), ``goodness_of_fit``,
-``exact_multinomial``, ``intervals``, ``directional`` (the tests that match the claims),
-``family_of_tests`` (the family of six tests), ``order_effect``, ``participant_tests``
-(participants as the unit), ``ranking`` (a Davidson ranking of every agent),
+``exact_multinomial``, ``uniform_pvalue`` (which of the two the report reads),
+``intervals``, ``directional`` (the tests that match the claims), ``family_of_tests``
+(the family of six tests), ``order_effect``, ``participant_tests`` (participants as the
+unit), ``ranking`` (a Davidson ranking of every agent),
 ``study_analysis`` (one whole analysis), ``figures``, ``report``, and ``power`` (planning a
 study). ``paper`` holds the paper's own counts.
 """
@@ -67,6 +68,7 @@ _EXPORTS = {
     "plot_ranking": "figures",
     "plot_shares": "figures",
     "rank_agents": "ranking",
+    "read_uniform_pvalues": "uniform_pvalue",
     "render_report": "report",
     "required_answers": "power",
     "save_figure": "figures",
@@ -75,6 +77,7 @@ _EXPORTS = {
     "table1": "tables",
     "table2": "tables",
     "table3": "tables",
+    "uniform_test_of": "uniform_pvalue",
     "validate_answers": "loading",
     "without_preview": "loading",
     "write_report": "report",
@@ -128,6 +131,7 @@ __all__ = [
     "plot_ranking",
     "plot_shares",
     "rank_agents",
+    "read_uniform_pvalues",
     "render_report",
     "required_answers",
     "save_figure",
@@ -136,6 +140,7 @@ __all__ = [
     "table1",
     "table2",
     "table3",
+    "uniform_test_of",
     "validate_answers",
     "without_preview",
     "write_report",

@@ -62,9 +62,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     shares.add_argument("--paper-shares", action="store_true",
                         help="the paper's observed shares (default: conservative shares, the "
                              "paper's moved towards uniform; see the settings file)")
-    power.add_argument("--test", choices=("chisquare", "decisive"), default="chisquare",
-                       help="the claim's test: chi-square against uniform (the paper's) or "
-                            "the directional binomial test among decisive answers")
+    power.add_argument("--test", choices=("uniform", "chisquare", "decisive"),
+                       default="uniform",
+                       help="the claim's test: the test against uniform the report reads "
+                            "(exact multinomial below 15 answers, the paper's chi-square from "
+                            "15; the default), the chi-square at every size, or the "
+                            "directional binomial test among decisive answers")
     power.add_argument("--power", type=float, help="target power (default 0.8)")
     power.add_argument("--alpha", type=float, help="significance level (default 0.05)")
     power.add_argument("--simulations", type=int,
@@ -143,6 +146,14 @@ def run_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+_TEST_NAMES = {
+    "uniform": "test against uniform the report reads (exact multinomial p-value below 15 "
+               "answers, chi-square from 15)",
+    "chisquare": "chi-square test against uniform",
+    "decisive": "directional test among the decisive answers (exact binomial)",
+}
+
+
 def _parse_shares(text: str) -> tuple[float, float, float]:
     try:
         values = tuple(float(part) for part in text.split(","))
@@ -196,8 +207,8 @@ def run_power(args: argparse.Namespace) -> int:
         json.dump(document, sys.stdout, indent=2)
         print()
         return 0
-    print(f"Power plan for the {plan.test} test, target power {target:g} at alpha {alpha:g} "
-          f"({len(plan.cells)} claims; shares: {rule}).")
+    print(f"Power plan for the {_TEST_NAMES[plan.test]}, target power {target:g} at alpha "
+          f"{alpha:g} ({len(plan.cells)} claims; shares: {rule}).")
     print(f"Answers per cell from which the power stays above {target:g} (exact up to "
           f"{settings.exact_up_to} answers, scanned to {args.max_answers}):")
     for c in plan.cells:

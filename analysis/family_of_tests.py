@@ -25,6 +25,7 @@ from analysis.exact_multinomial import exact_multinomial_pvalue
 from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
 from analysis.intervals import ShareInterval, goodman_intervals
 from analysis.tables import check_counts, comparisons_of
+from analysis.uniform_pvalue import uniform_test_of
 
 __all__ = ["ChoiceTest", "ChoiceTests", "choice_tests", "holm_adjust", "holm_adjusted"]
 
@@ -55,9 +56,16 @@ class ChoiceTest:
     """The equivalence test (TOST) of an even split of the decisive answers."""
 
     @property
+    def uniform_test(self) -> str:
+        """Which p-value of departure from uniform the report reads: ``exact`` when the
+        expected count per answer is under 5, else ``chisquare``
+        (:func:`analysis.uniform_pvalue.uniform_test_of`, which the power plan reads too)."""
+        return uniform_test_of(self.chisquare.n, len(self.chisquare.observed))
+
+    @property
     def small_sample(self) -> bool:
         """Whether the expected count per answer is under 5 (read the exact p-value)."""
-        return self.chisquare.expected[0] < 5
+        return self.uniform_test == "exact"
 
     @property
     def uniform_pvalue(self) -> float:

@@ -22,6 +22,7 @@ __all__ = [
     "MIN_EXPECTED_COUNT",
     "ChiSquareResult",
     "check_observed",
+    "chisquare_is_doubtful",
     "chisquare_uniform",
     "cohens_w",
     "uniform_chisquare",
@@ -29,6 +30,21 @@ __all__ = [
 
 MIN_EXPECTED_COUNT = 5.0
 """Below this expected count per category the chi-square approximation is doubtful."""
+
+
+def chisquare_is_doubtful(n: int | np.ndarray, categories: int) -> bool | np.ndarray:
+    """Whether ``n`` answers over ``categories`` expect fewer than :data:`MIN_EXPECTED_COUNT`
+    per category (elementwise for an array of sizes). There the analysis reads the exact multinomial p-value instead of the
+    chi-square one: the report (:attr:`analysis.family_of_tests.ChoiceTest.uniform_pvalue`)
+    and the power plan (:mod:`analysis.uniform_pvalue`) both ask this function, so a plan is
+    made for the test the report runs. For the study's three answers: below 15 answers.
+
+    Examples
+    --------
+    >>> chisquare_is_doubtful(14, 3), chisquare_is_doubtful(15, 3)
+    (True, False)
+    """
+    return n / categories < MIN_EXPECTED_COUNT
 
 
 @dataclass(frozen=True)
@@ -100,7 +116,7 @@ def chisquare_uniform(observed: Sequence[int] | np.ndarray) -> ChiSquareResult:
     counts = check_observed(observed)
     n, k = int(counts.sum()), counts.size
     expected = n / k
-    if expected < MIN_EXPECTED_COUNT:
+    if chisquare_is_doubtful(n, k):
         warnings.warn(f"expected count {expected:.3g} per category (n={n}, counts "
                       f"{tuple(int(c) for c in counts)}) is under {MIN_EXPECTED_COUNT:g}: the "
                       "chi-square p-value is unreliable; prefer the exact multinomial p-value",

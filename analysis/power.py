@@ -3,10 +3,17 @@
 For assumed answer shares (Quixote, other, both) and ``n`` answers in one comparison x
 condition cell, the power of a test is the probability that it rejects. Where cheap (``n``
 up to ``exact_up_to``, default 400) it is computed exactly, by summing the multinomial
-probability of every outcome the test rejects; beyond, by simulation. Two tests can be
+probability of every outcome the test rejects; beyond, by simulation. Three tests can be
 planned for:
 
-- ``chisquare``: the paper's test against uniform (the claim "the answers are skewed");
+- ``uniform`` (the default): the test against uniform that the report reads at that size
+  (the claim "the answers are skewed"): the exact multinomial p-value below 15 answers,
+  where the chi-square approximation is doubtful, and the paper's chi-square p-value from
+  15 (:mod:`analysis.uniform_pvalue`; the report and the plan read the same threshold). A
+  plan made for the chi-square alone would overstate the power of small cells: with
+  shares 0.8/0.1/0.1 the chi-square rejects 10 answers with probability 0.879, the exact
+  test the report reads with probability 0.739;
+- ``chisquare``: the chi-square p-value at every size, as the paper read it;
 - ``decisive``: the exact binomial test among the decisive answers, counted only when it
   rejects in the direction of the assumed shares (the claim "Quixote is judged more
   humanlike than ..." or "less ...").
@@ -50,6 +57,7 @@ from analysis.exact_multinomial import compositions
 from analysis.family_of_tests import holm_adjusted
 from analysis.goodness_of_fit import uniform_chisquare
 from analysis.tables import check_counts
+from analysis.uniform_pvalue import read_uniform_pvalues
 
 __all__ = [
     "TESTS",
@@ -65,7 +73,7 @@ __all__ = [
     "simulated_power",
 ]
 
-TESTS = ("chisquare", "decisive")
+TESTS = ("uniform", "chisquare", "decisive")
 """The tests a plan can be made for (see the module docstring)."""
 
 
@@ -80,7 +88,7 @@ class SampleSize:
     target_power: float
     """The power wanted."""
     test: str
-    """``chisquare`` or ``decisive``."""
+    """``uniform``, ``chisquare`` or ``decisive``."""
     answers: int | None
     """The smallest ``n`` from which the power stays at or above the target up to
     ``max_n``; ``None`` if there is none."""
@@ -160,6 +168,9 @@ def _claim_holds(samples: np.ndarray, test: str, alpha: float,
                  direction: int) -> tuple[np.ndarray, np.ndarray]:
     """Per sample (rows: quixote, other, both): its p-value and whether the claim's test
     rejects (in the claimed direction, for ``decisive``) at ``alpha``."""
+    if test == "uniform":
+        pvalues = read_uniform_pvalues(samples)
+        return pvalues, pvalues < alpha
     if test == "chisquare":
         _, pvalues = uniform_chisquare(samples)
         return pvalues, pvalues < alpha
@@ -200,13 +211,13 @@ def _power_grid(shares: Sequence[np.ndarray], n: int, alphas: Sequence[float], t
     for row, probabilities in enumerate(shares):
         samples = generator.multinomial(n, probabilities, size=simulations)
         pvalues, right_way = _claim_holds(samples, test, 1.0, _direction(probabilities))
-        if test == "chisquare":
+        if test != "decisive":
             right_way = np.ones(simulations, dtype=bool)
         grid[row] = [np.mean((pvalues < alpha) & right_way) for alpha in alphas]
     return grid
 
 
-def cell_power(shares: Sequence[float], n: int, alpha: float = 0.05, test: str = "chisquare",
+def cell_power(shares: Sequence[float], n: int, alpha: float = 0.05, test: str = "uniform",
                exact_up_to: int = 400, simulations: int = 20000,
                rng: np.random.Generator | int | None = 0) -> float:
     """Power of one cell's test with ``n`` answers: exact up to ``exact_up_to``, else simulated.
@@ -248,7 +259,7 @@ def simulated_power(shares: Sequence[float], n: int, simulations: int = 2000,
 
 
 def required_answers(shares: Sequence[float], target_power: float = 0.8, alpha: float = 0.05,
-                     test: str = "chisquare", min_n: int = 3, max_n: int = 200,
+                     test: str = "uniform", min_n: int = 3, max_n: int = 200,
                      exact_up_to: int = 400, simulations: int = 20000,
                      seed: int = 0) -> SampleSize:
     """The smallest ``n`` from which the power stays at or above the target, up to ``max_n``.
@@ -304,7 +315,7 @@ def _required_answers(cells: Sequence[Sequence[float]], target_power: float,
 
 
 def plan_study(cells: Sequence[tuple[str, str, Sequence[float]]], target_power: float = 0.8,
-               alpha: float = 0.05, test: str = "chisquare", max_n: int = 200,
+               alpha: float = 0.05, test: str = "uniform", max_n: int = 200,
                exact_up_to: int = 400, simulations: int = 4000, seed: int = 0,
                completion: float = 1.0, comparisons: int | None = None) -> StudyPlan:
     """Plan a family of claims, one per ``(comparison, condition, shares)`` cell.

@@ -350,7 +350,7 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
                          f"the second ({effect.ties} ties, {effect.unknown} unknown left out); "
                          f"p = {_p(effect.pvalue)}.")
     parts += ["", "## Checks on the data", ""] + [f"- {c}" for c in analysis.checks]
-    if any(t.chisquare.expected[0] < 5 for t in analysis.tests):
+    if any(t.small_sample for t in analysis.tests):
         parts.append("- Some expected counts are under 5: read the exact p-values there.")
     if figure_names:
         parts += ["", "## Figures", ""] + [f"![{name}]({name})" for name in figure_names]

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import warnings
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -10,6 +12,8 @@ from scipy import stats
 
 from analysis import paper, power
 from analysis.exact_multinomial import compositions
+from analysis.family_of_tests import choice_tests
+from analysis.uniform_pvalue import read_uniform_pvalues
 
 
 def exact_power(shares, n, alpha=0.05):
@@ -33,7 +37,63 @@ def test_simulated_power_matches_exact_enumeration(shares, n):
 @pytest.mark.parametrize(("shares", "n"), [((0.12, 0.52, 0.36), 36), ((0.5, 0.3, 0.2), 30),
                                            ((0.0, 0.6, 0.4), 12)])
 def test_exact_cell_power_is_the_enumerated_power(shares, n):
-    assert power.cell_power(shares, n) == pytest.approx(exact_power(shares, n), rel=1e-9)
+    assert power.cell_power(shares, n, test="chisquare") == pytest.approx(
+        exact_power(shares, n), rel=1e-9)
+
+
+def integer_exact_pvalues(n):
+    """Exact multinomial p-value under uniform of every outcome of n, by integer arithmetic:
+    outcome o's p-value sums the outcomes whose a! b! c! is at least o's."""
+    outcomes = [(a, b, n - a - b) for a in range(n + 1) for b in range(n - a + 1)]
+    keys = [math.prod(math.factorial(x) for x in o) for o in outcomes]
+    weights = [Fraction(math.factorial(n), key) for key in keys]
+    return {o: float(sum(w for w, other in zip(weights, keys, strict=True) if other >= key)
+                     / 3 ** n) for o, key in zip(outcomes, keys, strict=True)}
+
+
+def report_power(shares, n, alpha=0.05):
+    """The power of the p-value the report reads: exact below 15 answers (expected counts
+    under 5), scipy's chi-square from 15."""
+    if n / 3 >= 5:
+        return exact_power(shares, n, alpha)
+    pvalues = integer_exact_pvalues(n)
+    outcomes = np.array(list(pvalues))
+    pmf = stats.multinomial.pmf(outcomes, n, shares)
+    return float(sum(p for p, o in zip(pmf, pvalues, strict=True) if pvalues[o] < alpha))
+
+
+@pytest.mark.parametrize(("shares", "n"), [((0.8, 0.1, 0.1), 10), ((0.8, 0.1, 0.1), 14),
+                                           ((0.8, 0.1, 0.1), 15), ((0.0, 0.6, 0.4), 12),
+                                           ((0.12, 0.52, 0.36), 36)])
+def test_the_plans_power_is_the_power_of_the_test_the_report_reads(shares, n):
+    assert power.cell_power(shares, n) == pytest.approx(report_power(shares, n), rel=1e-9)
+
+
+def test_a_small_plan_reaches_the_power_of_the_exact_test_it_will_be_read_with():
+    shares = (0.8, 0.1, 0.1)
+    # the chi-square alone: 10 answers at power 0.879, but the report reads the exact
+    # p-value there, whose power at 10 answers is 0.739
+    assert power.required_answers(shares, max_n=60, test="chisquare").answers == 10
+    assert power.cell_power(shares, 10) == pytest.approx(0.7393, abs=1e-4)
+    plan = power.required_answers(shares, max_n=60)
+    assert plan.test == "uniform" and plan.answers == 12
+    assert plan.power == pytest.approx(report_power(shares, 12), rel=1e-9)
+    assert plan.power > 0.8
+    assert all(report_power(shares, n) >= 0.8 for n in range(12, 31))
+    assert report_power(shares, 11) < 0.8
+
+
+def test_the_report_and_the_plan_read_the_same_pvalue_on_either_side_of_the_threshold():
+    for observed in [(9, 3, 2), (10, 2, 2), (10, 3, 2), (11, 2, 2), (1, 1, 12), (6, 5, 5)]:
+        counts = paper.paper_counts()
+        counts["count"] = 0
+        cell = (counts["comparison"] == "human") & (counts["condition"] == "C2")
+        counts.loc[cell, "count"] = list(observed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # expected counts under 5 warn; not the point
+            test = choice_tests(counts).get("human", "C2")
+        assert test.uniform_test == ("exact" if sum(observed) < 15 else "chisquare")
+        assert read_uniform_pvalues(np.array([observed]))[0] == test.uniform_pvalue
 
 
 def decisive_power(shares, n, alpha=0.05):
