@@ -207,9 +207,9 @@ def run_power(args: argparse.Namespace) -> int:
         json.dump(document, sys.stdout, indent=2)
         print()
         return 0
-    print(f"Power plan for the {_TEST_NAMES[plan.test]}, target power {target:g} at alpha "
+    print(f"Power plan for the {_TEST_NAMES[plan.test]}, target power {target} at alpha "
           f"{alpha:g} ({len(plan.cells)} claims; shares: {rule}).")
-    print(f"Answers per cell from which the power stays above {target:g} (exact up to "
+    print(f"Answers per cell from which the power stays above {target} (exact up to "
           f"{settings.exact_up_to} answers, scanned to {args.max_answers}):")
     for c in plan.cells:
         shares_text = "/".join(f"{s:.2f}" for s in c.shares)
@@ -218,13 +218,23 @@ def run_power(args: argparse.Namespace) -> int:
         line = (f"  {c.comparison:>8} {c.condition:>2}  shares {shares_text}: {plain} "
                 f"answers (at Holm's alpha/{len(plan.cells)}: {holm})")
         if c.holm_power is not None:
-            line += (f"; at the plan's size, power {c.power:.3f}, after Holm "
-                     f"{c.holm_power:.3f} (simulated)")
+            line += (f"; at the plan's size, power {_probability_text(c.power)}, after Holm "
+                     f"{_probability_text(c.holm_power)} (simulated)")
         print(line)
     if plan.answers_per_cell is None:
-        print(f"Not every claim reaches power {target:g} by {args.max_answers} answers per cell.")
+        print(f"Not every claim reaches power {target} by {args.max_answers} answers per cell.")
         return 0
     print(f"Plan: {plan.answers_per_cell} answers per cell, {plan.participants} participants "
           f"(completion {args.completion:g}); probability that every claim holds after Holm's "
-          f"correction: {plan.every_claim:.3f} ({simulations} simulated studies).")
+          f"correction: {_probability_text(plan.every_claim)} ({simulations} simulated "
+          "studies).")
     return 0
+
+
+def _probability_text(value: float) -> str:
+    """A probability to three decimals that never prints as a certainty it is not."""
+    if 0.9995 <= value < 1:
+        return "> 0.999"
+    if 0 < value < 0.0005:
+        return "< 0.001"
+    return f"{value:.3f}"

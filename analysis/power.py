@@ -207,7 +207,9 @@ def _power_grid(shares: Sequence[np.ndarray], n: int, alphas: Sequence[float], t
                 pmf = pmf * (np.sign(outcomes[:, 0] - outcomes[:, 1]) == _direction(
                     probabilities))
             grid[row] = [pmf[pvalues < alpha].sum() for alpha in alphas]
-        return grid
+        # a power is a probability: rounding in the sum of many outcomes' probabilities
+        # must not take it past 1 (1.0000000000001)
+        return np.clip(grid, 0.0, 1.0)
     for row, probabilities in enumerate(shares):
         samples = generator.multinomial(n, probabilities, size=simulations)
         pvalues, right_way = _claim_holds(samples, test, 1.0, _direction(probabilities))

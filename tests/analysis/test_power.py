@@ -186,3 +186,10 @@ def test_bad_planning_input_is_refused(call, message):
     with pytest.raises(ValueError) as error:
         call()
     assert message in str(error.value)
+
+
+def test_power_is_a_probability_where_rounding_would_take_it_past_one():
+    # summed over every outcome, the rounding came to 1.0000000000000917 here
+    assert 1 - 1e-12 < power.cell_power((0.7, 0.1, 0.2), 150) <= 1.0
+    curve = power.required_answers((0.9, 0.05, 0.05), max_n=120).curve
+    assert all(0.0 <= p <= 1.0 for _, p in curve)

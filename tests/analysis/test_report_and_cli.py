@@ -167,6 +167,15 @@ def test_power_with_assumed_shares(capsys):
     assert 0.8 <= document["every_claim"] <= 1
 
 
+def test_power_near_one_is_printed_as_what_it_is(capsys):
+    assert main(["power", "--shares", "0.7,0.1,0.2", "--power", "0.99999999"]) == 0
+    out = capsys.readouterr().out
+    assert "target power 0.99999999 at alpha 0.05" in out
+    assert "stays above 0.99999999 (" in out
+    assert "98 answers" in out and "at the plan's size, power > 0.999, after Holm" in out
+    assert "power 1.000" not in out
+
+
 def test_power_plans_the_papers_claims(capsys):
     assert main(["power", "--paper-shares", "--max-answers", "70", "--simulations", "500"]) == 0
     out = capsys.readouterr().out
