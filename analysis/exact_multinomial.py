@@ -4,7 +4,8 @@ The p-value is the total probability, under the null shares, of every outcome (e
 splitting the n answers among the categories) that is no more probable than the one observed:
 outcomes ordered by their probability, as in the exact binomial test. For the study's three
 answers the outcomes number (n + 1)(n + 2) / 2, about half a million at n = 1,000, and are
-simply enumerated (vectorised).
+simply enumerated (vectorised), up to :data:`MAX_OUTCOMES` (n = 3,160); a larger cell has no
+exact p-value (:func:`can_enumerate`), and the analysis reads its chi-square p-value.
 
 "No more probable" is decided exactly. Log-probabilities are computed in floating point;
 an outcome whose log-probability differs from the observed one's by more than
@@ -29,17 +30,38 @@ from analysis.goodness_of_fit import check_observed
 
 __all__ = [
     "MAX_OUTCOMES",
+    "can_enumerate",
     "compositions",
     "exact_multinomial_pvalue",
     "log_tolerance",
     "multinomial_log_pmf",
+    "outcome_count",
 ]
 
 MAX_OUTCOMES = 5_000_000
-"""The most outcomes :func:`exact_multinomial_pvalue` enumerates before refusing."""
+"""The most outcomes :func:`exact_multinomial_pvalue` enumerates before refusing (about
+120 MB of counts; for three categories, cells of up to 3,160 answers)."""
 
 ROUNDING_ULPS = 64
 """Units in the last place of the largest term allowed per term of a log-probability."""
+
+
+def outcome_count(n: int, k: int) -> int:
+    """The number of ways ``n`` answers can fall into ``k`` categories."""
+    return math.comb(n + k - 1, k - 1)
+
+
+def can_enumerate(n: int, k: int) -> bool:
+    """Whether the exact p-value of ``n`` answers over ``k`` categories is computed: at
+    most :data:`MAX_OUTCOMES` outcomes. Beyond, the analysis reads the chi-square p-value,
+    which at such sizes (over a thousand expected answers per category) is accurate.
+
+    Examples
+    --------
+    >>> can_enumerate(3160, 3), can_enumerate(3161, 3)
+    (True, False)
+    """
+    return outcome_count(n, k) <= MAX_OUTCOMES
 
 
 def compositions(n: int, k: int) -> np.ndarray:
@@ -130,10 +152,9 @@ def exact_multinomial_pvalue(observed: Sequence[int] | np.ndarray,
     counts = check_observed(observed)
     n, k = int(counts.sum()), counts.size
     null = _check_shares(shares, k)
-    outcomes = math.comb(n + k - 1, k - 1)
-    if outcomes > MAX_OUTCOMES:
-        raise ValueError(f"n={n} over {k} categories has {outcomes} outcomes, more than "
-                         f"{MAX_OUTCOMES} to enumerate; use the chi-square p-value")
+    if not can_enumerate(n, k):
+        raise ValueError(f"n={n} over {k} categories has {outcome_count(n, k)} outcomes, more "
+                         f"than {MAX_OUTCOMES} to enumerate; use the chi-square p-value")
     table = compositions(n, k)
     logs = multinomial_log_pmf(table, null)
     observed_log = float(multinomial_log_pmf(counts, null))

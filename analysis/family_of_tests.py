@@ -21,7 +21,7 @@ import pandas as pd
 
 from analysis.answers_schema import CHOICES, CONDITIONS
 from analysis.directional import DecisiveTest, EquivalenceTest, decisive_test, equivalence_test
-from analysis.exact_multinomial import exact_multinomial_pvalue
+from analysis.exact_multinomial import can_enumerate, exact_multinomial_pvalue
 from analysis.goodness_of_fit import ChiSquareResult, chisquare_uniform, cohens_w
 from analysis.intervals import ShareInterval, goodman_intervals
 from analysis.tables import check_counts, comparisons_of
@@ -40,8 +40,10 @@ class ChoiceTest:
     """``C1``, ``C2`` or ``C3``."""
     chisquare: ChiSquareResult
     """The paper's test: chi-square goodness of fit against uniform."""
-    exact_pvalue: float
-    """The exact multinomial p-value (outcomes ordered by probability)."""
+    exact_pvalue: float | None
+    """The exact multinomial p-value (outcomes ordered by probability); ``None`` for a cell
+    too large to enumerate (:func:`analysis.exact_multinomial.can_enumerate`), whose
+    chi-square p-value is read."""
     cohens_w: float
     """Effect size of the departure from uniform."""
     intervals: tuple[ShareInterval, ...]
@@ -71,7 +73,14 @@ class ChoiceTest:
     def uniform_pvalue(self) -> float:
         """The p-value of departure from uniform the report reads: the exact one when the
         expected counts are small, else the paper's chi-square one."""
-        return self.exact_pvalue if self.small_sample else self.chisquare.pvalue
+        if self.small_sample and self.exact_pvalue is not None:
+            return self.exact_pvalue
+        return self.chisquare.pvalue
+
+    @property
+    def enumerated(self) -> bool:
+        """Whether the exact p-value was computed (the cell is small enough to enumerate)."""
+        return self.exact_pvalue is not None
 
     @property
     def counts(self) -> dict[str, int]:
@@ -94,7 +103,8 @@ class ChoiceTest:
         record.update(self.counts)
         record.update(statistic=self.chisquare.statistic, dof=self.chisquare.dof,
                       pvalue=self.chisquare.pvalue, holm_pvalue=self.holm_pvalue,
-                      exact_pvalue=self.exact_pvalue, cohens_w=self.cohens_w,
+                      exact_pvalue=self.exact_pvalue, uniform_test=self.uniform_test,
+                      uniform_pvalue=self.uniform_pvalue, cohens_w=self.cohens_w,
                       expected=self.chisquare.expected[0],
                       decisive_pvalue=self.decisive.pvalue,
                       decisive_holm_pvalue=self.decisive_holm_pvalue,
@@ -113,6 +123,7 @@ class ChoiceTest:
             "statistic": self.chisquare.statistic, "pvalue": self.chisquare.pvalue,
             "dof": self.chisquare.dof, "n": self.chisquare.n,
             "holm_pvalue": self.holm_pvalue, "exact_pvalue": self.exact_pvalue,
+            "uniform_test": self.uniform_test, "uniform_pvalue": self.uniform_pvalue,
             "cohens_w": self.cohens_w,
             "decisive": {"quixote": self.decisive.quixote, "other": self.decisive.other,
                          "pvalue": self.decisive.pvalue,
@@ -225,7 +236,8 @@ def choice_tests(counts: pd.DataFrame, confidence: float = 0.95,
     decisive_holm = [None if d.pvalue is None else next(adjusted_decisive) for d in decisive]
     tests = tuple(
         ChoiceTest(comparison=comparison, condition=condition, chisquare=result,
-                   exact_pvalue=exact_multinomial_pvalue(observed),
+                   exact_pvalue=(exact_multinomial_pvalue(observed)
+                                 if can_enumerate(sum(observed), len(observed)) else None),
                    cohens_w=cohens_w(observed),
                    intervals=goodman_intervals(observed, CHOICES, confidence),
                    holm_pvalue=adjusted, decisive=binomial, decisive_holm_pvalue=binomial_holm,

@@ -70,6 +70,10 @@ def _p(value: float) -> str:
     return f"{value:.3g}"
 
 
+def _p_or_dash(value: float | None) -> str:
+    return "-" if value is None else _p(value)
+
+
 def _leaning_phrase(test: ChoiceTest) -> str:
     other = f"the {agent_name(test.comparison).lower()} agent"
     return {"quixote": "the Quixote agent", "other": other,
@@ -167,21 +171,18 @@ def results_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
         "n": t.chisquare.n, "Quixote": t.counts["quixote"], "Other": t.counts["other"],
         "Both": t.counts["both"], "chi-square": f"{t.chisquare.statistic:.2f}",
         "p": _p(t.chisquare.pvalue), "p (Holm)": _p(t.holm_pvalue),
-        "p (exact)": _p(t.exact_pvalue), "Cohen's w": f"{t.cohens_w:.2f}",
+        "p (exact)": _p_or_dash(t.exact_pvalue), "Cohen's w": f"{t.cohens_w:.2f}",
     } for t in tests])
 
 
 def claims_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     """The tests that match the claims: decisive answers and the equivalence test."""
-    def _maybe(value: float | None) -> str:
-        return "-" if value is None else _p(value)
-
     return pd.DataFrame([{
         "Comparison": f"Quixote vs {agent_name(t.comparison)}", "Condition": t.condition,
         "Quixote": t.decisive.quixote, "Other": t.decisive.other,
-        "p (binomial)": _maybe(t.decisive.pvalue),
-        "p (binomial, Holm)": _maybe(t.decisive_holm_pvalue),
-        f"p (TOST, +-{t.equivalence.margin:g})": _maybe(t.equivalence.pvalue),
+        "p (binomial)": _p_or_dash(t.decisive.pvalue),
+        "p (binomial, Holm)": _p_or_dash(t.decisive_holm_pvalue),
+        f"p (TOST, +-{t.equivalence.margin:g})": _p_or_dash(t.equivalence.pvalue),
     } for t in tests])
 
 
@@ -302,7 +303,8 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
         "Chi-square goodness of fit against the uniform distribution (scipy.stats.chisquare), "
         "per comparison and condition; p (Holm) is corrected over the family of "
         f"{len(analysis.tests)} tests; p (exact) is the exact multinomial p-value (outcomes "
-        "ordered by probability); Cohen's w is the effect size (0.1 small, 0.3 medium, "
+        "ordered by probability; '-' for a cell too large to enumerate, where the chi-square "
+        "p-value is read); Cohen's w is the effect size (0.1 small, 0.3 medium, "
         "0.5 large).", "",
         markdown_table(results), "",
         f"Shares of answers with Goodman's simultaneous {analysis.tests.confidence:.0%} "

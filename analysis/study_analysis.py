@@ -19,7 +19,12 @@ import pandas as pd
 from scipy import stats
 
 from analysis.answers_schema import COMPARISONS, CONDITIONS, study_comparisons
-from analysis.exact_multinomial import exact_multinomial_pvalue
+from analysis.exact_multinomial import (
+    MAX_OUTCOMES,
+    can_enumerate,
+    exact_multinomial_pvalue,
+    outcome_count,
+)
 from analysis.family_of_tests import ChoiceTests, choice_tests
 from analysis.loading import without_preview
 from analysis.order_effect import OrderEffect, order_effects
@@ -114,9 +119,12 @@ def _balance_checks(counts: pd.DataFrame) -> list[str]:
         if len(shown) == 2:
             test = "two-sided binomial test"
             pvalue = stats.binomtest(shown[0], sum(shown), 0.5).pvalue
-        else:
+        elif can_enumerate(sum(shown), len(shown)):
             test = "exact multinomial test"
             pvalue = exact_multinomial_pvalue(shown)
+        else:
+            test = "chi-square test (too many answers to enumerate the exact test)"
+            pvalue = stats.chisquare(shown).pvalue
         against = "; ".join(f"{n} against {agent_name(c)}"
                             for c, n in zip(comparisons, shown, strict=True))
         sentences.append(f"Assignment balance, {condition}: answers {against} ({test} of "
@@ -128,6 +136,21 @@ def _left_out_checks(tests: ChoiceTests) -> list[str]:
     return [f"Quixote vs {agent_name(c)}, {k}: no answers, so left out of the family "
             f"of tests ({len(tests)} tests remain for Holm's correction)."
             for c, k in tests.left_out]
+
+
+def _large_cell_checks(tests: ChoiceTests) -> list[str]:
+    sentences = []
+    for t in tests:
+        if t.enumerated:
+            continue
+        n, k = t.chisquare.n, len(t.chisquare.observed)
+        sentences.append(
+            f"Quixote vs {agent_name(t.comparison)}, {t.condition}: {n:,} answers have "
+            f"{outcome_count(n, k):,} possible outcomes, more than the {MAX_OUTCOMES:,} the "
+            "exact multinomial test enumerates, so its p-value is not computed and the "
+            f"chi-square p-value is read ({n / k:,.0f} expected answers per choice, where the "
+            "approximation is accurate).")
+    return sentences
 
 
 def _participant_tests(answers: pd.DataFrame,
@@ -183,7 +206,8 @@ def analyze_answers(answers: pd.DataFrame, source: str, confidence: float = 0.95
         source=source, counts=counts, tests=tests,
         order_effects=order_effects(counted), participants=participants,
         evaluations=int(len(counted)), preview_left_out=int(len(answers) - len(counted)),
-        checks=tuple(checks + _balance_checks(counts) + _left_out_checks(tests)),
+        checks=tuple(checks + _balance_checks(counts) + _left_out_checks(tests)
+                     + _large_cell_checks(tests)),
         ranking=_ranking(counted, settings),
         participant_tests=_participant_tests(counted, settings))
 
