@@ -90,6 +90,8 @@ def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
     """Every agent's Davidson log-strength with its participant-bootstrap interval.
 
     One row per agent, strongest at the top; a dotted line marks the average agent (0).
+    Intervals that are not estimable (:attr:`analysis.ranking.Ranking.intervals_estimable`)
+    are not drawn, and the title says so.
 
     Examples
     --------
@@ -106,18 +108,22 @@ def plot_ranking(ranking: Ranking, ax: Axes | None = None) -> Axes:
         ax = Figure(figsize=(6.4, 0.6 + 0.5 * len(agents)), layout="constrained").subplots()
     rows = np.arange(len(agents))
     strengths = np.array([a.strength for a in agents])
-    errors = np.array([[a.strength - a.ci_low for a in agents],
-                       [a.ci_high - a.strength for a in agents]])
     colours = [CHOICE_COLOURS["quixote"] if a.agent == "quixote" else "#444444" for a in agents]
-    ax.errorbar(strengths, rows, xerr=errors, fmt="none", ecolor="black", elinewidth=1,
-                capsize=3)
+    if ranking.intervals_estimable:
+        errors = np.array([[a.strength - a.ci_low for a in agents],
+                           [a.ci_high - a.strength for a in agents]])
+        ax.errorbar(strengths, rows, xerr=errors, fmt="none", ecolor="black", elinewidth=1,
+                    capsize=3)
+        intervals = f"{ranking.confidence:.0%} intervals"
+    else:
+        intervals = "intervals not estimable"
     ax.scatter(strengths, rows, color=colours, zorder=3)
     ax.axvline(0, color="grey", linestyle=":", linewidth=1)
     ax.set_yticks(rows, [agent_name(a.agent) for a in agents])
     ax.set_ylim(-0.6, len(agents) - 0.4)
     ax.set_xlabel("log-strength (Davidson model; 0 = the average agent)")
-    ax.set_title(f"Ranking of the agents ({ranking.confidence:.0%} intervals, "
-                 f"{ranking.bootstrap} bootstraps of participants)", fontsize="medium")
+    ax.set_title(f"Ranking of the agents ({intervals}, {ranking.bootstrap} bootstraps of "
+                 "participants)", fontsize="medium")
     return ax
 
 

@@ -13,6 +13,16 @@ the weaker one among decisive answers. The model is fitted by maximum likelihood
 agents it holds, and its intervals come from a bootstrap that resamples *participants*
 (all of a participant's answers together), not answers.
 
+A resample in which some agent has only wins or only losses (or no answers at all: an agent
+with a handful of answers often does) has no finite strengths; fitted anyway, it returns
+wherever the optimiser stopped, and a few such resamples stretch every interval (the
+strengths are centred, so one agent's divergence moves all). Such resamples are not fitted
+and not dropped: each is counted below every estimate for the lower bound and above every
+estimate for the upper bound, which can only widen the intervals. When they are more than
+the interval may leave at one end (a 95% interval of 1,000 resamples: 25 of them), the
+intervals are not estimable: :class:`AgentStrength` holds ``None`` for them, a warning names
+the agent most often left unlinked, and the report says so.
+
 The input is a tidy frame of pairwise outcomes, one row per answer: ``agent``, ``opponent``,
 ``result`` (``win``, ``loss`` or ``tie``, from ``agent``'s side) and, for the bootstrap,
 ``participant``. :func:`pairwise_outcomes` makes it from the study's answers.
@@ -65,10 +75,11 @@ class AgentStrength:
     agent: str
     strength: float
     """Centred log-strength of the maximum-likelihood fit."""
-    ci_low: float
-    """Lower bound of the participant-bootstrap percentile interval."""
-    ci_high: float
-    """Upper bound of that interval."""
+    ci_low: float | None
+    """Lower bound of the participant-bootstrap percentile interval; ``None`` when the
+    intervals are not estimable (see :attr:`Ranking.unidentified_resamples`)."""
+    ci_high: float | None
+    """Upper bound of that interval, or ``None``."""
 
 
 @dataclass(frozen=True)
@@ -88,9 +99,20 @@ class Ranking:
     """Whether the maximum-likelihood strengths are finite: every agent must beat (or tie)
     and be beaten by (or tie) the others through some chain of answers. When not, the
     strengths are where the optimiser stopped, not estimates."""
+    unidentified_resamples: int = 0
+    """Bootstrap resamples without finite strengths (some agent had only wins, only losses
+    or no answers), each counted at both ends of the intervals (module docstring)."""
+    unlinked: tuple[tuple[str, int], ...] = ()
+    """Per agent, the unidentified resamples in which it was outside the largest group of
+    agents linked both ways, most often first (agents never outside are not listed)."""
 
     def __iter__(self) -> Iterator[AgentStrength]:
         return iter(self.agents)
+
+    @property
+    def intervals_estimable(self) -> bool:
+        """Whether the bootstrap gave finite intervals (every agent's, or none)."""
+        return all(a.ci_low is not None for a in self.agents)
 
     def to_json(self) -> list[dict[str, object]]:
         """The ``"ranking"`` member of ``quixote analyze --json``."""
@@ -199,15 +221,46 @@ def _negative_log_likelihood(params: np.ndarray, pairs: tuple[np.ndarray, ...],
     return -float(value), -grad
 
 
-def _connected(counts: np.ndarray) -> bool:
-    """Whether every agent beats or ties, and is beaten or tied by, the others' chain: the
-    condition for finite maximum-likelihood strengths (Ford 1957, with ties both ways)."""
+def _linked_both_ways(counts: np.ndarray) -> np.ndarray:
+    """``linked[i, j]``: agent i beats or ties j through some chain of answers, and j i."""
     m = counts.shape[0]
     reach = (counts[:, :, 0] + counts[:, :, 1] + counts[:, :, 1].T) > 0
     closure = reach | np.eye(m, dtype=bool)
     for _ in range(m):
         closure = closure | (closure.astype(int) @ closure.astype(int) > 0)
-    return bool(closure.all())
+    return closure & closure.T
+
+
+def _connected(counts: np.ndarray) -> bool:
+    """Whether every agent beats or ties, and is beaten or tied by, the others' chain: the
+    condition for finite maximum-likelihood strengths (Ford 1957, with ties both ways)."""
+    return bool(_linked_both_ways(counts).all())
+
+
+def _outside_largest_group(counts: np.ndarray) -> np.ndarray:
+    """Which agents lie outside the largest group of agents linked both ways."""
+    linked = _linked_both_ways(counts)
+    return ~linked[np.argmax(linked.sum(axis=1))]
+
+
+def _percentile_bounds(estimates: np.ndarray, unidentified: int,
+                       tail: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Percentile bounds (numpy's linear interpolation) of the resampled strengths (rows)
+    with ``unidentified`` more resamples counted below every row for the lower bound and
+    above every row for the upper one; ``None`` when a bound would fall among them."""
+    if unidentified == 0:
+        low, high = np.quantile(estimates, [tail, 1 - tail], axis=0)
+        return low, high
+    # positions among all resamples, then among the finite ones
+    last = estimates.shape[0] + unidentified - 1
+    low_at, high_at = tail * last - unidentified, (1 - tail) * last
+    finite_last = estimates.shape[0] - 1
+    if low_at < 0 or high_at > finite_last:
+        return None
+    if finite_last == 0:
+        return estimates[0], estimates[0]
+    low, high = np.quantile(estimates, [low_at / finite_last, high_at / finite_last], axis=0)
+    return low, high
 
 
 def fit_davidson(outcomes: pd.DataFrame, agents: Sequence[str] | None = None,
@@ -281,8 +334,8 @@ def rank_agents(outcomes: pd.DataFrame, bootstrap: int = 1000, confidence: float
     if not identified:
         warnings.warn(f"the comparisons do not link every agent both ways (agents "
                       f"{', '.join(agents)}): the maximum-likelihood strengths are not "
-                      "finite, and the ranking's numbers are where the optimiser stopped",
-                      stacklevel=2)
+                      "finite, the ranking's numbers are where the optimiser stopped, and "
+                      "its intervals are not estimable", stacklevel=2)
     fit = fit_davidson(outcomes, agents, counts)
     participants = (outcomes["participant"].astype(str).to_numpy()
                     if "participant" in outcomes.columns
@@ -294,15 +347,50 @@ def rank_agents(outcomes: pd.DataFrame, bootstrap: int = 1000, confidence: float
     generator = np.random.default_rng(seed)
     draws = generator.multinomial(labels.size, np.full(labels.size, 1 / labels.size),
                                   size=bootstrap)
-    resampled = np.empty((bootstrap, len(agents)))
-    for b, weights in enumerate(draws):
+    resampled = []
+    unlinked = np.zeros(len(agents), dtype=int)
+    for weights in draws:
         totals = (weights @ per_participant).reshape(counts.shape)
-        resampled[b] = fit_davidson(outcomes, agents, totals).strengths
+        if _connected(totals):
+            resampled.append(fit_davidson(outcomes, agents, totals).strengths)
+        else:
+            unlinked += _outside_largest_group(totals)
+    unidentified = bootstrap - len(resampled)
     tail = (1 - confidence) / 2
-    low, high = np.quantile(resampled, [tail, 1 - tail], axis=0)
-    strengths = [AgentStrength(agent=a, strength=s, ci_low=float(lo), ci_high=float(hi))
+    bounds = (None if not resampled
+              else _percentile_bounds(np.array(resampled), unidentified, tail))
+    if identified and unidentified:
+        _warn_unidentified(agents, counts, unlinked, unidentified, bootstrap, confidence,
+                           estimable=bounds is not None)
+    low, high = bounds if bounds is not None else ([None] * len(agents),) * 2
+    strengths = [AgentStrength(agent=a, strength=s, ci_low=None if lo is None else float(lo),
+                               ci_high=None if hi is None else float(hi))
                  for a, s, lo, hi in zip(agents, fit.strengths, low, high, strict=True)]
     strengths.sort(key=lambda a: -a.strength)
+    order = np.argsort(-unlinked, kind="stable")
     return Ranking(agents=tuple(strengths), fit=fit, bootstrap=bootstrap,
                    confidence=float(confidence), participants=int(labels.size),
-                   identified=identified)
+                   identified=identified, unidentified_resamples=int(unidentified),
+                   unlinked=tuple((agents[i], int(unlinked[i])) for i in order
+                                  if unlinked[i]))
+
+
+def _warn_unidentified(agents: Sequence[str], counts: np.ndarray, unlinked: np.ndarray,
+                       unidentified: int, bootstrap: int, confidence: float,
+                       estimable: bool) -> None:
+    """Say how many resamples had no finite strengths, which agent was most often the
+    cause, and what that did to the intervals."""
+    worst = int(np.argmax(unlinked))
+    answers = int(counts[worst].sum() + counts[:, worst].sum())
+    what = (f"in {unidentified} of {bootstrap} participant-bootstrap resamples "
+            f"({unidentified / bootstrap:.0%}) some agent had only wins, only losses or no "
+            f"answers, so they have no finite strengths (most often {agents[worst]}, with "
+            f"{answers} answers in all, unlinked in {int(unlinked[worst])} of them)")
+    if estimable:
+        warnings.warn(f"{what}: each is counted at both ends of the {confidence:.0%} "
+                      "intervals, which are wider for it", stacklevel=3)
+    else:
+        warnings.warn(f"{what}: more than the {(1 - confidence) / 2:.1%} a {confidence:.0%} "
+                      "interval leaves beyond each end, so the ranking's intervals are not "
+                      f"estimable; gather more answers against {agents[worst]} or leave it "
+                      "out", stacklevel=3)

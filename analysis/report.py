@@ -30,6 +30,7 @@ from analysis.family_of_tests import ChoiceTest
 from analysis.figures import plot_ranking, plot_shares, save_figure
 from analysis.order_effect import order_effect_frame
 from analysis.participant_tests import ParticipantTest
+from analysis.ranking import Ranking
 from analysis.study_analysis import StudyAnalysis
 from analysis.tables import (
     AGENT_NAMES,
@@ -191,8 +192,26 @@ def ranking_table(analysis: StudyAnalysis) -> pd.DataFrame:
     level = f"{analysis.ranking.confidence:.0%}"
     return pd.DataFrame([{
         "Rank": rank, "Agent": agent_name(a.agent), "Log-strength": f"{a.strength:+.2f}",
-        f"{level} interval": f"[{a.ci_low:+.2f}, {a.ci_high:+.2f}]",
+        f"{level} interval": ("not estimable" if a.ci_low is None or a.ci_high is None
+                              else f"[{a.ci_low:+.2f}, {a.ci_high:+.2f}]"),
     } for rank, a in enumerate(analysis.ranking, start=1)])
+
+
+def _unidentified_resamples_note(ranking: Ranking) -> str:
+    """What the resamples without finite strengths did to the intervals ('' if none)."""
+    count = ranking.unidentified_resamples
+    if not ranking.identified or not count:
+        return ""
+    agent, unlinked = ranking.unlinked[0]
+    what = (f" {count} of the {ranking.bootstrap} resamples ({count / ranking.bootstrap:.0%}) "
+            "have no finite strengths: some agent had only wins, only losses or no answers "
+            f"in them (most often {agent_name(agent)}, in {unlinked})")
+    if ranking.intervals_estimable:
+        return f"{what}; each is counted at both ends of the intervals, which are wider for it."
+    beyond = (1 - ranking.confidence) / 2
+    return (f"{what}, more than the {beyond:.1%} a {ranking.confidence:.0%} interval leaves "
+            f"beyond each end: the intervals are not estimable. More answers against "
+            f"{agent_name(agent)} would make them so; so would leaving it out.")
 
 
 def participant_line(test: ParticipantTest) -> str:
@@ -332,7 +351,8 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
               + ("" if analysis.ranking.identified else
                  " Not yet identified: some agent has only wins or only losses, so its "
                  "strength has no finite estimate and the numbers below are where the "
-                 "optimiser stopped; read the order only."), "",
+                 "optimiser stopped; read the order only, and no interval is estimable.")
+              + _unidentified_resamples_note(analysis.ranking), "",
               markdown_table(ranking_table(analysis)), ""]
     parts += ["## Participants, not answers", "",
               "Participants give up to three answers each and have their own leanings, so "

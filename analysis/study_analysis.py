@@ -94,7 +94,9 @@ class StudyAnalysis:
                               "bootstrap": self.ranking.bootstrap,
                               "confidence": self.ranking.confidence,
                               "participants": self.ranking.participants,
-                              "identified": self.ranking.identified},
+                              "identified": self.ranking.identified,
+                              "unidentified_resamples": self.ranking.unidentified_resamples,
+                              "intervals_estimable": self.ranking.intervals_estimable},
             "participant_tests": [
                 {"scope": t.scope, "participants": t.participants, "for": t.for_count,
                  "against": t.against_count, "pvalue": t.pvalue, "method": t.method,

@@ -119,3 +119,36 @@ def test_a_typo_agent_is_refused_with_file_line_and_field(study_csv, rows, capsy
     assert main(["analyze", "--responses", str(path)]) == 2
     err = capsys.readouterr().err
     assert "line 6" in err and "'localty'" in err and "Traceback" not in err
+
+
+def test_four_answers_against_a_further_agent_leave_the_intervals_not_estimable(
+        tmp_path, rows, write_export, capsys):
+    """Quixote chosen three times over ``locality`` and once not: a resample that misses the
+    one loss (about 37% of them) or every win has no finite strengths."""
+    four = []
+    for number, (condition, choice) in enumerate(
+            [("C1", "quixote"), ("C2", "quixote"), ("C3", "quixote"), ("C1", "other")]):
+        position = 1 + number % 2
+        four.append(dict(rows[0], answer_id=f"loc-{number}", participant=f"loc-p{number}",
+                         condition=condition, comparison="locality", choice=choice,
+                         quixote_position=position, answer=BUTTON[(position, choice)]))
+    path = tmp_path / "four.csv"
+    write_export(path, rows + four)
+    settings = tmp_path / "quick.toml"
+    settings.write_text("[ranking]\nbootstrap = 200\n[participants]\npermutations = 500\n")
+    out = tmp_path / "out"
+    assert main(["analyze", "--responses", str(path), "--json", "--out", str(out),
+                 "--settings", str(settings)]) == 0
+    captured = capsys.readouterr()
+    document = json.loads(captured.out)
+    assert all(r["ci_low"] is None and r["ci_high"] is None for r in document["ranking"])
+    model = document["ranking_model"]
+    assert model["identified"] and not model["intervals_estimable"]
+    assert 40 <= model["unidentified_resamples"] <= 160  # about 80 of 200 expected
+    warning = [line for line in captured.err.splitlines() if "resamples" in line]
+    assert len(warning) == 1 and "most often locality, with 4 answers in all" in warning[0]
+    assert "the ranking's intervals are not estimable" in warning[0]
+    report = (out / "report.md").read_text(encoding="utf-8")
+    assert "| 95% interval |" in report and report.count("| not estimable |") == 4
+    assert "the intervals are not estimable. More answers against Locality" in report
+    assert (out / "ranking.png").is_file()

@@ -147,3 +147,51 @@ def test_bad_outcomes_are_refused():
         unidentified = ranking.rank_agents(frame.assign(result="win"), bootstrap=5)
     assert not unidentified.identified
     assert ranking.rank_agents(frame.assign(result="tie"), bootstrap=5).identified
+
+
+def two_answer_agent(base: pd.DataFrame) -> pd.DataFrame:
+    """``base`` plus an agent with two answers against Quixote, a win and a loss, by two
+    participants of its own: linked both ways in the data, but a bootstrap resample holds
+    both answers only when it draws both participants."""
+    extra = pd.DataFrame({"agent": ["quixote", "quixote"], "opponent": ["locality"] * 2,
+                          "result": ["win", "loss"], "participant": ["x1", "x2"]})
+    return pd.concat([base, extra], ignore_index=True)
+
+
+def test_intervals_that_cannot_be_estimated_are_said_so_not_stretched():
+    truth = {"baseline": -0.8, "human": 0.6, "quixote": 0.0}
+    outcomes = two_answer_agent(simulate(truth, tie=0.5, per_pair=60, seed=5))
+    bootstrap = 300
+    with pytest.warns(UserWarning, match=r"resamples \(\d+%\) some agent had only wins, only "
+                                         r"losses or no answers.*most often locality, with 2 "
+                                         r"answers in all.*intervals are not estimable"):
+        result = ranking.rank_agents(outcomes, bootstrap=bootstrap, seed=4)
+    assert result.identified and not result.intervals_estimable
+    assert all(a.ci_low is None and a.ci_high is None for a in result)
+    assert result.unlinked[0][0] == "locality"
+    # a resample lacks one of the two participants with probability
+    # 1 - P(both drawn) = 2 (1 - 1/N)^N - (1 - 2/N)^N; every such resample is counted
+    n = outcomes["participant"].nunique()
+    share = 2 * (1 - 1 / n) ** n - (1 - 2 / n) ** n
+    spread = 4 * np.sqrt(share * (1 - share) / bootstrap)
+    assert abs(result.unidentified_resamples / bootstrap - share) < spread
+    assert [r["ci_low"] for r in result.to_json()] == [None] * 4
+
+
+def test_a_few_unidentified_resamples_are_counted_at_both_ends_of_the_interval():
+    rng = np.random.default_rng(0)
+    finite = rng.normal(size=(990, 3))
+    tail = 0.025
+    low, high = ranking._percentile_bounds(finite, 10, tail)
+    # numpy's own percentile over the 1,000 resamples, the 10 counted as -1e300 for the
+    # lower bound and +1e300 for the upper
+    below = np.vstack([np.full((10, 3), -1e300), finite])
+    above = np.vstack([finite, np.full((10, 3), 1e300)])
+    assert low == pytest.approx(np.quantile(below, tail, axis=0), rel=1e-12)
+    assert high == pytest.approx(np.quantile(above, 1 - tail, axis=0), rel=1e-12)
+    plain_low, plain_high = ranking._percentile_bounds(finite, 0, tail)
+    assert np.all(low < plain_low) and np.all(high > plain_high)
+    assert np.array_equal(plain_low, np.quantile(finite, tail, axis=0))
+    # 24 of 1,000 still leave the 2.5% bound among the finite resamples; 25 do not
+    assert ranking._percentile_bounds(finite[:976], 24, tail) is not None
+    assert ranking._percentile_bounds(finite[:975], 25, tail) is None
