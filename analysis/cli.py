@@ -12,6 +12,8 @@
   probability that every claim holds; conservative shares by default.
 
 Bad input ends the command with one line naming the file, the line and what was expected;
+a numeric option out of its range (an option that overrides a setting takes the setting's
+range) ends it with one line naming the option, before any work (:mod:`analysis.cli_options`);
 statistical warnings are printed as one line each.
 """
 
@@ -23,7 +25,18 @@ import sys
 import warnings
 from collections.abc import Callable
 
+from analysis.cli_options import in_range, one_line_errors
+from analysis.numeric_range import NumericRange
+from analysis.settings import setting_range
+
 __all__ = ["register"]
+
+MAX_ANSWERS = NumericRange(whole=True, low=3, high=100_000)
+"""Sizes per cell ``quixote power --max-answers`` may scan to (a plan starts at 3)."""
+COMPLETION = NumericRange(whole=False, low=0.0, high=1.0, low_included=False)
+"""Shares of the three conditions a participant may answer, for ``--completion``."""
+SECONDS = NumericRange(whole=False, low=0.0)
+"""Watch times for ``--min-watch-seconds``."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -43,12 +56,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     analyze.add_argument("--out", metavar="DIR",
                          help="write report.md, tables (CSV, LaTeX) and figures (PNG, SVG)")
     analyze.add_argument("--json", action="store_true", help="print the results as JSON")
-    analyze.add_argument("--min-watch-seconds", type=float, metavar="S",
+    analyze.add_argument("--min-watch-seconds", type=in_range(SECONDS), metavar="S",
                          help="leave out answers whose two replays did not each play at least "
                               "S seconds by the server's clock (first/second_server_seconds)")
     analyze.add_argument("--settings", metavar="FILE",
                          help="analysis settings (default: analysis/data/analysis.toml)")
     analyze.set_defaults(handler=_with_readable_warnings(run_analyze, "analyze"))
+    one_line_errors(analyze)
 
     power = subparsers.add_parser(
         "power", help="answers and participants needed so that every claim holds",
@@ -68,20 +82,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                             "(exact multinomial below 15 answers, the paper's chi-square from "
                             "15; the default), the chi-square at every size, or the "
                             "directional binomial test among decisive answers")
-    power.add_argument("--power", type=float, help="target power (default 0.8)")
-    power.add_argument("--alpha", type=float, help="significance level (default 0.05)")
-    power.add_argument("--simulations", type=int,
+    power.add_argument("--power", type=in_range(setting_range("target_power")),
+                       help="target power, above 0 and below 1 (default 0.8)")
+    power.add_argument("--alpha", type=in_range(setting_range("alpha")),
+                       help="significance level, above 0 and below 1 (default 0.05)")
+    power.add_argument("--simulations", type=in_range(setting_range("simulations")),
                        help="simulated studies where not exact, and for the family (4000)")
-    power.add_argument("--seed", type=int, help="random seed (default 0)")
-    power.add_argument("--max-answers", type=int, default=400,
-                       help="largest sample size per cell scanned (default 400)")
-    power.add_argument("--completion", type=float, default=1.0,
+    power.add_argument("--seed", type=in_range(setting_range("power_seed")),
+                       help="random seed, a whole number from 0 (default 0)")
+    power.add_argument("--max-answers", type=in_range(MAX_ANSWERS), default=400,
+                       help="largest sample size per cell scanned, 3 to 100000 (default 400)")
+    power.add_argument("--completion", type=in_range(COMPLETION), default=1.0,
                        help="share of the three conditions a participant answers, for the "
                             "participant count (default 1; the paper's was 0.8)")
     power.add_argument("--settings", metavar="FILE",
                        help="analysis settings (default: analysis/data/analysis.toml)")
     power.add_argument("--json", action="store_true", help="print the results as JSON")
     power.set_defaults(handler=_with_readable_warnings(run_power, "power"))
+    one_line_errors(power)
 
 
 def _with_readable_warnings(handler: Callable[[argparse.Namespace], int],

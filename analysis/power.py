@@ -148,6 +148,12 @@ def _check_probability(name: str, value: float) -> float:
     return float(value)
 
 
+def _check_simulations(simulations: int) -> int:
+    if isinstance(simulations, bool) or not isinstance(simulations, int) or simulations < 1:
+        raise ValueError(f"simulations must be a positive whole number, got {simulations!r}")
+    return simulations
+
+
 def _check_test(test: str) -> str:
     if test not in TESTS:
         raise ValueError(f"unknown test {test!r}; expected one of {', '.join(TESTS)}")
@@ -235,6 +241,7 @@ def cell_power(shares: Sequence[float], n: int, alpha: float = 0.05, test: str =
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"n must be a positive whole number of answers, got {n!r}")
     alpha, test = _check_probability("alpha", alpha), _check_test(test)
+    simulations = _check_simulations(simulations)
     return float(_power_grid([probabilities], n, [alpha], test, exact_up_to, simulations,
                              np.random.default_rng(rng))[0, 0])
 
@@ -251,8 +258,7 @@ def simulated_power(shares: Sequence[float], n: int, simulations: int = 2000,
     probabilities = _check_shares(shares)
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"n must be a positive whole number of answers, got {n!r}")
-    if isinstance(simulations, bool) or not isinstance(simulations, int) or simulations < 1:
-        raise ValueError(f"simulations must be a positive whole number, got {simulations!r}")
+    simulations = _check_simulations(simulations)
     alpha = _check_probability("alpha", alpha)
     generator = np.random.default_rng(rng)
     samples = generator.multinomial(n, probabilities, size=simulations)
@@ -290,6 +296,7 @@ def _required_answers(cells: Sequence[Sequence[float]], target_power: float,
     target_power = _check_probability("target_power", target_power)
     alphas = [_check_probability("alpha", a) for a in alphas]
     test = _check_test(test)
+    simulations = _check_simulations(simulations)
     if not isinstance(min_n, int) or not isinstance(max_n, int) or not 1 <= min_n <= max_n:
         raise ValueError(f"expected 1 <= min_n <= max_n, got min_n={min_n!r}, max_n={max_n!r}")
     generator = np.random.default_rng(seed)
@@ -330,6 +337,7 @@ def plan_study(cells: Sequence[tuple[str, str, Sequence[float]]], target_power: 
     """
     target_power = _check_probability("target_power", target_power)
     alpha, test = _check_probability("alpha", alpha), _check_test(test)
+    simulations = _check_simulations(simulations)
     if not cells:
         raise ValueError("a plan needs at least one cell (comparison, condition, shares)")
     m = len(cells)

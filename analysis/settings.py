@@ -14,7 +14,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["AnalysisSettings", "load_settings"]
+from analysis.numeric_range import NumericRange
+
+__all__ = ["AnalysisSettings", "load_settings", "setting_range"]
 
 
 @dataclass(frozen=True)
@@ -49,40 +51,57 @@ class AnalysisSettings:
     """The file the settings came from."""
 
 
-# field -> (section, key, type, lower bound, upper bound, bounds included)
+def _whole(low: int, high: int) -> NumericRange:
+    return NumericRange(whole=True, low=low, high=high)
+
+
+def _between(low: float, high: float, low_included: bool = False,
+             high_included: bool = False) -> NumericRange:
+    return NumericRange(whole=False, low=low, high=high, low_included=low_included,
+                        high_included=high_included)
+
+
+# field -> (section, key, the values it may take)
 _FIELDS = {
-    "equivalence_margin": ("tests", "equivalence_margin", float, 0.0, 0.5, (False, False)),
-    "bootstrap": ("ranking", "bootstrap", int, 1, 1_000_000, (True, True)),
-    "confidence": ("ranking", "confidence", float, 0.0, 1.0, (False, False)),
-    "ranking_seed": ("ranking", "seed", int, 0, 2**63 - 1, (True, True)),
-    "permutations": ("participants", "permutations", int, 1, 10_000_000, (True, True)),
-    "permutation_seed": ("participants", "seed", int, 0, 2**63 - 1, (True, True)),
-    "target_power": ("power", "target_power", float, 0.0, 1.0, (False, False)),
-    "alpha": ("power", "alpha", float, 0.0, 1.0, (False, False)),
-    "shrink_towards_uniform": ("power", "shrink_towards_uniform", float, 0.0, 1.0,
-                               (True, True)),
-    "exact_up_to": ("power", "exact_up_to", int, 1, 2000, (True, True)),
-    "simulations": ("power", "simulations", int, 1, 10_000_000, (True, True)),
-    "power_seed": ("power", "seed", int, 0, 2**63 - 1, (True, True)),
+    "equivalence_margin": ("tests", "equivalence_margin", _between(0.0, 0.5)),
+    "bootstrap": ("ranking", "bootstrap", _whole(1, 1_000_000)),
+    "confidence": ("ranking", "confidence", _between(0.0, 1.0)),
+    "ranking_seed": ("ranking", "seed", _whole(0, 2**63 - 1)),
+    "permutations": ("participants", "permutations", _whole(1, 10_000_000)),
+    "permutation_seed": ("participants", "seed", _whole(0, 2**63 - 1)),
+    "target_power": ("power", "target_power", _between(0.0, 1.0)),
+    "alpha": ("power", "alpha", _between(0.0, 1.0)),
+    "shrink_towards_uniform": ("power", "shrink_towards_uniform",
+                               _between(0.0, 1.0, True, True)),
+    "exact_up_to": ("power", "exact_up_to", _whole(1, 2000)),
+    "simulations": ("power", "simulations", _whole(1, 10_000_000)),
+    "power_seed": ("power", "seed", _whole(0, 2**63 - 1)),
 }
 
 
+def setting_range(field: str) -> NumericRange:
+    """The values the setting ``field`` (an :class:`AnalysisSettings` field) may take.
+
+    Examples
+    --------
+    >>> setting_range("simulations").describe()
+    'a whole number at least 1 and at most 10000000'
+    """
+    if field not in _FIELDS:
+        raise ValueError(f"unknown setting {field!r}; expected one of {', '.join(_FIELDS)}")
+    return _FIELDS[field][2]
+
+
 def _check(source: str, field: str, value: Any) -> Any:
-    section, key, kind, low, high, (low_in, high_in) = _FIELDS[field]
+    section, key, allowed = _FIELDS[field]
     name = f"{source}: [{section}] {key}"
-    whole = kind is int
     if isinstance(value, bool) or not isinstance(value, int | float) or (
-            whole and not isinstance(value, int)):
-        raise ValueError(f"{name} = {value!r}: expected a {'whole' if whole else 'real'} "
-                         "number")
-    above = value >= low if low_in else value > low
-    below = value <= high if high_in else value < high
-    if not (above and below):
-        lower = f"{'at least' if low_in else 'above'} {low}"
-        upper = f"{'at most' if high_in else 'below'} {high}"
-        raise ValueError(f"{name} = {value!r}: expected {'a whole number ' if whole else ''}"
-                         f"{lower} and {upper}")
-    return kind(value)
+            allowed.whole and not isinstance(value, int)):
+        raise ValueError(f"{name} = {value!r}: expected a "
+                         f"{'whole' if allowed.whole else 'real'} number")
+    if value not in allowed:
+        raise ValueError(f"{name} = {value!r}: expected {allowed.describe()}")
+    return int(value) if allowed.whole else float(value)
 
 
 def load_settings(path: str | Path | None = None) -> AnalysisSettings:

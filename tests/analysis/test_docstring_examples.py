@@ -10,7 +10,7 @@ import pytest
 MODULES = ["directional", "exact_multinomial", "family_of_tests", "figures", "goodness_of_fit",
            "intervals", "participant_tests", "ranking", "settings",
            "loading", "order_effect", "paper", "power", "report", "study_analysis", "tables",
-           "uniform_pvalue"]
+           "uniform_pvalue", "numeric_range", "cli_options"]
 
 
 @pytest.mark.parametrize("name", MODULES)
