@@ -46,7 +46,9 @@ def test_the_papers_six_pvalues_come_out_of_the_shipped_counts():
     assert [sig3(t.chisquare.pvalue) for t in tests] == [sig3(p) for p in PAPER_PVALUES]
 
 
-@given(st.lists(st.integers(0, 40), min_size=2, max_size=5).filter(lambda c: sum(c) >= 15))
+# expected counts of at least 5 per category, where the chi-square does not warn
+@given(st.lists(st.integers(0, 40), min_size=2, max_size=5).filter(
+    lambda c: sum(c) >= 5 * len(c)))
 @settings(max_examples=40, deadline=None)
 def test_chisquare_agrees_with_scipy_for_any_counts(observed):
     result = goodness_of_fit.chisquare_uniform(observed)
