@@ -29,7 +29,10 @@ design may name is known: :func:`analysis.answers_schema.is_comparison_agent`), 
 button, a value of the wrong type, a duplicate ``answer_id``, a participant answering one
 condition twice, and a button that contradicts the un-blinded choice are each refused with a
 ``ValueError`` that names the row (counted from 1, the header not counted) and quotes the
-value. Columns outside the schema are ignored.
+value. Columns outside the schema are ignored. Before that, the file's form: a CSV header
+or a JSON answer object that names a column twice is refused with the file and the column
+(JSON would keep the last value silently); an empty JSON list reads as no answers, like a
+CSV with only its header.
 """
 
 from __future__ import annotations
@@ -123,17 +126,40 @@ def read_answers_file(path: str | Path) -> pd.DataFrame:
     if suffix == ".csv":
         return _read_csv(path, text)
     try:
-        document = json.loads(text)
+        document = json.loads(text, object_pairs_hook=_without_repeated_keys)
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}, line {error.lineno}, column {error.colno}: {error.msg} "
                          "(truncated or malformed JSON); expected a JSON list of answer "
                          "objects") from None
+    except _RepeatedKey as error:
+        raise ValueError(f"{path}: key {error.key!r} appears twice in one object; expected "
+                         "each column once per answer") from None
     if isinstance(document, Mapping) and "answers" in document:
         document = document["answers"]
     if not isinstance(document, list) or not all(isinstance(r, Mapping) for r in document):
         raise ValueError(f"{path}: expected a JSON list of answer objects (or an object "
                          f"with an 'answers' list), got {type(document).__name__}")
-    return pd.DataFrame.from_records(document, columns=_columns_in(document))
+    # an empty list holds no answers (like a CSV with only its header), not a file without
+    # columns: the analysis then says there is nothing to analyse
+    return pd.DataFrame.from_records(document, columns=_columns_in(document) or column_names())
+
+
+class _RepeatedKey(ValueError):
+    """A JSON object that names one key twice (``json`` would keep the last silently)."""
+
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _without_repeated_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object as a dict, refusing a key given twice."""
+    document: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in document:
+            raise _RepeatedKey(key)
+        document[key] = value
+    return document
 
 
 def _read_text(path: Path) -> str:
@@ -159,6 +185,7 @@ def _read_csv(path: Path, text: str) -> pd.DataFrame:
                 continue  # a blank line
             if header is None:
                 header = [name.strip() for name in fields]
+                _check_header(path, reader.line_num, header)
                 continue
             if len(fields) != len(header):
                 raise ValueError(_field_count_message(path, reader.line_num, header, fields))
@@ -171,6 +198,18 @@ def _read_csv(path: Path, text: str) -> pd.DataFrame:
     frame = pd.DataFrame(rows, columns=header, dtype=object)
     frame.attrs["lines"] = lines
     return frame
+
+
+def _check_header(path: Path, line: int, header: list[str]) -> None:
+    """Refuse a header that names a column twice (pandas would keep both, and one of them
+    would be read as the answers' values)."""
+    seen: dict[str, int] = {}
+    for field, name in enumerate(header, start=1):
+        if name in seen:
+            raise ValueError(f"{path}, line {line} (the header): column {name!r} appears "
+                             f"twice (fields {seen[name]} and {field}); expected each column "
+                             "once")
+        seen[name] = field
 
 
 def _field_count_message(path: Path, line: int, header: list[str], fields: list[str]) -> str:

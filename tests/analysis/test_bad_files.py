@@ -56,6 +56,38 @@ def test_a_header_only_export_is_an_error_not_an_empty_report(tmp_path, capsys):
     assert "no answers to analyse (0 rows, 0 of them from preview sessions)" in line
 
 
+@pytest.mark.parametrize("document", [[], {"answers": []}])
+def test_an_empty_json_export_says_it_holds_no_answers(tmp_path, capsys, document):
+    path = tmp_path / "answers.json"
+    path.write_text(json.dumps(document))
+    line = refused(path, capsys)
+    assert "no answers to analyse (0 rows, 0 of them from preview sessions)" in line
+    assert "missing column" not in line
+
+
+def test_a_csv_header_naming_a_column_twice_is_refused(tmp_path, capsys, export_csv):
+    lines = export_csv.read_text(encoding="utf-8").splitlines()
+    header = lines[0].split(",")
+    second = header.index("playback_speed")
+    header[second] = "choice"  # the export's header with 'choice' again in a later field
+    path = tmp_path / "twice.csv"
+    path.write_text("\n".join([",".join(header), *lines[1:]]) + "\n")
+    line = refused(path, capsys)
+    assert line.endswith(f"{path}, line 1 (the header): column 'choice' appears twice (fields "
+                         f"{header.index('choice') + 1} and {second + 1}); expected each column "
+                         "once")
+
+
+def test_a_json_answer_naming_a_key_twice_is_refused(tmp_path, capsys, rows):
+    text = json.dumps(rows[:2])
+    path = tmp_path / "twice.json"
+    path.write_text(text.replace('"choice": "quixote"', '"choice": "quixote", "choice": "other"',
+                                 1))
+    line = refused(path, capsys)
+    assert line.endswith(f"{path}: key 'choice' appears twice in one object; expected each "
+                         "column once per answer")
+
+
 def test_an_all_preview_export_is_an_error(tmp_path, capsys, rows, write_export):
     path = tmp_path / "answers.csv"
     write_export(path, rows[-2:])
