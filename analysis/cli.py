@@ -12,6 +12,8 @@
   probability that every claim holds; conservative shares by default.
 
 Bad input ends the command with one line naming the file, the line and what was expected;
+a numeric option out of its range (an option that overrides a setting takes the setting's
+range) ends it with one line naming the option, before any work (:mod:`analysis.cli_options`);
 statistical warnings are printed as one line each.
 """
 
@@ -23,7 +25,18 @@ import sys
 import warnings
 from collections.abc import Callable
 
+from analysis.cli_options import in_range, one_line_errors
+from analysis.numeric_range import NumericRange
+from analysis.settings import setting_range
+
 __all__ = ["register"]
+
+MAX_ANSWERS = NumericRange(whole=True, low=3, high=100_000)
+"""Sizes per cell ``quixote power --max-answers`` may scan to (a plan starts at 3)."""
+COMPLETION = NumericRange(whole=False, low=0.0, high=1.0, low_included=False)
+"""Shares of the three conditions a participant may answer, for ``--completion``."""
+SECONDS = NumericRange(whole=False, low=0.0)
+"""Watch times for ``--min-watch-seconds``."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -43,12 +56,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     analyze.add_argument("--out", metavar="DIR",
                          help="write report.md, tables (CSV, LaTeX) and figures (PNG, SVG)")
     analyze.add_argument("--json", action="store_true", help="print the results as JSON")
-    analyze.add_argument("--min-watch-seconds", type=float, metavar="S",
+    analyze.add_argument("--min-watch-seconds", type=in_range(SECONDS), metavar="S",
                          help="leave out answers whose two replays did not each play at least "
                               "S seconds by the server's clock (first/second_server_seconds)")
     analyze.add_argument("--settings", metavar="FILE",
                          help="analysis settings (default: analysis/data/analysis.toml)")
     analyze.set_defaults(handler=_with_readable_warnings(run_analyze, "analyze"))
+    one_line_errors(analyze)
 
     power = subparsers.add_parser(
         "power", help="answers and participants needed so that every claim holds",
@@ -62,23 +76,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     shares.add_argument("--paper-shares", action="store_true",
                         help="the paper's observed shares (default: conservative shares, the "
                              "paper's moved towards uniform; see the settings file)")
-    power.add_argument("--test", choices=("chisquare", "decisive"), default="chisquare",
-                       help="the claim's test: chi-square against uniform (the paper's) or "
-                            "the directional binomial test among decisive answers")
-    power.add_argument("--power", type=float, help="target power (default 0.8)")
-    power.add_argument("--alpha", type=float, help="significance level (default 0.05)")
-    power.add_argument("--simulations", type=int,
+    power.add_argument("--test", choices=("uniform", "chisquare", "decisive"),
+                       default="uniform",
+                       help="the claim's test: the test against uniform the report reads "
+                            "(exact multinomial below 15 answers, the paper's chi-square from "
+                            "15; the default), the chi-square at every size, or the "
+                            "directional binomial test among decisive answers")
+    power.add_argument("--power", type=in_range(setting_range("target_power")),
+                       help="target power, above 0 and below 1 (default 0.8)")
+    power.add_argument("--alpha", type=in_range(setting_range("alpha")),
+                       help="significance level, above 0 and below 1 (default 0.05)")
+    power.add_argument("--simulations", type=in_range(setting_range("simulations")),
                        help="simulated studies where not exact, and for the family (4000)")
-    power.add_argument("--seed", type=int, help="random seed (default 0)")
-    power.add_argument("--max-answers", type=int, default=400,
-                       help="largest sample size per cell scanned (default 400)")
-    power.add_argument("--completion", type=float, default=1.0,
+    power.add_argument("--seed", type=in_range(setting_range("power_seed")),
+                       help="random seed, a whole number from 0 (default 0)")
+    power.add_argument("--max-answers", type=in_range(MAX_ANSWERS), default=400,
+                       help="largest sample size per cell scanned, 3 to 100000 (default 400)")
+    power.add_argument("--completion", type=in_range(COMPLETION), default=1.0,
                        help="share of the three conditions a participant answers, for the "
                             "participant count (default 1; the paper's was 0.8)")
     power.add_argument("--settings", metavar="FILE",
                        help="analysis settings (default: analysis/data/analysis.toml)")
     power.add_argument("--json", action="store_true", help="print the results as JSON")
     power.set_defaults(handler=_with_readable_warnings(run_power, "power"))
+    one_line_errors(power)
 
 
 def _with_readable_warnings(handler: Callable[[argparse.Namespace], int],
@@ -143,6 +164,14 @@ def run_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+_TEST_NAMES = {
+    "uniform": "test against uniform the report reads (exact multinomial p-value below 15 "
+               "answers, chi-square from 15)",
+    "chisquare": "chi-square test against uniform",
+    "decisive": "directional test among the decisive answers (exact binomial)",
+}
+
+
 def _parse_shares(text: str) -> tuple[float, float, float]:
     try:
         values = tuple(float(part) for part in text.split(","))
@@ -196,9 +225,9 @@ def run_power(args: argparse.Namespace) -> int:
         json.dump(document, sys.stdout, indent=2)
         print()
         return 0
-    print(f"Power plan for the {plan.test} test, target power {target:g} at alpha {alpha:g} "
-          f"({len(plan.cells)} claims; shares: {rule}).")
-    print(f"Answers per cell from which the power stays above {target:g} (exact up to "
+    print(f"Power plan for the {_TEST_NAMES[plan.test]}, target power {target} at alpha "
+          f"{alpha:g} ({len(plan.cells)} claims; shares: {rule}).")
+    print(f"Answers per cell from which the power stays above {target} (exact up to "
           f"{settings.exact_up_to} answers, scanned to {args.max_answers}):")
     for c in plan.cells:
         shares_text = "/".join(f"{s:.2f}" for s in c.shares)
@@ -207,13 +236,23 @@ def run_power(args: argparse.Namespace) -> int:
         line = (f"  {c.comparison:>8} {c.condition:>2}  shares {shares_text}: {plain} "
                 f"answers (at Holm's alpha/{len(plan.cells)}: {holm})")
         if c.holm_power is not None:
-            line += (f"; at the plan's size, power {c.power:.3f}, after Holm "
-                     f"{c.holm_power:.3f} (simulated)")
+            line += (f"; at the plan's size, power {_probability_text(c.power)}, after Holm "
+                     f"{_probability_text(c.holm_power)} (simulated)")
         print(line)
     if plan.answers_per_cell is None:
-        print(f"Not every claim reaches power {target:g} by {args.max_answers} answers per cell.")
+        print(f"Not every claim reaches power {target} by {args.max_answers} answers per cell.")
         return 0
     print(f"Plan: {plan.answers_per_cell} answers per cell, {plan.participants} participants "
           f"(completion {args.completion:g}); probability that every claim holds after Holm's "
-          f"correction: {plan.every_claim:.3f} ({simulations} simulated studies).")
+          f"correction: {_probability_text(plan.every_claim)} ({simulations} simulated "
+          "studies).")
     return 0
+
+
+def _probability_text(value: float) -> str:
+    """A probability to three decimals that never prints as a certainty it is not."""
+    if 0.9995 <= value < 1:
+        return "> 0.999"
+    if 0 < value < 0.0005:
+        return "< 0.001"
+    return f"{value:.3f}"

@@ -30,6 +30,7 @@ from analysis.family_of_tests import ChoiceTest
 from analysis.figures import plot_ranking, plot_shares, save_figure
 from analysis.order_effect import order_effect_frame
 from analysis.participant_tests import ParticipantTest
+from analysis.ranking import Ranking
 from analysis.study_analysis import StudyAnalysis
 from analysis.tables import (
     AGENT_NAMES,
@@ -68,6 +69,10 @@ _LATEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$",
 
 def _p(value: float) -> str:
     return f"{value:.3g}"
+
+
+def _p_or_dash(value: float | None) -> str:
+    return "-" if value is None else _p(value)
 
 
 def _leaning_phrase(test: ChoiceTest) -> str:
@@ -167,21 +172,18 @@ def results_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
         "n": t.chisquare.n, "Quixote": t.counts["quixote"], "Other": t.counts["other"],
         "Both": t.counts["both"], "chi-square": f"{t.chisquare.statistic:.2f}",
         "p": _p(t.chisquare.pvalue), "p (Holm)": _p(t.holm_pvalue),
-        "p (exact)": _p(t.exact_pvalue), "Cohen's w": f"{t.cohens_w:.2f}",
+        "p (exact)": _p_or_dash(t.exact_pvalue), "Cohen's w": f"{t.cohens_w:.2f}",
     } for t in tests])
 
 
 def claims_table(tests: Sequence[ChoiceTest]) -> pd.DataFrame:
     """The tests that match the claims: decisive answers and the equivalence test."""
-    def _maybe(value: float | None) -> str:
-        return "-" if value is None else _p(value)
-
     return pd.DataFrame([{
         "Comparison": f"Quixote vs {agent_name(t.comparison)}", "Condition": t.condition,
         "Quixote": t.decisive.quixote, "Other": t.decisive.other,
-        "p (binomial)": _maybe(t.decisive.pvalue),
-        "p (binomial, Holm)": _maybe(t.decisive_holm_pvalue),
-        f"p (TOST, +-{t.equivalence.margin:g})": _maybe(t.equivalence.pvalue),
+        "p (binomial)": _p_or_dash(t.decisive.pvalue),
+        "p (binomial, Holm)": _p_or_dash(t.decisive_holm_pvalue),
+        f"p (TOST, +-{t.equivalence.margin:g})": _p_or_dash(t.equivalence.pvalue),
     } for t in tests])
 
 
@@ -190,8 +192,26 @@ def ranking_table(analysis: StudyAnalysis) -> pd.DataFrame:
     level = f"{analysis.ranking.confidence:.0%}"
     return pd.DataFrame([{
         "Rank": rank, "Agent": agent_name(a.agent), "Log-strength": f"{a.strength:+.2f}",
-        f"{level} interval": f"[{a.ci_low:+.2f}, {a.ci_high:+.2f}]",
+        f"{level} interval": ("not estimable" if a.ci_low is None or a.ci_high is None
+                              else f"[{a.ci_low:+.2f}, {a.ci_high:+.2f}]"),
     } for rank, a in enumerate(analysis.ranking, start=1)])
+
+
+def _unidentified_resamples_note(ranking: Ranking) -> str:
+    """What the resamples without finite strengths did to the intervals ('' if none)."""
+    count = ranking.unidentified_resamples
+    if not ranking.identified or not count:
+        return ""
+    agent, unlinked = ranking.unlinked[0]
+    what = (f" {count} of the {ranking.bootstrap} resamples ({count / ranking.bootstrap:.0%}) "
+            "have no finite strengths: some agent had only wins, only losses or no answers "
+            f"in them (most often {agent_name(agent)}, in {unlinked})")
+    if ranking.intervals_estimable:
+        return f"{what}; each is counted at both ends of the intervals, which are wider for it."
+    beyond = (1 - ranking.confidence) / 2
+    return (f"{what}, more than the {beyond:.1%} a {ranking.confidence:.0%} interval leaves "
+            f"beyond each end: the intervals are not estimable. More answers against "
+            f"{agent_name(agent)} would make them so; so would leaving it out.")
 
 
 def participant_line(test: ParticipantTest) -> str:
@@ -302,7 +322,8 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
         "Chi-square goodness of fit against the uniform distribution (scipy.stats.chisquare), "
         "per comparison and condition; p (Holm) is corrected over the family of "
         f"{len(analysis.tests)} tests; p (exact) is the exact multinomial p-value (outcomes "
-        "ordered by probability); Cohen's w is the effect size (0.1 small, 0.3 medium, "
+        "ordered by probability; '-' for a cell too large to enumerate, where the chi-square "
+        "p-value is read); Cohen's w is the effect size (0.1 small, 0.3 medium, "
         "0.5 large).", "",
         markdown_table(results), "",
         f"Shares of answers with Goodman's simultaneous {analysis.tests.confidence:.0%} "
@@ -330,7 +351,8 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
               + ("" if analysis.ranking.identified else
                  " Not yet identified: some agent has only wins or only losses, so its "
                  "strength has no finite estimate and the numbers below are where the "
-                 "optimiser stopped; read the order only."), "",
+                 "optimiser stopped; read the order only, and no interval is estimable.")
+              + _unidentified_resamples_note(analysis.ranking), "",
               markdown_table(ranking_table(analysis)), ""]
     parts += ["## Participants, not answers", "",
               "Participants give up to three answers each and have their own leanings, so "
@@ -350,7 +372,7 @@ def _render(analysis: StudyAnalysis, printed: dict[str, pd.DataFrame], results: 
                          f"the second ({effect.ties} ties, {effect.unknown} unknown left out); "
                          f"p = {_p(effect.pvalue)}.")
     parts += ["", "## Checks on the data", ""] + [f"- {c}" for c in analysis.checks]
-    if any(t.chisquare.expected[0] < 5 for t in analysis.tests):
+    if any(t.small_sample for t in analysis.tests):
         parts.append("- Some expected counts are under 5: read the exact p-values there.")
     if figure_names:
         parts += ["", "## Figures", ""] + [f"![{name}]({name})" for name in figure_names]
