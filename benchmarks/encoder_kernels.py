@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine_load import load_average
 
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "data" / "pharmacy_world_stories.txt"
 
@@ -54,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stories", type=Path, default=SHIPPED)
     args = parser.parse_args(argv)
-    print("load average %.2f %.2f %.2f; %s" % (*os.getloadavg(), args.stories))
+    print(f"load average {load_average()}; {args.stories}")
     with tempfile.TemporaryDirectory() as work:
         for precision in ("float32", "float64"):
             here, generic = Path(work, f"{precision}-here.npy"), Path(work, f"{precision}-gen.npy")

@@ -30,6 +30,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from machine_load import load_average
+
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "data" / "pharmacy_world_stories.txt"
 _POOLS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 VARIANTS: dict[str, dict[str, str]] = {
@@ -82,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [v for v in names if v not in VARIANTS]
     if unknown or not names:
         parser.error(f"unknown variant(s) {unknown}; expected some of {', '.join(VARIANTS)}")
-    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; {args.stories}, "
+    print(f"load average {load_average()}; {args.stories}, "
           f"{args.episodes:,} episodes", flush=True)
     with tempfile.TemporaryDirectory() as work:
         results = {}

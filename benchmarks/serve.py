@@ -17,6 +17,11 @@ cost of one answer without HTTP: the comparisons phase's ``answer`` step called 
 thread. ``--server waitress --threads 8`` against waitress's default 32 shows what the
 thread count does to the group commit.
 
+Last of the HTTP part, a kill round: the clients answer fresh sessions as fast as they can,
+and a second into it the server and its workers are killed together (SIGKILL to the process
+group, as a power cut or the OOM killer would); every answer acknowledged before the kill
+must then be in the database.
+
 ``--workers N`` serves the same study with gunicorn instead: N worker processes (gthread,
 ``--threads`` each) built by ``study_server.serving.wsgi``, sharing the SQLite file through its
 locking, or the PostgreSQL database given with ``--db`` (emptied first).
@@ -29,6 +34,7 @@ import json
 import multiprocessing
 import os
 import re
+import signal
 import socket
 import sqlite3
 import subprocess
@@ -37,11 +43,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from machine_load import load_average
+
 from study_server.serving.listen import DEFAULT_THREADS, SERVERS, server_description
 
 SECRET = "benchmark-secret-key"
 TOKEN = "benchmark-researcher-token"
 IN_PROCESS_SESSIONS = 300
+KILL_SESSIONS_PER_CLIENT = 200
+"""Sessions each client may answer in the kill round (far more than it gets through)."""
+KILL_AFTER_SECONDS = 1.0
 
 
 def make_replays(folder: Path) -> Path:
@@ -98,7 +109,7 @@ def start_server(folder: Path, replays: Path, url: str, threads: int | None,
             [sys.executable, "-m", "quixote", "serve", "--port", "0", "--instance",
              str(folder / "instance"), "--replays", str(replays), "--db", url,
              *(["--threads", str(threads)] if threads else []), *extra],
-            stdout=output, stderr=subprocess.STDOUT, env=env)
+            stdout=output, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
         found = re.search(r"participant URL: http://127\.0\.0\.1:(\d+)/", log.read_text())
@@ -138,7 +149,7 @@ def start_workers(folder: Path, replays: Path, url: str, workers: int, threads: 
             [sys.executable, "-m", "gunicorn", "--bind", f"127.0.0.1:{port}", "--workers",
              str(workers), "--worker-class", "gthread", "--threads", str(threads),
              "--backlog", "512", "study_server.serving.wsgi:app_from_environment()"],
-            stdout=output, stderr=subprocess.STDOUT, env=env)
+            stdout=output, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and process.poll() is None:
         if log.read_text().count("Booting worker") >= workers:
@@ -205,6 +216,48 @@ def _client(job) -> list[float]:
     last_received = time.time()
     sock.close()
     return latencies, first_sent, last_received
+
+
+def _kill_client(job) -> list[str]:
+    """One client of the kill round: answers one after another until the server is gone;
+    the comparison tokens of the answers acknowledged (HTTP 200)."""
+    port, requests, start_at = job
+    sock = socket.create_connection(("127.0.0.1", port), timeout=60)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    while time.time() < start_at:
+        time.sleep(0.001)
+    acknowledged, buffer = [], b""
+    try:
+        for request in requests:
+            sock.sendall(encode_request(*request))
+            status, buffer = read_response(sock, buffer)
+            if status == 200:
+                acknowledged.append(request[1].split("/")[3])
+    except (OSError, RuntimeError):  # the server was killed
+        pass
+    finally:
+        sock.close()
+    return acknowledged
+
+
+def kill_round(pool, port: int, process: subprocess.Popen, url: str,
+               per_client: list[list]) -> tuple[int, int]:
+    """Answers from every client; :data:`KILL_AFTER_SECONDS` in, SIGKILL to the server's
+    process group. Returns (answers acknowledged, of them not in the database)."""
+    start_at = time.time() + 0.5
+    running = pool.map_async(_kill_client, [(port, r, start_at) for r in per_client])
+    time.sleep(max(0.0, start_at + KILL_AFTER_SECONDS - time.time()))
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait(timeout=30)
+    acknowledged = {token for tokens in running.get(timeout=120) for token in tokens}
+    import sqlalchemy as sa
+
+    engine = sa.create_engine(url)
+    with engine.connect() as connection:
+        stored = {row[0] for row in connection.execute(
+            sa.text("SELECT comparison_token FROM answers"))}
+    engine.dispose()
+    return len(acknowledged), len(acknowledged - stored)
 
 
 def run_phase(pool, port: int, per_client: list[list]) -> tuple[float, list[float]]:
@@ -289,6 +342,7 @@ def main() -> None:
     parser.add_argument("--db", metavar="URL", help="a PostgreSQL database to use (emptied "
                         "first) instead of a fresh SQLite file")
     args = parser.parse_args()
+    load_before = load_average()
     sessions_per_client = -(-args.answers_per_client // 3)
     with tempfile.TemporaryDirectory(dir=Path.cwd()) as tmp:  # on the project's disk
         folder = Path(tmp)
@@ -297,9 +351,12 @@ def main() -> None:
         if args.db:
             empty_postgres(args.db)
         replays = make_replays(folder)
-        clients = prepare_sessions(folder, replays, url,
-                                   args.clients * sessions_per_client + IN_PROCESS_SESSIONS)
-        clients, alone = clients[:-IN_PROCESS_SESSIONS], clients[-IN_PROCESS_SESSIONS:]
+        kill_sessions = args.clients * KILL_SESSIONS_PER_CLIENT
+        clients = prepare_sessions(folder, replays, url, args.clients * sessions_per_client
+                                   + IN_PROCESS_SESSIONS + kill_sessions)
+        clients, alone, doomed = (clients[:args.clients * sessions_per_client],
+                                  clients[-IN_PROCESS_SESSIONS - kill_sessions:-kill_sessions],
+                                  clients[-kill_sessions:])
         if args.workers:
             process, port = start_workers(folder, replays, url, args.workers,
                                           args.threads or DEFAULT_THREADS)
@@ -313,10 +370,14 @@ def main() -> None:
                 answer_time, answer_lat = run_phase(pool, port, per_client)
                 hello = [[("GET", "/healthz", None, {})] * len(r) for r in per_client]
                 hello_time, hello_lat = run_phase(pool, port, hello)
+                stored = count_answers(url)
+                killed = kill_round(pool, port, process, url,
+                                    [answer_requests(doomed[i::args.clients])
+                                     for i in range(args.clients)])
         finally:
-            process.terminate()
-            process.wait(timeout=30)
-        stored = count_answers(url)
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGTERM)
+                process.wait(timeout=30)
         one_answer = answer_in_process(folder, replays, url, alone)
         if args.db:
             storage = "PostgreSQL"
@@ -327,6 +388,7 @@ def main() -> None:
     answers_rate = len(answer_lat) / answer_time
     hello_rate = len(hello_lat) / hello_time
     server = server_label(args.server, args.workers, args.threads)
+    print(f"load average {load_average()} (before the run: {load_before})")
     print(f"server: {server}; {storage}; {args.clients} concurrent clients on 127.0.0.1")
     print(f"answers stored: {stored} of {len(answer_lat)} acknowledged")
     print(f"answer endpoint:  {answers_rate:8.0f} answers/s  p50 "
@@ -338,6 +400,10 @@ def main() -> None:
     print(f"answers / hello: {answers_rate / hello_rate:.2f}")
     print(f"the answer step alone (one thread, no HTTP, {3 * IN_PROCESS_SESSIONS} answers): "
           f"{one_answer * 1e3:.2f} ms per answer")
+    print(f"kill -9 round: {killed[0]} answers acknowledged before the server was killed, "
+          f"{killed[1]} of them lost")
+    if killed[1]:
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import sys
 import tempfile
@@ -31,6 +30,8 @@ import time
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+
+from machine_load import load_average
 
 from agents.story_learning.evaluation import GoldClustering, evaluate
 from agents.story_learning.reading import read_stories_text
@@ -162,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     splits = ("dev", "heldout") if args.split == "all" else (args.split,)
     without = frozenset(e.strip() for e in args.without.split(",") if e.strip())
     paths = sorted(p for s in splits for p in (args.corpora / s).glob("*/stories.jsonl"))
-    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+    print(f"load average {load_average()}; "
           f"{len(paths)} corpora ({', '.join(splits)})"
           + (f", without {', '.join(sorted(without))}" if without else ""), flush=True)
     rows = []
