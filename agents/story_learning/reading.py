@@ -14,6 +14,10 @@ Formats (``format=``):
 - ``auto``: ``jsonl`` when the first non-blank character is ``{``; ``numbered`` when most
   non-blank lines start with a number and a space; ``plain`` otherwise.
 
+Every sentence's text is normalised as the writing phase stores it
+(:func:`agents.story_learning.sentence_text.normalise_sentence`: NFC, zero-width characters
+dropped, white space tidied); a sentence left empty by that is dropped.
+
 Bad input raises :class:`StoryFormatError`, naming the source, the line (1-based) and, for
 text that is not UTF-8, the byte offset.
 """
@@ -26,6 +30,8 @@ from collections.abc import Callable, Iterable
 from functools import cached_property
 from pathlib import Path
 
+from agents.story_learning.numbered_format import NUMBERED_LINE, STORY_SEPARATOR
+from agents.story_learning.sentence_text import normalise_sentence
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.text_files import byte_position
 
@@ -34,9 +40,6 @@ __all__ = ["FORMATS", "StoryFormatError", "detect_format", "read_stories", "read
 
 FORMATS = ("auto", "plain", "numbered", "jsonl")
 """The values ``format=`` accepts."""
-
-_NUMBERED = re.compile(r"^\s*(\d+)\s+(\S.*?)\s*$")
-_END = "###"
 
 
 class StoryFormatError(ValueError):
@@ -81,7 +84,8 @@ def read_stories_text(text: str, source: str, format: str = "auto") -> WrittenCo
         format = detect_format(text)
     reader: Callable[[list[str], str, _Splitter], list[WrittenStory]] = {
         "plain": _read_plain, "numbered": _read_numbered, "jsonl": _read_jsonl}[format]
-    stories = reader(text.splitlines(), source, _Splitter())
+    # a story all of whose sentences normalise to nothing (zero-width characters) is none
+    stories = [s for s in reader(text.splitlines(), source, _Splitter()) if s.sentences]
     if not stories:
         raise StoryFormatError(f"no story with a sentence in it (read as {format})",
                                source=source)
@@ -92,8 +96,8 @@ def detect_format(text: str) -> str:
     """``jsonl``, ``numbered`` or ``plain``, from the text's look (see the module's doc)."""
     if text.lstrip().startswith("{"):
         return "jsonl"
-    lines = [ln for ln in text.splitlines() if ln.strip() and ln.strip() != _END]
-    numbered = sum(1 for ln in lines if _NUMBERED.match(ln))
+    lines = [ln for ln in text.splitlines() if ln.strip() and ln.strip() != STORY_SEPARATOR]
+    numbered = sum(1 for ln in lines if NUMBERED_LINE.match(ln))
     return "numbered" if lines and numbered * 2 > len(lines) else "plain"
 
 
@@ -134,8 +138,9 @@ class _Splitter:
 
 
 def _story(story_id: str, texts: Iterable[tuple[str, str]]) -> WrittenStory:
+    normalised = ((sid, normalise_sentence(t)) for sid, t in texts)
     sentences = tuple(Sentence(id=sid, story=story_id, position=i, text=t)
-                      for i, (sid, t) in enumerate(texts))
+                      for i, (sid, t) in enumerate((sid, t) for sid, t in normalised if t))
     return WrittenStory(id=story_id, sentences=sentences)
 
 
@@ -154,7 +159,7 @@ def _plain_sentences(lines: list[str], splitter: _Splitter) -> list[str]:
 def _read_plain(lines: list[str], source: str, splitter: _Splitter) -> list[WrittenStory]:
     blocks: list[list[str]] = [[]]
     for line in lines:
-        if not line.strip() or line.strip() == _END:
+        if not line.strip() or line.strip() == STORY_SEPARATOR:
             if blocks[-1]:
                 blocks.append([])
         else:
@@ -182,10 +187,10 @@ def _read_numbered(lines: list[str], source: str, splitter: _Splitter) -> list[W
         stripped = line.strip()
         if not stripped:
             continue
-        if stripped == _END:
+        if stripped == STORY_SEPARATOR:
             close()
             continue
-        match = _NUMBERED.match(line)
+        match = NUMBERED_LINE.match(line)
         if match is None:
             raise StoryFormatError(f"expected '<id> <sentence>' or '###', got {stripped[:60]!r}",
                                    source=source, line=number)
