@@ -7,7 +7,7 @@ import pytest
 from sqlalchemy import inspect, select
 
 from study_server.design import DesignError, load_design, parse_design
-from study_server.phases.writing.validation import check_story, clean_line, split_sentences
+from study_server.phases.writing.validation import check_draft, check_story, split_sentences
 from study_server.storage.db import create_study_engine, now_iso, sqlite_url
 from study_server.storage.schema import SCHEMA_VERSION, init_db, metadata
 from study_server.storage.tables import schema_version
@@ -30,10 +30,11 @@ def test_split_sentences(text, expected):
     assert split_sentences(text, ABBREVIATIONS) == expected
 
 
-def test_clean_line_drops_control_characters_and_keeps_markup():
-    assert clean_line("a\tb\x00c\x1bd\x7fe\x9f<i>f</i>") == "a bcde<i>f</i>"
-    assert clean_line("Cafe\u0301") == "Caf\u00e9"  # NFC
-    assert clean_line("a\ud800b\U0001f600") == "ab\U0001f600"
+def test_lines_are_normalised_as_the_story_reader_normalises():
+    design = load_design().phase_settings["writing"]
+    assert check_draft(["a\tb\x00c\x1bd\x7fe\x9f<i>f</i>", "Cafe\u0301", "a\ud800b\U0001f600",
+                        "home\u200b."], design) == ["a bcde<i>f</i>", "Caf\u00e9",
+                                                    "ab\U0001f600", "home."]
 
 
 def test_check_story_tidies_spaces_and_drops_empty_lines():
@@ -41,6 +42,28 @@ def test_check_story_tidies_spaces_and_drops_empty_lines():
     lines = ["  Sam  woke up. ", "", "Sam went out.", "Sam paid.", "\t", "Sam ate.", "Sam slept."]
     assert check_story(lines, design) == ["Sam woke up.", "Sam went out.", "Sam paid.",
                                           "Sam ate.", "Sam slept."]
+
+
+@pytest.mark.parametrize(("line", "message"), [
+    (".", "line 3 ('.') has no letters; expected a sentence in words"),
+    ("a", "line 3 ('a') has 1 word; expected a sentence of at least 2 words"),
+    ("\u3164\u3164", "line 3 ('\\u3164\\u3164') has no letters"),
+    ("\u0301", "line 3 ('\\u0301') has no letters"),
+    ("###", "line 3 ('###') is '###', the story separator of the numbered export"),
+    ("Sam paid. Sam left.", "line 3 ('Sam paid. Sam left.') holds more than one sentence"),
+])
+def test_a_line_that_is_no_sentence_is_named_by_its_place(line, message):
+    design = load_design().phase_settings["writing"]
+    lines = ["Sam woke up.", "", line, "Sam went out.", "Sam paid.", "Sam ate.", "Sam slept."]
+    with pytest.raises(ValueError) as caught:
+        check_story(lines, design)
+    assert message in str(caught.value)
+
+
+def test_zero_width_lines_are_empty_lines():
+    design = load_design().phase_settings["writing"]
+    with pytest.raises(ValueError, match="the story has 0 sentences; expected at least 5"):
+        check_story(["\u200b", "\ufeff\u200d", " \u2060 "] * 2, design)
 
 
 def test_the_default_writing_section():

@@ -11,9 +11,10 @@ import json
 import pytest
 from sqlalchemy import select, text
 
+from agents.story_learning.reading import read_stories_text
 from study_server import create_app
 from study_server.phases.writing.storage import stories
-from study_server.storage.db import create_study_engine
+from study_server.storage.db import create_study_engine, write_transaction
 from study_server.storage.schema import metadata
 
 STORY = ["Sam woke up with a cough.", "Sam walked to the clinic.", "Dr. Lee examined Sam.",
@@ -58,7 +59,7 @@ def test_a_writing_study_from_consent_to_the_completion_code(make_app, kit):
     assert story["limits"] == {"min_sentences": 5, "max_sentences": 30,
                                "max_sentence_chars": 120, "abbreviations": [
                                    "Dr.", "Mr.", "Mrs.", "Ms.", "St.", "Prof.", "Jr.", "Sr.",
-                                   "e.g.", "i.e."]}
+                                   "e.g.", "i.e."], "min_words": 2}
     assert draft(person, STORY[:2], 0).get_json() == {"saved": True, "revision": 1}
     assert draft(person, [*STORY[:3], ""], 1).get_json()["revision"] == 2
     # a reload, and another device with the same session cookie, see the same draft
@@ -144,7 +145,16 @@ BAD = [
     ("submit", [*STORY[:4], LONG], 400, "line 5 has"),
     ("submit", [" ".join(STORY)] * 5, 400, "line 1 has 129 characters"),  # a pasted wall
     ("submit", [*STORY[:4], "Sam paid. Sam went home."], 400,
-     "sentence 5 ('Sam paid. Sam went home.') holds more than one sentence"),
+     "line 5 ('Sam paid. Sam went home.') holds more than one sentence"),
+    # junk is no story: each class of line that is not a sentence, named by its line
+    ("submit", ["."] * 5, 400, "line 1 ('.') has no letters"),
+    ("submit", ["a"] * 5, 400, "line 1 ('a') has 1 word; expected a sentence of at least 2"),
+    ("submit", ["\u3164"] * 5, 400, "line 1 ('\\u3164') has no letters"),
+    ("submit", ["\u0301"] * 5, 400, "line 1 ('\\u0301') has no letters"),
+    ("submit", ["\u200b"] * 5, 400, "the story has 0 sentences; expected at least 5"),
+    ("submit", [*STORY[:2], "", "###", *STORY[2:]], 400,
+     "line 4 ('###') is '###', the story separator of the numbered export"),
+    ("submit", [*STORY[:4], "\u200b###\u200b"], 400, "line 5 ('###') is '###'"),
 ]
 
 
@@ -205,7 +215,7 @@ def test_markup_is_stored_as_text_and_shown_escaped_control_characters_dropped(m
     (row,) = kit.rows(app, select(stories))
     assert row.sentences == ['<script>alert("x")</script> Sam woke up.',
                              "Sam walked to the clinic.", "Sam & Dr. Lee talked.",
-                             "Sam bought 'medicine'.", "Sam went home\u200b."]
+                             "Sam bought 'medicine'.", "Sam went home."]
     page = researcher(app, kit).get("/researcher/stories").get_data(as_text=True)
     assert "&lt;script&gt;alert(&#34;x&#34;)&lt;/script&gt; Sam woke up." in page
     assert "<script>alert" not in page
@@ -262,6 +272,51 @@ def test_exports_number_sentences_uniquely_and_stably_and_pseudonymise(make_app,
     overview = client.get("/researcher/").get_data(as_text=True)
     assert 'href="/researcher/stories"' in overview
     assert app.test_client().get("/researcher/stories.jsonl").status_code == 403
+
+
+WRITTEN = [
+    ["Sam woke up \u00e0 l'aube \U0001f912.", 'Sam said "Go." to Dr. Lee.',
+     "Sam <i>walked</i> & ran.", "12 pills cost 3.50 dollars, Sam said.", "### Sam went home."],
+    ["Сэм проснулся рано.", "山田さんは 病院へ行った。", "Sam didn't pay for the X-ray.",
+     "Sam\u200b paid\ufeff the Cafe\u0301.", "  Sam   slept.  ", "Sam left."],
+]
+
+
+def test_exports_read_back_as_the_stories_stored(make_app, kit):
+    app = make_app(**WRITING)
+    for index, lines in enumerate(WRITTEN):
+        person = kit.Participant(app.test_client(), f"?PROLIFIC_PID=reader{index}")
+        to_writing(person)
+        assert submit(person, lines).status_code == 200
+    stored = [row.sentences for row in kit.rows(app, select(stories).order_by(
+        stories.c.number))]
+    assert stored[1][3:5] == ["Sam paid the Caf\u00e9.", "Sam slept."]  # normalised
+    client = researcher(app, kit)
+    for kind in ("txt", "jsonl"):
+        text = client.get(f"/researcher/stories.{kind}").get_data(as_text=True)
+        corpus = read_stories_text(text, f"stories.{kind}")
+        assert [[s.text for s in story.sentences] for story in corpus.stories] == stored
+    numbered = read_stories_text(client.get("/researcher/stories.txt").get_data(as_text=True),
+                                 "stories.txt")
+    assert [s.id for s in numbered.stories[0].sentences] == ["101", "102", "103", "104", "105"]
+
+
+def test_a_numbered_export_that_would_be_misread_is_refused_naming_the_line(make_app, kit):
+    app = make_app(**WRITING)
+    person = kit.Participant(app.test_client())
+    to_writing(person)
+    assert submit(person, STORY).status_code == 200
+    old = [*STORY[:2], "###", *STORY[2:]]  # as a story stored before the rules could hold
+    with write_transaction(app.extensions["quixote"].engine) as connection:
+        connection.execute(stories.update().values(sentences=old, draft=old))
+    client = researcher(app, kit)
+    response = client.get("/researcher/stories.txt")
+    assert response.status_code == 409
+    assert response.get_json()["error"].startswith(
+        "story 1, line 3: sentence 103 is '###', the numbered format's story separator")
+    assert "stories.jsonl holds it as stored" in response.get_json()["error"]
+    (exported,) = client.get("/researcher/stories.jsonl").get_data(as_text=True).splitlines()
+    assert json.loads(exported)["sentences"] == old
 
 
 def test_stories_are_stored_and_exported_on_postgresql(postgres_url, tmp_path, kit):

@@ -108,6 +108,15 @@ def test_a_participant_writes_a_story_in_chromium(browser, writing_server, kit, 
     assert "Not pasted: it has a sentence of" in page.text_content("#error")
     assert len(lines_of(page)) == 5
     page.click('button[aria-label="Move down sentence 2"]')  # the bank after the clinic
+    for junk, problem in (("###", "Not a sentence: write it in words."),
+                          ("\u3164\u3164", "Not a sentence: write it in words."),
+                          ("Sam", "a sentence has at least 2 words")):
+        page.click("#add-line")  # not a sentence: said on its line, and no submitting
+        page.keyboard.type(junk)
+        assert problem in page.text_content("#lines li:nth-child(6) .problem")
+        assert page.is_disabled("#submit")
+        page.click('button[aria-label="Delete sentence 6"]')
+    assert page.is_enabled("#submit")
     page.click("#add-line")
     page.keyboard.type("Sam danced.")
     page.click('button[aria-label="Delete sentence 6"]')

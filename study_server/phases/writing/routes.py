@@ -4,7 +4,8 @@
 (``{"lines": [...], "revision": n}``), ``POST /api/story/submit`` (``{"lines": [...]}``); the
 researcher's ``/researcher/stories`` (the list with each story's state),
 ``/researcher/stories.json``, ``/researcher/stories.txt`` (numbered) and
-``/researcher/stories.jsonl`` (``?preview=include`` adds preview sessions' stories).
+``/researcher/stories.jsonl`` (``?preview=include`` adds preview sessions' stories; a
+numbered export that could not be read back as written is a 409 naming the story and line).
 """
 
 from __future__ import annotations
@@ -91,7 +92,11 @@ def stories_export(kind: str):
     if kind not in _EXPORTS:
         abort(404, description=f"no export {kind!r}; expected stories.txt or stories.jsonl")
     write, mimetype = _EXPORTS[kind]
-    return Response(write(_rows(), preview=_with_preview()),
+    try:
+        text = write(_rows(), preview=_with_preview())
+    except ValueError as error:  # a story stored before the rules refused what it holds
+        abort(409, description=str(error))
+    return Response(text,
                     mimetype=f"{mimetype}; charset=utf-8", headers={
                         "Content-Disposition": f'attachment; filename="stories.{kind}"'})
 

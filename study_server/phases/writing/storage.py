@@ -11,9 +11,12 @@ Exports hold the submitted stories of non-preview sessions (``preview=True`` add
 preview ones) in submission order. In the numbered format each sentence is a line
 ``<id> <sentence>`` and each story ends with a line ``###``; a sentence's id is its story's
 number x 100 + its line (story 12's third sentence is ``1203``), so ids are unique and never
-change when more stories arrive. In JSONL each story is ``{"id", "sentences",
-"participant", "submitted_at"}``; ``participant`` is the keyed hash of PROLIFIC_PID, as in
-the answer export.
+change when more stories arrive. A sentence that would not read back as written (the
+separator ``###``, which only a story stored before the writing phase refused it can hold)
+makes the numbered export a ``ValueError`` naming its story and line, rather than a file
+the reader misreads; the JSONL export holds every story as stored. In JSONL each story is
+``{"id", "sentences", "participant", "submitted_at"}``; ``participant`` is the keyed hash of
+PROLIFIC_PID, as in the answer export.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from typing import Any
 
 from sqlalchemy import JSON, Column, Connection, ForeignKey, Integer, Row, String, Table, select
 
+from agents.story_learning.numbered_format import STORY_SEPARATOR, numbered_line
 from study_server.journey_states import ACTIVE_STATES
 from study_server.storage.db import now_iso
 from study_server.storage.tables import metadata, sessions
@@ -82,13 +86,18 @@ def _submitted(rows: list[dict[str, Any]], preview: bool) -> list[dict[str, Any]
 
 
 def stories_numbered(rows: list[dict[str, Any]], preview: bool = False) -> str:
-    """The submitted stories in the numbered format (``<id> <sentence>``, ``###``)."""
+    """The submitted stories in the numbered format (``<id> <sentence>``, ``###``);
+    ``ValueError`` naming the story and line of a sentence that would not read back."""
     lines = []
     for row in _submitted(rows, preview):
         number = int(row["id"])
-        lines += [f"{number * 100 + index} {sentence}"
-                  for index, sentence in enumerate(row["sentences"], start=1)]
-        lines.append("###")
+        for index, sentence in enumerate(row["sentences"], start=1):
+            try:
+                lines.append(numbered_line(number * 100 + index, sentence))
+            except ValueError as error:
+                raise ValueError(f"story {number}, line {index}: {error}; the numbered export "
+                                 "cannot hold it (stories.jsonl holds it as stored)") from None
+        lines.append(STORY_SEPARATOR)
     return "".join(line + "\n" for line in lines)
 
 

@@ -4,19 +4,30 @@
 A story is one simple sentence per line. A draft (saved as the participant types) may hold
 empty or unfinished lines, but never more lines than a story may have nor a line longer
 than a sentence may be; a submitted story has between ``min_sentences`` and
-``max_sentences`` non-empty lines, each one sentence. Control characters are dropped (a tab
-becomes a space), as are lone surrogates, and nothing else is changed: markup is kept as the text it is, to be shown
-escaped. A line break inside a line is refused, since the numbered export is one sentence
-per line.
+``max_sentences`` non-empty lines, each one sentence. Every line is normalised as the story
+reader normalises what it reads (:mod:`agents.story_learning.sentence_text`: control
+characters, lone surrogates and zero-width characters dropped, a tab a space, NFC), and
+nothing else is changed: markup is kept as the text it is, to be shown escaped. A line break
+inside a line is refused, since the numbered export is one sentence per line. A submitted
+line that is not a sentence is refused, naming the line (its place among the lines sent) and
+what is wrong: it has no letters (".", "3", Hangul fillers, marks, invisible characters),
+fewer than :data:`~agents.story_learning.sentence_text.MIN_WORDS` words ("a"), or it is the
+numbered export's story separator ``###``.
 """
 
 from __future__ import annotations
 
 import re
-import unicodedata
 from dataclasses import dataclass
 from typing import Any
 
+from agents.story_learning.sentence_text import (
+    MIN_WORDS,
+    normalise_sentence,
+    normalise_text,
+    quoted,
+    sentence_problem,
+)
 from study_server.journey_states import MAX_BODY_BYTES
 
 __all__ = [
@@ -24,7 +35,6 @@ __all__ = [
     "WritingDesign",
     "check_draft",
     "check_story",
-    "clean_line",
     "split_sentences",
     "writing_settings",
 ]
@@ -56,7 +66,7 @@ class WritingDesign:
         """The limits, as the page and its script read them."""
         return {"min_sentences": self.min_sentences, "max_sentences": self.max_sentences,
                 "max_sentence_chars": self.max_sentence_chars,
-                "abbreviations": list(self.abbreviations)}
+                "abbreviations": list(self.abbreviations), "min_words": MIN_WORDS}
 
 
 def writing_settings(values: dict[str, Any]) -> tuple[WritingDesign, list[str]]:
@@ -85,13 +95,6 @@ def writing_settings(values: dict[str, Any]) -> tuple[WritingDesign, list[str]]:
     ), errors
 
 
-def clean_line(text: str) -> str:
-    """A line as stored: NFC, control characters and lone surrogates (which no UTF-8 file
-    can hold) dropped, a tab a space."""
-    text = unicodedata.normalize("NFC", text.replace("\t", " "))
-    return "".join(c for c in text if unicodedata.category(c) not in ("Cc", "Cs"))
-
-
 def split_sentences(text: str, abbreviations: tuple[str, ...] = ()) -> list[str]:
     """``text`` cut after each ., ! or ? that is followed by a space and a capital or digit
     (not after an abbreviation), and at each line break; empty pieces dropped."""
@@ -116,7 +119,7 @@ def _lines(value: Any) -> list[str]:
         if _LINE_BREAKS.search(line):
             raise ValueError(f"line {number} holds a line break; expected one sentence per "
                              "line")
-    return [clean_line(v) for v in value]
+    return [normalise_text(v) for v in value]
 
 
 def _short(value: Any) -> str:
@@ -143,15 +146,19 @@ def check_draft(value: Any, design: WritingDesign) -> list[str]:
 
 def check_story(value: Any, design: WritingDesign) -> list[str]:
     """A submitted story's sentences (empty lines dropped, spaces tidied); ``ValueError``
-    saying what is wrong."""
-    lines = [_SPACES.sub(" ", line).strip() for line in check_draft(value, design)]
-    sentences = [line for line in lines if line]
-    if len(sentences) < design.min_sentences:
-        raise ValueError(f"the story has {len(sentences)} sentence"
-                         f"{'' if len(sentences) == 1 else 's'}; expected at least "
+    saying what is wrong, naming the line by its place among the lines sent."""
+    lines = [(number, normalise_sentence(line))
+             for number, line in enumerate(check_draft(value, design), start=1)]
+    numbered = [(number, line) for number, line in lines if line]
+    if len(numbered) < design.min_sentences:
+        raise ValueError(f"the story has {len(numbered)} sentence"
+                         f"{'' if len(numbered) == 1 else 's'}; expected at least "
                          f"{design.min_sentences}, one per line")
-    for number, line in enumerate(sentences, start=1):
+    for number, line in numbered:
+        problem = sentence_problem(line)
+        if problem is not None:
+            raise ValueError(f"line {number} ({quoted(line)}) {problem}")
         if len(split_sentences(line, design.abbreviations)) > 1:
-            raise ValueError(f"sentence {number} ({_short(line)}) holds more than one "
+            raise ValueError(f"line {number} ({quoted(line)}) holds more than one "
                              "sentence; expected one sentence per line")
-    return sentences
+    return [line for _, line in numbered]

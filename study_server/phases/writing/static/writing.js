@@ -18,7 +18,13 @@
   const SAVE_DELAY_MS = 600;
   const RETRY_MS = 3000;
   const LINE_BREAKS = /[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]/;
-  const CONTROL = /[\u0000-\u0008\u000e-\u001f\u007f-\u009f]|\p{Cs}/gu;
+  const CONTROL = /[\u0000-\u0008\u000e-\u001f\u007f-\u009f\u200b-\u200d\u2060\ufeff]|\p{Cs}/gu;
+  // A letter that shows (not a Hangul filler or another default-ignorable code point), and a
+  // word: letters with their marks, an apostrophe or hyphen kept between two letters
+  // (agents/story_learning/sentence_text.py).
+  const LETTER = /(?=\p{L})\P{Default_Ignorable_Code_Point}/u;
+  const WORD = new RegExp("(?:" + LETTER.source + ")(?:\\p{M}|['\\-\u2019\u2010\u2011](?=" +
+                          LETTER.source + ")|" + LETTER.source + ")*", "gu");
   const SENTENCE_END = /[.!?]+["')\]]*\s+(?=["'(\[]?[A-Z0-9])/g;
 
   let lines = [];
@@ -71,6 +77,11 @@
   }
 
   function problemOf(line) {
+    if (line === "") { return ""; }
+    if (!LETTER.test(line)) { return "Not a sentence: write it in words."; }
+    if ((line.match(WORD) || []).length < limits.min_words) {
+      return "Not a sentence yet: a sentence has at least " + limits.min_words + " words.";
+    }
     if (line.length > limits.max_sentence_chars) {
       return "Too long: at most " + limits.max_sentence_chars + " characters.";
     }
