@@ -212,7 +212,9 @@ def main() -> None:
         folder = Path(tmp)
         database = folder / "play.sqlite3"
         design = folder / "design.toml"
-        design.write_text('[study]\nphases = ["play"]\n')
+        # no floor on the time between steps: this measures the server, and --think-ms 0
+        # sends steps sooner than the shipped design lets a person (play.min_step_seconds)
+        design.write_text('[study]\nphases = ["play"]\n[play]\nmin_step_seconds = 0\n')
         disk = fsync_latency(folder)
         players = prepare_players(folder, database, design, args.players)
         url = f"sqlite:///{database}"

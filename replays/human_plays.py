@@ -9,9 +9,12 @@ every replay it is re-simulated when loaded.
 
 A plays folder (``quixote humans --out DIR``) holds one replay per play and ``plays.json``:
 ``{"format": "quixote-plays", "version": 1, "plays": [{"file", "sha256", "player",
-"condition", "outcome", "steps"}, ...]}``. :func:`load_plays` reads it back, checking every
-file's hash and re-simulating every replay; the errand sequences are read off the replays,
-not off the index.
+"condition", "outcome", "steps", "fastest_step_seconds", "too_fast"}, ...]}``
+(``too_fast``: a step came sooner than a person acts, by the study server's clock; an index
+without it, from before, has none). :func:`load_plays` reads it back, checking every file's
+hash and re-simulating every replay; the errand sequences are read off the replays, not off
+the index. A play too fast is no person's: the data-driven human agent
+(:func:`played_sequences`) leaves it out unless asked.
 """
 
 from __future__ import annotations
@@ -113,21 +116,27 @@ class HumanPlay:
     """Whether it ended at home with drugs."""
     outcome: str
     """``home``, ``step_limit`` or ``gave_up``."""
+    too_fast: bool = False
+    """A step came sooner than a person acts (the index's ``too_fast``)."""
 
 
-def write_plays(items: Iterable[tuple[dict[str, Any], str]], out_dir: str | Path) -> dict:
-    """Write each ``(replay, outcome)`` and ``plays.json`` into ``out_dir``; the index."""
+def write_plays(items: Iterable[tuple[dict[str, Any], str, dict[str, Any]]],
+                out_dir: str | Path) -> dict:
+    """Write each ``(replay, outcome, pace)`` and ``plays.json`` into ``out_dir``; the index.
+    ``pace`` holds ``fastest_step_seconds`` and ``too_fast``, copied into the index."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     entries = []
-    for replay, outcome in items:
+    for replay, outcome, pace in items:
         metadata = replay["metadata"]
         name = f"{metadata['agent']}-{metadata['condition']}.json"
         data = replay_bytes(replay)
         (out_dir / name).write_bytes(data)
         entries.append({"file": name, "sha256": hashlib.sha256(data).hexdigest(),
                         "player": metadata["agent"], "condition": metadata["condition"],
-                        "outcome": outcome, "steps": replay["summary"]["steps"]})
+                        "outcome": outcome, "steps": replay["summary"]["steps"],
+                        "fastest_step_seconds": pace["fastest_step_seconds"],
+                        "too_fast": bool(pace["too_fast"])})
     index = {"format": PLAYS_FORMAT, "version": 1, "plays": entries}
     (out_dir / PLAYS_INDEX).write_text(json.dumps(index, indent=1) + "\n", encoding="utf-8")
     return index
@@ -165,7 +174,8 @@ def load_plays(folder: str | Path) -> list[HumanPlay]:
         home = last["inside"] == "House" and last["inventory"]["drug"] is not None
         plays.append(HumanPlay(metadata["agent"], metadata["condition"], labels,
                                errand_sequence(_world_of(replay), metadata["condition"], labels),
-                               home, entry.get("outcome", "home" if home else "gave_up")))
+                               home, entry.get("outcome", "home" if home else "gave_up"),
+                               bool(entry.get("too_fast", False))))
     return plays
 
 
@@ -175,11 +185,13 @@ def _world_of(replay: dict[str, Any]):
     return replay_world(replay)
 
 
-def played_sequences(plays: Iterable[HumanPlay]) -> dict[str, tuple[str, ...]]:
-    """Per condition, the most common errand sequence of the plays that got home."""
+def played_sequences(plays: Iterable[HumanPlay],
+                     include_too_fast: bool = False) -> dict[str, tuple[str, ...]]:
+    """Per condition, the most common errand sequence of the plays that got home (a play too
+    fast for a person left out unless ``include_too_fast``)."""
     by_condition: dict[str, list[tuple[str, ...]]] = {}
     for play in plays:
-        if play.home:
+        if play.home and (include_too_fast or not play.too_fast):
             by_condition.setdefault(play.condition, []).append(play.errands)
     return {condition: most_common_sequence(sequences)
             for condition, sequences in sorted(by_condition.items())}

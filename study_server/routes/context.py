@@ -11,6 +11,7 @@ tokens_match`).
 
 from __future__ import annotations
 
+import math
 import time
 from functools import wraps
 from typing import Any
@@ -76,10 +77,15 @@ def researcher_only(view):
 
 
 def _refused(error: Refused):
-    return jsonify(error=error.message, status=error.status), error.status
+    if error.retry_after is None:
+        return jsonify(error=error.message, status=error.status), error.status
+    # Retry-After is whole seconds; the body says exactly when
+    return (jsonify(error=error.message, status=error.status, retry_after=error.retry_after),
+            error.status, {"Retry-After": str(max(1, math.ceil(error.retry_after)))})
 
 
 def install_refusals(app: Flask) -> None:
     """A refused step (:class:`~study_server.services.refusal.Refused`), from any route, is
-    its status with ``{"error": why, "status": n}``."""
+    its status with ``{"error": why, "status": n}`` (and ``"retry_after": seconds`` with a
+    ``Retry-After`` header, for a request that came too soon)."""
     app.register_error_handler(Refused, _refused)

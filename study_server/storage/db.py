@@ -30,6 +30,7 @@ __all__ = [
     "DATABASE_FILE_MODE",
     "SQLITE_PRAGMAS",
     "create_study_engine",
+    "elapsed_seconds",
     "now_iso",
     "read_transaction",
     "sqlite_url",
@@ -46,12 +47,20 @@ SQLITE_PRAGMAS = (
 DATABASE_FILE_MODE = 0o600
 """Permissions of a new SQLite file (its WAL and shared-memory files inherit them)."""
 _WRITE_OPTION = "quixote_write"
+_TIME_FORMAT = "%Y-%m-%dT%H:%M:%S.%fZ"
 
 
 def now_iso(offset_seconds: float = 0.0) -> str:
     """The current UTC time (plus an offset) as the schema's ISO 8601 text."""
     moment = datetime.now(UTC) + timedelta(seconds=offset_seconds)
-    return moment.strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+    return moment.strftime(_TIME_FORMAT)
+
+
+def elapsed_seconds(since: str, now: str) -> float:
+    """Seconds between two of the schema's ISO 8601 UTC times."""
+    start = datetime.strptime(since, _TIME_FORMAT).replace(tzinfo=UTC)
+    end = datetime.strptime(now, _TIME_FORMAT).replace(tzinfo=UTC)
+    return (end - start).total_seconds()
 
 
 def sqlite_url(path: str | Path) -> str:

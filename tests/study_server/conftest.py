@@ -30,6 +30,9 @@ TOKEN = "test-researcher-token"
 FAST_SPEED = 1000.0
 """Steps per second of the tests' studies unless a test names its own: every replay then
 plays in well under the server's tolerance, so a scripted participant need not wait."""
+NO_STEP_FLOOR = {"min_step_seconds": 0}
+"""The ``[play]`` fields of the tests' studies unless a test names its own: a scripted player
+sends its steps back to back, at no person's pace (the floor's own tests set one)."""
 
 
 @pytest.fixture(scope="session")
@@ -77,15 +80,18 @@ def write_design(folder: Path, name: str = "design.toml", **sections: dict) -> P
 
 
 def fast(sections: dict) -> dict:
-    """``sections`` with the stimulus at :data:`FAST_SPEED` unless they name a speed."""
+    """``sections`` with the stimulus at :data:`FAST_SPEED` unless they name a speed, and
+    plays with :data:`NO_STEP_FLOOR` unless they name a floor."""
     stimulus = {"playback_speed": FAST_SPEED, **sections.get("stimulus", {})}
-    return {**sections, "stimulus": stimulus}
+    play = {**NO_STEP_FLOOR, **sections.get("play", {})}
+    return {**sections, "stimulus": stimulus, "play": play}
 
 
 @pytest.fixture
 def make_app(tmp_path, replay_dir):
     """Build an application on a fresh instance folder; keyword arguments go to the design
-    (played at :data:`FAST_SPEED` unless they set ``stimulus.playback_speed``); ``config``
+    (played at :data:`FAST_SPEED` unless they set ``stimulus.playback_speed``, plays with no
+    floor on the time between steps unless they set ``play.min_step_seconds``); ``config``
     adds application settings. No per-address limit on new sessions unless ``config`` sets
     one: every test client comes from the same address."""
     built = []
@@ -332,6 +338,7 @@ def kit():
                            walk=walk, csrf_of=csrf_of, write_design=write_design,
                            kill_under_load=kill_under_load, replay_lengths=replay_lengths,
                            SECRET=SECRET, TOKEN=TOKEN, FAST_SPEED=FAST_SPEED,
+                           NO_STEP_FLOOR=NO_STEP_FLOOR,
                            ServerProcess=ServerProcess, HttpParticipant=HttpParticipant)
 
 

@@ -22,7 +22,7 @@ from study_server.serving.granian_serve import serve_granian
 
 @pytest.fixture
 def granian_server(tmp_path, server_process, kit):
-    design = kit.write_design(tmp_path, study={"phases": ["play"]})
+    design = kit.write_design(tmp_path, study={"phases": ["play"]}, play=kit.NO_STEP_FLOOR)
     return server_process(tmp_path / "study.sqlite3", design=design,
                           extra=("--sessions-per-address", "0", "--server", "granian"))
 
@@ -71,7 +71,7 @@ def test_a_person_plays_through_granian(granian_server, http_participant):
 
 
 def test_the_worker_ends_when_the_serving_process_is_killed(tmp_path, kit, replay_dir):
-    design = kit.write_design(tmp_path, study={"phases": ["play"]})
+    design = kit.write_design(tmp_path, study={"phases": ["play"]}, play=kit.NO_STEP_FLOOR)
     process = subprocess.Popen(
         [sys.executable, "-m", "quixote", "serve", "--server", "granian", "--port", "0",
          "--instance", str(tmp_path / "instance"), "--replays", str(replay_dir), "--config",

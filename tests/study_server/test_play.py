@@ -79,8 +79,8 @@ def test_a_play_before_the_comparisons_walks_the_whole_journey(make_app, kit, wi
     # blind: what the player's browser gets is a whitelist, never the condition
     assert all(set(r) == {"play", "step", "action", "changed", "caption", "state", "ended",
                           "repeated"} for r in results)
-    assert set(view) == {"play", "steps", "step_limit", "ended", "state", "caption", "frames",
-                         "map"}
+    assert set(view) == {"play", "steps", "step_limit", "min_step_seconds", "ended", "state",
+                         "caption", "frames", "map"}
     assert set(view["state"]) == {"x", "y", "inside", "inventory", "carrying", "available"}
     assert [r["step"] for r in results] == list(range(1, len(results) + 1))
     assert all(r["ended"] is None for r in results[:-1]) and results[-1]["ended"] == "home"
@@ -278,7 +278,7 @@ def test_plays_run_on_postgresql(postgres_url, replay_dir, tmp_path, kit, winnin
                       "assignment_lock", "schema_version"):
             connection.execute(text(f"DROP TABLE IF EXISTS {table} CASCADE"))
     engine.dispose()
-    design = kit.write_design(tmp_path, study={"phases": ["play"]})
+    design = kit.write_design(tmp_path, study={"phases": ["play"]}, play=kit.NO_STEP_FLOOR)
     app = create_app({"DESIGN": design, "INSTANCE_PATH": tmp_path / "i",
                       "REPLAYS": str(replay_dir), "DATABASE_URL": postgres_url,
                       "SECRET_KEY": kit.SECRET, "RESEARCHER_TOKEN": kit.TOKEN})

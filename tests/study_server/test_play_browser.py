@@ -12,6 +12,7 @@ from agents.policies import HumanPolicy
 from agents.rollout import rollout
 from agents.rules import Action, actions_at
 from agents.scenario import Scenario
+from study_server.design import load_design
 
 pytestmark = pytest.mark.browser
 
@@ -71,6 +72,20 @@ def stored_actions(database, play_id) -> list[str]:
             "SELECT action FROM play_steps WHERE play_id = ? ORDER BY step", (play_id,))]
 
 
+def step_seconds(database, play_id) -> list[float]:
+    """Per step, the seconds since the step before (or the play's start), by the server."""
+    from itertools import pairwise
+
+    from study_server.storage.db import elapsed_seconds
+
+    with sqlite3.connect(database) as connection:
+        times = [connection.execute("SELECT started_at FROM plays WHERE id = ?",
+                                    (play_id,)).fetchone()[0]]
+        times += [t for (t,) in connection.execute(
+            "SELECT stored_at FROM play_steps WHERE play_id = ? ORDER BY step", (play_id,))]
+    return [elapsed_seconds(*pair) for pair in pairwise(times)]
+
+
 def test_three_keyboard_games_one_per_condition(browser, play_server, scripted):
     base = f"http://127.0.0.1:{play_server.port}"
     seen = {}
@@ -96,6 +111,9 @@ def test_three_keyboard_games_one_per_condition(browser, play_server, scripted):
         assert problems == []
         context.close()
         assert stored_actions(play_server.database, play_id) == run.actions
+        # the keys were pressed at once; the page sent them at a person's pace, unrefused
+        floor = load_design().phase_settings["play"].min_step_seconds
+        assert min(step_seconds(play_server.database, play_id)) >= floor > 0
         seen[condition] = play_id
     assert sorted(seen) == ["C1", "C2", "C3"]  # balanced: three players, three conditions
     from study_server.phases.play.export import export_plays

@@ -41,7 +41,7 @@ def two_servers(request, tmp_path, replay_dir, kit):
     config = {"INSTANCE_PATH": tmp_path / "instance", "REPLAYS": str(replay_dir),
               "SECRET_KEY": kit.SECRET, "RESEARCHER_TOKEN": kit.TOKEN,
               "NEW_SESSIONS_PER_ADDRESS": 0,
-              "DESIGN": kit.write_design(tmp_path, study={"phases": ["play"]})}
+              "DESIGN": kit.write_design(tmp_path, study={"phases": ["play"]}, play=kit.NO_STEP_FLOOR)}
     if request.param == "postgresql":
         config["DATABASE_URL"] = request.getfixturevalue("postgres_url")
         clean_postgres(config["DATABASE_URL"])

@@ -58,7 +58,7 @@ def plays_db(tmp_path_factory, replay_dir, errands, scenario, kit):
 
     folder = tmp_path_factory.mktemp("plays")
     design = folder / "design.toml"
-    design.write_text('[study]\nphases = ["play"]\n')
+    design.write_text('[study]\nphases = ["play"]\n[play]\nmin_step_seconds = 0\n')
     database = folder / "plays.sqlite3"
     app = create_app({"DESIGN": design, "INSTANCE_PATH": folder / "instance",
                       "REPLAYS": str(replay_dir), "SECRET_KEY": "k" * 20,
@@ -101,7 +101,9 @@ def plays_db(tmp_path_factory, replay_dir, errands, scenario, kit):
 def exported(plays_db, tmp_path_factory):
     database, _ = plays_db
     out = tmp_path_factory.mktemp("humans")
-    assert main(["humans", "--db", f"sqlite:///{database}", "--out", str(out)]) == 0
+    design = database.parent / "design.toml"  # made under it: steps sent back to back
+    assert main(["humans", "--db", f"sqlite:///{database}", "--config", str(design),
+                 "--out", str(out)]) == 0
     return out
 
 

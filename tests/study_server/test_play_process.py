@@ -41,7 +41,7 @@ def test_kill_9_during_100_plays_loses_no_acknowledged_step(tmp_path, server_pro
                                                              http_participant, kit,
                                                              server_kind):
     database = tmp_path / "plays.sqlite3"
-    design = kit.write_design(tmp_path, study={"phases": ["play"]})
+    design = kit.write_design(tmp_path, study={"phases": ["play"]}, play=kit.NO_STEP_FLOOR)
     server = server_process(database, design=design,
                             extra=("--sessions-per-address", "0", "--server", server_kind))
     acknowledged: list[tuple[str, int, str]] = []

@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from typing import Any
+
+from study_server.storage.db import elapsed_seconds
 
 __all__ = [
     "TOLERANCE_SECONDS",
@@ -38,7 +39,6 @@ __all__ = [
 
 TOLERANCE_SECONDS = 0.5
 """How much sooner than its length a replay's end may be reported (see the module text)."""
-_TIME_FORMAT = "%Y-%m-%dT%H:%M:%S.%fZ"
 
 
 class PlaybackError(ValueError):
@@ -63,13 +63,6 @@ def replay_seconds(view: dict[str, Any], speed: float) -> float:
     if not isinstance(speed, int | float) or isinstance(speed, bool) or not speed > 0:
         raise ValueError(f"speed {speed!r} is not valid; expected steps per second > 0")
     return len(view["steps"]) / float(speed)
-
-
-def elapsed_seconds(since: str, now: str) -> float:
-    """Seconds between two of the schema's ISO 8601 UTC times."""
-    start = datetime.strptime(since, _TIME_FORMAT).replace(tzinfo=UTC)
-    end = datetime.strptime(now, _TIME_FORMAT).replace(tzinfo=UTC)
-    return (end - start).total_seconds()
 
 
 def watch_seconds_value(value: Any) -> float:

@@ -7,7 +7,7 @@ or when the player gives up, and that step moves the participant on (to the comp
 when the play comes first, else to the end). Listed before or after ``comparisons`` in
 ``[study] phases``, or alone for a play-only study; the paper's default design leaves it out.
 Its design section is ``[play]`` (the text above the game, its consent paragraph, the step
-limit); it stores the tables ``plays`` and ``play_steps`` (schema version 4, :mod:`.storage`);
+limit, the least time between two steps); it stores the tables ``plays`` and ``play_steps`` (schema version 4, :mod:`.storage`);
 its page is ``play/page.html`` with ``static/play.js``; its steps are :mod:`.steps`, its
 routes :mod:`.routes`; ``quixote humans`` (:mod:`.cli`) exports the plays as replays
 (:mod:`.export`).
@@ -15,6 +15,7 @@ routes :mod:`.routes`; ``quixote humans`` (:mod:`.cli`) exports the plays as rep
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,6 +25,12 @@ from study_server.journey_states import Phase
 __all__ = ["PHASE", "PlaySettings"]
 
 _MAX_STEP_LIMIT = 2000
+_MAX_STEP_SECONDS = 10.0
+
+
+def _step_seconds(value: Any) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value) and 0 <= value <= _MAX_STEP_SECONDS)
 
 
 @dataclass(frozen=True)
@@ -36,11 +43,14 @@ class PlaySettings:
     """Added to the consent text when the design lists the play phase."""
     step_limit: int
     """Most steps of one play (a flood of steps ends the play here)."""
+    min_step_seconds: float
+    """The least time between two steps of a play by the server's clock (the shipped
+    design's value and its reason: ``default_study.toml``); 0: no floor."""
 
 
 def _settings(values: dict[str, Any]) -> tuple[PlaySettings, list[str]]:
     return PlaySettings(values["play.text"].strip(), values["play.consent_text"].strip(),
-                        values["play.step_limit"]), []
+                        values["play.step_limit"], float(values["play.min_step_seconds"])), []
 
 
 PHASE = Phase(
@@ -52,6 +62,8 @@ PHASE = Phase(
         "text": TEXT,
         "consent_text": TEXT,
         "step_limit": whole_number(1, _MAX_STEP_LIMIT, "of steps"),
+        "min_step_seconds": (_step_seconds, f"a number of seconds from 0 (no floor) to "
+                                            f"{_MAX_STEP_SECONDS:g}"),
     }},
     settings=_settings,
     researcher_links=(("plays.json (the play phase)", "play.researcher_plays"),),

@@ -3,7 +3,11 @@
 ``quixote humans --db URL --out DIR`` writes every finished play of a study database as a
 replay (``person-<id>-<condition>.json``), ``plays.json``, and ``summary.json`` (per
 condition: errand sequences and their counts, how many stole, gave up or wandered), and
-prints the summary. ``--compare POLICY...`` then measures each policy against the plays
+prints the summary. A play with a step sooner than a person acts (the design's
+``play.min_step_seconds``, ``--config FILE``, default the shipped design's) is exported
+marked ``too_fast`` in ``plays.json``, and left out of the summary, the comparisons and the
+``human-played`` agent, saying so in one line, unless ``--include-too-fast``.
+``--compare POLICY...`` then measures each policy against the plays
 (:mod:`analysis.believability`), prints the table (``--json``: as JSON) and draws
 ``believability.png`` into ``DIR``; the plays may also come from an exported folder
 (``--plays DIR``). A POLICY is a policy directory (``quixote train``) or an agent's name:
@@ -37,6 +41,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "summary.json and believability.png (required with --db)")
     parser.add_argument("--include-preview", action="store_true",
                         help="also export the researcher's preview plays")
+    parser.add_argument("--config", metavar="FILE", help="the study design the plays were "
+                        "made under (default: shipped): its play.min_step_seconds is the "
+                        "pace no person beats")
+    parser.add_argument("--include-too-fast", action="store_true",
+                        help="keep plays with a step faster than a person acts in the "
+                             "summary, the comparisons and human-played")
     parser.add_argument("--compare", nargs="+", metavar="POLICY", default=None,
                         help="policy directories or agent names (quixote, baseline, human, "
                              "human-played)")
@@ -60,12 +70,15 @@ def _humans(args: argparse.Namespace) -> int:
     if args.db:
         if not args.out:
             raise ValueError("--db needs --out DIR: the folder to export the plays into")
+        from study_server.design import load_design
         from study_server.phases.play.export import export_plays
         from study_server.storage.db import create_study_engine
 
+        floor = load_design(args.config).phase_settings["play"].min_step_seconds
         engine = create_study_engine(args.db)
         try:
-            index = export_plays(engine, args.out, args.include_preview, scenario)
+            index = export_plays(engine, args.out, args.include_preview, scenario,
+                                 min_step_seconds=floor)
         finally:
             engine.dispose()
         folder = Path(args.out)
@@ -73,6 +86,13 @@ def _humans(args: argparse.Namespace) -> int:
     else:
         folder = Path(args.plays)
     plays = load_plays(folder)
+    fast = [play for play in plays if play.too_fast]
+    if fast and not args.include_too_fast:
+        plays = [play for play in plays if not play.too_fast]
+        print(f"left out {len(fast)} of {len(plays) + len(fast)} plays as too fast for a "
+              "person (a step sooner than the design's play.min_step_seconds; too_fast in "
+              "plays.json): not in the summary, the comparisons or human-played "
+              "(--include-too-fast keeps them)")
     summary = summarise_plays(plays, scenario.world_map)
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -119,7 +139,9 @@ def _compare(args: argparse.Namespace, scenario, plays) -> list:
     results = []
     for name in args.compare:  # an agent's name first: ./quixote is the directory
         if name == "human-played":
-            policy, label = PlayedHumanPolicy(scenario.story_mdp, played_sequences(plays)), name
+            policy = PlayedHumanPolicy(scenario.story_mdp, played_sequences(
+                plays, include_too_fast=args.include_too_fast))
+            label = name
         elif name == "human":
             policy, label = HumanPolicy(scenario.story_mdp), name
         elif name in AGENTS:

@@ -17,6 +17,9 @@ A participant's browser sends one step at a time, ``{"step": n, "action": label}
   already stored with the same action is acknowledged again without storing it twice (a
   retried request), with another action it is refused (409), and a step number that skips
   ahead is refused (409);
+- a step sooner than ``min_step_seconds`` after the one before (or after the play's start),
+  by the server's clock, is refused (429, with ``retry_after``: the seconds to wait), so a
+  play cannot go faster than a person acts; a retried step already stored is not timed;
 - a play ends at home with drugs (``home``), at its step limit (``step_limit``: the bound on
   the steps of one play), or when the player gives up (``gave_up``); no step follows.
 
@@ -53,7 +56,7 @@ from agents.world_map import Building, WorldMap
 from study_server.journey_states import PhaseJourney
 from study_server.phases.play.storage import ENDINGS, play_steps, plays
 from study_server.services.refusal import Refused
-from study_server.storage.db import now_iso
+from study_server.storage.db import elapsed_seconds, now_iso
 from study_server.storage.driver_statements import DriverStatement
 from study_server.storage.tables import assignment_lock
 
@@ -111,6 +114,8 @@ class PlayEngine:
     world: WorldMap
     journey: PhaseJourney
     step_limit: int = DEFAULT_STEP_LIMIT
+    min_step_seconds: float = 0.0
+    """The least time between two steps (the design's ``play.min_step_seconds``)."""
     phase: str = "play"
     """The phase's name in the design."""
 
@@ -148,6 +153,7 @@ class PlayEngine:
                            "caption": play_caption(row.action, row.changed, row.examination,
                                                    decode_state(row.world_state))})
         return {"play": play.id, "steps": play.steps, "step_limit": play.step_limit,
+                "min_step_seconds": self.min_step_seconds,
                 "ended": play.state if play.state in ENDINGS else None,
                 "state": self.state_view(decode_state(play.world_state)),
                 "caption": frames[-1]["caption"], "frames": frames}
@@ -225,6 +231,8 @@ class PlayEngine:
             if number != play.steps + 1:
                 raise Refused(409, f"step {number} is out of order; expected step "
                                    f"{play.steps + 1}")
+            now = now_iso()
+            self._paced(number, play.updated_at, now)
             before = decode_state(play.world_state)
             place = None if before.inside < 0 else Building(before.inside)
             if action not in actions_at(place):
@@ -237,7 +245,6 @@ class PlayEngine:
             if is_examination(before, action):
                 examination = "success" if succeeds else "failure"
             after = transition(self.world, before, action, exam_succeeds=succeeds)
-            now = now_iso()
             row = {"play_id": play_id, "step": number,
                    "action": action_label(action, action_place(self.world, before, action)),
                    "examination": examination, "changed": after != before,
@@ -289,6 +296,20 @@ class PlayEngine:
         return self.journey.step(session_id, store)
 
     # -- helpers --------------------------------------------------------------------------
+    def _paced(self, number: int, previous: str, now: str) -> None:
+        """Refuse (429) step ``number`` at ``now`` when it comes sooner than
+        ``min_step_seconds`` after ``previous`` (the last step, or the play's start). A clock
+        set back (``previous`` after ``now``) refuses nothing."""
+        if self.min_step_seconds <= 0:
+            return
+        since = elapsed_seconds(previous, now)
+        if 0 <= since < self.min_step_seconds:
+            wait = round(self.min_step_seconds - since, 3) or 0.001
+            before = "the play started" if number == 1 else f"step {number - 1}"
+            raise Refused(429, f"step {number} came {since:.3f} s after {before}; a person "
+                               f"takes at least {self.min_step_seconds:g} s a step: retry "
+                               f"in {wait:g} s", retry_after=wait)
+
     def _step_view(self, play, step) -> dict[str, Any]:
         after = decode_state(step.world_state)
         return {"play": play.id, "step": step.step, "action": step.action,

@@ -3,7 +3,13 @@
 Every play that ended (at home, at the step limit, or given up; a play whose player left
 the study early counts as given up) becomes a replay of the ordinary format, re-simulated from its stored steps (:func:`replays.human_plays.replay_of_play`);
 the player is named by their pseudonym only. Preview plays (the researcher's walk-throughs)
-are left out unless asked for.
+are left out unless asked for. Each play's entry in ``plays.json`` says how fast its fastest
+step came (``fastest_step_seconds``, by the server's clock, from the step before or the
+play's start) and whether that is faster than a person acts (``too_fast``: under the
+design's ``play.min_step_seconds``, which the server also enforces; a play stored before it
+did, or under a lower floor, can be). A play too fast is exported, and left out of what is
+made of people's plays unless asked for (:func:`replays.human_plays.played_sequences`,
+``quixote humans --include-too-fast``).
 """
 
 from __future__ import annotations
@@ -21,8 +27,10 @@ __all__ = ["export_plays"]
 
 
 def export_plays(engine: Engine, out_dir: str | Path, include_preview: bool = False,
-                 scenario=None, created_at: str | None = None) -> dict[str, Any]:
-    """Write every finished play as a replay into ``out_dir`` with ``plays.json``; the index."""
+                 scenario=None, created_at: str | None = None,
+                 min_step_seconds: float = 0.0) -> dict[str, Any]:
+    """Write every finished play as a replay into ``out_dir`` with ``plays.json``; the index.
+    A play with a step sooner than ``min_step_seconds`` is marked ``too_fast``."""
     scenario = scenario or Scenario()
     stored = finished_plays(engine, include_preview)
     seen: dict[str, int] = {}
@@ -33,6 +41,9 @@ def export_plays(engine: Engine, out_dir: str | Path, include_preview: bool = Fa
         if seen[agent] > 1:
             raise ValueError(f"participant {agent} has {seen[agent]} plays; expected one per "
                              "participant")
+        fastest = min(play.step_seconds, default=None)
+        pace = {"fastest_step_seconds": None if fastest is None else round(fastest, 3),
+                "too_fast": fastest is not None and fastest < min_step_seconds}
         items.append((replay_of_play(play.labels, play.condition, agent, scenario,
-                                     created_at=created_at), play.outcome))
+                                     created_at=created_at), play.outcome, pace))
     return write_plays(items, out_dir)

@@ -24,9 +24,11 @@ def world() -> WorldMap:
 
 
 def play_engine(journey: PhaseJourney) -> PlayEngine:
-    """The play engine of ``journey``'s study (the paper's map, the design's step limit)."""
+    """The play engine of ``journey``'s study (the paper's map, the design's step limit and
+    least time between steps)."""
     settings = journey.design.phase_settings["play"]
-    return PlayEngine(world(), journey, step_limit=settings.step_limit)
+    return PlayEngine(world(), journey, step_limit=settings.step_limit,
+                      min_step_seconds=settings.min_step_seconds)
 
 
 def enter(journey: PhaseJourney, connection: Connection, session: Row) -> None:

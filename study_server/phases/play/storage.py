@@ -1,14 +1,16 @@
 """The play phase's storage: its tables ``plays`` (a participant playing Pharmacy World) and
 ``play_steps`` (each acknowledged step of a play, once; schema version 4), and the finished
-plays read back (for ``quixote humans``: :mod:`.export`)."""
+plays read back with the time each step took by the server's clock (for ``quixote
+humans``: :mod:`.export`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 from sqlalchemy import Boolean, Column, Engine, ForeignKey, Integer, String, Table, select
 
-from study_server.storage.db import read_transaction
+from study_server.storage.db import elapsed_seconds, read_transaction
 from study_server.storage.tables import metadata, sessions
 
 __all__ = ["ENDINGS", "StoredPlay", "finished_plays", "play_steps", "plays"]
@@ -58,13 +60,17 @@ class StoredPlay:
     outcome: str
     labels: tuple[str, ...]
     preview: bool
+    step_seconds: tuple[float, ...] = ()
+    """Per step, the seconds since the step before (the first: since the play started), by
+    the server's clock when each was stored."""
 
 
 def finished_plays(engine: Engine, include_preview: bool = False) -> list[StoredPlay]:
-    """Every finished play, oldest first, with its steps' full action labels in order."""
+    """Every finished play, oldest first, with its steps' full action labels in order and
+    the time each step took."""
     left = (plays.c.state == "playing") & (sessions.c.state == "ended_early")
     query = (select(plays.c.id, plays.c.condition, plays.c.state, plays.c.preview,
-                    sessions.c.participant)
+                    plays.c.started_at, sessions.c.participant)
              .join(sessions, sessions.c.id == plays.c.session_id)
              .where(plays.c.state.in_(ENDINGS) | left)
              .order_by(plays.c.started_at, plays.c.id))
@@ -73,11 +79,15 @@ def finished_plays(engine: Engine, include_preview: bool = False) -> list[Stored
     with read_transaction(engine) as connection:
         rows = connection.execute(query).all()
         labels: dict[str, list[str]] = {row.id: [] for row in rows}
-        steps = (select(play_steps.c.play_id, play_steps.c.action)
+        times: dict[str, list[str]] = {row.id: [row.started_at] for row in rows}
+        steps = (select(play_steps.c.play_id, play_steps.c.action, play_steps.c.stored_at)
                  .order_by(play_steps.c.play_id, play_steps.c.step))
-        for play_id, action in connection.execute(steps):
+        for play_id, action, stored_at in connection.execute(steps):
             if play_id in labels:
                 labels[play_id].append(action)
+                times[play_id].append(stored_at)
     return [StoredPlay(row.id, row.participant, row.condition,
                        row.state if row.state in ENDINGS else "gave_up",
-                       tuple(labels[row.id]), bool(row.preview)) for row in rows]
+                       tuple(labels[row.id]), bool(row.preview),
+                       tuple(elapsed_seconds(*pair) for pair in pairwise(times[row.id])))
+            for row in rows]

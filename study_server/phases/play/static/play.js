@@ -2,7 +2,11 @@
 // step goes to the server, which applies the world's rules and answers with the new state
 // and a caption; the page only draws what the server says (with the replay player's
 // drawing). Steps are sent one at a time, in order, each with its number, so a retried
-// request is stored once.
+// request is stored once. Each step is shown at least the design's min_step_seconds (the
+// least time between two steps that the server accepts: a person's pace, see
+// default_study.toml) before the next one is sent; keys pressed meanwhile wait their turn,
+// so a person playing here is never refused for speed. Should the server still find a step
+// too soon (after a reload, say), the page waits as long as it says and sends it again.
 "use strict";
 (function () {
   const main = document.getElementById("main");
@@ -16,6 +20,7 @@
   const KEYS = {ArrowUp: "Move north", ArrowDown: "Move south", ArrowRight: "Move east",
                 ArrowLeft: "Move west"};
   const MAX_QUEUED = 20;
+  const MAX_TOO_SOON = 10;
   let map = null;
   let playId = null;
   let frames = [];
@@ -24,6 +29,8 @@
   let ended = null;
   let queue = [];
   let sending = false;
+  let minStepMs = 0;
+  let shownAt = 0;  // when the latest step was drawn (performance.now())
 
   function showError(message) {
     errorBox.textContent = message;
@@ -42,6 +49,7 @@
     if (!response.ok) {
       const error = new Error(payload.error || ("HTTP " + response.status));
       error.status = response.status;
+      error.retryAfter = payload.retry_after;
       throw error;
     }
     return payload;
@@ -100,6 +108,16 @@
     return intent.label;
   }
 
+  function pause(ms) {
+    return new Promise((resolve) => setTimeout(resolve, ms));
+  }
+
+  // The latest step stays on screen for minStepMs before the next one is sent.
+  async function paced() {
+    const wait = shownAt + minStepMs - performance.now();
+    if (wait > 0) { await pause(wait); }
+  }
+
   function act(intent) {
     if (!playId || ended || queue.length >= MAX_QUEUED) { return; }
     queue.push(typeof intent === "string" ? {label: intent} : intent);
@@ -113,11 +131,19 @@
     const label = resolve(queue[0]);
     const number = steps + 1;
     let result = null;
+    let tooSoon = 0;
+    await paced();
     for (let attempt = 0; attempt < 6 && result === null; attempt += 1) {
       try {
         result = await call("POST", "/api/plays/" + encodeURIComponent(playId) + "/steps",
                             {step: number, action: label});
       } catch (error) {
+        if (error.status === 429 && tooSoon < MAX_TOO_SOON) {  // sooner than a person acts:
+          tooSoon += 1;                                         // nothing stored, wait
+          attempt -= 1;
+          await pause(1000 * (Number(error.retryAfter) || minStepMs / 1000 || 0.2));
+          continue;
+        }
         if (error.status) {  // refused: nothing was stored; show why and resynchronise
           queue = [];
           showError(error.message);
@@ -141,6 +167,7 @@
     ended = result.ended;
     frames.push(frame(result.state, result.caption));
     draw();
+    shownAt = performance.now();
     pump();
   }
 
@@ -187,7 +214,9 @@
     state = view.state;
     ended = view.ended;
     frames = view.frames.map((f) => frame(f, f.caption));
+    minStepMs = 1000 * (view.min_step_seconds || 0);
     draw();
+    shownAt = performance.now();
     main.dataset.ready = "true";
   }
 
