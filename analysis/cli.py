@@ -119,8 +119,8 @@ def run_analyze(args: argparse.Namespace) -> int:
         else:
             import sqlalchemy as sa
 
+            answers = load_answers_from_db(args.db)  # a bad URL is refused here, named
             source = sa.engine.make_url(args.db).render_as_string(hide_password=True)
-            answers = load_answers_from_db(args.db)
         if minimum is not None:
             kept = watched_at_least(answers, minimum)
             source = (f"{source} ({len(answers) - len(kept)} of {len(answers)} answers left "

@@ -185,7 +185,9 @@ def load_answers_from_db(url: str) -> pd.DataFrame:
     """Read and validate every answer stored in the study database at ``url``.
 
     Queries the table or view ``answers_export`` (see the module docstring for the
-    contract) through SQLAlchemy Core.
+    contract) through SQLAlchemy Core. A database that does not exist, is empty or has no
+    ``answers_export`` is a ``ValueError`` naming it, and no file is made
+    (:func:`quixote.study_database.check_study_database`).
 
     Examples
     --------
@@ -193,14 +195,15 @@ def load_answers_from_db(url: str) -> pd.DataFrame:
     """
     import sqlalchemy as sa
 
-    safe_url = sa.engine.make_url(url).render_as_string(hide_password=True)
+    from quixote.study_database import check_study_database
+
+    # before anything connects: SQLite would make a missing file, empty
+    check_study_database(url, (EXPORT_VIEW,), "expected a study's database with its answers "
+                                              "export, made by `quixote serve`")
     engine = sa.create_engine(url)
     try:
         with engine.connect() as connection:
             inspector = sa.inspect(connection)
-            if not (inspector.has_table(EXPORT_VIEW) or EXPORT_VIEW in inspector.get_view_names()):
-                raise ValueError(f"database {safe_url!r} has no table or view {EXPORT_VIEW!r}; "
-                                 "expected the study server's answers export")
             present = {c["name"] for c in inspector.get_columns(EXPORT_VIEW)}
             wanted = [name for name in column_names() if name in present]
             query = sa.select(*(sa.column(n) for n in wanted)).select_from(sa.table(EXPORT_VIEW))

@@ -1,7 +1,9 @@
 """``quixote workbench ...``: every action of the workbench's pages, on the same database.
 
 Each edit names the version it is made on with ``--base N`` (default: the latest), and is
-refused, as on the page, when the project changed in what it touches.
+refused, as on the page, when the project changed in what it touches. ``create`` makes the
+database when there is none; every other action on a database that does not exist or is
+empty is one line naming it (exit 2), and makes nothing.
 """
 
 from __future__ import annotations
@@ -106,14 +108,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _service(args: argparse.Namespace):
     # The workbench's modules are imported when a command runs: registering the command (as
     # every ``quixote`` command does) loads neither SQLAlchemy nor the story learner.
+    from quixote.study_database import MADE_BY, check_study_database
     from study_server.design import load_design
     from study_server.storage.db import create_study_engine, sqlite_url
     from study_server.storage.schema import init_db
     from study_server.workbench.service import WorkbenchService
 
     instance = Path(args.instance).resolve()
-    instance.mkdir(parents=True, exist_ok=True)
     url = args.db or sqlite_url(instance / "study.sqlite3")
+    if args.workbench_action != "create":  # only a first project makes the database
+        check_study_database(url, ("schema_version",),
+                             f"{MADE_BY} or `quixote workbench create`")
+    instance.mkdir(parents=True, exist_ok=True)
     engine = create_study_engine(url)
     init_db(engine)
     return WorkbenchService(engine, instance / "workbench", load_design(args.config), url)

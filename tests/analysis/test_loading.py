@@ -96,10 +96,20 @@ def test_database_round_trip_matches_the_csv(tmp_path, rows, export_csv, as_view
 
 
 def test_database_without_the_export_view_is_refused(tmp_path):
-    url = f"sqlite:///{tmp_path / 'empty.db'}"
-    sa.create_engine(url).dispose()
+    url = f"sqlite:///{tmp_path / 'other.db'}"
+    engine = sa.create_engine(url)
+    with engine.begin() as connection:
+        connection.execute(sa.text("CREATE TABLE answers (answer_id TEXT)"))
+    engine.dispose()
     with pytest.raises(ValueError, match="has no table or view 'answers_export'"):
         loading.load_answers_from_db(url)
+
+
+def test_a_missing_database_is_refused_and_not_made(tmp_path):
+    url = f"sqlite:///{tmp_path / 'missing.db'}"
+    with pytest.raises(ValueError, match=r"missing.db does not exist \(no file "):
+        loading.load_answers_from_db(url)
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.fixture

@@ -83,3 +83,30 @@ def test_serve_without_replays_says_how_to_make_them(tmp_path):
          "--instance", str(tmp_path / "i")], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "has no manifest.json; make one with `quixote replays --out DIR`" in result.stderr
+
+
+def test_commands_refuse_an_empty_or_missing_postgresql_database(postgres_url, tmp_path,
+                                                                 capsys):
+    import sqlalchemy as sa
+
+    from quixote.cli import main
+
+    server = postgres_url.rsplit("/", 1)[0]
+    admin = sa.create_engine(postgres_url, isolation_level="AUTOCOMMIT")
+    with admin.connect() as connection:
+        connection.execute(sa.text("DROP DATABASE IF EXISTS quixote_empty"))
+        connection.execute(sa.text("CREATE DATABASE quixote_empty"))
+    for url, message in ((f"{server}/quixote_empty", "is empty (no tables); expected"),
+                         (f"{server}/quixote_missing",
+                          'database "quixote_missing" does not exist')):
+        for args in (["humans", "--db", url, "--out", str(tmp_path / "out")],
+                     ["analyze", "--db", url],
+                     ["workbench", "--instance", str(tmp_path / "i"), "--db", url, "projects"]):
+            assert main(args) == 2, args
+            err = capsys.readouterr().err
+            assert message in err and err.count("\n") == 1, err
+    with admin.connect() as connection:
+        names = connection.scalars(sa.text("SELECT datname FROM pg_database")).all()
+        connection.execute(sa.text("DROP DATABASE quixote_empty"))
+    admin.dispose()
+    assert "quixote_missing" not in names and list(tmp_path.iterdir()) == []

@@ -6,7 +6,9 @@ condition: errand sequences and their counts, how many stole, gave up or wandere
 prints the summary. A play with a step sooner than a person acts (the design's
 ``play.min_step_seconds``, ``--config FILE``, default the shipped design's) is exported
 marked ``too_fast`` in ``plays.json``, and left out of the summary, the comparisons and the
-``human-played`` agent, saying so in one line, unless ``--include-too-fast``.
+``human-played`` agent, saying so in one line, unless ``--include-too-fast``. A database
+that does not exist or holds no plays table is one line naming it (exit 2), and nothing is
+made, neither the database nor ``DIR``.
 ``--compare POLICY...`` then measures each policy against the plays
 (:mod:`analysis.believability`), prints the table (``--json``: as JSON) and draws
 ``believability.png`` into ``DIR``; the plays may also come from an exported folder
@@ -70,10 +72,12 @@ def _humans(args: argparse.Namespace) -> int:
     if args.db:
         if not args.out:
             raise ValueError("--db needs --out DIR: the folder to export the plays into")
+        from quixote.study_database import check_study_database
         from study_server.design import load_design
         from study_server.phases.play.export import export_plays
         from study_server.storage.db import create_study_engine
 
+        check_study_database(args.db, ("sessions", "plays", "play_steps"))
         floor = load_design(args.config).phase_settings["play"].min_step_seconds
         engine = create_study_engine(args.db)
         try:
