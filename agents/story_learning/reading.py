@@ -138,9 +138,10 @@ class _Splitter:
 
 
 def _story(story_id: str, texts: Iterable[tuple[str, str]]) -> WrittenStory:
-    normalised = ((sid, normalise_sentence(t)) for sid, t in texts)
+    kept = [(sid, text) for sid, text in ((sid, normalise_sentence(t)) for sid, t in texts)
+            if text]
     sentences = tuple(Sentence(id=sid, story=story_id, position=i, text=t)
-                      for i, (sid, t) in enumerate((sid, t) for sid, t in normalised if t))
+                      for i, (sid, t) in enumerate(kept))
     return WrittenStory(id=story_id, sentences=sentences)
 
 

@@ -109,8 +109,14 @@ def test_a_sentence_that_would_not_read_back_is_refused(text):
         numbered_line(1201, text)
 
 
-sentence_texts = st.text(st.characters(codec="utf-8"), min_size=1, max_size=80).map(
-    normalise_sentence).filter(lambda text: sentence_problem(text) is None)
+anything = st.text(st.characters(codec="utf-8"), max_size=20)
+"""Any text UTF-8 can hold: marks, fillers, format characters, line breaks, ``###``."""
+word = st.text(st.characters(categories=("Lu", "Ll", "Lo", "Mn")), min_size=1, max_size=8)
+sentence_texts = st.builds(
+    lambda head, first, between, second, tail: normalise_sentence(
+        f"{head} {first} {between} {second} {tail}"),
+    anything, word, anything, word, anything).filter(lambda text: sentence_problem(text) is None)
+"""Sentences as the writing phase stores them: two words or more among anything else."""
 
 
 @settings(max_examples=150, deadline=None)
