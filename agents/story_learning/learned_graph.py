@@ -151,6 +151,10 @@ class LearnedPlotGraph:
     rare: dict[str, int]
     """Nodes told in too few stories to learn an order or exclusion from, with how many told
     them: they are nodes of the graph without links, and stay in their stories."""
+    joined: tuple[KeptStory, ...] = ()
+    """Stories joined at an uncertain outcome, one writer's beginning and another's ending
+    (:mod:`agents.story_learning.joined_endings`), after the kept ones in the clean corpus;
+    each named ``"<beginning's story> + <ending's story>"``."""
 
     def node(self, name: str) -> GraphNode:
         """The node called ``name``."""
@@ -164,19 +168,20 @@ class LearnedPlotGraph:
         return sorted(tuple(sorted(ex.events)) for ex in self.exclusions)
 
     def clean_corpus(self) -> list[Story]:
-        """The allowed stories, each event with the sentences its author wrote."""
+        """The allowed stories and then the joined ones, each event with the sentences its
+        author wrote."""
         node_event = {n.name: n.event for n in self.nodes}
         scene = {n.name: n.scene for n in self.nodes}
         return [Story(tuple(StoryEvent(node_event[name], text)
                             for name, text in zip(story.nodes, story.sentences, strict=True)),
                       " > ".join(scene[name] for name in story.nodes))
-                for story in self.kept]
+                for story in (*self.kept, *self.joined)]
 
     def clean_corpus_jsonl(self) -> str:
         """The clean corpus in the corpus file format, each line also naming its story."""
         lines = []
-        for i, (story, kept) in enumerate(zip(self.clean_corpus(), self.kept, strict=True),
-                                          start=1):
+        for i, (story, kept) in enumerate(zip(self.clean_corpus(), (*self.kept, *self.joined),
+                                              strict=True), start=1):
             lines.append(json.dumps({"story": i, "written_story": kept.story,
                                      "ordering": story.ordering,
                                      "events": [[e.event, e.sentence] for e in story.events]},

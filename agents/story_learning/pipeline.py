@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from agents.feasibility import unactable_edges
-from agents.mapping import EventMapping
+from agents.mapping import EventMapping, TriggerCodes
 from agents.story_learning.action_matching import (
     DEFAULT_THRESHOLD,
     ProposedMapping,
@@ -36,7 +36,8 @@ from agents.story_learning.grounding import (
     sentence_votes,
 )
 from agents.story_learning.learned_folder import OUTPUT_FILES, WARNINGS_FILE
-from agents.story_learning.learned_graph import DroppedStory, LearnedPlotGraph
+from agents.story_learning.joined_endings import joined_endings, outcome_events
+from agents.story_learning.learned_graph import DroppedStory, KeptStory, LearnedPlotGraph
 from agents.story_learning.ordering import GROUNDED_ORDERING, OrderingConfig, learn_plot_graph
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
@@ -248,7 +249,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                                    weighting=weighting, labels=labels, world_needs=needs,
                                    texts=texts, parser=parser)
     if grounded:
-        graph = without_unactable_stories(graph, proposed.mapping, world)
+        graph = with_joined_endings(without_unactable_stories(graph, proposed.mapping, world),
+                                    proposed.mapping, world)
     stories = [s.names for s in graph.clean_corpus()]
     full = TrajectoryTree.from_stories(stories)
     tree = full
@@ -307,6 +309,45 @@ def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
             return graph  # the errand itself is missing a step: the warnings say which
         kept = still
     return replace(graph, kept=tuple(kept), dropped=tuple(dropped))
+
+
+def with_joined_endings(graph: LearnedPlotGraph, mapping: EventMapping,
+                        world: WorldTables) -> LearnedPlotGraph:
+    """The graph with the kept stories' joined endings that the world can act out honestly
+    (:func:`agents.story_learning.joined_endings.joined_endings`, then
+    :func:`agents.feasibility.unactable_edges` on the tree of all of them): where no writer
+    told what follows a refusal after some beginning, another writer's telling of what
+    followed the same refusal does. The events the mapping removes are left out of the
+    matching, as they are of the tree."""
+    told = [[(node, sentence) for node, sentence in zip(story.nodes, story.sentences,
+                                                         strict=True)
+             if _event_of(graph, node) not in mapping.removed] for story in graph.kept]
+    events = [tuple(_event_of(graph, node) for node, _ in story) for story in told]
+    joined = joined_endings(events, outcome_events(mapping, TriggerCodes.of(world.world)))
+    optional = skipped_events(events)
+    while joined:
+        tree = TrajectoryTree.from_stories([*events, *(j.events for j in joined)])
+        bad = {edge.node for edge in unactable_edges(world, tree, mapping, optional)}
+        actable = [j for j in joined if not bad.intersection(_path(tree, j.events))]
+        if len(actable) == len(joined):
+            break
+        joined = actable
+    stories = []
+    for j in joined:
+        parts = told[j.beginning][:j.joined_after] + told[j.ending][j.ending_from:]
+        stories.append(KeptStory(f"{graph.kept[j.beginning].story} + "
+                                 f"{graph.kept[j.ending].story}",
+                                 tuple(n for n, _ in parts), tuple(t for _, t in parts)))
+    return replace(graph, joined=tuple(stories))
+
+
+def _path(tree: TrajectoryTree, events: tuple[str, ...]) -> list[int]:
+    """The nodes of a story of ``tree``, root excluded."""
+    nodes, node = [], 0
+    for event in events:
+        node = tree.child(node, event)
+        nodes.append(node)
+    return nodes
 
 
 def _event_of(graph: LearnedPlotGraph, node: str) -> str:

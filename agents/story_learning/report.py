@@ -39,6 +39,8 @@ def report_markdown(learned: LearnedStories) -> str:
         f"| mutual exclusions | {len(g.exclusions)} |",
         f"| stories the graph allows (the clean corpus) | {len(g.kept)} |",
         f"| stories dropped | {len(g.dropped)} |",
+        f"| stories joined at an uncertain outcome (in `stories.jsonl` after the kept ones) | "
+        f"{len(g.joined)} |",
         f"| tree nodes (clean corpus) | {learned.full_tree_nodes} |",
         f"| tree nodes after removing unmatched events | {learned.tree.n_nodes} |",
         "",
@@ -83,6 +85,19 @@ def report_markdown(learned: LearnedStories) -> str:
     lines += [f"- {_cell(node)}: {n} stories" for node, n in g.rare.items()] or ["- none"]
     lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
+    lines += ["", "## Stories joined at an uncertain outcome", "",
+              f"{len(g.joined)} stories of the clean corpus are joined from two kept ones: "
+              "one writer's beginning up to an action whose outcome the world decides (an "
+              "examination), and another writer's ending from the outcome the first did not "
+              "meet there (a refusal where the first got a prescription). No story went on "
+              "from that beginning with that outcome, so without them an agent that meets it "
+              "has no story left to follow; each was kept only where the world can act the "
+              "whole out honestly. Each is named `<beginning> + <ending>` and keeps the "
+              "writers' sentences.", ""]
+    lines += [f"- {_cell(j.story)}: {_cell(' > '.join(g.node(n).event for n in j.nodes))}"
+              for j in g.joined[:20]] or ["- none"]
+    if len(g.joined) > 20:
+        lines.append(f"- ... and {len(g.joined) - 20} more (`stories.jsonl`)")
     lines += ["", "## The mapping onto actions", "",
               f"Matcher of section 6.2: {p.vectors} vectors, {p.labels} as labels, threshold "
               f"{p.threshold}, weighting {p.weighting}. `mapping.toml` holds it; edit it and "

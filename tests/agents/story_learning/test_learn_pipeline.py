@@ -61,18 +61,19 @@ def test_the_report_says_what_was_learned_and_what_the_agent_does(folder, learne
     assert learned.warnings == []
 
 
-def test_the_platform_reads_the_folder(folder, tmp_path, capsys):
+def test_the_platform_reads_the_folder(folder, learned, tmp_path, capsys):
+    joined = len(learned.graph.joined)  # variants of told stories, joined at an outcome
     assert main(["tree", "--stories", str(folder / "stories.jsonl"), "--json"]) == 0
     tree = json.loads(capsys.readouterr().out)
-    assert (tree["stories"], tree["nodes"]) == (213, 764)
+    assert tree["stories"] == 213 + joined and tree["nodes"] == learned.full_tree_nodes
     out = tmp_path / "enumerated.jsonl"
     assert main(["stories", "--plot-graph", str(folder / "plot_graph.toml"),
                  "--out", str(out)]) == 0
-    assert "213 stories" in capsys.readouterr().out
+    assert "213 stories" in capsys.readouterr().out  # the plot graph holds the told ones
     names = sorted(tuple(e for e, _ in json.loads(line)["events"])
                    for line in out.read_text().splitlines())
     assert names == sorted(s.names for s in load_corpus(folder / "stories.jsonl",
-                                                        any_event=True))
+                                                        any_event=True)[:213])
     policy = tmp_path / "policy"
     assert main(["train", "--agent", "quixote", "--solver", "exact", "--out", str(policy),
                  "--stories", str(folder / "stories.jsonl"),
