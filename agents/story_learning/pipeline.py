@@ -35,8 +35,8 @@ from agents.story_learning.grounding import (
     refine_events,
     sentence_votes,
 )
-from agents.story_learning.learned_folder import OUTPUT_FILES, WARNINGS_FILE
 from agents.story_learning.joined_endings import joined_endings, outcome_events
+from agents.story_learning.learned_folder import OUTPUT_FILES, WARNINGS_FILE
 from agents.story_learning.learned_graph import DroppedStory, KeptStory, LearnedPlotGraph
 from agents.story_learning.ordering import GROUNDED_ORDERING, OrderingConfig, learn_plot_graph
 from agents.story_learning.world_needs import WorldNeeds
