@@ -1,11 +1,13 @@
 """The researcher's view, behind a token: live Table 1, participants and their states,
 exports (CSV and JSON in the analysis's columns) and the preview walk-through.
 
-The token is presented once at ``/researcher/login`` (typed into the form, or as
-``?token=...``), which marks the browser session for ``RESEARCHER_SESSION_LIFETIME`` (8
-hours by default) or until ``POST /researcher/logout``, or on every request as
-``Authorization: Bearer <token>`` (scripts: :mod:`study_server.routes.context`). The server
-never prints the token: ``quixote serve`` says where it is.
+The token is presented once at ``/researcher/login``, typed into the form and sent in the
+POST body (never in a URL, which browser history and proxy logs keep: a ``token`` in the
+query string is refused), which marks the browser session for
+``RESEARCHER_SESSION_LIFETIME`` (8 hours by default) or until ``POST /researcher/logout``, or
+on every request as ``Authorization: Bearer <token>`` (scripts:
+:mod:`study_server.routes.context`). The server never prints the token: ``quixote serve``
+says where it is.
 """
 
 from __future__ import annotations
@@ -44,14 +46,16 @@ bp = Blueprint("researcher", __name__, url_prefix="/researcher")
 
 @bp.route("/login", methods=["GET", "POST"])
 def login():
-    """Present the token once (the form, or ``?token=``); the browser session is then the
+    """Present the token once, in the form's POST body; the browser session is then the
     researcher's until it expires or they log out."""
-    given = request.form.get("token") if request.method == "POST" else request.args.get("token")
-    if request.method == "GET" and given is None:
+    if "token" in request.args:  # refused unread: not even compared with the token
+        abort(400, description="the researcher token is not accepted in a URL (browser "
+                               "history and proxy logs keep it); type it into the login "
+                               "form, which sends it in the request body")
+    if request.method == "GET":
         return render_template("login.html", design=journey().design, csrf=csrf_token())
-    if request.method == "POST":
-        require_csrf()
-    if not tokens_match(given, current_app.config["RESEARCHER_TOKEN"]):
+    require_csrf()
+    if not tokens_match(request.form.get("token"), current_app.config["RESEARCHER_TOKEN"]):
         abort(403, description="wrong or missing researcher token")
     session.clear()
     session["researcher"] = True

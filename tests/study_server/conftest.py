@@ -115,6 +115,21 @@ def csrf_of(html: str) -> str:
     return re.search(r'name="csrf-token" content="([^"]+)"', html).group(1)
 
 
+def log_in(client, token: str = TOKEN):
+    """Log a test client in as the researcher through the login form (the token in the
+    POST body, as a browser sends it); the login's response."""
+    form = client.get("/researcher/login").get_data(as_text=True)
+    return client.post("/researcher/login", data={"token": token, "csrf_token": csrf_of(form)})
+
+
+def log_in_page(page, base: str, token: str = TOKEN) -> None:
+    """Log a browser page in as the researcher: the token typed into the login form."""
+    page.goto(f"{base}/researcher/login")
+    page.fill("#token", token)
+    page.click("button[type=submit]")
+    page.wait_for_url(f"{base}/researcher/")
+
+
 def replay_lengths(payload: dict) -> list[float]:
     """Seconds each replay of a comparison payload plays (its steps at the design's speed),
     as the page's player plays them."""
@@ -330,6 +345,7 @@ def kit():
 
     return SimpleNamespace(Participant=Participant, snapshot=db_snapshot, rows=db_rows,
                            walk=walk, csrf_of=csrf_of, write_design=write_design,
+                           log_in=log_in, log_in_page=log_in_page,
                            kill_under_load=kill_under_load, replay_lengths=replay_lengths,
                            SECRET=SECRET, TOKEN=TOKEN, FAST_SPEED=FAST_SPEED,
                            ServerProcess=ServerProcess, HttpParticipant=HttpParticipant)

@@ -151,7 +151,7 @@ def test_completion_redirects_to_prolific_only_after_the_last_answer(make_app, k
 
 def test_preview_is_walked_marked_and_not_counted(app, kit):
     researcher = app.test_client()
-    researcher.get(f"/researcher/login?token={kit.TOKEN}")
+    kit.log_in(researcher)
     page = researcher.get("/researcher/").get_data(as_text=True)
     response = researcher.post("/researcher/preview", data={"csrf_token": kit.csrf_of(page)})
     assert response.headers["Location"] == "/study"

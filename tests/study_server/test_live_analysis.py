@@ -23,7 +23,7 @@ def researcher(app, kit, tmp_path):
         (agent, condition): 4 for agent in ("baseline", "human")
         for condition in ("C1", "C2", "C3")})
     client = app.test_client()
-    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    assert kit.log_in(client).status_code == 303
     return client, settings
 
 
@@ -100,7 +100,7 @@ def test_the_live_report_refreshes_in_chromium(app, kit, tmp_path, browser):
                 and problems.append(message.text))
         page.on("pageerror", lambda error: problems.append(str(error)))
         base = f"http://127.0.0.1:{server.server_port}"
-        page.goto(f"{base}/researcher/login?token={kit.TOKEN}")
+        kit.log_in_page(page, base)
         page.goto(f"{base}/researcher/analysis/")
         assert "no answers to analyse" in page.inner_text("#no-analysis")
         answer_all(app, kit, people=4)
@@ -219,7 +219,7 @@ def test_concurrent_refreshes_each_get_the_report_and_its_warnings(app, kit, tmp
     researcher(app, kit, tmp_path)
     clients = [app.test_client() for _ in range(4)]
     for client in clients:
-        assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+        assert kit.log_in(client).status_code == 303
     for round_ in range(4):
         answer_all(app, kit, people=1, prefix=f"round{round_}-")
         replies = at_once(clients, "/researcher/analysis/progress.json")

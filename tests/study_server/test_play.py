@@ -216,7 +216,7 @@ def test_the_researcher_sees_plays_and_previews_are_marked(make_app, kit):
     app = make_app(study={"phases": ["play"]})
     start_playing(kit, app)
     researcher = app.test_client()
-    researcher.get(f"/researcher/login?token={kit.TOKEN}")
+    kit.log_in(researcher)
     page = researcher.get("/researcher/").get_data(as_text=True)
     assert "plays.json" in page
     csrf = kit.csrf_of(page)

@@ -30,7 +30,7 @@ def run_study(app, kit, people: int = 5, leave_after: int = 1):
 
 def researcher(app, kit):
     client = app.test_client()
-    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    assert kit.log_in(client).status_code == 303
     return client
 
 

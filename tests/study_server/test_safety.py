@@ -186,10 +186,24 @@ def test_researcher_pages_need_the_token(app, kit):
         assert authorised.status_code == 200, path
     refused(app, kit, lambda: client.get("/researcher/answers.xml", headers={
         "Authorization": f"Bearer {kit.TOKEN}"}), 404, "no export 'xml'")
-    refused(app, kit, lambda: client.get("/researcher/login?token=nope"), 403, "wrong")
+    refused(app, kit, lambda: kit.log_in(client, "nope"), 403, "wrong")
     refused(app, kit, lambda: client.post("/researcher/preview"), 403, "researcher token")
-    client.get(f"/researcher/login?token={kit.TOKEN}")
+    kit.log_in(client)
     refused(app, kit, lambda: client.post("/researcher/preview"), 403, "CSRF")
+
+
+def test_the_token_is_refused_in_a_url(app, kit):
+    client = app.test_client()
+    csrf = kit.csrf_of(client.get("/researcher/login").get_data(as_text=True))
+    for send in (lambda: client.get(f"/researcher/login?token={kit.TOKEN}"),
+                 lambda: client.get("/researcher/login?token=nope"),
+                 lambda: client.post(f"/researcher/login?token={kit.TOKEN}"),
+                 lambda: client.post(f"/researcher/login?token={kit.TOKEN}",
+                                     data={"token": kit.TOKEN, "csrf_token": csrf})):
+        refused(app, kit, send, 400, "not accepted in a URL")
+        refused(app, kit, lambda: client.get("/researcher/"), 403, "researcher token required")
+    assert kit.log_in(client).status_code == 303  # the form's POST body is the way in
+    assert client.get("/researcher/").status_code == 200
 
 
 def test_a_researcher_login_expires_and_can_be_ended(make_app, kit):
@@ -198,7 +212,7 @@ def test_a_researcher_login_expires_and_can_be_ended(make_app, kit):
 
     app = make_app(config={"RESEARCHER_SESSION_LIFETIME": timedelta(hours=1)})
     client = app.test_client()
-    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    assert kit.log_in(client).status_code == 303
     page = client.get("/researcher/").get_data(as_text=True)
     assert 'id="logout"' in page
     response = client.post("/researcher/logout", data={"csrf_token": kit.csrf_of(page)})

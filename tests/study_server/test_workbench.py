@@ -215,7 +215,7 @@ def researcher(make_app, kit):
     app = make_app()
     app.extensions["workbench"].worker = None  # train in the foreground: the test waits
     client = app.test_client()
-    client.get(f"/researcher/login?token={kit.TOKEN}")
+    kit.log_in(client)
     csrf = kit.csrf_of(client.get("/researcher/workbench/").get_data(as_text=True))
     return app, client, {"X-CSRF-Token": csrf}
 

@@ -95,7 +95,7 @@ def researcher(browser, server_process, tmp_path, kit):
     server = server_process(tmp_path / "workbench.sqlite3", design=design)
     base = f"http://127.0.0.1:{server.port}"
     context = browser.new_context(viewport={"width": 1280, "height": 900})
-    context.new_page().goto(f"{base}/researcher/login?token={kit.TOKEN}")
+    kit.log_in_page(context.new_page(), base)
     yield server, base, context
     context.close()
 
@@ -215,7 +215,7 @@ def test_a_researcher_turns_stories_into_a_published_agent(researcher, server_pr
     study = server_process(server.database, design=design)
     base = f"http://127.0.0.1:{study.port}"
     page = open_page(context)
-    page.goto(f"{base}/researcher/login?token={kit.TOKEN}")
+    kit.log_in_page(page, base)
     assert "Quixote vs wb-errands" in page.text_content("#table1")
     [result_file] = sorted((tmp_path / "instance" / "workbench" / "agents").glob(
         "*/result.json"))

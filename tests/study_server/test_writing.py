@@ -36,7 +36,7 @@ def submit(person, lines):
 
 def researcher(app, kit):
     client = app.test_client()
-    assert client.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    assert kit.log_in(client).status_code == 303
     return client
 
 
@@ -225,7 +225,7 @@ def test_exports_number_sentences_uniquely_and_stably_and_pseudonymise(make_app,
         if pid == "beta02":
             first_export = researcher(app, kit).get("/researcher/stories.txt")
     preview = app.test_client()
-    assert preview.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+    assert kit.log_in(preview).status_code == 303
     csrf = kit.csrf_of(preview.get("/researcher/").get_data(as_text=True))
     assert preview.post("/researcher/preview", data={"csrf_token": csrf}).status_code == 303
     preview.post("/consent", data={"csrf_token": csrf, "choice": "agree"})
