@@ -13,7 +13,8 @@ blueprints. Keys of ``config`` (all optional):
 ``NEW_SESSIONS_PER_ADDRESS``  new sessions one address may start per window (0: no limit;
                    default :data:`study_server.services.limits.DEFAULT_SESSIONS_PER_ADDRESS`)
 ``NEW_SESSIONS_WINDOW_MINUTES``  that window (default 60)
-``RESEARCHER_SESSION_LIFETIME``  how long a researcher login lasts (default 8 hours)
+``RESEARCHER_SESSION_LIFETIME``  how long a researcher login lasts, a ``timedelta`` (default 8
+                   hours; checked on the server: :mod:`study_server.services.researcher_sessions`)
 and any Flask setting (``SESSION_COOKIE_SECURE`` forces the cookie's ``Secure`` flag, which
 is otherwise set whenever a request came over HTTPS).
 """
@@ -43,6 +44,7 @@ from study_server.services.limits import (
     DEFAULT_WINDOW_MINUTES,
     SessionLimit,
 )
+from study_server.services.researcher_sessions import ResearcherSessions
 from study_server.storage.db import create_study_engine, sqlite_url
 from study_server.storage.schema import init_db
 from study_server.workbench.publish import is_published_name, published_stimuli
@@ -110,11 +112,12 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
         stimuli.update(published_stimuli(engine, [a for a in agents if is_published_name(a)],
                                          design.conditions))
     key = app.config["SECRET_KEY"]
+    key = key.encode() if isinstance(key, str) else key
     limit = SessionLimit(app.config["NEW_SESSIONS_PER_ADDRESS"],
                          app.config["NEW_SESSIONS_WINDOW_MINUTES"])
-    app.extensions["quixote"] = Journey(design, stimuli, engine,
-                                        key.encode() if isinstance(key, str) else key,
-                                        session_limit=limit)
+    app.extensions["quixote"] = Journey(design, stimuli, engine, key, session_limit=limit)
+    app.extensions["quixote_researchers"] = ResearcherSessions(
+        engine, key, app.config["RESEARCHER_SESSION_LIFETIME"])
     install_security(app)
     install_refusals(app)
     app.register_blueprint(participant.bp)

@@ -3,15 +3,15 @@ the JSON body, and whether the researcher sent it; and the one JSON form of a re
 
 The researcher's token comes from ``QUIXOTE_RESEARCHER_TOKEN`` or the instance folder's
 ``researcher_token``; it is presented once at ``/researcher/login``
-(:mod:`study_server.routes.researcher`), which marks the browser session for
-``RESEARCHER_SESSION_LIFETIME``, or on every request as ``Authorization: Bearer <token>``
+(:mod:`study_server.routes.researcher`), which opens a session kept on the server
+(:mod:`study_server.services.researcher_sessions`; the cookie carries its id) until logout,
+expiry or a change of token, or on every request as ``Authorization: Bearer <token>``
 (scripts), and always compared in constant time (:func:`study_server.services.keys.
 tokens_match`).
 """
 
 from __future__ import annotations
 
-import time
 from functools import wraps
 from typing import Any
 
@@ -20,9 +20,14 @@ from flask import Flask, abort, current_app, g, jsonify, request, session
 from study_server.services.journey import Journey
 from study_server.services.keys import tokens_match
 from study_server.services.refusal import Refused
+from study_server.services.researcher_sessions import ResearcherSessions
 
-__all__ = ["bearer_token_given", "install_refusals", "journey", "json_body",
-           "researcher_authorised", "researcher_only", "session_id"]
+__all__ = ["RESEARCHER_SESSION", "bearer_token_given", "install_refusals", "journey",
+           "json_body", "researcher_authorised", "researcher_only", "researcher_sessions",
+           "session_id"]
+
+RESEARCHER_SESSION = "researcher_session"
+"""Key of the researcher's session id in the browser's signed cookie."""
 
 
 def journey() -> Journey:
@@ -30,6 +35,11 @@ def journey() -> Journey:
     if "journey" not in g:
         g.journey = current_app.extensions["quixote"]
     return g.journey
+
+
+def researcher_sessions() -> ResearcherSessions:
+    """The study's researcher sessions."""
+    return current_app.extensions["quixote_researchers"]
 
 
 def session_id() -> str:
@@ -57,12 +67,11 @@ def bearer_token_given() -> bool:
 
 
 def researcher_authorised() -> bool:
-    """Whether the request comes from the researcher (a live login, or the bearer token)."""
-    until = session.get("researcher_until")
-    if session.get("researcher") is True and isinstance(until, int | float) \
-            and time.time() < until:
-        return True
-    return bearer_token_given()
+    """Whether the request comes from the researcher (a session open on the server, or the
+    bearer token)."""
+    return researcher_sessions().is_open(session.get(RESEARCHER_SESSION),
+                                         current_app.config["RESEARCHER_TOKEN"]) \
+        or bearer_token_given()
 
 
 def researcher_only(view):

@@ -6,13 +6,12 @@ POST body (never in a URL, which browser history and proxy logs keep: a ``token`
 query string is refused), which marks the browser session for
 ``RESEARCHER_SESSION_LIFETIME`` (8 hours by default) or until ``POST /researcher/logout``, or
 on every request as ``Authorization: Bearer <token>`` (scripts:
-:mod:`study_server.routes.context`). The server never prints the token: ``quixote serve``
-says where it is.
+:mod:`study_server.routes.context`). The login is a session kept on the server
+(:mod:`study_server.services.researcher_sessions`): logging out ends it for every copy of
+the cookie. The server never prints the token: ``quixote serve`` says where it is.
 """
 
 from __future__ import annotations
-
-import time
 
 from flask import (
     Blueprint,
@@ -34,7 +33,12 @@ from study_server.phases.comparisons.storage import (
     answers_json,
     participant_rows,
 )
-from study_server.routes.context import journey, researcher_only
+from study_server.routes.context import (
+    RESEARCHER_SESSION,
+    journey,
+    researcher_only,
+    researcher_sessions,
+)
 from study_server.routes.security import csrf_token, require_csrf
 from study_server.services.keys import tokens_match
 from study_server.storage.db import read_transaction
@@ -55,20 +59,20 @@ def login():
     if request.method == "GET":
         return render_template("login.html", design=journey().design, csrf=csrf_token())
     require_csrf()
-    if not tokens_match(request.form.get("token"), current_app.config["RESEARCHER_TOKEN"]):
+    token = current_app.config["RESEARCHER_TOKEN"]
+    if not tokens_match(request.form.get("token"), token):
         abort(403, description="wrong or missing researcher token")
     session.clear()
-    session["researcher"] = True
-    lifetime = current_app.config["RESEARCHER_SESSION_LIFETIME"]
-    session["researcher_until"] = time.time() + lifetime.total_seconds()
+    session[RESEARCHER_SESSION] = researcher_sessions().open(token)
     csrf_token()
     return redirect(url_for(".overview"), 303)
 
 
 @bp.post("/logout")
 def logout():
-    """End the researcher's browser session."""
+    """End the researcher's session, on the server: a copy of the cookie opens nothing."""
     require_csrf()
+    researcher_sessions().close(session.get(RESEARCHER_SESSION))
     session.clear()
     return redirect(url_for(".login"), 303)
 

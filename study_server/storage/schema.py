@@ -2,13 +2,14 @@
 registered phase's (its package's ``storage``) and the workbench's, on one
 :data:`~study_server.storage.tables.metadata`, with the views they define.
 
-The tables: ``schema_version``, ``assignment_lock``, ``sessions``; ``comparisons`` (one pair
-shown to one participant) and ``answers`` (at most one per comparison), the comparisons
-phase's; ``stories`` (one story per session, its draft and its submitted sentences), the
-writing phase's; ``plays`` and ``play_steps`` (each acknowledged step of a play, once), the
-play phase's; and the workbench's. The view ``answers_export`` (the comparisons phase's) has
-exactly the columns of ``analysis.answers_schema`` and is what the analysis reads: ``SELECT *
-FROM answers_export``.
+The tables: ``schema_version``, ``assignment_lock``, ``sessions``, ``researcher_sessions``
+(the researcher's logins); ``comparisons`` (one pair shown to one participant) and
+``answers`` (at most one per comparison), the comparisons phase's; ``stories`` (one story
+per session, its draft and its submitted sentences), the writing phase's; ``plays`` and
+``play_steps`` (each acknowledged step of a play, once), the play phase's; and the
+workbench's. The view ``answers_export`` (the comparisons phase's) has exactly the columns
+of ``analysis.answers_schema`` and is what the analysis reads: ``SELECT * FROM
+answers_export``.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from study_server.workbench import storage as workbench_storage
 
 __all__ = ["MIGRATIONS", "SCHEMA_VERSION", "VIEWS", "init_db", "metadata"]
 
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 """Bump with a migration in :data:`MIGRATIONS` whenever a table changes."""
 _STORAGE = (*(import_module(f"study_server.phases.{name}.storage") for name in PHASES),
             workbench_storage)
@@ -74,6 +75,7 @@ MIGRATIONS: dict[int, Callable[[Connection], None]] = {
     4: _add_tables("plays", "play_steps"),    # the play phase
     5: _add_tables("workbench_projects", "workbench_versions", "workbench_jobs",
                    "published_agents"),       # the workbench
+    6: _add_tables("researcher_sessions"),    # researcher logins kept on the server
 }
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
 (a version with no entry added nothing that ``create_all`` does not create); each checks

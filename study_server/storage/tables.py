@@ -2,9 +2,11 @@
 :data:`metadata` every table of the study shares.
 
 ``schema_version`` (one row per applied version), ``assignment_lock`` (the row a balanced
-assignment locks on PostgreSQL) and ``sessions`` (one participant's journey; its states:
-:mod:`study_server.journey_states`). Each phase's tables are in its package's ``storage``
-and the workbench's in :mod:`study_server.workbench.storage`; :mod:`.schema` gathers them.
+assignment locks on PostgreSQL), ``sessions`` (one participant's journey; its states:
+:mod:`study_server.journey_states`) and ``researcher_sessions`` (one researcher login:
+:mod:`study_server.services.researcher_sessions`). Each phase's tables are in its package's
+``storage`` and the workbench's in :mod:`study_server.workbench.storage`; :mod:`.schema`
+gathers them.
 
 Times are ISO 8601 UTC text (``2024-05-01T12:00:00.000000Z``): it sorts as time does and
 reads back the same on every database.
@@ -14,7 +16,7 @@ from __future__ import annotations
 
 from sqlalchemy import Boolean, Column, Index, Integer, MetaData, String, Table
 
-__all__ = ["assignment_lock", "metadata", "schema_version", "sessions"]
+__all__ = ["assignment_lock", "metadata", "researcher_sessions", "schema_version", "sessions"]
 
 metadata = MetaData()
 
@@ -48,4 +50,16 @@ sessions = Table(
            doc="keyed hash of the address the session was started from (the per-address "
                "limit on new sessions); never exported"),
     Index("ix_sessions_address_created", "address_key", "created_at"),
+)
+
+researcher_sessions = Table(
+    "researcher_sessions", metadata,
+    Column("id_sha256", String(64), primary_key=True,
+           doc="sha256 of the session id the researcher's cookie carries (the id itself is "
+               "never stored)"),
+    Column("token_fingerprint", String(64), nullable=False,
+           doc="keyed hash of the researcher token the session was opened with: a session "
+               "of another token is refused"),
+    Column("created_at", String(32), nullable=False),
+    Column("expires_at", String(32), nullable=False, index=True),
 )

@@ -181,6 +181,24 @@ def test_a_prolific_pid_alone_does_not_open_its_session_in_a_new_browser(study):
     assert again.state()["comparison"] == token
 
 
+def test_a_researcher_cookie_copied_before_logout_is_refused_after_it(study, kit):
+    refused(Browser(study.port).send("GET", f"/researcher/login?token={kit.TOKEN}"), 400,
+            "not accepted in a URL")
+    researcher = Browser(study.port)
+    researcher.csrf = kit.csrf_of(researcher.send("GET", "/researcher/login")[2])
+    assert researcher.send("POST", "/researcher/login", form={"token": kit.TOKEN})[0] == 303
+    status, _, overview = researcher.send("GET", "/researcher/")
+    assert status == 200
+    thief = Browser(study.port)
+    thief.cookie = researcher.cookie  # copied while the researcher is logged in
+    exports = ("/researcher/", "/researcher/answers.csv", "/researcher/answers.json")
+    assert [thief.send("GET", path)[0] for path in exports] == [200] * len(exports)
+    researcher.csrf = kit.csrf_of(overview)
+    assert researcher.send("POST", "/researcher/logout", form={})[0] == 303
+    for path in exports:
+        refused(thief.send("GET", path), 403, "researcher token required")
+
+
 def test_oversized_and_malformed_requests_get_the_json_error_with_security_headers(study):
     person = Browser(study.port)
     token = person.to_first_comparison()

@@ -248,7 +248,7 @@ def test_the_study_runs_on_postgresql(postgres_url, replay_dir, tmp_path, kit):
     with engine.begin() as connection:  # a clean database for this test
         connection.execute(text("DROP VIEW IF EXISTS answers_export"))
         for table in ("play_steps", "plays", "stories", "answers", "comparisons", "sessions",
-                      "assignment_lock", "schema_version"):
+                      "researcher_sessions", "assignment_lock", "schema_version"):
             connection.execute(text(f"DROP TABLE IF EXISTS {table} CASCADE"))
     app = create_app({"INSTANCE_PATH": tmp_path / "i", "REPLAYS": str(replay_dir),
                       "DATABASE_URL": postgres_url, "SECRET_KEY": kit.SECRET,
@@ -264,6 +264,14 @@ def test_the_study_runs_on_postgresql(postgres_url, replay_dir, tmp_path, kit):
         again = kit.Participant(app.test_client(), link)
         assert again.state()["state"] == "completed"
         assert len(load_answers_from_db(postgres_url)) == 3
+        researcher = app.test_client()  # a login kept in PostgreSQL, ended by logout
+        assert kit.log_in(researcher).status_code == 303
+        thief = app.test_client()
+        thief.set_cookie("study_session", researcher.get_cookie("study_session").value)
+        assert thief.get("/researcher/answers.csv").status_code == 200
+        csrf = kit.csrf_of(researcher.get("/researcher/").get_data(as_text=True))
+        assert researcher.post("/researcher/logout", data={"csrf_token": csrf}).status_code == 303
+        assert thief.get("/researcher/answers.csv").status_code == 403
         design = load_design()
         concurrent_assignments(app.extensions["quixote"].engine, design, n_threads=6,
                                per_thread=8)
