@@ -10,7 +10,9 @@ each phase's JSON is in its package's ``routes``.
 
 A visitor's browser carries the study link's parameters (PROLIFIC_PID already
 pseudonymised) in its signed cookie until the consent question is answered; only then is a
-session row written.
+session row written. A new browser returns to a session only with its exact Prolific
+attempt (PROLIFIC_PID, STUDY_ID and SESSION_ID); any other link is a visitor of its own
+(:mod:`study_server.services.joining`).
 """
 
 from __future__ import annotations
@@ -68,11 +70,7 @@ def start():
     visitor = _visitor()
     if visitor is not None and current is None and key in (None, visitor.get("pid")):
         return redirect(url_for(".study"), 303)
-    try:
-        found = returning(journey(), key, given["study"], given["session"])
-    except Refused as refusal:
-        return render_template("elsewhere.html", design=journey().design,
-                               message=refusal.message), refusal.status
+    found = returning(journey(), key, given["study"], given["session"])
     session.clear()
     if found is not None:
         session["sid"] = found

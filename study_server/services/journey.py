@@ -27,12 +27,11 @@ from types import ModuleType
 from typing import Any, NamedTuple, TypeVar
 
 from sqlalchemy import Connection, Engine, Row, Update, bindparam, func, select
-from sqlalchemy.exc import IntegrityError
 
 from study_server.design import StudyDesign
 from study_server.journey_states import Phase
 from study_server.phases.registry import load_phase
-from study_server.services.joining import insert_session, resume, returning
+from study_server.services.joining import open_attempt, written_once
 from study_server.services.limits import SessionLimit
 from study_server.services.refusal import Refused
 from study_server.storage.db import now_iso, read_transaction, write_transaction
@@ -84,21 +83,17 @@ class Journey:
     def enter(self, prolific_pid: str | None = None, study_id: str | None = None,
               prolific_session_id: str | None = None, preview: bool = False) -> str:
         """A session row written at once, before consent (the researcher's preview; a
-        participant's is written at consent, by :func:`study_server.services.joining.join`): the
-        PROLIFIC_PID's own session when :func:`study_server.services.joining.resume` allows, else a
-        new one."""
+        participant's is written at consent, by :func:`study_server.services.joining.join`):
+        the session of exactly this Prolific attempt when there is one
+        (:func:`study_server.services.joining.open_attempt`), else a new one."""
         key = self.pseudonym("prolific", prolific_pid) if prolific_pid else None
-        try:
+
+        def store() -> str:
             with write_transaction(self.engine) as connection:
-                if key is not None:
-                    found = connection.execute(
-                        select(sessions).where(sessions.c.prolific_key == key)).first()
-                    if found is not None:
-                        return resume(found, study_id, prolific_session_id)
-                return insert_session(self, connection, key, study_id, prolific_session_id,
-                                      preview=preview, state="consent")
-        except IntegrityError:  # the same PROLIFIC_PID arrived twice at once
-            return returning(self, key, study_id, prolific_session_id)
+                return open_attempt(self, connection, key, study_id, prolific_session_id,
+                                    preview=preview, state="consent")
+
+        return written_once(store)
 
     def exists(self, session_id: str) -> bool:
         """Whether ``session_id`` names a session."""

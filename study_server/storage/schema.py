@@ -21,13 +21,14 @@ from sqlalchemy import Connection, Engine, func, inspect, select, text
 from sqlalchemy.schema import CreateIndex
 
 from study_server.journey_states import PHASES
+from study_server.storage.constraints import replace_unique_constraints
 from study_server.storage.db import now_iso, write_transaction
 from study_server.storage.tables import assignment_lock, metadata, schema_version, sessions
 from study_server.workbench import storage as workbench_storage
 
 __all__ = ["MIGRATIONS", "SCHEMA_VERSION", "VIEWS", "init_db", "metadata"]
 
-SCHEMA_VERSION = 6
+SCHEMA_VERSION = 7
 """Bump with a migration in :data:`MIGRATIONS` whenever a table changes."""
 _STORAGE = (*(import_module(f"study_server.phases.{name}.storage") for name in PHASES),
             workbench_storage)
@@ -61,6 +62,12 @@ def _migrate_to_2(connection: Connection) -> None:
             connection.execute(CreateIndex(index, if_not_exists=True))
 
 
+def _migrate_to_7(connection: Connection) -> None:
+    """Prolific attempts: a PROLIFIC_PID may have several sessions, one per STUDY_ID and
+    SESSION_ID, each its own participant (:mod:`study_server.services.joining`)."""
+    replace_unique_constraints(connection, sessions, dropped=[["prolific_key"]])
+
+
 def _add_tables(*names: str):
     """A migration step that creates the tables ``names`` where they are missing (tables
     only added: safe whatever version came before)."""
@@ -76,6 +83,7 @@ MIGRATIONS: dict[int, Callable[[Connection], None]] = {
     5: _add_tables("workbench_projects", "workbench_versions", "workbench_jobs",
                    "published_agents"),       # the workbench
     6: _add_tables("researcher_sessions"),    # researcher logins kept on the server
+    7: _migrate_to_7,                         # one session per Prolific attempt
 }
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
 (a version with no entry added nothing that ``create_all`` does not create); each checks

@@ -14,7 +14,16 @@ reads back the same on every database.
 
 from __future__ import annotations
 
-from sqlalchemy import Boolean, Column, Index, Integer, MetaData, String, Table
+from sqlalchemy import (
+    Boolean,
+    Column,
+    Index,
+    Integer,
+    MetaData,
+    String,
+    Table,
+    UniqueConstraint,
+)
 
 __all__ = ["assignment_lock", "metadata", "researcher_sessions", "schema_version", "sessions"]
 
@@ -35,9 +44,11 @@ sessions = Table(
     "sessions", metadata,
     Column("id", String(32), primary_key=True),
     Column("participant", String(64), nullable=False,
-           doc="keyed hash of PROLIFIC_PID, or of the session id when there is none"),
-    Column("prolific_key", String(64), unique=True, nullable=True,
-           doc="keyed hash of PROLIFIC_PID, to return a participant to their session"),
+           doc="the exports' pseudonym: the keyed hash of PROLIFIC_PID for its first attempt, "
+               "of PROLIFIC_PID and the attempt's number for a later one, or of the session "
+               "id when there is no PROLIFIC_PID"),
+    Column("prolific_key", String(64), nullable=True,
+           doc="keyed hash of PROLIFIC_PID, the same for every attempt of one Prolific ID"),
     Column("study_id", String(64), nullable=True),
     Column("prolific_session_id", String(64), nullable=True),
     Column("preview", Boolean, nullable=False),
@@ -50,6 +61,11 @@ sessions = Table(
            doc="keyed hash of the address the session was started from (the per-address "
                "limit on new sessions); never exported"),
     Index("ix_sessions_address_created", "address_key", "created_at"),
+    UniqueConstraint("participant", name="uq_sessions_participant"),
+    # One session per Prolific attempt (its STUDY_ID and SESSION_ID), several per
+    # PROLIFIC_PID; the index also finds a PROLIFIC_PID's attempts.
+    UniqueConstraint("prolific_key", "study_id", "prolific_session_id",
+                     name="uq_sessions_prolific_attempt"),
 )
 
 researcher_sessions = Table(

@@ -171,14 +171,23 @@ def test_a_prolific_pid_alone_does_not_open_its_session_in_a_new_browser(study):
     for partial in ("?PROLIFIC_PID=victim1", "?PROLIFIC_PID=victim1&STUDY_ID=st9",
                     "?PROLIFIC_PID=victim1&STUDY_ID=st9&SESSION_ID=guess"):
         thief = Browser(study.port)
-        status, headers, page = thief.send("GET", "/" + partial)
-        assert status == 409 and "started in another browser" in page, (status, page)
-        assert "content-security-policy" in headers
-        refused(thief.send("GET", "/api/state"), 400, "no study session")
+        assert thief.open_link(partial) == 200  # an attempt of its own, at consent
+        assert (thief.state()["state"], thief.state()["comparison"]) == ("consent", None)
         refused(thief.send("GET", f"/api/comparisons/{token}"), 400, "no study session")
     again = Browser(study.port)  # the participant's own new browser, the same attempt
     assert again.open_link(link) == 200
     assert again.state()["comparison"] == token
+
+
+def test_a_squatter_who_consents_first_does_not_lock_out_the_real_link(study):
+    squatter = Browser(study.port)
+    squatter.to_first_comparison("?PROLIFIC_PID=victim2&STUDY_ID=st9&SESSION_ID=made-up")
+    owner = Browser(study.port)
+    token = owner.to_first_comparison("?PROLIFIC_PID=victim2&STUDY_ID=st9&SESSION_ID=real")
+    assert token is not None and owner.state()["state"] == "comparing"
+    people = rows(study.database, "SELECT participant, prolific_session_id FROM sessions "
+                                  "WHERE prolific_session_id IN ('made-up', 'real')")
+    assert len(people) == 2 and len({participant for participant, _ in people}) == 2
 
 
 def test_a_researcher_cookie_copied_before_logout_is_refused_after_it(study, kit):

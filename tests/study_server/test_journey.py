@@ -94,11 +94,9 @@ def test_a_new_browser_returns_to_a_session_only_with_all_three_prolific_ids(app
     assert again.state()["comparison"] == token
     for partial in ("?PROLIFIC_PID=abc123", "?PROLIFIC_PID=abc123&STUDY_ID=st1",
                     "?PROLIFIC_PID=abc123&STUDY_ID=st1&SESSION_ID=other"):
-        stranger = app.test_client()
-        response = stranger.get("/" + partial)
-        assert response.status_code == 409, partial
-        assert "started in another browser" in response.get_data(as_text=True)
-        assert stranger.get("/api/state").status_code == 400  # no session in this browser
+        stranger = kit.Participant(app.test_client(), partial)  # an attempt of its own
+        assert (stranger.state()["state"], stranger.state()["comparison"]) == ("consent", None)
+        assert stranger.client.get(f"/api/comparisons/{token}").status_code == 400, partial
     other = kit.Participant(app.test_client(), "?PROLIFIC_PID=zzz999")
     assert other.state()["state"] == "consent"
     other.form("/consent", choice="agree")
