@@ -93,6 +93,11 @@ ANSWER_COLUMNS: tuple[AnswerColumn, ...] = (
     AnswerColumn("rewatch", "bool", False, "whether a replay could be watched again"),
     AnswerColumn("step_counter", "bool", False,
                  "whether the player showed 'Step n of N' (a replay's length)"),
+    AnswerColumn("prolific_attempts", "int", False,
+                 "sessions started with the answer's PROLIFIC_PID: 1 as a rule; more when one "
+                 "Prolific ID started several (each attempt its own participant; Prolific "
+                 "has one submission, whose SESSION_ID the researcher's participants list "
+                 "shows beside each attempt); empty without a PROLIFIC_PID"),
 )
 
 REQUIRED_COLUMNS = tuple(c.name for c in ANSWER_COLUMNS if c.required)

@@ -17,7 +17,9 @@ victim's real link still opens theirs.
 Each attempt is its own participant in the exports, so the analysis never merges two
 people's answers: the first attempt of a ``PROLIFIC_PID`` is named by its keyed hash (as
 every session was before attempts), each later one by a keyed hash of that and its number
-(:func:`open_attempt`).
+(:func:`open_attempt`). The researcher sees every attempt, flagged: the participants list
+and the answers export count the attempts of each ``PROLIFIC_PID``
+(:mod:`study_server.phases.comparisons.storage`).
 """
 
 from __future__ import annotations

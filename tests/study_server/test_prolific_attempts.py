@@ -1,16 +1,19 @@
 """Prolific attempts: a session is keyed by PROLIFIC_PID, STUDY_ID and SESSION_ID, so a
 squatter who knows someone's PROLIFIC_PID never blocks their real link; every attempt is
-its own participant in the exports."""
+its own participant in the exports and is shown to the researcher, flagged."""
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import hmac
+import io
 import threading
 
 import pytest
 from sqlalchemy import inspect, select
 
+from analysis.loading import load_answers, load_answers_from_db
 from study_server import create_app
 from study_server.services.joining import join
 from study_server.storage.db import create_study_engine, read_transaction, write_transaction
@@ -64,6 +67,59 @@ def test_two_browsers_of_one_attempt_share_its_session(app, kit):
     assert len(kit.rows(app, select(sessions))) == 1
     first.form("/begin")
     assert first.state()["comparison"] == second.state()["comparison"] is not None
+
+
+def test_every_attempt_is_listed_and_flagged_for_the_researcher(app, kit):
+    squatted(app, kit)
+    single = kit.Participant(app.test_client(), "?PROLIFIC_PID=alone01&STUDY_ID=study9"
+                                                "&SESSION_ID=s1")
+    single.to_comparisons()
+    kit.walk(single, ("both",))
+    anonymous = kit.Participant(app.test_client())
+    anonymous.to_comparisons()
+    researcher = app.test_client()
+    kit.log_in(researcher)
+    people = researcher.get("/researcher/participants.json").get_json()["participants"]
+    attempts = [p for p in people if p["prolific_pseudonym"] == pseudonym(kit, "victim01")]
+    assert [(p["attempt"], p["prolific_attempts"], p["repeated_prolific_id"],
+             p["prolific_session_id"], p["study_id"]) for p in attempts] == [
+        (1, 2, True, "made-up", "study9"), (2, 2, True, "real-attempt", "study9")]
+    assert attempts[0]["participant"] == pseudonym(kit, "victim01")  # as before attempts
+    assert attempts[1]["participant"] != attempts[0]["participant"]
+    others = {p["prolific_session_id"]: p for p in people if p not in attempts}
+    assert (others["s1"]["prolific_attempts"], others["s1"]["repeated_prolific_id"]) == (
+        1, False)
+    assert (others[None]["prolific_attempts"], others[None]["repeated_prolific_id"]) == (
+        None, False)
+    page = researcher.get("/researcher/").get_data(as_text=True)
+    assert 'id="repeated-prolific-ids">2 sessions share a' in page
+    assert page.count('class="repeated"') == 2
+    assert "<strong>attempt 1 of 2</strong>" in page and "<strong>attempt 2 of 2</strong>" in page
+    assert page.count("the only one") == 1  # the single attempt; none without PROLIFIC_PID
+    assert "<code>real-attempt</code>" in page and "<code>made-up</code>" in page
+
+
+def test_the_answers_export_flags_the_attempts_and_the_analysis_reads_it(app, kit,
+                                                                          tmp_path):
+    squatter, owner = squatted(app, kit)
+    researcher = app.test_client()
+    kit.log_in(researcher)
+    text = researcher.get("/researcher/answers.csv").get_data(as_text=True)
+    records = list(csv.DictReader(io.StringIO(text)))
+    assert len(records) == 4 and {r["prolific_attempts"] for r in records} == {"2"}
+    by_session = {}
+    for record in records:
+        by_session.setdefault(record["session_id"], set()).add(record["participant"])
+    assert sorted(len(found) for found in by_session.values()) == [1, 1]  # one each
+    assert len(set().union(*by_session.values())) == 2  # two participants, never merged
+    path = tmp_path / "answers.csv"
+    path.write_text(text)
+    loaded = load_answers(path)  # no "answered condition twice": each attempt its own
+    assert list(loaded["prolific_attempts"]) == [2] * 4
+    from_db = load_answers_from_db(str(app.extensions["quixote"].engine.url))
+    assert sorted(from_db["answer_id"]) == sorted(loaded["answer_id"])
+    table = researcher.get("/researcher/table1.json").get_json()["counts"]
+    assert sum(n for row in table.values() for n in row.values()) == 4
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

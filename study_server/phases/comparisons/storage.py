@@ -6,7 +6,10 @@ Tables: ``comparisons`` (one pair shown to one participant) and ``answers`` (at 
 comparison). The view ``answers_export`` (:data:`VIEWS`) has exactly the columns of
 ``analysis.answers_schema``; the answers exports come from the same query, so a CSV or JSON
 export and ``SELECT * FROM answers_export`` agree column for column. The participant column
-is already a keyed hash of PROLIFIC_PID; the raw id is never stored.
+is already a keyed hash of PROLIFIC_PID (with the attempt's number, for a later attempt of
+one Prolific ID: :mod:`study_server.services.joining`); the raw id is never stored. Both the
+answers and the participants list count each PROLIFIC_PID's attempts
+(``prolific_attempts``), so that every attempt of one Prolific ID is seen, flagged.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from sqlalchemy import (
     Integer,
     Select,
     String,
+    Subquery,
     Table,
     UniqueConstraint,
     func,
@@ -80,9 +84,17 @@ answers = Table(
 )
 
 
+def _attempt_counts() -> Subquery:
+    """Sessions per pseudonymised PROLIFIC_PID (its attempts)."""
+    return (select(sessions.c.prolific_key, func.count().label("attempts"))
+            .where(sessions.c.prolific_key.is_not(None))
+            .group_by(sessions.c.prolific_key).subquery("prolific_attempts"))
+
+
 def answers_export_query() -> Select:
     """Every answer in the columns of ``analysis.answers_schema``, in that order."""
     s, c, a = sessions.c, comparisons.c, answers.c
+    counts = _attempt_counts()
     columns = {
         "answer_id": a.id,
         "participant": s.participant,
@@ -109,12 +121,13 @@ def answers_export_query() -> Select:
         "captions": a.captions,
         "rewatch": a.rewatch,
         "step_counter": a.step_counter,
+        "prolific_attempts": counts.c.attempts,
     }
     if tuple(columns) != column_names():
         raise ValueError(f"export columns {tuple(columns)!r} differ from the answers schema's "
                          f"{column_names()!r}")
     joined = answers.join(comparisons, a.comparison_token == c.token).join(
-        sessions, c.session_id == s.id)
+        sessions, c.session_id == s.id).outerjoin(counts, counts.c.prolific_key == s.prolific_key)
     return (select(*(col.label(name) for name, col in columns.items()))
             .select_from(joined).order_by(a.answered_at, a.id))
 
@@ -153,23 +166,41 @@ def answers_json(rows: list[dict[str, Any]]) -> str:
 
 def participant_rows(connection: Connection,
                      abandon_after_minutes: float) -> list[dict[str, Any]]:
-    """Every session: pseudonym, state (``abandoned`` when idle past
-    ``abandon_after_minutes``), answers given."""
+    """Every session, oldest first: pseudonym, state (``abandoned`` when idle past
+    ``abandon_after_minutes``), answers given, and its Prolific attempt: the link's
+    ``STUDY_ID`` and ``SESSION_ID``, the keyed hash of its ``PROLIFIC_PID`` (the same for
+    every attempt of one Prolific ID), which attempt it is, how many that ID started, and
+    ``repeated_prolific_id`` when more than one."""
     answered = (select(comparisons.c.session_id, func.count().label("n"))
                 .select_from(answers.join(comparisons,
                                           answers.c.comparison_token == comparisons.c.token))
                 .group_by(comparisons.c.session_id).subquery())
-    query = (select(sessions, func.coalesce(answered.c.n, 0).label("answered"))
+    counts = _attempt_counts()
+    query = (select(sessions, func.coalesce(answered.c.n, 0).label("answered"),
+                    counts.c.attempts)
              .outerjoin(answered, answered.c.session_id == sessions.c.id)
-             .order_by(sessions.c.created_at))
+             .outerjoin(counts, counts.c.prolific_key == sessions.c.prolific_key)
+             .order_by(sessions.c.created_at, sessions.c.id))
     cutoff = now_iso(-60.0 * abandon_after_minutes)
-    return [{
-        "participant": row.participant,
-        "session_id": row.id,
-        "preview": bool(row.preview),
-        "state": row.state,
-        "abandoned": row.state in ACTIVE_STATES and row.updated_at < cutoff,
-        "answered": int(row.answered),
-        "created_at": row.created_at,
-        "updated_at": row.updated_at,
-    } for row in connection.execute(query)]
+    seen: dict[str, int] = {}
+    people = []
+    for row in connection.execute(query):
+        if row.prolific_key is not None:
+            seen[row.prolific_key] = seen.get(row.prolific_key, 0) + 1
+        people.append({
+            "participant": row.participant,
+            "session_id": row.id,
+            "preview": bool(row.preview),
+            "state": row.state,
+            "abandoned": row.state in ACTIVE_STATES and row.updated_at < cutoff,
+            "answered": int(row.answered),
+            "created_at": row.created_at,
+            "updated_at": row.updated_at,
+            "prolific_pseudonym": row.prolific_key,
+            "study_id": row.study_id,
+            "prolific_session_id": row.prolific_session_id,
+            "attempt": seen.get(row.prolific_key),
+            "prolific_attempts": None if row.attempts is None else int(row.attempts),
+            "repeated_prolific_id": row.attempts is not None and row.attempts > 1,
+        })
+    return people
