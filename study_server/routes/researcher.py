@@ -1,16 +1,17 @@
 """The researcher's view, behind a token: live Table 1, participants and their states,
 exports (CSV and JSON in the analysis's columns) and the preview walk-through.
 
-The token is presented once at ``/researcher/login`` (typed into the form, or as
-``?token=...``), which marks the browser session for ``RESEARCHER_SESSION_LIFETIME`` (8
-hours by default) or until ``POST /researcher/logout``, or on every request as
-``Authorization: Bearer <token>`` (scripts: :mod:`study_server.routes.context`). The server
-never prints the token: ``quixote serve`` says where it is.
+The token is presented once at ``/researcher/login``, typed into the form and sent in the
+POST body (never in a URL, which browser history and proxy logs keep: a ``token`` in the
+query string is refused), which marks the browser session for
+``RESEARCHER_SESSION_LIFETIME`` (8 hours by default) or until ``POST /researcher/logout``, or
+on every request as ``Authorization: Bearer <token>`` (scripts:
+:mod:`study_server.routes.context`). The login is a session kept on the server
+(:mod:`study_server.services.researcher_sessions`): logging out ends it for every copy of
+the cookie. The server never prints the token: ``quixote serve`` says where it is.
 """
 
 from __future__ import annotations
-
-import time
 
 from flask import (
     Blueprint,
@@ -32,7 +33,12 @@ from study_server.phases.comparisons.storage import (
     answers_json,
     participant_rows,
 )
-from study_server.routes.context import journey, researcher_only
+from study_server.routes.context import (
+    RESEARCHER_SESSION,
+    journey,
+    researcher_only,
+    researcher_sessions,
+)
 from study_server.routes.security import csrf_token, require_csrf
 from study_server.services.keys import tokens_match
 from study_server.storage.db import read_transaction
@@ -44,27 +50,29 @@ bp = Blueprint("researcher", __name__, url_prefix="/researcher")
 
 @bp.route("/login", methods=["GET", "POST"])
 def login():
-    """Present the token once (the form, or ``?token=``); the browser session is then the
+    """Present the token once, in the form's POST body; the browser session is then the
     researcher's until it expires or they log out."""
-    given = request.form.get("token") if request.method == "POST" else request.args.get("token")
-    if request.method == "GET" and given is None:
+    if "token" in request.args:  # refused unread: not even compared with the token
+        abort(400, description="the researcher token is not accepted in a URL (browser "
+                               "history and proxy logs keep it); type it into the login "
+                               "form, which sends it in the request body")
+    if request.method == "GET":
         return render_template("login.html", design=journey().design, csrf=csrf_token())
-    if request.method == "POST":
-        require_csrf()
-    if not tokens_match(given, current_app.config["RESEARCHER_TOKEN"]):
+    require_csrf()
+    token = current_app.config["RESEARCHER_TOKEN"]
+    if not tokens_match(request.form.get("token"), token):
         abort(403, description="wrong or missing researcher token")
     session.clear()
-    session["researcher"] = True
-    lifetime = current_app.config["RESEARCHER_SESSION_LIFETIME"]
-    session["researcher_until"] = time.time() + lifetime.total_seconds()
+    session[RESEARCHER_SESSION] = researcher_sessions().open(token)
     csrf_token()
     return redirect(url_for(".overview"), 303)
 
 
 @bp.post("/logout")
 def logout():
-    """End the researcher's browser session."""
+    """End the researcher's session, on the server: a copy of the cookie opens nothing."""
     require_csrf()
+    researcher_sessions().close(session.get(RESEARCHER_SESSION))
     session.clear()
     return redirect(url_for(".login"), 303)
 

@@ -2,13 +2,14 @@
 registered phase's (its package's ``storage``) and the workbench's, on one
 :data:`~study_server.storage.tables.metadata`, with the views they define.
 
-The tables: ``schema_version``, ``assignment_lock``, ``sessions``; ``comparisons`` (one pair
-shown to one participant) and ``answers`` (at most one per comparison), the comparisons
-phase's; ``stories`` (one story per session, its draft and its submitted sentences), the
-writing phase's; ``plays`` and ``play_steps`` (each acknowledged step of a play, once), the
-play phase's; and the workbench's. The view ``answers_export`` (the comparisons phase's) has
-exactly the columns of ``analysis.answers_schema`` and is what the analysis reads: ``SELECT *
-FROM answers_export``.
+The tables: ``schema_version``, ``assignment_lock``, ``sessions``, ``researcher_sessions``
+(the researcher's logins); ``comparisons`` (one pair shown to one participant) and
+``answers`` (at most one per comparison), the comparisons phase's; ``stories`` (one story
+per session, its draft and its submitted sentences), the writing phase's; ``plays`` and
+``play_steps`` (each acknowledged step of a play, once), the play phase's; and the
+workbench's. The view ``answers_export`` (the comparisons phase's) has exactly the columns
+of ``analysis.answers_schema`` and is what the analysis reads: ``SELECT * FROM
+answers_export``.
 """
 
 from __future__ import annotations
@@ -20,13 +21,14 @@ from sqlalchemy import Connection, Engine, func, inspect, select, text
 from sqlalchemy.schema import CreateIndex
 
 from study_server.journey_states import PHASES
+from study_server.storage.constraints import replace_unique_constraints
 from study_server.storage.db import now_iso, write_transaction
 from study_server.storage.tables import assignment_lock, metadata, schema_version, sessions
 from study_server.workbench import storage as workbench_storage
 
 __all__ = ["MIGRATIONS", "SCHEMA_VERSION", "VIEWS", "init_db", "metadata"]
 
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 7
 """Bump with a migration in :data:`MIGRATIONS` whenever a table changes."""
 _STORAGE = (*(import_module(f"study_server.phases.{name}.storage") for name in PHASES),
             workbench_storage)
@@ -60,6 +62,12 @@ def _migrate_to_2(connection: Connection) -> None:
             connection.execute(CreateIndex(index, if_not_exists=True))
 
 
+def _migrate_to_7(connection: Connection) -> None:
+    """Prolific attempts: a PROLIFIC_PID may have several sessions, one per STUDY_ID and
+    SESSION_ID, each its own participant (:mod:`study_server.services.joining`)."""
+    replace_unique_constraints(connection, sessions, dropped=[["prolific_key"]])
+
+
 def _add_tables(*names: str):
     """A migration step that creates the tables ``names`` where they are missing (tables
     only added: safe whatever version came before)."""
@@ -74,6 +82,8 @@ MIGRATIONS: dict[int, Callable[[Connection], None]] = {
     4: _add_tables("plays", "play_steps"),    # the play phase
     5: _add_tables("workbench_projects", "workbench_versions", "workbench_jobs",
                    "published_agents"),       # the workbench
+    6: _add_tables("researcher_sessions"),    # researcher logins kept on the server
+    7: _migrate_to_7,                         # one session per Prolific attempt
 }
 """``{version: step}``: the step that takes a database from ``version - 1`` to ``version``
 (a version with no entry added nothing that ``create_all`` does not create); each checks

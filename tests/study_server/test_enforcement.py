@@ -171,14 +171,41 @@ def test_a_prolific_pid_alone_does_not_open_its_session_in_a_new_browser(study):
     for partial in ("?PROLIFIC_PID=victim1", "?PROLIFIC_PID=victim1&STUDY_ID=st9",
                     "?PROLIFIC_PID=victim1&STUDY_ID=st9&SESSION_ID=guess"):
         thief = Browser(study.port)
-        status, headers, page = thief.send("GET", "/" + partial)
-        assert status == 409 and "started in another browser" in page, (status, page)
-        assert "content-security-policy" in headers
-        refused(thief.send("GET", "/api/state"), 400, "no study session")
+        assert thief.open_link(partial) == 200  # an attempt of its own, at consent
+        assert (thief.state()["state"], thief.state()["comparison"]) == ("consent", None)
         refused(thief.send("GET", f"/api/comparisons/{token}"), 400, "no study session")
     again = Browser(study.port)  # the participant's own new browser, the same attempt
     assert again.open_link(link) == 200
     assert again.state()["comparison"] == token
+
+
+def test_a_squatter_who_consents_first_does_not_lock_out_the_real_link(study):
+    squatter = Browser(study.port)
+    squatter.to_first_comparison("?PROLIFIC_PID=victim2&STUDY_ID=st9&SESSION_ID=made-up")
+    owner = Browser(study.port)
+    token = owner.to_first_comparison("?PROLIFIC_PID=victim2&STUDY_ID=st9&SESSION_ID=real")
+    assert token is not None and owner.state()["state"] == "comparing"
+    people = rows(study.database, "SELECT participant, prolific_session_id FROM sessions "
+                                  "WHERE prolific_session_id IN ('made-up', 'real')")
+    assert len(people) == 2 and len({participant for participant, _ in people}) == 2
+
+
+def test_a_researcher_cookie_copied_before_logout_is_refused_after_it(study, kit):
+    refused(Browser(study.port).send("GET", f"/researcher/login?token={kit.TOKEN}"), 400,
+            "not accepted in a URL")
+    researcher = Browser(study.port)
+    researcher.csrf = kit.csrf_of(researcher.send("GET", "/researcher/login")[2])
+    assert researcher.send("POST", "/researcher/login", form={"token": kit.TOKEN})[0] == 303
+    status, _, overview = researcher.send("GET", "/researcher/")
+    assert status == 200
+    thief = Browser(study.port)
+    thief.cookie = researcher.cookie  # copied while the researcher is logged in
+    exports = ("/researcher/", "/researcher/answers.csv", "/researcher/answers.json")
+    assert [thief.send("GET", path)[0] for path in exports] == [200] * len(exports)
+    researcher.csrf = kit.csrf_of(overview)
+    assert researcher.send("POST", "/researcher/logout", form={})[0] == 303
+    for path in exports:
+        refused(thief.send("GET", path), 403, "researcher token required")
 
 
 def test_oversized_and_malformed_requests_get_the_json_error_with_security_headers(study):
