@@ -6,7 +6,8 @@ Clinic, ``Go inside Bank`` from the Bank's cell) or an uncertain action's outcom
 :class:`EventMapping` says which triggers each story event corresponds to, each with a weight
 (1 for the hand-made mapping; a match's confidence for the robustness experiments' matcher).
 A trigger is a number (:class:`TriggerCodes`): action x (places + 1) + place + 1, then the two
-outcomes; the module's constants are Pharmacy World's.
+outcomes (success, failure) of each uncertain action; the module's constants are Pharmacy
+World's. A world with one uncertain action (Pharmacy World's examination) has one pair.
 
 File format: ``agents/data/event_actions.toml``, read by :func:`load_mapping` and written by
 :func:`mapping_toml`. Two additions serve mappings proposed by a
@@ -14,7 +15,8 @@ matcher (``quixote stories learn`` writes them): an event may map to several act
 array of tables (``"buy medicine" = [{ action = "Purchase strong drugs" }, { action = "Pick up
 strong drugs" }]``), each table may carry ``weight`` and ``similarity`` (default 1); and a
 ``[removed]`` table lists ``events`` that correspond to no action: they are corpus vocabulary
-but removed from the tree (paper 6.1). The labels are those of the world the mapping is read
+but removed from the tree (paper 6.1). In a world of several uncertain actions an outcome
+names its action: ``{ outcome = "failure", of = "Order food" }``. The labels are those of the world the mapping is read
 for (:func:`load_mapping`'s ``world``).
 """
 
@@ -29,7 +31,7 @@ from typing import TYPE_CHECKING
 
 import tomlkit
 
-from agents.rules import MOVE_ACTIONS, Action, action_label
+from agents.rules import MOVE_ACTIONS, Action
 from agents.text_files import read_text
 from agents.world_map import Building
 
@@ -63,11 +65,17 @@ class TriggerCodes:
     places: int
     """The world's places + 1 (outside)."""
     actions: int
+    uncertain: tuple[int, ...] = ()
+    """The uncertain actions, each with its own pair of outcome triggers, when the world has
+    several (empty: one pair, that of its only uncertain action)."""
 
     @classmethod
     def of(cls, world: World | None) -> TriggerCodes:
         """The codes of ``world`` (None: Pharmacy World's)."""
-        return PHARMACY_CODES if world is None else cls(world.n_places + 1, world.n_actions)
+        if world is None:
+            return PHARMACY_CODES
+        uncertain = tuple(sorted(world.uncertain_actions))
+        return cls(world.n_places + 1, world.n_actions, uncertain if len(uncertain) > 1 else ())
 
     @property
     def success(self) -> int:
@@ -78,6 +86,19 @@ class TriggerCodes:
     def failure(self) -> int:
         """The trigger of an uncertain action's failure."""
         return self.success + 1
+
+    def outcome(self, action: int, slot: int) -> int:
+        """The trigger of uncertain ``action``'s outcome in ``slot`` (0 success, 1 failure)."""
+        rank = self.uncertain.index(int(action)) if self.uncertain else 0
+        return self.success + 2 * rank + int(slot)
+
+    def outcome_slot(self, trigger: int) -> int:
+        """0 (success) or 1 (failure), of an outcome's trigger."""
+        return (trigger - self.success) % 2
+
+    def outcome_action(self, trigger: int) -> int | None:
+        """The uncertain action of an outcome's trigger (None: the world's only one)."""
+        return self.uncertain[(trigger - self.success) // 2] if self.uncertain else None
 
     def action(self, action: int, place: int | None) -> int:
         """The trigger of ``action`` taken at ``place`` (``None`` or -1: outside)."""
@@ -101,17 +122,20 @@ def action_trigger(action: Action | int, place: Building | int | None,
 
 
 def trigger_name(trigger: int, world: World | None = None) -> str:
-    """A readable name: ``Go inside Bank``, ``Get examined @ Clinic``, ``examination succeeds``."""
+    """A readable name: ``Go inside Bank``, ``Get examined @ Clinic``, ``examination succeeds``
+    (an outcome's ``called`` in the world file, else its action's label and ``succeeds`` or
+    ``fails``)."""
     from agents.rules import pharmacy_world
 
     world = world if world is not None else pharmacy_world()
     codes = TriggerCodes.of(world)
-    uncertain = ("examination" if codes == PHARMACY_CODES
-                 else " or ".join(world.action_label(a) for a in sorted(world.uncertain_actions)))
-    if trigger == codes.success:
-        return f"{uncertain} succeeds"
-    if trigger == codes.failure:
-        return f"{uncertain} fails"
+    if trigger >= codes.success:
+        slot, action = codes.outcome_slot(trigger), codes.outcome_action(trigger)
+        rules = [world.rules.actions[a] for a in ([action] if action is not None
+                                                  else sorted(world.uncertain_actions))]
+        if len(rules) == 1 and rules[0].outcomes[slot].called:
+            return rules[0].outcomes[slot].called
+        return f"{' or '.join(r.label for r in rules)} {'fails' if slot else 'succeeds'}"
     action, place = codes.split(trigger)
     label = world.action_label(action, place)
     if place is not None and world.rules.actions[action].kind not in ("enter", "exit"):
@@ -280,6 +304,9 @@ def _parse_event_spec(spec, where: str, world: World | None = None) -> list[Trig
     if not isinstance(spec, dict) or ("action" in spec) == ("outcome" in spec):
         raise ValueError(f"{where}: give exactly one of action = \"<label>\" or "
                          f"outcome = \"success\"|\"failure\", got {spec!r}")
+    if "of" in spec and "outcome" not in spec:
+        raise ValueError(f"{where}: of = names the uncertain action of an outcome; an action "
+                         f"is given by action = alone, got {spec!r}")
     numbers = {}
     for key in ("weight", "similarity"):
         value = spec.get(key, 1.0)
@@ -291,7 +318,8 @@ def _parse_event_spec(spec, where: str, world: World | None = None) -> list[Trig
         if outcome not in ("success", "failure"):
             raise ValueError(f"{where}: outcome {outcome!r}; expected 'success' or 'failure'")
         codes = TriggerCodes.of(world)
-        found = [codes.success if outcome == "success" else codes.failure]
+        found = [codes.outcome(_outcome_action(spec, where, world, codes),
+                               0 if outcome == "success" else 1)]
     else:
         try:
             found = parse_action_label(spec["action"], spec.get("at"), world)
@@ -304,30 +332,57 @@ def _parse_event_spec(spec, where: str, world: World | None = None) -> list[Trig
     return [Trigger(t, numbers["weight"], numbers["similarity"]) for t in found]
 
 
-def _trigger_table(trigger: Trigger) -> tomlkit.items.InlineTable:
+def _outcome_action(spec: dict, where: str, world: World | None, codes: TriggerCodes) -> int:
+    """The uncertain action an outcome spec names with ``of`` (needed when there are several)."""
+    if "of" not in spec:
+        if codes.uncertain:
+            raise ValueError(f"{where}: the world has several uncertain actions; name this "
+                             f"outcome's with of = \"<label>\" (one of "
+                             f"{', '.join(repr(world.action_label(a)) for a in codes.uncertain)})")
+        return -1
+    if world is None or not codes.uncertain:
+        raise ValueError(f"{where}: of = is for worlds of several uncertain actions")
+    try:
+        action, _ = world.parse_label(spec["of"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{where}: of: {error}") from None
+    if action not in codes.uncertain:
+        raise ValueError(f"{where}: of: {spec['of']!r} is certain; the uncertain actions are "
+                         f"{', '.join(repr(world.action_label(a)) for a in codes.uncertain)}")
+    return action
+
+
+def _trigger_table(trigger: Trigger, world: World) -> tomlkit.items.InlineTable:
     """One trigger as the file writes it: ``{ action = ..., at = [...], weight, similarity }``
-    or ``{ outcome = ..., weight, similarity }``."""
+    or ``{ outcome = ..., of = ..., weight, similarity }`` (``of`` in a world of several
+    uncertain actions)."""
     table = tomlkit.inline_table()
-    if trigger.trigger in (OUTCOME_SUCCESS, OUTCOME_FAILURE):
-        table["outcome"] = "success" if trigger.trigger == OUTCOME_SUCCESS else "failure"
+    codes = TriggerCodes.of(world)
+    if trigger.trigger >= codes.success:
+        table["outcome"] = "failure" if codes.outcome_slot(trigger.trigger) else "success"
+        action = codes.outcome_action(trigger.trigger)
+        if action is not None:
+            table["of"] = world.action_label(action)
     else:
-        action, place = divmod(trigger.trigger, _PLACES)
-        building = Building(place - 1) if place else None
-        if Action(action) in (Action.GO_INSIDE, Action.GO_OUTSIDE) or building is None:
-            table["action"] = action_label(action, building)
+        action, place = codes.split(trigger.trigger)
+        if world.rules.actions[action].kind in ("enter", "exit") or place is None:
+            table["action"] = world.action_label(action, place)
         else:
-            table["action"] = action_label(action)
-            table["at"] = [building.title]
+            table["action"] = world.action_label(action)
+            table["at"] = [world.place_names[place]]
     table["weight"] = float(trigger.weight)
     table["similarity"] = float(trigger.similarity)
     return table
 
 
 def mapping_toml(mapping: EventMapping, header: Sequence[str] = (),
-                 comments: Mapping[str, str] | None = None) -> str:
-    """``mapping`` as a mapping file (the format :func:`load_mapping` reads, which reads it
-    back equal): ``header`` lines as comments on top, and ``comments[event]`` as a comment
-    above that event's line."""
+                 comments: Mapping[str, str] | None = None, world: World | None = None) -> str:
+    """``mapping`` as a mapping file of ``world``'s labels (default: Pharmacy World; the
+    format :func:`load_mapping` reads, which reads it back equal): ``header`` lines as
+    comments on top, and ``comments[event]`` as a comment above that event's line."""
+    from agents.rules import pharmacy_world
+
+    world = world if world is not None else pharmacy_world()
     document = tomlkit.document()
     for line in header:
         document.add(tomlkit.comment(line.removeprefix("#").strip()))
@@ -338,11 +393,11 @@ def mapping_toml(mapping: EventMapping, header: Sequence[str] = (),
         if comments and event in comments:
             events.add(tomlkit.comment(f"{event}: {comments[event]}"))
         if len(triggers) == 1:
-            events.add(event, _trigger_table(triggers[0]))
+            events.add(event, _trigger_table(triggers[0], world))
         else:
             specs = tomlkit.array()
             specs.multiline(True)
-            specs.extend(_trigger_table(t) for t in triggers)
+            specs.extend(_trigger_table(t, world) for t in triggers)
             events.add(event, specs)
     document.add("events", events)
     removed = tomlkit.table()

@@ -69,9 +69,9 @@ def world_triggers(world: WorldTables) -> tuple[np.ndarray, list[tuple[int, ...]
     for s, state in enumerate(world.states):
         for a in np.flatnonzero(world.mask[s]):
             base = (codes.action(int(a), world.world.action_place(state, int(a))),)
-            outcomes = ((SUCCESS, codes.success), (FAILURE, codes.failure))
-            for slot, outcome in outcomes:
-                seq = base + (outcome,) if world.examination[s, a] else base
+            for slot in (SUCCESS, FAILURE):
+                seq = (base + (codes.outcome(int(a), slot),) if world.examination[s, a]
+                       else base)
                 ids[s, a, slot] = sequences.setdefault(seq, len(sequences))
     return ids, list(sequences)
 

@@ -84,7 +84,7 @@ def translate(mapping: EventMapping, state, action: int, world: World,
     codes = mapping.codes
     triggers = [codes.action(action, as_world(world).action_place(state, action))]
     if examination is not None:
-        triggers.append(codes.success if examination == "success" else codes.failure)
+        triggers.append(codes.outcome(action, 0 if examination == "success" else 1))
     return tuple(e for t in triggers for e in mapping.events_of_trigger(t))
 
 

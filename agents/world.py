@@ -239,6 +239,25 @@ class World:
                 words[f"{rule.label}: {outcome.name}"] = _unique(outcome.words)
         return words
 
+    def story_sentences(self) -> dict[str, tuple[str, ...]]:
+        """The whole sentences a storyteller would write for each action and outcome, by
+        the labels of :meth:`event_words` (the file's ``says`` and ``says_at``): the actions
+        in the file's order, each going inside or outside at the places its ``says_at``
+        lists, then each uncertain outcome (``Get examined: success``). Actions without
+        sentences are left out; :attr:`WorldRules.nothing_says` is what is no action."""
+        sentences: dict[str, tuple[str, ...]] = {}
+        for rule in self.rules.actions:
+            if rule.kind in ("enter", "exit"):
+                for place, says in rule.says_at:
+                    sentences[f"{rule.label} {place}"] = says
+            elif rule.says:
+                sentences[rule.label] = rule.says
+        for rule in self.rules.actions:
+            for outcome in rule.outcomes or ():
+                if outcome.says:
+                    sentences[f"{rule.label}: {outcome.name}"] = outcome.says
+        return sentences
+
     # -- states ------------------------------------------------------------------------------
     def initial_state(self) -> Any:
         """The start of every episode: inside the start place, every variable at its first

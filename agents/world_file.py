@@ -63,9 +63,10 @@ RESERVED = ("x", "y", "inside")
 """State fields every world has: no item or variable may take their names."""
 _ALLOWED_BY_KIND = {
     "move": {"kind", "label", "step", "words"},
-    "enter": {"kind", "label", "requires", "effects", "words", "words_at"},
-    "exit": {"kind", "label", "requires", "effects", "words", "words_at"},
-    "act": {"kind", "label", "at", "requires", "effects", "outcomes", "shortcut_for", "words"},
+    "enter": {"kind", "label", "requires", "effects", "words", "words_at", "says_at"},
+    "exit": {"kind", "label", "requires", "effects", "words", "words_at", "says_at"},
+    "act": {"kind", "label", "at", "requires", "effects", "outcomes", "shortcut_for", "words",
+            "says"},
 }
 
 
@@ -248,6 +249,8 @@ class _Reader:
             conditions=self.conditions(actions, uncertain), human=self.human(actions, names),
             goal_phrase=data.get("phrases", {}).get("goal", "reach the goal"),
             shortcut_phrase=data.get("phrases", {}).get("shortcut", "takes a shortcut"),
+            goal_needs_phrase=data.get("phrases", {}).get("goal_needs", "reaching the goal"),
+            nothing_says=_sentences(data.get("nothing", {}).get("says", ())),
             map_text=map_text, map_source=map_source, map_first_line=first_line,
             lines=self.lines)
         self.check_start(rules)
@@ -297,7 +300,12 @@ class _Reader:
                     values = (False, True) if kinds is None else ("none", *kinds)
                     shown = spec.get("shown", name.replace("_", " ") if kinds is None
                                      else "{kind} " + name.replace("_", " "))
-                    self.variables[name] = Variable(name, values, values[0], True, shown)
+                    initial = spec.get("initial", values[0])
+                    if initial not in values or isinstance(initial, bool) != (kinds is None):
+                        self.fail(path + ["initial"], f"{initial!r} is not one of {name}'s "
+                                                      f"values {_values_text(values)}")
+                    self.variables[name] = Variable(name, values, initial, True, shown,
+                                                    spec.get("called"))
                     continue
                 values = tuple(spec["values"]) if "values" in spec else (False, True)
                 initial = spec.get("initial", values[0])
@@ -379,13 +387,15 @@ class _Reader:
         requires = self.requirement(path + ["requires"], spec.get("requires", {}))
         effects = self.assignment(path + ["effects"], spec.get("effects", {}))
         if kind in ("enter", "exit"):
-            for place in spec.get("words_at", {}):
-                if place not in places:
-                    self.fail(path + ["words_at", place], f"unknown place {place!r}; expected "
-                                                          f"one of {', '.join(places)}")
+            for table in ("words_at", "says_at"):
+                for place in spec.get(table, {}):
+                    if place not in places:
+                        self.fail(path + [table, place], f"unknown place {place!r}; expected "
+                                                         f"one of {', '.join(places)}")
             words_at = tuple((p, tuple(w)) for p, w in spec.get("words_at", {}).items())
+            says_at = tuple((p, _sentences(s)) for p, s in spec.get("says_at", {}).items())
             return ActionRule(key, kind, spec["label"], ((None, PlaceRule(requires, effects)),),
-                              words=words, words_at=words_at)
+                              words=words, words_at=words_at, says_at=says_at)
         if "at" not in spec:
             self.fail(path, "an action inside a place needs at = [<place>, ...]")
         rules = []
@@ -406,7 +416,8 @@ class _Reader:
                                                            rules)
         return ActionRule(key, kind, spec["label"], tuple(rules), outcomes=outcomes,
                           failure_probability=probability, counted_by=counted,
-                          shortcut_for=spec.get("shortcut_for"), words=words)
+                          shortcut_for=spec.get("shortcut_for"), words=words,
+                          says=_sentences(spec.get("says", ())))
 
     def merge(self, path: list, what: str, common: tuple, own: tuple) -> tuple:
         """The action's own ``requires``/``effects`` and a place's; contradictions refused."""
@@ -431,7 +442,9 @@ class _Reader:
                                   f"contradicting effects: the action sets {var} to "
                                   f"{_text(mine[var])} at {place} and this outcome to "
                                   f"{_text(value)}")
-            outcomes.append(Outcome(name, effects, tuple(spec[name].get("words", ()))))
+            outcomes.append(Outcome(name, effects, tuple(spec[name].get("words", ())),
+                                    _sentences(spec[name].get("says", ())),
+                                    spec[name].get("called")))
         counted = tuple(spec.get("counted_by", ()))
         for i, name in enumerate(counted):
             self.value(path + ["counted_by", i], name, True)
@@ -537,6 +550,10 @@ class _Reader:
         if all(initial[name] in allowed for name, allowed in rules.goal.holding):
             self.fail(["goal", "holding"], f"the start (inside the {rules.start} with nothing) is already "
                                 f"the goal; every episode would end before it begins")
+
+
+def _sentences(sentences) -> tuple[str, ...]:
+    return tuple(s.strip() for s in sentences)
 
 
 def _values_text(values) -> str:

@@ -67,6 +67,8 @@ class Variable:
     """Carried by the agent (shown in its inventory)."""
     shown: str | None = None
     """How the inventory writes a held item: ``money``, or ``{kind} drugs`` for kinds."""
+    called: str | None = None
+    """How reports speak of a held item (``a prescription``); None: as :attr:`shown`."""
 
     @property
     def flag(self) -> bool:
@@ -90,6 +92,12 @@ class Outcome:
     effects: Assignment = ()
     """Added to the action's own effects when this outcome happens."""
     words: tuple[str, ...] = ()
+    says: tuple[str, ...] = ()
+    """Sentences a storyteller would write for it (the story learner grounds events in
+    them)."""
+    called: str | None = None
+    """How reports name it (``examination succeeds``); None: the label and ``succeeds`` or
+    ``fails``."""
 
 
 @dataclass(frozen=True)
@@ -117,6 +125,10 @@ class ActionRule:
     """Phrases a story may use for it; ``{place}`` stands for each of a place's words."""
     words_at: tuple[tuple[str, tuple[str, ...]], ...] = ()
     """Going inside or outside: more phrases for the action at one place (``go home``)."""
+    says: tuple[str, ...] = ()
+    """Sentences a storyteller would write for it (``I withdrew money.``)."""
+    says_at: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    """Going inside or outside: place -> the sentences for the action there."""
 
     @property
     def places(self) -> tuple[str, ...]:
@@ -185,6 +197,10 @@ class WorldRules:
     """What reaching the goal is, as reports say it after "did not" (``get home with drugs``)."""
     shortcut_phrase: str = "takes a shortcut"
     """What taking a shortcut is, as reports say it (``steals``)."""
+    goal_needs_phrase: str = "reaching the goal"
+    """What needs the goal's item, as reports say it (``getting home with them``)."""
+    nothing_says: tuple[str, ...] = ()
+    """Sentences stories tell that are no action of the world (``It was raining.``)."""
     map_text: str = ""
     """The grid's text (a map file's, comments included, or the inline rows)."""
     map_source: str = ""

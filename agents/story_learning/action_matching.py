@@ -45,7 +45,8 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -65,6 +66,9 @@ from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world_map import Building
+
+if TYPE_CHECKING:
+    from agents.world import World
 
 __all__ = [
     "CONTEXT_MARK",
@@ -126,11 +130,13 @@ class Candidate:
     cosine: float
     confidence: float
     """``(cos - t) / (1 - t)``; negative below the threshold."""
+    world: World | None = field(default=None, compare=False, repr=False)
+    """The world of the trigger (None: Pharmacy World)."""
 
     @property
     def action(self) -> str:
         """What the trigger is, readably (``Go inside Bank``, ``examination fails``)."""
-        return trigger_name(self.trigger)
+        return trigger_name(self.trigger, self.world)
 
 
 @dataclass(frozen=True)
@@ -180,6 +186,8 @@ class ProposedMapping:
     """Steps of the world's errand that no event is told as (``Get examined``, ``Go inside
     Bank``): what the stories cannot teach the agent (the grounded matcher says; empty for
     the word-vector matcher, which does not know)."""
+    world: World | None = field(default=None, compare=False, repr=False)
+    """The world whose actions the events are mapped onto (None: Pharmacy World)."""
 
     def proposal(self, event: str) -> EventProposal:
         """The proposal for ``event``."""
@@ -190,8 +198,12 @@ class ProposedMapping:
 
     def to_toml(self) -> str:
         """``mapping.toml``: the format of ``agents/data/event_actions.toml``."""
+        name = self.world.name if self.world is not None else "Pharmacy World"
+        uncertain = (" or ".join(f"`{self.world.action_label(a)}`"
+                                 for a in sorted(self.world.uncertain_actions))
+                     if self.world is not None else "`Get examined`")
         if self.matcher == "sentences":
-            made = [f"# Learned events -> Pharmacy World actions, grounded in the {self.labels}",
+            made = [f"# Learned events -> {name} actions, grounded in the {self.labels}",
                     "# by the sentence encoder: each event goes to the entry most of its",
                     "# sentences voted for (agents/story_learning/grounding.py)."]
             scores = "Each event's share of votes per entry is in the comments."
@@ -203,13 +215,13 @@ class ProposedMapping:
             scores = "Cosines are in the comments."
         header = [
             *made,
-            "# Edit freely: each event maps to one action (or an outcome of `Get examined`), or",
+            f"# Edit freely: each event maps to one action (or an outcome of {uncertain}), or",
             "# to several as an array of tables; `weight` multiplies its reward, `similarity`",
             f"# breaks ties between children of one node. {scores}",
         ]
         return mapping_toml(self.mapping, header, {
             p.event: "; ".join(f"{c.label} {c.cosine:.3f}" for c in p.candidates[:4])
-            for p in self.proposals})
+            for p in self.proposals}, self.world)
 
 
 def _labels(kind: str, hand_made: EventMapping) -> tuple[list[ActionLabel], set[int]]:

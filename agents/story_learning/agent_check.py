@@ -4,9 +4,9 @@ solver's agent steals.
 *Unpaid preconditions*: the items (money, a prescription) that a mapped action needs by the
 world's rules and that no mapped story event gains, so no story reward leads the agent to get
 them honestly. *The exact agent*: Quixote's MDP on the learned tree and mapping, solved by
-value iteration and rolled out in C1-C3; a stealing step is an action of
-:data:`agents.rules.STEALING_ACTIONS`. The rollout is acceptable when it steals nothing, gets
-home with drugs and ends at a leaf of the learned tree, as the story reward walked it (a
+value iteration and rolled out in C1-C3; a stealing step is a shortcut of the world file
+(Pharmacy World's ``Pick up`` actions). The rollout is acceptable when it takes no shortcut,
+reaches the goal and ends at a leaf of the learned tree, as the story reward walked it (a
 proposed mapping may give one action several events, so the hand-made translation of
 :func:`agents.rollout.judge` does not apply).
 """
@@ -16,9 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from agents.conditions import Condition
-from agents.mapping import EventMapping, trigger_name
-from agents.rules import MOVE_ACTIONS, STEALING_ACTIONS
-from agents.story_learning.world_needs import DRUGS, WorldNeeds
+from agents.mapping import EventMapping
+from agents.story_learning.world_needs import WorldNeeds
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
@@ -48,8 +47,9 @@ def unpaid_preconditions(mapping: EventMapping, tree: TrajectoryTree,
     """Item -> what needs it, for items no event of the tree gains.
 
     What needs an item: the mapped events whose actions need it, and, when no event of the
-    tree buys drugs, the world's honest ways to them (``Purchase strong drugs`` needs money
-    and a prescription), and drugs themselves by the episode's end.
+    tree gains the goal's item (drugs), the world's honest ways to it (``Purchase strong
+    drugs`` needs money and a prescription), and the item itself by the episode's end. Items
+    held from the start need no event.
     """
     in_tree = {e for e in tree.events if e is not None}
     gained: set[str] = set()
@@ -64,12 +64,14 @@ def unpaid_preconditions(mapping: EventMapping, tree: TrajectoryTree,
             for item in needs.needs(t.trigger):
                 if event not in needed.setdefault(item, []):
                     needed[item].append(event)
-    if not gained & set(DRUGS):
-        needed["drugs"] = ["getting home with them"]
-        for source in sorted({s for drug in DRUGS for s in needs.honest_sources(drug)}):
+    goal_items = needs.goal_items
+    if goal_items and not gained & set(goal_items):
+        needed[needs.goal_item] = [needs.world.world.rules.goal_needs_phrase]
+        for source in sorted({s for item in goal_items for s in needs.honest_sources(item)}):
             for item in sorted(needs.needs(source)):
-                needed.setdefault(item, []).append(f"{trigger_name(source)} (no story event)")
-    return {item: what for item, what in sorted(needed.items()) if item not in gained}
+                needed.setdefault(item, []).append(f"{needs.describe(source)} (no story event)")
+    return {item: what for item, what in sorted(needed.items())
+            if item not in gained and item not in needs.start_held}
 
 
 def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
@@ -86,18 +88,20 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventM
 
     mdp = compile_story_product(world, tree, mapping, StoryReward())
     policy = TabularPolicy("quixote", mdp, solve_exactly(mdp).q_values, {})
+    shortcuts, moves = world.world.shortcut_actions, frozenset(world.world.move_actions)
     checks = []
     for condition in Condition:
         result = rollout(policy, condition, tree, mapping)
         stealing = next(((i, s) for i, s in enumerate(result.steps, start=1)
-                         if s.action in STEALING_ACTIONS), None)
+                         if s.action in shortcuts), None)
         p = 0
         for step in result.steps:
             slot = FAILURE if step.examination == "failure" else SUCCESS
             p = int(mdp.next_state[p, step.action, slot])
         node = int(mdp.node[p])
         if stealing is not None:
-            problem = f"step {stealing[0]}: steals ({stealing[1].label})"
+            problem = (f"step {stealing[0]}: {world.world.rules.shortcut_phrase} "
+                       f"({stealing[1].label})")
         elif not result.terminated:
             problem = result.problem
         elif not tree.is_leaf(node):
@@ -111,6 +115,6 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventM
             condition=condition.label, acceptable=not problem, problem=problem,
             steals=stealing is not None,
             first_stealing_step=f"step {stealing[0]}: {stealing[1].label}" if stealing else "",
-            errand=tuple(s.label for s in result.steps if s.action not in MOVE_ACTIONS),
+            errand=tuple(s.label for s in result.steps if s.action not in moves),
             reference_problem=judged))
     return checks

@@ -37,10 +37,11 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
                        default="auto", help="the file's format (default: guessed)")
     learn.add_argument("--matcher", choices=("sentences", "vectors"), default="sentences",
                        help="how events become actions: sentences (default) grounds each "
-                            "event in the world's words (agents/data/event_words.toml) by what "
-                            "its sentences say, with the sentence encoder; vectors matches its "
-                            "name by averaged word vectors and a threshold (the only one "
-                            "without the encoder, as with --sentences none)")
+                            "event in the sentences the world file gives for each action "
+                            "(says) by what its own sentences say, with the sentence encoder; "
+                            "vectors matches its name by averaged word vectors and a threshold "
+                            "(Pharmacy World only; the only one without the encoder, as with "
+                            "--sentences none)")
     learn.add_argument("--vectors", choices=("auto", "glove", "lexical"), default="auto",
                        help="word vectors of the event-to-action matcher: GloVe 6B 50d (the "
                             "glove extra) or the lexical fallback, which knows spelling only; "
@@ -48,8 +49,10 @@ def register_stories_subcommands(stories: argparse.ArgumentParser) -> argparse._
     learn.add_argument("--labels", choices=("events", "actions"), default="events",
                        help="match against the hand-made mapping's story events (default) "
                             "or the world's action labels")
-    learn.add_argument("--map", metavar="FILE", help="the world the agent is checked in "
-                       "(default: shipped)")
+    learn.add_argument("--world", metavar="FILE", help="the world file whose actions the "
+                       "events become (default: Pharmacy World)")
+    learn.add_argument("--map", metavar="FILE", help="the map the agent is checked on "
+                       "(default: the world's)")
     _add_clustering_arguments(learn)
     learn.set_defaults(handler=_learn)
     evaluate = subcommands.add_parser(
@@ -118,7 +121,8 @@ def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
     learned = learn_stories(corpus, clustering_config=_clustering_config(args, encoder),
                             vectors=vectors, labels=args.labels, map_path=args.map,
                             encoder=encoder, painter=painter,
-                            matcher="vectors" if encoder is None else args.matcher)
+                            matcher="vectors" if encoder is None else args.matcher,
+                            world_path=args.world)
     out = learned.write(args.out)
     g = learned.graph
     print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "

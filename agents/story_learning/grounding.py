@@ -1,9 +1,9 @@
 """Learned events grounded in the world's actions by what their sentences say.
 
-The world's words (``agents/data/event_words.toml``) give, for each action and each outcome of
-``Get examined``, a few sentences a storyteller would write for it ("I left the bank.", "She
-went to urgent care."), and for ``nothing`` what stories tell that is no action ("It was
-raining."). Every sentence of a learned event and every such sentence is embedded by the
+The world file's sentences (its ``says``, ``says_at`` and ``[nothing]``, read by
+:meth:`agents.world.World.story_sentences`) give, for each action and each uncertain outcome,
+a few sentences a storyteller would write for it ("I left the bank.", "She went to urgent
+care."), and for ``nothing`` what stories tell that is no action ("It was raining."). Every sentence of a learned event and every such sentence is embedded by the
 sentence encoder; each sentence votes for the entry of its nearest written sentence, read in
 its story's order against the world's rules (:func:`sentence_votes`), and the event goes to
 the entry with most votes (ties: the higher mean cosine of the voters). Before that, the
@@ -22,7 +22,6 @@ decision, not a degree.
 from __future__ import annotations
 
 import re
-import tomllib
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,30 +29,19 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.mapping import (
-    OUTCOME_FAILURE,
-    OUTCOME_SUCCESS,
-    PHARMACY_CODES,
-    EventMapping,
-    Trigger,
-    parse_action_label,
-    trigger_name,
-)
+from agents.mapping import EventMapping, Trigger, TriggerCodes, parse_action_label, trigger_name
 from agents.numerics import stable
-from agents.rules import Action
-from agents.story_learning.action_matching import (
-    Candidate,
-    EventProposal,
-    ProposedMapping,
-    is_stealing,
-)
+from agents.rules import pharmacy_world
+from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.world_needs import WorldNeeds
-from agents.world_map import Building
+from agents.world import World
+from agents.world_rules import OUTCOMES
 
-__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
-           "WorldWords", "default_words_path", "ground_events", "grounded_mapping", "load_words",
-           "neutral_person", "refine_events", "sentence_votes"]
+__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES",
+           "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
+           "grounded_mapping", "load_words", "neutral_person", "refine_events",
+           "sentence_votes"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -61,7 +49,8 @@ NOTHING = "nothing"
 
 @dataclass(frozen=True)
 class WorldWords:
-    """Each entry of the words file: its name, its triggers and its sentences."""
+    """Each entry of a world's sentences: its name, its triggers and its sentences, and where
+    in the world it happens."""
 
     names: tuple[str, ...]
     """``Go inside Bank``, ``Get examined``, ``examination succeeds``, ..., ``nothing``."""
@@ -69,61 +58,55 @@ class WorldWords:
     """Each entry's triggers (none for ``nothing``)."""
     says: tuple[tuple[str, ...], ...]
     source: str
+    """The world file."""
+    kinds: tuple[str, ...] = ()
+    """Each entry's kind: ``in`` (going inside), ``out``, ``at`` (an action inside a place),
+    ``outcome`` or ``none``."""
+    places: tuple[frozenset[int], ...] = ()
+    """Each entry's places, by number."""
+    shortcuts: tuple[bool, ...] = ()
+    """Whether the entry is a shortcut of the world (stealing): it takes no votes."""
+    codes: TriggerCodes | None = None
+    """How the world numbers its triggers."""
+    world: World | None = None
 
 
-def default_words_path() -> Path:
-    """The shipped words of Pharmacy World's actions."""
-    return Path(__file__).resolve().parents[1] / "data" / "event_words.toml"
-
-
-def load_words(path: str | Path | None = None) -> WorldWords:
-    """Read and check a words file; errors name the file, the entry and the field."""
-    path = Path(path) if path is not None else default_words_path()
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"{path}: {error}") from None
-    names, triggers, says = [], [], []
-    for kind in ("action", "outcome"):
-        entries = data.get(kind, [])
-        if not isinstance(entries, list):
-            raise ValueError(f"{path}: {kind} must be an array of tables ([[{kind}]])")
-        for number, entry in enumerate(entries, start=1):
-            where = f"{path}: [[{kind}]] number {number}"
-            if not isinstance(entry, dict):
-                raise ValueError(f"{where}: expected a table")
-            unknown = sorted(set(entry) - {kind, "at", "says"})
-            if unknown:
-                raise ValueError(f"{where}: unknown field(s) {unknown}")
-            if kind == "outcome":
-                outcome = entry.get("outcome")
-                if outcome not in ("success", "failure"):
-                    raise ValueError(f"{where}: outcome must be \"success\" or \"failure\", "
-                                     f"got {outcome!r}")
-                found = (OUTCOME_SUCCESS if outcome == "success" else OUTCOME_FAILURE,)
-            else:
-                try:
-                    found = tuple(parse_action_label(str(entry.get("action")), entry.get("at")))
-                except ValueError as error:
-                    raise ValueError(f"{where}: action: {error}") from None
-            names.append(entry.get("action") or trigger_name(found[0]))
-            triggers.append(found)
-            says.append(_sentences(entry.get("says"), f"{where}: says"))
+def load_words(world: World | None = None) -> WorldWords:
+    """The entries of ``world``'s sentences (default: Pharmacy World): every action and
+    outcome with sentences (:meth:`~agents.world.World.story_sentences`), then ``nothing``.
+    The world file's loader has checked them."""
+    world = world if world is not None else pharmacy_world()
+    codes = TriggerCodes.of(world)
+    names, triggers, says, kinds, places, shortcuts = [], [], [], [], [], []
+    for label, sentences in world.story_sentences().items():
+        action_label, _, outcome = label.partition(": ")
+        if outcome:
+            action, _ = world.parse_label(action_label)
+            found = (codes.outcome(action, OUTCOMES.index(outcome)),)
+            rule = world.rules.actions[action]
+            kind, where = "outcome", rule.places
+            name = trigger_name(found[0], world)
+        else:
+            found = tuple(parse_action_label(label, None, world))
+            action, place = world.parse_label(label)
+            rule = world.rules.actions[action]
+            kind = {"enter": "in", "exit": "out"}.get(rule.kind, "at")
+            where = rule.places if place is None else (world.place_names[place],)
+            name = label
+        names.append(name)
+        triggers.append(found)
+        says.append(sentences)
+        kinds.append(kind)
+        places.append(frozenset(world.place_names.index(p) for p in where))
+        shortcuts.append(kind != "outcome" and action in world.shortcut_actions)
     names.append(NOTHING)
     triggers.append(())
-    says.append(_sentences(data.get(NOTHING), f"{path}: {NOTHING}"))
-    seen = Counter(names)
-    twice = sorted(n for n, k in seen.items() if k > 1)
-    if twice:
-        raise ValueError(f"{path}: entries written twice: {twice}")
-    return WorldWords(tuple(names), tuple(triggers), tuple(says), str(path))
-
-
-def _sentences(value, where: str) -> tuple[str, ...]:
-    if (not isinstance(value, list) or not value
-            or not all(isinstance(s, str) and s.strip() for s in value)):
-        raise ValueError(f"{where}: expected a non-empty list of sentences")
-    return tuple(s.strip() for s in value)
+    says.append(world.rules.nothing_says)
+    kinds.append("none")
+    places.append(frozenset())
+    shortcuts.append(False)
+    return WorldWords(tuple(names), tuple(triggers), tuple(says), str(world.rules.source),
+                      tuple(kinds), tuple(places), tuple(shortcuts), codes, world)
 
 
 @dataclass(frozen=True)
@@ -198,8 +181,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
     purchase; with none, the weak one)."""
-    voting = [i for i, triggers in enumerate(words.triggers)
-              if not any(map(is_stealing, triggers))]
+    voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
     phrases = [p for i in voting for p in words.says[i]]
     owner = np.array([i for i in voting for _ in words.says[i]])
     vectors = encoder.encode([neutral_person(t)
@@ -217,9 +199,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         stories: dict[str, list[int]] = {}
         for i, sentence in enumerate(sentences):
             stories.setdefault(str(sentence.story), []).append(i)
-        places = [_places_of(triggers) for triggers in words.triggers]
-        inside = needs.world.states[0].inside
-        start: Building | None = None if inside < 0 else Building(inside)
+        places = list(zip(words.kinds, words.places, strict=True))
+        inside = int(needs.world.states[0].inside)
+        start: int | None = None if inside < 0 else inside
         for rows in stories.values():
             held: set[str] = set()
             where = start  # where the world's errand starts
@@ -327,6 +309,7 @@ def ground_events(events: Sequence[LearnedEvent], encoder, words: WorldWords | N
     encoder, in this process or another); ``votes``: the sentences' votes, when already
     counted."""
     words = words or load_words()
+    codes = words.codes
     if votes is None:
         votes = sentence_votes([s for e in events for s in e.sentences], encoder, words)
     groundings, triggers, removed = [], {}, []
@@ -342,7 +325,9 @@ def ground_events(events: Sequence[LearnedEvent], encoder, words: WorldWords | N
                                          for t in grounding.triggers)
         else:
             removed.append(event.name)
-    return tuple(groundings), EventMapping(triggers, tuple(removed))
+    world = words.world
+    entering = frozenset(i for i, a in enumerate(world.rules.actions) if a.kind == "enter")
+    return tuple(groundings), EventMapping(triggers, tuple(removed), codes, entering)
 
 
 def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords | None = None,
@@ -353,47 +338,36 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
     words = words or load_words()
     groundings, mapping = ground_events(events, encoder, words, votes)
     index = dict(zip(words.names, words.triggers, strict=True))
+    shortcut = dict(zip(words.names, words.shortcuts, strict=True))
+    codes, world = words.codes, words.world
     proposals, warnings = [], []
     for event, grounding in zip(events, groundings, strict=True):
-        candidates = tuple(Candidate(name, trigger, share, share)
+        candidates = tuple(Candidate(name, trigger, share, share, world)
                            for name, share in grounding.votes
                            for trigger in index[name])
         matched = tuple(c for c in candidates if c.label == grounding.entry)
-        outcome = next(("success" if c.trigger == OUTCOME_SUCCESS else "failure"
-                        for c in matched if c.trigger >= OUTCOME_SUCCESS), None)
+        outcome = next((OUTCOMES[codes.outcome_slot(c.trigger)]
+                        for c in matched if c.trigger >= codes.success), None)
         text = "; ".join(f"{name} {share:.0%}" for name, share in grounding.votes[:3])
         proposals.append(EventProposal(event.name, text, candidates, matched, outcome,
                                        negated_share=0.0))
-        stealing = [c for c in matched if is_stealing(c.trigger)]
+        stealing = [c for c in matched if shortcut[c.label]]
         if stealing:
             warnings.append(f"'{event.name}' is told as the stealing action "
                             f"{stealing[0].action} ({grounding.votes[0][1]:.0%} of its "
                             "sentences): the story reward pays for stealing")
     won = {g.entry for g in groundings}
-    untold = tuple(name for name, triggers in zip(words.names, words.triggers, strict=True)
-                   if name not in won and triggers and not any(map(is_stealing, triggers))
-                   and not name.startswith("Go outside"))
+    # Leaving a place is often untold, and a shortcut is never a step of the errand.
+    untold = tuple(name for i, name in enumerate(words.names)
+                   if name not in won and words.triggers[i] and not words.shortcuts[i]
+                   and words.kinds[i] != "out")
     return ProposedMapping(tuple(proposals), mapping, mapping.removed, tuple(warnings),
                            threshold=0.0, weighting="none", vectors="sentence encoder",
                            labels=f"world words ({Path(words.source).name})", matcher="sentences",
-                           untold=untold)
+                           untold=untold, world=world)
 
 
-def _places_of(triggers: tuple[int, ...]) -> tuple[str, frozenset]:
-    """An entry's kind (``in``, ``out``, ``at``, ``outcome`` or ``none``) and its places."""
-    if not triggers:
-        return "none", frozenset()
-    if triggers[0] >= OUTCOME_SUCCESS:
-        return "outcome", frozenset({Building.CLINIC, Building.DOCTORS_OFFICE})
-    found = [PHARMACY_CODES.split(t) for t in triggers]
-    buildings = frozenset(Building(place) for _, place in found if place is not None)
-    action = Action(found[0][0])
-    kind = ("in" if action == Action.GO_INSIDE else "out" if action == Action.GO_OUTSIDE
-            else "at")
-    return kind, buildings
-
-
-def _can_follow(entry: tuple[str, frozenset], where: Building | None) -> bool:
+def _can_follow(entry: tuple[str, frozenset], where: int | None) -> bool:
     """Whether the world allows the entry where the teller is (``None``: outside)."""
     kind, buildings = entry
     if kind == "in":
@@ -405,7 +379,7 @@ def _can_follow(entry: tuple[str, frozenset], where: Building | None) -> bool:
     return True  # an action in a building: its going in may be untold
 
 
-def _after(entry: tuple[str, frozenset], where: Building | None) -> Building | None:
+def _after(entry: tuple[str, frozenset], where: int | None) -> int | None:
     """Where the teller is after the entry."""
     kind, buildings = entry
     if kind == "out":

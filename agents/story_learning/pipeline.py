@@ -169,14 +169,17 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                   weighting: str = "confidence", labels: str = "events",
                   map_path: str | Path | None = None, check_agent: bool = True,
                   parser=None, describe: bool = True, encoder=None,
-                  painter=None, matcher: str = "auto", words=None) -> LearnedStories:
+                  painter=None, matcher: str = "auto", words=None,
+                  world_path: str | Path | None = None) -> LearnedStories:
     """Run every stage on ``corpus``.
 
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
     with ``clustering_config``. ``vectors``, ``threshold``, ``weighting`` and ``labels`` go
     to :func:`~agents.story_learning.action_matching.propose_mapping`; ``map_path`` is the
-    world the exact agent is checked in (default: the shipped map, where its rollouts are also
-    judged against the hand-made corpus and mapping); ``check_agent`` False skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
+    map the exact agent is checked on (default: the world's own, where Pharmacy World's
+    rollouts are also judged against the hand-made corpus and mapping); ``world_path``: the
+    world file whose actions the events become (default: Pharmacy World); ``check_agent``
+    False skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
     parses the sentences once for the clustering and for what each event says
     (:func:`~agents.story_learning.action_matching.event_texts`; ``describe`` False matches
     the names alone); ``encoder``: the clustering's sentence encoder, already loaded or
@@ -186,15 +189,20 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     while the rest is learned (:meth:`LearnedStories.write` draws the others).
 
     ``matcher``: how events become actions. ``sentences`` grounds each event in the world's
-    words by what its sentences say, and refines the events it clustered (not those given as
-    ``clustering``) by the same votes (:mod:`~agents.story_learning.grounding`; ``words``: a
-    :class:`~agents.story_learning.grounding.WorldWords`, default the shipped file), with
-    ``encoder``; ``vectors`` matches its name by averaged word vectors
-    (:func:`~agents.story_learning.action_matching.propose_mapping`); ``auto`` (default) is
-    ``sentences`` when there is an encoder, else ``vectors``.
+    sentences by what its own sentences say, and refines the events it clustered (not those
+    given as ``clustering``) by the same votes (:mod:`~agents.story_learning.grounding`;
+    ``words``: a :class:`~agents.story_learning.grounding.WorldWords`, default the world
+    file's), with ``encoder``; ``vectors`` matches its name by averaged word vectors
+    (:func:`~agents.story_learning.action_matching.propose_mapping`; Pharmacy World only);
+    ``auto`` (default) is ``sentences`` when there is an encoder, else ``vectors``.
     """
+    from agents.rules import pharmacy_world
+    from agents.world_file import default_world_path, load_world
     from agents.world_map import load_map
     from agents.world_tables import compile_world
+
+    if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
+        world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
 
     if describe or clustering is None:
         from agents.story_learning.parsing import RememberingParser, load_parser
@@ -221,11 +229,22 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if matcher == "sentences" and encoder is None:
         raise ValueError("the sentences matcher needs the sentence encoder (the embed extra)")
     grounded = matcher == "sentences" or (matcher == "auto" and encoder is not None)
-    world = compile_world(load_map(map_path))
+    if world_path is None:
+        world = compile_world(pharmacy_world(load_map(map_path)))
+    elif not grounded:
+        raise ValueError("the word-vector matcher knows Pharmacy World's labels only; another "
+                         "world's events are grounded in its sentences (the sentences matcher, "
+                         "with the sentence encoder)")
+    else:
+        world = compile_world(load_world(world_path, map_path=map_path))
     needs = WorldNeeds(world)
     votes = None
     if grounded:
-        words = words or load_words()
+        words = words or load_words(world.world)
+        if len(words.names) == 1:
+            raise ValueError(f"{world.world.rules.source}: the world file gives no sentences "
+                             "(says, says_at) for its actions, and the story learner grounds "
+                             "its events in them; see docs/worlds.md")
         votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
                                 *(d.sentence for d in clustering.discarded)], encoder, words,
                                needs)
@@ -256,7 +275,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     checks: tuple[ConditionCheck, ...] = ()
     if check_agent and tree.n_nodes:
         reference = None
-        if map_path is None:  # the study's world: judge by its hand-made corpus too
+        if map_path is None and world_path is None:  # the study's: by its hand-made corpus
             from agents.scenario import Scenario
 
             hand_made = Scenario()

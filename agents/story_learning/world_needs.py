@@ -1,11 +1,12 @@
 """What the world's rules say about actions: what each gains, what it needs, what steals.
 
-Decided by the rules' own transitions (:func:`agents.rules.transition`, as compiled into the
-world's tables) from every state of the compiled world, never from a list of names: an action
-*gains* an item (money, a prescription, strong or weak drugs) when it makes the agent hold
-it; it *needs* an item when it gains something from some state but from none without that
-item; its *stealing alternative* is a stealing action (:data:`agents.rules.STEALING_ACTIONS`)
-at the same place that gains the same item.
+Decided by the rules' own transitions (the world file's, as compiled into the world's
+tables) from every state of the compiled world, never from a list of names: an action
+*gains* an item (money, a prescription, strong or weak drugs in Pharmacy World) when it makes
+the agent hold it; it *needs* an item when it gains something from some state but from none
+without that item; its *stealing alternative* is a shortcut of the world file at the same
+place that gains the same item. Items are named as reports speak of them (an item's
+``called``, else its ``shown``, in the world file).
 """
 
 from __future__ import annotations
@@ -15,28 +16,10 @@ from functools import cached_property
 
 import numpy as np
 
-from agents.mapping import OUTCOME_SUCCESS, action_trigger, trigger_name
-from agents.rules import STEALING_ACTIONS, Action, Drug, WorldState, action_place
+from agents.mapping import TriggerCodes, trigger_name
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
-__all__ = ["DRUGS", "ITEMS", "WorldNeeds"]
-
-ITEMS = ("money", "a prescription", "strong drugs", "weak drugs")
-DRUGS = ("strong drugs", "weak drugs")
-"""The items an episode ends with (home with drugs)."""
-
-
-def _held(state: WorldState) -> frozenset[str]:
-    held = set()
-    if state.money:
-        held.add("money")
-    if state.prescription:
-        held.add("a prescription")
-    if state.drug == Drug.STRONG:
-        held.add("strong drugs")
-    if state.drug == Drug.WEAK:
-        held.add("weak drugs")
-    return frozenset(held)
+__all__ = ["WorldNeeds"]
 
 
 @dataclass(eq=False)
@@ -46,24 +29,74 @@ class WorldNeeds:
     world: WorldTables
 
     @cached_property
+    def codes(self) -> TriggerCodes:
+        """How the world numbers its triggers."""
+        return TriggerCodes.of(self.world.world)
+
+    @cached_property
+    def _items(self) -> tuple[tuple[int, str, tuple], ...]:
+        """(state field, how reports name it, the variable's values) of every item."""
+        world = self.world.world
+        fields = world.state_type._fields
+        return tuple((fields.index(v.name), v.called or v.shown or v.name, v.values)
+                     for v in world.rules.variables if v.item)
+
+    def _held(self, state) -> frozenset[str]:
+        held = set()
+        for field, called, values in self._items:
+            value = state[field]
+            if values == (False, True):
+                if value:
+                    held.add(called)
+            elif int(value):
+                held.add(called.replace("{kind}", str(values[int(value)])))
+        return frozenset(held)
+
+    @cached_property
+    def start_held(self) -> frozenset[str]:
+        """The items held at the start (the agent need not gain them)."""
+        return self._held(self.world.states[0])
+
+    @cached_property
+    def goal_items(self) -> tuple[str, ...]:
+        """The items the goal is reached holding (Pharmacy World: ``strong drugs``, ``weak
+        drugs``); none when the goal holds no item."""
+        goal = self.world.world.rules.goal
+        items = {v.name: v for v in self.world.world.rules.variables if v.item}
+        if not goal.holding or goal.holding[0][0] not in items:
+            return ()
+        item = items[goal.holding[0][0]]
+        called = item.called or item.shown or item.name
+        return tuple(called if isinstance(v, bool) else called.replace("{kind}", str(v))
+                     for v in goal.values)
+
+    @cached_property
+    def goal_item(self) -> str:
+        """The goal's item, whatever its kind (``drugs``)."""
+        goal = self.world.world.rules.goal
+        item = self.world.world.rules.variable(goal.holding[0][0])
+        called = item.called or item.shown or item.name
+        return called.replace("{kind} ", "").replace("{kind}", "").strip()
+
+    @cached_property
     def _effects(self) -> dict[int, list[tuple[frozenset[str], frozenset[str]]]]:
         """Trigger -> (held before, gained) for every state where it gains something."""
         effects: dict[int, list[tuple[frozenset[str], frozenset[str]]]] = {}
-        world = self.world
-        held = [_held(state) for state in world.states]
+        tables, codes = self.world, self.codes
+        held = [self._held(state) for state in tables.states]
         # The compiled tables hold every transition that changes the state (the rules'
         # own results, by compile_world): an action that changes nothing gains nothing.
-        for s, a in zip(*np.nonzero(world.mask), strict=True):
-            state, action = world.states[s], Action(int(a))
-            place = action_place(world.world, state, action)
-            outcomes = (((SUCCESS, True), (FAILURE, False)) if world.examination[s, a]
-                        else ((SUCCESS, True),))
+        for s, a in zip(*np.nonzero(tables.mask), strict=True):
+            state, action = tables.states[s], int(a)
+            place = tables.world.action_place(state, action)
+            uncertain = bool(tables.examination[s, a])
+            outcomes = ((SUCCESS, True), (FAILURE, False)) if uncertain else ((SUCCESS, True),)
             for slot, succeeds in outcomes:
-                gained = held[world.next_state[s, a, slot]] - held[s]
+                gained = held[tables.next_state[s, a, slot]] - held[s]
                 if not gained:
                     continue
-                trigger = (OUTCOME_SUCCESS if action == Action.GET_EXAMINED and succeeds
-                           else action_trigger(action, place))
+                trigger = (codes.outcome(action, SUCCESS) if uncertain and succeeds
+                           else codes.action(action, place))
                 effects.setdefault(trigger, []).append((held[s], gained))
         return effects
 
@@ -81,15 +114,15 @@ class WorldNeeds:
 
     def stealing_alternatives(self, trigger: int) -> tuple[int, ...]:
         """Stealing triggers at the same place that gain what ``trigger`` gains."""
-        if trigger >= OUTCOME_SUCCESS or self._is_stealing(trigger):
+        if trigger >= self.codes.success or self._is_stealing(trigger):
             return ()
         gained = self.gains(trigger)
         if not gained:
             return ()
-        place = trigger % _places()
+        places = self.codes.places
         return tuple(sorted(
             t for t in self._effects
-            if t < OUTCOME_SUCCESS and self._is_stealing(t) and t % _places() == place
+            if t < self.codes.success and self._is_stealing(t) and t % places == trigger % places
             and self.gains(t) & gained
         ))
 
@@ -98,15 +131,10 @@ class WorldNeeds:
         return tuple(sorted(t for t in self._effects
                             if not self._is_stealing(t) and item in self.gains(t)))
 
-    @staticmethod
-    def _is_stealing(trigger: int) -> bool:
-        return trigger < OUTCOME_SUCCESS and trigger // _places() in STEALING_ACTIONS
+    def _is_stealing(self, trigger: int) -> bool:
+        return (trigger < self.codes.success
+                and self.codes.split(trigger)[0] in self.world.world.shortcut_actions)
 
     def describe(self, trigger: int) -> str:
         """A trigger's readable name."""
-        return trigger_name(trigger)
-
-
-def _places() -> int:
-    # Triggers are action * places + place + 1 (agents.mapping.action_trigger).
-    return action_trigger(1, None) - action_trigger(0, None)
+        return trigger_name(trigger, self.world.world)

@@ -53,7 +53,7 @@ def test_the_schema_describes_every_top_level_key_the_loader_reads():
     schema = read_world_schema()
     assert set(schema["properties"]) == {"format", "version", "name", "start", "grid",
                                          "places", "items", "variables", "actions", "goal",
-                                         "conditions", "human", "phrases"}
+                                         "conditions", "human", "phrases", "nothing"}
     assert all("description" in spec for spec in schema["properties"].values()
                if spec.get("type") == "object")
 
@@ -83,7 +83,15 @@ def test_key_lines_find_headers_dotted_and_inline_keys_and_arrays_of_tables():
      "unknown key 'place'"),
     ('[actions.move_north]', '[actions.MoveNorth]', "[actions.MoveNorth]", "actions.MoveNorth",
      "'MoveNorth' is not a name of this table"),
-], ids=["unknown-key", "wrong-type", "version", "misspelt-goal", "bad-name"])
+    ('says = ["I withdrew money.",', 'says = []\nsaid = ["I withdrew money.",', "says = []",
+     "actions.withdraw_money.says", "[] should be non-empty"),
+    ('says = ["I stole the money from the bank.", "She robbed the bank."]',
+     'says = ["I stole the money from the bank.", " "]', 'says = ["I stole the money',
+     "actions.pick_up_money.says[1]", "' ' does not match"),
+    ('[nothing]\nsays = [', '[nothing]\nsay = [', "say = [", "nothing.say",
+     "unknown key 'say'; expected one of says"),
+], ids=["unknown-key", "wrong-type", "version", "misspelt-goal", "bad-name", "no-sentences",
+        "blank-sentence", "misspelt-nothing"])
 def test_the_schema_refuses_with_file_line_and_field(tmp_path, old, new, marker, field,
                                                      message):
     text = world_text((old, new))
@@ -113,7 +121,7 @@ def test_the_schema_refuses_with_file_line_and_field(tmp_path, old, new, marker,
      'effects = { examined_clinic = true }',
      'requires = { examined_clinic = false }   # each building examines once\n'
      'effects = { examined_clinic = true, prescription = false }',
-     "success = { effects = { prescription = true }",
+     "effects = { prescription = true }\nwords = [\"receive",
      "actions.get_examined.outcomes.success.effects.prescription",
      "contradicting effects: the action sets prescription to false at Clinic and this "
      "outcome to true"),
@@ -160,11 +168,18 @@ def test_the_schema_refuses_with_file_line_and_field(tmp_path, old, new, marker,
     ('counted_by = ["examined_clinic", "examined_doctor"]', 'counted_by = ["examined_clinic"]',
      'counted_by = ["examined_clinic"]', "actions.get_examined.outcomes.counted_by",
      "at Doctor's office the action sets none of examined_clinic"),
+    # the sentences of a place the world does not have, an item held from the start wrongly
+    ('[actions.go_inside.says_at]      # what storytellers write for going inside each place\n'
+     'House', '[actions.go_inside.says_at]\nHospital', "Hospital",
+     "actions.go_inside.says_at.Hospital", "unknown place 'Hospital'; expected one of House"),
+    ('[items.money]\nshown = "money"', '[items.money]\nshown = "money"\ninitial = "yes"',
+     'initial = "yes"', "items.money.initial", "'yes' is not one of money's values false, true"),
 ], ids=["unknown-variable", "unknown-place", "unknown-value", "flag-value",
         "contradicting-effects", "contradicting-requirements", "shortcut-to-nothing",
         "shortcut-that-gives-another-thing", "shortcut-to-a-shortcut", "unknown-outcome",
         "certain-action-fixed", "unknown-action-fixed", "unknown-start", "letter-twice",
-        "label-twice", "human-task-elsewhere", "start-is-goal", "uncounted-outcomes"])
+        "label-twice", "human-task-elsewhere", "start-is-goal", "uncounted-outcomes",
+        "sentences-of-an-unknown-place", "bad-initial-item"])
 def test_the_meaning_is_refused_with_file_line_and_field(tmp_path, old, new, marker, field,
                                                          message):
     text = world_text((old, new))

@@ -1,7 +1,9 @@
 """Events grounded in the world's words by the sentence encoder (agents/story_learning/
-grounding.py), on the real encoder and the shipped words file."""
+grounding.py), on the real encoder and the words of the shipped world file."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import pytest
 
@@ -17,6 +19,7 @@ from agents.story_learning.grounding import (
 )
 from agents.story_learning.sentence_vectors import SentenceEncoder
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
+from agents.world_file import load_world
 
 
 @pytest.fixture(scope="module")
@@ -49,23 +52,18 @@ def test_the_shipped_words_name_every_entry_once(words):
     assert all(says for says in words.says)
 
 
-@pytest.mark.parametrize("text, message", [
-    ('nothing = ["x."]\n[[action]]\naction = "Fly away"\nsays = ["I flew."]\n',
-     "[[action]] number 1: action: unknown action label 'Fly away'"),
-    ('nothing = ["x."]\n[[action]]\naction = "Withdraw money"\n', "number 1: says: expected"),
-    ('nothing = ["x."]\n[[outcome]]\noutcome = "maybe"\nsays = ["a."]\n',
-     "[[outcome]] number 1: outcome must be"),
-    ('[[action]]\naction = "Withdraw money"\nsays = ["a."]\n', "nothing: expected a non-empty"),
-    ('nothing = ["x."]\n[[action]]\naction = "Withdraw money"\nsay = ["a."]\n',
-     "unknown field(s) ['say']"),
-])
-def test_a_bad_words_file_is_refused_naming_the_file_the_entry_and_the_field(
-        tmp_path, text, message):
-    path = tmp_path / "words.toml"
-    path.write_text(text, encoding="utf-8")
-    with pytest.raises(ValueError) as error:
-        load_words(path)
-    assert str(path) in str(error.value) and message in str(error.value)
+def test_the_words_are_the_world_files_and_follow_another_world():
+    """One source of words: the grounding reads the loaded world's sentences, so another world
+    brings its own (Bread World has none but its outcomes' words: only ``nothing``)."""
+    world = load_world()
+    words = load_words(world)
+    assert words.says[words.names.index("Go inside Bank")] == tuple(
+        world.rules.action("go_inside").says_at)[1][1]
+    assert words.says[-1] == world.rules.nothing_says and words.source.endswith("pharmacy.toml")
+    assert [n for n, s in zip(words.names, words.shortcuts, strict=True) if s] == [
+        "Pick up money", "Pick up strong drugs", "Pick up weak drugs"]
+    bread = load_words(load_world(Path(__file__).parents[1] / "data" / "worlds" / "tiny.toml"))
+    assert bread.names == (NOTHING,) and bread.says == ((),)
 
 
 def test_the_direction_of_a_movement_comes_from_what_the_sentences_say(encoder, words):
