@@ -67,10 +67,10 @@ def test_an_action_with_an_unknown_item_or_place(tmp_path, capsys, old, new, mar
 
 def test_effects_that_contradict(tmp_path, capsys):
     path, text = write_world(tmp_path, (
-        "success = { effects = { prescription = true }",
-        "success = { effects = { prescription = true, examined_clinic = false }"))
+        "effects = { prescription = true }\nwords = [\"receive",
+        "effects = { prescription = true, examined_clinic = false }\nwords = [\"receive"))
     line = check_refuses(capsys, path)
-    assert (f"line {line_of(text, 'examined_clinic = false }, words')}: "
+    assert (f"line {line_of(text, 'prescription = true, examined_clinic = false')}: "
             f"actions.get_examined.outcomes.success.effects.examined_clinic: contradicting "
             f"effects: the action sets examined_clinic to true at Clinic and this outcome to "
             f"false") in line
