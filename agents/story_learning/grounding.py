@@ -203,8 +203,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
         for rows in stories.values():
-            held: set[str] = set()
-            where = start  # where the world's errand starts
+            held: set[str] = set(needs.start_held)  # what the world's errand starts with
+            where = start  # and where
             for i in sorted(rows, key=lambda r: sentences[r].position):
                 near = [int(e) for e in np.flatnonzero(
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
