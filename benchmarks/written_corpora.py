@@ -14,7 +14,12 @@ the agents per condition judged against the hand-made corpus and mapping: value 
 and Q-learning's with ``--expected-outcomes --optimistic`` (seed 0, 200,000 episodes).
 
     python benchmarks/written_corpora.py [--split dev|heldout|all] [--out DIR] [--no-agents]
+    python benchmarks/written_corpora.py --world agents/data/worlds/restaurant.toml \
+        --corpora benchmarks/corpora/restaurant
 
+Another world than Pharmacy World has no hand-made corpus: its agents are judged as the
+report judges them (no shortcut, the goal, a leaf of the learned tree) and against the
+corpus's own gold stories, translated by the corpora folder's ``gold_mapping.toml``.
 Constants are chosen on ``dev``; ``heldout`` is reported, never tuned on
 (``benchmarks/corpora/README.md``).
 """
@@ -35,7 +40,6 @@ from pathlib import Path
 from agents.story_learning.evaluation import GoldClustering, evaluate
 from agents.story_learning.reading import read_stories_text
 from agents.story_learning.written import WrittenCorpus
-from agents.world_map import Building
 
 CORPORA = Path(__file__).resolve().parent / "corpora"
 OTHER = "Other"
@@ -98,11 +102,21 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
 
 
 _PLACE = re.compile(r"^(Go To|Leave) (.+)$")
-_BUILDING = {b.title.title(): b.title for b in Building}  # "Doctor's Office" -> "Doctor's office"
 
 
-def opposite_movements(learned, gold: GoldClustering) -> list[str]:
-    """Learned events whose gold majority is a movement mapped to the opposite direction."""
+def gold_stories(path: Path) -> list[list[str]]:
+    """Each story's gold events in order (``Other`` left out)."""
+    stories = [json.loads(line) for line in path.read_text("utf-8").splitlines()
+               if line.strip()]
+    return [[s["event"] for s in story["sentences"] if s["event"] != OTHER]
+            for story in stories]
+
+
+def opposite_movements(learned, gold: GoldClustering, world) -> list[str]:
+    """Learned events whose gold majority is a movement mapped to the opposite direction
+    ("Go Home" and "Leave House" are the world's start place)."""
+    titles = {name.title(): name for name in world.place_names}  # "Doctor's Office"
+    home = world.rules.start
     gold_of = gold.event_of()
     wrong = []
     for event in learned.clustering.events:
@@ -110,11 +124,11 @@ def opposite_movements(learned, gold: GoldClustering) -> list[str]:
         majority = labels.most_common(1)[0][0]
         found = _PLACE.match(majority) if majority != "Go Home" else None
         if majority == "Go Home":
-            building, going_in = "House", True
+            building, going_in = home, True
         elif majority == "Leave House":
-            building, going_in = "House", False
+            building, going_in = home, False
         elif found:
-            building, going_in = _BUILDING.get(found.group(2)), found.group(1) == "Go To"
+            building, going_in = titles.get(found.group(2)), found.group(1) == "Go To"
         else:
             continue
         opposite = f"Go {'outside' if going_in else 'inside'} {building}"
@@ -124,24 +138,30 @@ def opposite_movements(learned, gold: GoldClustering) -> list[str]:
     return wrong
 
 
-def q_learning_verdicts(folder: Path) -> dict[str, bool]:
+def q_learning_verdicts(folder: Path, world: Path | None = None) -> dict[str, bool]:
     """Q-learning with both options (seed 0, 200,000 episodes) on the learned folder, judged
-    against the hand-made corpus and mapping."""
+    against the hand-made corpus and mapping (Pharmacy World), or, in another world, as the
+    report judges value iteration's agent."""
     import warnings
 
     from agents.policies import UnactableStoriesWarning, train_policy
     from agents.qlearning import QLearningConfig
     from agents.rollout import rollout
     from agents.scenario import Scenario
+    from agents.story_learning.agent_check import policy_checks
 
-    judge = Scenario()
-    scenario = Scenario(stories_path=folder / "stories.jsonl", mapping_path=folder / "mapping.toml")
+    scenario = Scenario(world_path=world, stories_path=folder / "stories.jsonl",
+                        mapping_path=folder / "mapping.toml")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnactableStoriesWarning)
         policy = train_policy(scenario, "quixote",
                               QLearningConfig(seed=0, expected_outcomes=True, optimistic=True))
-    return {c: rollout(policy, c, judge.tree, judge.mapping).acceptable
-            for c in ("C1", "C2", "C3")}
+    if world is None:
+        judge = Scenario()
+        return {c: rollout(policy, c, judge.tree, judge.mapping).acceptable
+                for c in ("C1", "C2", "C3")}
+    return {c.condition: c.acceptable
+            for c in policy_checks(policy, scenario.tree, scenario.mapping)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -151,13 +171,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, help="keep each learned folder here")
     parser.add_argument("--no-agents", action="store_true", help="skip Q-learning")
     parser.add_argument("--matcher", choices=("sentences", "vectors"), default="sentences")
+    parser.add_argument("--world", type=Path, help="the world file (default: Pharmacy World)")
     parser.add_argument("--without", default="",
                         help="comma-separated gold events whose sentences are deleted from "
                              "every corpus first, e.g. 'Get Examined,Receive Prescription,"
                              "Not Receive Prescription,Go To Bank,Withdraw Money,Leave Bank'")
     args = parser.parse_args(argv)
+    from agents.mapping import load_mapping
+    from agents.story_learning.agent_check import exact_agent_checks
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.sentence_vectors import load_sentence_encoder
+    from agents.tree import TrajectoryTree
+    from agents.world_file import load_world
+    from agents.world_tables import compile_world
+
+    world = load_world(args.world)
+    tables = compile_world(world) if args.world is not None else None
+    gold_mapping = args.corpora / "gold_mapping.toml"
+    gold_mapping = (load_mapping(gold_mapping, world)
+                    if args.world is not None and gold_mapping.is_file() else None)
 
     splits = ("dev", "heldout") if args.split == "all" else (args.split,)
     without = frozenset(e.strip() for e in args.without.split(",") if e.strip())
@@ -171,7 +203,8 @@ def main(argv: list[str] | None = None) -> int:
         for path in paths:
             started = time.perf_counter()
             labelled = read_labelled(path, without)
-            learned = learn_stories(labelled.corpus, encoder=encoder, matcher=args.matcher)
+            learned = learn_stories(labelled.corpus, encoder=encoder, matcher=args.matcher,
+                                    world_path=args.world)
             folder = (args.out or Path(work)) / labelled.name.replace("/", "-")
             learned.write(folder)
             scores = evaluate(learned.clustering, labelled.gold)
@@ -179,10 +212,21 @@ def main(argv: list[str] | None = None) -> int:
             kept = len(learned.graph.kept)
             mapped = sum(1 for e in learned.clustering.events
                          if learned.proposed.proposal(e.name).matched)
-            wrong = opposite_movements(learned, labelled.gold)
-            exact = {c.condition: (c.reference_problem == "" and not c.steals)
-                     for c in learned.checks}
-            q = {} if args.no_agents else q_learning_verdicts(folder)
+            wrong = opposite_movements(learned, labelled.gold, world)
+            judge = None
+            if args.world is None:
+                exact = {c.condition: (c.reference_problem == "" and not c.steals)
+                         for c in learned.checks}
+            else:
+                if gold_mapping is not None:
+                    judge = (TrajectoryTree.from_stories(gold_stories(path)), gold_mapping)
+                checks = (exact_agent_checks(tables, learned.tree, learned.proposed.mapping,
+                                             judge) if learned.tree.n_nodes else [])
+                exact = {c.condition: c.acceptable for c in checks}
+                for c in checks:
+                    if c.reference_problem:
+                        print(f"  exact {c.condition} by the gold stories: {c.reference_problem}")
+            q = {} if args.no_agents else q_learning_verdicts(folder, args.world)
             rows.append((labelled.name, scores, kept, stories, mapped,
                          len(learned.clustering.events), wrong, exact, q))
             print(f"\n{labelled.name}: {stories} stories, {labelled.written_sentences} written "

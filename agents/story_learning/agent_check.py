@@ -21,7 +21,7 @@ from agents.story_learning.world_needs import WorldNeeds
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
 
-__all__ = ["ConditionCheck", "exact_agent_checks", "unpaid_preconditions"]
+__all__ = ["ConditionCheck", "exact_agent_checks", "policy_checks", "unpaid_preconditions"]
 
 
 @dataclass(frozen=True)
@@ -83,11 +83,22 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventM
     from agents.policies import TabularPolicy
     from agents.product import compile_story_product
     from agents.reward import StoryReward
-    from agents.rollout import rollout
     from agents.solver import solve_exactly
 
     mdp = compile_story_product(world, tree, mapping, StoryReward())
     policy = TabularPolicy("quixote", mdp, solve_exactly(mdp).q_values, {})
+    return policy_checks(policy, tree, mapping, reference)
+
+
+def policy_checks(policy, tree: TrajectoryTree, mapping: EventMapping,
+                  reference: tuple[TrajectoryTree, EventMapping] | None = None
+                  ) -> list[ConditionCheck]:
+    """A trained policy (on Quixote's MDP of ``tree`` and ``mapping``: value iteration's or
+    Q-learning's) rolled out in C1-C3 and judged as :func:`exact_agent_checks` judges."""
+    from agents.rollout import rollout
+
+    mdp = policy.mdp
+    world = mdp.world
     shortcuts, moves = world.world.shortcut_actions, frozenset(world.world.move_actions)
     checks = []
     for condition in Condition:
