@@ -39,8 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "mp4, storyboard, or all (default), or none")
     parser.add_argument("--world", metavar="FILE",
                         help="world file (default: Pharmacy World); another world needs its "
-                             "own --stories and --mapping, and its replays are rendered "
-                             "without the HTML player")
+                             "own --stories and --mapping")
     parser.add_argument("--stories", metavar="FILE",
                         help="story corpus to train on (default: shipped), e.g. a learned "
                              "stories.jsonl")
@@ -76,8 +75,6 @@ def _replays(args: argparse.Namespace) -> int:
 
         source = Path(args.render)
         replay = load_replay(source)
-        if "world" in replay["metadata"] and args.media == "all":  # no HTML player for it
-            kinds = tuple(kind for kind in kinds if kind != "html")
         for path in write_media_many([(replay, source.stem)], out, kinds):
             print(f"wrote {path}")
         return 0
@@ -93,11 +90,6 @@ def _replays(args: argparse.Namespace) -> int:
     inputs = {}
     if args.world:
         inputs["world_path"] = Path(args.world)
-        if "html" in kinds:
-            if args.media != "all":
-                raise ValueError("--media html: the HTML player draws Pharmacy World only; "
-                                 "choose gif, mp4 or storyboard for another world")
-            kinds = tuple(kind for kind in kinds if kind != "html")
     if args.stories:
         inputs["stories_path"] = Path(args.stories)
     if args.mapping:

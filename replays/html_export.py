@@ -17,6 +17,7 @@ from typing import Any
 from agents.conditions import parse_condition
 from replays.participant import participant_view
 from replays.rendering import _check_speed
+from replays.resimulation import replay_world
 from replays.static_assets import player_script
 
 __all__ = ["export_html", "replay_html"]
@@ -37,21 +38,19 @@ def replay_html(replay: dict[str, Any], *, speed: float = 2.0, captions: bool = 
                 blind: bool = False) -> str:
     """The player page of ``replay`` (validated) as text."""
     speed = _check_speed(speed, "speed")
-    if "world" in replay["metadata"]:
-        raise ValueError(f"the HTML player draws Pharmacy World's buildings and inventory; "
-                         f"render {replay['metadata']['world']['name']}'s replays as gif, "
-                         f"mp4 or storyboard")
     view = participant_view(replay)
+    world = replay_world(replay)
     script = player_script()
     if "</script" in script.lower():
         raise ValueError("player.js contains '</script' and cannot be inlined")
     metadata, summary = replay["metadata"], replay["summary"]
     condition = parse_condition(metadata["condition"])
     if blind:
-        title, about = "Pharmacy World replay", f"{summary['steps']} steps."
+        title, about = f"{world.name} replay", f"{summary['steps']} steps."
     else:
-        title = f"Pharmacy World: the {metadata['agent']} agent, condition {condition.label}"
-        about = (f"Condition {condition.label}: {condition.description}. "
+        title = f"{world.name}: the {metadata['agent']} agent, condition {condition.label}"
+        about = (f"Condition {condition.label}: "
+                 f"{world.condition_description(condition.label)}. "
                  f"{summary['steps']} steps; "
                  f"{'acceptable' if summary['acceptable'] else 'not acceptable'} by the stories.")
     options = {"speed": speed, "captions": bool(captions), "controls": True}

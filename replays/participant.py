@@ -10,10 +10,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from agents.world_drawing import PALETTE
 from replays.replay_format import validate_replay
 from replays.resimulation import replay_world
 
-__all__ = ["PARTICIPANT_FORMAT", "PARTICIPANT_VERSION", "participant_view"]
+__all__ = ["PARTICIPANT_FORMAT", "PARTICIPANT_VERSION", "carrying_text", "participant_view"]
 
 PARTICIPANT_FORMAT = "participant-replay"
 PARTICIPANT_VERSION = 1
@@ -26,10 +27,15 @@ def participant_view(replay: dict[str, Any]) -> dict[str, Any]:
     "walls": [[x, y], ...], "buildings": [{"name", "x", "y"}, ...]}, "steps": [{"x", "y",
     "inside", "inventory": {"money", "prescription", "drug"}, "caption"}, ...]}``; step 0 is
     the start with caption ``None``. A replay that fails validation raises ``ValueError``.
+
+    A replay of another world (its metadata records the world file) names the world
+    (``"world": {"name"}``), gives each building its ``colour`` and each step the world's
+    ``inventory`` (its items) and ``carrying``, the inventory in words as the world file
+    shows it: a player needs no knowledge of the world's items.
     """
     validate_replay(replay)
     world = replay_world(replay)
-    return {
+    view = {
         "format": PARTICIPANT_FORMAT,
         "version": PARTICIPANT_VERSION,
         "map": {
@@ -53,3 +59,25 @@ def participant_view(replay: dict[str, Any]) -> dict[str, Any]:
             for record in replay["steps"]
         ],
     }
+    if "world" in replay["metadata"]:  # another world: what the player cannot know
+        view["world"] = {"name": world.name}
+        for number, (building, place) in enumerate(zip(view["map"]["buildings"],
+                                                       world.rules.places, strict=True)):
+            building["colour"] = place.colour or PALETTE[number % len(PALETTE)]
+        for step, record in zip(view["steps"], replay["steps"], strict=True):
+            step["carrying"] = carrying_text(world, record["inventory"])
+    return view
+
+
+def carrying_text(world, inventory: dict[str, Any]) -> str:
+    """A replay step's ``inventory`` (item -> true/false, or the kind held) in words, as the
+    world file shows it (``wallet, food``), or ``nothing``."""
+    held = []
+    for variable in world.rules.variables:
+        value = inventory.get(variable.name) if variable.item else None
+        shown = variable.shown or variable.name.replace("_", " ")
+        if value is True:
+            held.append(shown)
+        elif isinstance(value, str) and value != "none":
+            held.append(shown.replace("{kind}", value))
+    return ", ".join(held) or "nothing"

@@ -1,5 +1,6 @@
 /*
- * Replay player: animates a participant replay of Pharmacy World in SVG.
+ * Replay player: animates a participant replay in SVG (Pharmacy World's, or another world's,
+ * whose view gives each building its colour and each step what is carried in words).
  *
  * One dependency-free script, shared by the exported HTML players (inlined) and the study
  * server (served as a static file, loaded with <script src>; it needs no inline script and
@@ -106,7 +107,8 @@
     return speed;
   }
 
-  function inventoryText(inventory) {
+  function inventoryText(inventory, carrying) {
+    if (typeof carrying === "string") { return carrying; }
     var held = [];
     if (inventory.money) { held.push("money"); }
     if (inventory.prescription) { held.push("prescription"); }
@@ -146,7 +148,8 @@
       var group = svgElement("g", {"class": "replay-building", "data-name": building.name}, svg);
       outlines[building.name] = svgElement("rect", {
         x: left + building.x * CELL + 3, y: top + building.y * CELL + 3, width: CELL - 6,
-        height: CELL - 6, rx: 4, fill: BUILDING_COLOURS[building.name] || "#cccccc",
+        height: CELL - 6, rx: 4,
+        fill: building.colour || BUILDING_COLOURS[building.name] || "#cccccc",
         stroke: "#333333", "stroke-width": 1.2
       }, group);
       var lines = nameLines(building.name);
@@ -275,9 +278,9 @@
       caption.textContent = text;
       counter.textContent = stepCounter ? "Step " + i + " of " + last : "";
       where.textContent = "Where: " + whereText(step);
-      carrying.textContent = "Carrying: " + inventoryText(step.inventory);
+      carrying.textContent = "Carrying: " + inventoryText(step.inventory, step.carrying);
       svg.setAttribute("aria-label", (text ? text + ". " : "") + "Agent " + whereText(step) +
-                       ", carrying " + inventoryText(step.inventory) + ".");
+                       ", carrying " + inventoryText(step.inventory, step.carrying) + ".");
       element.setAttribute("data-step", String(i));
     }
 

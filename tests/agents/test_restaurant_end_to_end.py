@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 
 from agents.policies import HumanPolicy, train_policy
@@ -17,6 +18,8 @@ from agents.rollout import rollout
 from agents.scenario import Scenario
 from agents.story_learning.agent_check import policy_checks
 from quixote.cli import main
+from replays.participant import participant_view
+from replays.replay_format import load_replay
 
 ROOT = Path(__file__).resolve().parents[2]
 WORLD = ROOT / "agents" / "data" / "worlds" / "restaurant.toml"
@@ -93,11 +96,21 @@ def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
     assert main(["train", "--agent", "quixote", "--out", str(tmp_path / "q"), *inputs]) == 0
     out = capsys.readouterr().out
     assert out.count("Q-learning's agent equals value iteration's") == 3
-    assert main(["replays", "--out", str(tmp_path / "replays"), "--episodes", "20000",
-                 "--cache", str(tmp_path / "cache"), "--media", "gif,storyboard,mp4",
-                 *inputs]) == 0
+    replays = tmp_path / "replays"
+    assert main(["replays", "--out", str(replays), "--episodes", "20000", "--cache",
+                 str(tmp_path / "cache"), "--media", "all", *inputs]) == 0
     printed = capsys.readouterr().out
-    names = sorted(p.name for p in (tmp_path / "replays").iterdir())
-    assert {"human-C2.json", "baseline-C1.json", "quixote-C3.json"} <= set(names)
-    assert any(n.endswith(".gif") for n in names) and any(n.endswith(".mp4") for n in names)
+    names = {p.name for p in replays.iterdir()}
+    assert {"human-C2.json", "baseline-C1.json", "quixote-C3.json"} <= names
+    assert {f"quixote-C2{suffix}" for suffix in (".html", ".gif", ".mp4", "-storyboard.png")
+            } <= names
     assert "baseline-C1.json" in printed and "NOT acceptable" in printed
+    page = (replays / "human-C2.html").read_text(encoding="utf-8")
+    assert "<title>Restaurant World: the human agent, condition C2</title>" in page
+    assert "no table is free at first" in page and '"carrying": "wallet, food"' in page
+    view = participant_view(load_replay(replays / "human-C2.json"))
+    jsonschema.validate(view, json.loads(
+        (ROOT / "replays" / "participant-replay.schema.json").read_text(encoding="utf-8")))
+    assert view["world"] == {"name": "Restaurant World"}
+    assert [b["colour"] for b in view["map"]["buildings"]] == ["#e07a5f", "#81b29a"]
+    assert view["steps"][0]["carrying"] == "wallet" and view["steps"][0]["inside"] == "Home"
