@@ -105,11 +105,15 @@ _PLACE = re.compile(r"^(Go To|Leave) (.+)$")
 
 
 def gold_stories(path: Path) -> list[list[str]]:
-    """Each story's gold events in order (``Other`` left out)."""
+    """Each story's gold events in order (``Other`` left out, and a step told in several
+    sentences in a row told once: "No table was free. We waited by the door.")."""
     stories = [json.loads(line) for line in path.read_text("utf-8").splitlines()
                if line.strip()]
-    return [[s["event"] for s in story["sentences"] if s["event"] != OTHER]
-            for story in stories]
+    out = []
+    for story in stories:
+        events = [s["event"] for s in story["sentences"] if s["event"] != OTHER]
+        out.append([e for i, e in enumerate(events) if i == 0 or events[i - 1] != e])
+    return out
 
 
 def opposite_movements(learned, gold: GoldClustering, world) -> list[str]:

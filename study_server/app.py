@@ -103,7 +103,7 @@ def create_app(config: dict[str, Any] | None = None) -> Flask:
     agents = (design.focal_agent, *design.comparison_agents)
     uses_replays = any(phase.uses_replays for phase in phases)
     stimuli = (load_stimuli(replays, [a for a in agents if not is_published_name(a)],
-                            design.conditions) if uses_replays else {})
+                            design.conditions, design.world) if uses_replays else {})
     engine = create_study_engine(url)
     init_db(engine)
     if uses_replays:

@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from agents.world_file import load_world_rules
 from analysis.answers_schema import (
     COMPARISON_AGENTS,
     COMPARISONS,
@@ -82,6 +83,8 @@ class StudyDesign:
     redirect_url: str
     database_url: str
     replays: str
+    world: Path | None
+    """The world file the study's replays are of (``study.world``); None: Pharmacy World."""
     sha256: str
     """SHA-256 of the design file's bytes, stored with every answer."""
     source: str
@@ -129,6 +132,9 @@ _FIELDS: dict[str, dict[str, Validator]] = {
         "pair_order": choice("random", "focal_first", "focal_second"),
         "assignment": choice("random", "balanced"),
         "abandon_after_minutes": positive_number("minutes"),
+        "world": ((lambda value: isinstance(value, str)),
+                  "a world file's path (relative: to the design file), or empty for Pharmacy "
+                  "World"),
     },
     "question": {
         "text": TEXT,
@@ -159,6 +165,10 @@ _FIELDS: dict[str, dict[str, Validator]] = {
         "replays": (TEXT[0], "a folder path"),
     },
 }
+
+
+_OPTIONAL = {("study", "world"): ""}
+"""Fields the shipped default does not write, with their default (it stays as it was)."""
 
 
 def _default_table() -> dict[str, Any]:
@@ -193,7 +203,7 @@ def _check(table: dict[str, Any], defaults: dict[str, Any]) -> tuple[dict[str, A
                 errors.append(f"{section}.{key}: unknown field; expected one of "
                               + ", ".join(fields))
         for key, (valid, expected) in fields.items():
-            value = given.get(key, defaults[section][key])
+            value = given.get(key, defaults[section].get(key, _OPTIONAL.get((section, key))))
             if not valid(value):
                 errors.append(f"{section}.{key}: {value!r} is not valid; expected {expected}")
             values[f"{section}.{key}"] = value
@@ -218,6 +228,24 @@ def _phase_settings(values: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
     return settings, errors
 
 
+def _world(values: dict[str, Any], source: str) -> tuple[Path | None, list[str]]:
+    """The design's world file (None: Pharmacy World), checked, and the errors."""
+    named = values["study.world"].strip()
+    if not named:
+        return None, []
+    path = Path(named)
+    if not path.is_absolute() and source != "<string>":
+        path = Path(source).parent / path
+    try:
+        load_world_rules(path)
+    except (OSError, ValueError) as error:
+        return None, [f"study.world: {named!r} is not a world file: {error}"]
+    if "play" in values["study.phases"]:
+        return None, [f"study.world: {named!r}: the play phase plays Pharmacy World only; "
+                      "expected no world, or phases without 'play'"]
+    return path.resolve(), []
+
+
 def parse_design(text: str, source: str = "<string>") -> StudyDesign:
     """Validate a design's TOML text (fields it omits take the default's values)."""
     if not isinstance(text, str):
@@ -230,6 +258,8 @@ def parse_design(text: str, source: str = "<string>") -> StudyDesign:
     if errors:
         raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))
     phase_settings, errors = _phase_settings(values)
+    world, found = _world(values, source)
+    errors += found
     if errors:
         raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))
     return StudyDesign(
@@ -257,6 +287,7 @@ def parse_design(text: str, source: str = "<string>") -> StudyDesign:
         redirect_url=values["completion.redirect_url"],
         database_url=values["storage.database_url"],
         replays=values["storage.replays"],
+        world=world,
         sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
         source=source,
         phase_settings=phase_settings,
