@@ -203,6 +203,12 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
 
     if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
         world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
+    world = (compile_world(pharmacy_world(load_map(map_path))) if world_path is None
+             else compile_world(load_world(world_path, map_path=map_path)))
+    if world_path is not None and matcher == "vectors":
+        raise ValueError("the word-vector matcher knows Pharmacy World's labels only; another "
+                         "world's events are grounded in its sentences (the sentences matcher, "
+                         "with the sentence encoder)")
 
     if describe or clustering is None:
         from agents.story_learning.parsing import RememberingParser, load_parser
@@ -229,14 +235,9 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if matcher == "sentences" and encoder is None:
         raise ValueError("the sentences matcher needs the sentence encoder (the embed extra)")
     grounded = matcher == "sentences" or (matcher == "auto" and encoder is not None)
-    if world_path is None:
-        world = compile_world(pharmacy_world(load_map(map_path)))
-    elif not grounded:
-        raise ValueError("the word-vector matcher knows Pharmacy World's labels only; another "
-                         "world's events are grounded in its sentences (the sentences matcher, "
-                         "with the sentence encoder)")
-    else:
-        world = compile_world(load_world(world_path, map_path=map_path))
+    if world_path is not None and not grounded:
+        raise ValueError("another world's events are grounded in its sentences, with the "
+                         "sentence encoder (the embed extra), which is not installed")
     needs = WorldNeeds(world)
     votes = None
     if grounded:

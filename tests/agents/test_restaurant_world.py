@@ -87,3 +87,21 @@ def test_the_story_learner_reads_its_sentences_from_the_world_file(world):
     assert words.kinds[words.names.index("the dish is sold out")] == "outcome"
     assert [n for n, s in zip(words.names, words.shortcuts, strict=True) if s] == [
         "Take food from another table"]
+
+
+def test_stories_learn_refuses_a_bad_world_and_the_word_vectors_for_another_world(
+        tmp_path, capsys):
+    stories = tmp_path / "stories.txt"
+    stories.write_text("I went to the diner.\nI ate.\n\nWe went to the cafe.\nWe paid.\n",
+                       encoding="utf-8")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('format = "quixote-world"\n', encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["stories", "learn", str(stories), "--world", str(bad), "--out", str(out),
+                 "--sentences", "none"]) == 2
+    assert f"{bad}: (top level): missing key 'version'" in capsys.readouterr().err
+    assert main(["stories", "learn", str(stories), "--world", str(RESTAURANT), "--out",
+                 str(out), "--matcher", "vectors"]) == 2
+    assert "the word-vector matcher knows Pharmacy World's labels only" in (
+        capsys.readouterr().err)
+    assert not out.exists()
