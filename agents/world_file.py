@@ -416,6 +416,7 @@ class _Reader:
                                                            rules)
         return ActionRule(key, kind, spec["label"], tuple(rules), outcomes=outcomes,
                           failure_probability=probability, counted_by=counted,
+                          outcomes_called=spec.get("outcomes", {}).get("called"),
                           shortcut_for=spec.get("shortcut_for"), words=words,
                           says=_sentences(spec.get("says", ())))
 

@@ -119,6 +119,8 @@ class ActionRule:
     failure_probability: float | None = None
     counted_by: tuple[str, ...] = ()
     """Flags whose number that hold is the number of this action's outcomes so far."""
+    outcomes_called: str | None = None
+    """How reports name what is uncertain (``examination``); None: the label in lower case."""
     shortcut_for: str | None = None
     """The honest alternative (an action key) when this action is a shortcut."""
     words: tuple[str, ...] = ()

@@ -76,6 +76,8 @@ class LearnedStories:
     """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
     pictures: PendingPictures | None = field(default=None, compare=False, repr=False)
     """Pictures being drawn in drawing processes; :meth:`write` draws the others."""
+    needed_items: tuple[str, ...] = ()
+    """The items some honest action of the world needs (money, a prescription)."""
 
     @property
     def empty(self) -> bool:
@@ -283,7 +285,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
             reference = (hand_made.tree, hand_made.mapping)
         checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
-                          unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures)
+                          unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures,
+                          needs.needed_items())
 
 
 def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,

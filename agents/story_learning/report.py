@@ -5,6 +5,9 @@ from __future__ import annotations
 from collections import Counter
 from typing import TYPE_CHECKING
 
+from agents.mapping import TriggerCodes
+from agents.rules import pharmacy_world
+
 if TYPE_CHECKING:
     from agents.story_learning.pipeline import LearnedStories
 
@@ -13,6 +16,17 @@ __all__ = ["report_markdown"]
 
 def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _uncertain(proposed, proposal) -> str:
+    """What an outcome event is an outcome of, as the world file calls it (``examination``)."""
+    world = proposed.world if proposed.world is not None else pharmacy_world()
+    codes = TriggerCodes.of(world)
+    trigger = next(c.trigger for c in proposal.matched if c.trigger >= codes.success)
+    action = codes.outcome_action(trigger)
+    rule = world.rules.actions[action if action is not None
+                               else min(world.uncertain_actions)]
+    return rule.outcomes_called or rule.label.lower()
 
 
 def report_markdown(learned: LearnedStories) -> str:
@@ -94,8 +108,8 @@ def report_markdown(learned: LearnedStories) -> str:
         matched = "; ".join(f"{c_.action} ({c_.cosine:.3f}, {t.weight:.2f})"
                             for c_, t in zip(prop.matched, triggers, strict=False))
         if prop.outcome:
-            matched += (f" [examination outcome; {prop.negated_share:.0%} of its sentences "
-                        "negate]")
+            matched += (f" [{_uncertain(p, prop)} outcome; {prop.negated_share:.0%} of its "
+                        "sentences negate]")
         nearest = "; ".join(f"{c_.label} {c_.cosine:.3f}" for c_ in prop.candidates[:3])
         lines.append(f"| {_cell(prop.event)} | {_cell(matched) or '**unmatched**'} | "
                      f"{_cell(nearest)} |")
@@ -106,8 +120,9 @@ def report_markdown(learned: LearnedStories) -> str:
         lines += [f"- **{item}**: needed by {', '.join(events)}; no story event gains it"
                   for item, events in learned.unpaid.items()]
     else:
-        lines.append("Every item a mapped action needs (money, a prescription) is gained by "
-                     "some mapped story event.")
+        lines.append(f"Every item a mapped action needs ({', '.join(learned.needed_items)}) "
+                     "is gained by some mapped story event." if learned.needed_items else
+                     "No action of the world that gains an item needs another one first.")
     lines += ["", "## The exact solver's agent", ""]
     if not learned.checks:
         lines.append("Not checked: the tree is empty.")

@@ -135,6 +135,22 @@ class WorldNeeds:
         return (trigger < self.codes.success
                 and self.codes.split(trigger)[0] in self.world.world.shortcut_actions)
 
+    def needed_items(self) -> tuple[str, ...]:
+        """The items some honest action needs, in the world file's order, apart from those
+        held from the start (Pharmacy World: money, a prescription)."""
+        needed = frozenset().union(*(self.needs(t) for t in self._effects
+                                     if not self._is_stealing(t)))
+        named = [self._held_names(called, values) for _, called, values in self._items]
+        return tuple(n for names in named for n in names
+                     if n in needed and n not in self.start_held)
+
+    @staticmethod
+    def _held_names(called: str, values: tuple) -> tuple[str, ...]:
+        """The names a held item has: one for a flag, one per kind."""
+        if values == (False, True):
+            return (called,)
+        return tuple(called.replace("{kind}", str(v)) for v in values[1:])
+
     def describe(self, trigger: int) -> str:
         """A trigger's readable name."""
         return trigger_name(trigger, self.world.world)

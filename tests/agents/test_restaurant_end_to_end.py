@@ -114,3 +114,9 @@ def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
     assert view["world"] == {"name": "Restaurant World"}
     assert [b["colour"] for b in view["map"]["buildings"]] == ["#e07a5f", "#81b29a"]
     assert view["steps"][0]["carrying"] == "wallet" and view["steps"][0]["inside"] == "Home"
+
+
+def test_the_report_speaks_of_the_worlds_own_outcomes_and_items(learned):
+    report = (learned / "report.md").read_text(encoding="utf-8")
+    assert "[order outcome;" in report and "examination" not in report
+    assert "money" not in report and "prescription" not in report
