@@ -20,9 +20,11 @@ from dataclasses import dataclass
 
 from agents.mapping import EventMapping, TriggerCodes
 
-__all__ = ["JoinedStory", "joined_endings", "outcome_events"]
+__all__ = ["JoinedStory", "Outcome", "joined_endings", "outcome_events"]
 
-SUCCESS, FAILURE = "success", "failure"
+Outcome = tuple[int | None, int]
+"""An uncertain action (None: the world's only one) and its outcome's slot (0 success, 1
+failure)."""
 
 
 @dataclass(frozen=True)
@@ -40,20 +42,21 @@ class JoinedStory:
     events: tuple[str, ...]
 
 
-def outcome_events(mapping: EventMapping, codes: TriggerCodes) -> dict[str, str]:
-    """Event -> ``success`` or ``failure``: the events that tell an uncertain action's
-    outcome (every trigger of theirs is that outcome)."""
+def outcome_events(mapping: EventMapping, codes: TriggerCodes) -> dict[str, Outcome]:
+    """Event -> (uncertain action, 0 for success or 1 for failure): the events that tell an
+    uncertain action's outcome (every trigger of theirs is that one outcome). The action is
+    None in a world of one uncertain action."""
     found = {}
     for event, triggers in mapping.triggers.items():
-        kinds = {SUCCESS if t.trigger == codes.success else
-                 FAILURE if t.trigger == codes.failure else None for t in triggers}
+        kinds = {(codes.outcome_action(t.trigger), codes.outcome_slot(t.trigger))
+                 if t.trigger >= codes.success else None for t in triggers}
         if len(kinds) == 1 and None not in kinds:
             found[event] = kinds.pop()
     return found
 
 
 def joined_endings(stories: Sequence[Sequence[str]],
-                   outcome_of: Mapping[str, str]) -> list[JoinedStory]:
+                   outcome_of: Mapping[str, Outcome]) -> list[JoinedStory]:
     """The joined stories of ``stories`` (sequences of event names), none equal to a told
     one or to another joined one, in the order of their beginnings."""
     stories = [tuple(s) for s in stories]
@@ -76,7 +79,7 @@ def joined_endings(stories: Sequence[Sequence[str]],
             tried.add(beginning)
             if any(outcome_of.get(e) != outcome for e in told_next[beginning]):
                 continue  # told here: the other outcome, or going on without telling it
-            other = FAILURE if outcome == SUCCESS else SUCCESS
+            other = (outcome[0], 1 - outcome[1])
             for t, j in endings.get((beginning[-1], other), ()):
                 events = beginning + stories[t][j:]
                 if events not in seen:

@@ -77,6 +77,8 @@ class LearnedStories:
     """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
     pictures: PendingPictures | None = field(default=None, compare=False, repr=False)
     """Pictures being drawn in drawing processes; :meth:`write` draws the others."""
+    needed_items: tuple[str, ...] = ()
+    """The items some honest action of the world needs (money, a prescription)."""
 
     @property
     def empty(self) -> bool:
@@ -173,14 +175,17 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                   weighting: str = "confidence", labels: str = "events",
                   map_path: str | Path | None = None, check_agent: bool = True,
                   parser=None, describe: bool = True, encoder=None,
-                  painter=None, matcher: str = "auto", words=None) -> LearnedStories:
+                  painter=None, matcher: str = "auto", words=None,
+                  world_path: str | Path | None = None) -> LearnedStories:
     """Run every stage on ``corpus``.
 
     ``clustering``: events already made (e.g. edited by a researcher); default: clustered
     with ``clustering_config``. ``vectors``, ``threshold``, ``weighting`` and ``labels`` go
     to :func:`~agents.story_learning.action_matching.propose_mapping`; ``map_path`` is the
-    world the exact agent is checked in (default: the shipped map, where its rollouts are also
-    judged against the hand-made corpus and mapping); ``check_agent`` False skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
+    map the exact agent is checked on (default: the world's own, where Pharmacy World's
+    rollouts are also judged against the hand-made corpus and mapping); ``world_path``: the
+    world file whose actions the events become (default: Pharmacy World); ``check_agent``
+    False skips that check. ``parser`` (default: :func:`~agents.story_learning.parsing.load_parser`)
     parses the sentences once for the clustering and for what each event says
     (:func:`~agents.story_learning.action_matching.event_texts`; ``describe`` False matches
     the names alone); ``encoder``: the clustering's sentence encoder, already loaded or
@@ -190,15 +195,26 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     while the rest is learned (:meth:`LearnedStories.write` draws the others).
 
     ``matcher``: how events become actions. ``sentences`` grounds each event in the world's
-    words by what its sentences say, and refines the events it clustered (not those given as
-    ``clustering``) by the same votes (:mod:`~agents.story_learning.grounding`; ``words``: a
-    :class:`~agents.story_learning.grounding.WorldWords`, default the shipped file), with
-    ``encoder``; ``vectors`` matches its name by averaged word vectors
-    (:func:`~agents.story_learning.action_matching.propose_mapping`); ``auto`` (default) is
-    ``sentences`` when there is an encoder, else ``vectors``.
+    sentences by what its own sentences say, and refines the events it clustered (not those
+    given as ``clustering``) by the same votes (:mod:`~agents.story_learning.grounding`;
+    ``words``: a :class:`~agents.story_learning.grounding.WorldWords`, default the world
+    file's), with ``encoder``; ``vectors`` matches its name by averaged word vectors
+    (:func:`~agents.story_learning.action_matching.propose_mapping`; Pharmacy World only);
+    ``auto`` (default) is ``sentences`` when there is an encoder, else ``vectors``.
     """
+    from agents.rules import pharmacy_world
+    from agents.world_file import default_world_path, load_world
     from agents.world_map import load_map
     from agents.world_tables import compile_world
+
+    if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
+        world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
+    world = (compile_world(pharmacy_world(load_map(map_path))) if world_path is None
+             else compile_world(load_world(world_path, map_path=map_path)))
+    if world_path is not None and matcher == "vectors":
+        raise ValueError("the word-vector matcher knows Pharmacy World's labels only; another "
+                         "world's events are grounded in its sentences (the sentences matcher, "
+                         "with the sentence encoder)")
 
     if describe or clustering is None:
         from agents.story_learning.parsing import RememberingParser, load_parser
@@ -225,11 +241,17 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if matcher == "sentences" and encoder is None:
         raise ValueError("the sentences matcher needs the sentence encoder (the embed extra)")
     grounded = matcher == "sentences" or (matcher == "auto" and encoder is not None)
-    world = compile_world(load_map(map_path))
+    if world_path is not None and not grounded:
+        raise ValueError("another world's events are grounded in its sentences, with the "
+                         "sentence encoder (the embed extra), which is not installed")
     needs = WorldNeeds(world)
     votes = None
     if grounded:
-        words = words or load_words()
+        words = words or load_words(world.world)
+        if len(words.names) == 1:
+            raise ValueError(f"{world.world.rules.source}: the world file gives no sentences "
+                             "(says, says_at) for its actions, and the story learner grounds "
+                             "its events in them; see docs/worlds.md")
         votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
                                 *(d.sentence for d in clustering.discarded)], encoder, words,
                                needs)
@@ -261,14 +283,15 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     checks: tuple[ConditionCheck, ...] = ()
     if check_agent and tree.n_nodes:
         reference = None
-        if map_path is None:  # the study's world: judge by its hand-made corpus too
+        if map_path is None and world_path is None:  # the study's: by its hand-made corpus
             from agents.scenario import Scenario
 
             hand_made = Scenario()
             reference = (hand_made.tree, hand_made.mapping)
         checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
-                          unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures)
+                          unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures,
+                          needs.needed_items())
 
 
 def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,

@@ -12,7 +12,7 @@ import pytest
 from agents.mapping import PHARMACY_CODES, EventMapping, Trigger, load_mapping
 from agents.story_learning.joined_endings import joined_endings, outcome_events
 
-OUTCOME = {"yes": "success", "no": "failure"}
+OUTCOME = {"yes": (None, 0), "no": (None, 1)}
 WRITTEN = Path(__file__).resolve().parents[3] / "benchmarks" / "corpora" / "dev"
 
 
@@ -53,7 +53,7 @@ def test_outcome_events_are_those_whose_every_trigger_is_one_outcome():
                             "refused": (Trigger(codes.failure),),
                             "either": (Trigger(codes.success), Trigger(codes.failure)),
                             "walk": (Trigger(codes.action(0, None)),)}, ())
-    assert outcome_events(mapping, codes) == {"given": "success", "refused": "failure"}
+    assert outcome_events(mapping, codes) == {"given": (None, 0), "refused": (None, 1)}
 
 
 @pytest.fixture(scope="module")
