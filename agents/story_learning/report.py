@@ -101,9 +101,9 @@ def report_markdown(learned: LearnedStories) -> str:
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
     lines += ["", "## Stories joined at an uncertain outcome", "",
               f"{len(g.joined)} stories of the clean corpus are joined from two kept ones: "
-              "one writer's beginning up to an action whose outcome the world decides (an "
-              "examination), and another writer's ending from the outcome the first did not "
-              "meet there (a refusal where the first got a prescription). No story went on "
+              "one writer's beginning up to an action whose outcome the world decides, and "
+              "another writer's ending from the outcome the first did not meet there, told "
+              "after the same event. No story went on "
               "from that beginning with that outcome, so without them an agent that meets it "
               "has no story left to follow; each was kept only where the world can act the "
               "whole out honestly. Each is named `<beginning> + <ending>` and keeps the "

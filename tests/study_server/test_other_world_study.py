@@ -117,7 +117,7 @@ def test_simulated_participants_answer_and_the_analysis_reads_them(tmp_path, kit
             kit.walk(person, (("first", "second", "both")[n % 3],) * 3)
             assert person.state()["state"] == "completed"
         researcher = app.test_client()
-        assert researcher.get(f"/researcher/login?token={kit.TOKEN}").status_code == 303
+        assert kit.log_in(researcher).status_code == 303
         answers = tmp_path / "answers.csv"
         answers.write_bytes(researcher.get("/researcher/answers.csv").data)
     finally:
