@@ -27,12 +27,13 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from flask import Blueprint, Response, abort, current_app, jsonify, render_template
+from flask import Blueprint, abort, current_app, jsonify, render_template
 from sqlalchemy import func, select
 
 from study_server.phases.comparisons.answer_tables import answers_frame
 from study_server.phases.comparisons.storage import answer_rows, answers
 from study_server.routes.context import journey, researcher_only
+from study_server.routes.svg_pictures import svg_response
 from study_server.storage.db import read_transaction
 
 __all__ = ["bp"]
@@ -216,4 +217,4 @@ def figure(name: str):
         abort(404, description=f"no figure {name!r}; expected ranking or shares_<agent>")
     buffer = io.StringIO()
     ax.figure.savefig(buffer, format="svg")
-    return Response(buffer.getvalue(), mimetype="image/svg+xml")
+    return svg_response(buffer.getvalue())

@@ -26,6 +26,7 @@ from agents.story_learning.clustering_names import DESCRIPTIONS
 from study_server.design import StudyDesign
 from study_server.routes.context import bearer_token_given, researcher_only
 from study_server.routes.security import csrf_token, require_csrf
+from study_server.routes.svg_pictures import svg_response
 from study_server.workbench.event_edits import EditError
 from study_server.workbench.learning import StoryError
 from study_server.workbench.project import STORY_FORMATS
@@ -183,7 +184,7 @@ def graph_svg(project: int):
     svg = service().graph_svg(project, request.args.get("version", type=int))
     if svg is None:
         abort(404, description="no plot graph: the ordering stage is not installed")
-    return Response(svg, mimetype="image/svg+xml")
+    return svg_response(svg)
 
 
 # -- the API ----------------------------------------------------------------------------
