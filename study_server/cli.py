@@ -79,6 +79,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
     config["WORKBENCH_WARM_UP"] = True  # a server: load the workbench's tools ahead of edits
+    config["LIVE_REPORT_BACKGROUND"] = True  # and make the live report as answers arrive
     if args.sessions_per_address is not None:
         if args.sessions_per_address < 0:
             raise ValueError(f"--sessions-per-address {args.sessions_per_address} is not "

@@ -228,3 +228,55 @@ def test_concurrent_refreshes_each_get_the_report_and_its_warnings(app, kit, tmp
         assert said[0] and all(s == said[0] for s in said), said
         assert [r.get_json()["analysis"]["evaluations"] for r in replies] == (
             [3 * (round_ + 1)] * len(clients))
+
+
+def wait_for_report(reports, answers: int, seconds: float = 60):
+    """The background's report of ``answers`` answers, once it has made it."""
+    deadline = time.monotonic() + seconds
+    while (reports.latest_key()[0] if reports.latest_key() else -1) != answers:
+        assert time.monotonic() < deadline, f"no report of {answers} answers was made"
+        time.sleep(0.05)
+
+
+def test_in_the_background_the_report_is_made_as_answers_arrive(make_app, kit, tmp_path,
+                                                                 request):
+    from study_server.routes.live_analysis import reports
+
+    app = make_app(config={"LIVE_REPORT_BACKGROUND": True, "LIVE_REPORT_INTERVAL": 0.05})
+    client, _ = researcher(app, kit, tmp_path)  # the first request starts the background
+    with app.app_context():
+        kept = reports()
+    request.addfinalizer(kept.stop)
+    assert kept.running()
+    answer_all(app, kit, people=2)
+    wait_for_report(kept, 6)  # made with no visit
+    made = kept.made
+    for _ in range(2):  # read from the cache, keyed by the answers: nothing made again
+        page = client.get("/researcher/analysis/").get_data(as_text=True)
+        assert "Answers counted: 6 from 2 participants." in page
+        assert client.get("/researcher/analysis/figure/ranking.svg?v=6").status_code == 200
+    assert kept.made == made
+    answer_all(app, kit, people=1, prefix="late")
+    wait_for_report(kept, 9)  # an answer arrived: made again, once
+    assert kept.made == made + 1
+    assert "Answers counted: 9 from 3 participants." in client.get(
+        "/researcher/analysis/fragment").get_data(as_text=True)
+    assert kept.made == made + 1
+
+
+def test_a_visit_reads_the_latest_report_and_is_told_what_came_after(make_app, kit,
+                                                                     tmp_path, request):
+    from study_server.routes.live_analysis import reports
+
+    app = make_app(config={"LIVE_REPORT_BACKGROUND": True, "LIVE_REPORT_INTERVAL": 3600})
+    answer_all(app, kit, people=2)  # before the first request: the background's first
+    client, _ = researcher(app, kit, tmp_path)  # round makes the report of 6, then waits
+    with app.app_context():
+        kept = reports()
+    request.addfinalizer(kept.stop)
+    wait_for_report(kept, 6)
+    answer_all(app, kit, people=1, prefix="late")
+    fragment = client.get("/researcher/analysis/fragment").get_data(as_text=True)
+    assert "Answers counted: 6 from 2 participants." in fragment
+    assert "3 newer answers arrived after this report was made" in fragment
+    assert client.get("/researcher/analysis/progress.json").get_json()["answers"] == 6
