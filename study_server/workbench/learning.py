@@ -82,6 +82,9 @@ class StageCache:
         self._lock = threading.Lock()
         self.misses: list[str] = []
         """The stages computed (not found), most recent last: shows what an edit re-learnt."""
+        self.observer: Callable[[str], None] | None = None
+        """Told the name of each stage as this thread begins to make it (the pages' progress:
+        :mod:`study_server.workbench.progress`)."""
 
     def get(self, stage: str, key: str, make: Callable[[], Any]) -> Any:
         """The result of ``stage`` for ``key``, made once."""
@@ -99,6 +102,8 @@ class StageCache:
             with making:  # another thread makes it: wait, then look again
                 pass
         try:
+            if self.observer is not None:
+                self.observer(stage)
             value = make()
             with self._lock:
                 self.misses.append(stage)

@@ -239,6 +239,14 @@ def upload(project: int):
                                     Path(given.filename or "upload").name))
 
 
+@bp.get("/api/p/<int:project>/progress")
+@researcher_only
+def progress(project: int):
+    """How far along the project's latest upload or edit is: ``{"running", "what", "stage",
+    "label", "fraction", "stages", "seconds"}`` (the page polls it while it waits)."""
+    return jsonify(service().progress.of(service().store.project(project)["id"]))
+
+
 @bp.get("/api/p/<int:project>/compare")
 @researcher_only
 def compare(project: int):

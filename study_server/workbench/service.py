@@ -20,6 +20,7 @@ from study_server.serving.long_lived import freeze_long_lived
 from study_server.workbench.event_edits import EditError
 from study_server.workbench.learning import Learned, StoryError, Workbench, pipeline_modules
 from study_server.workbench.mapping_choice import action_options
+from study_server.workbench.progress import WorkProgress
 from study_server.workbench.project import MAX_STORY_BYTES
 from study_server.workbench.publish import publish, published
 from study_server.workbench.store import WorkbenchStore
@@ -88,6 +89,9 @@ class WorkbenchService:
         self.design = design
         self.database_url = database_url or engine.url.render_as_string(hide_password=False)
         self.store = WorkbenchStore(engine, Workbench())
+        self.progress = WorkProgress()
+        """How far along each project's upload or edit is (the pages poll it)."""
+        self.store.workbench.cache.observer = self.progress.stage
         self.worker = TrainingWorker(self.database_url, self.folder / "agents") \
             if background else None
         self.warming: threading.Thread | None = None
@@ -198,7 +202,9 @@ class WorkbenchService:
     def edit(self, project: int | str, base: Any, edit: Any) -> dict[str, Any]:
         """Apply an edit made on version ``base`` (see :meth:`WorkbenchStore.edit`)."""
         info = self.store.project(project)
-        return self.store.edit(info["id"], base, edit)
+        what = "upload" if isinstance(edit, dict) and edit.get("op") == "stories" else "edit"
+        with self.progress.working(info["id"], what):
+            return self.store.edit(info["id"], base, edit)
 
     def upload(self, project: int | str, base: Any, data: bytes, fmt: str,
                source: str) -> dict[str, Any]:

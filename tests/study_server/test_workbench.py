@@ -392,3 +392,29 @@ def test_free_text_trains_an_acceptable_agent_optimistically_and_says_if_it_is_o
         assert code == 0 and fixed["message"] == ("trained: acceptable in C1-C3; Q-learning's "
                                                   "agent equals value iteration's"), options
         assert not any("steal" in c["problem"] for c in fixed["result"]["conditions"].values())
+
+
+def test_an_upload_and_an_edit_say_their_stages_as_they_are_learnt(researcher):
+    _app, client, headers = researcher
+    project = client.post("/researcher/workbench/api/projects", json={"name": "p"},
+                          headers=headers).get_json()["id"]
+    url = f"/researcher/workbench/api/p/{project}/progress"
+    assert client.get(url).get_json() == {"running": False, "what": None, "stage": None,
+                                          "fraction": 0.0, "stages": []}
+    upload = client.post(f"/researcher/workbench/api/p/{project}/upload", headers=headers,
+                         content_type="multipart/form-data",
+                         data={"file": (io.BytesIO(CLEAN.encode()), "stories.jsonl"),
+                               "base": "1"})
+    assert upload.status_code == 200
+    step = client.get(url).get_json()
+    assert (step["what"], step["running"], step["fraction"], step["label"]) == (
+        "upload", False, 1.0, "done")
+    assert step["stages"][:2] == ["read", "cluster"]  # the stories read, then clustered
+    rename = client.post(f"/researcher/workbench/api/p/{project}/edit", headers=headers,
+                         json={"base": 2, "edit": {"op": "rename", "event": "Go Home",
+                                                   "name": "Return home"}})
+    assert rename.status_code == 200
+    step = client.get(url).get_json()
+    assert step["what"] == "edit" and not step["running"]
+    assert not {"read", "cluster"} & set(step["stages"])  # the stories' stages found made
+    assert client.get("/researcher/workbench/api/p/999/progress").status_code == 404

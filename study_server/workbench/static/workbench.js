@@ -40,6 +40,27 @@
     return data;
   }
 
+  // While an upload or edit is learnt, the server says its stage: shown under the message.
+  function follow() {
+    const bar = document.createElement("progress");
+    bar.max = 1;
+    bar.value = 0;
+    bar.id = "work-progress";
+    message.appendChild(document.createTextNode(" "));
+    message.appendChild(bar);
+    const timer = window.setInterval(async function () {
+      const response = await fetch(root + "/api/p/" + project + "/progress",
+                                   {credentials: "same-origin"});
+      if (!response.ok) { return; }
+      const step = await response.json();
+      if (!step.running) { return; }
+      bar.value = step.fraction;
+      message.firstChild.textContent = "Working: " + step.label + " (" +
+        Math.round(100 * step.fraction) + "%, " + Math.round(step.seconds) + " s)";
+    }, 500);
+    return function () { window.clearInterval(timer); };
+  }
+
   function latest(note) {
     if (note) { sessionStorage.setItem("workbench-note", note); }
     window.location.assign(window.location.pathname);
@@ -98,15 +119,18 @@
       window.location.assign(root + "/p/" + made.id + "/stories");
     },
     async edit(form, submitter) {
+      const stop = follow();
       const done = await send(root + "/api/p/" + project + "/edit",
-                              {base: base(), edit: editOf(form, submitter)});
+                              {base: base(), edit: editOf(form, submitter)}).finally(stop);
       latest("Saved version " + done.version + ": " + done.summary +
              (done.note ? " (" + done.note + ")" : ""));
     },
     async upload(form) {
       const data = new FormData(form);
       data.append("base", String(base()));
-      const done = await send(root + "/api/p/" + project + "/upload", data, true);
+      const stop = follow();
+      const done = await send(root + "/api/p/" + project + "/upload", data,
+                              true).finally(stop);
       latest("Saved version " + done.version + ": " + done.summary +
              (done.note ? " (" + done.note + ")" : ""));
     },
