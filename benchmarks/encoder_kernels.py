@@ -54,7 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stories", type=Path, default=SHIPPED)
     args = parser.parse_args(argv)
-    print("load average %.2f %.2f %.2f; %s" % (*os.getloadavg(), args.stories))
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"load average {load}; {args.stories}")
     with tempfile.TemporaryDirectory() as work:
         for precision in ("float32", "float64"):
             here, generic = Path(work, f"{precision}-here.npy"), Path(work, f"{precision}-gen.npy")
