@@ -9,8 +9,9 @@ The analysis is the analysis package's own (:func:`analysis.study_analysis.analy
 on the same rows as the answers export, with the settings file of ``quixote analyze``),
 made by :class:`~study_server.services.live_report.LiveReports`: only when the stored
 answers change, and with ``LIVE_REPORT_BACKGROUND`` (``quixote serve`` sets it) in the
-background as they arrive, checked every ``LIVE_REPORT_INTERVAL`` seconds (default 10), so
-that a visit reads a report already made. The power plan (``quixote power``'s conservative
+background as they arrive, checked every ``LIVE_REPORT_INTERVAL`` seconds (default 10) from
+the researcher's first request on (a login, the overview), so that a visit reads a report
+already made. The power plan (``quixote power``'s conservative
 default) is made once, unless the ``POWER_PLAN`` setting gives one (a dict of answers per
 ``(comparison, condition)``, or the path of a ``quixote power --json`` file).
 ``ANALYSIS_SETTINGS`` names another settings file; ``LIVE_REFRESH_SECONDS`` (default 10)
@@ -30,6 +31,9 @@ from study_server.services.live_report import LiveReports, Report
 __all__ = ["bp", "reports"]
 
 bp = Blueprint("live_analysis", __name__, url_prefix="/researcher/analysis")
+RESEARCHER_BLUEPRINT = "researcher"
+"""The researcher's pages' blueprint (:mod:`study_server.routes.researcher`), whose first
+request starts the background reports."""
 
 _STATE = "quixote_live_reports"
 """Key of this view's reports in ``app.extensions``."""
@@ -51,9 +55,11 @@ def _new_reports(state) -> None:
         app.extensions["quixote"].engine, _settings_of(app), lambda: app.config.get("POWER_PLAN"),
         interval=float(app.config.get("LIVE_REPORT_INTERVAL", 10)))
     if app.config.get("LIVE_REPORT_BACKGROUND", False):
-        # At the first request, not now: a process that only checks the application (as
-        # granian's parent does) never starts it.
-        app.before_request(_start_background)
+        # At the researcher's first request, not now: a process that only checks the
+        # application (as granian's parent does) never starts it, and a study nobody is
+        # watching spends no CPU on reports while its participants answer.
+        for blueprint in (RESEARCHER_BLUEPRINT, bp.name):
+            app.before_request_funcs.setdefault(blueprint, []).append(_start_background)
 
 
 def _start_background() -> None:

@@ -269,11 +269,13 @@ def test_a_visit_reads_the_latest_report_and_is_told_what_came_after(make_app, k
     from study_server.routes.live_analysis import reports
 
     app = make_app(config={"LIVE_REPORT_BACKGROUND": True, "LIVE_REPORT_INTERVAL": 3600})
-    answer_all(app, kit, people=2)  # before the first request: the background's first
-    client, _ = researcher(app, kit, tmp_path)  # round makes the report of 6, then waits
     with app.app_context():
         kept = reports()
     request.addfinalizer(kept.stop)
+    answer_all(app, kit, people=2)  # participants' requests: no background yet
+    assert not kept.running() and kept.made == 0
+    client, _ = researcher(app, kit, tmp_path)  # the researcher's first request: its first
+    assert kept.running()                        # round makes the report of 6, then waits
     wait_for_report(kept, 6)
     answer_all(app, kit, people=1, prefix="late")
     fragment = client.get("/researcher/analysis/fragment").get_data(as_text=True)
