@@ -155,7 +155,8 @@ def q_learning_verdicts(folder: Path, world: Path | None = None) -> dict[str, bo
     from agents.scenario import Scenario
     from agents.story_learning.agent_check import policy_checks
 
-    scenario = Scenario(world_path=world, stories_path=folder / "stories.jsonl",
+    scenario = Scenario(**({} if world is None else {"world_path": world}),
+                        stories_path=folder / "stories.jsonl",
                         mapping_path=folder / "mapping.toml")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnactableStoriesWarning)
