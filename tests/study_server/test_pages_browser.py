@@ -209,7 +209,7 @@ def participant(walk: Walk, base: str) -> None:
 
 
 def error_pages(walk: Walk, base: str) -> None:
-    """Declining, leaving early, a study started in another browser, unknown and forbidden
+    """Declining, leaving early, another attempt of a Prolific ID, unknown and forbidden
     addresses."""
     page = walk.new_tab()
     width = page.viewport_size["width"]
@@ -224,8 +224,11 @@ def error_pages(walk: Walk, base: str) -> None:
     page.wait_for_selector("#completion-code")
     walk.check("left early", page)
     page.context.clear_cookies()
-    # the walker's id from another browser, without the attempt's ids
-    walk.refusal("started elsewhere", f"{base}/?PROLIFIC_PID=pages{width}", page)
+    # the walker's id from another browser, without the attempt's ids: an attempt of its own
+    page.goto(f"{base}/?PROLIFIC_PID=pages{width}")
+    page.wait_for_selector("text=I agree to take part")
+    walk.check("another attempt", page)
+    page.context.clear_cookies()
     for path in ("/no-such-page", "/researcher/"):
         walk.refusal(f"error at {path}", f"{base}{path}", page)
     page.close()
