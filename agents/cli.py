@@ -422,7 +422,7 @@ def _experiments(args: argparse.Namespace) -> int:
         plan_ambiguous,
         write_ambiguous_report,
     )
-    from agents.experiments.vectors import vectors_by_name
+    from agents.word_vectors import vectors_by_name
 
     thresholds = DEFAULT_THRESHOLDS
     if args.thresholds is not None:

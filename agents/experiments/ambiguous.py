@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.action_labels import action_labels
 from agents.experiments.jobs import (
     CONDITIONS,
     JobResult,
@@ -30,7 +31,6 @@ from agents.experiments.jobs import (
 )
 from agents.experiments.matching import (
     EventMatch,
-    action_labels,
     describe_matches,
     match_events,
     matched_mapping,

@@ -25,36 +25,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.experiments.vectors import tokenize
-from agents.mapping import (
-    OUTCOME_SUCCESS,
-    EventMapping,
-    Trigger,
-    action_trigger,
-    trigger_name,
-)
+from agents.action_labels import ActionLabel
+from agents.mapping import OUTCOME_SUCCESS, EventMapping, Trigger, trigger_name
 from agents.numerics import DECIMALS, stable
-from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
-from agents.world_map import Building
+from agents.word_vectors import tokenize
 
 __all__ = [
-    "ActionLabel",
     "EventMatch",
     "WEIGHTINGS",
-    "action_labels",
     "describe_matches",
     "match_events",
     "matched_mapping",
     "similarity_matrix",
 ]
-
-
-@dataclass(frozen=True)
-class ActionLabel:
-    """An action at a place, and the text it is matched by."""
-
-    trigger: int
-    text: str
 
 
 @dataclass(frozen=True)
@@ -66,25 +49,6 @@ class EventMatch:
     trigger: int
     cosine: float
     confidence: float
-
-
-def action_labels() -> list[ActionLabel]:
-    """Every non-move action at every place where it exists, with its matching text."""
-    labels = []
-    for place in [None, *Building]:
-        for action in actions_at(place):
-            if action in MOVE_ACTIONS:
-                continue
-            if action == Action.GO_INSIDE:
-                labels.extend(ActionLabel(action_trigger(action, b), action_label(action, b))
-                              for b in Building)
-            elif action == Action.GO_OUTSIDE:
-                labels.append(ActionLabel(action_trigger(action, place),
-                                          action_label(action, place)))
-            else:
-                labels.append(ActionLabel(action_trigger(action, place),
-                                          f"{action_label(action)} {place.title}"))
-    return labels
 
 
 def _phrase_vector(text: str, vectors) -> np.ndarray | None:

@@ -4,11 +4,12 @@ What is matched is what the event says: its name, the verb, modifier and object 
 medoid sentence with characters' names removed ("buy weak medicine"), followed by the content
 lemmas that most of its sentences share and the name lacks, the context (the place, the
 person) after :data:`CONTEXT_MARK` ("buy weak medicine | counter"; :func:`event_texts`).
-The matcher is that of :mod:`agents.experiments.matching` (averaged word vectors, cosine
-similarity, an event matches every label whose cosine reaches the threshold, 0.90, the case
-threshold of the ambiguous-events experiment, and a match's reward is weighted by its
-confidence ``(cos - t) / (1 - t)``), with what people write in mind; that experiment's own
-text handling is unchanged:
+The matcher is that of :mod:`agents.experiments.matching`, on the labels of
+:mod:`agents.action_labels` and the vectors of :mod:`agents.word_vectors` (averaged word
+vectors, cosine similarity, an event matches every label whose cosine reaches the
+threshold, 0.90, the case threshold of the ambiguous-events experiment, and a match's reward
+is weighted by its confidence ``(cos - t) / (1 - t)``), with what people write in mind; that
+experiment's own text handling is unchanged:
 
 - both sides are lemmatised by the same parser and lose their light words
   (:func:`matched_words`, :data:`LIGHT_WORDS`): GloVe has "examine" and "examined" as two
@@ -50,7 +51,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from agents.experiments.matching import ActionLabel, action_labels
+from agents.action_labels import ActionLabel, action_labels
 from agents.mapping import (
     OUTCOME_FAILURE,
     OUTCOME_SUCCESS,
@@ -65,6 +66,7 @@ from agents.rules import STEALING_ACTIONS
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
 from agents.story_learning.world_needs import WorldNeeds
+from agents.word_vectors import vectors_by_name
 from agents.world_map import Building
 
 if TYPE_CHECKING:
@@ -394,8 +396,6 @@ def _propose(event: LearnedEvent, text: str, row: np.ndarray, labels: list[Actio
 
 def _vectors(vectors):
     if vectors is None or isinstance(vectors, str):
-        from agents.experiments.vectors import vectors_by_name
-
         return vectors_by_name(vectors or "glove")
     return vectors
 

@@ -112,7 +112,7 @@ def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
 
     vectors = args.vectors
     if vectors == "auto":
-        from agents.experiments.vectors import GLOVE_MISSING, installed_vectors
+        from agents.word_vectors import GLOVE_MISSING, installed_vectors
 
         vectors = installed_vectors()
         if vectors == "lexical":

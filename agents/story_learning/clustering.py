@@ -17,7 +17,7 @@ The distance between two sentences ``i`` and ``j`` is
   when the parse negates it), a negation mark, the object and the object with each of its
   adjectives ("strong drugs"), the verb-object pair, the subject's role;
 - ``vectors``: the mean of the GloVe cosines of the two verbs and of the two objects (the
-  ``glove`` extra, :mod:`agents.experiments.vectors`); 0 without vectors;
+  ``glove`` extra, :mod:`agents.word_vectors`); 0 without vectors;
 - ``sentences``: the cosine of the two sentences' embeddings, characters' names replaced by
   ``someone`` (the ``embed`` extra, :mod:`agents.story_learning.sentence_vectors`); without
   the extra the term is left out, with a warning;
@@ -54,6 +54,7 @@ are the same for every corpus.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -67,6 +68,7 @@ from agents.story_learning.linkage import average_linkage_labels
 from agents.story_learning.naming import distinct_names, event_name, medoid
 from agents.story_learning.parsing import SentenceFeatures, load_parser, parse_sentences
 from agents.story_learning.written import Sentence, WrittenCorpus
+from agents.word_vectors import GloveVectors
 
 __all__ = ["CLASSIC", "CONSENSUS", "ClusteringConfig", "SentenceSpace", "classic",
            "cluster_events", "consensus", "point_labels", "sentence_space"]
@@ -343,9 +345,6 @@ def _word_vectors(words: Sequence[str | None], vectors) -> np.ndarray:
 def _load_vectors(name: str):
     if name == "none":
         return None
-    import warnings
-
-    from agents.experiments.vectors import GloveVectors
     vectors = GloveVectors()
     try:
         vectors.vector("the")

@@ -74,7 +74,7 @@ class WorkbenchResources:
         """The matcher's word vectors, one table a process: GloVe, the pipeline's default,
         or without its extra the lexical fallback, with a warning (as ``quixote stories
         learn`` does)."""
-        from agents.experiments.vectors import GLOVE_MISSING, installed_vectors, vectors_by_name
+        from agents.word_vectors import GLOVE_MISSING, installed_vectors, vectors_by_name
 
         def load():
             name = installed_vectors()

@@ -226,7 +226,7 @@ def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
 
 def test_without_glove_the_workbench_matches_with_the_lexical_fallback(monkeypatch):
     """Like ``quixote stories learn``: GloVe's extra missing, the lexical vectors, said."""
-    import agents.experiments.vectors as vectors
+    import agents.word_vectors as vectors
 
     monkeypatch.setattr(vectors, "installed_vectors", lambda: "lexical")
     with pytest.warns(UserWarning, match=r"quixote-study\[glove\]"):
