@@ -8,6 +8,7 @@ the world state.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 import warnings
@@ -18,6 +19,7 @@ from typing import Protocol
 import numpy as np
 
 from agents.human import HumanScript
+from agents.package_version import package_version
 from agents.product import ProductMDP
 from agents.qlearning import QLearningConfig, greedy_action, train_q_learning
 from agents.scenario import Scenario
@@ -114,12 +116,10 @@ def train_policy(scenario: Scenario, agent: str, config: QLearningConfig = QLear
     else:
         q, stats = train_q_learning(mdp, config, progress=progress)
     finished = time.perf_counter()
-    from quixote import __version__
-
     metadata = {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
-        "package_version": __version__,
+        "package_version": package_version(),
         "agent": agent,
         "solver": solver,
         "q_learning": config.to_dict(),
@@ -197,10 +197,6 @@ def load_policy(directory: str | Path, scenario: Scenario | None = None) -> Tabu
 def settings_sha256(scenario: Scenario, agent: str, config: QLearningConfig,
                     solver: str = "q-learning") -> str:
     """A hash of everything a trained policy depends on: the cache key of its directory."""
-    import hashlib
-
-    from quixote import __version__
-
     described = scenario.describe()
     for key in ("map", "stories", "mapping", "world"):
         described[key] = described[key]["sha256"]  # the content counts, not where it lies
@@ -210,7 +206,7 @@ def settings_sha256(scenario: Scenario, agent: str, config: QLearningConfig,
         # trained before worlds were files stay valid.
         del described["world"]
     key = json.dumps({"agent": agent, "solver": solver, "config": config.to_dict(),
-                      "scenario": described, "version": __version__}, sort_keys=True)
+                      "scenario": described, "version": package_version()}, sort_keys=True)
     return hashlib.sha256(key.encode()).hexdigest()[:16]
 
 
@@ -240,6 +236,4 @@ def obtain_policies(scenario: Scenario | None = None, seed: int = 0, episodes: i
 
 def q_table_sha256(q: np.ndarray) -> str:
     """Hash of a Q-table's bytes: the ``policy_hash`` that replays record."""
-    import hashlib
-
     return hashlib.sha256(np.ascontiguousarray(q).tobytes()).hexdigest()

@@ -1,5 +1,5 @@
-"""The ``quixote`` command: one entry point whose subcommands the pipeline's packages contribute."""
+"""The ``quixote`` command: one entry point whose subcommands the pipeline's packages contribute.
 
-__all__ = ["__version__"]
+Its version is the installed package's (:func:`agents.package_version.package_version`)."""
 
-__version__ = "0.1.0"
+__all__: list[str] = []

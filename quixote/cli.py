@@ -13,7 +13,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from quixote import __version__
+from agents.package_version import package_version
 
 # Pipeline order: world and agents, then replays, the study, and the analysis.
 SUBCOMMAND_MODULES = ("agents.cli", "replays.cli", "study_server.cli", "study_server.phases.play.cli",
@@ -26,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="quixote",
         description="Quixote Study: train agents from stories and test them with people.",
     )
-    parser.add_argument("--version", action="version", version=f"quixote-study {__version__}")
+    parser.add_argument("--version", action="version", version=f"quixote-study {package_version()}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module_name in SUBCOMMAND_MODULES:
         importlib.import_module(module_name).register(subparsers)

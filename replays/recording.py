@@ -11,10 +11,10 @@ from __future__ import annotations
 from typing import Any
 
 from agents.conditions import parse_condition
+from agents.package_version import package_version
 from agents.rules import initial_state
 from agents.world import World
 from agents.world_map import WorldMap
-from quixote import __version__
 from replays.replay_format import (
     REPLAY_FORMAT,
     REPLAY_VERSION,
@@ -53,7 +53,7 @@ def replay_from_rollout(rollout: Any, world: World | WorldMap, *, seed: int | No
         "map": map_record(world.text),
         "policy_hash": policy_hash,
         "settings_hash": settings_hash,
-        "package_version": __version__,
+        "package_version": package_version(),
         "created_at": created_at or created_at_now(),
     }
     if own is not None:
