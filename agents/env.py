@@ -8,12 +8,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import register, registry
 
 from agents.conditions import Condition, parse_condition
 from agents.world import FAILURE, SUCCESS, World
 from agents.world_map import WorldMap, load_map
 
-__all__ = ["PharmacyWorldEnv", "DEFAULT_STEP_LIMIT"]
+__all__ = ["DEFAULT_STEP_LIMIT", "ENV_ID", "PharmacyWorldEnv", "register_environment"]
+
+ENV_ID = "PharmacyWorld-v0"
+"""The environment's id with Gymnasium, once :func:`register_environment` has run."""
 
 DEFAULT_STEP_LIMIT = 400
 """Episodes are truncated after this many steps: more than ten times the longest sensible
@@ -211,6 +215,16 @@ class PharmacyWorldEnv(gym.Env):
         if exam_outcome is not None:
             info["examination"] = exam_outcome
         return info
+
+
+def register_environment() -> str:
+    """Register :data:`ENV_ID` with Gymnasium (once; again is a no-op) and return it:
+    ``gymnasium.make(register_environment(), world="my_world.toml")``. Nothing registers on
+    import: importing any module of ``agents`` leaves Gymnasium's registry as it was."""
+    if ENV_ID not in registry:
+        register(id=ENV_ID, entry_point="agents.env:PharmacyWorldEnv",
+                 max_episode_steps=None, disable_env_checker=False)
+    return ENV_ID
 
 
 def _world(world: World | WorldMap | str | Path | None) -> World:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections import deque
 
 import gymnasium as gym
@@ -10,20 +12,34 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from scipy.stats import binomtest
 
-import agents
-from agents import Action, Building, Condition, PharmacyWorldEnv
-from agents.rules import Drug, transition, valid_actions
+from agents.conditions import Condition
+from agents.env import DEFAULT_STEP_LIMIT, PharmacyWorldEnv, register_environment
+from agents.rules import Action, Drug, transition, valid_actions
+from agents.world_map import Building
 
 
 def test_check_env_passes():
-    check_env(gym.make("PharmacyWorld-v0").unwrapped)
+    check_env(gym.make(register_environment()).unwrapped)
 
 
 def test_default_constructor_and_registration():
-    env = gym.make("PharmacyWorld-v0")
-    assert isinstance(env.unwrapped, agents.PharmacyWorldEnv)
+    env = gym.make(register_environment())
+    assert isinstance(env.unwrapped, PharmacyWorldEnv)
     assert env.unwrapped.world.width == 8
-    assert PharmacyWorldEnv().step_limit == agents.DEFAULT_STEP_LIMIT == 400
+    assert PharmacyWorldEnv().step_limit == DEFAULT_STEP_LIMIT == 400
+    assert register_environment() == "PharmacyWorld-v0"  # a second time changes nothing
+
+
+def test_importing_agents_registers_nothing_and_loads_no_gymnasium():
+    code = ("import sys, agents.tree, agents.world_file, agents.mapping\n"
+            "assert 'gymnasium' not in sys.modules, 'gymnasium loaded'\n"
+            "import agents.env\n"
+            "from gymnasium.envs.registration import registry\n"
+            "assert 'PharmacyWorld-v0' not in registry, 'registered on import'\n"
+            "agents.env.register_environment()\n"
+            "assert 'PharmacyWorld-v0' in registry\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
 
 
 def random_rollout(seed, steps=300):

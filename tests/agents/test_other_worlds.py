@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from agents.env import PharmacyWorldEnv
+from agents.env import PharmacyWorldEnv, register_environment
 from agents.mapping import TriggerCodes
 from agents.policies import HumanPolicy, train_policy
 from agents.rollout import rollout
@@ -49,12 +49,12 @@ def test_bread_world_is_its_own_world():
 
 
 def test_the_environment_runs_bread_world():
-    check_env(gym.make("PharmacyWorld-v0", world=str(TINY)).unwrapped)
+    check_env(gym.make(register_environment(), world=str(TINY)).unwrapped)
     env = PharmacyWorldEnv(str(TINY))
     obs, info = env.reset(seed=3)
     assert env.action_space.n == 11 and obs.tolist() == [0, 0, 1, 0, 0, 0, 0]
     assert np.flatnonzero(info["action_mask"]).tolist() == [5, 6]  # leave, take a coin
-    env = gym.make("PharmacyWorld-v0", world=str(TINY), condition="C3").unwrapped
+    env = gym.make(register_environment(), world=str(TINY), condition="C3").unwrapped
     env.reset(seed=0)
     for action in [6, 5, 2, 2, 2, 2, 4, 7]:  # coin, out, east x4, in, ask
         *_, info = env.step(action)

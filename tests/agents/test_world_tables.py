@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents import Action, PharmacyWorldEnv
+from agents.env import PharmacyWorldEnv
+from agents.rules import Action
 from agents.world_tables import FAILURE, SUCCESS
 
 
