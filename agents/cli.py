@@ -111,7 +111,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     roll.add_argument("--json", action="store_true", help="print the rollout as JSON")
     _scenario_arguments(roll)
     roll.set_defaults(failure_probability=None)  # to tell a given value from the default
-    roll.set_defaults(handler=_rollout)
+    # --agent human-played reads people's plays, which are replays: the replays package, which
+    # reads them, sets played_human (replays.cli.register), so agents imports nothing above it.
+    roll.set_defaults(handler=_rollout, played_human=None)
 
     experiments = subparsers.add_parser(
         "experiments", help="the robustness experiments of the paper's section 6",
@@ -352,13 +354,14 @@ def _shipped_world() -> Path:
 
 
 def _human_policy(args: argparse.Namespace, scenario):
-    """The data-driven human agent from the plays of ``--plays``."""
-    from agents.errands import PlayedHumanPolicy
-    from replays.human_plays import load_plays, played_sequences
-
+    """The data-driven human agent from the plays of ``--plays``, made by the reader of plays
+    that the replays package contributes (``args.played_human``)."""
     if not args.plays:
         raise ValueError("--agent human-played needs --plays DIR (quixote humans --out DIR)")
-    return PlayedHumanPolicy(scenario.story_mdp, played_sequences(load_plays(args.plays)))
+    if args.played_human is None:
+        raise ValueError("--agent human-played needs the replays package's subcommands "
+                         "registered, which read the plays")
+    return args.played_human(scenario, args.plays)
 
 
 def _judging_inputs(args: argparse.Namespace, policy):

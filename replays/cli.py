@@ -9,8 +9,13 @@ from __future__ import annotations
 
 import argparse
 import os
+from typing import TYPE_CHECKING
 
-__all__ = ["register"]
+if TYPE_CHECKING:
+    from agents.errands import PlayedHumanPolicy
+    from agents.scenario import Scenario
+
+__all__ = ["played_human_policy", "register"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,6 +55,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1),
                         help="processes rendering in parallel (default: up to 4)")
     parser.set_defaults(handler=_replays)
+    rollout = subparsers.choices.get("rollout")  # agents' (quixote rollout --agent human-played)
+    if rollout is not None:
+        rollout.set_defaults(played_human=played_human_policy)
+
+
+def played_human_policy(scenario: Scenario, plays: str) -> PlayedHumanPolicy:
+    """The data-driven human agent of ``scenario`` from the folder of plays ``plays``."""
+    from agents.errands import PlayedHumanPolicy  # the subcommand's run, not quixote --help
+    from replays.human_plays import load_plays, played_sequences
+
+    return PlayedHumanPolicy(scenario.story_mdp, played_sequences(load_plays(plays)))
 
 
 def _replays(args: argparse.Namespace) -> int:
