@@ -10,6 +10,8 @@ import time
 import warnings
 from pathlib import Path
 
+from agents.story_learning.cli import register_stories_subcommands
+
 __all__ = ["register"]
 
 
@@ -51,8 +53,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     stories.add_argument("--out", metavar="FILE", help="corpus file to write "
                          "(default: the shipped agents/data/stories.jsonl)")
     stories.set_defaults(handler=_stories)
-    from agents.story_learning.cli import register_stories_subcommands
-
     register_stories_subcommands(stories)
 
     tree = subparsers.add_parser(
@@ -159,6 +159,7 @@ def _scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace):
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.scenario import Scenario
 
     kwargs = {"failure_probability": args.failure_probability,
@@ -175,9 +176,11 @@ def _scenario(args: argparse.Namespace):
 
 
 def _world(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.world_file import load_world
 
     if args.world_command == "check":
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from agents.world_check import check_world, describe_world
 
         world = load_world(args.file, map_path=args.check_map)
@@ -203,9 +206,11 @@ def _world(args: argparse.Namespace) -> int:
                 labels.append(world.action_label(action, place))
         print(f"  {where:<16} {', '.join(labels)}")
     if args.png:
+        # matplotlib only when a picture is drawn
         import matplotlib
 
         matplotlib.use("Agg")
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from agents.world_drawing import save_map_png
 
         save_map_png(world, args.png)
@@ -214,6 +219,7 @@ def _world(args: argparse.Namespace) -> int:
 
 
 def _stories(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.stories import default_corpus_path, generate_corpus, load_plot_graph, write_corpus
     from agents.tree import TrajectoryTree
 
@@ -232,12 +238,14 @@ def _stories(args: argparse.Namespace) -> int:
 
 
 def _tree(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.mapping import load_mapping
     from agents.stories import load_corpus
     from agents.tree import TrajectoryTree
 
     world = None
     if args.world:
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from agents.world_file import load_world
 
         world = load_world(args.world)
@@ -268,6 +276,7 @@ def _tree(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.optimality import compare_with_exact
     from agents.policies import UnactableStoriesWarning, save_policy, train_policy
     from agents.qlearning import QLearningConfig
@@ -308,6 +317,7 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _rollout(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.policies import HumanPolicy, load_policy
     from agents.rollout import rollout
 
@@ -348,6 +358,7 @@ def _rollout(args: argparse.Namespace) -> int:
 
 
 def _shipped_world() -> Path:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.world_file import default_world_path
 
     return default_world_path()
@@ -373,6 +384,7 @@ def _judging_inputs(args: argparse.Namespace, policy):
     several events, which the hand-made translation of actions into events does not allow.
     A policy of another world than Pharmacy World is judged on its own corpus and mapping.
     """
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.mapping import default_mapping_path
     from agents.scenario import Scenario
     from agents.world_file import default_world_path
@@ -396,10 +408,12 @@ def _judging_inputs(args: argparse.Namespace, policy):
 
 
 def _experiments(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.experiments import make_executor, run_sweep
 
     seeds = tuple(range(args.seeds))
     if args.experiment == "missing":
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from agents.experiments.missing import (
             missing_event_jobs,
             missing_node_jobs,
@@ -420,6 +434,7 @@ def _experiments(args: argparse.Namespace) -> int:
         print(Path(args.out, "missing.md").read_text())
         return 0 if not summary["failed_jobs"] else 1
 
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.experiments.ambiguous import (
         DEFAULT_THRESHOLDS,
         plan_ambiguous,

@@ -11,7 +11,10 @@ from gymnasium import spaces
 from gymnasium.envs.registration import register, registry
 
 from agents.conditions import Condition, parse_condition
+from agents.rules import pharmacy_world
 from agents.world import FAILURE, SUCCESS, World
+from agents.world_drawing import draw_world_image
+from agents.world_file import load_world
 from agents.world_map import WorldMap, load_map
 
 __all__ = ["DEFAULT_STEP_LIMIT", "ENV_ID", "PharmacyWorldEnv", "register_environment"]
@@ -181,8 +184,6 @@ class PharmacyWorldEnv(gym.Env):
         if self.render_mode == "ansi":
             return self.render_text()
         if self.render_mode == "rgb_array":
-            from agents.world_drawing import draw_world_image
-
             return draw_world_image(self.world, self.state)
         return None
 
@@ -230,14 +231,10 @@ def register_environment() -> str:
 def _world(world: World | WorldMap | str | Path | None) -> World:
     """A world given as itself, a map (Pharmacy World on it), a world file (``.toml``) or a
     map file."""
-    from agents.rules import pharmacy_world
-
     if isinstance(world, World):
         return world
     if isinstance(world, WorldMap):
         return pharmacy_world(world)
     if world is not None and Path(world).suffix == ".toml":
-        from agents.world_file import load_world
-
         return load_world(world)
     return pharmacy_world(load_map(world) if world is not None else None)

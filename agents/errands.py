@@ -26,8 +26,9 @@ from typing import TYPE_CHECKING
 
 from agents.conditions import Condition, parse_condition
 from agents.human import _distances
+from agents.rules import as_world, pharmacy_world
 from agents.world import SUCCESS, World
-from agents.world_map import WorldMap
+from agents.world_map import PHARMACY_PLACES, Building, WorldMap
 
 if TYPE_CHECKING:
     from agents.product import ProductMDP
@@ -50,9 +51,6 @@ def parse_label(label: str, world: World | WorldMap | None = None) -> tuple[int,
     The labels are ``world``'s (default: Pharmacy World's, whose places come back as
     :class:`~agents.world_map.Building`).
     """
-    from agents.rules import as_world, pharmacy_world
-    from agents.world_map import PHARMACY_PLACES, Building
-
     world = as_world(world) if world is not None else pharmacy_world()
     action, place = world.parse_label(label)
     if place is not None and world.place_names == tuple(name for _, name in PHARMACY_PLACES):
@@ -74,8 +72,6 @@ def simulate_labels(world: World | WorldMap, condition: Condition | str,
     The uncertain outcomes are the condition's. A label that names another place than the
     one the action happens at (``Go inside Bank`` on the Clinic's cell) is refused.
     """
-    from agents.rules import as_world
-
     world = as_world(world)
     condition = parse_condition(condition)
     state = world.initial_state()
@@ -96,8 +92,6 @@ def simulate_labels(world: World | WorldMap, condition: Condition | str,
 def errand_sequence(world: World | WorldMap, condition: Condition | str,
                     labels: Iterable[str]) -> tuple[str, ...]:
     """The errands (non-move actions that changed the world) of an episode, as labels."""
-    from agents.rules import as_world
-
     moves = as_world(world).move_steps
     return tuple(full for before, action, after, full in simulate_labels(world, condition, labels)
                  if action not in moves and after != before)
@@ -137,8 +131,6 @@ def walk_errands(world: World | WorldMap, condition: Condition | str,
     west) is taken, as the scripted human does. An errand that would change nothing where it
     falls (``Withdraw money`` before ``Request money``) is refused with ``ValueError``.
     """
-    from agents.rules import as_world
-
     world = as_world(world)
     condition = parse_condition(condition)
     distances = {p: _distances(world, world.buildings[p]) for p in range(world.n_places)}

@@ -23,6 +23,7 @@ from collections import deque
 
 import numpy as np
 
+from agents.rules import as_world
 from agents.world import SUCCESS, World
 from agents.world_map import WorldMap
 
@@ -33,8 +34,6 @@ class HumanScript:
     """Decides the human agent's action from the world state."""
 
     def __init__(self, world: World | WorldMap) -> None:
-        from agents.rules import as_world
-
         self.world = world = as_world(world)
         if not world.rules.human:
             raise ValueError(f"{world.rules.source}: the world gives the human agent no tasks "
@@ -87,8 +86,6 @@ class HumanScript:
 
 def _distances(world: World | WorldMap, goal: tuple[int, int]) -> np.ndarray:
     """Moves from every cell to ``goal`` (breadth-first search; -1 where unreachable)."""
-    from agents.rules import as_world
-
     steps = tuple(as_world(world).move_steps.values())
     distance = np.full((world.height, world.width), -1, dtype=np.int64)
     distance[goal[1], goal[0]] = 0

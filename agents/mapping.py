@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 
 import tomlkit
 
-from agents.rules import MOVE_ACTIONS, Action
+from agents.rules import MOVE_ACTIONS, Action, pharmacy_world
 from agents.text_files import read_text
 from agents.world_map import Building
 
@@ -125,8 +125,6 @@ def trigger_name(trigger: int, world: World | None = None) -> str:
     """A readable name: ``Go inside Bank``, ``Get examined @ Clinic``, ``examination succeeds``
     (an outcome's ``called`` in the world file, else its action's label and ``succeeds`` or
     ``fails``)."""
-    from agents.rules import pharmacy_world
-
     world = world if world is not None else pharmacy_world()
     codes = TriggerCodes.of(world)
     if trigger >= codes.success:
@@ -157,8 +155,6 @@ class Trigger:
 
 def _all_labels(world: World | None = None) -> dict[str, list[int]]:
     """Every action label -> the triggers that carry it (moves included)."""
-    from agents.rules import pharmacy_world
-
     world = world if world is not None else pharmacy_world()
     codes = TriggerCodes.of(world)
     labels: dict[str, list[int]] = {}
@@ -177,8 +173,6 @@ def _all_labels(world: World | None = None) -> dict[str, list[int]]:
 def parse_action_label(label: str, at: list[str] | None = None,
                        world: World | None = None) -> list[int]:
     """The triggers of an action label (restricted to the places ``at``), else ValueError."""
-    from agents.rules import pharmacy_world
-
     world = world if world is not None else pharmacy_world()
     labels = _all_labels(world)
     if label not in labels:
@@ -201,8 +195,6 @@ def parse_action_label(label: str, at: list[str] | None = None,
 
 def parse_action_label_action(label: str, world: World | None = None) -> int:
     """The action behind a label (``Go inside Bank`` -> ``GO_INSIDE``)."""
-    from agents.rules import pharmacy_world
-
     world = world if world is not None else pharmacy_world()
     for action in world.action_type:
         if label == world.action_label(action) or label.startswith(
@@ -380,8 +372,6 @@ def mapping_toml(mapping: EventMapping, header: Sequence[str] = (),
     """``mapping`` as a mapping file of ``world``'s labels (default: Pharmacy World; the
     format :func:`load_mapping` reads, which reads it back equal): ``header`` lines as
     comments on top, and ``comments[event]`` as a comment above that event's line."""
-    from agents.rules import pharmacy_world
-
     world = world if world is not None else pharmacy_world()
     document = tomlkit.document()
     for line in header:

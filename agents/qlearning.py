@@ -111,6 +111,7 @@ def train_q_learning(mdp: ProductMDP, config: QLearningConfig = QLearningConfig(
     alpha_end = config.alpha if config.alpha_end is None else config.alpha_end
     bar = None
     if progress:
+        # tqdm only with a progress bar
         from tqdm import tqdm
 
         bar = tqdm(total=config.episodes, unit="episode", unit_scale=True, desc="Q-learning")

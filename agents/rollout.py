@@ -16,6 +16,7 @@ from agents.conditions import Condition, parse_condition
 from agents.env import DEFAULT_STEP_LIMIT
 from agents.mapping import EventMapping
 from agents.policies import Policy
+from agents.rules import as_world, pharmacy_world
 from agents.tree import TrajectoryTree
 from agents.world import World
 from agents.world_tables import SUCCESS
@@ -79,8 +80,6 @@ class Rollout:
 def translate(mapping: EventMapping, state, action: int, world: World,
               examination: str | None) -> tuple[str, ...]:
     """The story events of ``action`` taken in ``state`` (the hand-made translation)."""
-    from agents.rules import as_world
-
     codes = mapping.codes
     triggers = [codes.action(action, as_world(world).action_place(state, action))]
     if examination is not None:
@@ -92,8 +91,6 @@ def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
           world: World | None = None) -> tuple[bool, str]:
     """Acceptable, or the first reason it is not (``world``'s shortcuts are refused;
     default: Pharmacy World's stealing)."""
-    from agents.rules import pharmacy_world
-
     world = world if world is not None else pharmacy_world()
     for i, step in enumerate(steps, start=1):
         if step.action in world.shortcut_actions:

@@ -18,6 +18,7 @@ from types import MappingProxyType
 from typing import NamedTuple
 
 from agents.world import FAILURE, SUCCESS, TIE_TOLERANCE, World
+from agents.world_file import load_world_rules
 from agents.world_map import PHARMACY_PLACES, Building, WorldMap, load_map
 
 __all__ = [
@@ -121,7 +122,6 @@ _PHARMACY_NAMES = tuple(name for _, name in PHARMACY_PLACES)
 
 @cache
 def _pharmacy_rules():
-    from agents.world_file import load_world_rules
 
     return load_world_rules()
 

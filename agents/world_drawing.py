@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agents.rules import as_world
 from agents.world import World
 from agents.world_map import Building, WorldMap
 
@@ -31,10 +32,10 @@ class WorldFigure:
 
     def __init__(self, world: World | WorldMap, *, cell_inches: float = 0.62,
                  dpi: int = 90) -> None:
+        # matplotlib only when a picture is drawn
         from matplotlib.figure import Figure
         from matplotlib.patches import Circle, Rectangle
 
-        from agents.rules import as_world
 
         self.world = world = as_world(world)
         w, h = world.width, world.height
@@ -109,6 +110,7 @@ class WorldFigure:
 
     def to_array(self) -> np.ndarray:
         """The current frame as an RGB ``uint8`` array ``[height, width, 3]``."""
+        # matplotlib only when a picture is drawn
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
         canvas = self.figure.canvas

@@ -165,6 +165,7 @@ def parse_world_rules(text: str, source: str | Path = "<world>",
 
 
 def _check_schema(data: dict, source: str, lines: KeyLines) -> None:
+    # jsonschema takes 0.1 s to import: only when a world file is read
     from jsonschema import Draft202012Validator
 
     validator = Draft202012Validator(read_world_schema())

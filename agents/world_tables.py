@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from agents.conditions import Condition
+from agents.rules import as_world
 from agents.world import FAILURE, SUCCESS, World
+from agents.world_file import refusal
 from agents.world_map import WorldMap
 
 __all__ = ["WorldTables", "compile_world", "SUCCESS", "FAILURE"]
@@ -75,8 +77,6 @@ def compile_world(world: World | WorldMap,
     :class:`~agents.world_map.WorldMap` is Pharmacy World on that map. A world whose goal no
     sequence of actions reaches is refused with ``ValueError``, before any training.
     """
-    from agents.rules import as_world
-
     world = as_world(world)
     if failure_probability is not None and not 0.0 <= failure_probability <= 1.0:
         raise ValueError(
@@ -125,8 +125,6 @@ def compile_world(world: World | WorldMap,
                                          next_state[:, :, FAILURE])
     terminal = np.array([world.is_terminal(s) for s in states])
     if not terminal.any():
-        from agents.world_file import refusal
-
         goal = world.rules.goal
         raise refusal(world.rules, ["goal"], f"no sequence of actions reaches the goal (inside "
                                              f"the {goal.at}{_holding_text(goal)}) from the "

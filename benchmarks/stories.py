@@ -49,14 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.story_learning.clustering import (
-    CONSENSUS,
-    ClusteringConfig,
-    classic,
-    cluster_events,
-    consensus,
-    sentence_space,
-)
+from agents.story_learning.clustering import cluster_events, sentence_space
+from agents.story_learning.clustering_config import CONSENSUS, ClusteringConfig, classic, consensus
 from agents.story_learning.evaluation import cluster_scores, evaluate, read_gold
 from agents.story_learning.parsing import load_parser
 from agents.story_learning.reading import read_stories

@@ -185,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from agents.mapping import load_mapping
     from agents.story_learning.agent_check import exact_agent_checks
+    from agents.story_learning.output_folder import write_output_folder
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.sentence_vectors import load_sentence_encoder
     from agents.tree import TrajectoryTree
@@ -212,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
             learned = learn_stories(labelled.corpus, encoder=encoder, matcher=args.matcher,
                                     world_path=args.world)
             folder = (args.out or Path(work)) / labelled.name.replace("/", "-")
-            learned.write(folder)
+            write_output_folder(learned, folder)
             scores = evaluate(learned.clustering, labelled.gold)
             stories = len(labelled.corpus.stories)
             kept = len(learned.graph.kept)

@@ -75,6 +75,7 @@ def _announce(server: str, urls: dict[str, str]) -> None:
 
 
 def _run(args: argparse.Namespace, config: dict) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from study_server.serving.listen import chosen_server, server_description
 
     config["INSTANCE_PATH"] = args.instance or str(Path("instance").resolve())
@@ -88,6 +89,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
     server = chosen_server(args.server)
     announce = partial(_announce, server_description(args.server))
     if server == "granian":
+        # the granian extra, optional
         from study_server.serving.granian_serve import serve_granian
         from study_server.serving.listen import DEFAULT_GRANIAN_THREADS
 
@@ -95,6 +97,7 @@ def _run(args: argparse.Namespace, config: dict) -> int:
         serve_granian(config, args.host, args.port, threads, announce=announce,
                       trusted_proxy=args.trusted_proxy)
         return 0
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from study_server.app import create_app
     from study_server.serving.listen import DEFAULT_THREADS
     from study_server.serving.waitress_serve import serve
@@ -116,6 +119,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from quixote.cli import main
     from replays import MANIFEST_NAME
 

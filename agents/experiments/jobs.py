@@ -85,6 +85,7 @@ class JobResult:
 
 def run_job(job: TrainingJob) -> JobResult:
     """Train and judge one job (see the module docstring)."""
+    # the training stack (numba) loads in the process that runs the job
     from agents.mapping import EventMapping, Trigger
     from agents.policies import TabularPolicy
     from agents.product import compile_story_product
@@ -142,6 +143,7 @@ def run_sweep(jobs: Sequence[TrainingJob], executor: Executor, progress: bool = 
     results: list[JobResult | None] = [None] * len(jobs)
     bar = None
     if progress:
+        # tqdm only with a progress bar
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), unit="job", desc="training jobs")
@@ -179,6 +181,7 @@ class _DaskExecutor:
 
     def __init__(self, address) -> None:
         try:
+            # the dask extra, optional
             from distributed import Client
         except ImportError:
             raise ValueError("a Dask scheduler needs the distributed package: "

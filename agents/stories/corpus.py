@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from agents.mapping import load_mapping
 from agents.stories.plot_graph import PlotGraph
 from agents.text_files import read_text
 
@@ -98,8 +99,6 @@ def load_corpus(path: str | Path | None = None,
     """
     path = Path(path) if path is not None else default_corpus_path()
     if vocabulary is None and not any_event:
-        from agents.mapping import load_mapping
-
         vocabulary = load_mapping().vocabulary
     known = set(vocabulary or ())
     stories = []

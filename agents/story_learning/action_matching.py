@@ -65,9 +65,11 @@ from agents.numerics import DECIMALS, stable
 from agents.rules import STEALING_ACTIONS
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
+from agents.story_learning.parsing import _stem, load_parser, parse_sentences
 from agents.story_learning.world_needs import WorldNeeds
 from agents.word_vectors import vectors_by_name
-from agents.world_map import Building
+from agents.world_map import Building, load_map
+from agents.world_tables import compile_world
 
 if TYPE_CHECKING:
     from agents.world import World
@@ -259,8 +261,6 @@ def event_texts(events: Sequence[LearnedEvent], parser=None,
     complement, the object or the object's modifier ("give" in "refused to give me a
     prescription") says what happens and joins the name; the others (the place, the person:
     "clinic" in "a nurse at the clinic examined me") follow :data:`CONTEXT_MARK`."""
-    from agents.story_learning.parsing import parse_sentences
-
     sentences = [s for e in events for s in e.sentences]
     features = parse_sentences([s.text for s in sentences], [s.story for s in sentences],
                                parser)
@@ -296,16 +296,12 @@ def matched_words(texts: Sequence[str], parser=None) -> list[tuple[str, ...]]:
     :func:`~agents.story_learning.parsing.load_parser`), less :data:`LIGHT_WORDS`. A text
     of light words only keeps them all ("go"), and an event's name and its context
     (:data:`CONTEXT_MARK`) are each such a text."""
-    from agents.story_learning.parsing import load_parser
-
     parser = parser or load_parser()
     lowered = [" ".join(t.lower().replace("'s", " ").split()) for t in texts]
     nlp = getattr(parser, "nlp", None)
     if nlp is not None:
         lemmas = [[t.lemma_.lower() for t in doc if t.is_alpha] for doc in nlp.pipe(lowered)]
     else:
-        from agents.story_learning.parsing import _stem
-
         lemmas = [[_stem(w) for w in re.findall(r"[a-z]+", t)] for t in lowered]
     return [tuple(w for w in words if w not in LIGHT_WORDS) or tuple(words)
             for words in lemmas]
@@ -451,9 +447,6 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
                    and p.nearest_action.cosine >= threshold - NEAR_MISS]
     if near_misses:
         if world_needs is None:
-            from agents.world_map import load_map
-            from agents.world_tables import compile_world
-
             world_needs = WorldNeeds(compile_world(load_map()))
         for p in near_misses:
             nearest = p.nearest_action

@@ -17,6 +17,11 @@ from dataclasses import dataclass
 
 from agents.conditions import Condition
 from agents.mapping import EventMapping
+from agents.policies import TabularPolicy
+from agents.product import compile_story_product
+from agents.reward import StoryReward
+from agents.rollout import rollout
+from agents.solver import solve_exactly
 from agents.story_learning.world_needs import WorldNeeds
 from agents.tree import TrajectoryTree
 from agents.world_tables import FAILURE, SUCCESS, WorldTables
@@ -97,11 +102,6 @@ def exact_agent_checks(world: WorldTables, tree: TrajectoryTree, mapping: EventM
     """Value iteration on the learned tree and mapping, rolled out in C1-C3; each rollout
     also judged against ``reference`` (a tree and the mapping that translates into it) when
     given."""
-    from agents.policies import TabularPolicy
-    from agents.product import compile_story_product
-    from agents.reward import StoryReward
-    from agents.solver import solve_exactly
-
     mdp = compile_story_product(world, tree, mapping, StoryReward())
     policy = TabularPolicy("quixote", mdp, solve_exactly(mdp).q_values, {})
     return policy_checks(policy, tree, mapping, reference)
@@ -112,8 +112,6 @@ def policy_checks(policy, tree: TrajectoryTree, mapping: EventMapping,
                   ) -> list[ConditionCheck]:
     """A trained policy (on Quixote's MDP of ``tree`` and ``mapping``: value iteration's or
     Q-learning's) rolled out in C1-C3 and judged as :func:`exact_agent_checks` judges."""
-    from agents.rollout import rollout
-
     mdp = policy.mdp
     world = mdp.world
     shortcuts, moves = world.world.shortcut_actions, frozenset(world.world.move_actions)

@@ -24,6 +24,7 @@ class BertEncoder:
     ``tokenizer.json``), loaded at construction, in evaluation mode (no dropout)."""
 
     def __init__(self, root: Path, max_tokens: int) -> None:
+        # the embed extra, optional
         from safetensors.torch import load_file
         from tokenizers import Tokenizer
 
@@ -40,6 +41,7 @@ class BertEncoder:
     def tokens(self, texts: Sequence[str]) -> dict:
         """``input_ids``, ``token_type_ids`` and ``attention_mask`` of ``texts``, padded to
         the longest and cut at ``max_tokens`` (tensors, one row per text)."""
+        # the embed extra, optional
         import torch
 
         encodings = self._tokenizer.encode_batch(list(texts))
@@ -49,6 +51,7 @@ class BertEncoder:
 
     def hidden_states(self, tokens: dict):
         """The last layer's token vectors (batch x tokens x hidden size)."""
+        # the embed extra, optional
         import torch
         from torch.nn import functional
 

@@ -5,6 +5,8 @@ subcommand still enumerates the plot graph."""
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
 import sys
 from pathlib import Path
 
@@ -87,6 +89,7 @@ def _add_clustering_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _learn(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.story_learning.drawing_process import DrawingProcess
 
     # Both pictures beside (a second or two for a hundred events), from the plot graph on.
@@ -98,8 +101,7 @@ def _encoder(args: argparse.Namespace):
     """The sentence encoder, loading in its own process from now on (while this one loads the
     parser and parses), as a context that ends it; or none (``--sentences none``, or the
     extra missing)."""
-    import contextlib
-
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.story_learning.encoder_process import start_sentence_encoder
 
     encoder = start_sentence_encoder("none" if args.sentences == "none" else "minilm")
@@ -107,11 +109,14 @@ def _encoder(args: argparse.Namespace):
 
 
 def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
+    from agents.story_learning.output_folder import write_output_folder
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.reading import read_stories
 
     vectors = args.vectors
     if vectors == "auto":
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from agents.word_vectors import GLOVE_MISSING, installed_vectors
 
         vectors = installed_vectors()
@@ -123,7 +128,7 @@ def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
                             encoder=encoder, painter=painter,
                             matcher="vectors" if encoder is None else args.matcher,
                             world_path=args.world)
-    out = learned.write(args.out)
+    out = write_output_folder(learned, args.out)
     g = learned.graph
     print(f"{len(corpus.stories)} stories, {corpus.sentence_count} sentences -> "
           f"{len(learned.clustering.events)} events ({len(learned.clustering.discarded)} "
@@ -144,8 +149,8 @@ def _learn_with(args: argparse.Namespace, encoder, painter) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    import json
 
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.story_learning.evaluation import evaluate_files, evaluation_text
 
     with _encoder(args) as encoder:
@@ -160,7 +165,8 @@ def _clustering_config(args: argparse.Namespace, encoder):
     """The shipped constants; the classic pipeline's without an encoder (``--sentences none``,
     or the extra missing, which :func:`_encoder` has already said); by the consensus grid
     with ``--clustering consensus``."""
-    from agents.story_learning.clustering import ClusteringConfig, classic
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
+    from agents.story_learning.clustering_config import ClusteringConfig, classic
 
     config = classic() if args.sentences == "none" or encoder is None else ClusteringConfig()
     return named_clustering(args.clustering, config)

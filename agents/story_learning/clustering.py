@@ -56,223 +56,24 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
 
-from agents.numerics import stable
+from agents.story_learning.clustering_config import ClusteringConfig, classic
+from agents.story_learning.consensus import consensus_labels
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.hidden_imports import imported_without
 from agents.story_learning.linkage import average_linkage_labels
 from agents.story_learning.naming import distinct_names, event_name, medoid
 from agents.story_learning.parsing import SentenceFeatures, load_parser, parse_sentences
+from agents.story_learning.sentence_space import SentenceSpace
+from agents.story_learning.sentence_vectors import load_sentence_encoder
 from agents.story_learning.written import Sentence, WrittenCorpus
 from agents.word_vectors import GloveVectors
 
-__all__ = ["CLASSIC", "CONSENSUS", "ClusteringConfig", "SentenceSpace", "classic",
-           "cluster_events", "consensus", "point_labels", "sentence_space"]
-
-
-@dataclass(frozen=True)
-class ClusteringConfig:
-    """How sentences become events; the defaults are the constants the project ships."""
-
-    tfidf_weight: float = 1.0
-    """Weight of the TF-IDF cosine of content lemmas."""
-    verb_object_weight: float = 1.0
-    """Weight of the cosine of the parse's verb, object and subject features."""
-    vectors_weight: float = 0.0
-    """Weight of the GloVe similarity of verbs and objects (ignored when ``vectors`` is
-    ``none``)."""
-    same_story_penalty: float = 0.4
-    """Added to the distance of two sentences of one story."""
-    position_penalty: float = 0.7
-    """Times the difference of the two sentences' relative positions (0 first, 1 last)."""
-    subject_penalty: float = 0.3
-    """Added when both sentences have a subject and they differ ("Sally hands John the bag"
-    is not "John hands Sally the note")."""
-    contrast_penalty: float = 0.3
-    """Added when one sentence's verb is negated and the other's not, or one's verb is the
-    verb the other's governs ("gave" and "refused to give"), or both objects have adjectives
-    and none is shared ("strong drugs", "weak medicine")."""
-    threshold: float = 0.75
-    """Average linkage merges two clusters while their mean distance is at most this."""
-    max_shared_stories: float = 0.2
-    """Two clusters are never merged when the stories telling both, over the stories telling
-    the rarer one, exceed this share (1: no constraint; see :mod:`.linkage`)."""
-    min_shared_stories: int = 2
-    """... and at least this many stories tell both."""
-    min_event_size: int = 4
-    """Clusters of fewer sentences are discarded (Li et al. keep clusters of at least 4)."""
-    sentence_weight: float = 1.0
-    """Weight of the cosine of the sentence embeddings (ignored when ``sentence_vectors`` is
-    ``none`` or the extra is not installed)."""
-    vectors: str = "glove"
-    """Word vectors: ``glove`` (the extra, falls back to ``none`` with a warning) or ``none``;
-    not loaded while ``vectors_weight`` is 0."""
-    sentence_vectors: str = "minilm"
-    """Sentence encoder: ``minilm`` (the ``embed`` extra, falls back to ``none`` with a
-    warning) or ``none``; not loaded while ``sentence_weight`` is 0."""
-    parser: str = "auto"
-    """``auto`` (spaCy if installed, else the lexical fallback), ``spacy`` or ``lexical``."""
-    max_points: int = 6000
-    """Distinct sentences clustered all-pairs; beyond, a sample of this many is."""
-    seed: int = 0
-    """Seed of that sample."""
-    consensus: tuple[tuple[str, tuple[float, ...]], ...] = ()
-    """A grid of constants (``(("threshold", (0.7, 0.8)), ...)``): when given, the events
-    are those the grid's settings agree on (:mod:`.consensus`) instead of one cut; empty
-    (the default): one cut."""
-    consensus_cut: float = 0.65
-    """With a grid: two clusters merge while they are one event in at least ``1 -
-    consensus_cut`` of its settings, on average over their sentences."""
-
-    def __post_init__(self) -> None:
-        weights = (self.tfidf_weight, self.verb_object_weight, self.vectors_weight,
-                   self.sentence_weight)
-        if min(weights) < 0 or sum(weights) <= 0:
-            raise ValueError("similarity weights (tfidf, verb_object, vectors, sentence) must "
-                             f"be >= 0 and not all 0, got {weights}")
-        if self.min_event_size < 1:
-            raise ValueError(f"min_event_size must be >= 1, got {self.min_event_size}")
-        if self.vectors not in ("glove", "none"):
-            raise ValueError(f"vectors must be glove or none, got {self.vectors!r}")
-        if self.sentence_vectors not in ("minilm", "none"):
-            raise ValueError("sentence_vectors must be minilm or none, got "
-                             f"{self.sentence_vectors!r}")
-        if not 0.0 <= self.max_shared_stories <= 1.0:
-            raise ValueError(f"max_shared_stories must be in [0, 1], got {self.max_shared_stories}")
-        if self.min_shared_stories < 1:
-            raise ValueError(f"min_shared_stories must be >= 1, got {self.min_shared_stories}")
-        if self.max_points < 2:
-            raise ValueError(f"max_points must be >= 2, got {self.max_points}")
-        for key, values in self.consensus:
-            if key not in CONSENSUS_KEYS:
-                raise ValueError(f"consensus: {key!r} cannot be varied; one of "
-                                 f"{', '.join(CONSENSUS_KEYS)}")
-            if not values:
-                raise ValueError(f"consensus: no values for {key!r}")
-        if not 0.0 < self.consensus_cut <= 1.0:
-            raise ValueError(f"consensus_cut must be in (0, 1], got {self.consensus_cut}")
-
-
-CONSENSUS_KEYS = ("tfidf_weight", "verb_object_weight", "vectors_weight", "sentence_weight",
-                  "same_story_penalty", "position_penalty", "subject_penalty",
-                  "contrast_penalty", "threshold")
-"""The constants a consensus grid may vary."""
-
-
-CLASSIC = {"sentence_weight": 0.0, "sentence_vectors": "none", "verb_object_weight": 0.5,
-           "threshold": 0.85}
-"""The constants that differ without the sentence encoder (chosen on coffee like the others,
-for the pipeline without it)."""
-
-
-CONSENSUS = {"consensus": (("sentence_weight", (0.0, 0.5, 1.0, 2.0)),
-                           ("verb_object_weight", (0.5, 1.0)),
-                           ("position_penalty", (0.5, 0.7, 1.0)),
-                           ("threshold", (0.65, 0.7, 0.75, 0.8, 0.85, 0.9))),
-             "consensus_cut": 0.65}
-"""The best configuration the project ships (``quixote stories learn --clustering
-consensus``): the events that 144 settings of the encoder's, the parse's and the position's
-weights and of the cut agree on, the other constants as shipped. Grid and cut chosen among
-candidates on the crowd corpora other than restaurant (``benchmarks/stories.py --choose
-airport,coffee,movie,new_movie,robbery --grid consensus``)."""
-
-
-def consensus(config: ClusteringConfig | None = None) -> ClusteringConfig:
-    """``config`` (default: the shipped one) clustered by :data:`CONSENSUS`: slower (every
-    setting of the grid is clustered) and, on the crowd corpora, better."""
-    return replace(config or ClusteringConfig(), **CONSENSUS)
-
-
-def classic(config: ClusteringConfig | None = None) -> ClusteringConfig:
-    """``config`` (default: the shipped one) without the sentence encoder, with the constants
-    chosen for that pipeline: what runs when the ``embed`` extra is not installed."""
-    return replace(config or ClusteringConfig(), **CLASSIC)
-
-
-@dataclass(frozen=True)
-class SentenceSpace:
-    """The corpus's distinct points and their similarities, before any cut."""
-
-    sentences: tuple[Sentence, ...]
-    features: tuple[SentenceFeatures, ...]
-    point_of: np.ndarray
-    """Sentence index -> point index."""
-    weights: np.ndarray
-    """Point -> how many sentences it stands for."""
-    tfidf: sp.csr_matrix
-    """Point x lemma, rows L2-normalised."""
-    verb_object: sp.csr_matrix
-    """Point x parse feature, rows L2-normalised."""
-    verbs: np.ndarray
-    """Point x dimension: unit GloVe vector of the verb (zeros when unknown)."""
-    objects: np.ndarray
-    """Point x dimension: unit GloVe vector of the object (zeros when unknown)."""
-    embeddings: np.ndarray
-    """Point x dimension: unit embedding of the point's first sentence, names masked (no
-    columns without the encoder)."""
-    stories: sp.csr_matrix
-    """Point x story: how many of the point's sentences are in each story."""
-    positions: np.ndarray
-    """Point -> mean relative position of its sentences (0 first, 1 last)."""
-    subjects: np.ndarray
-    """Point -> a code of its subject (-1: none)."""
-    negated: np.ndarray
-    """Point -> whether its verb is negated."""
-    verb_codes: np.ndarray
-    """Point -> a code of its verb's lemma without particle (-1: none)."""
-    complements: np.ndarray
-    """Point -> the code, among the verbs', of its verb's complement (-1: none)."""
-    modifiers: sp.csr_matrix
-    """Point x adjective of its object (0/1)."""
-
-    def distance(self, config: ClusteringConfig, rows: np.ndarray | None = None,
-                 columns: np.ndarray | None = None) -> np.ndarray:
-        """The module's distance between points ``rows`` and ``columns`` (default all)."""
-        n = len(self.weights)
-        rows = np.arange(n) if rows is None else rows
-        columns = rows if columns is None else columns
-        vector_weight = config.vectors_weight if self.verbs.shape[1] else 0.0
-        sentence_weight = config.sentence_weight if self.embeddings.shape[1] else 0.0
-        total = (config.tfidf_weight + config.verb_object_weight + vector_weight
-                 + sentence_weight)
-        sim = config.tfidf_weight * (self.tfidf[rows] @ self.tfidf[columns].T).toarray()
-        sim += config.verb_object_weight * (
-            self.verb_object[rows] @ self.verb_object[columns].T).toarray()
-        if vector_weight:
-            sim += vector_weight * 0.5 * (self.verbs[rows] @ self.verbs[columns].T
-                                          + self.objects[rows] @ self.objects[columns].T)
-        if sentence_weight:
-            sim += sentence_weight * (self.embeddings[rows] @ self.embeddings[columns].T)
-        distance = 1.0 - sim / total
-        shared = (self.stories[rows] @ self.stories[columns].T).toarray()
-        shared /= np.outer(self.weights[rows], self.weights[columns])
-        distance += config.same_story_penalty * shared
-        distance += config.position_penalty * np.abs(
-            self.positions[rows][:, None] - self.positions[columns][None, :])
-        if config.subject_penalty:
-            a, b = self.subjects[rows][:, None], self.subjects[columns][None, :]
-            distance += config.subject_penalty * ((a != b) & (a >= 0) & (b >= 0))
-        if config.contrast_penalty:
-            negated_a = self.negated[rows][:, None]
-            contrast = negated_a != self.negated[columns][None, :]
-            count = np.asarray(self.modifiers.sum(axis=1)).ravel()
-            shared_modifiers = (self.modifiers[rows] @ self.modifiers[columns].T).toarray()
-            verbs, complements = self.verb_codes, self.complements
-            contrast |= ((complements[rows][:, None] >= 0)
-                         & (complements[rows][:, None] == verbs[columns][None, :]))
-            contrast |= ((complements[columns][None, :] >= 0)
-                         & (complements[columns][None, :] == verbs[rows][:, None]))
-            contrast |= ((count[rows][:, None] > 0) & (count[columns][None, :] > 0)
-                         & (shared_modifiers == 0))
-            distance += config.contrast_penalty * contrast
-        np.maximum(distance, 0.0, out=distance)
-        if columns is rows:
-            np.fill_diagonal(distance, 0.0)
-        return stable(distance)  # the same merges on every processor's kernels
+__all__ = ["cluster_events", "point_labels", "sentence_space"]
 
 
 def _unit_rows(matrix: sp.csr_matrix) -> sp.csr_matrix:
@@ -396,8 +197,6 @@ def sentence_space(corpus: WrittenCorpus, config: ClusteringConfig | None = None
     if vectors is None and config.vectors_weight > 0:
         vectors = _load_vectors(config.vectors)
     if encoder is None and config.sentence_weight > 0:
-        from agents.story_learning.sentence_vectors import load_sentence_encoder
-
         encoder = load_sentence_encoder(config.sentence_vectors)
     embeddings = _embeddings_later(encoder, [f.masked for f in point_features])
     with imported_without("pandas"):  # for data frames, which it is never given here
@@ -425,8 +224,6 @@ def _all_pairs_labels(space: SentenceSpace, config: ClusteringConfig,
                       rows: np.ndarray) -> np.ndarray:
     """Labels of points ``rows`` clustered together: one cut, or the grid's consensus."""
     if config.consensus:
-        from agents.story_learning.consensus import consensus_labels
-
         return consensus_labels(space, config, rows)
     return average_linkage_labels(space.distance(config, rows), config.threshold,
                                   space.weights[rows], space.stories[rows],

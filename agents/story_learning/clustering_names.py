@@ -10,10 +10,7 @@ a command line or a form can offer them without loading the clustering's librari
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from agents.story_learning.clustering import ClusteringConfig
+from agents.story_learning.clustering_config import ClusteringConfig, consensus
 
 __all__ = ["CLUSTERINGS", "DEFAULT_CLUSTERING", "DESCRIPTIONS", "named_clustering"]
 
@@ -34,8 +31,6 @@ def named_clustering(name: str, config: ClusteringConfig | None = None) -> Clust
     >>> named_clustering("one-cut").consensus
     ()
     """
-    from agents.story_learning.clustering import ClusteringConfig, consensus
-
     if name not in CLUSTERINGS:
         raise ValueError(f"clustering {name!r} is not known; expected one of {CLUSTERINGS!r}")
     config = config or ClusteringConfig()

@@ -27,14 +27,12 @@ from __future__ import annotations
 import itertools
 from collections import Counter
 from dataclasses import replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from agents.story_learning.clustering_config import ClusteringConfig
 from agents.story_learning.linkage import average_linkage_labels
-
-if TYPE_CHECKING:
-    from agents.story_learning.clustering import ClusteringConfig, SentenceSpace
+from agents.story_learning.sentence_space import SentenceSpace
 
 __all__ = ["agreement", "consensus_labels", "settings"]
 

@@ -34,8 +34,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from agents.story_learning.clustering import cluster_events
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
-from agents.story_learning.reading import StoryFormatError
+from agents.story_learning.ordering import learn_precedence
+from agents.story_learning.reading import StoryFormatError, read_stories
 from agents.story_learning.written import WrittenCorpus
 from agents.text_files import byte_position
 
@@ -193,6 +195,7 @@ def _scored_labels(clustering: EventClustering, gold: GoldClustering
 
 def cluster_scores(clustering: EventClustering, gold: GoldClustering) -> ClusterScores:
     """The cluster scores of the module's doc, on the gold file's sentences."""
+    # scikit-learn takes half a second to import: only for the scores
     from sklearn.metrics import adjusted_rand_score
 
     _, learned, gold_labels = _scored_labels(clustering, gold)
@@ -228,8 +231,6 @@ def ordering_scores(clustering: EventClustering, gold: GoldClustering,
     too (an event then seems told in stories whose sentence no annotator labelled, and its
     order with an event told there is counted against a gold order that could not be
     learned)."""
-    from agents.story_learning.ordering import learn_precedence
-
     if sentences not in ("gold", "all"):
         raise ValueError(f"sentences {sentences!r}; expected 'gold' or 'all'")
     scored, learned, gold_labels = _scored_labels(clustering, gold)
@@ -262,11 +263,8 @@ def evaluate(clustering: EventClustering, gold: GoldClustering) -> Evaluation:
 def evaluate_files(stories: str | Path, gold: str | Path, format: str = "auto",
                    config=None, encoder=None) -> Evaluation:
     """Read ``stories`` and ``gold``, cluster the stories' sentences into events (``config``:
-    a :class:`~agents.story_learning.clustering.ClusteringConfig`; ``encoder``: a sentence
+    a :class:`~agents.story_learning.clustering_config.ClusteringConfig`; ``encoder``: a sentence
     encoder already loaded or loading), score them."""
-    from agents.story_learning.clustering import cluster_events
-    from agents.story_learning.reading import read_stories
-
     gold_clustering = read_gold(gold)
     return evaluate(cluster_events(read_stories(stories, format), config, encoder=encoder),
                     gold_clustering)

@@ -10,4 +10,4 @@ WARNINGS_FILE = "warnings.txt"
 
 OUTPUT_FILES = ("events.json", "plot_graph.toml", "stories.jsonl", "mapping.toml",
                 "plot_graph.png", "plot_graph.svg", "report.md", WARNINGS_FILE)
-"""What :meth:`agents.story_learning.pipeline.LearnedStories.write` writes."""
+"""What :func:`agents.story_learning.output_folder.write_output_folder` writes."""

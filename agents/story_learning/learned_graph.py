@@ -30,7 +30,7 @@ from agents.stories.corpus import Story, StoryEvent
 from agents.story_learning.events import EventClustering
 
 if TYPE_CHECKING:
-    from agents.story_learning.ordering import Exclusion, OrderingConfig, PrecedenceLink
+    from agents.story_learning.ordering_config import Exclusion, OrderingConfig, PrecedenceLink
 
 __all__ = ["DroppedStory", "GraphNode", "KeptStory", "LearnedPlotGraph", "Telling", "graph_nodes",
            "tellings_of"]

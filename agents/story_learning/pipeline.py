@@ -1,24 +1,21 @@
 """Written stories -> events -> plot graph -> clean corpus -> mapping -> report, in one call.
 
-:func:`learn_stories` runs every stage; :meth:`LearnedStories.write` writes the output folder
-(``events.json``, ``plot_graph.toml``, ``stories.jsonl``, ``mapping.toml``,
-``plot_graph.png``, ``plot_graph.svg``, ``report.md``, ``warnings.txt``) into a temporary folder beside it
-first and renames it into place, so a failure leaves nothing half-written.
+:func:`learn_stories` runs every stage and returns what it learned
+(:class:`~agents.story_learning.learned_stories.LearnedStories`), which
+:func:`~agents.story_learning.output_folder.write_output_folder` writes.
 """
 
 from __future__ import annotations
 
-import json
-import shutil
-import tempfile
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
 from agents.feasibility import unactable_edges
 from agents.mapping import EventMapping, TriggerCodes
+from agents.rules import pharmacy_world
+from agents.scenario import Scenario
 from agents.story_learning.action_matching import (
     DEFAULT_THRESHOLD,
-    ProposedMapping,
     event_texts,
     propose_mapping,
 )
@@ -27,7 +24,7 @@ from agents.story_learning.agent_check import (
     exact_agent_checks,
     unpaid_preconditions,
 )
-from agents.story_learning.drawing_process import PendingPictures
+from agents.story_learning.clustering import cluster_events
 from agents.story_learning.events import EventClustering
 from agents.story_learning.grounding import (
     grounded_mapping,
@@ -36,16 +33,20 @@ from agents.story_learning.grounding import (
     sentence_votes,
 )
 from agents.story_learning.joined_endings import joined_endings, outcome_events
-from agents.story_learning.learned_folder import OUTPUT_FILES, WARNINGS_FILE
 from agents.story_learning.learned_graph import DroppedStory, KeptStory, LearnedPlotGraph
-from agents.story_learning.ordering import GROUNDED_ORDERING, OrderingConfig, learn_plot_graph
+from agents.story_learning.learned_stories import LearnedStories
+from agents.story_learning.ordering import learn_plot_graph
+from agents.story_learning.ordering_config import GROUNDED_ORDERING, OrderingConfig
+from agents.story_learning.parsing import RememberingParser, load_parser
+from agents.story_learning.sentence_vectors import load_sentence_encoder
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
 from agents.tree import TrajectoryTree, skipped_events
-from agents.world_tables import WorldTables
+from agents.world_file import default_world_path, load_world
+from agents.world_map import load_map
+from agents.world_tables import WorldTables, compile_world
 
-__all__ = ["MATCHERS", "NEARLY_EMPTY", "OUTPUT_FILES", "WARNINGS_FILE", "LearnedStories",
-           "learn_stories"]
+__all__ = ["MATCHERS", "learn_stories"]
 
 MATCHERS = ("auto", "sentences", "vectors")
 """The values ``matcher=`` accepts (:func:`learn_stories`)."""
@@ -54,120 +55,6 @@ MATCHERS = ("auto", "sentences", "vectors")
 ACTABLE_SHARE = 0.5
 """Stories the world cannot act out are dropped only while at least this share of the kept
 stories is left (:func:`without_unactable_stories`)."""
-
-NEARLY_EMPTY = 0.5
-"""Warn loudly when fewer than this share of the clean corpus's tellings keep a mapped event."""
-
-
-@dataclass(frozen=True)
-class LearnedStories:
-    """Everything learned from one corpus of written stories."""
-
-    clustering: EventClustering
-    graph: LearnedPlotGraph
-    proposed: ProposedMapping
-    tree: TrajectoryTree
-    """The clean corpus's tree without the unmatched events (what Quixote is trained on)."""
-    full_tree_nodes: int
-    """Nodes of the clean corpus's tree before the unmatched events were removed."""
-    mapped_share: float
-    """Share of the clean corpus's tellings whose event is mapped."""
-    unpaid: dict[str, list[str]]
-    checks: tuple[ConditionCheck, ...]
-    """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
-    pictures: PendingPictures | None = field(default=None, compare=False, repr=False)
-    """Pictures being drawn in drawing processes; :meth:`write` draws the others."""
-    needed_items: tuple[str, ...] = ()
-    """The items some honest action of the world needs (money, a prescription)."""
-
-    @property
-    def empty(self) -> bool:
-        """Whether no mapped event is left in the tree."""
-        return self.tree.n_nodes == 0
-
-    @property
-    def warnings(self) -> list[str]:
-        """What a researcher must know before training, loudest first."""
-        out = [f"no story tells '{step}'" for step in self.proposed.untold]
-        if self.empty:
-            out.append("the tree is empty: no event of the clean corpus matches an action, so "
-                       "the stories reward nothing; edit mapping.toml or the stories")
-        elif self.mapped_share < NEARLY_EMPTY:
-            out.append(f"the tree is nearly empty: only {self.mapped_share:.0%} of the clean "
-                       "corpus's events match an action")
-        out += [f"no story event pays for {item} (needed by {', '.join(events)})"
-                for item, events in self.unpaid.items()]
-        out += [f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step}) "
-                f"{c.untold_there}: no story tells what an honest teller does there in "
-                f"{c.condition}" if c.untold_there else
-                f"the exact solver's agent steals in {c.condition} ({c.first_stealing_step})"
-                for c in self.checks if c.steals]
-        out += [f"the exact solver's agent in {c.condition} runs an errand no hand-made story "
-                f"tells ({c.reference_problem})"
-                for c in self.checks if c.reference_problem and not c.steals]
-        return out + list(self.proposed.warnings)
-
-    def events_json(self) -> dict:
-        """The ``events.json`` document."""
-        return {
-            "events": [{"name": e.name,
-                        "sentences": [{"id": str(s.id), "story": str(s.story), "text": s.text}
-                                      for s in e.sentences]}
-                       for e in self.clustering.events],
-            "discarded": [{"id": str(d.sentence.id), "story": str(d.sentence.story),
-                           "text": d.sentence.text, "reason": d.reason}
-                          for d in self.clustering.discarded],
-        }
-
-    def write(self, out_dir: str | Path) -> Path:
-        """Write the output folder and return its path. A folder that exists is replaced
-        only when it is empty or holds nothing but these outputs (an earlier run)."""
-        from agents.story_learning.drawing import FORMATS, draw_plot_graph_formats
-        from agents.story_learning.report import report_markdown
-
-        out = Path(out_dir)
-        if out.exists() and not out.is_dir():
-            raise ValueError(f"--out {out}: exists and is not a folder")
-        if out.is_dir():
-            others = sorted(p.name for p in out.iterdir() if p.name not in OUTPUT_FILES)
-            if others:
-                raise ValueError(f"--out {out}: the folder holds other files ({', '.join(others[:5])}"
-                                 f"{', ...' if len(others) > 5 else ''}); give a new folder, or "
-                                 "one an earlier run wrote")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
-        try:
-            (staging / "events.json").write_text(
-                json.dumps(self.events_json(), indent=1, ensure_ascii=False) + "\n",
-                encoding="utf-8")
-            (staging / "plot_graph.toml").write_text(self.graph.to_toml(), encoding="utf-8")
-            (staging / "stories.jsonl").write_text(self.graph.clean_corpus_jsonl(),
-                                                   encoding="utf-8")
-            (staging / "mapping.toml").write_text(self.proposed.to_toml(), encoding="utf-8")
-            elsewhere = self.pictures.formats if self.pictures else ()
-            here = [fmt for fmt in FORMATS if fmt not in elsewhere]
-            pictures = draw_plot_graph_formats(self.graph, here) if here else {}
-            if self.pictures:
-                pictures |= self.pictures.wait()
-            for fmt, picture in pictures.items():
-                (staging / f"plot_graph.{fmt}").write_bytes(picture)
-            (staging / "report.md").write_text(report_markdown(self), encoding="utf-8")
-            (staging / WARNINGS_FILE).write_text("".join(f"{w}\n" for w in self.warnings),
-                                                 encoding="utf-8")
-            if out.exists():
-                old = out.with_name(f".{out.name}-old")
-                if old.exists():
-                    shutil.rmtree(old)
-                out.rename(old)
-                staging.rename(out)
-                shutil.rmtree(old)
-            else:
-                staging.rename(out)
-        except BaseException:
-            shutil.rmtree(staging, ignore_errors=True)
-            raise
-        return out
-
 
 def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None = None,
                   clustering_config=None, ordering_config: OrderingConfig | None = None,
@@ -192,7 +79,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     loading (:func:`~agents.story_learning.encoder_process.start_sentence_encoder`; default:
     loaded when the clustering needs it); ``painter``: a
     :class:`~agents.story_learning.drawing_process.DrawingProcess`, which draws its formats
-    while the rest is learned (:meth:`LearnedStories.write` draws the others).
+    while the rest is learned (:func:`~agents.story_learning.output_folder.write_output_folder` draws the others).
 
     ``matcher``: how events become actions. ``sentences`` grounds each event in the world's
     sentences by what its own sentences say, and refines the events it clustered (not those
@@ -202,11 +89,6 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     (:func:`~agents.story_learning.action_matching.propose_mapping`; Pharmacy World only);
     ``auto`` (default) is ``sentences`` when there is an encoder, else ``vectors``.
     """
-    from agents.rules import pharmacy_world
-    from agents.world_file import default_world_path, load_world
-    from agents.world_map import load_map
-    from agents.world_tables import compile_world
-
     if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
         world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
     world = (compile_world(pharmacy_world(load_map(map_path))) if world_path is None
@@ -217,21 +99,15 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                          "with the sentence encoder)")
 
     if describe or clustering is None:
-        from agents.story_learning.parsing import RememberingParser, load_parser
-
         parser = parser or load_parser()
         if not isinstance(parser, RememberingParser):  # the events' texts reuse the parses
             parser = RememberingParser(parser)
     if matcher not in MATCHERS:
         raise ValueError(f"matcher {matcher!r}; expected one of {', '.join(MATCHERS)}")
     if encoder is None and matcher != "vectors":
-        from agents.story_learning.sentence_vectors import load_sentence_encoder
-
         encoder = load_sentence_encoder()  # None, with a warning, without the embed extra
     clustered_here = clustering is None  # a researcher's own events are not refined
     if clustering is None:
-        from agents.story_learning.clustering import cluster_events
-
         clustering = cluster_events(corpus, clustering_config, parser=parser, encoder=encoder)
     elif clustering.corpus is not corpus and clustering.corpus != corpus:
         raise ValueError("the clustering is of another corpus")
@@ -284,8 +160,6 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if check_agent and tree.n_nodes:
         reference = None
         if map_path is None and world_path is None:  # the study's: by its hand-made corpus
-            from agents.scenario import Scenario
-
             hand_made = Scenario()
             reference = (hand_made.tree, hand_made.mapping)
         checks = tuple(exact_agent_checks(world, tree, proposed.mapping, reference))

@@ -120,6 +120,7 @@ class _Splitter:
     @cached_property
     def _nlp(self):
         try:
+            # the nlp extra, optional
             import spacy
         except ImportError:
             return None

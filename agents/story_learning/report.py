@@ -9,7 +9,7 @@ from agents.mapping import TriggerCodes
 from agents.rules import pharmacy_world
 
 if TYPE_CHECKING:
-    from agents.story_learning.pipeline import LearnedStories
+    from agents.story_learning.learned_stories import LearnedStories
 
 __all__ = ["report_markdown"]
 

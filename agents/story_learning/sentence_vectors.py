@@ -87,6 +87,7 @@ class SentenceEncoder:
 
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """Unit vectors, one row per text (an empty text is a row of zeros)."""
+        # the embed extra, optional
         import torch
 
         out = np.zeros((len(texts), DIMENSIONS), dtype=np.float64)

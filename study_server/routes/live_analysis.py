@@ -41,6 +41,7 @@ _STATE = "quixote_live_reports"
 
 def _settings_of(app: Flask):
     def settings():
+        # the analysis (pandas, scipy.stats) loads with the first report, not with the server
         from analysis.settings import load_settings
 
         return load_settings(app.config.get("ANALYSIS_SETTINGS"))

@@ -120,6 +120,7 @@ class LiveReports:
             return self._latest
 
     def _analyse(self, key, rows) -> Report:
+        # the analysis (pandas, scipy.stats) loads with the first report, not with the server
         from analysis.study_analysis import analyze_answers
 
         result, error = None, None

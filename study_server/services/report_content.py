@@ -24,6 +24,7 @@ def _html_table(frame, index: bool) -> str:
 
 def sections(result) -> dict[str, Any]:
     """The report's tables (HTML) and sentences of the analysis ``result``."""
+    # the analysis (pandas, scipy.stats) loads with the first report, not with the server
     from analysis import report
     from analysis.tables import agent_name, as_printed, choice_table, comparisons_of, table1
 
@@ -44,6 +45,7 @@ def sections(result) -> dict[str, Any]:
 def figures(result) -> dict[str, str]:
     """The report's figures as SVG text, by name: ``shares_<agent>`` per comparison, then
     ``ranking``."""
+    # matplotlib only when a picture is drawn
     from analysis.figures import plot_ranking, plot_shares
 
     axes = {f"shares_{c}": plot_shares(result.tests, c)
@@ -66,6 +68,7 @@ def power_plan(given, settings) -> dict[tuple[str, str], int | None]:
         given = {(c["comparison"], c["condition"]): document["answers_per_cell"]
                  for c in document["cells"]}
     if given is None:
+        # the analysis (pandas, scipy.stats) loads with the first report, not with the server
         from analysis.paper import paper_counts
         from analysis.power import conservative_shares, paper_shares, plan_study
 

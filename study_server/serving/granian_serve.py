@@ -22,8 +22,10 @@ waitress's own middleware (:func:`believe_proxy`).
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
 import socket
 import sys
 import threading
@@ -77,9 +79,6 @@ def _end_with_parent() -> None:
     serving the study alone on the shared socket."""
     if sys.platform != "linux":
         return
-    import ctypes
-    import signal
-
     libc = ctypes.CDLL(None, use_errno=True)
     if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
         raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")

@@ -162,6 +162,7 @@ def _print_agent(view: dict) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from study_server.workbench.event_edits import EditError
     from study_server.workbench.learning import StoryError
     from study_server.workbench.store import Conflict, NotFound
@@ -206,6 +207,7 @@ def _act(args: argparse.Namespace) -> int:
     if action in ("show", "agent", "events"):
         view = service.overview(project["id"], args.version)
         if view["learned"] is None:
+            # the subcommand's own stage, loaded when it runs: quixote --help stays fast
             from study_server.workbench.learning import StoryError
 
             raise StoryError(view["problem"])
@@ -237,6 +239,7 @@ def _act(args: argparse.Namespace) -> int:
         print(json.dumps(service.store.compare(project["id"], args.old, args.new), indent=1))
         return 0
     if action == "train":
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from study_server.workbench.training import RULE_OPTIONS
 
         options = [option for option in RULE_OPTIONS if getattr(args, option)]

@@ -25,8 +25,10 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
+from agents.story_learning.clustering_config import ClusteringConfig
 from agents.story_learning.clustering_names import DEFAULT_CLUSTERING, named_clustering
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
+from agents.story_learning.ordering_config import OrderingConfig
 from agents.story_learning.parsing import RememberingParser
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.tree import TrajectoryTree
@@ -250,10 +252,10 @@ def _thresholds(state: Mapping[str, Any]) -> dict[str, Any]:
     clustering, ordering = pipeline_module("clustering"), pipeline_module("ordering")
     out: dict[str, Any] = {"min_event_size": DEFAULT_MIN_EVENT_SIZE}
     if clustering is not None:
-        out["min_event_size"] = clustering.ClusteringConfig().min_event_size
+        out["min_event_size"] = ClusteringConfig().min_event_size
         out["clustering"] = DEFAULT_CLUSTERING
     if ordering is not None:
-        defaults = ordering.OrderingConfig()
+        defaults = OrderingConfig()
         out["precedence_confidence"] = defaults.precedence_confidence
         out["exclusion_threshold"] = defaults.exclusion_threshold
     out.update(given)
@@ -389,7 +391,7 @@ class Workbench:
         if clustering is None:
             raise StoryError("clustering free text needs agents.story_learning.clustering, "
                              "which is not installed here", None)
-        config = named_clustering(named, dataclasses.replace(clustering.ClusteringConfig(),
+        config = named_clustering(named, dataclasses.replace(ClusteringConfig(),
                                                              min_event_size=min_size))
         # The whole corpus is parsed afresh (a parse depends on the other sentences: who
         # the characters are), then remembered for the matcher's event texts.
@@ -443,7 +445,7 @@ def _ordered(clustering: EventClustering, thresholds: Mapping[str, Any]):
                 "learn_plot_graph) is not installed: every story counts as clean and no plot "
                 "graph is drawn")
     config = dataclasses.replace(
-        ordering.OrderingConfig(), precedence_confidence=thresholds["precedence_confidence"],
+        OrderingConfig(), precedence_confidence=thresholds["precedence_confidence"],
         exclusion_threshold=thresholds["exclusion_threshold"])
     graph = ordering.learn_plot_graph(clustering, config)
     clean = tuple(tuple(s) for s in _clean_of(graph) if s)

@@ -74,6 +74,7 @@ class WorkbenchResources:
         """The matcher's word vectors, one table a process: GloVe, the pipeline's default,
         or without its extra the lexical fallback, with a warning (as ``quixote stories
         learn`` does)."""
+        # made when first asked (the class's doc): not at the server's start
         from agents.word_vectors import GLOVE_MISSING, installed_vectors, vectors_by_name
 
         def load():
@@ -87,18 +88,21 @@ class WorkbenchResources:
     def judge(self):
         """The shipped scenario: its world, full tree and hand-made mapping judge every
         agent (its tables are built here, not at import)."""
+        # made when first asked (the class's doc): not at the server's start
         from agents.scenario import Scenario
 
         return self._once("judge", Scenario)
 
     def world_triggers(self):
         """:func:`agents.product.world_triggers` of the shipped world."""
+        # made when first asked (the class's doc): not at the server's start
         from agents.product import world_triggers
 
         return self._once("triggers", lambda: world_triggers(self.judge().world))
 
     def world_needs(self):
         """The matcher's knowledge of the shipped world (what each action needs and gives)."""
+        # made when first asked (the class's doc): not at the server's start
         from agents.story_learning.world_needs import WorldNeeds
 
         return self._once("needs", lambda: WorldNeeds(self.judge().world))
@@ -108,6 +112,7 @@ class WorkbenchResources:
         the free-text pipeline once on the first stories of the shipped free-text corpus
         (its lazy imports, the matcher's world rules, the drawing), and the compiled solver
         by solving the shipped scenario once. The derivations' caches are not touched."""
+        # made when first asked (the class's doc): not at the server's start
         from study_server.workbench.behaviour import agent_behaviour
 
         def load() -> None:

@@ -72,6 +72,7 @@ def _humans(args: argparse.Namespace) -> int:
     if args.db:
         if not args.out:
             raise ValueError("--db needs --out DIR: the folder to export the plays into")
+        # the subcommand's own stage, loaded when it runs: quixote --help stays fast
         from quixote.study_database import check_study_database
         from study_server.design import load_design
         from study_server.phases.play.export import export_plays
@@ -106,10 +107,11 @@ def _humans(args: argparse.Namespace) -> int:
         return 0
     results = _compare(args, scenario, plays)
     if args.out:
+        # matplotlib only when a picture is drawn (--out)
         import matplotlib
 
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # noqa: E402 -- after the backend is chosen
 
         from analysis.believability import plot_believability
 
@@ -132,6 +134,7 @@ def _humans(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace, scenario, plays) -> list:
+    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.conditions import Condition
     from agents.errands import PlayedHumanPolicy, errand_sequence
     from agents.policies import AGENTS, HumanPolicy, load_policy, obtain_policies

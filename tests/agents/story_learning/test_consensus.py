@@ -12,13 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.story_learning.clustering import (
-    CONSENSUS,
-    ClusteringConfig,
-    cluster_events,
-    consensus,
-    sentence_space,
-)
+from agents.story_learning.clustering import cluster_events, sentence_space
+from agents.story_learning.clustering_config import CONSENSUS, ClusteringConfig, consensus
 from agents.story_learning.consensus import agreement, settings
 from agents.story_learning.evaluation import evaluate_files
 from agents.story_learning.parsing import load_parser

@@ -54,6 +54,7 @@ def test_a_failure_in_the_child_is_raised_here(graph):
 @pytest.mark.parametrize("formats", [("png",), ("png", "svg")])
 def test_the_pipeline_writes_the_pictures_the_child_drew_and_draws_the_rest(
         graph, tmp_path, formats):
+    from agents.story_learning.output_folder import write_output_folder
     from agents.story_learning.pipeline import learn_stories
 
     clustering = graph.clustering
@@ -61,10 +62,12 @@ def test_the_pipeline_writes_the_pictures_the_child_drew_and_draws_the_rest(
         learned = learn_stories(clustering.corpus, clustering=clustering, describe=False,
                                 check_agent=False, vectors="lexical", painter=painter)
         assert learned.pictures.formats == formats
-        out = learned.write(tmp_path / "out")
-    assert learned.write(tmp_path / "again") == tmp_path / "again"  # the child's, kept
-    alone = learn_stories(clustering.corpus, clustering=clustering, describe=False,
-                          check_agent=False, vectors="lexical").write(tmp_path / "alone")
+        out = write_output_folder(learned, tmp_path / "out")
+    again = tmp_path / "again"
+    assert write_output_folder(learned, again) == again  # the child's pictures, kept
+    alone = write_output_folder(learn_stories(clustering.corpus, clustering=clustering,
+                                              describe=False, check_agent=False,
+                                              vectors="lexical"), tmp_path / "alone")
     for name in ("plot_graph.png", "plot_graph.svg"):
         assert (out / name).read_bytes() == (alone / name).read_bytes()
         assert (tmp_path / "again" / name).read_bytes() == (alone / name).read_bytes()

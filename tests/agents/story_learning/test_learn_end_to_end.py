@@ -27,6 +27,7 @@ from agents.rules import MOVE_ACTIONS
 from agents.scenario import Scenario
 from agents.story_learning.evaluation import read_gold
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
+from agents.story_learning.output_folder import write_output_folder
 from agents.story_learning.pipeline import learn_stories
 from agents.story_learning.reading import read_stories
 from quixote.cli import main
@@ -75,7 +76,7 @@ def gold_folder(tmp_path_factory):
     learned = learn_stories(corpus, clustering=clustering)
     assert [c.acceptable for c in learned.checks] == [True, True, True]
     assert [c.reference_problem for c in learned.checks] == ["", "", ""]
-    return learned.write(tmp_path_factory.mktemp("gold") / "learned")
+    return write_output_folder(learned, tmp_path_factory.mktemp("gold") / "learned")
 
 
 def _check(folder: Path, hand_made, solver: str, same_order: bool = True,

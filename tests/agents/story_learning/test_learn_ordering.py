@@ -11,8 +11,6 @@ from sklearn.metrics import mutual_info_score
 
 from agents.stories import load_corpus, load_plot_graph
 from agents.story_learning.ordering import (
-    GROUNDED_ORDERING,
-    OrderingConfig,
     closure,
     learn_exclusions,
     learn_optional,
@@ -20,6 +18,7 @@ from agents.story_learning.ordering import (
     precedence_links,
     transitive_reduction,
 )
+from agents.story_learning.ordering_config import GROUNDED_ORDERING, OrderingConfig
 
 
 def _exact_confidence(k: int, n: int) -> float:

@@ -8,7 +8,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from agents.story_learning.clustering import ClusteringConfig, sentence_space
+from agents.story_learning.clustering import sentence_space
+from agents.story_learning.clustering_config import ClusteringConfig
 from agents.story_learning.parsing import load_parser, parse_sentences
 from agents.story_learning.reading import read_stories_text
 from agents.story_learning.sentence_vectors import (

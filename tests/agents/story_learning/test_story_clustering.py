@@ -12,7 +12,8 @@ from scipy.spatial.distance import pdist, squareform
 from sklearn.metrics import adjusted_rand_score
 
 from agents.numerics import DECIMALS
-from agents.story_learning.clustering import ClusteringConfig, cluster_events, sentence_space
+from agents.story_learning.clustering import cluster_events, sentence_space
+from agents.story_learning.clustering_config import ClusteringConfig
 from agents.story_learning.evaluation import cluster_scores, read_gold_text
 from agents.story_learning.linkage import average_linkage_labels
 from agents.story_learning.naming import distinct_names

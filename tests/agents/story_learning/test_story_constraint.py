@@ -11,7 +11,8 @@ import pytest
 import scipy.sparse as sp
 from scipy.spatial.distance import pdist, squareform
 
-from agents.story_learning.clustering import ClusteringConfig, cluster_events, sentence_space
+from agents.story_learning.clustering import cluster_events, sentence_space
+from agents.story_learning.clustering_config import ClusteringConfig
 from agents.story_learning.linkage import average_linkage_labels
 from agents.story_learning.parsing import load_parser, parse_sentences
 from agents.story_learning.reading import read_stories_text
