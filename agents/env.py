@@ -8,12 +8,19 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import register, registry
 
 from agents.conditions import Condition, parse_condition
+from agents.rules import pharmacy_world
 from agents.world import FAILURE, SUCCESS, World
+from agents.world_drawing import draw_world_image
+from agents.world_file import load_world
 from agents.world_map import WorldMap, load_map
 
-__all__ = ["PharmacyWorldEnv", "DEFAULT_STEP_LIMIT"]
+__all__ = ["DEFAULT_STEP_LIMIT", "ENV_ID", "PharmacyWorldEnv", "register_environment"]
+
+ENV_ID = "PharmacyWorld-v0"
+"""The environment's id with Gymnasium, once :func:`register_environment` has run."""
 
 DEFAULT_STEP_LIMIT = 400
 """Episodes are truncated after this many steps: more than ten times the longest sensible
@@ -177,8 +184,6 @@ class PharmacyWorldEnv(gym.Env):
         if self.render_mode == "ansi":
             return self.render_text()
         if self.render_mode == "rgb_array":
-            from agents.world_drawing import draw_world_image
-
             return draw_world_image(self.world, self.state)
         return None
 
@@ -213,17 +218,23 @@ class PharmacyWorldEnv(gym.Env):
         return info
 
 
+def register_environment() -> str:
+    """Register :data:`ENV_ID` with Gymnasium (once; again is a no-op) and return it:
+    ``gymnasium.make(register_environment(), world="my_world.toml")``. Nothing registers on
+    import: importing any module of ``agents`` leaves Gymnasium's registry as it was."""
+    if ENV_ID not in registry:
+        register(id=ENV_ID, entry_point="agents.env:PharmacyWorldEnv",
+                 max_episode_steps=None, disable_env_checker=False)
+    return ENV_ID
+
+
 def _world(world: World | WorldMap | str | Path | None) -> World:
     """A world given as itself, a map (Pharmacy World on it), a world file (``.toml``) or a
     map file."""
-    from agents.rules import pharmacy_world
-
     if isinstance(world, World):
         return world
     if isinstance(world, WorldMap):
         return pharmacy_world(world)
     if world is not None and Path(world).suffix == ".toml":
-        from agents.world_file import load_world
-
         return load_world(world)
     return pharmacy_world(load_map(world) if world is not None else None)

@@ -4,11 +4,12 @@ What is matched is what the event says: its name, the verb, modifier and object 
 medoid sentence with characters' names removed ("buy weak medicine"), followed by the content
 lemmas that most of its sentences share and the name lacks, the context (the place, the
 person) after :data:`CONTEXT_MARK` ("buy weak medicine | counter"; :func:`event_texts`).
-The matcher is that of :mod:`agents.experiments.matching` (averaged word vectors, cosine
-similarity, an event matches every label whose cosine reaches the threshold, 0.90, the case
-threshold of the ambiguous-events experiment, and a match's reward is weighted by its
-confidence ``(cos - t) / (1 - t)``), with what people write in mind; that experiment's own
-text handling is unchanged:
+The matcher is that of :mod:`agents.experiments.matching`, on the labels of
+:mod:`agents.action_labels` and the vectors of :mod:`agents.word_vectors` (averaged word
+vectors, cosine similarity, an event matches every label whose cosine reaches the
+threshold, 0.90, the case threshold of the ambiguous-events experiment, and a match's reward
+is weighted by its confidence ``(cos - t) / (1 - t)``), with what people write in mind; that
+experiment's own text handling is unchanged:
 
 - both sides are lemmatised by the same parser and lose their light words
   (:func:`matched_words`, :data:`LIGHT_WORDS`): GloVe has "examine" and "examined" as two
@@ -50,7 +51,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from agents.experiments.matching import ActionLabel, action_labels
+from agents.action_labels import ActionLabel, action_labels
 from agents.mapping import (
     OUTCOME_FAILURE,
     OUTCOME_SUCCESS,
@@ -64,8 +65,11 @@ from agents.numerics import DECIMALS, stable
 from agents.rules import STEALING_ACTIONS
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
+from agents.story_learning.parsing import _stem, load_parser, parse_sentences
 from agents.story_learning.world_needs import WorldNeeds
-from agents.world_map import Building
+from agents.word_vectors import vectors_by_name
+from agents.world_map import Building, load_map
+from agents.world_tables import compile_world
 
 if TYPE_CHECKING:
     from agents.world import World
@@ -257,8 +261,6 @@ def event_texts(events: Sequence[LearnedEvent], parser=None,
     complement, the object or the object's modifier ("give" in "refused to give me a
     prescription") says what happens and joins the name; the others (the place, the person:
     "clinic" in "a nurse at the clinic examined me") follow :data:`CONTEXT_MARK`."""
-    from agents.story_learning.parsing import parse_sentences
-
     sentences = [s for e in events for s in e.sentences]
     features = parse_sentences([s.text for s in sentences], [s.story for s in sentences],
                                parser)
@@ -294,16 +296,12 @@ def matched_words(texts: Sequence[str], parser=None) -> list[tuple[str, ...]]:
     :func:`~agents.story_learning.parsing.load_parser`), less :data:`LIGHT_WORDS`. A text
     of light words only keeps them all ("go"), and an event's name and its context
     (:data:`CONTEXT_MARK`) are each such a text."""
-    from agents.story_learning.parsing import load_parser
-
     parser = parser or load_parser()
     lowered = [" ".join(t.lower().replace("'s", " ").split()) for t in texts]
     nlp = getattr(parser, "nlp", None)
     if nlp is not None:
         lemmas = [[t.lemma_.lower() for t in doc if t.is_alpha] for doc in nlp.pipe(lowered)]
     else:
-        from agents.story_learning.parsing import _stem
-
         lemmas = [[_stem(w) for w in re.findall(r"[a-z]+", t)] for t in lowered]
     return [tuple(w for w in words if w not in LIGHT_WORDS) or tuple(words)
             for words in lemmas]
@@ -394,8 +392,6 @@ def _propose(event: LearnedEvent, text: str, row: np.ndarray, labels: list[Actio
 
 def _vectors(vectors):
     if vectors is None or isinstance(vectors, str):
-        from agents.experiments.vectors import vectors_by_name
-
         return vectors_by_name(vectors or "glove")
     return vectors
 
@@ -451,9 +447,6 @@ def propose_mapping(events: Sequence[LearnedEvent], *, vectors=None,
                    and p.nearest_action.cosine >= threshold - NEAR_MISS]
     if near_misses:
         if world_needs is None:
-            from agents.world_map import load_map
-            from agents.world_tables import compile_world
-
             world_needs = WorldNeeds(compile_world(load_map()))
         for p in near_misses:
             nearest = p.nearest_action
