@@ -257,11 +257,12 @@ def test_in_the_background_the_report_is_made_as_answers_arrive(make_app, kit, t
         assert client.get("/researcher/analysis/figure/ranking.svg?v=6").status_code == 200
     assert kept.made == made
     answer_all(app, kit, people=1, prefix="late")
-    wait_for_report(kept, 9)  # an answer arrived: made again, once
-    assert kept.made == made + 1
+    wait_for_report(kept, 9)  # answers arrived: made again, at most once per new answer
+    after = kept.made         # (the background may see the three one by one, or together)
+    assert made + 1 <= after <= made + 3
     assert "Answers counted: 9 from 3 participants." in client.get(
         "/researcher/analysis/fragment").get_data(as_text=True)
-    assert kept.made == made + 1
+    assert kept.made == after  # the visit read the report made
 
 
 def test_a_visit_reads_the_latest_report_and_is_told_what_came_after(make_app, kit,
