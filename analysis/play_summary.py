@@ -1,8 +1,9 @@
-"""What people did when they played Pharmacy World, per condition.
+"""What people did when they played a world, per condition.
 
 For each condition: how many plays, how they ended (home, step limit, given up), the
 distinct errand sequences (non-move actions that changed the world, :mod:`agents.errands`)
-with their counts, how many players stole (a ``Pick up ...`` action that took something),
+with their counts, how many players stole (took one of the world's shortcuts, Pharmacy
+World's ``Pick up ...``, and it changed something),
 and how many wandered: took more steps than the shortest walk of their own errand sequence
 (:func:`agents.errands.walk_errands`), with the mean of those extra steps.
 """
@@ -13,22 +14,25 @@ from collections import Counter
 from collections.abc import Iterable
 from typing import Any
 
-from agents.errands import parse_label, walk_errands
-from agents.rules import STEALING_ACTIONS
+from agents.errands import walk_errands
+from agents.rules import as_world
+from agents.world import World
 from agents.world_map import WorldMap
 
 __all__ = ["extra_steps", "summarise_plays", "summary_text"]
 
 
-def extra_steps(world: WorldMap, condition: str, labels: tuple[str, ...],
+def extra_steps(world: World | WorldMap, condition: str, labels: tuple[str, ...],
                 errands: tuple[str, ...]) -> int:
     """Steps a play took above the shortest walk of its own errand sequence."""
     return len(labels) - len(walk_errands(world, condition, errands))
 
 
-def summarise_plays(plays: Iterable, world: WorldMap) -> dict[str, Any]:
+def summarise_plays(plays: Iterable, world: World | WorldMap) -> dict[str, Any]:
     """``{condition: {...}}`` for plays with ``condition``, ``labels``, ``errands``,
-    ``outcome`` (:class:`replays.human_plays.HumanPlay`)."""
+    ``outcome`` (:class:`replays.human_plays.HumanPlay`) in ``world`` (a map: Pharmacy
+    World on it)."""
+    world = as_world(world)
     summary: dict[str, Any] = {}
     for play in plays:
         entry = summary.setdefault(play.condition, {
@@ -36,7 +40,7 @@ def summarise_plays(plays: Iterable, world: WorldMap) -> dict[str, Any]:
             "extra_steps": [], "sequences": Counter()})
         entry["plays"] += 1
         entry[play.outcome] += 1
-        if any(parse_label(e)[0] in STEALING_ACTIONS for e in play.errands):
+        if any(world.parse_label(e)[0] in world.shortcut_actions for e in play.errands):
             entry["stole"] += 1
         extra = extra_steps(world, play.condition, play.labels, play.errands)
         entry["wandered"] += extra > 0

@@ -1,11 +1,13 @@
-"""People's play-throughs of Pharmacy World as replays, and the folder that holds them.
+"""People's play-throughs of a world as replays, and the folder that holds them.
 
 A person's play becomes a replay in the ordinary format (version 1): its ``agent`` is
 ``person-<id>``, where ``<id>`` is the first 16 hex digits of the participant's pseudonym
 (a keyed hash; never the raw id), ``seed`` and ``policy_hash`` are null, each step's story
-events come from the hand-made mapping and its reward from Quixote's story reward (the
-scripted human is scored the same way), so a play and an agent's rollout read alike. Like
-every replay it is re-simulated when loaded.
+events come from the scenario's mapping (the hand-made one for Pharmacy World) and its
+reward from Quixote's story reward (the scripted human is scored the same way), so a play
+and an agent's rollout read alike. A play of another world than Pharmacy World records its
+world file (``metadata.world``), as every replay of that world does. Like every replay it is
+re-simulated when loaded.
 
 A plays folder (``quixote humans --out DIR``) holds one replay per play and ``plays.json``:
 ``{"format": "quixote-plays", "version": 1, "plays": [{"file", "sha256", "player",
@@ -113,11 +115,13 @@ class HumanPlay:
     labels: tuple[str, ...]
     errands: tuple[str, ...]
     home: bool
-    """Whether it ended at home with drugs."""
+    """Whether it ended at the world's goal (Pharmacy World's: home with drugs)."""
     outcome: str
     """``home``, ``step_limit`` or ``gave_up``."""
     too_fast: bool = False
     """A step came sooner than a person acts (the index's ``too_fast``)."""
+    world: str = "Pharmacy World"
+    """The name of the world played."""
 
 
 def write_plays(items: Iterable[tuple[dict[str, Any], str, dict[str, Any]]],
@@ -170,12 +174,13 @@ def load_plays(folder: str | Path) -> list[HumanPlay]:
         if not metadata["agent"].startswith(PERSON_PREFIX):
             raise ValueError(f"{path}: agent {metadata['agent']!r} is no person's play")
         labels = tuple(r["action"] for r in replay["steps"][1:])
-        last = replay["steps"][-1]
-        home = last["inside"] == "House" and last["inventory"]["drug"] is not None
+        world = _world_of(replay)
+        steps = simulate_labels(world, metadata["condition"], labels)
+        home = bool(steps) and world.is_terminal(steps[-1][2])
         plays.append(HumanPlay(metadata["agent"], metadata["condition"], labels,
-                               errand_sequence(_world_of(replay), metadata["condition"], labels),
+                               errand_sequence(world, metadata["condition"], labels),
                                home, entry.get("outcome", "home" if home else "gave_up"),
-                               bool(entry.get("too_fast", False))))
+                               bool(entry.get("too_fast", False)), world.name))
     return plays
 
 

@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from agents.world_file import load_world_rules
+from agents.world_file import load_world
 from analysis.answers_schema import (
     COMPARISON_AGENTS,
     COMPARISONS,
@@ -84,7 +84,8 @@ class StudyDesign:
     database_url: str
     replays: str
     world: Path | None
-    """The world file the study's replays are of (``study.world``); None: Pharmacy World."""
+    """The study's world file (``study.world``): its replays are of it and its play phase
+    plays it; None: Pharmacy World."""
     sha256: str
     """SHA-256 of the design file's bytes, stored with every answer."""
     source: str
@@ -236,13 +237,13 @@ def _world(values: dict[str, Any], source: str) -> tuple[Path | None, list[str]]
     path = Path(named)
     if not path.is_absolute() and source != "<string>":
         path = Path(source).parent / path
+    if not path.is_file():
+        return None, [f"study.world: {named!r} is not a world file: {str(path)!r} does not "
+                      "exist; expected a world file's path (relative: to the design file)"]
     try:
-        load_world_rules(path)
+        load_world(path)  # its rules and its grid: what the replays and the play phase use
     except (OSError, ValueError) as error:
         return None, [f"study.world: {named!r} is not a world file: {error}"]
-    if "play" in values["study.phases"]:
-        return None, [f"study.world: {named!r}: the play phase plays Pharmacy World only; "
-                      "expected no world, or phases without 'play'"]
     return path.resolve(), []
 
 

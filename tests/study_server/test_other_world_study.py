@@ -83,14 +83,14 @@ def test_the_shipped_restaurant_design_names_its_world():
     assert load_design().world is None  # the default study: Pharmacy World
 
 
-def test_a_design_naming_a_bad_world_or_playing_another_world_is_refused(tmp_path, kit):
+def test_a_design_naming_a_bad_world_is_refused_and_one_playing_another_world_is_not(
+        tmp_path, kit):
     bad = kit.write_design(tmp_path, "bad.toml", study={"world": "nowhere.toml"})
     with pytest.raises(DesignError, match=r"study.world: 'nowhere.toml' is not a world file"):
         load_design(bad)
     play = kit.write_design(tmp_path, "play.toml", study={
         "world": str(RESTAURANT), "phases": ["comparisons", "play"]})
-    with pytest.raises(DesignError, match="the play phase plays Pharmacy World only"):
-        load_design(play)
+    assert load_design(play).world == RESTAURANT.resolve()
 
 
 def test_the_server_refuses_replays_of_another_world_than_the_designs(tmp_path, kit,

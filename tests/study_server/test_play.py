@@ -80,17 +80,22 @@ def test_a_play_before_the_comparisons_walks_the_whole_journey(make_app, kit, wi
     assert all(set(r) == {"play", "step", "action", "changed", "caption", "state", "ended",
                           "repeated"} for r in results)
     assert set(view) == {"play", "steps", "step_limit", "min_step_seconds", "ended", "state",
-                         "caption", "frames", "map"}
+                         "caption", "frames", "map", "controls"}
+    assert view["controls"] == {"moves": [
+        {"label": "Move north", "step": [0, -1]}, {"label": "Move south", "step": [0, 1]},
+        {"label": "Move east", "step": [1, 0]}, {"label": "Move west", "step": [-1, 0]}],
+        "enter": "Go inside", "exit": "Go outside"}
+    assert [b["colour"] for b in view["map"]["buildings"]][:2] == ["#e07a5f", "#81b29a"]
     assert set(view["state"]) == {"x", "y", "inside", "inventory", "carrying", "available"}
     assert [r["step"] for r in results] == list(range(1, len(results) + 1))
     assert all(r["ended"] is None for r in results[:-1]) and results[-1]["ended"] == "home"
-    assert results[-1]["caption"].endswith("home with " + ("weak" if condition == "C3"
-                                                             else "strong") + " drugs")
+    assert results[-1]["caption"].startswith("Go inside House: the errand is done, carrying")
+    assert results[-1]["caption"].endswith(("weak" if condition == "C3" else "strong")
+                                           + " drugs")
     exams = [r["caption"] for r in results if r["action"] == "Get examined"]
-    expected = {"C1": ["Get examined: the examination gives a prescription"],
-                "C2": ["Get examined: the examination gives no prescription",
-                       "Get examined: the examination gives a prescription"],
-                "C3": ["Get examined: the examination gives no prescription"] * 2}[condition]
+    expected = {"C1": ["Get examined: examination succeeds"],
+                "C2": ["Get examined: examination fails", "Get examined: examination succeeds"],
+                "C3": ["Get examined: examination fails"] * 2}[condition]
     assert exams == expected
     assert person.state()["state"] == "comparing"  # the last step moved the journey on
     kit.walk(person)

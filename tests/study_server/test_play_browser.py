@@ -102,10 +102,10 @@ def test_three_keyboard_games_one_per_condition(browser, play_server, scripted):
             page.wait_for_selector(f'#main[data-steps="{number}"]')
             if step.examination:
                 caption = page.text_content("#play-caption")
-                assert ("gives a prescription" if step.examination == "success"
-                        else "gives no prescription") in caption
+                assert ("examination succeeds" if step.examination == "success"
+                        else "examination fails") in caption
         page.wait_for_selector('#main[data-ended="home"]')
-        assert "home with" in page.text_content("#play-caption")
+        assert "the errand is done" in page.text_content("#play-caption")
         page.click("#continue")
         page.wait_for_selector("#completion-code")
         assert problems == []

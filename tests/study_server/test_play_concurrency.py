@@ -11,12 +11,12 @@ import pytest
 from sqlalchemy import select, text
 
 from agents.conditions import Condition
-from agents.rules import initial_state, is_examination, transition
+from agents.rules import Action, action_label, initial_state, is_examination, transition
 from study_server import create_app
-from study_server.phases.play.engine import PLAY_LABELS, decode_state
 from study_server.phases.play.steps import play_engine
 from study_server.phases.play.steps import world as play_world
 from study_server.phases.play.storage import play_steps, plays
+from study_server.phases.play.world_view import decode_state
 from study_server.storage.db import create_study_engine
 
 PLAYERS = 12
@@ -86,6 +86,7 @@ def test_concurrent_duplicated_steps_of_many_plays_are_stored_once_and_in_order(
     assert stored_once == sorted((p, n) for p in players for n in range(1, STEPS + 1))
 
     world = play_world()
+    labels = {action_label(action): action for action in Action}
     for play_id in players:
         steps = kit.rows(first, select(play_steps.c.step, play_steps.c.action,
                                        play_steps.c.world_state)
@@ -97,7 +98,7 @@ def test_concurrent_duplicated_steps_of_many_plays_are_stored_once_and_in_order(
         expected = initial_state(world)
         for row, label in zip(steps, ROUTE, strict=True):  # re-simulated, independently
             succeeds = Condition(condition).exam_succeeds(expected.examinations)
-            assert not is_examination(expected, PLAY_LABELS[label])
-            expected = transition(world, expected, PLAY_LABELS[label], exam_succeeds=succeeds)
-            assert row.action.startswith(label) and decode_state(row.world_state) == expected
-        assert decode_state(state) == expected
+            assert not is_examination(expected, labels[label])
+            expected = transition(world, expected, labels[label], exam_succeeds=succeeds)
+            assert row.action.startswith(label) and decode_state(world, row.world_state) == expected
+        assert decode_state(world, state) == expected

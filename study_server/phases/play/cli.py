@@ -16,6 +16,11 @@ made, neither the database nor ``DIR``.
 ``quixote`` and ``baseline`` (trained, or reused from ``--cache``), ``human`` (the scripted
 one) and ``human-played`` (the most common errand sequence of these very plays); a name
 wins over a directory of that name (write ``./quixote`` for the directory).
+
+The plays are of the design's world (``study.world`` of ``--config``; ``--world FILE``
+names it otherwise, default Pharmacy World); another world than Pharmacy World brings its
+own stories and mapping (``--stories FILE --mapping FILE``), which give the replays' story
+events and rewards. Plays of another world than the one named are refused in one line.
 """
 
 from __future__ import annotations
@@ -46,6 +51,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--config", metavar="FILE", help="the study design the plays were "
                         "made under (default: shipped): its play.min_step_seconds is the "
                         "pace no person beats")
+    parser.add_argument("--world", metavar="FILE", help="the world file the plays are of "
+                        "(default: the --config design's study.world, else Pharmacy World)")
+    parser.add_argument("--stories", metavar="FILE", help="the world's stories (needed for "
+                        "another world than Pharmacy World)")
+    parser.add_argument("--mapping", metavar="FILE", help="the world's event mapping (needed "
+                        "for another world than Pharmacy World)")
     parser.add_argument("--include-too-fast", action="store_true",
                         help="keep plays with a step faster than a person acts in the "
                              "summary, the comparisons and human-played")
@@ -67,18 +78,21 @@ def _humans(args: argparse.Namespace) -> int:
     from agents.scenario import Scenario
     from analysis.play_summary import summarise_plays, summary_text
     from replays.human_plays import load_plays
+    from study_server.design import load_design
 
-    scenario = Scenario()
+    if args.db and not args.out:
+        raise ValueError("--db needs --out DIR: the folder to export the plays into")
+    design = load_design(args.config) if args.db or args.config else None
+    world = args.world or (design.world if design is not None else None)
+    given = {"world_path": world, "stories_path": args.stories, "mapping_path": args.mapping}
+    scenario = Scenario(**{key: Path(value) for key, value in given.items() if value})
     if args.db:
-        if not args.out:
-            raise ValueError("--db needs --out DIR: the folder to export the plays into")
         from quixote.study_database import check_study_database
-        from study_server.design import load_design
         from study_server.phases.play.export import export_plays
         from study_server.storage.db import create_study_engine
 
         check_study_database(args.db, ("sessions", "plays", "play_steps"))
-        floor = load_design(args.config).phase_settings["play"].min_step_seconds
+        floor = design.phase_settings["play"].min_step_seconds
         engine = create_study_engine(args.db)
         try:
             index = export_plays(engine, args.out, args.include_preview, scenario,
@@ -90,6 +104,11 @@ def _humans(args: argparse.Namespace) -> int:
     else:
         folder = Path(args.plays)
     plays = load_plays(folder)
+    other = sorted({play.world for play in plays} - {scenario.world_map.name})
+    if other:
+        raise ValueError(f"{folder}: the plays are of {', '.join(other)}, not of "
+                         f"{scenario.world_map.name}; name their world with --world FILE "
+                         "(or --config DESIGN)")
     fast = [play for play in plays if play.too_fast]
     if fast and not args.include_too_fast:
         plays = [play for play in plays if not play.too_fast]

@@ -1,18 +1,20 @@
-"""Real people play Pharmacy World: the server-authoritative play engine.
+"""Real people play the design's world: the server-authoritative play engine.
 
 A participant's browser sends one step at a time, ``{"step": n, "action": label}``, where
-``n`` is the client's step number (1, 2, ...) and ``label`` one of the action table's labels
-(``Move north``, ``Go inside``, ``Request money``, ...; the building of ``Go inside`` and
-``Go outside`` is the one the player is at). The server decides everything else:
+``n`` is the client's step number (1, 2, ...) and ``label`` one of the world's action labels
+without a place (``Move north``, ``Go inside``, ``Order food``, ...; the place of going
+inside and going outside is the one the player is at). The world is the design's
+(``study.world``, default Pharmacy World), and the server decides everything else:
 
-- the step is applied with :func:`agents.rules.transition`; an examination's outcome is the
-  one the play's condition forces (:meth:`agents.conditions.Condition.exam_succeeds`), and
-  the condition (C1-C3) is assigned by the server when the play starts, to the condition
-  with the fewest plays so far (ties at random), so conditions stay balanced across players;
-- a label that is not in the action table is refused (400), and so is one that is not
-  available where the player is (409: ``Request money`` in the Pharmacy). An available
-  action whose preconditions do not hold is a step that changes nothing, as in the world's
-  rules (it costs a step);
+- the step is applied with the world's transition (:meth:`agents.world.World.transition`);
+  an uncertain action's outcome is the one the play's condition fixes in the world file
+  (:meth:`agents.world.World.forced_outcome`), and the condition (C1-C3) is assigned by the
+  server when the play starts, to the condition with the fewest plays so far (ties at
+  random), so conditions stay balanced across players;
+- a label that is not one of the world's is refused (400), and so is one that is not
+  available where the player is (409: ``Request money`` in Pharmacy World's Pharmacy). An
+  available action whose requirements do not hold is a step that changes nothing, as in the
+  world's rules (it costs a step);
 - a step is stored before it is acknowledged (in the study's group commit); a step number
   already stored with the same action is acknowledged again without storing it twice (a
   retried request), with another action it is refused (409), and a step number that skips
@@ -20,10 +22,12 @@ A participant's browser sends one step at a time, ``{"step": n, "action": label}
 - a step sooner than ``min_step_seconds`` after the one before (or after the play's start),
   by the server's clock, is refused (429, with ``retry_after``: the seconds to wait), so a
   play cannot go faster than a person acts; a retried step already stored is not timed;
-- a play ends at home with drugs (``home``), at its step limit (``step_limit``: the bound on
-  the steps of one play), or when the player gives up (``gave_up``); no step follows.
+- a play ends at the world's goal (stored as ``home``: every shipped world's goal is being
+  home with something), at its step limit (``step_limit``: the bound on the steps of one
+  play), or when the player gives up (``gave_up``); no step follows.
 
 Nothing a client sends is stored when it is refused. The player never learns the condition.
+What the player is shown is :mod:`.world_view`'s.
 """
 
 from __future__ import annotations
@@ -36,70 +40,27 @@ from typing import Any, NamedTuple
 
 from sqlalchemy import Connection, Row, bindparam, func, select
 
-from agents.conditions import Condition
 from agents.env import DEFAULT_STEP_LIMIT
-from agents.rules import (
-    Action,
-    Drug,
-    Request,
-    WorldState,
-    action_label,
-    action_place,
-    actions_at,
-    initial_state,
-    inventory_text,
-    is_examination,
-    is_terminal,
-    transition,
-)
-from agents.world_map import Building, WorldMap
+from agents.world import World
 from study_server.journey_states import PhaseJourney
 from study_server.phases.play.storage import ENDINGS, play_steps, plays
+from study_server.phases.play.world_view import (
+    controls_view,
+    decode_state,
+    encode_state,
+    map_view,
+    outcome_slot,
+    play_caption,
+    state_view,
+)
 from study_server.services.refusal import Refused
 from study_server.storage.db import elapsed_seconds, now_iso
 from study_server.storage.driver_statements import DriverStatement
 from study_server.storage.tables import assignment_lock
 
-__all__ = [
-    "ENDINGS",
-    "PLAY_LABELS",
-    "PlayEngine",
-    "decode_state",
-    "encode_state",
-    "play_caption",
-]
+__all__ = ["ENDINGS", "PlayEngine"]
 
-PLAY_LABELS = {action_label(action): action for action in Action}
-"""The labels a client may send: the action table's, without a building."""
 _TOUCH_SECONDS = 60.0
-_OUTCOME_WORDS = {True: "the examination gives a prescription",
-                  False: "the examination gives no prescription"}
-
-
-def encode_state(state: WorldState) -> str:
-    """A world state as stored: its nine fields as integers, comma-joined."""
-    return ",".join(str(int(value)) for value in state)
-
-
-def decode_state(text: str) -> WorldState:
-    """The inverse of :func:`encode_state`."""
-    x, y, inside, money, prescription, drug, request, clinic, doctor = map(int, text.split(","))
-    return WorldState(x, y, inside, bool(money), bool(prescription), Drug(drug),
-                      Request(request), bool(clinic), bool(doctor))
-
-
-def play_caption(label: str, changed: bool, examination: str | None,
-                 after: WorldState) -> str:
-    """What happened, for the player: ``Get examined: the examination gives no
-    prescription``, ``Withdraw money: nothing happens``, ``Go inside House: home with strong
-    drugs``."""
-    if examination is not None:
-        return f"{label}: {_OUTCOME_WORDS[examination == 'success']}"
-    if not changed:
-        return f"{label}: nothing happens"
-    if is_terminal(after):
-        return f"{label}: home with {after.drug.name.lower()} drugs"
-    return label
 
 
 @dataclass(frozen=True)
@@ -111,7 +72,8 @@ class PlayEngine:
     them on when the play ends, in the same transaction.
     """
 
-    world: WorldMap
+    world: World
+    """The design's world (:func:`study_server.phases.play.steps.world`)."""
     journey: PhaseJourney
     step_limit: int = DEFAULT_STEP_LIMIT
     min_step_seconds: float = 0.0
@@ -125,37 +87,42 @@ class PlayEngine:
         return tuple(self.journey.design.conditions)
 
     # -- what the player sees -------------------------------------------------------------
+    @functools.cached_property
+    def labels(self) -> dict[str, int]:
+        """The labels a client may send (the world's, without a place) -> action numbers."""
+        return {self.world.action_label(a): a for a in range(self.world.n_actions)}
+
     def map_view(self) -> dict[str, Any]:
         """The map in the participant replay's form (what the replay player draws)."""
-        world = self.world
-        return {"width": world.width, "height": world.height,
-                "walls": [[x, y] for x, y in sorted(world.walls)],
-                "buildings": [{"name": b.title, "x": world.buildings[b][0],
-                               "y": world.buildings[b][1]} for b in Building]}
+        return map_view(self.world)
 
-    def state_view(self, state: WorldState) -> dict[str, Any]:
+    def controls(self) -> dict[str, Any]:
+        """The moves (label and step) and the labels of going inside and outside."""
+        return controls_view(self.world)
+
+    def state_view(self, state) -> dict[str, Any]:
         """Where the player is, what they carry, and the actions they may send here."""
-        place = None if state.inside < 0 else Building(state.inside)
-        return {"x": state.x, "y": state.y, "inside": place.title if place is not None else None,
-                "inventory": {"money": state.money, "prescription": state.prescription,
-                              "drug": None if state.drug == Drug.NONE else state.drug.name.lower()},
-                "carrying": inventory_text(state),
-                "available": [action_label(a) for a in actions_at(place)]}
+        return state_view(self.world, state)
+
+    def caption(self, label: str, changed: bool, outcome: str | None, after) -> str:
+        """What happened, for the player (:func:`.world_view.play_caption`)."""
+        return play_caption(self.world, label, changed, outcome, after)
 
     def _view(self, connection: Connection, play: Row) -> dict[str, Any]:
         """The play as its player sees it, with a frame per step for the drawing."""
         rows = connection.execute(select(play_steps).where(play_steps.c.play_id == play.id)
                                   .order_by(play_steps.c.step)).all()
-        start = self.state_view(initial_state(self.world))
+        start = self.state_view(self.world.initial_state())
         frames = [{**start, "caption": None}]
         for row in rows:
-            frames.append({**self.state_view(decode_state(row.world_state)),
-                           "caption": play_caption(row.action, row.changed, row.examination,
-                                                   decode_state(row.world_state))})
+            after = decode_state(self.world, row.world_state)
+            frames.append({**self.state_view(after),
+                           "caption": self.caption(row.action, row.changed, row.examination,
+                                                   after)})
         return {"play": play.id, "steps": play.steps, "step_limit": play.step_limit,
                 "min_step_seconds": self.min_step_seconds,
                 "ended": play.state if play.state in ENDINGS else None,
-                "state": self.state_view(decode_state(play.world_state)),
+                "state": self.state_view(decode_state(self.world, play.world_state)),
                 "caption": frames[-1]["caption"], "frames": frames}
 
     # -- starting -------------------------------------------------------------------------
@@ -173,7 +140,7 @@ class PlayEngine:
         connection.execute(plays.insert().values(
             id=play_id, session_id=session_id, condition=condition, preview=preview,
             state="playing", steps=0, step_limit=self.step_limit,
-            world_state=encode_state(initial_state(self.world)), started_at=now,
+            world_state=encode_state(self.world.initial_state()), started_at=now,
             updated_at=now, design_sha256=self.journey.design.sha256))
         return connection.execute(select(plays).where(plays.c.id == play_id)).one()
 
@@ -209,17 +176,18 @@ class PlayEngine:
         if isinstance(number, bool) or not isinstance(number, int) or number < 1:
             raise Refused(400, f"step {number!r} is not valid; expected the step's number, "
                                "an integer from 1")
-        if label not in PLAY_LABELS:
-            raise Refused(400, f"action {label!r} is not an action of Pharmacy World; expected "
-                               "one of " + ", ".join(repr(lab) for lab in PLAY_LABELS))
-        action = PLAY_LABELS[label]
+        world = self.world
+        if not isinstance(label, str) or label not in self.labels:
+            raise Refused(400, f"action {label!r} is not an action of {world.name}; expected "
+                               "one of " + ", ".join(repr(lab) for lab in self.labels))
+        action = self.labels[label]
 
         def store(connection: Connection, session: Row) -> tuple[Any, Any, bool]:
             play = self._owned(connection, session_id, play_id)
             if number <= play.steps:
                 stored = self._step(connection, play_id, number)
-                sent = action_label(action, action_place(
-                    self.world, self._before(connection, play_id, number), action))
+                before = self._before(connection, play_id, number)
+                sent = world.action_label(action, world.action_place(before, action))
                 if stored.action != sent:
                     raise Refused(409, f"step {number} is already stored as "
                                        f"{stored.action!r}; a different action {sent!r} is "
@@ -233,25 +201,23 @@ class PlayEngine:
                                    f"{play.steps + 1}")
             now = now_iso()
             self._paced(number, play.updated_at, now)
-            before = decode_state(play.world_state)
-            place = None if before.inside < 0 else Building(before.inside)
-            if action not in actions_at(place):
-                where = f"inside the {place.title}" if place is not None else "outside"
+            before = decode_state(world, play.world_state)
+            place = world.place_of(before)
+            if action not in world.actions_at(place):
+                where = (f"inside the {world.place_names[place]}" if place is not None
+                         else "outside")
                 raise Refused(409, f"{label!r} is not available {where}; available here: "
-                              + ", ".join(action_label(a) for a in actions_at(place)))
-            condition = Condition(play.condition)
-            examination = None
-            succeeds = condition.exam_succeeds(before.examinations)
-            if is_examination(before, action):
-                examination = "success" if succeeds else "failure"
-            after = transition(self.world, before, action, exam_succeeds=succeeds)
+                              + ", ".join(world.action_label(a)
+                                          for a in world.actions_at(place)))
+            slot, outcome = outcome_slot(world, play.condition, before, action)
+            after = world.transition(before, action, slot)
             row = {"play_id": play_id, "step": number,
-                   "action": action_label(action, action_place(self.world, before, action)),
-                   "examination": examination, "changed": after != before,
+                   "action": world.action_label(action, world.action_place(before, action)),
+                   "examination": outcome, "changed": after != before,
                    "world_state": encode_state(after), "stored_at": now}
             statements = _statements()
             statements.insert_step.run(connection, row)
-            ended = ("home" if is_terminal(after)
+            ended = ("home" if world.is_terminal(after)
                      else "step_limit" if number >= play.step_limit else None)
             statements.update_play.run(connection, {
                 "play_id": play_id, "steps": number, "world_state": row["world_state"],
@@ -311,10 +277,10 @@ class PlayEngine:
                                f"in {wait:g} s", retry_after=wait)
 
     def _step_view(self, play, step) -> dict[str, Any]:
-        after = decode_state(step.world_state)
+        after = decode_state(self.world, step.world_state)
         return {"play": play.id, "step": step.step, "action": step.action,
                 "changed": bool(step.changed),
-                "caption": play_caption(step.action, bool(step.changed), step.examination,
+                "caption": self.caption(step.action, bool(step.changed), step.examination,
                                         after),
                 "state": self.state_view(after),
                 "ended": (play.state if play.state in ENDINGS and step.step == play.steps
@@ -335,9 +301,10 @@ class PlayEngine:
             return None
         return _statements().step.first(connection, {"play_id": play_id, "step": number})
 
-    def _before(self, connection: Connection, play_id: str, number: int) -> WorldState:
+    def _before(self, connection: Connection, play_id: str, number: int):
         previous = self._step(connection, play_id, number - 1)
-        return decode_state(previous.world_state) if previous else initial_state(self.world)
+        return (decode_state(self.world, previous.world_state) if previous
+                else self.world.initial_state())
 
 
 class _Statements(NamedTuple):

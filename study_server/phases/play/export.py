@@ -1,7 +1,8 @@
 """The finished plays of a study database, exported as replays (``quixote humans``).
 
-Every play that ended (at home, at the step limit, or given up; a play whose player left
-the study early counts as given up) becomes a replay of the ordinary format, re-simulated from its stored steps (:func:`replays.human_plays.replay_of_play`);
+Every play that ended (at the goal, at the step limit, or given up; a play whose player left
+the study early counts as given up) becomes a replay of the ordinary format, re-simulated
+from its stored steps in the scenario's world (the design's: :func:`replays.human_plays.replay_of_play`);
 the player is named by their pseudonym only. Preview plays (the researcher's walk-throughs)
 are left out unless asked for. Each play's entry in ``plays.json`` says how fast its fastest
 step came (``fastest_step_seconds``, by the server's clock, from the step before or the
@@ -44,6 +45,12 @@ def export_plays(engine: Engine, out_dir: str | Path, include_preview: bool = Fa
         fastest = min(play.step_seconds, default=None)
         pace = {"fastest_step_seconds": None if fastest is None else round(fastest, 3),
                 "too_fast": fastest is not None and fastest < min_step_seconds}
-        items.append((replay_of_play(play.labels, play.condition, agent, scenario,
-                                     created_at=created_at), play.outcome, pace))
+        try:
+            replay = replay_of_play(play.labels, play.condition, agent, scenario,
+                                    created_at=created_at)
+        except ValueError as error:
+            raise ValueError(f"play of {agent} ({play.condition}) is no play of "
+                             f"{scenario.world_map.name}: {error}; export it with its "
+                             "design (--config DESIGN) or its world (--world FILE)") from None
+        items.append((replay, play.outcome, pace))
     return write_plays(items, out_dir)

@@ -1,8 +1,9 @@
 """The play phase's routes: the JSON a player's browser reaches, and the researcher's view.
 
-``GET /api/play`` (the session's play: the map in the replay player's form, the state
-with the actions available here, a frame per step so far, and the caption of what
-happened; never the condition), ``POST /api/plays/<play>/steps`` (``{"step": n,
+``GET /api/play`` (the session's play in the design's world: the map in the replay
+player's form with each place's colour, the controls (the world's moves with their steps,
+going inside and outside), the state with the actions available here, a frame per step so
+far, and the caption of what happened; never the condition), ``POST /api/plays/<play>/steps`` (``{"step": n,
 "action": label}``; 200 only once stored), ``POST /api/plays/<play>/give-up``, and
 ``GET /researcher/plays.json`` (plays per condition and outcome, and every play).
 """
@@ -28,11 +29,13 @@ bp = Blueprint("play", __name__, template_folder="templates", static_folder="sta
 
 @bp.get("/api/play")
 def current_play():
-    """The session's play (``{"play": null}`` before the play phase) and the map."""
+    """The session's play (``{"play": null}`` before the play phase), the map and the
+    controls."""
     engine = play_engine(journey())
     with read_transaction(journey().engine) as connection:
         view = engine.current(connection, session_id())
-    return jsonify({**(view or {"play": None}), "map": engine.map_view()})
+    return jsonify({**(view or {"play": None}), "map": engine.map_view(),
+                    "controls": engine.controls()})
 
 
 @bp.post("/api/plays/<play_id>/steps")

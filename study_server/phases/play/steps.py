@@ -5,11 +5,14 @@ engine's (:class:`~study_server.phases.play.engine.PlayEngine`), run through the
 from __future__ import annotations
 
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Connection, Row, select
 
-from agents.world_map import WorldMap, load_map
+from agents.rules import pharmacy_world
+from agents.world import World
+from agents.world_file import load_world
 from study_server.journey_states import PhaseJourney
 from study_server.phases.play.engine import PlayEngine
 from study_server.phases.play.storage import plays
@@ -18,16 +21,17 @@ __all__ = ["enter", "play_engine", "status", "world"]
 
 
 @cache
-def world() -> WorldMap:
-    """The paper's map, read once."""
-    return load_map()
+def world(path: Path | None = None) -> World:
+    """The world of the world file at ``path`` on its own grid (None: Pharmacy World on the
+    paper's map), read once."""
+    return pharmacy_world() if path is None else load_world(path)
 
 
 def play_engine(journey: PhaseJourney) -> PlayEngine:
-    """The play engine of ``journey``'s study (the paper's map, the design's step limit and
-    least time between steps)."""
+    """The play engine of ``journey``'s study (the design's world, step limit and least
+    time between steps)."""
     settings = journey.design.phase_settings["play"]
-    return PlayEngine(world(), journey, step_limit=settings.step_limit,
+    return PlayEngine(world(journey.design.world), journey, step_limit=settings.step_limit,
                       min_step_seconds=settings.min_step_seconds)
 
 

@@ -1,7 +1,9 @@
 // The play page: the player runs the errand with the keyboard or the touch buttons. Every
 // step goes to the server, which applies the world's rules and answers with the new state
 // and a caption; the page only draws what the server says (with the replay player's
-// drawing). Steps are sent one at a time, in order, each with its number, so a retried
+// drawing), and knows no world: the places, their colours, what is carried and the labels
+// of the moves, of going inside and outside and of the actions available all come from the
+// server (GET /api/play), whatever world the study's design names. Steps are sent one at a time, in order, each with its number, so a retried
 // request is stored once. Each step is shown at least the design's min_step_seconds (the
 // least time between two steps that the server accepts: a person's pace, see
 // default_study.toml) before the next one is sent; keys pressed meanwhile wait their turn,
@@ -16,9 +18,13 @@
   const captionBox = document.getElementById("play-caption");
   const errorBox = document.getElementById("error");
   const actionsBox = document.getElementById("building-actions");
+  const pad = document.getElementById("pad");
   const enter = document.getElementById("enter");
-  const KEYS = {ArrowUp: "Move north", ArrowDown: "Move south", ArrowRight: "Move east",
-                ArrowLeft: "Move west"};
+  // An arrow key is the world's move with that step on the grid (y grows southwards).
+  const DIRECTIONS = {"0,-1": ["ArrowUp", "north", "\u2191"], "0,1": ["ArrowDown", "south", "\u2193"],
+                      "1,0": ["ArrowRight", "east", "\u2192"], "-1,0": ["ArrowLeft", "west", "\u2190"]};
+  let keys = {};
+  let controls = null;
   const MAX_QUEUED = 20;
   const MAX_TOO_SOON = 10;
   let map = null;
@@ -57,19 +63,51 @@
 
   function frame(view, caption) {
     return {x: view.x, y: view.y, inside: view.inside, inventory: view.inventory,
-            caption: caption};
+            carrying: view.carrying, caption: caption};
+  }
+
+  // The walking pad: one button per move of the world, the arrows where their steps point.
+  function buildPad() {
+    keys = {};
+    for (const button of pad.querySelectorAll("button.move")) { pad.removeChild(button); }
+    controls.moves.forEach((move) => {
+      const direction = DIRECTIONS[move.step.join(",")];
+      const button = document.createElement("button");
+      button.type = "button";
+      button.className = "move";
+      button.dataset.action = move.label;
+      button.setAttribute("aria-label", move.label);
+      if (direction) {
+        keys[direction[0]] = move.label;
+        button.dataset.direction = direction[1];
+        button.textContent = direction[2];
+      } else {
+        button.textContent = move.label;
+      }
+      pad.appendChild(button);
+    });
+  }
+
+  function doorLabel() {
+    return state.inside ? controls.exit : controls.enter;
+  }
+
+  function isWalking(label) {
+    return label === controls.enter || label === controls.exit ||
+      controls.moves.some((move) => move.label === label);
   }
 
   function draw() {
     window.ReplayPlayer.mount(stage, {format: "participant-replay", version: 1, map: map,
                                       steps: frames}, {captions: true, start: frames.length - 1});
     const caption = frames[frames.length - 1].caption;
-    captionBox.textContent = caption || "At home with nothing. Off you go!";
-    enter.dataset.action = state.inside ? "Go outside" : "Go inside";
-    enter.textContent = state.inside ? "Go outside" : "Go inside";
+    captionBox.textContent = caption || ((state.inside ? "Inside the " + state.inside : "Outside") +
+      ", carrying " + state.carrying + ". Off you go!");
+    enter.dataset.action = doorLabel() || "";
+    enter.textContent = doorLabel() || "";
+    enter.hidden = !doorLabel();
     while (actionsBox.firstChild) { actionsBox.removeChild(actionsBox.firstChild); }
-    state.available.filter((label) => !label.startsWith("Go ") && !label.startsWith("Move "))
-      .forEach((label, i) => {
+    buildingActions().forEach((label, i) => {
         const button = document.createElement("button");
         button.type = "button";
         button.dataset.action = label;
@@ -87,7 +125,7 @@
     for (const button of document.querySelectorAll(".play-controls button")) {
       button.disabled = true;
     }
-    const words = {home: "You are home with the drugs. Well done!",
+    const words = {home: "You have done the errand. Well done!",
                    step_limit: "That is the most steps a play may have.",
                    gave_up: "You stopped playing."};
     document.getElementById("play-result").textContent = words[ended] || "";
@@ -96,14 +134,14 @@
   }
 
   function buildingActions() {
-    return state.available.filter((label) => !label.startsWith("Go ") && !label.startsWith("Move "));
+    return state.available.filter((label) => !isWalking(label));
   }
 
   // A key pressed while earlier steps are still on their way is resolved when its turn
   // comes, against the state the server has answered by then: Enter goes inside or
   // outside, a number picks from the actions of the building the player will be in.
   function resolve(intent) {
-    if (intent.enter) { return state.inside ? "Go outside" : "Go inside"; }
+    if (intent.enter) { return doorLabel() || null; }
     if (intent.number) { return buildingActions()[intent.number - 1] || null; }
     return intent.label;
   }
@@ -175,8 +213,8 @@
     if (event.altKey || event.ctrlKey || event.metaKey) { return; }
     const onButton = document.activeElement && document.activeElement.tagName === "BUTTON";
     let intent = null;
-    if (KEYS[event.key]) {
-      intent = {label: KEYS[event.key]};
+    if (keys[event.key]) {
+      intent = {label: keys[event.key]};
     } else if (event.key === "Enter" && !onButton && state) {
       intent = {enter: true};
     } else if (/^[1-9]$/.test(event.key) && state) {
@@ -209,6 +247,10 @@
     const view = await call("GET", "/api/play");
     if (!view.play) { throw new Error("no play has been started for this session"); }
     map = view.map;
+    if (controls === null) {
+      controls = view.controls;
+      buildPad();
+    }
     playId = view.play;
     steps = view.steps;
     state = view.state;
