@@ -61,6 +61,34 @@ def replay_dir(tmp_path_factory) -> Path:
     return folder
 
 
+RESTAURANT = Path(__file__).resolve().parents[2] / "agents" / "data" / "worlds" / "restaurant.toml"
+"""Restaurant World's world file."""
+RESTAURANT_CORPORA = Path(__file__).resolve().parents[2] / "benchmarks" / "corpora" / "restaurant"
+
+
+def gold_events(story: dict) -> list[list[str]]:
+    """A written story's gold events with their sentences, ``Other`` left out and a step
+    told in several sentences in a row ("No table was free. We waited.") told once."""
+    events: list[list[str]] = []
+    for sentence in story["sentences"]:
+        if sentence["event"] != "Other" and (not events or events[-1][0] != sentence["event"]):
+            events.append([sentence["event"], sentence["text"]])
+    return events
+
+
+@pytest.fixture(scope="session")
+def restaurant_scenario(tmp_path_factory) -> Scenario:
+    """Restaurant World with the development restaurant corpus's gold stories and the
+    hand-made gold mapping."""
+    stories = tmp_path_factory.mktemp("restaurant-stories") / "gold_stories.jsonl"
+    written = [json.loads(line) for line in (RESTAURANT_CORPORA / "dev" / "plain" /
+                                             "stories.jsonl").read_text("utf-8").splitlines()]
+    stories.write_text("".join(json.dumps({"story": s["story"], "events": gold_events(s)})
+                               + "\n" for s in written), encoding="utf-8")
+    return Scenario(world_path=RESTAURANT, stories_path=stories,
+                    mapping_path=RESTAURANT_CORPORA / "gold_mapping.toml")
+
+
 @pytest.fixture(scope="session")
 def replay_files(replay_dir) -> dict[tuple[str, str], dict]:
     """``{(agent, condition): manifest entry}`` of the replay folder."""

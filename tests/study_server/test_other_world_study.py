@@ -14,7 +14,6 @@ import pytest
 
 from agents.policies import HumanPolicy, train_policy
 from agents.rollout import rollout
-from agents.scenario import Scenario
 from analysis.loading import load_answers
 from analysis.tables import count_choices, table1
 from quixote.cli import main
@@ -25,30 +24,13 @@ from study_server.design import DesignError, load_design
 
 ROOT = Path(__file__).resolve().parents[2]
 RESTAURANT = ROOT / "agents" / "data" / "worlds" / "restaurant.toml"
-CORPORA = ROOT / "benchmarks" / "corpora" / "restaurant"
-
-
-def gold_events(story: dict) -> list[list[str]]:
-    """A written story's gold events with their sentences, ``Other`` left out and a step
-    told in several sentences in a row ("No table was free. We waited.") told once."""
-    events: list[list[str]] = []
-    for sentence in story["sentences"]:
-        if sentence["event"] != "Other" and (not events or events[-1][0] != sentence["event"]):
-            events.append([sentence["event"], sentence["text"]])
-    return events
 
 
 @pytest.fixture(scope="module")
-def restaurant_replays(tmp_path_factory) -> Path:
+def restaurant_replays(tmp_path_factory, restaurant_scenario) -> Path:
     """Replays of every agent x condition in Restaurant World."""
     folder = tmp_path_factory.mktemp("restaurant")
-    stories = folder / "gold_stories.jsonl"
-    written = [json.loads(line) for line in
-               (CORPORA / "dev" / "plain" / "stories.jsonl").read_text("utf-8").splitlines()]
-    stories.write_text("".join(json.dumps({"story": s["story"], "events": gold_events(s)})
-                               + "\n" for s in written), encoding="utf-8")
-    scenario = Scenario(world_path=RESTAURANT, stories_path=stories,
-                        mapping_path=CORPORA / "gold_mapping.toml")
+    scenario = restaurant_scenario
     policies = {"quixote": train_policy(scenario, "quixote", solver="exact"),
                 "baseline": train_policy(scenario, "baseline", solver="exact"),
                 "human": HumanPolicy(scenario.story_mdp)}
