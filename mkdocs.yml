@@ -36,7 +36,7 @@ nav:
   - Stories, the tree, and the agents: stories-and-agents.md
   - Replays: replays.md
   - Run a study: run-a-study.md
-  - People play Pharmacy World: play.md
+  - People play the errand: play.md
   - The workbench: workbench.md
   - Analysis: analysis.md
   - Robustness: robustness.md

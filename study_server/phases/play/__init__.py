@@ -1,14 +1,16 @@
-"""The play phase: the participant plays Pharmacy World themself (:mod:`.engine`).
+"""The play phase: the participant plays the design's world themself (:mod:`.engine`).
 
 State ``playing``. On arrival the play is started and its condition assigned (balanced
 across players); the participant walks and acts with the keyboard or touch buttons, every
-step applied and stored by the server; the play ends at home with drugs, at the step limit,
+step applied and stored by the server in the design's world (``study.world``, default
+Pharmacy World); the play ends at the world's goal, at the step limit,
 or when the player gives up, and that step moves the participant on (to the comparisons
 when the play comes first, else to the end). Listed before or after ``comparisons`` in
 ``[study] phases``, or alone for a play-only study; the paper's default design leaves it out.
 Its design section is ``[play]`` (the text above the game, its consent paragraph, the step
 limit, the least time between two steps); it stores the tables ``plays`` and ``play_steps`` (schema version 4, :mod:`.storage`);
-its page is ``play/page.html`` with ``static/play.js``; its steps are :mod:`.steps`, its
+its page is ``play/page.html`` with ``static/play.js``, drawn from what the server sends of
+the world (:mod:`.world_view`); its steps are :mod:`.steps`, its
 routes :mod:`.routes`; ``quixote humans`` (:mod:`.cli`) exports the plays as replays
 (:mod:`.export`).
 """

@@ -1,4 +1,4 @@
-"""The play phase's storage: its tables ``plays`` (a participant playing Pharmacy World) and
+"""The play phase's storage: its tables ``plays`` (a participant playing the design's world) and
 ``play_steps`` (each acknowledged step of a play, once; schema version 4), and the finished
 plays read back with the time each step took by the server's clock (for ``quixote
 humans``: :mod:`.export`)."""
@@ -23,14 +23,15 @@ plays = Table(
     Column("id", String(32), primary_key=True, doc="opaque token naming the play"),
     Column("session_id", String(32), ForeignKey("sessions.id"), nullable=False, unique=True),
     Column("condition", String(2), nullable=False, index=True,
-           doc="C1-C3, assigned by the server; forces the examinations' outcomes"),
+           doc="C1-C3, assigned by the server; fixes the uncertain outcomes"),
     Column("preview", Boolean, nullable=False),
     Column("state", String(16), nullable=False,
-           doc="playing, then home, step_limit or gave_up"),
+           doc="playing, then home (the world's goal), step_limit or gave_up"),
     Column("steps", Integer, nullable=False, doc="acknowledged steps so far"),
     Column("step_limit", Integer, nullable=False),
     Column("world_state", String(64), nullable=False,
-           doc="the world state after the last step (agents.rules.WorldState, comma-joined)"),
+           doc="the world state after the last step (the world's state fields as "
+               "integers, comma-joined)"),
     Column("started_at", String(32), nullable=False),
     Column("updated_at", String(32), nullable=False),
     Column("ended_at", String(32), nullable=True),
@@ -42,7 +43,8 @@ play_steps = Table(
     Column("play_id", String(32), ForeignKey("plays.id"), primary_key=True),
     Column("step", Integer, primary_key=True, doc="1-based, the client's step number"),
     Column("action", String(40), nullable=False, doc="the full label, e.g. 'Go inside Bank'"),
-    Column("examination", String(8), nullable=True, doc="success or failure"),
+    Column("examination", String(8), nullable=True,
+           doc="the uncertain outcome, success or failure (the step's action is uncertain)"),
     Column("changed", Boolean, nullable=False),
     Column("world_state", String(64), nullable=False, doc="the world state after the step"),
     Column("stored_at", String(32), nullable=False),
