@@ -13,15 +13,14 @@ byte for byte.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from agents.story_learning.drawing import FORMATS, GraphOutline, draw_outline
 from agents.story_learning.learned_graph import LearnedPlotGraph
-from agents.story_learning.worker_process import ClosedOnExit, WorkerProcess, serve
+from agents.story_learning.worker_process import ClosedOnExit, WorkerProcess
 
-__all__ = ["DrawingProcess", "PendingPictures", "main"]
+__all__ = ["DrawingProcess", "PendingPictures"]
 
 
 @dataclass(frozen=True)
@@ -35,33 +34,27 @@ class PendingPictures:
 
 class DrawingProcess(ClosedOnExit):
     """:func:`~agents.story_learning.drawing.draw_outline` of every format of ``formats`` in
-    one child process (:func:`main` of this module), started (and importing matplotlib) at
-    construction. ``close`` ends it (also a context manager)."""
+    one child process (a :class:`~agents.story_learning.worker_process.WorkerProcess`),
+    started (and importing matplotlib) at construction. ``close`` ends it (also a context
+    manager)."""
 
     def __init__(self, formats: Sequence[str] = FORMATS) -> None:
         for fmt in formats:
             if fmt not in FORMATS:
                 raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
         self.formats = tuple(formats)
-        self._worker = WorkerProcess(__name__, "the plot graph's drawing")
+        self._worker = WorkerProcess(_import_matplotlib, "the plot graph's drawing")
 
     def submit(self, graph: LearnedPlotGraph) -> PendingPictures:
-        """Send ``graph``'s outline to the child now; return its pictures, pending. One
-        graph at a time."""
-        pending = self._worker.submit((GraphOutline.of(graph), self.formats))
-        return PendingPictures(self.formats, functools.cache(pending))
+        """Send ``graph``'s outline to the child now; return its pictures, pending."""
+        pending = self._worker.submit(draw_outline, GraphOutline.of(graph), self.formats)
+        return PendingPictures(self.formats, pending)
 
     def close(self) -> None:
         self._worker.close()
 
 
-def main() -> None:
-    """A child: import matplotlib, then draw each (outline, formats) sent."""
-    serve(_drawer)
-
-
-def _drawer() -> Callable[[tuple], dict[str, bytes]]:
+def _import_matplotlib() -> None:
+    """The child's start: what drawing imports, loaded before the first graph comes."""
     import matplotlib.figure  # noqa: F401 -- now, while the parent parses
     import matplotlib.patches  # noqa: F401
-
-    return lambda request: draw_outline(*request)

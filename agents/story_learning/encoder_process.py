@@ -10,7 +10,9 @@ they are encoded, and the embeddings come back through a pipe. The encoder, its 
 and its vectors are those of :class:`~agents.story_learning.sentence_vectors.SentenceEncoder`,
 unchanged. Its threads of torch sleep as soon as a batch's matrix products are done
 (OpenMP's passive wait policy, unless the environment sets one): by default they spin for a
-while, waiting for more work, on the core this process needs.
+while, waiting for more work, on the core this process needs. The child sets the policy
+before it imports torch (it is forked from a server that never loaded torch, see
+:mod:`~agents.story_learning.worker_process`), and OpenMP reads it when torch loads it.
 
 A server, which keeps the encoder loaded between requests, loads it in its own process
 instead (:func:`~agents.story_learning.sentence_vectors.load_sentence_encoder`).
@@ -18,6 +20,7 @@ instead (:func:`~agents.story_learning.sentence_vectors.load_sentence_encoder`).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 import warnings
@@ -31,22 +34,22 @@ from agents.story_learning.sentence_vectors import (
     SentenceEncoder,
     without_encoder_warning,
 )
-from agents.story_learning.worker_process import ClosedOnExit, WorkerProcess, serve
+from agents.story_learning.worker_process import ClosedOnExit, WorkerProcess
 
-__all__ = ["EncoderProcess", "main", "start_sentence_encoder"]
+__all__ = ["EncoderProcess", "start_sentence_encoder"]
 
 
 class EncoderProcess(ClosedOnExit):
     """:class:`~agents.story_learning.sentence_vectors.SentenceEncoder` in a child process
-    (:func:`main` of this module, a :class:`~agents.story_learning.worker_process.WorkerProcess`),
-    started (and loading the model) at construction. ``encode`` waits for it (``submit``
-    sends the texts and waits later); ``close`` ends it (also a context manager)."""
+    (a :class:`~agents.story_learning.worker_process.WorkerProcess`), started (and loading the
+    model) at construction. ``encode`` waits for it (``submit`` sends the texts and waits
+    later); ``close`` ends it (also a context manager)."""
 
     name = "minilm"
 
     def __init__(self) -> None:
-        self._worker = WorkerProcess(__name__, "the sentence encoder", env={
-            "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "PASSIVE")})
+        self._worker = WorkerProcess(_load_encoder, "the sentence encoder",
+                                     os.environ.get("OMP_WAIT_POLICY", "PASSIVE"))
 
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """Unit vectors, one row per text (as ``SentenceEncoder.encode``)."""
@@ -54,8 +57,8 @@ class EncoderProcess(ClosedOnExit):
 
     def submit(self, texts: Sequence[str]) -> Callable[[], np.ndarray]:
         """Send ``texts`` now and return the function that waits for their vectors: the
-        child encodes while this process does other work. One request at a time."""
-        answer = self._worker.submit(list(texts))
+        child encodes while this process does other work."""
+        answer = self._worker.submit(_encode, list(texts))
 
         def vectors() -> np.ndarray:
             kind, value = answer()
@@ -70,19 +73,29 @@ class EncoderProcess(ClosedOnExit):
         self._worker.close()
 
 
-def main() -> None:
-    """The child: load the encoder, then answer each list of texts with its vectors."""
-    serve(_loaded_encoder)
-
-
-def _loaded_encoder() -> Callable[[list[str]], tuple]:
+@functools.cache
+def _loaded_encoder() -> SentenceEncoder | str:
+    """The child's encoder, loaded once for all its requests; or why it could not load."""
     encoder = SentenceEncoder()
     try:
-        encoder.model  # noqa: B018 -- load now, while the parent parses
+        encoder.model  # noqa: B018 -- load now
     except ValueError as error:  # the extra, or a file that is not the pinned one
-        unloaded = str(error)
-        return lambda _texts: ("unloaded", unloaded)
-    return lambda texts: ("vectors", encoder.encode(texts))
+        return str(error)
+    return encoder
+
+
+def _load_encoder(wait_policy: str) -> None:
+    """The child's start: the policy OpenMP reads when torch loads it, then the encoder."""
+    os.environ["OMP_WAIT_POLICY"] = wait_policy
+    _loaded_encoder()
+
+
+def _encode(texts: list[str]) -> tuple[str, np.ndarray | str]:
+    """In the child: ("vectors", the texts' vectors), or ("unloaded", why not)."""
+    encoder = _loaded_encoder()
+    if isinstance(encoder, str):
+        return "unloaded", encoder
+    return "vectors", encoder.encode(texts)
 
 
 def start_sentence_encoder(name: str = "minilm") -> EncoderProcess | None:
@@ -98,6 +111,3 @@ def start_sentence_encoder(name: str = "minilm") -> EncoderProcess | None:
         return None
     return EncoderProcess()
 
-
-if __name__ == "__main__":
-    main()

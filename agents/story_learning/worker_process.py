@@ -1,24 +1,34 @@
-"""A child interpreter that answers requests, so that slow work runs beside this process.
+"""A child process that loads its libraries once and answers requests, so that slow work
+runs beside this process.
 
-:class:`WorkerProcess` starts ``python -c`` running a module's ``main``, which calls
-:func:`serve` with what loads its libraries and answers; ``submit`` sends a request and returns the function that
-waits for its answer. The two talk through the child's standard input and output, one
-pickled request or reply at a time; the child's own prints go to standard error. An
-exception in the child comes back as a :class:`RuntimeError` naming it, and a child that
-died (or never started) as a :class:`RuntimeError` with its exit code, not as a hang.
+:class:`WorkerProcess` is a :class:`~concurrent.futures.ProcessPoolExecutor` of one process,
+started at construction: the child runs ``prepare`` (importing what its answers need) while
+this process goes on, then each ``submit(function, *args)`` is run there and returns the
+function that waits for its answer. An exception in the child comes back as a
+:class:`RuntimeError` naming it (the child's own traceback as its cause), and a child that
+died, or whose ``prepare`` failed, as a :class:`RuntimeError` saying it ended, not as a hang.
+
+The child is forked from the ``forkserver`` context's server, never from this process: this
+process may hold threads (torch's, Dask's) that a fork would copy half-way, and the server
+is a small interpreter with none. Against ``spawn`` it is measured: a child that had imported
+torch ended in 0.28 to 0.51 s under ``spawn`` (its interpreter unloads every library on the
+way out, and this process waits for it) and in 0.013 s under ``forkserver`` (its children
+leave with ``os._exit``), while the first answer of a child that imports nothing came after
+0.073 s under ``spawn`` and 0.081 s under ``forkserver`` (the server is started once per
+process; median of three fresh interpreters, load average 1.5 to 2 on two cores).
 """
 
 from __future__ import annotations
 
-import contextlib
+import functools
+import multiprocessing
 import os
-import pickle
-import subprocess
-import sys
 from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Self
 
-__all__ = ["ClosedOnExit", "WorkerProcess", "serve"]
+__all__ = ["ClosedOnExit", "WorkerProcess"]
 
 
 class ClosedOnExit:
@@ -35,86 +45,50 @@ class ClosedOnExit:
 
 
 class WorkerProcess(ClosedOnExit):
-    """The child ``main()`` of ``module``, started at construction; ``what`` names it in
-    errors ("the sentence encoder"). ``env``: variables added to this process's for it.
-    ``close`` ends it (also a context manager)."""
+    """A child process running ``prepare(*args)`` from construction on; ``what`` names it in
+    errors ("the sentence encoder"). ``prepare`` and every function submitted must be
+    importable by name (a module's function), as :mod:`pickle` sends them. ``close`` ends it
+    (also a context manager)."""
 
-    def __init__(self, module: str, what: str, env: dict[str, str] | None = None) -> None:
+    def __init__(self, prepare: Callable[..., object], what: str, *args: object) -> None:
         self.what = what
-        # The child imports from this process's own path, in its order: the same code (a
-        # checkout, or the installed package) whoever started this one and from where.
-        start = (f"import sys; sys.path[:] = {list(sys.path)!r}; "
-                 f"from {module} import main; main()")
-        self._process: subprocess.Popen | None = subprocess.Popen(
-            [sys.executable, "-c", start], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-            env={**os.environ, **(env or {})})
-        self._pending = False
+        self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
+            max_workers=1, mp_context=multiprocessing.get_context("forkserver"),
+            initializer=prepare, initargs=args)
+        # The pool starts its process at the first request: this one starts it now.
+        self._started = self._pool.submit(os.getpid)
 
-    def submit(self, request: object) -> Callable[[], object]:
-        """Send ``request`` now; return the function that waits for the child's answer. One
-        request at a time: the next is sent once this one is answered."""
-        if self._process is None:
+    @property
+    def pid(self) -> int:
+        """The child's process id (waits for it to have prepared)."""
+        return self._answer(self._started)
+
+    def submit(self, function: Callable[..., object], *args: object) -> Callable[[], object]:
+        """Send ``function(*args)`` to the child now; return the function that waits for its
+        value (the same value each time it is called). Requests are answered in order."""
+        if self._pool is None:
             raise ValueError(f"{self.what}'s process has been closed")
-        if self._pending:
-            raise ValueError(f"{self.what}'s process has a request unanswered")
         try:
-            pickle.dump(request, self._process.stdin)
-            self._process.stdin.flush()
-        except OSError as error:
+            future = self._pool.submit(function, *args)
+        except BrokenProcessPool as error:
             raise self._ended() from error
-        self._pending = True
-        return self._answer
+        return functools.partial(self._answer, future)
 
-    def _answer(self) -> object:
-        if not self._pending or self._process is None:
-            raise ValueError(f"{self.what}'s process has no request to answer")
-        try:
-            kind, value = pickle.load(self._process.stdout)
-        except (EOFError, OSError) as error:
+    def _answer(self, future: Future) -> object:
+        error = future.exception()  # waits for it
+        if isinstance(error, BrokenProcessPool):
             raise self._ended() from error
-        finally:
-            self._pending = False
-        if kind == "error":
-            raise RuntimeError(f"{self.what} failed: {value}")
-        return value
+        if error is not None:
+            raise RuntimeError(f"{self.what} failed: {type(error).__name__}: {error}") \
+                from error
+        return future.result()
 
     def _ended(self) -> RuntimeError:
-        try:  # its pipes close a moment before its exit code can be read
-            code = self._process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            code = None
-        return RuntimeError(f"{self.what}'s process ended (exit code {code}); see its "
-                            "error above")
+        return RuntimeError(f"{self.what}'s process ended; see its error above")
 
     def close(self) -> None:
-        if self._process is None:
+        """End the child once its current request is answered; the rest are dropped."""
+        if self._pool is None:
             return
-        # It holds nothing to save, and a clean exit would unload its libraries for a
-        # second or two.
-        self._process.kill()
-        self._process.wait()
-        for stream in (self._process.stdin, self._process.stdout):
-            with contextlib.suppress(OSError):
-                stream.close()
-        self._process = None
-
-
-def serve(prepare: Callable[[], Callable[[object], object]]) -> None:
-    """The child's loop: ``prepare()`` loads what the answers need and returns the function
-    that answers a request; each pickled request on standard input is answered with it until
-    the input closes (an exception is sent back as its type and message)."""
-    replies = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
-    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # a library's print stays off the replies
-    requests = sys.stdin.buffer
-    answer = prepare()
-    while True:
-        try:
-            request = pickle.load(requests)
-        except EOFError:
-            return
-        try:
-            reply: tuple = ("value", answer(request))
-        except Exception as error:  # noqa: BLE001 (it is the parent's to raise)
-            reply = ("error", f"{type(error).__name__}: {error}")
-        pickle.dump(reply, replies)
-        replies.flush()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None

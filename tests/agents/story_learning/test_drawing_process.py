@@ -3,6 +3,7 @@ child, a failure in the child raised here, closed for good; and through the pipe
 draws the formats the child does not."""
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -21,15 +22,15 @@ def graph():
 def test_the_child_draws_the_same_bytes_as_this_process(graph):
     expected = draw_plot_graph_formats(graph)
     with DrawingProcess() as painter:
-        child = painter._worker._process
+        child = painter._worker.pid
         pending = painter.submit(graph)
         assert pending.formats == ("png", "svg")
         pictures = pending.wait()
         assert painter.submit(graph).wait() == pictures  # a second graph, the same child
-        assert child.poll() is None and child.pid != os.getpid()
+        assert Path(f"/proc/{child}").exists() and child != os.getpid()
     assert set(pictures) == {"png", "svg"}
     assert pictures == expected
-    assert child.poll() is not None  # closed: the child has ended
+    assert not Path(f"/proc/{child}").exists()  # closed: the child has ended
     with pytest.raises(ValueError, match="has been closed"):
         painter.submit(graph)
 
@@ -42,7 +43,7 @@ def test_the_outline_draws_what_the_graph_draws(graph):
 def test_a_failure_in_the_child_is_raised_here(graph):
     with DrawingProcess(("svg",)) as painter:
         outline = GraphOutline.of(graph)
-        wait = painter._worker.submit((outline, ("gif",)))
+        wait = painter._worker.submit(draw_outline, outline, ("gif",))
         with pytest.raises(RuntimeError, match="the plot graph's drawing failed: "
                                                "ValueError: picture format 'gif'"):
             wait()

@@ -1,6 +1,7 @@
 """The sentence encoder of the ``embed`` extra: the upstream model's files, checked; names masked;
 paraphrases close; the clustering's fallback without it."""
 
+import os
 import shutil
 import warnings
 from dataclasses import replace
@@ -126,13 +127,16 @@ def test_the_vectors_are_the_reference_runners(encoder):
 
 
 def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
+    from pathlib import Path
+
     from agents.story_learning.encoder_process import start_sentence_encoder
 
     texts = ["Someone paid for the medicine.", "", "He walked home."]
     with start_sentence_encoder("minilm") as process:
         np.testing.assert_allclose(process.encode(texts), encoder.encode(texts), atol=1e-6)
-        child = process._worker._process
-    assert child.poll() is not None  # closed: the child has ended
+        child = process._worker.pid
+        assert Path(f"/proc/{child}").exists()
+    assert not Path(f"/proc/{child}").exists()  # closed: the child has ended
     with pytest.raises(ValueError, match="has been closed"):
         process.encode(texts)
     assert start_sentence_encoder("none") is None
@@ -141,8 +145,6 @@ def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
 @pytest.mark.parametrize(("set_by_user", "expected"), [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
 def test_the_encoder_process_lets_its_threads_sleep_unless_the_environment_says(
         monkeypatch, set_by_user, expected):
-    from pathlib import Path
-
     from agents.story_learning.encoder_process import EncoderProcess
 
     if set_by_user is None:
@@ -150,9 +152,9 @@ def test_the_encoder_process_lets_its_threads_sleep_unless_the_environment_says(
     else:
         monkeypatch.setenv("OMP_WAIT_POLICY", set_by_user)
     with EncoderProcess() as process:
-        assert process.encode(["He paid."]).shape == (1, 384)  # loaded: its exec is over
-        environ = Path(f"/proc/{process._worker._process.pid}/environ").read_bytes()
-    assert f"OMP_WAIT_POLICY={expected}".encode() in environ.split(b"\0")
+        assert process.encode(["He paid."]).shape == (1, 384)  # loaded: torch has read it
+        # what OpenMP read when the child's torch loaded it (the child set it before)
+        assert process._worker.submit(os.getenv, "OMP_WAIT_POLICY")() == expected
 
 
 def test_the_encoder_process_warns_like_the_encoder_when_the_extra_is_missing(monkeypatch):
