@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from analysis.loading import without_preview
 from analysis.order_effect import shown_side_chosen
@@ -59,9 +60,11 @@ def sign_flip_pvalue(differences: np.ndarray, permutations: int = 10000,
                      rng: np.random.Generator | int | None = 0) -> tuple[float, str]:
     """Two-sided p-value of ``sum(differences) = 0`` by flipping participants' signs.
 
-    Exact (every one of the ``2^m`` flips of the ``m`` non-zero differences) when that is
-    at most ``permutations``; otherwise ``permutations`` random flips, with the observed
-    flip counted (``(1 + hits) / (1 + permutations)``, never 0).
+    scipy's :func:`~scipy.stats.permutation_test` of ``|sum|`` over sign flips (its
+    one-sample ``samples`` permutations): exact (every one of the ``2^m`` flips of the ``m``
+    non-zero differences) when that is at most ``permutations``; otherwise ``permutations``
+    random flips, with the observed flip counted (``(1 + hits) / (1 + permutations)``, never
+    0). The zeros are left out first: their flips change no sum, only how many there are.
 
     Examples
     --------
@@ -72,21 +75,19 @@ def sign_flip_pvalue(differences: np.ndarray, permutations: int = 10000,
     values = values[values != 0]
     if values.size == 0:
         return 1.0, "exact"
-    observed = abs(values.sum())
-    slack = 1e-9 * max(1.0, float(np.abs(values).sum()))
-    m = values.size
-    if m <= 62 and 2 ** m <= permutations:
-        codes = np.arange(2 ** m, dtype=np.int64)[:, None] >> np.arange(m)
-        signs = 1 - 2 * (codes & 1)
-        sums = np.abs(signs @ values)
-        return float(np.mean(sums >= observed - slack)), "exact"
-    generator = np.random.default_rng(rng)
-    hits = 0
-    for start in range(0, permutations, 4096):
-        size = min(4096, permutations - start)
-        signs = generator.choice(np.array([-1.0, 1.0]), size=(size, m))
-        hits += int(np.sum(np.abs(signs @ values) >= observed - slack))
-    return (1 + hits) / (1 + permutations), f"{permutations} random flips"
+    exact = 2 ** values.size <= permutations  # as scipy decides
+    method = "exact" if exact else f"{permutations} random flips"
+    if values.size == 1:  # both flips are as extreme (scipy wants two observations)
+        return 1.0, method
+    result = stats.permutation_test(
+        (values,), _absolute_sum, permutation_type="samples", vectorized=True,
+        n_resamples=permutations, alternative="greater", batch=4096,
+        rng=np.random.default_rng(rng))
+    return float(result.pvalue), method
+
+
+def _absolute_sum(values: np.ndarray, axis: int) -> np.ndarray:
+    return np.abs(values.sum(axis=axis))
 
 
 def _test(scope: str, per_participant: pd.DataFrame, permutations: int,

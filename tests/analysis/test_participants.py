@@ -43,6 +43,52 @@ def test_random_flips_approximate_the_exact_pvalue():
     assert abs(approximate - exact) < 4 * math.sqrt(exact * (1 - exact) / 20_000) + 1e-4
 
 
+def hand_written_sign_flip_pvalue(differences, permutations, rng):
+    """The sign-flip test as this project wrote it before it used scipy's permutation_test."""
+    values = np.asarray(differences, dtype=float)
+    values = values[values != 0]
+    if values.size == 0:
+        return 1.0, "exact"
+    observed = abs(values.sum())
+    slack = 1e-9 * max(1.0, float(np.abs(values).sum()))
+    m = values.size
+    if m <= 62 and 2 ** m <= permutations:
+        codes = np.arange(2 ** m, dtype=np.int64)[:, None] >> np.arange(m)
+        signs = 1 - 2 * (codes & 1)
+        return float(np.mean(np.abs(signs @ values) >= observed - slack)), "exact"
+    generator = np.random.default_rng(rng)
+    hits = 0
+    for start in range(0, permutations, 4096):
+        size = min(4096, permutations - start)
+        signs = generator.choice(np.array([-1.0, 1.0]), size=(size, m))
+        hits += int(np.sum(np.abs(signs @ values) >= observed - slack))
+    return (1 + hits) / (1 + permutations), f"{permutations} random flips"
+
+
+@pytest.mark.parametrize("comparison", ["baseline", "human"])
+def test_scipy_s_permutation_test_gives_the_hand_written_flips(rows, comparison):
+    """On the paper's answers (one participant's d each, per comparison): the same exact
+    p-values to 1e-12 on every prefix small enough to enumerate, and random flips that
+    agree within their Monte Carlo error on the whole."""
+    answers = pd.DataFrame(rows)
+    answers = answers[(answers["preview"] == "false") & (answers["comparison"] == comparison)]
+    per = answers.assign(d=(answers["choice"] == "quixote").astype(int)
+                         - (answers["choice"] == "other").astype(int))
+    differences = per.groupby(["condition", "participant"])["d"].sum().to_numpy()
+    assert len(differences) > 40 and np.count_nonzero(differences) > 14
+    for size in range(1, 40):
+        prefix = differences[:size]
+        new = participant_tests.sign_flip_pvalue(prefix, 10_000)
+        old = hand_written_sign_flip_pvalue(prefix, 10_000, 0)
+        assert new[1] == old[1]
+        if new[1] == "exact":
+            assert new[0] == pytest.approx(old[0], rel=1e-12, abs=1e-15)
+    new, method = participant_tests.sign_flip_pvalue(differences, 20_000, rng=3)
+    old, _ = hand_written_sign_flip_pvalue(differences, 20_000, 3)
+    assert method == "20000 random flips"
+    assert abs(new - old) < 4 * math.sqrt(2 * old * (1 - old) / 20_000) + 2e-4
+
+
 def leaning_studies(correlation: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Per study and participant: answers choosing the first and the second replay, of three.
 
