@@ -110,22 +110,25 @@ class PlotGraph:
 def reachability(edges: Iterable[tuple[str, str]],
                  names: Sequence[str] | None = None) -> tuple[list[str], np.ndarray]:
     """The nodes (``names``, default: those of ``edges``, sorted) and the boolean matrix
-    ``reach[i, j]``: there is a path from node i to node j along ``edges``. Computed by
-    squaring the adjacency matrix until it stops growing (a few matrix products), not by a
-    walk from every node: the story learner asks for it once per link it breaks, on graphs
-    of hundreds of events."""
+    ``reach[i, j]``: there is a path from node i to node j along ``edges`` (``reach[i, i]``
+    only around a cycle). scipy's :func:`~scipy.sparse.csgraph.shortest_path`, a
+    breadth-first search from every node in compiled code: the story learner asks for it
+    once per link it breaks, on graphs of hundreds of events (300 events: 0.7 to 7 ms)."""
+    # scipy.sparse takes 0.2 s to import, and most readers of plot graphs never ask this
+    from scipy.sparse import csgraph
+
     edges = list(edges)
     names = sorted({n for edge in edges for n in edge}) if names is None else list(names)
     index = {name: i for i, name in enumerate(names)}
-    reach = np.zeros((len(names), len(names)), dtype=bool)
+    size = len(names)
+    adjacency = np.zeros((size, size), dtype=bool)
     if edges:
-        reach[[index[a] for a, _ in edges], [index[b] for _, b in edges]] = True
-    while True:
-        paths = reach.astype(np.float32)
-        grown = reach | (paths @ paths > 0)
-        if np.array_equal(grown, reach):
-            return names, reach
-        reach = grown
+        adjacency[[index[a] for a, _ in edges], [index[b] for _, b in edges]] = True
+    reach = np.isfinite(csgraph.shortest_path(adjacency, unweighted=True))
+    np.fill_diagonal(reach, False)  # its distance 0 is no path: a node reaches itself
+    reach[np.diag_indices(size)] = (adjacency.diagonal()  # by a loop of one link
+                                    | (adjacency & reach.T).any(axis=1))  # or of more
+    return names, reach
 
 
 def transitive_closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:

@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import numpy as np
 import pytest
 from scipy.stats import binom
 from sklearn.metrics import mutual_info_score
 
 from agents.stories import load_corpus, load_plot_graph
+from agents.stories.plot_graph import reachability
 from agents.story_learning.ordering import (
     closure,
     learn_exclusions,
@@ -187,3 +189,33 @@ def test_a_chain_contradicted_by_its_ends_is_broken_like_a_cycle():
     # Told in the chain's order, the ends confirm it and every link stays.
     assert learn_precedence(_sequences(*chain, *["A C"] * 10)) == {("A", "B"), ("B", "C"),
                                                                     ("A", "C")}
+
+
+def _squared_reachability(edges, names):
+    """Reachability as this project computed it before scipy's csgraph: the adjacency matrix
+    squared until it stops growing."""
+    index = {name: i for i, name in enumerate(names)}
+    reach = np.zeros((len(names), len(names)), dtype=bool)
+    for a, b in edges:
+        reach[index[a], index[b]] = True
+    while True:
+        paths = reach.astype(np.float32)
+        grown = reach | (paths @ paths > 0)
+        if np.array_equal(grown, reach):
+            return reach
+        reach = grown
+
+
+def test_csgraph_reachability_is_the_squared_adjacency_s_on_the_shipped_graphs():
+    """Every pair told together in the shipped corpus (cycles everywhere), the links learned
+    from it, and the shipped plot graph's precedence: the same matrix, loops included."""
+    sequences = {str(i): _told_twice_apart(s.names) for i, s in enumerate(load_corpus())}
+    told_together = set(precedence_links(sequences))
+    learned = learn_precedence(sequences)
+    shipped = load_plot_graph().precedence
+    for edges in (told_together, learned, shipped, {("a", "a"), ("a", "b")}, set()):
+        names, reach = reachability(edges)
+        assert names == sorted({n for edge in edges for n in edge})
+        np.testing.assert_array_equal(reach, _squared_reachability(edges, names))
+    names, reach = reachability(told_together)
+    assert reach.diagonal().any() and not reachability(learned)[1].diagonal().any()
