@@ -2,7 +2,9 @@
 
 The shipped default (``default_study.toml`` beside this module) is the paper's study except
 that assignment is ``balanced``. A bad file is refused with one line per bad field, each
-naming the field, quoting the bad value and saying what was expected.
+``FILE: line N: FIELD: ...`` as a world file's, quoting the bad value and saying what was
+expected: the study's own sections are checked against ``design.schema.json``
+(:mod:`study_server.design_schema`), each phase's sections by that phase's validators.
 """
 
 from __future__ import annotations
@@ -14,15 +16,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from agents.toml_lines import KeyLines, key_lines
 from agents.world_file import load_world_rules
-from analysis.answers_schema import (
-    COMPARISON_AGENTS,
-    COMPARISONS,
-    CONDITIONS,
-    PUBLISHED_AGENT_PATTERN,
-    is_comparison_agent,
-)
-from study_server.design_checks import BOOLEAN, TEXT, choice, positive_number
+from analysis.answers_schema import COMPARISON_AGENTS, COMPARISONS, PUBLISHED_AGENT_PATTERN
+from study_server.design_schema import read_design_schema, refusal, schema_errors
 from study_server.journey_states import PHASES, Validator
 from study_server.phases.registry import load_phase
 
@@ -97,78 +94,9 @@ class StudyDesign:
         return self.redirect_url.replace("{code}", code) if self.redirect_url else None
 
 
-def _agent_list(value: Any) -> bool:
-    return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(is_comparison_agent(v) for v in value))
-
-
-def _condition_list(value: Any) -> bool:
-    return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(v in CONDITIONS for v in value))
-
-
-def _phase_list(value: Any) -> bool:
-    return (isinstance(value, list) and len(value) >= 1 and len(set(value)) == len(value)
-            and all(v in PHASES for v in value))
-
-
-def _redirect(value: Any) -> bool:
-    return isinstance(value, str) and (value == "" or (
-        value.startswith(("https://", "http://")) and "{code}" in value))
-
-
-_FIELDS: dict[str, dict[str, Validator]] = {
-    "study": {
-        "title": TEXT,
-        "phases": (_phase_list, "a non-empty list of distinct phases from "
-                   + ", ".join(repr(p) for p in PHASES)),
-        "focal_agent": choice("quixote"),
-        "comparison_agents": (_agent_list, "a non-empty list of distinct agents from "
-                              + ", ".join(repr(c) for c in COMPARISON_AGENTS)
-                              + " or published from the workbench ('wb-<name>')"),
-        "conditions": (_condition_list, "a non-empty list of distinct conditions from "
-                       + ", ".join(repr(c) for c in CONDITIONS)),
-        "condition_order": choice("random", "fixed"),
-        "pair_order": choice("random", "focal_first", "focal_second"),
-        "assignment": choice("random", "balanced"),
-        "abandon_after_minutes": positive_number("minutes"),
-        "world": ((lambda value: isinstance(value, str)),
-                  "a world file's path (relative: to the design file), or empty for Pharmacy "
-                  "World"),
-    },
-    "question": {
-        "text": TEXT,
-        "first": TEXT,
-        "second": TEXT,
-        "both": TEXT,
-    },
-    "consent": {
-        "version": TEXT,
-        "text": TEXT,
-    },
-    "instructions": {"text": TEXT},
-    "stimulus": {
-        "layout": choice("side_by_side", "sequential"),
-        "playback_speed": positive_number("steps per second"),
-        "captions": BOOLEAN,
-        "rewatch": BOOLEAN,
-        "step_counter": BOOLEAN,
-    },
-    "completion": {
-        "code": TEXT,
-        "early_code": TEXT,
-        "redirect_url": (_redirect, "empty, or an http(s) URL containing '{code}'"),
-    },
-    "storage": {
-        "database_url": ((lambda value: isinstance(value, str)),
-                         "a string (empty: SQLite in the instance folder)"),
-        "replays": (TEXT[0], "a folder path"),
-    },
-}
-
-
-_OPTIONAL = {("study", "world"): ""}
-"""Fields the shipped default does not write, with their default (it stays as it was)."""
+_OPTIONAL_IN = {"study": {"world": ""}}
+"""Fields the shipped default does not write, by section, with their default (it stays as
+it was)."""
 
 
 def _default_table() -> dict[str, Any]:
@@ -176,45 +104,55 @@ def _default_table() -> dict[str, Any]:
     return tomllib.loads(text)
 
 
-def _all_fields() -> dict[str, dict[str, Validator]]:
-    """The study's own sections and those of every registered phase."""
-    sections = dict(_FIELDS)
+def _phase_fields() -> dict[str, dict[str, Validator]]:
+    """Every registered phase's sections and their validators."""
+    sections: dict[str, dict[str, Validator]] = {}
     for name in PHASES:
         sections.update(load_phase(name).design_fields)
     return sections
 
 
-def _check(table: dict[str, Any], defaults: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
-    """Merge ``table`` over ``defaults`` field by field; return the values and the errors."""
-    errors: list[str] = []
-    values: dict[str, Any] = {}
-    all_fields = _all_fields()
-    for section in table:
-        if section not in all_fields:
-            errors.append(f"[{section}]: unknown section; expected one of "
-                          + ", ".join(all_fields))
-        elif not isinstance(table[section], dict):
-            errors.append(f"[{section}]: {table[section]!r} is not a table")
-    for section, fields in all_fields.items():
+def _check(table: dict[str, Any], defaults: dict[str, Any], source: str,
+           lines: KeyLines) -> tuple[dict[str, Any], list[str]]:
+    """Merge ``table`` over ``defaults`` field by field; return the values and the errors:
+    the study's own sections by the schema, each phase's by its validators."""
+    phase_fields = _phase_fields()
+    schema = read_design_schema(phase_fields)
+    own = {}
+    for section in schema["properties"]:
+        if section not in phase_fields:
+            default = {**_OPTIONAL_IN.get(section, {}), **defaults.get(section, {})}
+            given = table.get(section, {})
+            own[section] = {**default, **given} if isinstance(given, dict) else given
+    merged = {**table, **own}
+    errors = [refusal(source, lines, path, message)
+              for path, message in schema_errors(merged, schema)]
+    values: dict[str, Any] = {f"{section}.{key}": value for section, fields in own.items()
+                              if isinstance(fields, dict) for key, value in fields.items()}
+    for section, fields in phase_fields.items():
         given = table.get(section, {})
         given = given if isinstance(given, dict) else {}
         for key in given:
             if key not in fields:
-                errors.append(f"{section}.{key}: unknown field; expected one of "
-                              + ", ".join(fields))
+                errors.append(refusal(source, lines, [section, key], "unknown field; "
+                                      "expected one of " + ", ".join(fields)))
         for key, (valid, expected) in fields.items():
-            value = given.get(key, defaults[section].get(key, _OPTIONAL.get((section, key))))
+            value = given.get(key, defaults[section].get(key))
             if not valid(value):
-                errors.append(f"{section}.{key}: {value!r} is not valid; expected {expected}")
+                errors.append(refusal(source, lines, [section, key],
+                                      f"{value!r} is not valid; expected {expected}"))
             values[f"{section}.{key}"] = value
-    if values["completion.code"] == values["completion.early_code"]:
-        errors.append(f"completion.early_code: {values['completion.early_code']!r} equals "
-                      "completion.code; expected a different code, so early ends can be told")
+    if not errors and values["completion.code"] == values["completion.early_code"]:
+        errors.append(refusal(source, lines, ["completion", "early_code"],
+                              f"{values['completion.early_code']!r} equals completion.code; "
+                              "expected a different code, so early ends can be told"))
     return values, errors
 
 
-def _phase_settings(values: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
-    """Each registered phase's settings from its valid sections, and its errors."""
+def _phase_settings(values: dict[str, Any], source: str,
+                    lines: KeyLines) -> tuple[dict[str, Any], list[str]]:
+    """Each registered phase's settings from its valid sections, and its errors (each a
+    phase's ``section.key: message``, given its file and line here)."""
     settings: dict[str, Any] = {}
     errors: list[str] = []
     for name in PHASES:
@@ -224,11 +162,14 @@ def _phase_settings(values: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
         own = {key: value for key, value in values.items()
                if key.partition(".")[0] in phase.design_fields}
         settings[name], found = phase.settings(own)
-        errors += found
+        for error in found:
+            field, _, message = error.partition(": ")
+            errors.append(refusal(source, lines, field.split("."), message))
     return settings, errors
 
 
-def _world(values: dict[str, Any], source: str) -> tuple[Path | None, list[str]]:
+def _world(values: dict[str, Any], source: str,
+           lines: KeyLines) -> tuple[Path | None, list[str]]:
     """The design's world file (None: Pharmacy World), checked, and the errors."""
     named = values["study.world"].strip()
     if not named:
@@ -239,10 +180,12 @@ def _world(values: dict[str, Any], source: str) -> tuple[Path | None, list[str]]
     try:
         load_world_rules(path)
     except (OSError, ValueError) as error:
-        return None, [f"study.world: {named!r} is not a world file: {error}"]
+        return None, [refusal(source, lines, ["study", "world"],
+                              f"{named!r} is not a world file: {error}")]
     if "play" in values["study.phases"]:
-        return None, [f"study.world: {named!r}: the play phase plays Pharmacy World only; "
-                      "expected no world, or phases without 'play'"]
+        return None, [refusal(source, lines, ["study", "world"],
+                              f"{named!r}: the play phase plays Pharmacy World only; "
+                              "expected no world, or phases without 'play'")]
     return path.resolve(), []
 
 
@@ -254,11 +197,12 @@ def parse_design(text: str, source: str = "<string>") -> StudyDesign:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise DesignError(f"{source}: not valid TOML: {error}") from None
-    values, errors = _check(table, _default_table())
+    lines = key_lines(text)
+    values, errors = _check(table, _default_table(), source, lines)
     if errors:
         raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))
-    phase_settings, errors = _phase_settings(values)
-    world, found = _world(values, source)
+    phase_settings, errors = _phase_settings(values, source, lines)
+    world, found = _world(values, source, lines)
     errors += found
     if errors:
         raise DesignError(f"{source}: bad study design:\n  " + "\n  ".join(errors))

@@ -66,8 +66,27 @@ def test_every_bad_field_gets_its_own_line():
     with pytest.raises(DesignError) as caught:
         parse_design('[study]\nassignment = 1\npair_order = "x"\n[stimulus]\nrewatch = 0\n')
     lines = str(caught.value).splitlines()[1:]
-    assert [line.split(":")[0].strip() for line in lines] == [
-        "study.pair_order", "study.assignment", "stimulus.rewatch"]
+    assert [line.strip().split(": ")[:3] for line in lines] == [
+        ["<string>", "line 3", "study.pair_order"], ["<string>", "line 2", "study.assignment"],
+        ["<string>", "line 5", "stimulus.rewatch"]]
+
+
+def test_a_bad_field_names_its_file_and_line_and_a_default_s_value_its_file():
+    with pytest.raises(DesignError) as caught:
+        parse_design('# a comment\n\n[stimulus]\nlayout = "sequential"\n'
+                     'playback_speed = nan\n[completion]\ncode = "PHARMACY-EARLY"\n',
+                     "bad.toml")
+    assert str(caught.value).splitlines()[1:] == [
+        "  bad.toml: line 5: stimulus.playback_speed: nan is not valid; expected a positive "
+        "number of steps per second"]
+    with pytest.raises(DesignError) as caught:
+        parse_design('[completion]\ncode = "PHARMACY-EARLY"\n', "bad.toml")
+    assert "bad.toml: line 2: completion.early_code: 'PHARMACY-EARLY' equals" not in str(
+        caught.value)
+    assert "bad.toml: completion.early_code: 'PHARMACY-EARLY' equals completion.code" in str(
+        caught.value)
+    with pytest.raises(DesignError, match="bad.toml: line 1: \\[extras\\]: unknown section"):
+        parse_design("[extras]\nx = 1\n", "bad.toml")
 
 
 def test_not_toml_and_missing_file_are_clear_errors(tmp_path):

@@ -23,7 +23,7 @@ def test_a_bad_phase_list_is_refused_naming_the_field(value):
     with pytest.raises(DesignError) as caught:
         parse_design(f"[study]\nphases = {value}\n", "bad.toml")
     (line,) = str(caught.value).splitlines()[1:]
-    assert line.strip().startswith("study.phases: ")
+    assert line.strip().startswith("bad.toml: line 2: study.phases: ")
     assert "expected a non-empty list of distinct phases from 'comparisons'" in line
 
 
