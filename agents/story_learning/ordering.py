@@ -29,7 +29,7 @@ The method of Li et al. (2012, 2013), on the event sequences of the stories:
 from __future__ import annotations
 
 import math
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
@@ -101,7 +101,8 @@ def _successors(edges: Iterable[tuple[str, str]]) -> dict[str, list[str]]:
 
 
 def _find_cycle(successors: Mapping[str, Sequence[str]]) -> list[tuple[str, str]] | None:
-    """One cycle of the directed graph as its edges, or None (depth-first, deterministic)."""
+    """One cycle of the directed graph as its edges, or None (depth-first, deterministic).
+    Ours: scipy's csgraph finds strongly connected components, not the edges of a cycle."""
     state: dict[str, int] = {}  # 1: on the current path, 2: done
     path: list[str] = []
 
@@ -130,19 +131,24 @@ def _find_cycle(successors: Mapping[str, Sequence[str]]) -> list[tuple[str, str]
 
 def _path(successors: Mapping[str, Sequence[str]], start: str,
           end: str) -> list[tuple[str, str]]:
-    """The edges of one path from ``start`` to ``end`` (breadth first, sorted: deterministic)."""
-    came: dict[str, str] = {start: start}
-    queue = deque([start])
-    while queue:
-        node = queue.popleft()
-        for nxt in successors.get(node, ()):
-            if nxt not in came:
-                came[nxt] = node
-                queue.append(nxt)
+    """The edges of one shortest path from ``start`` to ``end``: scipy's
+    :func:`~scipy.sparse.csgraph.breadth_first_order`, which takes each node's successors in
+    the order of the nodes' sorted names (deterministic)."""
+    # scipy.sparse takes 0.2 s to import, and only a chain that contradicts the stories asks
+    from scipy.sparse import csgraph, csr_array
+
+    names = sorted({start, end, *successors, *(n for after in successors.values()
+                                               for n in after)})
+    index = {name: i for i, name in enumerate(names)}
+    adjacency = np.zeros((len(names), len(names)), dtype=bool)
+    for a, after in successors.items():
+        adjacency[index[a], [index[b] for b in after]] = True
+    _, came = csgraph.breadth_first_order(csr_array(adjacency), index[start],
+                                          return_predecessors=True)
     path = []
-    node = end
-    while node != start:
-        path.append((came[node], node))
+    node = index[end]
+    while node != index[start]:
+        path.append((names[came[node]], names[node]))
         node = came[node]
     return path[::-1]
 
@@ -204,7 +210,8 @@ def closure(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
 
 
 def transitive_reduction(edges: Iterable[tuple[str, str]]) -> frozenset[tuple[str, str]]:
-    """The links of a DAG that no longer path implies."""
+    """The links of a DAG that no longer path implies. Ours: scipy's csgraph has no
+    transitive reduction."""
     edges = frozenset(edges)
     reach = closure(edges)
     successors: dict[str, set[str]] = {}

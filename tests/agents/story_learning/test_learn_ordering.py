@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 from fractions import Fraction
 
 import numpy as np
@@ -13,6 +14,8 @@ from sklearn.metrics import mutual_info_score
 from agents.stories import load_corpus, load_plot_graph
 from agents.stories.plot_graph import reachability
 from agents.story_learning.ordering import (
+    _path,
+    _successors,
     closure,
     learn_exclusions,
     learn_optional,
@@ -219,3 +222,37 @@ def test_csgraph_reachability_is_the_squared_adjacency_s_on_the_shipped_graphs()
         np.testing.assert_array_equal(reach, _squared_reachability(edges, names))
     names, reach = reachability(told_together)
     assert reach.diagonal().any() and not reachability(learned)[1].diagonal().any()
+
+
+def _walked_path(successors, start, end):
+    """One path as this project found it before scipy's csgraph: breadth first, each node's
+    successors in sorted order."""
+    came = {start: start}
+    queue = deque([start])
+    while queue:
+        node = queue.popleft()
+        for nxt in successors.get(node, ()):
+            if nxt not in came:
+                came[nxt] = node
+                queue.append(nxt)
+    path, node = [], end
+    while node != start:
+        path.append((came[node], node))
+        node = came[node]
+    return path[::-1]
+
+
+def test_csgraph_finds_the_path_the_breadth_first_walk_found_on_the_shipped_graphs():
+    """Between every two events one reaches (the learned links and every pair told together,
+    cycles included): the same edges, so the same link is dropped."""
+    sequences = {str(i): _told_twice_apart(s.names) for i, s in enumerate(load_corpus())}
+    compared = 0
+    for edges in (learn_precedence(sequences), set(precedence_links(sequences))):
+        successors = _successors(edges)
+        names, reach = reachability(edges)
+        for i, j in zip(*np.nonzero(reach), strict=True):
+            if i != j:
+                start, end = names[i], names[j]
+                assert _path(successors, start, end) == _walked_path(successors, start, end)
+                compared += 1
+    assert compared > 200
