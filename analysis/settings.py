@@ -2,21 +2,29 @@
 
 The shipped defaults are ``analysis/data/analysis.toml`` (the equivalence margin, the
 bootstrap and permutation counts, the power plan's target and conservative shares); a copy
-passed as ``--settings FILE`` replaces them. Every field is checked; a bad one is refused
-with a ``ValueError`` naming the file, the field and what was expected.
+passed as ``--settings FILE`` replaces them. Every field is checked against the JSON Schema
+``analysis/data/analysis.schema.json`` (which also gives each setting's range to the
+commands' options); a bad one is refused with a ``ValueError`` written
+``FILE: line N: FIELD: ...``, as a world file's refusal is, saying what was expected.
 """
 
 from __future__ import annotations
 
+import json
 import tomllib
 from dataclasses import dataclass
+from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from agents.toml_lines import KeyLines, key_lines
+from agents.toml_schema import refusal_text, schema_validator
+from agents.world_file import field_name
 from analysis.numeric_range import NumericRange
 
-__all__ = ["AnalysisSettings", "load_settings", "setting_range"]
+__all__ = ["AnalysisSettings", "SCHEMA_NAME", "load_settings", "read_settings_schema",
+           "setting_range"]
 
 
 @dataclass(frozen=True)
@@ -51,36 +59,48 @@ class AnalysisSettings:
     """The file the settings came from."""
 
 
-def _whole(low: int, high: int) -> NumericRange:
-    return NumericRange(whole=True, low=low, high=high)
-
-
-def _between(low: float, high: float, low_included: bool = False,
-             high_included: bool = False) -> NumericRange:
-    return NumericRange(whole=False, low=low, high=high, low_included=low_included,
-                        high_included=high_included)
-
-
-# field -> (section, key, the values it may take)
+# field -> (section, key) of the file; the values each may take are the schema's
 _FIELDS = {
-    "equivalence_margin": ("tests", "equivalence_margin", _between(0.0, 0.5)),
-    "bootstrap": ("ranking", "bootstrap", _whole(1, 1_000_000)),
-    "confidence": ("ranking", "confidence", _between(0.0, 1.0)),
-    "ranking_seed": ("ranking", "seed", _whole(0, 2**63 - 1)),
-    "permutations": ("participants", "permutations", _whole(1, 10_000_000)),
-    "permutation_seed": ("participants", "seed", _whole(0, 2**63 - 1)),
-    "target_power": ("power", "target_power", _between(0.0, 1.0)),
-    "alpha": ("power", "alpha", _between(0.0, 1.0)),
-    "shrink_towards_uniform": ("power", "shrink_towards_uniform",
-                               _between(0.0, 1.0, True, True)),
-    "exact_up_to": ("power", "exact_up_to", _whole(1, 2000)),
-    "simulations": ("power", "simulations", _whole(1, 10_000_000)),
-    "power_seed": ("power", "seed", _whole(0, 2**63 - 1)),
+    "equivalence_margin": ("tests", "equivalence_margin"),
+    "bootstrap": ("ranking", "bootstrap"),
+    "confidence": ("ranking", "confidence"),
+    "ranking_seed": ("ranking", "seed"),
+    "permutations": ("participants", "permutations"),
+    "permutation_seed": ("participants", "seed"),
+    "target_power": ("power", "target_power"),
+    "alpha": ("power", "alpha"),
+    "shrink_towards_uniform": ("power", "shrink_towards_uniform"),
+    "exact_up_to": ("power", "exact_up_to"),
+    "simulations": ("power", "simulations"),
+    "power_seed": ("power", "seed"),
 }
+SCHEMA_NAME = "analysis.schema.json"
+"""The settings file's JSON Schema, in ``analysis/data/``."""
+
+
+@cache
+def _schema_text() -> str:
+    return resources.files("analysis").joinpath("data", SCHEMA_NAME).read_text("utf-8")
+
+
+def read_settings_schema() -> dict[str, Any]:
+    """The JSON Schema of settings files (a fresh copy each call)."""
+    return json.loads(_schema_text())
+
+
+def _range(schema: dict[str, Any]) -> NumericRange:
+    """The values one setting's schema allows, as a range."""
+    low_included = "minimum" in schema
+    high_included = "maximum" in schema
+    return NumericRange(whole=schema["type"] == "integer",
+                        low=schema["minimum" if low_included else "exclusiveMinimum"],
+                        high=schema.get("maximum" if high_included else "exclusiveMaximum"),
+                        low_included=low_included, high_included=high_included)
 
 
 def setting_range(field: str) -> NumericRange:
-    """The values the setting ``field`` (an :class:`AnalysisSettings` field) may take.
+    """The values the setting ``field`` (an :class:`AnalysisSettings` field) may take, as
+    the schema says.
 
     Examples
     --------
@@ -89,23 +109,34 @@ def setting_range(field: str) -> NumericRange:
     """
     if field not in _FIELDS:
         raise ValueError(f"unknown setting {field!r}; expected one of {', '.join(_FIELDS)}")
-    return _FIELDS[field][2]
+    section, key = _FIELDS[field]
+    return _range(read_settings_schema()["properties"][section]["properties"][key])
 
 
-def _check(source: str, field: str, value: Any) -> Any:
-    section, key, allowed = _FIELDS[field]
-    name = f"{source}: [{section}] {key}"
-    if isinstance(value, bool) or not isinstance(value, int | float) or (
-            allowed.whole and not isinstance(value, int)):
-        raise ValueError(f"{name} = {value!r}: expected a "
-                         f"{'whole' if allowed.whole else 'real'} number")
-    if value not in allowed:
-        raise ValueError(f"{name} = {value!r}: expected {allowed.describe()}")
-    return int(value) if allowed.whole else float(value)
+def _refusal(source: str, lines: KeyLines, error, schema: dict[str, Any]) -> str:
+    """The first schema error, named by file, line and field."""
+    path = [str(part) for part in error.absolute_path]
+    if error.validator == "additionalProperties":
+        known = sorted((s, k) for s, table in schema["properties"].items()
+                       for k in table["properties"])
+        extra = sorted(set(error.instance) - set(error.schema["properties"]))[0]
+        what = "section" if not path else "setting"
+        return refusal_text(source, lines.line([*path, extra]), field_name([*path, extra]),
+                            f"unknown {what}; expected one of "
+                            + ", ".join(f"{s}.{k}" for s, k in known))
+    if len(path) == 1:
+        return refusal_text(source, lines.line(path), f"[{path[0]}]",
+                            f"{error.instance!r} is not a [section]")
+    allowed = _range(error.schema)
+    kind = "a whole number" if allowed.whole else "a real number"
+    expected = allowed.describe() if allowed.whole else f"{kind} {allowed.describe()}"
+    return refusal_text(source, lines.line(path), field_name(path),
+                        f"{error.instance!r} is not valid; expected {expected}")
 
 
 def load_settings(path: str | Path | None = None) -> AnalysisSettings:
-    """Read and check the settings file (the shipped defaults when ``path`` is ``None``).
+    """Read and check the settings file (the shipped defaults when ``path`` is ``None``)
+    against ``analysis/data/analysis.schema.json``.
 
     Examples
     --------
@@ -127,16 +158,13 @@ def load_settings(path: str | Path | None = None) -> AnalysisSettings:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{source}: {error}; expected a TOML settings file") from None
+    schema = read_settings_schema()
+    error = next(iter(schema_validator(schema).iter_errors(document)), None)
+    if error is not None:
+        raise ValueError(_refusal(source, key_lines(text), error, schema))
     values: dict[str, Any] = {}
-    known = {(section, key) for section, key, *_rest in _FIELDS.values()}
-    for section, table in document.items():
-        if not isinstance(table, dict):
-            raise ValueError(f"{source}: {section!r} is not a [section]")
-        for key in table:
-            if (section, key) not in known:
-                raise ValueError(f"{source}: unknown setting [{section}] {key}; expected one "
-                                 "of " + ", ".join(f"[{s}] {k}" for s, k in sorted(known)))
-    for field, (section, key, *_rest) in _FIELDS.items():
+    for field, (section, key) in _FIELDS.items():
         if key in document.get(section, {}):
-            values[field] = _check(source, field, document[section][key])
+            value = document[section][key]
+            values[field] = int(value) if isinstance(value, int) else float(value)
     return AnalysisSettings(source=source, **values)

@@ -11,12 +11,12 @@ phase's own sections are checked by that phase's validators (``design_fields``).
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable, Sequence
 from importlib import resources
 from typing import Any
 
 from agents.toml_lines import KeyLines
+from agents.toml_schema import refusal_text, schema_validator
 from agents.world_file import field_name
 from analysis.answers_schema import COMPARISON_AGENTS, CONDITIONS, PUBLISHED_AGENT_PATTERN
 from study_server.journey_states import PHASES
@@ -54,26 +54,14 @@ def read_design_schema(phase_sections: Iterable[str] = ()) -> dict[str, Any]:
 def refusal(source: str, lines: KeyLines, path: Sequence[str], message: str) -> str:
     """One refusal line: ``FILE: line N: FIELD: MESSAGE`` (no line: a default's value)."""
     line = lines.line(path) if tuple(path) in lines else None
-    where = f"{source}: line {line}" if line is not None else source
-    field = f"[{path[0]}]" if len(path) == 1 else field_name(path)
-    return f"{where}: {field}: {message}"
-
-
-def _finite(_validator, finite, instance, _schema):
-    # jsonschema's numbers include inf and nan, which TOML can write
-    from jsonschema import ValidationError  # 0.1 s to import: only when a design is read
-
-    if finite and isinstance(instance, float) and not math.isfinite(instance):
-        yield ValidationError(f"{instance!r} is not finite")
+    return refusal_text(source, line, f"[{path[0]}]" if len(path) == 1 else field_name(path),
+                        message)
 
 
 def schema_errors(table: dict[str, Any], schema: dict[str, Any]) -> list[tuple[list, str]]:
     """Each bad field of ``table`` (the file's sections, merged over the defaults'): its key
     path and what is wrong, in the schema's order, one per field."""
-    # jsonschema takes 0.1 s to import: only when a design is read
-    from jsonschema import Draft202012Validator, validators
-
-    checker = validators.extend(Draft202012Validator, {"finite": _finite})(schema)
+    checker = schema_validator(schema)
     found: dict[tuple, str] = {}
     for error in checker.iter_errors(table):
         path = [str(part) for part in list(error.absolute_path)[:2]]

@@ -147,8 +147,15 @@ def test_loading_a_good_file_still_works(export_csv):
 
 
 @pytest.mark.parametrize(("text", "message"), [
-    ("[tests]\nequivalence_margin = 'wide'\n", "[tests] equivalence_margin = 'wide': expected"),
-    ("[ranking]\nbootstraps = 10\n", "unknown setting [ranking] bootstraps"),
+    ("[tests]\nequivalence_margin = 'wide'\n", "settings.toml: line 2: tests.equivalence_margin: "
+     "'wide' is not valid; expected a real number above 0.0 and below 0.5"),
+    ("[ranking]\nbootstraps = 10\n", "settings.toml: line 2: ranking.bootstraps: unknown setting"),
+    ("# seeds\n[ranking]\nseed = 1.0\n", "line 3: ranking.seed: 1.0 is not valid; expected a "
+     "whole number at least 0"),
+    ("[power]\nalpha = nan\n", "line 2: power.alpha: nan is not valid; expected a real number"),
+    ("[power]\nsimulations = true\n", "line 2: power.simulations: True is not valid"),
+    ("[extras]\nx = 1\n", "line 1: extras: unknown section; expected one of participants."),
+    ("power = 3\n", "line 1: [power]: 3 is not a [section]"),
     ("[ranking\n", "expected a TOML settings file"),
 ])
 def test_bad_settings_files_are_refused(tmp_path, capsys, text, message):

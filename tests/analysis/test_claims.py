@@ -114,5 +114,5 @@ def test_the_margin_comes_from_the_settings_file(tmp_path, capsys):
     assert {t["equivalence"]["margin"] for t in document["tests"]} == {0.2}
     settings.write_text("[tests]\nequivalence_margin = 0.7\n")
     assert main(["analyze", "--paper", "--settings", str(settings)]) == 2
-    assert (f"{settings}: [tests] equivalence_margin = 0.7: expected above 0.0 and below 0.5"
-            in capsys.readouterr().err)
+    assert (f"{settings}: line 2: tests.equivalence_margin: 0.7 is not valid; expected a real "
+            "number above 0.0 and below 0.5" in capsys.readouterr().err)

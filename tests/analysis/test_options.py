@@ -71,3 +71,20 @@ def test_good_options_still_run(capsys):
 def test_the_planning_functions_refuse_a_count_of_simulations_below_one(call):
     with pytest.raises(ValueError, match="simulations must be a positive whole number, got"):
         call()
+
+
+def test_the_schema_s_ranges_are_those_the_settings_module_wrote_before():
+    """Each setting's range as analysis/settings.py listed it before the schema held them."""
+    whole = {"bootstrap": (1, 1_000_000), "ranking_seed": (0, 2**63 - 1),
+             "permutations": (1, 10_000_000), "permutation_seed": (0, 2**63 - 1),
+             "exact_up_to": (1, 2000), "simulations": (1, 10_000_000),
+             "power_seed": (0, 2**63 - 1)}
+    real = {"equivalence_margin": (0.0, 0.5, False), "confidence": (0.0, 1.0, False),
+            "target_power": (0.0, 1.0, False), "alpha": (0.0, 1.0, False),
+            "shrink_towards_uniform": (0.0, 1.0, True)}
+    for field, (low, high) in whole.items():
+        assert setting_range(field) == NumericRange(whole=True, low=low, high=high)
+    for field, (low, high, included) in real.items():
+        assert setting_range(field) == NumericRange(whole=False, low=low, high=high,
+                                                    low_included=included,
+                                                    high_included=included)
