@@ -63,6 +63,7 @@ from agents.mapping import (
 )
 from agents.numerics import DECIMALS, stable
 from agents.rules import STEALING_ACTIONS
+from agents.stop_words import LIGHT_WORDS as _LIGHT_WORDS
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.naming import PERSON
 from agents.story_learning.parsing import _stem, load_parser, parse_sentences
@@ -106,10 +107,9 @@ NEGATION_CUES = re.compile(
     r"turn\w* (?:me |him |her |them |us )?down)\b|n't\b", re.IGNORECASE)
 """English negation: a sentence with one of these says something did not happen."""
 
-LIGHT_WORDS = frozenset({"go", "get", "come", "do", "have", "be", "make", "to", "at", "the",
-                         "a", "an", "of", "in", "s"})
-"""Words dropped from both sides before averaging: light verbs ("get examined" says
-"examine", "go to the bank" says "bank") and the matcher's own stop words. "not" and "up"
+LIGHT_WORDS = _LIGHT_WORDS
+"""Words dropped from both sides before averaging (:data:`agents.stop_words.LIGHT_WORDS`):
+light verbs ("get examined" says "examine") and the matcher's own stop words; "not" and "up"
 stay (SPEC section 8: Not Receive Prescription, Pick up)."""
 
 NAME_WEIGHT = 2.0

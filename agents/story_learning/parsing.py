@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
+from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.hidden_imports import imported_without
 from agents.story_learning.pinned_models import check_pinned_model
 
@@ -55,9 +56,8 @@ _LIGHT_VERBS = frozenset({"try", "begin", "start", "decide", "want", "need", "co
 """Verbs whose complement says what happens ("decided to rob the bank" -> rob)."""
 _MAIN_PRONOUNS = frozenset({"i", "we", "he", "she"})
 """Subject pronouns taken as the main character (stories are told about their hero)."""
-_STOP_WORDS = frozenset(["a", "an", "the", "and", "or", "but", "if", "then", "so", "as", "of", "at", "by", "for", "with", "to", "from", "in", "into", "onto", "on", "off", "out", "up", "down", "over", "under", "about", "after", "before", "again", "also", "just", "very", "really", "quickly", "slowly", "then", "there", "here", "this", "that", "these", "those", "it", "its", "it's", "is", "was", "were", "be", "been", "being", "am", "are", "do", "did", "does", "done", "have", "has", "had", "having", "he", "she", "him", "her", "his", "hers", "they", "them", "their", "we", "us", "our", "i", "me", "my", "you", "your", "who", "whom", "which", "what", "when", "where", "while", "not", "no", "all", "some", "any", "each", "every", "one", "himself", "herself", "themselves", "myself", "finally", "first", "next", "later", "soon", "still", "too", "would", "could", "should", "will", "can", "may", "might", "must"])
-"""Words that say nothing of the event (kept short: "out" and "up" are particles, kept by the
-parse as part of the verb)."""
+_STOP_WORDS = EVENT_STOP_WORDS
+"""Words that say nothing of the event (:mod:`agents.stop_words`)."""
 
 
 @dataclass(frozen=True)
