@@ -31,7 +31,7 @@ from functools import cached_property
 from pathlib import Path
 
 from agents.story_learning.numbered_format import NUMBERED_LINE, STORY_SEPARATOR
-from agents.story_learning.sentence_text import normalise_sentence
+from agents.story_learning.sentence_text import normalise_sentence, split_at_sentence_ends
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.text_files import byte_position
 
@@ -109,8 +109,9 @@ def single_sentence_stories(corpus: WrittenCorpus) -> list[str]:
 def split_sentences(paragraph: str) -> list[str]:
     """The sentences of one paragraph, by spaCy's rule-based sentencizer.
 
-    Without spaCy installed: split after ``.``, ``!`` or ``?`` followed by a space and a
-    capital letter (weaker: "Dr. Lee" is split)."""
+    Without spaCy installed: where a sentence ends by the writing phase's rule
+    (:func:`~agents.story_learning.sentence_text.split_at_sentence_ends`; weaker: "Dr. Lee"
+    is split)."""
     return _Splitter().split(paragraph)
 
 
@@ -133,8 +134,7 @@ class _Splitter:
         if not re.search(r"[.!?][\"')\]]*\s+\S", paragraph):
             return [paragraph] if paragraph else []
         if self._nlp is None:
-            parts = re.split(r"(?<=[.!?])[\"')\]]*\s+(?=[A-Z\"'])", paragraph)
-            return [p.strip() for p in parts if p.strip()]
+            return split_at_sentence_ends(paragraph)
         return [s.text.strip() for s in self._nlp(paragraph).sents if s.text.strip()]
 
 

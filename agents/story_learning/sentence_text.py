@@ -16,14 +16,20 @@ every other default-ignorable code point, which are drawn as nothing. So a line 
 "a", of fillers, of combining marks or of invisible characters is not a sentence, and
 neither is the numbered format's story separator ``###``.
 
-The reader's sentence splitter (spaCy's sentencizer, for free text) and the writing phase's
-one-sentence-a-line rule (:mod:`study_server.phases.writing.validation`) are not the same
-rule, but they never meet: the writing phase's exports give the reader one sentence a line
-(numbered) or a list of sentences (JSONL), which it takes as they are, never splitting them.
+Where a sentence ends (:func:`split_at_sentence_ends`): after ``.``, ``!`` or ``?`` (closing
+quotes and brackets with it) followed by a space and a capital or a digit, unless the text
+before it ends with one of the given abbreviations ("Dr."), and at every line break. The
+writing phase checks one sentence a line with it (the design's abbreviations), and the story
+reader splits free text with it when spaCy is not installed. With spaCy the reader uses its
+sentencizer, which knows more abbreviations; the writing phase never does, because the study
+server runs without the parser. The two never meet: the writing phase's exports give the
+reader one sentence a line (numbered) or a list of sentences (JSONL), which it takes as they
+are, never splitting them.
 """
 
 from __future__ import annotations
 
+import re
 import unicodedata
 
 from agents.story_learning.numbered_format import STORY_SEPARATOR
@@ -36,6 +42,7 @@ __all__ = [
     "normalise_text",
     "quoted",
     "sentence_problem",
+    "split_at_sentence_ends",
     "words",
 ]
 
@@ -144,3 +151,25 @@ def quoted(text: str, limit: int = 60) -> str:
         shown.append(_shown(char, previous))
         previous = is_letter(char) or (previous and unicodedata.category(char)[0] == "M")
     return "'" + "".join(shown) + ("...'" if len(text) > limit else "'")
+
+
+_LINE_BREAKS = re.compile(r"[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]")
+_SENTENCE_END = re.compile(r"""[.!?]+["')\]]*\s+(?=["'(\[]?[A-Z0-9])""")
+_SPACES = re.compile(r"\s+")
+
+
+def split_at_sentence_ends(text: str, abbreviations: tuple[str, ...] = ()) -> list[str]:
+    """``text`` cut after each ., ! or ? that is followed by a space and a capital or digit
+    (not after one of ``abbreviations``), and at each line break; each piece's white space
+    made single spaces, empty pieces dropped."""
+    pieces = []
+    for line in _LINE_BREAKS.split(text):
+        start = 0
+        for end in _SENTENCE_END.finditer(line):
+            head = line[start:end.start() + 1]
+            if any((" " + head).endswith(" " + a) for a in abbreviations):
+                continue
+            pieces.append(line[start:end.end()])
+            start = end.end()
+        pieces.append(line[start:])
+    return [_SPACES.sub(" ", piece).strip() for piece in pieces if piece.strip()]

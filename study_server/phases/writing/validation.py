@@ -27,6 +27,7 @@ from agents.story_learning.sentence_text import (
     normalise_text,
     quoted,
     sentence_problem,
+    split_at_sentence_ends,
 )
 from study_server.journey_states import MAX_BODY_BYTES
 
@@ -42,8 +43,6 @@ __all__ = [
 MAX_SENTENCES = 99
 """The most sentences a design may allow: sentence ids are ``story * 100 + line``."""
 _LINE_BREAKS = re.compile(r"[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]")
-_SENTENCE_END = re.compile(r"""[.!?]+["')\]]*\s+(?=["'(\[]?[A-Z0-9])""")
-_SPACES = re.compile(r"\s+")
 
 
 @dataclass(frozen=True)
@@ -96,19 +95,9 @@ def writing_settings(values: dict[str, Any]) -> tuple[WritingDesign, list[str]]:
 
 
 def split_sentences(text: str, abbreviations: tuple[str, ...] = ()) -> list[str]:
-    """``text`` cut after each ., ! or ? that is followed by a space and a capital or digit
-    (not after an abbreviation), and at each line break; empty pieces dropped."""
-    pieces = []
-    for line in _LINE_BREAKS.split(text):
-        start = 0
-        for end in _SENTENCE_END.finditer(line):
-            head = line[start:end.start() + 1]
-            if any((" " + head).endswith(" " + a) for a in abbreviations):
-                continue
-            pieces.append(line[start:end.end()])
-            start = end.end()
-        pieces.append(line[start:])
-    return [_SPACES.sub(" ", piece).strip() for piece in pieces if piece.strip()]
+    """``text``'s sentences by the one rule of where a sentence ends
+    (:func:`agents.story_learning.sentence_text.split_at_sentence_ends`)."""
+    return split_at_sentence_ends(text, abbreviations)
 
 
 def _lines(value: Any) -> list[str]:

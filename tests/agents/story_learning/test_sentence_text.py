@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from agents.story_learning.numbered_format import STORY_SEPARATOR, numbered_line
-from agents.story_learning.reading import read_stories_text
+from agents.story_learning.reading import _Splitter, read_stories_text
 from agents.story_learning.sentence_text import (
     MIN_WORDS,
     is_letter,
@@ -19,8 +19,10 @@ from agents.story_learning.sentence_text import (
     normalise_text,
     quoted,
     sentence_problem,
+    split_at_sentence_ends,
     words,
 )
+from study_server.phases.writing.validation import split_sentences
 
 
 def test_normalising_drops_control_zero_width_and_surrogates_and_keeps_markup():
@@ -132,3 +134,23 @@ def test_numbered_stories_read_back_as_written(stories):
     assert [[s.id for s in story.sentences] for story in corpus.stories] == [
         [str(n * 100 + i) for i in range(1, len(story) + 1)]
         for n, story in enumerate(stories, start=1)]
+
+
+SPLIT = [
+    "I left home. Then I went to the clinic!",
+    "Was it open? Yes. 2 nurses were there.",
+    'She said "no." (I left.) Dr. Lee was out.',
+    "one line\nanother line",
+]
+
+
+@pytest.mark.parametrize("text", SPLIT)
+def test_one_rule_says_where_a_sentence_ends_for_the_writing_phase_and_the_reader(text):
+    without_spacy = _Splitter()
+    without_spacy.__dict__["_nlp"] = None  # as when the nlp extra is not installed
+    rule = split_at_sentence_ends(text)
+    assert split_sentences(text) == rule
+    if "\n" not in text:  # the reader splits lines before it splits a line's sentences
+        assert without_spacy.split(text) == rule
+    assert split_at_sentence_ends("Dr. Lee left. I paid.", ("Dr.",)) == ["Dr. Lee left.",
+                                                                         "I paid."]
