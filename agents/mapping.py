@@ -33,6 +33,8 @@ import tomlkit
 
 from agents.rules import MOVE_ACTIONS, Action, pharmacy_world
 from agents.text_files import read_text
+from agents.toml_lines import key_lines
+from agents.toml_schema import refusal_text
 from agents.world_map import Building
 
 if TYPE_CHECKING:
@@ -262,84 +264,92 @@ def load_mapping(path: str | Path | None = None, world: World | None = None) -> 
     """Read and validate a mapping file against the actions of ``world`` (default: Pharmacy
     World)."""
     path = Path(path) if path is not None else default_mapping_path()
+    text = read_text(path)
     try:
-        data = tomllib.loads(read_text(path))
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not valid TOML: {error}") from None
+    lines = key_lines(text)
+
+    def refused(key: Sequence[str], message: str) -> ValueError:
+        """``FILE: line N: FIELD: message``, as every config file of the project says it."""
+        field = ".".join(k if k.replace("_", "").isalnum() else f'"{k}"' for k in key)
+        return ValueError(refusal_text(str(path), lines.line(key), field, message))
+
     events = data.get("events")
     if not isinstance(events, dict) or not events:
-        raise ValueError(f"{path}: expected an [events] table mapping each event")
+        raise refused(["events"], "expected an [events] table mapping each event")
     triggers: dict[str, tuple[Trigger, ...]] = {}
     for event, spec in events.items():
-        where = f"{path}: events.{event!r}"
         specs = spec if isinstance(spec, list) and spec else [spec]
         found: list[Trigger] = []
-        for one in specs:
-            found += _parse_event_spec(one, where, world)
+        for number, one in enumerate(specs):
+            key = ["events", event] + ([str(number)] if isinstance(spec, list) else [])
+            try:
+                found += _parse_event_spec(one, world)
+            except ValueError as error:
+                raise refused(key, str(error)) from None
         triggers[event] = tuple(found)
     table = data.get("removed", {})
     removed = table.get("events", []) if isinstance(table, dict) else table
     if not isinstance(removed, list) or not all(isinstance(e, str) for e in removed):
-        raise ValueError(f"{path}: removed.events must be a list of event names, got {removed!r}")
+        raise refused(["removed", "events"], f"must be a list of event names, got {removed!r}")
     both = sorted(set(removed) & set(triggers))
     if both:
-        raise ValueError(f"{path}: event(s) {both} are both mapped and removed")
+        raise refused(["removed", "events"], f"event(s) {both} are both mapped and removed")
     if world is None:
         return EventMapping(triggers, tuple(removed))
     entering = frozenset(i for i, a in enumerate(world.rules.actions) if a.kind == "enter")
     return EventMapping(triggers, tuple(removed), TriggerCodes.of(world), entering)
 
 
-def _parse_event_spec(spec, where: str, world: World | None = None) -> list[Trigger]:
+def _parse_event_spec(spec, world: World | None = None) -> list[Trigger]:
     """The triggers of one ``{ action = ..., at = ..., weight = ..., similarity = ... }`` or
     ``{ outcome = ... }`` table."""
     if not isinstance(spec, dict) or ("action" in spec) == ("outcome" in spec):
-        raise ValueError(f"{where}: give exactly one of action = \"<label>\" or "
+        raise ValueError(f"give exactly one of action = \"<label>\" or "
                          f"outcome = \"success\"|\"failure\", got {spec!r}")
     if "of" in spec and "outcome" not in spec:
-        raise ValueError(f"{where}: of = names the uncertain action of an outcome; an action "
+        raise ValueError(f"of = names the uncertain action of an outcome; an action "
                          f"is given by action = alone, got {spec!r}")
     numbers = {}
     for key in ("weight", "similarity"):
         value = spec.get(key, 1.0)
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f"{where}: {key} must be a number, got {value!r}")
+            raise ValueError(f"{key} must be a number, got {value!r}")
         numbers[key] = float(value)
     if "outcome" in spec:
         outcome = spec["outcome"]
         if outcome not in ("success", "failure"):
-            raise ValueError(f"{where}: outcome {outcome!r}; expected 'success' or 'failure'")
+            raise ValueError(f"outcome {outcome!r}; expected 'success' or 'failure'")
         codes = TriggerCodes.of(world)
-        found = [codes.outcome(_outcome_action(spec, where, world, codes),
+        found = [codes.outcome(_outcome_action(spec, world, codes),
                                0 if outcome == "success" else 1)]
     else:
-        try:
-            found = parse_action_label(spec["action"], spec.get("at"), world)
-        except ValueError as error:
-            raise ValueError(f"{where}: {error}") from None
+        found = parse_action_label(spec["action"], spec.get("at"), world)
         codes = TriggerCodes.of(world)
         moves = MOVE_ACTIONS if world is None else frozenset(world.move_actions)
         if any(codes.split(t)[0] in moves for t in found):
-            raise ValueError(f"{where}: moves are no story events, got {spec['action']!r}")
+            raise ValueError(f"moves are no story events, got {spec['action']!r}")
     return [Trigger(t, numbers["weight"], numbers["similarity"]) for t in found]
 
 
-def _outcome_action(spec: dict, where: str, world: World | None, codes: TriggerCodes) -> int:
+def _outcome_action(spec: dict, world: World | None, codes: TriggerCodes) -> int:
     """The uncertain action an outcome spec names with ``of`` (needed when there are several)."""
     if "of" not in spec:
         if codes.uncertain:
-            raise ValueError(f"{where}: the world has several uncertain actions; name this "
+            raise ValueError(f"the world has several uncertain actions; name this "
                              f"outcome's with of = \"<label>\" (one of "
                              f"{', '.join(repr(world.action_label(a)) for a in codes.uncertain)})")
         return -1
     if world is None or not codes.uncertain:
-        raise ValueError(f"{where}: of = is for worlds of several uncertain actions")
+        raise ValueError("of = is for worlds of several uncertain actions")
     try:
         action, _ = world.parse_label(spec["of"])
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{where}: of: {error}") from None
+        raise ValueError(f"of: {error}") from None
     if action not in codes.uncertain:
-        raise ValueError(f"{where}: of: {spec['of']!r} is certain; the uncertain actions are "
+        raise ValueError(f"of: {spec['of']!r} is certain; the uncertain actions are "
                          f"{', '.join(repr(world.action_label(a)) for a in codes.uncertain)}")
     return action
 

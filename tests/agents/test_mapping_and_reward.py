@@ -101,3 +101,16 @@ def test_product_tables_follow_the_rule_everywhere(scenario):
                 checked += 1
     assert checked > 10_000
     assert mdp.tree.n_nodes == 764 and mdp.n_states > 10 * world.n_states
+
+
+def test_a_bad_mapping_is_refused_naming_the_file_the_line_and_the_field(tmp_path):
+    path = tmp_path / "m.toml"
+    path.write_text('[events]\n"Go To Bank" = { action = "Go inside Bank" }\n'
+                    '"Go Home" = { outcome = "maybe" }\n')
+    with pytest.raises(ValueError) as refused:
+        load_mapping(path)
+    assert str(refused.value) == (f"{path}: line 3: events.\"Go Home\": outcome 'maybe'; "
+                                  "expected 'success' or 'failure'")
+    path.write_text('[events]\nA = { action = "Go inside Bank" }\n[removed]\nevents = ["A"]\n')
+    with pytest.raises(ValueError, match=r"m\.toml: line 4: removed\.events: event\(s\) \['A'\]"):
+        load_mapping(path)

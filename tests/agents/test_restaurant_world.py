@@ -69,7 +69,8 @@ def test_a_mapping_names_the_uncertain_action_of_an_outcome(world, tmp_path):
     assert load_mapping(path, world) == gold
     assert '{outcome = "failure", of = "Order food"' in path.read_text(encoding="utf-8")
     path.write_text('[events]\n"Sold Out" = { outcome = "failure" }\n', encoding="utf-8")
-    with pytest.raises(ValueError, match=r"events.'Sold Out': the world has several uncertain "
+    with pytest.raises(ValueError, match=r"line 2: events.\"Sold Out\": the world has several "
+                                         r"uncertain "
                                          r"actions; name this outcome's with of ="):
         load_mapping(path, world)
     path.write_text('[events]\n"Sold Out" = { outcome = "failure", of = "Eat" }\n',
