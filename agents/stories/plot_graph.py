@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from agents.text_files import read_text
+from agents.toml_lines import key_lines
+from agents.toml_schema import refusal_text
 
 __all__ = ["PlotGraph", "ToldOrdering", "default_plot_graph_path", "load_plot_graph",
            "reachability", "transitive_closure"]
@@ -144,13 +146,13 @@ def default_plot_graph_path() -> Path:
     return Path(str(resources.files("agents") / "data" / "plot_graph.toml"))
 
 
-def _names(value, field: str, scenes) -> frozenset[str]:
+def _names(value, key: Sequence[str | int], scenes, refused) -> frozenset[str]:
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise ValueError(f"plot graph: {field} must be a list of scene names, got {value!r}")
+        raise refused(key, f"must be a list of scene names, got {value!r}")
     unknown = [v for v in value if v not in scenes]
     if unknown:
-        raise ValueError(f"plot graph: {field} names unknown scene(s) {unknown}; "
-                         f"known scenes are {sorted(scenes)}")
+        raise refused(key, f"names unknown scene(s) {unknown}; known scenes are "
+                           f"{sorted(scenes)}")
     return frozenset(value)
 
 
@@ -161,43 +163,55 @@ def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True)
     and constraints only.
     """
     path = Path(path) if path is not None else default_plot_graph_path()
+    text = read_text(path)
     try:
-        data = tomllib.loads(read_text(path))
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not valid TOML: {error}") from None
+    lines = key_lines(text)
+
+    def refused(key: Sequence[str | int], message: str) -> ValueError:
+        """``FILE: line N: FIELD: message``, as every config file of the project says it."""
+        field = ".".join(str(k) if not isinstance(k, int) else f"[{k}]" for k in key)
+        return ValueError(refusal_text(str(path), lines.line(key), field.replace(".[", "["),
+                                       message))
+
     scenes = {}
     for name, scene in data.get("scenes", {}).items():
         events = scene.get("events")
         if (not isinstance(events, list) or not events
                 or not all(isinstance(e, list) and len(e) == 2 for e in events)):
-            raise ValueError(f"{path}: scenes.{name}.events must be a non-empty list of "
-                             f"[event, sentence] pairs, got {events!r}")
+            raise refused(["scenes", name, "events"], "must be a non-empty list of "
+                          f"[event, sentence] pairs, got {events!r}")
         scenes[name] = tuple((str(e), str(s)) for e, s in events)
     if not scenes:
-        raise ValueError(f"{path}: the plot graph has no [scenes.*] tables")
+        raise refused(["scenes"], "the plot graph has no [scenes.*] tables")
     c = data.get("constraints", {})
+    at = ["constraints"]
     precedence = set()
-    for rule in c.get("precedence", []):
-        before = _names([rule.get("before")], "constraints.precedence.before", scenes)
-        for after in _names(rule.get("after", []), "constraints.precedence.after", scenes):
+    for n, rule in enumerate(c.get("precedence", [])):
+        before = _names([rule.get("before")], [*at, "precedence", n, "before"], scenes, refused)
+        for after in _names(rule.get("after", []), [*at, "precedence", n, "after"], scenes,
+                            refused):
             precedence.add((next(iter(before)), after))
     conditions = []
-    for rule in c.get("conditions", []):
+    for n, rule in enumerate(c.get("conditions", [])):
         kind = "all" if "all" in rule else "any"
         scene = rule.get("scene")
-        _names([scene], "constraints.conditions.scene", scenes)
-        conditions.append((scene, kind, _names(rule.get(kind), f"constraints.conditions.{kind}",
-                                               scenes)))
+        _names([scene], [*at, "conditions", n, "scene"], scenes, refused)
+        conditions.append((scene, kind, _names(rule.get(kind), [*at, "conditions", n, kind],
+                                               scenes, refused)))
     optional = data.get("optional", {})
     untold = data.get("untold_orderings", "refused")
     if untold not in ("refused", "allowed"):
-        raise ValueError(f"{path}: untold_orderings {untold!r}; expected 'refused' or 'allowed'")
+        raise refused(["untold_orderings"], f"{untold!r}; expected 'refused' or 'allowed'")
     graph = PlotGraph(
         scenes=scenes,
-        required=_names(c.get("required", []), "constraints.required", scenes),
-        exclusive=tuple(_names(g, "constraints.exclusive", scenes) for g in c.get("exclusive", [])),
-        exactly_one=tuple(_names(g, "constraints.exactly_one", scenes)
-                          for g in c.get("exactly_one", [])),
+        required=_names(c.get("required", []), [*at, "required"], scenes, refused),
+        exclusive=tuple(_names(g, [*at, "exclusive", n], scenes, refused)
+                        for n, g in enumerate(c.get("exclusive", []))),
+        exactly_one=tuple(_names(g, [*at, "exactly_one", n], scenes, refused)
+                          for n, g in enumerate(c.get("exactly_one", []))),
         conditions=tuple(conditions),
         precedence=frozenset(precedence),
         optional_events=frozenset(optional.get("events", [])),
@@ -211,29 +225,30 @@ def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True)
         untold_orderings=untold,
     )
     if not 0.0 <= graph.skip_share <= 1.0 - graph.fully_told_share <= 1.0:
-        raise ValueError(
-            f"{path}: optional.skip_share ({graph.skip_share}) must lie between 0 and "
-            f"1 - fully_told_share ({1.0 - graph.fully_told_share})"
-        )
+        raise refused(["optional", "skip_share"],
+                      f"{graph.skip_share} must lie between 0 and 1 - fully_told_share "
+                      f"({1.0 - graph.fully_told_share})")
     if not check_tellings:
         return graph
     told = {}
     for number, telling in enumerate(graph.tellings, start=1):
+        key = ["tellings", number - 1]
         if not graph.is_legal(telling.order):
-            raise ValueError(f"{path}: tellings #{number} {list(telling.order)} is not a legal "
-                             f"ordering of the plot graph")
+            raise refused([*key, "order"], f"tellings #{number} {list(telling.order)} is not a "
+                          "legal ordering of the plot graph")
         if telling.order in told:
-            raise ValueError(f"{path}: tellings #{number} repeats tellings #{told[telling.order]}")
+            raise refused([*key, "order"],
+                          f"tellings #{number} repeats tellings #{told[telling.order]}")
         if telling.storytellers < 1:
-            raise ValueError(f"{path}: tellings #{number} has storytellers = "
-                             f"{telling.storytellers}; expected a positive count")
+            raise refused([*key, "storytellers"], f"tellings #{number} has storytellers = "
+                          f"{telling.storytellers}; expected a positive count")
         told[telling.order] = number
     if graph.untold_orderings == "allowed":
         if not told:
-            raise ValueError(f"{path}: the plot graph has no [[tellings]]")
+            raise refused(["tellings"], "the plot graph has no [[tellings]]")
         return graph
     untold = sorted(set(graph.legal_orderings()) - set(told))
     if untold:
-        raise ValueError(f"{path}: legal ordering(s) with no tellings entry: "
-                         f"{[list(o) for o in untold]}")
+        raise refused(["tellings"], "legal ordering(s) with no tellings entry: "
+                      f"{[list(o) for o in untold]}")
     return graph

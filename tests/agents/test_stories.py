@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections import Counter
 
 import pytest
@@ -95,4 +96,21 @@ def test_an_illegal_telling_is_refused(tmp_path):
     path = tmp_path / "graph.toml"
     path.write_text(text)
     with pytest.raises(ValueError, match="is not a legal ordering"):
+        load_plot_graph(path)
+
+
+def test_a_bad_plot_graph_is_refused_naming_the_file_the_line_and_the_field(tmp_path):
+    shipped = default_plot_graph_path().read_text(encoding="utf-8")
+    path = tmp_path / "graph.toml"
+    path.write_text(re.sub(r"(?m)^required = \[", 'required = ["nowhere", ', shipped, count=1),
+                    encoding="utf-8")
+    line = next(n for n, text in enumerate(path.read_text().splitlines(), start=1)
+                if text.startswith("required = "))
+    with pytest.raises(ValueError, match=rf"graph\.toml: line {line}: constraints\.required: "
+                                         r"names unknown scene\(s\) \['nowhere'\]"):
+        load_plot_graph(path)
+    path.write_text(shipped + '\n[[tellings]]\norder = ["bank"]\nstorytellers = 1\n',
+                    encoding="utf-8")
+    with pytest.raises(ValueError, match=r"line \d+: tellings\[\d+\]\.order: tellings #\d+ "
+                                         r"\['bank'\] is not a legal ordering"):
         load_plot_graph(path)
