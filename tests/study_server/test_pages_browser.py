@@ -24,6 +24,8 @@ FREE_TEXT_READY = all(pipeline_modules()[m] for m in ("reading", "clustering", "
 crowd stories (else the clean corpus, which has no graph to draw)."""
 CORPUS = DATA / ("pharmacy_world_stories.txt" if FREE_TEXT_READY else "stories.jsonl")
 WIDTHS = (1280, 360)
+PAGES = 27
+"""The pages the walk opens, pictures opened alone not counted."""
 STORY = ["Sam woke up with a fever.", "Sam walked to the clinic.",
          "The doctor gave Sam a prescription.", "Sam went to the bank for money.",
          "Sam bought the medicine at the pharmacy.", "Sam went home and took it."]
@@ -262,6 +264,7 @@ def researcher(walk: Walk, base: str, token: str, project: int) -> None:
         walk.check(f"workbench {name}")
     if FREE_TEXT_READY:
         pictures.append(f"{base}/researcher/workbench/p/{project}/graph.svg")
+    walk.pictures = len(pictures)  # the live report shows the figures its answers allow
     for url in pictures:  # opened alone, as a document of its own
         page.goto(url)
         walk.check(url.rsplit("/", 1)[-1], fits=False)
@@ -281,5 +284,10 @@ def test_every_page_is_clean_and_fits_the_window(browser, site, kit, width):
         researcher(walk, base, kit.TOKEN, project)
     finally:
         walk.context.close()
-    assert len(walk.pages) == (31 if FREE_TEXT_READY else 30), walk.pages
+    # every page once, and each picture: the live report draws the figures its few answers
+    # allow (which comparisons the walker was given, the ranking only where its intervals
+    # can be estimated), and the plot graph
+    assert len(walk.pages) == PAGES + walk.pictures, walk.pages
+    assert walk.pictures >= 1 + FREE_TEXT_READY
+    assert ("graph.svg" in walk.pages) == FREE_TEXT_READY
     assert walk.problems == [], "\n".join(walk.problems)
