@@ -37,6 +37,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine_load import load_average  # noqa: E402 - beside this script
 from serve import (  # noqa: E402 - the study benchmark's helpers
     SECRET,
     TOKEN,
@@ -319,10 +320,6 @@ def training_beside_a_study(folder: Path, replays: Path, corpus: Path, clients: 
               f"ms, p99 {1000 * percentile(values, 0.99):.1f} ms")
 
 
-def _load() -> str:
-    return " ".join(f"{x:.2f}" for x in os.getloadavg())
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--corpus", type=Path, default=None,
@@ -338,13 +335,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="quixote-workbench-bench-") as scratch:
         folder = Path(scratch)
         replays = make_replays(folder)
-        print(f"load average (1, 5, 15 min) at the start: {_load()}")
+        print(f"load average (1, 5, 15 min) at the start: {load_average()}")
         feedback(folder, replays, corpus, args.rounds)
-        print(f"load average after the edits: {_load()}")
+        print(f"load average after the edits: {load_average()}")
         if not args.feedback_only:
             training_beside_a_study(folder, replays, corpus, args.clients,
                                     args.baseline_seconds)
-            print(f"load average at the end: {_load()}")
+            print(f"load average at the end: {load_average()}")
 
 
 if __name__ == "__main__":

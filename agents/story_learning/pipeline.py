@@ -7,10 +7,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from agents.feasibility import unactable_edges
+from agents.feasibility import UnactableEdge, unactable_edges
 from agents.mapping import EventMapping, TriggerCodes
 from agents.rules import pharmacy_world
 from agents.scenario import Scenario
@@ -191,12 +192,7 @@ def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
         bad = {edge.node: edge for edge in edges}
         still = []
         for story, events in zip(kept, stories, strict=True):
-            node, edge = 0, None
-            for event in (e for e in events if e not in mapping.removed):
-                node = tree.child(node, event)
-                if node in bad:
-                    edge = bad[node]
-                    break
+            edge = _first_unactable(tree, [e for e in events if e not in mapping.removed], bad)
             if edge is None:
                 still.append(story)
             else:
@@ -224,8 +220,8 @@ def with_joined_endings(graph: LearnedPlotGraph, mapping: EventMapping,
     optional = skipped_events(events)
     while joined:
         tree = TrajectoryTree.from_stories([*events, *(j.events for j in joined)])
-        bad = {edge.node for edge in unactable_edges(world, tree, mapping, optional)}
-        actable = [j for j in joined if not bad.intersection(_path(tree, j.events))]
+        bad = {edge.node: edge for edge in unactable_edges(world, tree, mapping, optional)}
+        actable = [j for j in joined if _first_unactable(tree, j.events, bad) is None]
         if len(actable) == len(joined):
             break
         joined = actable
@@ -238,13 +234,15 @@ def with_joined_endings(graph: LearnedPlotGraph, mapping: EventMapping,
     return replace(graph, joined=tuple(stories))
 
 
-def _path(tree: TrajectoryTree, events: tuple[str, ...]) -> list[int]:
-    """The nodes of a story of ``tree``, root excluded."""
-    nodes, node = [], 0
+def _first_unactable(tree: TrajectoryTree, events: Sequence[str],
+                     bad: dict[int, UnactableEdge]) -> UnactableEdge | None:
+    """The first edge of the story ``events`` of ``tree`` that the world cannot act out."""
+    node = 0
     for event in events:
         node = tree.child(node, event)
-        nodes.append(node)
-    return nodes
+        if node in bad:
+            return bad[node]
+    return None
 
 
 def _event_of(graph: LearnedPlotGraph, node: str) -> str:
