@@ -10,8 +10,9 @@ first load, the next load, and the load right after one more participant's three
 (as the page's refresh meets them); with the load average, as the machine may be shared.
 Twice: with the report made on demand (an application as ``create_app`` makes it, as the
 server did before), then as ``quixote serve`` makes it (the report made in the background
-as answers arrive; the first load comes once the background has made it, as a researcher
-opening the page a while into the study finds it). ``--profile`` prints where the first
+as answers arrive, from the researcher's first visit on; the first load of the report comes
+once the background has made it, as a researcher opening the page a while into the study
+finds it). ``--profile`` prints where the first
 on-demand load's time goes (cProfile, the 25 most expensive calls by cumulative time).
 """
 
@@ -91,7 +92,8 @@ def run(folder: Path, replays: Path, answers: int, background: bool, profile: bo
     """One study of ``answers`` answers, its report's loads timed and printed."""
     app = _app(folder, replays, background)
     client = app.test_client()
-    assert client.get("/healthz").status_code == 200  # the server's first request
+    # the researcher opens the study's overview first, which starts the background reports
+    assert client.get("/researcher/", headers=RESEARCHER).status_code == 200
     people = -(-answers // 3)
     for n in range(people):
         participate(app, f"bench{n:05d}")
