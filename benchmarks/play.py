@@ -66,9 +66,9 @@ def prepare_players(folder: Path, database: Path, design: Path, count: int) -> l
     """``count`` sessions in the play phase with a started play each; their cookies."""
     from agents.rules import initial_state
     from study_server import create_app
-    from study_server.phases.play.world_view import encode_state
     from study_server.phases.play.steps import world
     from study_server.phases.play.storage import plays
+    from study_server.phases.play.world_view import encode_state
     from study_server.storage.db import now_iso, write_transaction
     from study_server.storage.tables import sessions
 
