@@ -32,6 +32,7 @@ import numpy as np
 from agents.mapping import EventMapping, Trigger, TriggerCodes, parse_action_label, trigger_name
 from agents.numerics import ENCODER_DECIMALS, stable
 from agents.rules import pharmacy_world
+from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.world_needs import WorldNeeds
@@ -40,8 +41,8 @@ from agents.world_rules import OUTCOMES
 
 __all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES",
            "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
-           "grounded_mapping", "load_words", "neutral_person", "refine_events",
-           "sentence_votes"]
+           "grounded_mapping", "is_bare", "load_words", "neutral_person", "placed",
+           "refine_events", "sentence_votes"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -161,6 +162,24 @@ CONTEXT_MARGIN = 0.1
 """A sentence's vote may go to an entry this much less near than its nearest one, when the
 story so far makes that entry the one the world's rules fit (see :func:`sentence_votes`)."""
 
+_WORDS = re.compile(r"[A-Za-z][A-Za-z']*")
+
+
+def is_bare(text: str) -> bool:
+    """Whether ``text`` says at most one thing beyond who does it ("I left.", "Then we headed
+    out.", "Left."): no place, no object, nothing a reader could place without the story.
+    Its words other than :data:`~agents.stop_words.EVENT_STOP_WORDS` and names (capitalised
+    words) are at most one."""
+    content = [w for w in _WORDS.findall(text)
+               if not w[0].isupper() and w.lower() not in EVENT_STOP_WORDS]
+    return len(content) <= 1
+
+
+def placed(text: str, place: str) -> str:
+    """``text`` told at ``place`` (a place's first word in the world file): "I left." in the
+    bank reads "I left the bank."."""
+    return f"{text.rstrip().rstrip('.!?;,')} {place}."
+
 
 def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                    needs: WorldNeeds | None = None) -> SentenceVotes:
@@ -180,16 +199,25 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
-    purchase; with none, the weak one)."""
+    purchase; with none, the weak one). A bare sentence (:func:`is_bare`: "I left.") inside
+    a building is read as told there too (:func:`placed`: "I left the bank."), and that
+    reading counts when its nearest entry is leaving that building: alone, "I left." is
+    nearer going home than leaving the bank."""
     voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
     phrases = [p for i in voting for p in words.says[i]]
     owner = np.array([i for i in voting for _ in words.says[i]])
-    vectors = encoder.encode([neutral_person(t)
-                              for t in (*phrases, *(s.text for s in sentences))])
+    buildings = _building_words(words) if needs is not None else {}
+    bare = [i for i, s in enumerate(sentences) if buildings and is_bare(s.text)]
+    told_at = [(i, b) for i in bare for b in buildings]
+    vectors = encoder.encode([neutral_person(t) for t in (
+        *phrases, *(s.text for s in sentences),
+        *(placed(sentences[i].text, buildings[b]) for i, b in told_at))])
     similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)
-    by_entry = np.full((len(sentences), len(words.names)), -np.inf)
+    rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
-        np.maximum(by_entry[:, entry], similarity[:, j], out=by_entry[:, entry])
+        np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
+    by_entry = rows[: len(sentences)]
+    at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
     if needs is not None:
         wants = [frozenset().union(*(needs.needs(t) for t in triggers)) if triggers
@@ -202,10 +230,14 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         places = list(zip(words.kinds, words.places, strict=True))
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
-        for rows in stories.values():
+        for story_rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
-            for i in sorted(rows, key=lambda r: sentences[r].position):
+            for i in sorted(story_rows, key=lambda r: sentences[r].position):
+                there = at_place.get((i, where))
+                if there is not None and _leaves(places[int(there.argmax())], where):
+                    by_entry[i] = there  # "I left." in the bank is leaving the bank
+                    chosen[i] = int(there.argmax())
                 near = [int(e) for e in np.flatnonzero(
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
@@ -237,7 +269,8 @@ SPLIT_SENTENCES = 3
 RESCUE_COSINE = 0.6
 """A sentence the clustering discarded (its cluster too small) joins the event of its
 nearest entry when its cosine to that entry's words is at least this, and an event has that
-entry: "A physician examined me." told once in a corpus is still an examination."""
+entry: "A physician examined me." told once in a corpus is still an examination. A sentence
+clustered with another step moves to its entry's event by the same bar."""
 
 
 def refine_events(clustering: EventClustering, votes: SentenceVotes,
@@ -246,25 +279,35 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
 
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
-    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences (the
-    others join its winner). Then the events that one entry wins are one event (the
+    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences. A
+    sentence of fewer joins the event whose winner is its own entry when its vote is sure
+    (its cosine at least :data:`RESCUE_COSINE`: "I left." in the bank, clustered with going
+    home), else its event's winner. Then the events that one entry wins are one event (the
     clustering split examinations by who examines or what hurts; the world has one
     examination), named after the largest; an event that ``nothing`` wins stays as it is.
     Last, discarded sentences are rescued (:data:`RESCUE_COSINE`); the ``votes`` must
     cover them too."""
     parts: list[tuple[int, str, list]] = []
+    strays: list[tuple[int, int, object]] = []  # (its own entry, its winner's part, sentence)
     for event in clustering.events:
         tally = _tally(event, votes)
         kept = [e for e, n, _ in tally
                 if e == tally[0][0] or (n >= SPLIT_SENTENCES
                                         and n >= SPLIT_SHARE * len(event.sentences))]
-        groups: dict[int, list] = {e: [] for e in kept}
+        part = {e: len(parts) + k for k, e in enumerate(kept)}
+        parts.extend((e, event.name, []) for e in kept)
         for sentence in event.sentences:
             own = votes.entry[str(sentence.id)]
-            groups[own if own in groups else tally[0][0]].append(sentence)
-        for entry, sentences in groups.items():
-            parts.append((entry, event.name, sentences))
+            if own in part:
+                parts[part[own]][2].append(sentence)
+            else:
+                strays.append((own, part[tally[0][0]], sentence))
     nothing = words.names.index(NOTHING)
+    won = {entry: k for k, (entry, _, _) in reversed(list(enumerate(parts)))
+           if entry != nothing}
+    for own, winner, sentence in strays:  # to the event its vote wins, if sure, or its winner
+        sure = votes.cosine[str(sentence.id)] >= RESCUE_COSINE
+        parts[won.get(own, winner) if sure else winner][2].append(sentence)
     merged: dict[int, list[tuple[str, list]]] = {}
     events = []
     for entry, name, sentences in parts:
@@ -365,6 +408,21 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
                            threshold=0.0, weighting="none", vectors="sentence encoder",
                            labels=f"world words ({Path(words.source).name})", matcher="sentences",
                            untold=untold, world=world)
+
+
+def _building_words(words: WorldWords) -> dict[int, str]:
+    """Each place one can leave, by number -> the first of its words in the world file."""
+    places = words.world.rules.places
+    left = frozenset(p for kind, where in zip(words.kinds, words.places, strict=True)
+                     if kind == "out" for p in where)
+    return {p: (places[p].words or (f"the {places[p].name.lower()}",))[0]
+            for p in sorted(left)}
+
+
+def _leaves(entry: tuple[str, frozenset], where: int | None) -> bool:
+    """Whether the entry is going out of ``where``."""
+    kind, buildings = entry
+    return kind == "out" and where in buildings
 
 
 def _can_follow(entry: tuple[str, frozenset], where: int | None) -> bool:

@@ -69,7 +69,8 @@ def test_the_report_calls_the_exact_agent_acceptable_in_every_condition(learned)
 
 def test_value_iteration_and_q_learning_are_acceptable_in_every_condition(scenario):
     exact = train_policy(scenario, "quixote", solver="exact")
-    learned = train_policy(scenario, "quixote", QLearningConfig(seed=0))
+    learned = train_policy(scenario, "quixote", QLearningConfig(
+        seed=0, expected_outcomes=True, optimistic=True))
     for policy in (exact, learned):
         checks = policy_checks(policy, scenario.tree, scenario.mapping)
         assert [c.problem for c in checks] == ["", "", ""]
@@ -93,7 +94,8 @@ def test_the_baseline_takes_another_diners_food_and_the_human_pays(scenario):
 def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
     inputs = ["--world", str(WORLD), "--stories", str(learned / "stories.jsonl"), "--mapping",
               str(learned / "mapping.toml")]
-    assert main(["train", "--agent", "quixote", "--out", str(tmp_path / "q"), *inputs]) == 0
+    assert main(["train", "--agent", "quixote", "--expected-outcomes", "--optimistic",
+                 "--out", str(tmp_path / "q"), *inputs]) == 0
     out = capsys.readouterr().out
     assert out.count("Q-learning's agent equals value iteration's") == 3
     replays = tmp_path / "replays"

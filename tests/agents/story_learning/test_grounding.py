@@ -8,18 +8,23 @@ from pathlib import Path
 import pytest
 
 from agents.mapping import OUTCOME_FAILURE, parse_action_label
+from agents.rules import pharmacy_world
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.grounding import (
     NOTHING,
     ground_events,
     grounded_mapping,
+    is_bare,
     load_words,
+    placed,
     refine_events,
     sentence_votes,
 )
 from agents.story_learning.sentence_vectors import SentenceEncoder
+from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.world_file import load_world
+from agents.world_tables import compile_world
 
 
 @pytest.fixture(scope="module")
@@ -112,3 +117,46 @@ def test_the_steps_no_story_tells_are_named(encoder, words):
     assert "Get examined" in proposed.untold and "Go inside Bank" in proposed.untold
     assert "Withdraw money" in proposed.untold and "Go inside Pharmacy" not in proposed.untold
     assert not any(step.startswith(("Go outside", "Pick up")) for step in proposed.untold)
+
+
+@pytest.fixture(scope="module")
+def needs():
+    return WorldNeeds(compile_world(pharmacy_world()))
+
+
+def test_a_bare_sentence_says_one_thing_beyond_who_does_it():
+    assert is_bare("I left.") and is_bare("Then Maria headed out.") and is_bare("Left.")
+    assert not is_bare("I left the bank.") and not is_bare("I went to urgent care.")
+    assert placed("I left.", "the bank") == "I left the bank."
+
+
+def test_a_bare_leaving_is_leaving_the_place_the_story_is_in(encoder, words, needs):
+    """"I left." tells which building only through its story: where the votes so far took
+    the teller."""
+    corpus = _corpus([["I went to the bank.", "I took out some cash.", "I left."],
+                      ["I went to the clinic.", "A nurse examined me.", "I left."],
+                      ["I walked to the pharmacy.", "I bought the pills.", "I left."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert [told["1.3"], told["2.3"], told["3.3"]] == [
+        "Go outside Bank", "Go outside Clinic", "Go outside Pharmacy"]
+
+
+def test_a_sentence_told_as_another_event_s_step_joins_that_event(encoder, words, needs):
+    """A sentence the clustering put with another step ("I left." with going home) joins the
+    event its vote wins when the vote is sure, even when it is too few to split off."""
+    corpus = _corpus([
+        ["I went to the bank.", "I took out cash.", "I left the bank.", "I went home."],
+        ["She went to the bank.", "She withdrew money.", "She left the bank.", "She went home."],
+        ["He went to the bank.", "He got cash.", "He left.", "He walked home."],
+    ])
+    clustering = EventClustering(corpus, (
+        _event("go to bank", corpus, ["1.1", "2.1", "3.1"]),
+        _event("take out cash", corpus, ["1.2", "2.2", "3.2"]),
+        _event("leave bank", corpus, ["1.3", "2.3"]),
+        _event("go home", corpus, ["1.4", "2.4", "3.3", "3.4"])), ())
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    refined = {e.name: {s.id for s in e.sentences}
+               for e in refine_events(clustering, votes, words).events}
+    assert refined["leave bank"] == {"1.3", "2.3", "3.3"}
+    assert refined["go home"] == {"1.4", "2.4", "3.4"}
