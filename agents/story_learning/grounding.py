@@ -141,6 +141,8 @@ class SentenceVotes:
     """Sentence id -> the index of its nearest entry (:attr:`WorldWords.names`)."""
     cosine: dict[str, float]
     """Sentence id -> its cosine to the nearest written sentence of that entry."""
+    placed: frozenset[str] = frozenset()
+    """The bare sentences read as told where their story was (:func:`placed`)."""
 
 
 _PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
@@ -219,6 +221,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     by_entry = rows[: len(sentences)]
     at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
+    read_there: set[str] = set()
     if needs is not None:
         wants = [frozenset().union(*(needs.needs(t) for t in triggers)) if triggers
                  else frozenset() for triggers in words.triggers]
@@ -238,6 +241,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 if there is not None and _leaves(places[int(there.argmax())], where):
                     by_entry[i] = there  # "I left." in the bank is leaving the bank
                     chosen[i] = int(there.argmax())
+                    read_there.add(str(sentences[i].id))
                 near = [int(e) for e in np.flatnonzero(
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
@@ -249,7 +253,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     best = by_entry[np.arange(len(sentences)), chosen]
     chosen[best < VOTE_FLOOR] = words.names.index(NOTHING)  # near nothing the world does
     return SentenceVotes({str(s.id): int(e) for s, e in zip(sentences, chosen, strict=True)},
-                         {str(s.id): float(c) for s, c in zip(sentences, best, strict=True)})
+                         {str(s.id): float(c) for s, c in zip(sentences, best, strict=True)},
+                         frozenset(read_there))
 
 
 def _tally(event: LearnedEvent, votes: SentenceVotes) -> list[tuple[int, int, float]]:
@@ -269,8 +274,7 @@ SPLIT_SENTENCES = 3
 RESCUE_COSINE = 0.6
 """A sentence the clustering discarded (its cluster too small) joins the event of its
 nearest entry when its cosine to that entry's words is at least this, and an event has that
-entry: "A physician examined me." told once in a corpus is still an examination. A sentence
-clustered with another step moves to its entry's event by the same bar."""
+entry: "A physician examined me." told once in a corpus is still an examination."""
 
 
 def refine_events(clustering: EventClustering, votes: SentenceVotes,
@@ -280,9 +284,9 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
     least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences. A
-    sentence of fewer joins the event whose winner is its own entry when its vote is sure
-    (its cosine at least :data:`RESCUE_COSINE`: "I left." in the bank, clustered with going
-    home), else its event's winner. Then the events that one entry wins are one event (the
+    sentence of fewer joins its event's winner, unless it is a bare one read where its story
+    was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going home by
+    its words alone), which joins the event its own entry wins. Then the events that one entry wins are one event (the
     clustering split examinations by who examines or what hurts; the world has one
     examination), named after the largest; an event that ``nothing`` wins stays as it is.
     Last, discarded sentences are rescued (:data:`RESCUE_COSINE`); the ``votes`` must
@@ -305,9 +309,9 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     nothing = words.names.index(NOTHING)
     won = {entry: k for k, (entry, _, _) in reversed(list(enumerate(parts)))
            if entry != nothing}
-    for own, winner, sentence in strays:  # to the event its vote wins, if sure, or its winner
-        sure = votes.cosine[str(sentence.id)] >= RESCUE_COSINE
-        parts[won.get(own, winner) if sure else winner][2].append(sentence)
+    for own, winner, sentence in strays:  # a bare one to its place's event, else its winner
+        placed_here = str(sentence.id) in votes.placed
+        parts[won.get(own, winner) if placed_here else winner][2].append(sentence)
     merged: dict[int, list[tuple[str, list]]] = {}
     events = []
     for entry, name, sentences in parts:

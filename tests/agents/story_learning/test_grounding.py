@@ -142,21 +142,25 @@ def test_a_bare_leaving_is_leaving_the_place_the_story_is_in(encoder, words, nee
         "Go outside Bank", "Go outside Clinic", "Go outside Pharmacy"]
 
 
-def test_a_sentence_told_as_another_event_s_step_joins_that_event(encoder, words, needs):
-    """A sentence the clustering put with another step ("I left." with going home) joins the
-    event its vote wins when the vote is sure, even when it is too few to split off."""
+def test_a_bare_sentence_clustered_with_another_step_joins_its_place_s_event(
+        encoder, words, needs):
+    """The clustering reads "He left." by its words alone and puts it with going home; read
+    where its story is, it joins leaving the bank, though it is too few to split off. A
+    sentence that says more stays with its event's winner."""
     corpus = _corpus([
         ["I went to the bank.", "I took out cash.", "I left the bank.", "I went home."],
         ["She went to the bank.", "She withdrew money.", "She left the bank.", "She went home."],
         ["He went to the bank.", "He got cash.", "He left.", "He walked home."],
+        ["I went to the bank.", "I took out cash and left the bank.", "I went home."],
     ])
     clustering = EventClustering(corpus, (
-        _event("go to bank", corpus, ["1.1", "2.1", "3.1"]),
+        _event("go to bank", corpus, ["1.1", "2.1", "3.1", "4.1"]),
         _event("take out cash", corpus, ["1.2", "2.2", "3.2"]),
         _event("leave bank", corpus, ["1.3", "2.3"]),
-        _event("go home", corpus, ["1.4", "2.4", "3.3", "3.4"])), ())
+        _event("go home", corpus, ["1.4", "2.4", "3.3", "3.4", "4.2", "4.3"])), ())
     votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
     refined = {e.name: {s.id for s in e.sentences}
                for e in refine_events(clustering, votes, words).events}
+    assert votes.placed == {"3.3"}
     assert refined["leave bank"] == {"1.3", "2.3", "3.3"}
-    assert refined["go home"] == {"1.4", "2.4", "3.4"}
+    assert refined["go home"] == {"1.4", "2.4", "3.4", "4.2", "4.3"}
