@@ -8,7 +8,9 @@ Formats (``format=``):
   A line that starts in lower case continues the line before it (a hard-wrapped paragraph).
   Sentence ids are ``<story>.<n>``, stories are numbered 1, 2, ... in file order.
 - ``numbered``: the format of the public crowd corpora: each line ``<id> <sentence>``, every
-  story ended by a line ``###``. Ids are kept as given; stories are numbered 1, 2, ...
+  story ended by a line ``###``. Ids are kept as given; stories are numbered 1, 2, ... A
+  sentence published part-of-speech tagged ("Ana/NNP pay/VB ./.") is read as its words
+  (:func:`~agents.story_learning.numbered_format.untagged`).
 - ``jsonl``: one story a line, ``{"id": ..., "text": "..."}`` (split as in ``plain``) or
   ``{"id": ..., "sentences": ["...", ...]}``; sentence ids ``<story id>.<n>``.
 - ``auto``: ``jsonl`` when the first non-blank character is ``{``; ``numbered`` when most
@@ -30,7 +32,7 @@ from collections.abc import Callable, Iterable
 from functools import cached_property
 from pathlib import Path
 
-from agents.story_learning.numbered_format import NUMBERED_LINE, STORY_SEPARATOR
+from agents.story_learning.numbered_format import NUMBERED_LINE, STORY_SEPARATOR, untagged
 from agents.story_learning.sentence_text import normalise_sentence, split_at_sentence_ends
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.text_files import byte_position
@@ -201,7 +203,7 @@ def _read_numbered(lines: list[str], source: str, splitter: _Splitter) -> list[W
             raise StoryFormatError(f"duplicate sentence id {sentence_id!r} (first on line "
                                    f"{first_line[sentence_id]})", source=source, line=number)
         first_line[sentence_id] = number
-        current.append((sentence_id, text))
+        current.append((sentence_id, untagged(text)))
     close()
     return stories
 

@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from agents.story_learning.numbered_format import untagged
 from agents.story_learning.reading import (
     StoryFormatError,
     detect_format,
@@ -38,6 +39,19 @@ def test_numbered_keeps_ids_and_stories():
     assert [s.story for s in corpus.sentences()] == ["1", "1", "2", "2", "2"]
     assert [s.position for s in corpus.stories[1].sentences] == [0, 1, 2]
     assert corpus.source == "<test>"
+
+
+def test_numbered_part_of_speech_tagged_sentences_are_read_as_their_words():
+    text = ("1 Ana/NNP walk/VB into/IN the/DT shop/NN ./.\n"
+            "2 She/PRP did/VBD n't/RB pay/VB ,/, sadly/RB ./.\n"
+            "3 He/PRP said/VBD ``/`` hi/UH ''/'' -LRB-/-LRB- twice/RB -RRB-/-RRB- ./.\n"
+            "4 Ana/NNP paid/VBD and/or left.\n###\n")
+    corpus = read_stories_text(text, "<test>")
+    assert texts(corpus) == [["Ana walk into the shop.", "She didn't pay, sadly.",
+                              'He said "hi" (twice).', "Ana/NNP paid/VBD and/or left."]]
+    assert untagged("I paid and/or left.") == "I paid and/or left."
+    assert untagged("Tom/NNP paid/VBD 5/CD dollars/NNS") == "Tom paid 5 dollars"
+    assert untagged("Tom/XYZ paid/VBD") == "Tom/XYZ paid/VBD"  # not a Penn tag
 
 
 def test_plain_one_sentence_a_line_and_paragraphs():
