@@ -40,7 +40,7 @@ from agents.world_rules import OUTCOMES
 
 __all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES",
            "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
-           "grounded_mapping", "load_words", "neutral_person", "refine_events",
+           "grounded_mapping", "load_words", "neutral_person", "person_names", "refine_events",
            "sentence_votes"]
 
 NOTHING = "nothing"
@@ -146,11 +146,40 @@ _PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
 _POSSESSIVES = re.compile(r"\b(?:my|his|her|their|our)\b", re.IGNORECASE)
 
 
-def neutral_person(text: str) -> str:
+def neutral_person(text: str, names: frozenset[str] = frozenset()) -> str:
     """``text`` with its persons made one (``someone``) and their possessives ``the``: the
     encoder puts "She stopped by the bank." nearer "She left the bank." than "He stopped by
-    the bank.", and who does a step is not what step it is."""
-    return _PERSONS.sub("someone", _POSSESSIVES.sub("the", text))
+    the bank.", and who does a step is not what step it is. ``names`` are the corpus's
+    people (:func:`person_names`), made ``someone`` too ("Ada's" ``the``)."""
+    text = _POSSESSIVES.sub("the", text)
+    if names:
+        name = "|".join(map(re.escape, sorted(names)))
+        text = re.sub(rf"\b(?:{name})['\u2019]s\b", "the", text)
+        text = re.sub(rf"\b(?:{name})\b", "someone", text)
+    return _PERSONS.sub("someone", text)
+
+
+_WORD = re.compile(r"[^\W\d_]+(?:['\u2019-](?!s\b)[^\W\d_]+)*")
+"""A word, hyphens and apostrophes inside ("didn't"), a possessive's "'s" not ("Ben's")."""
+
+
+def person_names(sentences: Sequence) -> frozenset[str]:
+    """The words a corpus uses as people's names: capitalised words never written in lower
+    case that open a sentence before a lower-case word ("Ada paid.") and appear inside a
+    sentence too ("Ben told Ada"), "I" aside. A word that only opens sentences ("Then",
+    "Eventually") or is written in lower case somewhere ("The") is none."""
+    lower, opening, inside = set(), set(), set()
+    for sentence in sentences:
+        words = _WORD.findall(sentence.text)
+        for i, word in enumerate(words):
+            if word[0].islower():
+                lower.add(word.lower())
+            elif i > 0:
+                inside.add(word)
+            elif len(words) > 1 and words[1][0].islower():
+                opening.add(word)
+    return frozenset(w for w in opening & inside
+                     if w.lower() not in lower and w != "I" and w[1:].islower())
 
 
 VOTE_FLOOR = 0.35
@@ -184,7 +213,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
     phrases = [p for i in voting for p in words.says[i]]
     owner = np.array([i for i in voting for _ in words.says[i]])
-    vectors = encoder.encode([neutral_person(t)
+    names = person_names(sentences)
+    vectors = encoder.encode([neutral_person(t, names)
                               for t in (*phrases, *(s.text for s in sentences))])
     similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)
     by_entry = np.full((len(sentences), len(words.names)), -np.inf)

@@ -14,6 +14,8 @@ from agents.story_learning.grounding import (
     ground_events,
     grounded_mapping,
     load_words,
+    neutral_person,
+    person_names,
     refine_events,
     sentence_votes,
 )
@@ -112,3 +114,23 @@ def test_the_steps_no_story_tells_are_named(encoder, words):
     assert "Get examined" in proposed.untold and "Go inside Bank" in proposed.untold
     assert "Withdraw money" in proposed.untold and "Go inside Pharmacy" not in proposed.untold
     assert not any(step.startswith(("Go outside", "Pick up")) for step in proposed.untold)
+
+
+def test_a_corpus_s_names_are_persons_as_pronouns_are(encoder, words):
+    """Who does a step is not what step it is: "Ada withdraw cash." votes as "She withdraw
+    cash." does. A name opens a sentence and is written inside one, never in lower case;
+    "Then" and "Eventually" only open sentences, "The" is also written "the", and a place
+    never opens one."""
+    named = _corpus([["Ada go to the bank.", "Ada withdraw some cash.", "Then Ada go home."],
+                     ["Ben tell Ada about Walgreens.", "Ben take out money at the bank.",
+                      "Eventually he went to Walgreens.", "The pharmacist sold Ben's pills."]])
+    assert person_names(list(named.sentences())) == {"Ada", "Ben"}
+    assert neutral_person("Ben's pills, Ada's cash.", frozenset({"Ada", "Ben"})) == (
+        "the pills, the cash.")
+    told = _corpus([["She go to the bank.", "She withdraw some cash.", "Then she go home."],
+                    ["He tell him about Walgreens.", "He take out money at the bank.",
+                     "Eventually he went to Walgreens.", "The pharmacist sold his pills."]])
+    by_name = sentence_votes(list(named.sentences()), encoder, words)
+    by_pronoun = sentence_votes(list(told.sentences()), encoder, words)
+    assert by_name.entry == by_pronoun.entry
+    assert by_name.cosine == pytest.approx(by_pronoun.cosine)
