@@ -11,11 +11,11 @@ from pathlib import Path
 
 import jsonschema
 import pytest
+from learned_worlds import learn_in_world, learned_scenario
 
 from agents.policies import HumanPolicy, train_policy
 from agents.qlearning import QLearningConfig
 from agents.rollout import rollout
-from agents.scenario import Scenario
 from agents.story_learning.agent_check import policy_checks
 from quixote.cli import main
 from replays.participant import participant_view
@@ -46,16 +46,12 @@ def learned(tmp_path_factory):
     folder = tmp_path_factory.mktemp("restaurant")
     stories = folder / "stories.txt"
     stories.write_text(typed_text(DEV), encoding="utf-8")
-    out = folder / "learned"
-    assert main(["stories", "learn", str(stories), "--world", str(WORLD), "--out",
-                 str(out)]) == 0
-    return out
+    return learn_in_world(stories, WORLD, folder / "learned")
 
 
 @pytest.fixture(scope="session")
 def scenario(learned):
-    return Scenario(world_path=WORLD, stories_path=learned / "stories.jsonl",
-                    mapping_path=learned / "mapping.toml")
+    return learned_scenario(WORLD, learned)
 
 
 def test_the_report_calls_the_exact_agent_acceptable_in_every_condition(learned):

@@ -65,6 +65,12 @@ def test_the_shipped_restaurant_design_names_its_world():
     assert load_design().world is None  # the default study: Pharmacy World
 
 
+def test_the_shipped_fast_food_design_names_its_world():
+    design = load_design(Path(str(resources.files("study_server") / "fast_food_study.toml")))
+    assert design.world == (RESTAURANT.parent / "fast_food.toml").resolve()
+    assert design.completion_code == "FAST-FOOD-DONE"
+
+
 def test_a_design_naming_a_bad_world_is_refused_and_one_playing_another_world_is_not(
         tmp_path, kit):
     bad = kit.write_design(tmp_path, "bad.toml", study={"world": "nowhere.toml"})
