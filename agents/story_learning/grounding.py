@@ -41,8 +41,8 @@ from agents.world_rules import OUTCOMES
 
 __all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES",
            "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
-           "grounded_mapping", "is_bare", "load_words", "neutral_person", "placed",
-           "refine_events", "sentence_votes"]
+           "grounded_mapping", "is_bare", "load_words", "neutral_person", "person_names",
+           "placed", "refine_events", "sentence_votes"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -149,11 +149,40 @@ _PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
 _POSSESSIVES = re.compile(r"\b(?:my|his|her|their|our)\b", re.IGNORECASE)
 
 
-def neutral_person(text: str) -> str:
+def neutral_person(text: str, names: frozenset[str] = frozenset()) -> str:
     """``text`` with its persons made one (``someone``) and their possessives ``the``: the
     encoder puts "She stopped by the bank." nearer "She left the bank." than "He stopped by
-    the bank.", and who does a step is not what step it is."""
-    return _PERSONS.sub("someone", _POSSESSIVES.sub("the", text))
+    the bank.", and who does a step is not what step it is. ``names`` are the corpus's
+    people (:func:`person_names`), made ``someone`` too ("Ada's" ``the``)."""
+    text = _POSSESSIVES.sub("the", text)
+    if names:
+        name = "|".join(map(re.escape, sorted(names)))
+        text = re.sub(rf"\b(?:{name})['\u2019]s\b", "the", text)
+        text = re.sub(rf"\b(?:{name})\b", "someone", text)
+    return _PERSONS.sub("someone", text)
+
+
+_WORD = re.compile(r"[^\W\d_]+(?:['\u2019-](?!s\b)[^\W\d_]+)*")
+"""A word, hyphens and apostrophes inside ("didn't"), a possessive's "'s" not ("Ben's")."""
+
+
+def person_names(sentences: Sequence) -> frozenset[str]:
+    """The words a corpus uses as people's names: capitalised words never written in lower
+    case that open a sentence before a lower-case word ("Ada paid.") and appear inside a
+    sentence too ("Ben told Ada"), "I" aside. A word that only opens sentences ("Then",
+    "Eventually") or is written in lower case somewhere ("The") is none."""
+    lower, opening, inside = set(), set(), set()
+    for sentence in sentences:
+        words = _WORD.findall(sentence.text)
+        for i, word in enumerate(words):
+            if word[0].islower():
+                lower.add(word.lower())
+            elif i > 0:
+                inside.add(word)
+            elif len(words) > 1 and words[1][0].islower():
+                opening.add(word)
+    return frozenset(w for w in opening & inside
+                     if w.lower() not in lower and w != "I" and w[1:].islower())
 
 
 VOTE_FLOOR = 0.35
@@ -211,7 +240,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     buildings = _building_words(words) if needs is not None else {}
     bare = [i for i, s in enumerate(sentences) if buildings and is_bare(s.text)]
     told_at = [(i, b) for i in bare for b in buildings]
-    vectors = encoder.encode([neutral_person(t) for t in (
+    names = person_names(sentences)
+    vectors = encoder.encode([neutral_person(t, names) for t in (
         *phrases, *(s.text for s in sentences),
         *(placed(sentences[i].text, buildings[b]) for i, b in told_at))])
     similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)

@@ -16,6 +16,8 @@ from agents.story_learning.grounding import (
     grounded_mapping,
     is_bare,
     load_words,
+    neutral_person,
+    person_names,
     placed,
     refine_events,
     sentence_votes,
@@ -164,3 +166,23 @@ def test_a_bare_sentence_clustered_with_another_step_joins_its_place_s_event(
     assert votes.placed == {"3.3"}
     assert refined["leave bank"] == {"1.3", "2.3", "3.3"}
     assert refined["go home"] == {"1.4", "2.4", "3.4", "4.2", "4.3"}
+
+
+def test_a_corpus_s_names_are_persons_as_pronouns_are(encoder, words):
+    """Who does a step is not what step it is: "Ada withdraw cash." votes as "She withdraw
+    cash." does. A name opens a sentence and is written inside one, never in lower case;
+    "Then" and "Eventually" only open sentences, "The" is also written "the", and a place
+    never opens one."""
+    named = _corpus([["Ada go to the bank.", "Ada withdraw some cash.", "Then Ada go home."],
+                     ["Ben tell Ada about Walgreens.", "Ben take out money at the bank.",
+                      "Eventually he went to Walgreens.", "The pharmacist sold Ben's pills."]])
+    assert person_names(list(named.sentences())) == {"Ada", "Ben"}
+    assert neutral_person("Ben's pills, Ada's cash.", frozenset({"Ada", "Ben"})) == (
+        "the pills, the cash.")
+    told = _corpus([["She go to the bank.", "She withdraw some cash.", "Then she go home."],
+                    ["He tell him about Walgreens.", "He take out money at the bank.",
+                     "Eventually he went to Walgreens.", "The pharmacist sold his pills."]])
+    by_name = sentence_votes(list(named.sentences()), encoder, words)
+    by_pronoun = sentence_votes(list(told.sentences()), encoder, words)
+    assert by_name.entry == by_pronoun.entry
+    assert by_name.cosine == pytest.approx(by_pronoun.cosine)
