@@ -10,18 +10,20 @@ of the full tree.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from agents.conditions import Condition, parse_condition
 from agents.env import DEFAULT_STEP_LIMIT
 from agents.mapping import EventMapping
 from agents.policies import Policy
+from agents.reward import StoryReward, advance_story, node_triggers
 from agents.rules import as_world, pharmacy_world
 from agents.tree import TrajectoryTree
 from agents.world import World
 from agents.world_tables import SUCCESS
 
-__all__ = ["Rollout", "RolloutStep", "judge", "rollout", "translate", "walk"]
+__all__ = ["Rollout", "RolloutStep", "judge", "judge_by_rule", "rollout", "step_triggers",
+           "translate", "walk"]
 
 
 @dataclass(frozen=True)
@@ -77,14 +79,51 @@ class Rollout:
         }
 
 
-def translate(mapping: EventMapping, state, action: int, world: World,
-              examination: str | None) -> tuple[str, ...]:
-    """The story events of ``action`` taken in ``state`` (the hand-made translation)."""
+def step_triggers(mapping: EventMapping, state, action: int, world: World,
+                  examination: str | None) -> tuple[int, ...]:
+    """The triggers of ``action`` taken in ``state``: the action where it is taken, then its
+    outcome, if it has one."""
     codes = mapping.codes
     triggers = [codes.action(action, as_world(world).action_place(state, action))]
     if examination is not None:
         triggers.append(codes.outcome(action, 0 if examination == "success" else 1))
-    return tuple(e for t in triggers for e in mapping.events_of_trigger(t))
+    return tuple(triggers)
+
+
+def translate(mapping: EventMapping, state, action: int, world: World,
+              examination: str | None) -> tuple[str, ...]:
+    """The story events of ``action`` taken in ``state`` (the hand-made translation)."""
+    return tuple(e for t in step_triggers(mapping, state, action, world, examination)
+                 for e in mapping.events_of_trigger(t))
+
+
+def judge_by_rule(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
+                  mapping: EventMapping, world: World
+                  ) -> tuple[bool, str, tuple[tuple[str, ...], ...]]:
+    """Acceptable, or the first reason it is not, and each step's events, as the story
+    reward reads the steps (:func:`agents.reward.advance_story`, the paper's rule): a step
+    advances the story to the child its trigger matches, if any, and the walk must end at a
+    leaf. A learned mapping may give one action several events and leave optional events
+    untold; the strict walk of :func:`judge` suits the hand-made corpus only."""
+    triggers = node_triggers(tree, mapping)
+    node, told = 0, []
+    for step in steps:
+        here = []
+        for trigger in step_triggers(mapping, step.state, step.action, world,
+                                     step.examination):
+            after, _ = advance_story(tree, triggers, node, (trigger,), StoryReward())
+            if after != node:
+                node = after
+                here.append(tree.events[node])
+        told.append(tuple(here))
+    for i, step in enumerate(steps, start=1):
+        if step.action in world.shortcut_actions:
+            return False, f"step {i}: {world.rules.shortcut_phrase} ({step.label})", tuple(told)
+    if not tree.is_leaf(node):
+        events = [e for here in told for e in here]
+        return (False, "the story is unfinished: " + " > ".join(events or ["(nothing)"]),
+                tuple(told))
+    return True, "", tuple(told)
 
 
 def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
@@ -141,9 +180,12 @@ def walk(policy: Policy, condition: Condition | str,
 
 
 def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
-            mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT) -> Rollout:
+            mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT,
+            by_rule: bool = False) -> Rollout:
     """Run ``policy`` with examinations forced by ``condition`` (:func:`walk`); judge against
-    ``tree``."""
+    ``tree``: by the strict walk of :func:`judge`, or with ``by_rule`` as the story reward
+    reads the steps (:func:`judge_by_rule`: a learned tree and mapping, where no hand-made
+    corpus judges), the events then being those the rule told."""
     condition = parse_condition(condition)
     mdp = policy.mdp
     world = mdp.world
@@ -167,10 +209,15 @@ def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
         total += float(mdp.reward[p, action, slot])
         p = p2
     steps = tuple(steps)
-    acceptable, problem = judge(steps, tree, world.world)
+    if by_rule:
+        acceptable, problem, told = judge_by_rule(steps, tree, mapping, world.world)
+        steps = tuple(replace(step, events=here) for step, here in zip(steps, told, strict=True))
+    else:
+        acceptable, problem = judge(steps, tree, world.world)
+    events = tuple(e for s in steps for e in s.events)
     terminated = bool(mdp.terminal[p])
     if not terminated:
         acceptable, problem = False, (f"did not {world.world.rules.goal_phrase} in {max_steps} "
                                       f"steps")
-    return Rollout(policy.agent, condition, steps, tuple(e for s in steps for e in s.events),
-                   acceptable, total, problem, terminated)
+    return Rollout(policy.agent, condition, steps, events, acceptable, total, problem,
+                   terminated)

@@ -90,3 +90,14 @@ def test_behaviour_comes_from_the_stories(tmp_path):
     result = rollout(policy, "C2", scenario.tree, scenario.mapping)
     assert non_movement(result) == HUMAN["C2"]
     assert result.acceptable
+
+
+@pytest.mark.parametrize("condition", ["C1", "C2", "C3"])
+def test_the_story_reward_s_walk_judges_the_hand_made_corpus_as_the_strict_walk_does(
+        scenario, quixote_policy, baseline_policy, human_policy, condition):
+    """One event per action, every event told: the two judgements agree."""
+    for policy in (quixote_policy, baseline_policy, human_policy):
+        strict = rollout(policy, condition, scenario.tree, scenario.mapping)
+        by_rule = rollout(policy, condition, scenario.tree, scenario.mapping, by_rule=True)
+        assert by_rule.acceptable == strict.acceptable
+        assert by_rule.events == strict.events or not strict.acceptable

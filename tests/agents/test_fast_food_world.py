@@ -7,6 +7,7 @@ Q-learning's), the baseline's shortcut, the scripted human, and replays. The ben
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -95,6 +96,10 @@ def test_replays_of_the_world_are_made_from_the_learned_folder(learned, tmp_path
     names = {p.name for p in replays.iterdir()}
     assert {"human-C2.json", "baseline-C1.json", "quixote-C3.json", "quixote-C3.html"} <= names
     assert "baseline-C1.json" in printed and "NOT acceptable" in printed
+    # Judged as the report judges (the story reward's walk), the scripted human is
+    # acceptable: a learned mapping may give one action several events.
+    assert all(re.search(rf"human-{c}\.json +\d+ steps, acceptable", printed)
+               for c in ("C1", "C2", "C3"))
     page = (replays / "quixote-C2.html").read_text(encoding="utf-8")
     assert "<title>Fast-food World: the quixote agent, condition C2</title>" in page
     assert '"carrying": "wallet, tray of food"' in page

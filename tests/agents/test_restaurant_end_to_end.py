@@ -7,6 +7,7 @@ replays. The learned folder is made once for the whole session."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import jsonschema
@@ -103,6 +104,10 @@ def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
     assert {f"quixote-C2{suffix}" for suffix in (".html", ".gif", ".mp4", "-storyboard.png")
             } <= names
     assert "baseline-C1.json" in printed and "NOT acceptable" in printed
+    # Judged as the report judges (the story reward's walk), the scripted human is
+    # acceptable: a learned mapping may give one action several events.
+    assert all(re.search(rf"human-{c}\.json +\d+ steps, acceptable", printed)
+               for c in ("C1", "C2", "C3"))
     page = (replays / "human-C2.html").read_text(encoding="utf-8")
     assert "<title>Restaurant World: the human agent, condition C2</title>" in page
     assert "no table is free at first" in page and '"carrying": "wallet, food"' in page
