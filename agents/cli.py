@@ -320,6 +320,7 @@ def _rollout(args: argparse.Namespace) -> int:
     # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.policies import HumanPolicy, load_policy
     from agents.rollout import rollout
+    from agents.world_file import default_world_path
 
     if args.policy:
         given = [flag for flag, value in (("--world", args.world), ("--map", args.map),
@@ -337,7 +338,10 @@ def _rollout(args: argparse.Namespace) -> int:
         policy = _human_policy(args, scenario) if args.agent == "human-played" else (
             HumanPolicy(scenario.story_mdp))
         scenario_tree, mapping = scenario.tree, scenario.mapping
-    result = rollout(policy, args.condition, scenario_tree, mapping)
+    source = Path(policy.mdp.world.world.rules.source)
+    # another world has no hand-made corpus: judged as the story learner's report judges
+    by_rule = not (source.is_file() and source.samefile(default_world_path()))
+    result = rollout(policy, args.condition, scenario_tree, mapping, by_rule=by_rule)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0

@@ -95,6 +95,8 @@ def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
                  "--out", str(tmp_path / "q"), *inputs]) == 0
     out = capsys.readouterr().out
     assert out.count("Q-learning's agent equals value iteration's") == 3
+    assert main(["rollout", "--policy", str(tmp_path / "q"), "--condition", "C2"]) == 0
+    assert "steps, return" in (told := capsys.readouterr().out) and "NOT" not in told, told
     replays = tmp_path / "replays"
     assert main(["replays", "--out", str(replays), "--episodes", "20000", "--cache",
                  str(tmp_path / "cache"), "--media", "all", *inputs]) == 0
