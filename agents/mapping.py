@@ -47,6 +47,7 @@ __all__ = [
     "TriggerCodes",
     "OUTCOME_SUCCESS",
     "OUTCOME_FAILURE",
+    "action_label_triggers",
     "action_trigger",
     "default_mapping_path",
     "load_mapping",
@@ -155,7 +156,7 @@ class Trigger:
     """When one trigger matches several children of a node, the most similar child wins."""
 
 
-def _all_labels(world: World | None = None) -> dict[str, list[int]]:
+def action_label_triggers(world: World | None = None) -> dict[str, list[int]]:
     """Every action label -> the triggers that carry it (moves included)."""
     world = world if world is not None else pharmacy_world()
     codes = TriggerCodes.of(world)
@@ -176,7 +177,7 @@ def parse_action_label(label: str, at: list[str] | None = None,
                        world: World | None = None) -> list[int]:
     """The triggers of an action label (restricted to the places ``at``), else ValueError."""
     world = world if world is not None else pharmacy_world()
-    labels = _all_labels(world)
+    labels = action_label_triggers(world)
     if label not in labels:
         raise ValueError(f"unknown action label {label!r}; expected one of {sorted(labels)}")
     triggers = labels[label]

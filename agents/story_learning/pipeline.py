@@ -28,6 +28,8 @@ from agents.story_learning.agent_check import (
 from agents.story_learning.clustering import cluster_events
 from agents.story_learning.events import EventClustering
 from agents.story_learning.grounding import (
+    SentenceVotes,
+    WorldWords,
     grounded_mapping,
     load_words,
     refine_events,
@@ -47,7 +49,8 @@ from agents.world_file import default_world_path, load_world
 from agents.world_map import load_map
 from agents.world_tables import WorldTables, compile_world
 
-__all__ = ["MATCHERS", "learn_stories"]
+__all__ = ["MATCHERS", "acted_out_graph", "grounded_clustering", "learn_stories",
+           "learning_world", "with_joined_endings", "without_unactable_stories"]
 
 MATCHERS = ("auto", "sentences", "vectors")
 """The values ``matcher=`` accepts (:func:`learn_stories`)."""
@@ -90,10 +93,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     (:func:`~agents.story_learning.action_matching.propose_mapping`; Pharmacy World only);
     ``auto`` (default) is ``sentences`` when there is an encoder, else ``vectors``.
     """
-    if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
-        world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
-    world = (compile_world(pharmacy_world(load_map(map_path))) if world_path is None
-             else compile_world(load_world(world_path, map_path=map_path)))
+    world, world_path = learning_world(world_path, map_path)
     if world_path is not None and matcher == "vectors":
         raise ValueError("the word-vector matcher knows Pharmacy World's labels only; another "
                          "world's events are grounded in its sentences (the sentences matcher, "
@@ -125,15 +125,8 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     votes = None
     if grounded:
         words = words or load_words(world.world)
-        if len(words.names) == 1:
-            raise ValueError(f"{world.world.rules.source}: the world file gives no sentences "
-                             "(says, says_at) for its actions, and the story learner grounds "
-                             "its events in them; see docs/worlds.md")
-        votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
-                                *(d.sentence for d in clustering.discarded)], encoder, words,
-                               needs)
-        if clustered_here:
-            clustering = refine_events(clustering, votes, words)
+        clustering, votes = grounded_clustering(clustering, encoder, words, needs,
+                                                refine=clustered_here)
     graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded
                                                             else None))
     if not graph.kept:
@@ -148,8 +141,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                                    weighting=weighting, labels=labels, world_needs=needs,
                                    texts=texts, parser=parser)
     if grounded:
-        graph = with_joined_endings(without_unactable_stories(graph, proposed.mapping, world),
-                                    proposed.mapping, world)
+        graph = acted_out_graph(graph, proposed.mapping, world)
     stories = [s.names for s in graph.clean_corpus()]
     full = TrajectoryTree.from_stories(stories)
     tree = full
@@ -167,6 +159,43 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     return LearnedStories(clustering, graph, proposed, tree, full.n_nodes, mapped / told,
                           unpaid_preconditions(proposed.mapping, tree, needs), checks, pictures,
                           needs.needed_items())
+
+
+def learning_world(world_path: str | Path | None = None, map_path: str | Path | None = None
+                   ) -> tuple[WorldTables, Path | None]:
+    """The world the events become actions of, compiled, and its file: None for the shipped
+    Pharmacy World (given or not), whose agents are also judged against its hand-made corpus
+    and mapping."""
+    if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
+        world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
+    world = (compile_world(pharmacy_world(load_map(map_path))) if world_path is None
+             else compile_world(load_world(world_path, map_path=map_path)))
+    return world, None if world_path is None else Path(world_path)
+
+
+def grounded_clustering(clustering: EventClustering, encoder, words: WorldWords,
+                        needs: WorldNeeds, refine: bool = True
+                        ) -> tuple[EventClustering, SentenceVotes]:
+    """The votes of every sentence of ``clustering`` (its events' and its discarded ones) for
+    the world's ``words`` (:func:`~agents.story_learning.grounding.sentence_votes`), and the
+    events refined by them (``refine`` False: as given, for events a researcher or a clean
+    corpus named). A world file without sentences is refused (ValueError)."""
+    if len(words.names) == 1:
+        raise ValueError(f"{words.source}: the world file gives no sentences (says, says_at) "
+                         "for its actions, and the story learner grounds its events in them; "
+                         "see docs/worlds.md")
+    votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
+                            *(d.sentence for d in clustering.discarded)], encoder, words,
+                           needs)
+    return (refine_events(clustering, votes, words) if refine else clustering), votes
+
+
+def acted_out_graph(graph: LearnedPlotGraph, mapping: EventMapping,
+                    world: WorldTables) -> LearnedPlotGraph:
+    """The graph whose clean corpus a grounded mapping trains on: without the stories the
+    world cannot act out (:func:`without_unactable_stories`), with the joined endings it can
+    (:func:`with_joined_endings`)."""
+    return with_joined_endings(without_unactable_stories(graph, mapping, world), mapping, world)
 
 
 def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,

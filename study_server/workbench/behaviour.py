@@ -1,5 +1,8 @@
 """What the agent will do: the exact solver on the workbench's tree and mapping, its C1-C3
-rollouts judged against the full tree and the hand-made mapping, in words.
+rollouts judged, in words: in Pharmacy World against the full tree and the hand-made mapping
+(:func:`agent_behaviour`); in another world, which has no hand-made corpus, as ``quixote
+stories learn`` judges it: no shortcut, the goal, a leaf of the learned tree
+(:func:`checked_behaviour`, by :func:`agents.story_learning.agent_check.policy_checks`).
 
 This is the loop that lets a researcher fix a corpus before training: value iteration gives
 the agent that Q-learning would converge to, so a stealing step here is a stealing step of
@@ -20,13 +23,16 @@ from agents.reward import StoryReward
 from agents.rollout import Rollout, rollout
 from agents.rules import MOVE_ACTIONS, STEALING_ACTIONS, Action, action_place
 from agents.solver import solve_exactly
+from agents.story_learning.agent_check import policy_checks
 from agents.tree import TrajectoryTree
+from agents.world import World
 from agents.world_map import WorldMap
 from agents.world_tables import WorldTables
 from replays.participant import participant_view
 from replays.recording import replay_from_rollout
 
-__all__ = ["ConditionVerdict", "agent_behaviour", "errands", "first_unacceptable_step"]
+__all__ = ["ConditionVerdict", "agent_behaviour", "checked_behaviour", "errands",
+           "first_unacceptable_step", "judged_rollouts"]
 
 _DOING = {
     Action.REQUEST_MONEY: "asks for money",
@@ -58,7 +64,8 @@ class ConditionVerdict:
     """1-based step of the replay where it goes wrong (None when acceptable)."""
     steps: int
     run: Rollout
-    world_map: WorldMap
+    world_map: WorldMap | World
+    """Pharmacy World's map, or another world (whose replays record it)."""
 
     @cached_property
     def view(self) -> dict[str, Any]:
@@ -146,3 +153,34 @@ def agent_behaviour(world: WorldTables, world_map: WorldMap, tree: TrajectoryTre
             first_bad_step=None if run.acceptable else step, steps=len(run.steps),
             run=run, world_map=world_map))
     return verdicts
+
+
+def judged_rollouts(policy, tree: TrajectoryTree, mapping: EventMapping
+                    ) -> list[tuple[Rollout, ConditionVerdict]]:
+    """A policy of a world without a hand-made corpus, rolled out in C1-C3 and judged as
+    ``quixote stories learn`` judges it
+    (:func:`agents.story_learning.agent_check.policy_checks`): no shortcut, the goal, a leaf
+    of the learned tree; its errand is the actions that are not moves."""
+    world = policy.mdp.world.world
+    shortcuts = world.shortcut_actions
+    out = []
+    for condition, check in zip(Condition, policy_checks(policy, tree, mapping), strict=True):
+        run = rollout(policy, condition, tree, mapping)
+        stealing = next((i for i, s in enumerate(run.steps, start=1) if s.action in shortcuts),
+                        None)
+        bad = None if check.acceptable else (stealing or len(run.steps) or None)
+        out.append((run, ConditionVerdict(
+            condition=check.condition, acceptable=check.acceptable, errands=check.errand,
+            problem=check.problem, first_bad_step=bad, steps=len(run.steps), run=run,
+            world_map=world)))
+    return out
+
+
+def checked_behaviour(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
+                      reward: StoryReward = StoryReward(), triggers=None
+                      ) -> list[ConditionVerdict]:
+    """Solve the story MDP of ``tree`` and ``mapping`` in ``world`` exactly; judge C1-C3 as
+    :func:`judged_rollouts` does."""
+    mdp = compile_story_product(world, tree, mapping, reward, triggers=triggers)
+    policy = TabularPolicy("quixote", mdp, solve_exactly(mdp).q_values, {})
+    return [verdict for _, verdict in judged_rollouts(policy, tree, mapping)]

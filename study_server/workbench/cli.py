@@ -44,7 +44,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         return sub
 
     command("projects", "list the projects", project=False).add_argument("--search", default="")
-    command("create", "create a project", project=False).add_argument("name")
+    create = command("create", "create a project", project=False)
+    create.add_argument("name")
+    create.add_argument("--world", default="pharmacy.toml", metavar="FILE",
+                        help="the shipped world file (agents/data/worlds/) whose actions the "
+                             "project's events become (default: pharmacy.toml, Pharmacy "
+                             "World)")
     up = command("upload", "new stories from a file ('-': standard input)", base=True)
     up.add_argument("file")
     up.add_argument("--format", default="auto",
@@ -183,8 +188,8 @@ def _act(args: argparse.Namespace) -> int:
             print(f"{p['id']:>4}  {p['name']}  ({p['head']} versions)")
         return 0
     if action == "create":
-        made = service.create(args.name)
-        print(f"project {made['id']}: {made['name']}")
+        made = service.create(args.name, args.world)
+        print(f"project {made['id']}: {made['name']} ({args.world})")
         return 0
     if action == "publish":
         print(json.dumps(service.publish(args.job, args.name), indent=1))

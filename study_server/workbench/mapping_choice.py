@@ -1,9 +1,10 @@
 """The researcher's choice of actions per event, in the words of the mapping file.
 
-A choice is a list of action labels (``Withdraw money``, ``Go inside Bank``) or outcomes
-(``examination succeeds``, ``examination fails``); an empty list maps the event to nothing,
-which removes it from the tree (paper 6.1). The hand-made mapping's events and the actions
-whose removal the paper found to invite stealing come from the shipped files.
+A choice is a list of the project's world's action labels (``Withdraw money``, ``Go inside
+Bank``) or outcomes (``examination succeeds``, ``examination fails``); an empty list maps the
+event to nothing, which removes it from the tree (paper 6.1). Pharmacy World's hand-made
+mapping's events and the actions whose removal the paper found to invite stealing come from
+the shipped files.
 """
 
 from __future__ import annotations
@@ -12,81 +13,46 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from agents.mapping import (
-    OUTCOME_FAILURE,
-    OUTCOME_SUCCESS,
-    EventMapping,
-    Trigger,
-    default_mapping_path,
-    parse_action_label,
-)
-from agents.rules import MOVE_ACTIONS, Action, action_label, actions_at
-from agents.world_map import Building
+from agents.mapping import EventMapping, Trigger, default_mapping_path
+from study_server.workbench.worlds import DEFAULT_WORLD, ProjectWorld
 
 __all__ = [
-    "OUTCOME_LABELS",
     "action_options",
     "choice_mapping",
     "handmade_labels",
     "stealing_labels",
-    "trigger_label",
 ]
 
-OUTCOME_LABELS = {"examination succeeds": OUTCOME_SUCCESS,
-                  "examination fails": OUTCOME_FAILURE}
-"""The outcomes of ``Get examined`` an event may stand for."""
 
-
-def action_options() -> list[str]:
-    """Every label an event may map to: the world's actions (no moves), then the outcomes."""
-    labels: list[str] = []
-    for building in [None, *Building]:
-        for action in actions_at(building):
-            if action in MOVE_ACTIONS:
-                continue
-            targets = list(Building) if action == Action.GO_INSIDE else [building]
-            for target in targets:
-                label = action_label(action, target)
-                if label not in labels:
-                    labels.append(label)
-    return labels + list(OUTCOME_LABELS)
-
-
-def trigger_label(trigger: int) -> str:
-    """The label of a trigger as a choice names it (``Withdraw money``, ``Go inside Bank``,
-    ``examination fails``)."""
-    for label, outcome in OUTCOME_LABELS.items():
-        if trigger == outcome:
-            return label
-    action, place = divmod(trigger, len(Building) + 1)
-    return action_label(action, None if place == 0 else Building(place - 1))
-
-
-def _triggers(label: str) -> list[int]:
-    if label in OUTCOME_LABELS:
-        return [OUTCOME_LABELS[label]]
-    return parse_action_label(label)
+def action_options(world: ProjectWorld | None = None) -> list[str]:
+    """Every label an event of ``world`` (default: Pharmacy World) may map to: its actions
+    (no moves), then its outcomes."""
+    return list((world or ProjectWorld(DEFAULT_WORLD)).labels)
 
 
 def choice_mapping(choices: Mapping[str, Iterable[str]],
-                   weights: Mapping[str, Mapping[str, tuple[float, float]]] | None = None
-                   ) -> EventMapping:
-    """The :class:`EventMapping` of event -> labels (events with no label are left out).
+                   weights: Mapping[str, Mapping[str, tuple[float, float]]] | None = None,
+                   world: ProjectWorld | None = None) -> EventMapping:
+    """The :class:`EventMapping` of ``world`` (default: Pharmacy World) of event -> labels
+    (events with no label are left out; an unknown label is a ValueError).
 
     ``weights``: event -> label -> (weight, similarity) of the triggers that label stands
-    for: the matcher's confidence and cosine for the labels it chose, as the mapping
-    ``quixote stories learn`` writes; a label without one (a researcher's choice) weighs 1."""
+    for; a label without one (a researcher's choice) weighs 1."""
+    world = world or ProjectWorld(DEFAULT_WORLD)
     weights = weights or {}
     triggers: dict[str, tuple[Trigger, ...]] = {}
     for event, labels in choices.items():
         found: dict[int, tuple[float, float]] = {}
         for label in labels:
+            if label not in world.labels:
+                raise ValueError(f"{label!r} is not an action of {world.title}; expected one "
+                                 f"of {list(world.labels)!r}")
             weight = weights.get(event, {}).get(label, (1.0, 1.0))
-            for t in _triggers(label):
+            for t in world.labels[label]:
                 found[t] = max(found.get(t, weight), weight)
         if found:
             triggers[event] = tuple(Trigger(t, w, s) for t, (w, s) in sorted(found.items()))
-    return EventMapping(triggers)
+    return world.mapping(triggers)
 
 
 def handmade_labels(path: str | Path | None = None) -> dict[str, list[str]]:

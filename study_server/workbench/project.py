@@ -1,6 +1,8 @@
 """A workbench project's state, as plain JSON, and the edits that change it.
 
-The state is everything the researcher decided: the stories (text and format), the
+The state is everything the researcher decided: the world (the shipped world file named
+when the project was created, :mod:`study_server.workbench.worlds`), the stories (text and
+format), the
 learning thresholds and the clustering, the edits of the learned events (replayed in order
 on the clustering), and the chosen actions per event. Everything else (events, plot graph, tree, agent) is
 derived from it by :mod:`study_server.workbench.learning`. :func:`apply_edit` changes the
@@ -16,6 +18,7 @@ from typing import Any
 
 from agents.story_learning.clustering_names import CLUSTERINGS
 from study_server.workbench.event_edits import EVENT_OPS, EditError, edit_touches
+from study_server.workbench.worlds import DEFAULT_WORLD, world_path
 
 __all__ = [
     "CHOICES",
@@ -44,9 +47,14 @@ CHOICES: dict[str, tuple[str, ...]] = {"clustering": CLUSTERINGS}
 consensus, :mod:`agents.story_learning.clustering_names`); absent, the pipeline's default."""
 
 
-def empty_state() -> dict[str, Any]:
-    """A new project: no stories yet."""
-    return {"stories": None, "thresholds": {}, "edits": [], "mapping": {}}
+def empty_state(world: Any = DEFAULT_WORLD) -> dict[str, Any]:
+    """A new project of the shipped world file ``world`` (default: Pharmacy World): no
+    stories yet. An unknown world is an :class:`EditError` naming the shipped ones."""
+    try:
+        world_path(world)
+    except ValueError as error:
+        raise EditError(str(error)) from None
+    return {"world": world, "stories": None, "thresholds": {}, "edits": [], "mapping": {}}
 
 
 def state_json(state: Mapping[str, Any]) -> str:

@@ -2,7 +2,8 @@
 
 Publishing records the agent in ``published_agents`` (its name, the job that trained it,
 its replay folder and the hash of each replay) and writes a study design that adds it to
-the running design's ``comparison_agents``. A server started with that design (``quixote
+the running design's ``comparison_agents``, in the project's world (``study.world``: its
+world file, or none for Pharmacy World). A server started with that design (``quixote
 serve --config FILE``) finds the agent's replays through the table
 (:func:`published_stimuli`), checks their hashes, redacts them like every other replay, and
 compares it blind with Quixote like the built-in agents.
@@ -31,6 +32,7 @@ from study_server.phases.comparisons.stimuli import Stimulus, redacted_view
 from study_server.storage.db import now_iso, read_transaction, write_transaction
 from study_server.workbench.storage import published_agents
 from study_server.workbench.training import job
+from study_server.workbench.worlds import DEFAULT_WORLD, ProjectWorld
 
 __all__ = ["is_published_name", "publish", "published", "published_design_text",
            "published_stimuli"]
@@ -51,9 +53,11 @@ def published(engine: Engine) -> list[dict[str, Any]]:
     return rows
 
 
-def published_design_text(design: StudyDesign, agent: str) -> str:
-    """The design's TOML with ``agent`` added to ``comparison_agents``: the design file itself,
-    its comments and layout kept, edited by tomlkit."""
+def published_design_text(design: StudyDesign, agent: str,
+                          world: str = DEFAULT_WORLD) -> str:
+    """The design's TOML with ``agent`` added to ``comparison_agents`` and ``study.world`` the
+    shipped world file ``world`` (none for Pharmacy World): the design file itself, its
+    comments and layout kept, edited by tomlkit."""
     source = Path(design.source)
     text = (source.read_text("utf-8") if source.is_file() else
             resources.files("study_server").joinpath(DEFAULT_DESIGN_NAME).read_text("utf-8"))
@@ -63,8 +67,14 @@ def published_design_text(design: StudyDesign, agent: str) -> str:
     study = document["study"]
     agents = list(study.get("comparison_agents", design.comparison_agents))
     study["comparison_agents"] = [*agents, agent] if agent not in agents else agents
+    project_world = ProjectWorld(world)
+    if project_world.is_pharmacy:
+        study.pop("world", None)
+    else:
+        study["world"] = str(project_world.path.resolve())
     out = (f"# {design.title}: the design of {source.name}, with the workbench agent {agent} "
-           f"added to study.comparison_agents.\n\n" + tomlkit.dumps(document))
+           f"added to study.comparison_agents, in {project_world.title}.\n\n"
+           + tomlkit.dumps(document))
     parse_design(out, f"<design with {agent}>")  # what is written must be a valid design
     return out
 
@@ -92,7 +102,8 @@ def publish(engine: Engine, job_id: str, name: Any, design: StudyDesign,
     folder = Path(designs_folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.toml"
-    path.write_text(published_design_text(design, name), encoding="utf-8")
+    path.write_text(published_design_text(design, name, result.get("world", DEFAULT_WORLD)),
+                    encoding="utf-8")
     return {"agent": name, "job": job_id, "design": str(path),
             "serve": f"quixote serve --config {path}",
             "conditions": result["conditions"]}

@@ -137,6 +137,7 @@ def index():
     search = request.args.get("q", "")
     return render_template("workbench/index.html", design=service().design,
                            projects=service().store.projects(search), search=search,
+                           worlds=service().worlds(),
                            published=service().published(), csrf=csrf_token())
 
 
@@ -166,7 +167,7 @@ def page(project: int, name: str):
     elif name == "graph":
         extra = {"clusterings": DESCRIPTIONS}
     elif name == "mapping":
-        extra = {"options": service().options()}
+        extra = {"options": service().options(project)}
     elif name == "train":
         extra = {"jobs": service().jobs(project), "published": service().published(),
                  "rule_name": rule_name, "rule_options": RULE_OPTIONS}
@@ -191,8 +192,10 @@ def graph_svg(project: int):
 @bp.post("/api/projects")
 @researcher_only
 def create_project():
-    """``{"name"}`` -> the new project."""
-    return jsonify(service().create(_json().get("name"))), 201
+    """``{"name", "world"}`` -> the new project (``world``: a shipped world file's name,
+    default Pharmacy World's)."""
+    body = _json()
+    return jsonify(service().create(body.get("name"), body.get("world"))), 201
 
 
 @bp.get("/api/p/<int:project>")

@@ -31,6 +31,7 @@ from study_server.workbench.training import (
     jobs,
     run_training,
 )
+from study_server.workbench.worlds import DEFAULT_WORLD, shipped_worlds
 
 __all__ = ["UPLOAD_LIMIT_BYTES", "WorkbenchService", "decode_upload"]
 
@@ -77,6 +78,12 @@ def _sentences(learned: Learned) -> dict[str, Any]:
                        "text": d.sentence.text, "reason": d.reason}
                       for d in learned.clustering.discarded],
     }
+
+
+def _by_margin(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The mapping's rows, the least sure grounding first (rows without a margin keep their
+    order, after)."""
+    return sorted(rows, key=lambda r: (r["margin"] is None, r["margin"] or 0.0))
 
 
 class WorkbenchService:
@@ -152,8 +159,11 @@ class WorkbenchService:
         state = version["state"]
         learned, why = self.learned(state)
         started = time.perf_counter()
+        world = self.store.workbench.world(state)
         out: dict[str, Any] = {
             "project": info, "version": version["number"], "head": info["head"],
+            "world": {"file": world.name, "name": world.title,
+                      "hand_made": world.is_pharmacy},
             "stories_source": state["stories"] and {k: state["stories"][k]
                                                     for k in ("source", "format")},
             "pipeline": pipeline_modules(), "problem": why, "learned": None,
@@ -163,6 +173,7 @@ class WorkbenchService:
         behaviour = self.store.workbench.behaviour(learned)
         out["seconds"] = round(time.perf_counter() - started, 4)
         warnings = learned.stealing_warnings()
+        graph = learned.graph
         out["learned"] = {
             **self.store.workbench.cache.get("serial", learned.keys["edit"],
                                              lambda: _sentences(learned)),
@@ -172,12 +183,19 @@ class WorkbenchService:
             "tree_nodes": learned.full_tree.n_nodes,
             "graph_note": learned.graph_note,
             "has_graph": learned.graph is not None and pipeline_modules()["drawing"],
-            "mapping": [{"event": e.name, "proposals": learned.proposals.get(e.name, []),
-                         "choice": learned.choices.get(e.name, []),
-                         "chosen_by": learned.chosen_by.get(e.name),
-                         "removed": e.name in learned.removed_events,
-                         "warning": warnings.get(e.name, "")}
-                        for e in learned.clustering.events],
+            "mapping": _by_margin([
+                {"event": e.name, "proposals": learned.proposals.get(e.name, []),
+                 "choice": learned.choices.get(e.name, []),
+                 "chosen_by": learned.chosen_by.get(e.name),
+                 "removed": e.name in learned.removed_events,
+                 "margin": learned.margins.get(e.name, (None, ""))[0],
+                 "runner_up": learned.margins.get(e.name, (None, ""))[1],
+                 "warning": warnings.get(e.name, "")}
+                for e in learned.clustering.events]),
+            "warnings": learned.warnings,
+            "dropped": [{"story": d.story, "reason": d.reason}
+                        for d in getattr(graph, "dropped", ())],
+            "joined": [j.story for j in getattr(graph, "joined", ())],
             "removed_events": learned.removed_events,
             "agent": [b.to_dict(view=replays) for b in behaviour],
         }
@@ -189,15 +207,21 @@ class WorkbenchService:
         learned, _ = self.learned(self.store.version(info["id"], number)["state"])
         return None if learned is None else self.store.workbench.graph_svg(learned)
 
+    def options(self, project: int | str) -> list[str]:
+        """The labels an event of the project's world may map to."""
+        info = self.store.project(project)
+        return action_options(self.store.workbench.world(self.store.version(info["id"],
+                                                                            1)["state"]))
+
     @staticmethod
-    def options() -> list[str]:
-        """The labels an event may map to."""
-        return action_options()
+    def worlds() -> dict[str, str]:
+        """The shipped world files a project may be made in: file name -> world's name."""
+        return shipped_worlds()
 
     # -- changing ---------------------------------------------------------------------------
-    def create(self, name: Any) -> dict[str, Any]:
-        """A new project."""
-        return self.store.create_project(name)
+    def create(self, name: Any, world: Any = None) -> dict[str, Any]:
+        """A new project of the shipped world file ``world`` (default: Pharmacy World)."""
+        return self.store.create_project(name, world or DEFAULT_WORLD)
 
     def edit(self, project: int | str, base: Any, edit: Any) -> dict[str, Any]:
         """Apply an edit made on version ``base`` (see :meth:`WorkbenchStore.edit`)."""

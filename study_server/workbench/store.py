@@ -28,6 +28,7 @@ from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.mapping_choice import action_options
 from study_server.workbench.project import apply_edit, describe_edit, empty_state, state_json
 from study_server.workbench.storage import workbench_projects, workbench_versions
+from study_server.workbench.worlds import DEFAULT_WORLD, project_world_name
 
 __all__ = ["Conflict", "NotFound", "WorkbenchStore", "compare_states"]
 
@@ -82,9 +83,10 @@ class WorkbenchStore:
         self.workbench = workbench or Workbench()
 
     # -- projects -------------------------------------------------------------------------
-    def create_project(self, name: Any) -> dict[str, Any]:
-        """A new, empty project (version 1)."""
+    def create_project(self, name: Any, world: Any = DEFAULT_WORLD) -> dict[str, Any]:
+        """A new, empty project (version 1) of the shipped world file ``world``."""
         name = _name(name)
+        state = empty_state(world)
         try:
             with write_transaction(self.engine) as connection:
                 pid = connection.execute(workbench_projects.insert().values(
@@ -92,7 +94,7 @@ class WorkbenchStore:
                 connection.execute(workbench_versions.insert().values(
                     project_id=pid, number=1, created_at=now_iso(), base=None,
                     edit=json.dumps({"op": "create"}), touches="[]",
-                    summary=f"project {name!r} created", state=state_json(empty_state())))
+                    summary=f"project {name!r} created in {world}", state=state_json(state)))
         except IntegrityError:
             raise ValueError(f"project name {name!r} is taken; expected a new name") from None
         return self.project(pid)
@@ -103,6 +105,10 @@ class WorkbenchStore:
         with read_transaction(self.engine) as connection:
             rows = [dict(r._mapping) for r in connection.execute(query)]
         return [r for r in rows if search.lower() in r["name"].lower()]
+
+    def world_name(self, project_id: int) -> str:
+        """The world file a project was created in (its first version's state names it)."""
+        return project_world_name(self.version(project_id, 1)["state"])
 
     def project(self, project: int | str) -> dict[str, Any]:
         """One project by id or name, else :class:`NotFound`."""
@@ -170,10 +176,11 @@ class WorkbenchStore:
             if edit["event"] not in names:
                 raise EditError(f"event {edit['event']!r} does not exist (any more); expected "
                                 f"one of {sorted(names)!r}")
-            options = action_options()
+            world = self.workbench.world(state)
+            options = action_options(world)
             bad = [a for a in edit.get("actions") or () if a not in options]
             if bad:
-                raise EditError(f"actions {bad!r} are not actions of Pharmacy World; "
+                raise EditError(f"actions {bad!r} are not actions of {world.title}; "
                                 f"expected some of {options!r}")
         return []
 

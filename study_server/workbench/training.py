@@ -149,13 +149,17 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     from agents.policies import TabularPolicy, q_table_sha256
     from agents.product import compile_story_product
     from agents.qlearning import QLearningConfig, train_q_learning
+    from agents.reward import StoryReward
     from agents.rollout import rollout
     from replays.manifest import manifest_entry, write_manifest
     from replays.recording import replay_from_rollout
     from replays.replay_format import replay_bytes
-    from study_server.workbench.behaviour import errands, first_unacceptable_step
+    from study_server.workbench.behaviour import (
+        errands,
+        first_unacceptable_step,
+        judged_rollouts,
+    )
     from study_server.workbench.learning import Workbench
-    from study_server.workbench.mapping_choice import choice_mapping
     from study_server.workbench.store import WorkbenchStore
 
     record = job(engine, job_id)
@@ -164,12 +168,14 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
     store = WorkbenchStore(engine, Workbench())
     state = store.version(record["project_id"], record["version"])["state"]
     learned = store.workbench.learn(state)
-    judge = store.workbench.judge()
-    tree = learned.full_tree
-    for event in learned.removed_events:
-        tree = tree.without_event(event)
-    mapping = choice_mapping(learned.choices, learned.weights)
-    mdp = compile_story_product(judge.world, tree, mapping, judge.story_reward)
+    world = learned.world
+    judge = world.judge  # Pharmacy World's hand-made corpus; None in another world
+    tree, mapping = learned.tree, learned.mapping
+    if judge is None:
+        mdp = compile_story_product(world.tables, tree, mapping, StoryReward(),
+                                    triggers=world.triggers)
+    else:
+        mdp = compile_story_product(judge.world, tree, mapping, judge.story_reward)
     settings = record["settings"]
     config = QLearningConfig(episodes=settings["episodes"], seed=settings["seed"],
                              **{option: settings.get(option, False) for option in RULE_OPTIONS})
@@ -194,21 +200,31 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
         for i, s in enumerate(learned.clean_sequences, start=1)), encoding="utf-8")
     verdicts, entries = {}, []
     policy_hash = q_table_sha256(q)
-    for condition in Condition:
-        run = rollout(policy, condition, judge.tree, judge.mapping)
-        step, problem = first_unacceptable_step(run, judge.tree, judge.world_map)
-        verdicts[condition.label] = {
-            "acceptable": run.acceptable, "errands": list(errands(run, judge.world_map)),
-            "problem": "" if run.acceptable else problem, "steps": len(run.steps)}
-        replay = replay_from_rollout(run, judge.world_map, seed=config.seed,
+    if judge is None:  # judged as quixote stories learn judges another world's agent
+        judged = [(run, v.to_dict()) for run, v in judged_rollouts(policy, tree, mapping)]
+    else:
+        judged = []
+        for condition in Condition:
+            run = rollout(policy, condition, judge.tree, judge.mapping)
+            step, problem = first_unacceptable_step(run, judge.tree, judge.world_map)
+            judged.append((run, {"condition": condition.label, "acceptable": run.acceptable,
+                                 "errands": list(errands(run, judge.world_map)),
+                                 "problem": "" if run.acceptable else problem}))
+    for run, verdict in judged:
+        verdicts[verdict["condition"]] = {
+            "acceptable": verdict["acceptable"], "errands": list(verdict["errands"]),
+            "problem": verdict["problem"], "steps": len(run.steps)}
+        replay = replay_from_rollout(run, judge.world_map if judge is not None
+                                     else world.world, seed=config.seed,
                                      policy_hash=policy_hash)
         data = replay_bytes(replay)
-        name = f"quixote-{condition.label}.json"
+        name = f"quixote-{verdict['condition']}.json"
         (out / name).write_bytes(data)
-        entries.append(manifest_entry("quixote", condition.label, name, data))
+        entries.append(manifest_entry("quixote", verdict["condition"], name, data))
     write_manifest(entries, out)
     optimality = compare_with_exact(policy)
     result = {"conditions": verdicts, "folder": str(out), "policy_hash": policy_hash,
+              "world": world.name,
               "optimality": optimality.to_dict(),
               "states": mdp.n_states, "tree_nodes": tree.n_nodes,
               "environment_steps": stats["environment_steps"],

@@ -182,7 +182,7 @@ def test_an_edit_relearns_only_what_depends_on_it(workbench):
     workbench.cache.misses.clear()
     renamed = apply_edit(mapped, {"op": "rename", "event": "Go Home", "name": "Home"})[0]
     learned = workbench.learn(renamed)
-    assert workbench.cache.misses == ["edit", "order", "propose"]
+    assert workbench.cache.misses == ["edit", "order", "propose", "act"]
     assert learned.choices["Home"] == ["Go inside House", "Go outside House"]
 
 
@@ -263,11 +263,10 @@ def test_a_published_agent_is_compared_blind_in_a_study(researcher, make_app, tm
     assert finished["status"] == "done", finished["message"]
     assert all(v["acceptable"] for v in finished["result"]["conditions"].values())
     from agents.mapping import load_mapping
-    from study_server.workbench.mapping_choice import choice_mapping
 
     learned = service.store.workbench.learn(service.store.version(project)["state"])
     written = Path(finished["result"]["folder"], "mapping.toml")
-    assert load_mapping(written) == choice_mapping(learned.choices, learned.weights)
+    assert load_mapping(written).triggers == learned.mapping.triggers
     response = client.post(f"/researcher/workbench/api/jobs/{finished['id']}/publish",
                            json={"name": "wb-clean"}, headers=headers)
     assert response.status_code == 201, response.get_json()

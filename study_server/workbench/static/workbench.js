@@ -115,7 +115,9 @@
 
   const actions = {
     async create(form) {
-      const made = await send(root + "/api/projects", {name: new FormData(form).get("name")});
+      const data = new FormData(form);
+      const made = await send(root + "/api/projects", {name: data.get("name"),
+                                                       world: data.get("world")});
       window.location.assign(root + "/p/" + made.id + "/stories");
     },
     async edit(form, submitter) {
