@@ -6,15 +6,19 @@ an edit re-runs only the stages it should."""
 from __future__ import annotations
 
 import gc
+import json
 from pathlib import Path
 
 import pytest
 
-from study_server.workbench.learning import Workbench
+from quixote.cli import main
+from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.project import apply_edit, empty_state
 from study_server.workbench.resources import WorkbenchResources
 
 DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
+RESTAURANT_DEV = (Path(__file__).resolve().parents[2] / "benchmarks" / "corpora" / "restaurant"
+                  / "dev" / "plain" / "stories.jsonl")
 FIRST_STAGES = {"read", "space", "cluster"}
 """The stages that read, parse and cluster the sentences."""
 
@@ -116,8 +120,8 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
             assert "cluster" in again and "space" not in again  # re-clustered, not re-parsed
         else:
             assert not FIRST_STAGES & set(again), (kind, again)
-        if kind.startswith("map"):
-            assert set(again) <= {"behaviour"}, (kind, again)
+        if kind.startswith("map"):  # which stories the world acts out, then the solver
+            assert set(again) <= {"act", "behaviour"}, (kind, again)
         if kind == "rename" and (found["choices"][edit["name"]]
                                  == previous["choices"][edit["event"]]):
             assert "behaviour" not in again  # the same tree and mapping, but for a name
@@ -184,33 +188,88 @@ def test_a_server_warms_up_before_the_first_edit(make_app, kit):
         gc.unfreeze()  # the warm-up froze this test process's objects out of the collector
 
 
-def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
-    """Uploaded free text gives the page the agent ``quixote stories learn --matcher vectors``
-    reports (the workbench matches with the word-vector matcher): the same events, clean
-    corpus and mapping, its weights the matcher's confidences, so the same errands and
-    verdicts in C1-C3."""
+def typed(path: Path) -> str:
+    """A corpus of ``benchmarks/corpora`` (one story a line, its sentences listed) as plain
+    text: a story a paragraph."""
+    stories = [json.loads(line)["sentences"] for line in path.read_text("utf-8").splitlines()]
+    return "\n\n".join(" ".join(s["text"] for s in story) for story in stories) + "\n"
+
+
+@pytest.mark.parametrize("corpus, world", [
+    pytest.param(DATA / "pharmacy_world_stories.txt", "pharmacy.toml", id="pharmacy"),
+    pytest.param(RESTAURANT_DEV, "restaurant.toml", id="restaurant")])
+def test_the_workbench_learns_what_stories_learn_writes(resources, tmp_path, corpus, world):
+    """The same stories give the workbench what ``quixote stories learn --world`` writes:
+    its events.json, mapping.toml and stories.jsonl (the events grounded in the world's
+    sentences and refined, the stories the world cannot act out dropped, the joined endings),
+    its warnings, and the mapping in effect is the written one; the Mapping page's margins
+    are the grounding's."""
+    from agents.mapping import load_mapping
+
+    text = corpus.read_text("utf-8") if corpus.suffix == ".txt" else typed(corpus)
+    (tmp_path / "stories.txt").write_text(text, encoding="utf-8")
+    world_file = DATA / "worlds" / world
+    assert main(["stories", "learn", str(tmp_path / "stories.txt"), "--world",
+                 str(world_file), "--out", str(tmp_path / "learned")]) == 0
+    learned_folder = tmp_path / "learned"
+    workbench = Workbench(resources=resources)
+    state = apply_edit(empty_state(world), {"op": "stories", "text": text, "format": "auto",
+                                            "source": "stories.txt"})[0]
+    learned = workbench.learn(state)
+    assert learned.stories.events_json() == json.loads(
+        (learned_folder / "events.json").read_text("utf-8"))
+    assert learned.proposed.to_toml() == (learned_folder / "mapping.toml").read_text("utf-8")
+    assert learned.graph.clean_corpus_jsonl() == (learned_folder / "stories.jsonl").read_text(
+        "utf-8")
+    assert learned.graph.joined or learned.graph.dropped
+    written = load_mapping(learned_folder / "mapping.toml", learned.world.world)
+    assert {e: [(t.trigger, t.weight) for t in ts] for e, ts in learned.mapping.triggers.items()
+            } == {e: [(t.trigger, t.weight) for t in ts] for e, ts in written.triggers.items()}
+    assert learned.warnings == (learned_folder / "warnings.txt").read_text(
+        "utf-8").splitlines()
+    assert learned.margins and all(0.0 <= m <= 1.0 for m, _ in learned.margins.values())
+    assert all(v.acceptable for v in workbench.behaviour(learned))
+
+
+def test_without_the_encoder_the_workbench_matches_as_stories_learn_does(resources,
+                                                                         monkeypatch):
+    """Without the ``embed`` extra, the workbench says what ``quixote stories learn`` says and
+    runs what it runs then: the classic clustering and the word-vector matcher, the same
+    events and the mapping its confidences weigh; a world other than Pharmacy World, which
+    only the grounding knows, is refused with the reason."""
+    import agents.story_learning.sentence_vectors as sentence_vectors
     from agents.rules import MOVE_ACTIONS
+    from agents.story_learning.clustering_config import classic
     from agents.story_learning.pipeline import learn_stories
     from agents.story_learning.reading import read_stories
-    from study_server.workbench.mapping_choice import choice_mapping
 
-    workbench = Workbench(resources=resources)
+    real = sentence_vectors.import_module
+
+    def without_extra(name):
+        if name == sentence_vectors.ENCODER_PACKAGE:
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real(name)
+
+    monkeypatch.setattr(sentence_vectors, "import_module", without_extra)
+    missing = WorkbenchResources()
+    missing._made.update({"parser": resources.parser(), "vectors": resources.vectors()})
+    with pytest.warns(UserWarning, match="clustering without sentence embeddings"):
+        assert missing.encoder() is None
+    workbench = Workbench(resources=missing)
     state = apply_edit(empty_state(), stories("pharmacy_world_stories.txt"))[0]
     learned = workbench.learn(state)
+    assert learned.notices == (sentence_vectors.without_encoder_warning(
+        sentence_vectors.EXTRA_MISSING),)
+    assert learned.warnings[0] == learned.notices[0] and not learned.margins
     cli = learn_stories(read_stories(DATA / "pharmacy_world_stories.txt"),
-                        parser=resources.parser(), vectors=resources.vectors(),
-                        matcher="vectors")
-    assert [e.name for e in learned.clustering.events] == [
-        e.name for e in cli.clustering.events]
+                        clustering_config=classic(), parser=resources.parser(),
+                        vectors=resources.vectors(), matcher="vectors")
+    assert learned.stories.events_json() == cli.events_json()
     assert set(learned.clean_sequences) == {tuple(s.names) for s in cli.graph.clean_corpus()}
-    mapping = choice_mapping({e: learned.choices[e] for e in cli.proposed.mapping.triggers},
-                             learned.weights)
-    for event, triggers in cli.proposed.mapping.triggers.items():
-        assert sorted((t.trigger, round(t.weight, 9)) for t in mapping.triggers[event]) == \
-            sorted((t.trigger, round(t.weight, 9)) for t in triggers), event
-    assert any(t.weight < 0.5 for ts in mapping.triggers.values() for t in ts)
+    assert learned.mapping.triggers == cli.proposed.mapping.triggers
+    assert any(t.weight < 0.5 for ts in learned.mapping.triggers.values() for t in ts)
     verdicts = workbench.behaviour(learned)
-    assert [v.acceptable for v in verdicts] == [c.acceptable for c in cli.checks] == [True] * 3
+    assert [v.acceptable for v in verdicts] == [c.acceptable for c in cli.checks]
     assert [tuple(s.label for s in v.run.steps if s.action not in MOVE_ACTIONS)
             for v in verdicts] == [c.errand for c in cli.checks]
     # a researcher's own choice is certain: it weighs 1
@@ -218,10 +277,11 @@ def test_the_workbench_s_agent_is_the_one_stories_learn_reports(resources):
                                 "actions": ["Purchase strong drugs"]})[0]
     relearned = workbench.learn(chosen)
     assert relearned.chosen_by["buy strong medicine"] == "researcher"
-    assert "buy strong medicine" not in relearned.weights
-    weights = {t.weight for t in choice_mapping(relearned.choices, relearned.weights)
-               .triggers["buy strong medicine"]}
-    assert weights == {1.0}
+    assert {t.weight for t in relearned.mapping.triggers["buy strong medicine"]} == {1.0}
+    elsewhere = apply_edit(empty_state("restaurant.toml"), stories(
+        "pharmacy_world_stories.txt"))[0]
+    with pytest.raises(StoryError, match="sentence encoder"):
+        workbench.learn(elsewhere)
 
 
 def test_without_glove_the_workbench_matches_with_the_lexical_fallback(monkeypatch):
@@ -258,8 +318,7 @@ def test_the_workbench_s_consensus_is_the_one_stories_learn_clusters(resources):
     assert found["events"] != one_cut["events"]
     cli = learn_stories(read_stories(DATA / "pharmacy_world_stories.txt"),
                         clustering_config=named_clustering("consensus"),
-                        parser=resources.parser(), vectors=resources.vectors(),
-                        matcher="vectors")
+                        parser=resources.parser(), encoder=resources.encoder())
     assert found["events"] == [(e.name, [s.id for s in e.sentences])
                                for e in cli.clustering.events]
     assert [v["acceptable"] for v in found["verdicts"]] == [c.acceptable for c in cli.checks]
