@@ -139,6 +139,18 @@ def make_app(tmp_path, replay_dir):
 
 
 @pytest.fixture
+def workbench_researcher(make_app, kit):
+    """An application whose workbench trains in the foreground (the test waits), a client
+    logged in as the researcher, and the headers of its CSRF token."""
+    app = make_app()
+    app.extensions["workbench"].worker = None
+    client = app.test_client()
+    kit.log_in(client)
+    csrf = kit.csrf_of(client.get("/researcher/workbench/").get_data(as_text=True))
+    return app, client, {"X-CSRF-Token": csrf}
+
+
+@pytest.fixture
 def app(make_app):
     """The default study (balanced assignment) on a fresh SQLite database."""
     return make_app()

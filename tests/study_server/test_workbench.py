@@ -211,13 +211,8 @@ def test_the_live_verdict_agrees_with_the_missing_information_experiment(workben
 
 # -- the HTTP API and publishing ----------------------------------------------------------
 @pytest.fixture
-def researcher(make_app, kit):
-    app = make_app()
-    app.extensions["workbench"].worker = None  # train in the foreground: the test waits
-    client = app.test_client()
-    kit.log_in(client)
-    csrf = kit.csrf_of(client.get("/researcher/workbench/").get_data(as_text=True))
-    return app, client, {"X-CSRF-Token": csrf}
+def researcher(workbench_researcher):
+    return workbench_researcher
 
 
 def test_the_api_needs_the_token_and_csrf(make_app, researcher):

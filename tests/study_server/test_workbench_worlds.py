@@ -26,13 +26,8 @@ def restaurant_text() -> str:
 
 
 @pytest.fixture
-def researcher(make_app, kit):
-    app = make_app()
-    app.extensions["workbench"].worker = None  # train in the foreground: the test waits
-    client = app.test_client()
-    kit.log_in(client)
-    csrf = kit.csrf_of(client.get("/researcher/workbench/").get_data(as_text=True))
-    return app, client, {"X-CSRF-Token": csrf}
+def researcher(workbench_researcher):
+    return workbench_researcher
 
 
 def test_a_restaurant_project_learns_judges_trains_and_publishes_in_its_world(researcher):
