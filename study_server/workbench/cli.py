@@ -226,14 +226,19 @@ def _act(args: argparse.Namespace) -> int:
         else:
             learned = view["learned"]
             if action == "show":
-                print(f"{project['name']} version {view['version']}: "
-                      f"{len(learned['stories'])} stories, {len(learned['events'])} events, "
-                      f"{len(learned['discarded'])} discarded sentences, clean corpus "
+                print(f"{project['name']} ({view['world']['name']}) version "
+                      f"{view['version']}: {len(learned['stories'])} stories, "
+                      f"{len(learned['events'])} events, {len(learned['discarded'])} "
+                      f"discarded sentences, {len(learned['dropped'])} stories dropped, "
+                      f"{len(learned['joined'])} joined, clean corpus "
                       f"{learned['clean_stories']} stories, tree {learned['tree_nodes']} nodes")
                 for m in learned["mapping"]:
                     chosen = ", ".join(m["choice"]) or "no action (removed)"
-                    print(f"  {m['event']:<32} -> {chosen}"
+                    margin = "" if m["margin"] is None else f"  (margin {m['margin']:.2f})"
+                    print(f"  {m['event']:<32} -> {chosen}{margin}"
                           + (f"   WARNING: {m['warning']}" if m["warning"] else ""))
+                for warning in learned["warnings"]:
+                    print(f"WARNING: {warning}", file=sys.stderr)
             _print_agent(view)
         return 0
     if action == "versions":

@@ -28,7 +28,7 @@ from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.mapping_choice import action_options
 from study_server.workbench.project import apply_edit, describe_edit, empty_state, state_json
 from study_server.workbench.storage import workbench_projects, workbench_versions
-from study_server.workbench.worlds import DEFAULT_WORLD, project_world_name
+from study_server.workbench.worlds import DEFAULT_WORLD
 
 __all__ = ["Conflict", "NotFound", "WorkbenchStore", "compare_states"]
 
@@ -105,10 +105,6 @@ class WorkbenchStore:
         with read_transaction(self.engine) as connection:
             rows = [dict(r._mapping) for r in connection.execute(query)]
         return [r for r in rows if search.lower() in r["name"].lower()]
-
-    def world_name(self, project_id: int) -> str:
-        """The world file a project was created in (its first version's state names it)."""
-        return project_world_name(self.version(project_id, 1)["state"])
 
     def project(self, project: int | str) -> dict[str, Any]:
         """One project by id or name, else :class:`NotFound`."""

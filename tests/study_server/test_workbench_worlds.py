@@ -129,3 +129,9 @@ def test_the_command_line_creates_a_project_in_a_world(tmp_path, capsys):
     assert "'moon.toml' is not a shipped world file" in run("create", "moon", "--world",
                                                             "moon.toml", code=2)
     assert "project 2" not in run("projects")
+    (tmp_path / "restaurant.txt").write_text(restaurant_text(), encoding="utf-8")
+    assert "version 2" in run("upload", "diner", str(tmp_path / "restaurant.txt"))
+    shown = run("show", "diner")
+    assert shown.startswith("diner (Restaurant World) version 2: 44 stories")
+    assert re.search(r"-> Order food  \(margin [01]\.\d\d\)", shown)
+    assert "C1: acceptable" in shown
