@@ -251,7 +251,8 @@ class WorkbenchService:
         if self.worker is not None:
             self.worker.submit(job_id)
         else:
-            run_training(self.database_url, job_id, self.folder / "agents")
+            run_training(self.database_url, job_id, self.folder / "agents",
+                         self.store.workbench)
         return job(self.engine, job_id)
 
     def job(self, job_id: str) -> dict[str, Any]:

@@ -12,6 +12,7 @@ core, never for the server's interpreter lock; ``quixote workbench train`` runs 
 
 from __future__ import annotations
 
+import functools
 import json
 import multiprocessing
 import os
@@ -124,15 +125,29 @@ def fail_orphaned_jobs(engine: Engine) -> int:
         ).rowcount
 
 
-def run_training(database_url: str, job_id: str, folder: str | Path) -> dict[str, Any]:
+@functools.cache
+def _process_workbench():
+    """The worker process's one derivation (made at its first job): its models and worlds
+    are loaded once a process, not once a job."""
+    # the derivation's models, loaded in the worker process at its first job
+    from study_server.workbench.learning import Workbench
+
+    return Workbench()
+
+
+def run_training(database_url: str, job_id: str, folder: str | Path,
+                 workbench=None) -> dict[str, Any]:
     """Train the job's agent, judge it, write its policy and replays under ``folder``/job id.
 
     Opens its own engine (it runs in a worker process). Progress and the outcome are written
-    to the job's row; a failure is recorded there too, with its reason.
+    to the job's row; a failure is recorded there too, with its reason. ``workbench``: the
+    derivation to learn the job's version with (the command line's own; default: the
+    process's one, made at its first job).
     """
     engine = create_study_engine(database_url, pool_size=2)
     try:
-        return _train(engine, job_id, Path(folder) / job_id)
+        return _train(engine, job_id, Path(folder) / job_id,
+                      workbench if workbench is not None else _process_workbench())
     except Exception as error:  # noqa: BLE001 - any failure must reach the researcher
         _update(engine, job_id, status="failed", message=f"{type(error).__name__}: {error}")
         raise
@@ -140,7 +155,7 @@ def run_training(database_url: str, job_id: str, folder: str | Path) -> dict[str
         engine.dispose()
 
 
-def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
+def _train(engine: Engine, job_id: str, out: Path, workbench) -> dict[str, Any]:
     # Training's own modules (Q-learning's compiled loop, the solver, the replays) are loaded
     # in the worker process that runs the job, not in the server that imports this module.
     from agents.conditions import Condition
@@ -159,13 +174,12 @@ def _train(engine: Engine, job_id: str, out: Path) -> dict[str, Any]:
         first_unacceptable_step,
         judged_rollouts,
     )
-    from study_server.workbench.learning import Workbench
     from study_server.workbench.store import WorkbenchStore
 
     record = job(engine, job_id)
     started = time.perf_counter()
     _update(engine, job_id, status="running", message="building the tree and the MDP")
-    store = WorkbenchStore(engine, Workbench())
+    store = WorkbenchStore(engine, workbench)
     state = store.version(record["project_id"], record["version"])["state"]
     learned = store.workbench.learn(state)
     world = learned.world
