@@ -28,19 +28,16 @@ from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from agents.mapping import EventMapping, Trigger
 from agents.story_learning.action_matching import ProposedMapping
-from agents.story_learning.agent_check import unpaid_preconditions
 from agents.story_learning.clustering_config import ClusteringConfig, classic
 from agents.story_learning.clustering_names import DEFAULT_CLUSTERING, named_clustering
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.grounding import ground_events, grounded_mapping
-from agents.story_learning.learned_stories import LearnedStories
 from agents.story_learning.ordering_config import GROUNDED_ORDERING, OrderingConfig
 from agents.story_learning.parsing import RememberingParser
-from agents.story_learning.pipeline import acted_out_graph, grounded_clustering
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.tree import TrajectoryTree
 from study_server.workbench.event_edits import EditError, apply_event_edit
@@ -55,6 +52,9 @@ from study_server.workbench.resources import (
     pipeline_modules,
 )
 from study_server.workbench.worlds import ProjectWorld, project_world_name
+
+if TYPE_CHECKING:
+    from agents.story_learning.learned_stories import LearnedStories
 
 __all__ = [
     "DEFAULT_MIN_EVENT_SIZE",
@@ -276,6 +276,11 @@ class Learned:
         the ordering stage or the matcher's proposal."""
         if self.graph is None or self.proposed is None or self.mapping is None:
             return None
+        # the report's stages (and the solver they import) load at the first derivation,
+        # not when the server starts
+        from agents.story_learning.agent_check import unpaid_preconditions
+        from agents.story_learning.learned_stories import LearnedStories
+
         told = sum(len(s) for s in self.clean_sequences)
         mapped = sum(1 for s in self.clean_sequences for e in s if e in self.mapping.triggers)
         needs = self.world.needs
@@ -482,6 +487,10 @@ class Workbench:
         (:mod:`agents.story_learning.clustering_names`) of the sentences, refined by the
         votes as ``quixote stories learn`` refines them
         (:func:`agents.story_learning.pipeline.grounded_clustering`)."""
+        # the pipeline's stages (and the solver they import) load at the first derivation,
+        # not when the server starts
+        from agents.story_learning.pipeline import grounded_clustering
+
         encoder = self.resources.encoder()
         if known is not None:
             events = _known_clustering(corpus, known, min_size)
@@ -535,6 +544,10 @@ def _acted_out(clustering: EventClustering, graph, mapping: EventMapping,
     """(the graph, its clean corpus as event sequences): grounded, without the stories the
     world cannot act out and with the joined endings it can, as ``quixote stories learn``
     makes it; every story when there is no ordering stage."""
+    # the pipeline's stages (and the solver they import) load at the first derivation, not
+    # when the server starts
+    from agents.story_learning.pipeline import acted_out_graph
+
     if graph is None:
         return None, tuple(s for s in story_sequences(clustering) if s)
     if grounded:
