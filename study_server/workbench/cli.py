@@ -185,7 +185,7 @@ def _act(args: argparse.Namespace) -> int:
     action = args.workbench_action
     if action == "projects":
         for p in service.store.projects(args.search):
-            print(f"{p['id']:>4}  {p['name']}  ({p['head']} versions)")
+            print(f"{p['id']:>4}  {p['name']}  ({p['world']}, {p['head']} versions)")
         return 0
     if action == "create":
         made = service.create(args.name, args.world)

@@ -28,7 +28,7 @@ from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.mapping_choice import action_options
 from study_server.workbench.project import apply_edit, describe_edit, empty_state, state_json
 from study_server.workbench.storage import workbench_projects, workbench_versions
-from study_server.workbench.worlds import DEFAULT_WORLD
+from study_server.workbench.worlds import DEFAULT_WORLD, project_world_name
 
 __all__ = ["Conflict", "NotFound", "WorkbenchStore", "compare_states"]
 
@@ -100,10 +100,17 @@ class WorkbenchStore:
         return self.project(pid)
 
     def projects(self, search: str = "") -> list[dict[str, Any]]:
-        """Every project, newest first (``search`` filters names)."""
-        query = select(workbench_projects).order_by(workbench_projects.c.id.desc())
+        """Every project, newest first (``search`` filters names), each with the world file
+        it was created in (``world``: its first version names it)."""
+        first = workbench_versions.c
+        query = (select(workbench_projects, first.state)
+                 .join(workbench_versions, (first.project_id == workbench_projects.c.id)
+                       & (first.number == 1))
+                 .order_by(workbench_projects.c.id.desc()))
         with read_transaction(self.engine) as connection:
             rows = [dict(r._mapping) for r in connection.execute(query)]
+        for row in rows:
+            row["world"] = project_world_name(json.loads(row.pop("state")))
         return [r for r in rows if search.lower() in r["name"].lower()]
 
     def project(self, project: int | str) -> dict[str, Any]:

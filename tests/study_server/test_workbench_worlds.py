@@ -43,6 +43,8 @@ def test_a_restaurant_project_learns_judges_trains_and_publishes_in_its_world(re
                        json={"name": "diner", "world": "restaurant.toml"})
     assert made.status_code == 201
     project = made.get_json()["id"]
+    listed = client.get("/researcher/workbench/?q=diner").get_data(as_text=True)
+    assert re.search(r">diner</a></td><td>Restaurant World</td>", listed)
     done = client.post(f"/researcher/workbench/api/p/{project}/edit", headers=headers,
                        json={"base": 1, "edit": {"op": "stories", "text": restaurant_text(),
                                                  "source": "restaurant.txt"}})
