@@ -44,7 +44,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         return sub
 
     command("projects", "list the projects", project=False).add_argument("--search", default="")
-    command("create", "create a project", project=False).add_argument("name")
+    create = command("create", "create a project", project=False)
+    create.add_argument("name")
+    create.add_argument("--world", default="pharmacy.toml", metavar="FILE",
+                        help="the shipped world file (agents/data/worlds/) whose actions the "
+                             "project's events become (default: pharmacy.toml, Pharmacy "
+                             "World)")
     up = command("upload", "new stories from a file ('-': standard input)", base=True)
     up.add_argument("file")
     up.add_argument("--format", default="auto",
@@ -180,11 +185,11 @@ def _act(args: argparse.Namespace) -> int:
     action = args.workbench_action
     if action == "projects":
         for p in service.store.projects(args.search):
-            print(f"{p['id']:>4}  {p['name']}  ({p['head']} versions)")
+            print(f"{p['id']:>4}  {p['name']}  ({p['world']}, {p['head']} versions)")
         return 0
     if action == "create":
-        made = service.create(args.name)
-        print(f"project {made['id']}: {made['name']}")
+        made = service.create(args.name, args.world)
+        print(f"project {made['id']}: {made['name']} ({args.world})")
         return 0
     if action == "publish":
         print(json.dumps(service.publish(args.job, args.name), indent=1))
@@ -221,14 +226,19 @@ def _act(args: argparse.Namespace) -> int:
         else:
             learned = view["learned"]
             if action == "show":
-                print(f"{project['name']} version {view['version']}: "
-                      f"{len(learned['stories'])} stories, {len(learned['events'])} events, "
-                      f"{len(learned['discarded'])} discarded sentences, clean corpus "
+                print(f"{project['name']} ({view['world']['name']}) version "
+                      f"{view['version']}: {len(learned['stories'])} stories, "
+                      f"{len(learned['events'])} events, {len(learned['discarded'])} "
+                      f"discarded sentences, {len(learned['dropped'])} stories dropped, "
+                      f"{len(learned['joined'])} joined, clean corpus "
                       f"{learned['clean_stories']} stories, tree {learned['tree_nodes']} nodes")
                 for m in learned["mapping"]:
                     chosen = ", ".join(m["choice"]) or "no action (removed)"
-                    print(f"  {m['event']:<32} -> {chosen}"
+                    margin = "" if m["margin"] is None else f"  (margin {m['margin']:.2f})"
+                    print(f"  {m['event']:<32} -> {chosen}{margin}"
                           + (f"   WARNING: {m['warning']}" if m["warning"] else ""))
+                for warning in learned["warnings"]:
+                    print(f"WARNING: {warning}", file=sys.stderr)
             _print_agent(view)
         return 0
     if action == "versions":

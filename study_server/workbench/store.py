@@ -28,6 +28,7 @@ from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.mapping_choice import action_options
 from study_server.workbench.project import apply_edit, describe_edit, empty_state, state_json
 from study_server.workbench.storage import workbench_projects, workbench_versions
+from study_server.workbench.worlds import DEFAULT_WORLD, project_world_name
 
 __all__ = ["Conflict", "NotFound", "WorkbenchStore", "compare_states"]
 
@@ -82,9 +83,10 @@ class WorkbenchStore:
         self.workbench = workbench or Workbench()
 
     # -- projects -------------------------------------------------------------------------
-    def create_project(self, name: Any) -> dict[str, Any]:
-        """A new, empty project (version 1)."""
+    def create_project(self, name: Any, world: Any = DEFAULT_WORLD) -> dict[str, Any]:
+        """A new, empty project (version 1) of the shipped world file ``world``."""
         name = _name(name)
+        state = empty_state(world)
         try:
             with write_transaction(self.engine) as connection:
                 pid = connection.execute(workbench_projects.insert().values(
@@ -92,16 +94,23 @@ class WorkbenchStore:
                 connection.execute(workbench_versions.insert().values(
                     project_id=pid, number=1, created_at=now_iso(), base=None,
                     edit=json.dumps({"op": "create"}), touches="[]",
-                    summary=f"project {name!r} created", state=state_json(empty_state())))
+                    summary=f"project {name!r} created in {world}", state=state_json(state)))
         except IntegrityError:
             raise ValueError(f"project name {name!r} is taken; expected a new name") from None
         return self.project(pid)
 
     def projects(self, search: str = "") -> list[dict[str, Any]]:
-        """Every project, newest first (``search`` filters names)."""
-        query = select(workbench_projects).order_by(workbench_projects.c.id.desc())
+        """Every project, newest first (``search`` filters names), each with the world file
+        it was created in (``world``: its first version names it)."""
+        first = workbench_versions.c
+        query = (select(workbench_projects, first.state)
+                 .join(workbench_versions, (first.project_id == workbench_projects.c.id)
+                       & (first.number == 1))
+                 .order_by(workbench_projects.c.id.desc()))
         with read_transaction(self.engine) as connection:
             rows = [dict(r._mapping) for r in connection.execute(query)]
+        for row in rows:
+            row["world"] = project_world_name(json.loads(row.pop("state")))
         return [r for r in rows if search.lower() in r["name"].lower()]
 
     def project(self, project: int | str) -> dict[str, Any]:
@@ -170,10 +179,11 @@ class WorkbenchStore:
             if edit["event"] not in names:
                 raise EditError(f"event {edit['event']!r} does not exist (any more); expected "
                                 f"one of {sorted(names)!r}")
-            options = action_options()
+            world = self.workbench.world(state)
+            options = action_options(world)
             bad = [a for a in edit.get("actions") or () if a not in options]
             if bad:
-                raise EditError(f"actions {bad!r} are not actions of Pharmacy World; "
+                raise EditError(f"actions {bad!r} are not actions of {world.title}; "
                                 f"expected some of {options!r}")
         return []
 
