@@ -112,6 +112,10 @@ def _run(args: argparse.Namespace, config: dict) -> int:
 def _serve(args: argparse.Namespace) -> int:
     config = {"DESIGN": args.config}
     if args.db:
+        # before anything is made (the instance folder): a file in no folder is one line
+        from study_server.storage.db import check_sqlite_folder
+
+        check_sqlite_folder(args.db)
         config["DATABASE_URL"] = args.db
     if args.replays:
         config["REPLAYS"] = args.replays

@@ -29,6 +29,7 @@ from sqlalchemy.engine import make_url
 __all__ = [
     "DATABASE_FILE_MODE",
     "SQLITE_PRAGMAS",
+    "check_sqlite_folder",
     "create_study_engine",
     "elapsed_seconds",
     "now_iso",
@@ -68,6 +69,18 @@ def sqlite_url(path: str | Path) -> str:
     return f"sqlite:///{Path(path).resolve()}"
 
 
+def check_sqlite_folder(url: str) -> None:
+    """``ValueError`` naming the folder when ``url`` is an SQLite file in a folder that does
+    not exist (the server makes the file, never the folders above it); nothing is made."""
+    parsed = make_url(url)
+    if parsed.get_backend_name() != "sqlite" or parsed.database in (None, "", ":memory:"):
+        return
+    folder = Path(parsed.database).parent
+    if not folder.is_dir():
+        raise ValueError(f"database {parsed.render_as_string(hide_password=True)} cannot be "
+                         f"made: its folder {folder} does not exist (create it first)")
+
+
 def create_study_engine(url: str, pool_size: int = 16) -> Engine:
     """An engine for ``url`` (SQLite or PostgreSQL), configured for durable answers."""
     if not isinstance(url, str) or not url:
@@ -77,6 +90,7 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
         if make_url(url).database in (None, "", ":memory:"):
             raise ValueError(f"database URL {url!r} is in memory; expected an SQLite file, "
                              "which every server thread and process can share")
+        check_sqlite_folder(url)
         _create_private(Path(make_url(url).database))
         engine = create_engine(url, pool_size=pool_size, max_overflow=pool_size,
                                connect_args={"check_same_thread": False, "timeout": 20})
@@ -129,9 +143,8 @@ def create_study_engine(url: str, pool_size: int = 16) -> Engine:
 
 def _create_private(path: Path) -> None:
     """Create the SQLite file readable by its owner only (answers are personal data)."""
-    if path.parent.is_dir():
-        with suppress(FileExistsError):
-            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, DATABASE_FILE_MODE))
+    with suppress(FileExistsError):
+        os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, DATABASE_FILE_MODE))
 
 
 class _ProcessWriteLock:

@@ -85,6 +85,20 @@ def test_serve_without_replays_says_how_to_make_them(tmp_path):
     assert "has no manifest.json; make one with `quixote replays --out DIR`" in result.stderr
 
 
+def test_serve_refuses_an_sqlite_file_in_a_missing_folder(tmp_path, replay_dir, capsys,
+                                                         monkeypatch):
+    from quixote.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    for url, folder in (("sqlite:///missing/dir/x.db", "missing/dir"),
+                        (f"sqlite:///{tmp_path}/gone/x.db", f"{tmp_path}/gone")):
+        assert main(["serve", "--db", url, "--replays", str(replay_dir), "--port", "0"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1, err
+        assert f"its folder {folder} does not exist" in err and url in err, err
+    assert list(tmp_path.iterdir()) == []  # no database, no instance folder
+
+
 def test_commands_refuse_an_empty_or_missing_postgresql_database(postgres_url, tmp_path,
                                                                  capsys):
     import sqlalchemy as sa
