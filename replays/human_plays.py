@@ -13,7 +13,9 @@ A plays folder (``quixote humans --out DIR``) holds one replay per play and ``pl
 ``{"format": "quixote-plays", "version": 1, "plays": [{"file", "sha256", "player",
 "condition", "outcome", "steps", "fastest_step_seconds", "too_fast"}, ...]}``
 (``too_fast``: a step came sooner than a person acts, by the study server's clock; an index
-without it, from before, has none). :func:`load_plays` reads it back, checking every file's
+without it, from before, has none), and for a player with a PROLIFIC_PID
+``"prolific_attempts"``: how many sessions that Prolific ID started (more than 1: a play
+from a repeated Prolific ID). :func:`load_plays` reads it back, checking every file's
 hash and re-simulating every replay; the errand sequences are read off the replays, not off
 the index. A play too fast is no person's: the data-driven human agent
 (:func:`played_sequences`) leaves it out unless asked.
@@ -127,7 +129,8 @@ class HumanPlay:
 def write_plays(items: Iterable[tuple[dict[str, Any], str, dict[str, Any]]],
                 out_dir: str | Path) -> dict:
     """Write each ``(replay, outcome, pace)`` and ``plays.json`` into ``out_dir``; the index.
-    ``pace`` holds ``fastest_step_seconds`` and ``too_fast``, copied into the index."""
+    ``pace`` holds ``fastest_step_seconds`` and ``too_fast``, and may hold
+    ``prolific_attempts`` (None: left out), copied into the index."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     entries = []
@@ -140,7 +143,9 @@ def write_plays(items: Iterable[tuple[dict[str, Any], str, dict[str, Any]]],
                         "player": metadata["agent"], "condition": metadata["condition"],
                         "outcome": outcome, "steps": replay["summary"]["steps"],
                         "fastest_step_seconds": pace["fastest_step_seconds"],
-                        "too_fast": bool(pace["too_fast"])})
+                        "too_fast": bool(pace["too_fast"]),
+                        **({"prolific_attempts": pace["prolific_attempts"]}
+                           if pace.get("prolific_attempts") is not None else {})})
     index = {"format": PLAYS_FORMAT, "version": 1, "plays": entries}
     (out_dir / PLAYS_INDEX).write_text(json.dumps(index, indent=1) + "\n", encoding="utf-8")
     return index

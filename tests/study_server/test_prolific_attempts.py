@@ -8,12 +8,15 @@ import csv
 import hashlib
 import hmac
 import io
+import json
 import threading
 
 import pytest
 from sqlalchemy import inspect, select
 
 from analysis.loading import load_answers, load_answers_from_db
+from quixote.cli import main
+from replays.human_plays import load_plays
 from study_server import create_app
 from study_server.services.joining import join
 from study_server.storage.db import create_study_engine, read_transaction, write_transaction
@@ -240,3 +243,41 @@ def test_a_version_6_database_gets_one_session_per_attempt(database_url):
                 updated_at="2026-01-03T00:00:00.000000Z", design_sha256="d" * 64))
     finally:
         engine.dispose()
+
+
+PEOPLE = (VICTIM, SQUATTER, "?PROLIFIC_PID=alone01&STUDY_ID=study9&SESSION_ID=s1", "")
+"""Two attempts of one Prolific ID, a Prolific ID with one, and a visitor without one."""
+
+
+def test_the_stories_exports_flag_the_attempts(make_app, kit):
+    app = make_app(study={"phases": ["writing"]})
+    lines = ["Sam woke up.", "Sam walked out.", "Sam saw Dr. Lee.", "Sam paid.", "Sam left."]
+    for query in PEOPLE:
+        person = kit.Participant(app.test_client(), query)
+        person.to_comparisons()  # consent and begin: the writing phase
+        assert person.post_json("/api/story/submit", {"lines": lines}).status_code == 200
+    researcher = app.test_client()
+    kit.log_in(researcher)
+    exported = [json.loads(line) for line in researcher.get("/researcher/stories.jsonl")
+                .get_data(as_text=True).splitlines()]
+    assert [story.get("prolific_attempts") for story in exported] == [2, 2, 1, None]
+    listed = researcher.get("/researcher/stories.json").get_json()["stories"]
+    assert [story["prolific_attempts"] for story in listed] == [2, 2, 1, None]
+    page = researcher.get("/researcher/stories").get_data(as_text=True)
+    assert page.count("repeated Prolific ID: 2 attempts") == 2
+
+
+def test_the_plays_export_flags_the_attempts(make_app, kit, tmp_path, capsys):
+    app = make_app(study={"phases": ["play"]})
+    for query in PEOPLE:
+        person = kit.Participant(app.test_client(), query)
+        person.to_comparisons()  # consent and begin: the play phase
+        play = person.client.get("/api/play").get_json()["play"]
+        assert person.post_json(f"/api/plays/{play}/give-up", {}).status_code == 200
+    out = tmp_path / "plays"
+    assert main(["humans", "--db", str(app.extensions["quixote"].engine.url), "--out",
+                 str(out)]) == 0
+    assert "2 of them from a repeated Prolific ID" in capsys.readouterr().out
+    entries = json.loads((out / "plays.json").read_text())["plays"]
+    assert [entry.get("prolific_attempts") for entry in entries] == [2, 2, 1, None]
+    assert len(load_plays(out)) == 4  # the index still reads back

@@ -28,7 +28,6 @@ from sqlalchemy import (
     Integer,
     Select,
     String,
-    Subquery,
     Table,
     UniqueConstraint,
     func,
@@ -37,6 +36,7 @@ from sqlalchemy import (
 
 from analysis.answers_schema import ANSWER_COLUMNS, column_names
 from study_server.journey_states import ACTIVE_STATES
+from study_server.storage.attempts import prolific_attempt_counts
 from study_server.storage.db import now_iso
 from study_server.storage.tables import metadata, sessions
 
@@ -84,17 +84,10 @@ answers = Table(
 )
 
 
-def _attempt_counts() -> Subquery:
-    """Sessions per pseudonymised PROLIFIC_PID (its attempts)."""
-    return (select(sessions.c.prolific_key, func.count().label("attempts"))
-            .where(sessions.c.prolific_key.is_not(None))
-            .group_by(sessions.c.prolific_key).subquery("prolific_attempts"))
-
-
 def answers_export_query() -> Select:
     """Every answer in the columns of ``analysis.answers_schema``, in that order."""
     s, c, a = sessions.c, comparisons.c, answers.c
-    counts = _attempt_counts()
+    counts = prolific_attempt_counts()
     columns = {
         "answer_id": a.id,
         "participant": s.participant,
@@ -175,7 +168,7 @@ def participant_rows(connection: Connection,
                 .select_from(answers.join(comparisons,
                                           answers.c.comparison_token == comparisons.c.token))
                 .group_by(comparisons.c.session_id).subquery())
-    counts = _attempt_counts()
+    counts = prolific_attempt_counts()
     query = (select(sessions, func.coalesce(answered.c.n, 0).label("answered"),
                     counts.c.attempts)
              .outerjoin(answered, answered.c.session_id == sessions.c.id)

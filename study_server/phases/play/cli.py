@@ -102,6 +102,10 @@ def _humans(args: argparse.Namespace) -> int:
             engine.dispose()
         folder = Path(args.out)
         print(f"wrote {len(index['plays'])} plays as replays and plays.json into {folder}")
+        repeated = sum(1 for entry in index["plays"] if entry.get("prolific_attempts", 1) > 1)
+        if repeated:
+            print(f"{repeated} of them from a repeated Prolific ID (prolific_attempts > 1 in "
+                  "plays.json: each attempt its own participant)")
     else:
         folder = Path(args.plays)
     plays = load_plays(folder)

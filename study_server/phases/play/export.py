@@ -10,7 +10,9 @@ play's start) and whether that is faster than a person acts (``too_fast``: under
 design's ``play.min_step_seconds``, which the server also enforces; a play stored before it
 did, or under a lower floor, can be). A play too fast is exported, and left out of what is
 made of people's plays unless asked for (:func:`replays.human_plays.played_sequences`,
-``quixote humans --include-too-fast``).
+``quixote humans --include-too-fast``). An entry of a player with a PROLIFIC_PID says how
+many sessions that Prolific ID started (``prolific_attempts``: more than 1 for a play from
+a repeated Prolific ID, as in the answers export).
 """
 
 from __future__ import annotations
@@ -44,7 +46,8 @@ def export_plays(engine: Engine, out_dir: str | Path, include_preview: bool = Fa
                              "participant")
         fastest = min(play.step_seconds, default=None)
         pace = {"fastest_step_seconds": None if fastest is None else round(fastest, 3),
-                "too_fast": fastest is not None and fastest < min_step_seconds}
+                "too_fast": fastest is not None and fastest < min_step_seconds,
+                "prolific_attempts": play.prolific_attempts}
         try:
             replay = replay_of_play(play.labels, play.condition, agent, scenario,
                                     created_at=created_at)

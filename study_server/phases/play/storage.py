@@ -10,6 +10,7 @@ from itertools import pairwise
 
 from sqlalchemy import Boolean, Column, Engine, ForeignKey, Integer, String, Table, select
 
+from study_server.storage.attempts import prolific_attempt_counts
 from study_server.storage.db import elapsed_seconds, read_transaction
 from study_server.storage.tables import metadata, sessions
 
@@ -65,15 +66,20 @@ class StoredPlay:
     step_seconds: tuple[float, ...] = ()
     """Per step, the seconds since the step before (the first: since the play started), by
     the server's clock when each was stored."""
+    prolific_attempts: int | None = None
+    """Sessions its PROLIFIC_PID started (more than 1: a repeated Prolific ID; None: no
+    PROLIFIC_PID), :mod:`study_server.storage.attempts`."""
 
 
 def finished_plays(engine: Engine, include_preview: bool = False) -> list[StoredPlay]:
     """Every finished play, oldest first, with its steps' full action labels in order and
     the time each step took."""
     left = (plays.c.state == "playing") & (sessions.c.state == "ended_early")
+    counts = prolific_attempt_counts()
     query = (select(plays.c.id, plays.c.condition, plays.c.state, plays.c.preview,
-                    plays.c.started_at, sessions.c.participant)
+                    plays.c.started_at, sessions.c.participant, counts.c.attempts)
              .join(sessions, sessions.c.id == plays.c.session_id)
+             .outerjoin(counts, counts.c.prolific_key == sessions.c.prolific_key)
              .where(plays.c.state.in_(ENDINGS) | left)
              .order_by(plays.c.started_at, plays.c.id))
     if not include_preview:
@@ -91,5 +97,6 @@ def finished_plays(engine: Engine, include_preview: bool = False) -> list[Stored
     return [StoredPlay(row.id, row.participant, row.condition,
                        row.state if row.state in ENDINGS else "gave_up",
                        tuple(labels[row.id]), bool(row.preview),
-                       tuple(elapsed_seconds(*pair) for pair in pairwise(times[row.id])))
+                       tuple(elapsed_seconds(*pair) for pair in pairwise(times[row.id])),
+                       None if row.attempts is None else int(row.attempts))
             for row in rows]

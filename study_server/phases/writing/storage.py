@@ -16,7 +16,11 @@ separator ``###``, which only a story stored before the writing phase refused it
 makes the numbered export a ``ValueError`` naming its story and line, rather than a file
 the reader misreads; the JSONL export holds every story as stored. In JSONL each story is
 ``{"id", "sentences", "participant", "submitted_at"}``; ``participant`` is the keyed hash of
-PROLIFIC_PID, as in the answer export.
+PROLIFIC_PID, as in the answer export, and ``prolific_attempts`` (only for a session with a
+PROLIFIC_PID) how many sessions that Prolific ID started, more than 1 for a story from a
+repeated Prolific ID (:mod:`study_server.storage.attempts`). The numbered format holds the
+sentences alone (a reader of it takes every line as a sentence): the JSONL says which
+stories are whose.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from sqlalchemy import JSON, Column, Connection, ForeignKey, Integer, Row, Strin
 
 from agents.story_learning.numbered_format import STORY_SEPARATOR, numbered_line
 from study_server.journey_states import ACTIVE_STATES
+from study_server.storage.attempts import prolific_attempt_counts
 from study_server.storage.db import now_iso
 from study_server.storage.tables import metadata, sessions
 
@@ -57,9 +62,12 @@ def story(connection: Connection, session_id: str) -> Row | None:
 
 def story_rows(connection: Connection, abandon_after_minutes: float) -> list[dict[str, Any]]:
     """Every story with its state: submitted, writing, ended_early or abandoned."""
+    counts = prolific_attempt_counts()
     query = (select(stories, sessions.c.participant, sessions.c.preview,
-                    sessions.c.state.label("session_state"), sessions.c.updated_at)
+                    sessions.c.state.label("session_state"), sessions.c.updated_at,
+                    counts.c.attempts)
              .join(sessions, stories.c.session_id == sessions.c.id)
+             .outerjoin(counts, counts.c.prolific_key == sessions.c.prolific_key)
              .order_by(stories.c.number))
     cutoff = now_iso(-60.0 * abandon_after_minutes)
     rows = []
@@ -76,6 +84,7 @@ def story_rows(connection: Connection, abandon_after_minutes: float) -> list[dic
             "sentences": row.sentences if row.submitted_at else row.draft,
             "revision": row.revision, "started_at": row.started_at,
             "saved_at": row.saved_at, "submitted_at": row.submitted_at,
+            "prolific_attempts": None if row.attempts is None else int(row.attempts),
         })
     return rows
 
@@ -106,4 +115,6 @@ def stories_jsonl(rows: list[dict[str, Any]], preview: bool = False) -> str:
     return "".join(json.dumps({
         "id": row["id"], "sentences": row["sentences"], "participant": row["participant"],
         "submitted_at": row["submitted_at"], **({"preview": True} if row["preview"] else {}),
+        **({"prolific_attempts": row["prolific_attempts"]}
+           if row["prolific_attempts"] is not None else {}),
     }, ensure_ascii=False) + "\n" for row in _submitted(rows, preview))
