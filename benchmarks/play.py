@@ -50,8 +50,10 @@ from serve import (  # noqa: E402
     TOKEN,
     add_server_argument,
     encode_request,
+    fsync_latency,
     percentile,
     read_response,
+    server_cpu_seconds,
     server_label,
     start_server,
     start_workers,
@@ -140,17 +142,6 @@ def _client_process(job):
     return out
 
 
-def server_cpu_seconds(pid: int) -> float:
-    """CPU seconds (user and system) of process ``pid`` and its children (gunicorn's
-    workers) so far (Linux)."""
-    def own(process: int) -> float:
-        fields = Path(f"/proc/{process}/stat").read_text().rsplit(")", 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
-    return own(pid) + sum(own(int(child)) for child in children)
-
-
 def cpu_times() -> list[int] | None:
     """The machine's CPU time so far by kind (Linux ``/proc/stat``: user, nice, system, idle,
     iowait, irq, softirq, steal, ...), or None elsewhere."""
@@ -169,24 +160,6 @@ def busy_and_steal(before: list[int] | None, after: list[int] | None) -> str:
     total = sum(spent) or 1
     return (f"busy {100 * (total - spent[3]) / total:.0f}%, "
             f"taken by the hypervisor (steal) {100 * spent[7] / total:.1f}%")
-
-
-def fsync_latency(folder: Path, count: int = 200) -> list[float]:
-    """Seconds of ``fsync`` after a 4 KiB write, ``count`` times: the disk's own floor under
-    every durable acknowledgement."""
-    path = folder / "fsync.probe"
-    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT, 0o600)
-    times = []
-    try:
-        for _ in range(count):
-            os.write(descriptor, b"x" * 4096)
-            began = time.perf_counter()
-            os.fsync(descriptor)
-            times.append(time.perf_counter() - began)
-    finally:
-        os.close(descriptor)
-        path.unlink()
-    return sorted(times)
 
 
 def main() -> None:

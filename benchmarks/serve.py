@@ -17,6 +17,11 @@ cost of one answer without HTTP: the comparisons phase's ``answer`` step called 
 thread. ``--server waitress --threads 8`` against waitress's default 32 shows what the
 thread count does to the group commit.
 
+Beside each rate, the CPU time the server (its serving process and workers, every thread)
+used per answer and per hello-world request, which a machine loaded by other work spoils far
+less than it spoils the rates; and this disk's ``fsync`` latency, the floor under every
+commit.
+
 Last of the HTTP part, a kill round: the clients answer fresh sessions as fast as they can,
 and a second into it the server and its workers are killed together (SIGKILL to the process
 group, as a power cut or the OOM killer would); every answer acknowledged before the kill
@@ -260,13 +265,49 @@ def kill_round(pool, port: int, process: subprocess.Popen, url: str,
     return len(acknowledged), len(acknowledged - stored)
 
 
-def run_phase(pool, port: int, per_client: list[list]) -> tuple[float, list[float]]:
+def server_cpu_seconds(pid: int) -> float:
+    """CPU seconds (user and system) of process ``pid`` and its children (granian's or
+    gunicorn's workers) so far (Linux)."""
+    def own(process: int) -> float:
+        fields = Path(f"/proc/{process}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    return own(pid) + sum(own(int(child)) for child in children)
+
+
+def fsync_latency(folder: Path, count: int = 200) -> list[float]:
+    """Seconds of ``fsync`` after a 4 KiB write, ``count`` times: the disk's own floor under
+    every durable acknowledgement."""
+    path = folder / "fsync.probe"
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT, 0o600)
+    times = []
+    try:
+        for _ in range(count):
+            os.write(descriptor, b"x" * 4096)
+            began = time.perf_counter()
+            os.fsync(descriptor)
+            times.append(time.perf_counter() - began)
+    finally:
+        os.close(descriptor)
+        path.unlink()
+    return sorted(times)
+
+
+def run_phase(pool, port: int, per_client: list[list],
+              server: int) -> tuple[float, list[float], float]:
     """All clients at once; return the wall time from the first request sent to the last
-    response received (by the clock every process shares), and every latency."""
+    response received (by the clock every process shares), every latency, and the CPU
+    seconds the server process ``server`` and its workers used meanwhile (from just before the first request
+    to just after the last response)."""
     start_at = time.time() + 0.5
-    results = pool.map(_client, [(port, requests, start_at) for requests in per_client])
+    running = pool.map_async(_client, [(port, requests, start_at) for requests in per_client])
+    time.sleep(max(0.0, start_at - 0.1 - time.time()))
+    cpu_before = server_cpu_seconds(server)
+    results = running.get()
+    cpu = server_cpu_seconds(server) - cpu_before
     elapsed = max(r[2] for r in results) - min(r[1] for r in results)
-    return elapsed, sorted(x for result in results for x in result[0])
+    return elapsed, sorted(x for result in results for x in result[0]), cpu
 
 
 def answer_in_process(folder: Path, replays: Path, url: str,
@@ -350,6 +391,7 @@ def main() -> None:
         url = args.db or f"sqlite:///{database}"
         if args.db:
             empty_postgres(args.db)
+        disk = fsync_latency(folder)
         replays = make_replays(folder)
         kill_sessions = args.clients * KILL_SESSIONS_PER_CLIENT
         clients = prepare_sessions(folder, replays, url, args.clients * sessions_per_client
@@ -367,9 +409,10 @@ def main() -> None:
             with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
                 per_client = [answer_requests(clients[i::args.clients])
                               for i in range(args.clients)]
-                answer_time, answer_lat = run_phase(pool, port, per_client)
+                answer_time, answer_lat, answer_cpu = run_phase(pool, port, per_client,
+                                                                process.pid)
                 hello = [[("GET", "/healthz", None, {})] * len(r) for r in per_client]
-                hello_time, hello_lat = run_phase(pool, port, hello)
+                hello_time, hello_lat, hello_cpu = run_phase(pool, port, hello, process.pid)
                 stored = count_answers(url)
                 killed = kill_round(pool, port, process, url,
                                     [answer_requests(doomed[i::args.clients])
@@ -390,6 +433,8 @@ def main() -> None:
     server = server_label(args.server, args.workers, args.threads)
     print(f"load average {load_average()} (before the run: {load_before})")
     print(f"server: {server}; {storage}; {args.clients} concurrent clients on 127.0.0.1")
+    print(f"this disk's fsync after a 4 KiB write (the floor under every commit): p50 "
+          f"{percentile(disk, 0.5) * 1e3:.2f} ms, p99 {percentile(disk, 0.99) * 1e3:.2f} ms")
     print(f"answers stored: {stored} of {len(answer_lat)} acknowledged")
     print(f"answer endpoint:  {answers_rate:8.0f} answers/s  p50 "
           f"{percentile(answer_lat, 0.5) * 1e3:6.2f} ms  p99 "
@@ -398,6 +443,10 @@ def main() -> None:
           f"{percentile(hello_lat, 0.5) * 1e3:6.2f} ms  p99 "
           f"{percentile(hello_lat, 0.99) * 1e3:6.2f} ms")
     print(f"answers / hello: {answers_rate / hello_rate:.2f}")
+    answer_ms, hello_ms = answer_cpu / len(answer_lat) * 1e3, hello_cpu / len(hello_lat) * 1e3
+    print(f"server CPU (every process and thread of it): {answer_ms:.3f} ms per answer, "
+          f"{hello_ms:.3f} ms per hello-world request; hello / answer: "
+          f"{hello_ms / answer_ms:.2f}")
     print(f"the answer step alone (one thread, no HTTP, {3 * IN_PROCESS_SESSIONS} answers): "
           f"{one_answer * 1e3:.2f} ms per answer")
     print(f"kill -9 round: {killed[0]} answers acknowledged before the server was killed, "

@@ -91,7 +91,7 @@ def main() -> None:
             with multiprocessing.get_context("spawn").Pool(args.clients) as pool:
                 per_client = [draft_requests(clients[i::args.clients], args.saves_per_client)
                               for i in range(args.clients)]
-                elapsed, latencies = run_phase(pool, port, per_client)
+                elapsed, latencies, _ = run_phase(pool, port, per_client, process.pid)
         finally:
             process.terminate()
             process.wait(timeout=30)

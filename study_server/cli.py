@@ -112,7 +112,8 @@ def _run(args: argparse.Namespace, config: dict) -> int:
 def _serve(args: argparse.Namespace) -> int:
     config = {"DESIGN": args.config}
     if args.db:
-        # before anything is made (the instance folder): a file in no folder is one line
+        # the storage layer (SQLAlchemy) loaded when the command runs: quixote --help stays
+        # fast; checked before anything is made (the instance folder)
         from study_server.storage.db import check_sqlite_folder
 
         check_sqlite_folder(args.db)
