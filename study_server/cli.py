@@ -8,6 +8,9 @@ import sys
 from functools import partial
 from pathlib import Path
 
+from analysis.cli_options import one_line_errors
+from study_server.cli_ranges import PORT, SESSIONS_PER_ADDRESS, THREADS
+
 __all__ = ["register"]
 
 
@@ -48,23 +51,25 @@ def _server_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
     parser.add_argument("--host", default=DEFAULT_HOST)
-    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="0 picks a free port")
+    parser.add_argument("--port", type=PORT, default=DEFAULT_PORT, help="0 picks a free port")
     parser.add_argument("--instance", metavar="DIR", help="instance folder (keys, SQLite "
                         "database; default $QUIXOTE_INSTANCE, else ./instance)")
     parser.add_argument("--server", choices=SERVERS, default="auto",
                         help="granian (the granian extra: HTTP in Rust, a shorter tail under "
                         "load) or waitress (pure Python, everywhere); auto, the default: "
                         "granian if it is installed, on Linux")
-    parser.add_argument("--threads", type=int, default=None, help="threads serving requests "
+    parser.add_argument("--threads", type=THREADS, default=None, help="threads serving requests "
                         f"(default {DEFAULT_THREADS} with waitress, {DEFAULT_GRANIAN_THREADS} "
                         "with granian)")
-    parser.add_argument("--sessions-per-address", type=int, metavar="N", default=None,
+    parser.add_argument("--sessions-per-address", type=SESSIONS_PER_ADDRESS, metavar="N",
+                        default=None,
                         help="new sessions one address may start per hour (default 30; 0: "
                              "no limit)")
     parser.add_argument("--trusted-proxy", metavar="ADDR", help="address of an HTTPS reverse "
                         "proxy whose X-Forwarded-Proto and X-Forwarded-For are believed (the "
                         "session cookie is then Secure, and the per-address limit sees the "
                         "participant's address)")
+    one_line_errors(parser)
 
 
 def _announce(server: str, urls: dict[str, str]) -> None:

@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 
 from agents.story_learning.clustering_names import CLUSTERINGS
+from analysis.cli_options import one_line_errors
+from study_server.cli_ranges import EPISODES, SEED, VERSION
 
 __all__ = ["register"]
 
@@ -38,10 +40,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         if project:
             sub.add_argument("project", help="project id or name")
         if base:
-            sub.add_argument("--base", type=int, help="the version the edit is made on "
+            sub.add_argument("--base", type=VERSION, help="the version the edit is made on "
                              "(default: the latest)")
         sub.set_defaults(handler=_run, workbench_action=name)
-        return sub
+        return one_line_errors(sub)
 
     command("projects", "list the projects", project=False).add_argument("--search", default="")
     command("create", "create a project", project=False).add_argument("name")
@@ -50,10 +52,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     up.add_argument("--format", default="auto",
                     choices=("auto", "plain", "numbered", "jsonl", "clean"))
     show = command("show", "the project: events, mapping, what the agent will do")
-    show.add_argument("--version", type=int)
+    show.add_argument("--version", type=VERSION)
     show.add_argument("--json", action="store_true")
     command("events", "the events and discarded sentences as JSON").add_argument(
-        "--version", type=int)
+        "--version", type=VERSION)
     rename = command("rename", "rename an event", base=True)
     rename.add_argument("event")
     rename.add_argument("name")
@@ -84,18 +86,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     group.add_argument("--none", action="store_true", help="no action: remove it from the tree")
     group.add_argument("--proposal", action="store_true", help="back to the matcher's proposal")
     agent = command("agent", "what the agent will do under C1-C3 (exact solver)")
-    agent.add_argument("--version", type=int)
+    agent.add_argument("--version", type=VERSION)
     agent.add_argument("--json", action="store_true")
     command("versions", "every version of a project")
     compare = command("compare", "what changed between two versions")
-    compare.add_argument("old", type=int)
-    compare.add_argument("new", type=int)
+    compare.add_argument("old", type=VERSION)
+    compare.add_argument("new", type=VERSION)
     command("restore", "restore an old version (as a new version)", base=True).add_argument(
-        "version", type=int)
+        "version", type=VERSION)
     train = command("train", "train the agent with Q-learning (in the foreground)")
-    train.add_argument("--version", type=int)
-    train.add_argument("--episodes", type=int, default=200_000)
-    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--version", type=VERSION)
+    train.add_argument("--episodes", type=EPISODES, default=200_000)
+    train.add_argument("--seed", type=SEED, default=0)
     train.add_argument("--expected-outcomes", action="store_true", help="update an "
                        "examination towards the mean of its two outcomes")
     train.add_argument("--optimistic", action="store_true", help="start Q at the story "

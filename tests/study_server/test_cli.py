@@ -10,6 +10,8 @@ import urllib.parse
 import urllib.request
 from pathlib import Path
 
+import pytest
+
 
 def run_until_urls(args, env=None):
     """Start ``quixote ARGS``, read the two URL lines and where the token is, fetch both
@@ -124,3 +126,33 @@ def test_commands_refuse_an_empty_or_missing_postgresql_database(postgres_url, t
         connection.execute(sa.text("DROP DATABASE quixote_empty"))
     admin.dispose()
     assert "quixote_missing" not in names and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(("args", "expected"), [
+    (["serve", "--port", "70000"], "argument --port: '70000': expected a whole number at "
+                                   "least 0 and at most 65535"),
+    (["serve", "--threads", "0"], "argument --threads: '0': expected a whole number at least 1"),
+    (["demo", "--threads", "many"], "argument --threads: 'many' is not a whole number"),
+    (["serve", "--sessions-per-address", "-1"], "argument --sessions-per-address: '-1': "
+                                                "expected a whole number at least 0"),
+    (["humans", "--plays", "p", "--resamples", "0"], "argument --resamples: '0': expected"),
+    (["humans", "--plays", "p", "--seed", "-3"], "argument --seed: '-3': expected a whole "
+                                                 "number at least 0"),
+    (["humans", "--plays", "p", "--episodes", "0"], "argument --episodes: '0': expected"),
+    (["humans", "--plays", "p", "--episodes", "2.5"], "'2.5' is not a whole number"),
+    (["workbench", "show", "p", "--version", "0"], "argument --version: '0': expected"),
+    (["workbench", "compare", "p", "1", "-2"], "argument new: '-2': expected"),
+    (["workbench", "train", "p", "--episodes", "-5"], "argument --episodes: '-5': expected"),
+    (["workbench", "rename", "p", "a", "b", "--base", "0"], "argument --base: '0': expected"),
+])
+def test_numeric_options_are_range_checked_in_one_line(args, expected, tmp_path, capsys,
+                                                       monkeypatch):
+    from quixote.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exited:
+        main(args)
+    err = capsys.readouterr().err
+    assert exited.value.code == 2 and err.count("\n") == 1, err
+    assert expected in err, err
+    assert list(tmp_path.iterdir()) == []  # nothing was made

@@ -29,6 +29,9 @@ import argparse
 import json
 from pathlib import Path
 
+from analysis.cli_options import one_line_errors
+from study_server.cli_ranges import COUNT, EPISODES, SEED
+
 __all__ = ["register"]
 
 
@@ -64,12 +67,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="policy directories or agent names (quixote, baseline, human, "
                              "human-played)")
     parser.add_argument("--json", action="store_true", help="print the comparison as JSON")
-    parser.add_argument("--resamples", type=int, default=2000, help="bootstrap resamples")
-    parser.add_argument("--seed", type=int, default=0, help="training and bootstrap seed")
-    parser.add_argument("--episodes", type=int, default=None,
+    parser.add_argument("--resamples", type=COUNT, default=2000, help="bootstrap resamples")
+    parser.add_argument("--seed", type=SEED, default=0, help="training and bootstrap seed")
+    parser.add_argument("--episodes", type=EPISODES, default=None,
                         help="training episodes for quixote/baseline (default: the paper's)")
     parser.add_argument("--cache", metavar="DIR", default="policies", help="policy cache")
     parser.set_defaults(handler=_humans)
+    one_line_errors(parser)
 
 
 def _humans(args: argparse.Namespace) -> int:
