@@ -87,6 +87,9 @@ class PhaseJourney(Protocol):
     def touch(self, connection: Any, session_id: str) -> None:
         """Mark the session active now."""
 
+    def keep_active(self, connection: Any, session: Any) -> None:
+        """Mark the session active now, unless it was within the last minute."""
+
     def advance(self, connection: Any, session: Any) -> bool:
         """Leave the current phase: enter the next one, or complete the study."""
 

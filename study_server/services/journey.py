@@ -26,7 +26,7 @@ from importlib import import_module
 from types import ModuleType
 from typing import Any, NamedTuple, TypeVar
 
-from sqlalchemy import Connection, Engine, Row, Update, bindparam, func, select
+from sqlalchemy import Connection, Engine, Row, bindparam, func, select
 
 from study_server.design import StudyDesign
 from study_server.journey_states import Phase
@@ -39,9 +39,14 @@ from study_server.storage.driver_statements import DriverStatement
 from study_server.storage.group_commit import GroupCommit
 from study_server.storage.tables import sessions
 
-__all__ = ["Journey", "Refused"]
+__all__ = ["ACTIVE_MARK_SECONDS", "Journey", "Refused"]
 
 T = TypeVar("T")
+
+ACTIVE_MARK_SECONDS = 60.0
+"""How stale a session's ``updated_at`` may be before a step marks it active again
+(:meth:`Journey.keep_active`): far below any ``abandon_after_minutes``, and a participant
+answering or playing does not write the session row at every step."""
 
 
 @dataclass(frozen=True)
@@ -182,6 +187,13 @@ class Journey:
         """Mark the session active now (it is not abandoned while the participant works)."""
         self._set(connection, session_id)
 
+    def keep_active(self, connection: Connection, session: Row) -> None:
+        """Mark the session active now unless it was marked so within the last
+        :data:`ACTIVE_MARK_SECONDS` (a step on the hot path then writes one row fewer)."""
+        now = now_iso()
+        if session.updated_at < now_iso(-ACTIVE_MARK_SECONDS) or session.updated_at > now:
+            self._set(connection, session.id)
+
     def advance(self, connection: Connection, session: Row) -> bool:
         """Leave the participant's current phase: enter the next one, or complete the
         study (returns whether it is completed)."""
@@ -217,8 +229,8 @@ class Journey:
 
     @staticmethod
     def _set(connection: Connection, session_id: str, **values: Any) -> None:
-        connection.execute(_session_update(tuple(sorted(values))),
-                           {"session_id": session_id, "updated_at": now_iso(), **values})
+        _session_update(tuple(sorted(values))).run(
+            connection, {"session_id": session_id, "updated_at": now_iso(), **values})
 
 
 class _Statements(NamedTuple):
@@ -227,10 +239,10 @@ class _Statements(NamedTuple):
 
 
 @functools.cache
-def _session_update(names: tuple[str, ...]) -> Update:
+def _session_update(names: tuple[str, ...]) -> DriverStatement:
     """``UPDATE sessions SET updated_at, <names> WHERE id = :session_id``, built once."""
-    return sessions.update().where(sessions.c.id == bindparam("session_id")).values(
-        {name: bindparam(name) for name in ("updated_at", *names)})
+    return DriverStatement(sessions.update().where(sessions.c.id == bindparam("session_id"))
+                           .values({name: bindparam(name) for name in ("updated_at", *names)}))
 
 
 @functools.cache

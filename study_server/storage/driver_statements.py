@@ -95,10 +95,16 @@ class DriverStatement:
             cursor.close()
         if row is None:
             return None
-        if any(compiled.converters):
-            row = [value if convert is None or value is None else convert(value)
-                   for convert, value in zip(compiled.converters, row, strict=True)]
-        return compiled.record(*row)
+        return _record(compiled, row)
+
+    def all(self, connection: Connection, params: Mapping[str, Any]) -> list[Any]:
+        """Every row of a ``SELECT`` (named tuples), in the order the database gives them."""
+        compiled, cursor = self._cursor(connection, params)
+        try:
+            rows = cursor.fetchall()
+        finally:
+            cursor.close()
+        return [_record(compiled, row) for row in rows]
 
     def run(self, connection: Connection, params: Mapping[str, Any]) -> int:
         """Run an ``INSERT``/``UPDATE``/``DELETE``; the number of rows it touched."""
@@ -107,6 +113,14 @@ class DriverStatement:
             return cursor.rowcount
         finally:
             cursor.close()
+
+
+def _record(compiled: _Compiled, row: Any) -> Any:
+    """A driver's row as the statement's named tuple, its booleans ``bool``."""
+    if any(compiled.converters):
+        row = [value if convert is None or value is None else convert(value)
+               for convert, value in zip(compiled.converters, row, strict=True)]
+    return compiled.record(*row)
 
 
 def _boolean(value: Any) -> bool:

@@ -16,7 +16,7 @@ import secrets
 import uuid
 from typing import Any, NamedTuple
 
-from sqlalchemy import Connection, Insert, Row, Select, bindparam, select
+from sqlalchemy import Connection, Row, bindparam, select
 
 from analysis.answers_schema import RAW_ANSWERS
 from study_server.journey_states import PhaseJourney
@@ -31,6 +31,7 @@ from study_server.phases.comparisons.playback import (
 from study_server.phases.comparisons.storage import answers, comparisons
 from study_server.services.refusal import Refused
 from study_server.storage.db import now_iso
+from study_server.storage.driver_statements import DriverStatement
 
 __all__ = ["answer", "comparison", "enter", "replay_ended", "status", "unblind"]
 
@@ -157,7 +158,7 @@ def replay_ended(journey: PhaseJourney, session_id: str, token: str, replay: Any
                                .values({f"{side}_ended_at": now,
                                         f"{side}_watch_seconds": report.watch_seconds,
                                         f"{side}_server_seconds": report.server_seconds}))
-            journey.touch(connection, session_id)
+            journey.keep_active(connection, session)
         ended = {"first": row.first_ended_at is not None,
                  "second": row.second_ended_at is not None, side: True}
         return [ended["first"], ended["second"]]
@@ -189,7 +190,7 @@ def answer(journey: PhaseJourney, session_id: str, token: str, given: Any) -> di
             missing = 1 if row.first_ended_at is None else 2
             raise Refused(409, "both replays must play to the end before answering "
                                f"(replay {missing} has not)")
-        connection.execute(_statements().insert_answer, dict(
+        _statements().insert_answer.run(connection, dict(
             id=uuid.uuid4().hex, comparison_token=token, answer=given,
             choice=unblind(given, row.quixote_position), answered_at=now_iso(),
             design_sha256=design.sha256, consent_version=session.consent_version,
@@ -200,15 +201,14 @@ def answer(journey: PhaseJourney, session_id: str, token: str, given: Any) -> di
         if done:
             journey.advance(connection, session)
         else:
-            journey.touch(connection, session_id)
+            journey.keep_active(connection, session)
         return {"stored": True, "repeated": False, "done": done}
 
     return journey.step(session_id, store)
 
 
 def _comparisons(connection: Connection, session_id: str) -> list[Row]:
-    return list(connection.execute(_statements().session_comparisons,
-                                   {"session_id": session_id}))
+    return _statements().session_comparisons.all(connection, {"session_id": session_id})
 
 
 def _owned(connection: Connection, session: Row, token: Any,
@@ -218,7 +218,7 @@ def _owned(connection: Connection, session: Row, token: Any,
         raise Refused(400, f"comparison token {token!r} is not valid")
     row = next((r for r in known or () if r.token == token), None)
     if row is None:
-        row = connection.execute(_statements().comparison, {"token": token}).first()
+        row = _statements().comparison.first(connection, {"token": token})
     if row is None:
         raise Refused(404, f"unknown comparison {token!r}")
     if row.session_id != session.id:
@@ -227,21 +227,22 @@ def _owned(connection: Connection, session: Row, token: Any,
 
 
 class _Statements(NamedTuple):
-    session_comparisons: Select
-    comparison: Select
-    insert_answer: Insert
+    session_comparisons: DriverStatement
+    comparison: DriverStatement
+    insert_answer: DriverStatement
 
 
 @functools.cache
 def _statements() -> _Statements:
-    """The phase's queries, built once (building a Core statement costs more than running it
-    on SQLite)."""
+    """The phase's queries, built once and run on the driver (building a Core statement, and
+    SQLAlchemy's execution of it, cost more than running it on SQLite)."""
     with_answer = select(comparisons, answers.c.answer).outerjoin(
         answers, answers.c.comparison_token == comparisons.c.token)
     return _Statements(
-        session_comparisons=with_answer.where(
+        session_comparisons=DriverStatement(with_answer.where(
             comparisons.c.session_id == bindparam("session_id"))
-        .order_by(comparisons.c.position),
-        comparison=with_answer.where(comparisons.c.token == bindparam("token")),
-        insert_answer=answers.insert(),
+            .order_by(comparisons.c.position)),
+        comparison=DriverStatement(with_answer.where(comparisons.c.token == bindparam("token"))),
+        insert_answer=DriverStatement(answers.insert().values(
+            {column.key: bindparam(column.key) for column in answers.columns})),
     )

@@ -60,8 +60,6 @@ from study_server.storage.tables import assignment_lock
 
 __all__ = ["ENDINGS", "PlayEngine"]
 
-_TOUCH_SECONDS = 60.0
-
 
 @dataclass(frozen=True)
 class PlayEngine:
@@ -223,7 +221,7 @@ class PlayEngine:
                 "play_id": play_id, "steps": number, "world_state": row["world_state"],
                 "updated_at": now, "state": ended or "playing",
                 "ended_at": now if ended else None})
-            self._moved_on(connection, session, ended, now)
+            self._moved_on(connection, session, ended)
             play = play._replace(steps=number, state=ended or "playing",
                                  world_state=row["world_state"])
             return play, _Record(row), False
@@ -234,14 +232,13 @@ class PlayEngine:
         return {**self._step_view(play, stored), "repeated": repeated}
 
 
-    def _moved_on(self, connection: Connection, session: Row, ended: str | None,
-                  now: str) -> None:
+    def _moved_on(self, connection: Connection, session: Row, ended: str | None) -> None:
         """The play ended: the journey goes on to its next phase (or the end). Else the
         session is marked active, at most once a minute (a step is the hot path)."""
         if ended:
             self.journey.advance(connection, session)
-        elif session.updated_at < now_iso(-_TOUCH_SECONDS) or session.updated_at > now:
-            self.journey.touch(connection, session.id)
+        else:
+            self.journey.keep_active(connection, session)
 
     def give_up(self, session_id: str, play_id: Any) -> dict[str, Any]:
         """End the play as given up (a play already ended stays as it ended)."""
@@ -255,7 +252,7 @@ class PlayEngine:
                 now = now_iso()
                 connection.execute(plays.update().where(plays.c.id == play_id).values(
                     state="gave_up", ended_at=now, updated_at=now))
-                self._moved_on(connection, session, "gave_up", now)
+                self._moved_on(connection, session, "gave_up")
                 return {"play": play_id, "ended": "gave_up", "steps": play.steps}
             return {"play": play_id, "ended": play.state, "steps": play.steps}
 
