@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import re
+import time
 from importlib import resources
 from pathlib import Path
 
 import pytest
+from flask import request
 from sqlalchemy import select
 
 from study_server.app import MAX_BODY_BYTES
@@ -248,3 +250,34 @@ def test_the_player_script_is_cached_like_the_other_scripts(app):
     for response in (player, study, again):
         assert response.headers["X-Content-Type-Options"] == "nosniff"
         response.close()  # a file response stays open until read or closed
+
+
+def test_a_remembered_session_cookie_is_still_checked(app, kit, monkeypatch):
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    assert person.state()["state"] == "comparing"  # the cookie now remembered as checked
+    cookie = person.client.get_cookie("study_session").value
+    forged = cookie[:-2] + ("AA" if cookie[-2:] != "AA" else "BB")  # its signature changed
+    stranger = app.test_client()
+    stranger.set_cookie("study_session", forged)
+    assert stranger.get("/api/state").status_code == 400  # no session: open the study link
+    copy = app.test_client()
+    copy.set_cookie("study_session", cookie)
+    assert copy.get("/api/state").get_json()["state"] == "comparing"
+    lifetime = app.permanent_session_lifetime.total_seconds()
+    now = time.time()
+    monkeypatch.setattr(time, "time", lambda: now + lifetime + 5)  # past its lifetime
+    assert person.client.get("/api/state").status_code == 400
+    monkeypatch.setattr(time, "time", lambda: now - 5)  # signed in the future: refused too
+    assert copy.get("/api/state").status_code == 400
+
+
+def test_a_remembered_session_is_each_requests_own_copy(app, kit):
+    person = kit.Participant(app.test_client())
+    cookie = person.client.get_cookie("study_session").value
+    with app.test_request_context(headers={"Cookie": f"study_session={cookie}"}):
+        interface = app.session_interface
+        first = interface.open_session(app, request)
+        first["csrf_token"] = "changed in one request"
+        second = interface.open_session(app, request)
+    assert second["csrf_token"] == person.csrf and not second.modified
