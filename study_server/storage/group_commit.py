@@ -13,7 +13,9 @@ and goes back to its own request. So:
 - nothing is acknowledged before the commit that stores it (a failed commit fails every
   request of the batch, and none of them was acknowledged);
 - a piece of work that raises is rolled back to its savepoint and raises in its own
-  request only; the others of the batch are committed;
+  request only; the others of the batch are committed (a batch of one piece, the rule
+  without load, has no savepoint: the piece's error rolls back the whole transaction, which
+  is the same, two statements fewer);
 - the pieces of one batch run one after another in the order they arrived, each seeing
   what the earlier ones wrote, exactly as if each had been a transaction of its own;
 - a piece of work that the database refuses for a lock conflict (on PostgreSQL, two
@@ -162,7 +164,11 @@ class GroupCommit:
                     cursor = connection.connection.dbapi_connection.cursor()
                     cursor.execute(f"SET LOCAL lock_timeout = {LOCK_TIMEOUT_MS}")
                     cursor.close()
+                alone = len(batch) == 1
                 for pending in batch:
+                    if alone:  # no savepoint: its error rolls back what is its alone
+                        outcomes.append((pending, pending.work(connection), None))
+                        continue
                     driver_savepoint(connection, _SAVEPOINT, "begin")
                     try:
                         result = pending.work(connection)

@@ -168,6 +168,22 @@ def test_without_load_a_write_runs_in_its_own_thread_and_no_thread_is_kept(tmp_p
     assert rows(engine, "t") == {"k1", "k2", "k3"}
 
 
+def test_a_write_alone_in_its_batch_fails_alone_without_a_savepoint(engine_and_table):
+    engine, table = engine_and_table
+    writes = GroupCommit(engine)
+    sent: list[str] = []  # every statement SQLite runs, the driver's own ones too
+    if engine.dialect.name == "sqlite":
+        engine.dispose()
+        event.listen(engine, "connect",
+                     lambda connection, _record: connection.set_trace_callback(sent.append))
+    with pytest.raises(LookupError, match="refused lost"):
+        writes.run(insert(table, "lost", fail=True))
+    assert writes.run(insert(table, "kept")) == "kept"
+    assert rows(engine, table) == {"kept"}  # the failed write's insert was rolled back
+    assert not [s for s in sent if "SAVEPOINT" in s.upper()]
+    assert engine.dialect.name != "sqlite" or any("INSERT" in s for s in sent)
+
+
 def test_the_lead_passes_on_and_no_write_is_ever_lost(tmp_path):
     engine = create_study_engine(sqlite_url(tmp_path / "g.db"))
     with engine.begin() as connection:
