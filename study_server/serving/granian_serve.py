@@ -7,9 +7,11 @@ connections, the parsing and the sending happen in Rust, outside that lock, and 
 application runs in ``threads`` threads of one worker process, so the study's group commit,
 its database pool and its caches are built once, as under waitress. Under
 ``benchmarks/play.py`` (100 players stepping at once) the acknowledgement's p99 was about
-half or less of waitress's in interleaved runs (see docs/measurements.md). Few threads serve best: a
-request waiting for the group commit costs a thread little, but every thread that runs
-Python at once makes the batch's writer wait longer for the lock.
+half or less of waitress's in interleaved runs (see docs/measurements.md). A request waiting
+for the group commit costs a thread little and a thread's request can join the next batch,
+but every thread that runs Python at once makes the batch's writer wait longer for the lock:
+:data:`~study_server.serving.listen.DEFAULT_GRANIAN_THREADS` says how the default was
+chosen.
 
 What differs from ``quixote serve`` with waitress: granian's own refusals (a malformed
 request) are its plain responses, not the application's JSON; request bodies are capped by

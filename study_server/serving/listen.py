@@ -19,10 +19,17 @@ DEFAULT_THREADS = 32
 """Requests served at once. A thread whose write waits for the group commit costs little,
 and more waiting writes make bigger batches: 32 threads stored about 30% more answers per
 second than 8 in ``benchmarks/serve.py``."""
-DEFAULT_GRANIAN_THREADS = 5
+DEFAULT_GRANIAN_THREADS = 10
 """Threads calling the application under granian (``--server granian``), whose connections
-are served in Rust: every thread running Python at once makes the group commit's writer wait
-longer for the interpreter's lock (see :mod:`study_server.serving.granian_serve`)."""
+are served in Rust. Each thread holds one request, so the threads bound a group commit's
+batch: while a commit waits for the disk, no more answers can join the next batch than
+there are threads. With a disk whose fsync took 4 ms (a machine shared with other work), 10
+threads stored more answers per second than 5 in each of three interleaved pairs of
+``benchmarks/serve.py`` and halved the play step's p99 in each of two pairs of
+``benchmarks/play.py`` (docs/measurements.md); every thread running Python at once also
+makes the batch's writer wait longer for the interpreter's lock, which on a quiet machine
+with a fast disk made 4 and 8 threads no better than 5 (see
+:mod:`study_server.serving.granian_serve`)."""
 
 PROXY_HEADERS = frozenset({"x-forwarded-proto", "x-forwarded-for"})
 """The headers of a trusted reverse proxy (``--trusted-proxy``) that either server believes:
