@@ -10,6 +10,7 @@ import time
 import warnings
 from pathlib import Path
 
+from agents.option_checks import require_at_least
 from agents.story_learning.cli import register_stories_subcommands
 
 __all__ = ["register"]
@@ -282,6 +283,7 @@ def _train(args: argparse.Namespace) -> int:
     from agents.qlearning import QLearningConfig
     from agents.story_learning.learned_folder import WARNINGS_FILE
 
+    require_at_least(("--seed", args.seed, 0))
     started = time.perf_counter()
     config = QLearningConfig(episodes=args.episodes, seed=args.seed, alpha=args.alpha,
                              alpha_end=args.alpha_end, expected_outcomes=args.expected_outcomes,
@@ -411,6 +413,8 @@ def _experiments(args: argparse.Namespace) -> int:
     # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.experiments import make_executor, run_sweep
 
+    require_at_least(("--jobs", args.jobs, 1), ("--episodes", args.episodes, 1),
+                     ("--seeds", args.seeds, 1), ("--sample-seed", args.sample_seed, 0))
     seeds = tuple(range(args.seeds))
     if args.experiment == "missing":
         # the subcommand's own stage, loaded when it runs: quixote --help stays fast

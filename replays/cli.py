@@ -11,6 +11,8 @@ import argparse
 import os
 from typing import TYPE_CHECKING
 
+from agents.option_checks import require_at_least
+
 if TYPE_CHECKING:
     from agents.errands import PlayedHumanPolicy
     from agents.scenario import Scenario
@@ -71,6 +73,8 @@ def played_human_policy(scenario: Scenario, plays: str) -> PlayedHumanPolicy:
 def _replays(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    require_at_least(("--jobs", args.jobs, 1), ("--episodes", args.episodes, 1),
+                     ("--seed", args.seed, 0))  # before any training, rendering or folder
     if args.show:
         from replays.replay_format import load_replay
         from replays.text_view import replay_text

@@ -78,3 +78,21 @@ def test_a_closed_pipe_ends_quietly():
                           capture_output=True, text=True, timeout=120, env=os.environ.copy())
     assert done.stdout.startswith("Pharmacy World") and len(done.stdout.splitlines()) == 1
     assert done.stderr == ""
+
+
+@pytest.mark.parametrize(("args", "expected"), [
+    (["train", "--agent", "quixote", "--seed", "-1"],
+     "--seed -1 is not valid; expected a whole number at least 0"),
+    (["experiments", "missing", "--seeds", "0"],
+     "--seeds 0 is not valid; expected a whole number at least 1"),
+    (["experiments", "missing", "--episodes", "0"],
+     "--episodes 0 is not valid; expected a whole number at least 1"),
+    (["experiments", "ambiguous", "--jobs", "0"],
+     "--jobs 0 is not valid; expected a whole number at least 1"),
+    (["experiments", "missing", "--nodes", "3", "--sample-seed", "-2"],
+     "--sample-seed -2 is not valid; expected a whole number at least 0"),
+])
+def test_a_bad_number_is_refused_before_any_work(args, expected, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert expected in _one_line_error(capsys, *args, "--out", str(out))
+    assert list(tmp_path.iterdir()) == []  # nothing trained or written

@@ -82,3 +82,17 @@ def test_bad_input_is_a_clean_error(tmp_path, capsys, quixote_c1_replay):
     assert main(["replays", "--out", str(tmp_path), "--render", str(path),
                  "--media", "gif,film"]) == 2
     assert "unknown media kind(s) ['film']" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("option", "value", "expected"), [
+    ("--jobs", "0", "--jobs 0 is not valid; expected a whole number at least 1"),
+    ("--episodes", "-5", "--episodes -5 is not valid; expected a whole number at least 1"),
+    ("--seed", "-1", "--seed -1 is not valid; expected a whole number at least 0"),
+])
+def test_a_bad_number_is_refused_before_any_work(option, value, expected, tmp_path, capsys):
+    out = tmp_path / "replays"
+    assert main(["replays", "--out", str(out), "--cache", str(tmp_path / "cache"), option,
+                 value]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and err.count("\n") == 1, err
+    assert list(tmp_path.iterdir()) == []  # nothing trained, rendered or made
