@@ -45,8 +45,8 @@ T = TypeVar("T")
 
 ACTIVE_MARK_SECONDS = 60.0
 """How stale a session's ``updated_at`` may be before a step marks it active again
-(:meth:`Journey.keep_active`): far below any ``abandon_after_minutes``, and a participant
-answering or playing does not write the session row at every step."""
+(:meth:`Journey.keep_active`; at most a tenth of the design's ``abandon_after_minutes``), so
+a participant answering or playing does not write the session row at every step."""
 
 
 @dataclass(frozen=True)
@@ -189,9 +189,11 @@ class Journey:
 
     def keep_active(self, connection: Connection, session: Row) -> None:
         """Mark the session active now unless it was marked so within the last
-        :data:`ACTIVE_MARK_SECONDS` (a step on the hot path then writes one row fewer)."""
+        :data:`ACTIVE_MARK_SECONDS`, or a tenth of the design's ``abandon_after_minutes`` if
+        that is shorter (a step on the hot path then writes one row fewer)."""
         now = now_iso()
-        if session.updated_at < now_iso(-ACTIVE_MARK_SECONDS) or session.updated_at > now:
+        within = min(ACTIVE_MARK_SECONDS, 6.0 * self.design.abandon_after_minutes)
+        if session.updated_at < now_iso(-within) or session.updated_at > now:
             self._set(connection, session.id)
 
     def advance(self, connection: Connection, session: Row) -> bool:

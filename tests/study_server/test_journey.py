@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import time
 
 import pytest
 from sqlalchemy import select
@@ -186,3 +187,19 @@ def test_unblind_is_the_inverse_of_the_position():
     assert unblind("first", 1) == unblind("second", 2) == "quixote"
     assert unblind("second", 1) == unblind("first", 2) == "other"
     assert unblind("both", 1) == unblind("both", 2) == "both"
+
+
+@pytest.mark.parametrize(("abandon_after_minutes", "marked_again"), [(30, False), (0.02, True)])
+def test_an_answer_marks_the_session_active_at_most_once_a_tenth_of_the_idle_window(
+        make_app, kit, abandon_after_minutes, marked_again):
+    app = make_app(study={"abandon_after_minutes": abandon_after_minutes})
+    person = kit.Participant(app.test_client())
+    person.to_comparisons()
+    token = person.state()["comparison"]
+    person.client.get(f"/api/comparisons/{token}")
+    person.watch(token)  # the end reports mark the session (or find it marked just now)
+    (before,) = kit.rows(app, select(sessions.c.updated_at))
+    time.sleep(0.2)  # longer than a tenth of 0.02 minutes, far shorter than 3 of 30
+    assert person.answer(token, "first").status_code == 200
+    (after,) = kit.rows(app, select(sessions.c.updated_at))
+    assert (after.updated_at > before.updated_at) is marked_again
