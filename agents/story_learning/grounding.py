@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,12 +34,13 @@ from agents.numerics import ENCODER_DECIMALS, stable
 from agents.rules import pharmacy_world
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.roles import role_texts
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world import World
 from agents.world_rules import OUTCOMES
 
-__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES",
-           "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
+__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "RESCUE_MARGIN", "VOTE_FLOOR",
+           "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
            "grounded_mapping", "load_words", "neutral_person", "refine_events",
            "sentence_votes"]
 
@@ -140,6 +141,55 @@ class SentenceVotes:
     """Sentence id -> the index of its nearest entry (:attr:`WorldWords.names`)."""
     cosine: dict[str, float]
     """Sentence id -> its cosine to the nearest written sentence of that entry."""
+    cosines: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    """Sentence id -> its cosine to the nearest written sentence of every entry."""
+    ruled_out: dict[str, frozenset[int]] = field(default_factory=dict)
+    """Sentence id -> the other entries the world does not allow where its story tells it:
+    leaving a building the teller is not in, going into the one the teller is in. Empty when
+    the votes were read without the rules."""
+    lacking: dict[str, dict[int, frozenset[str]]] = field(default_factory=dict)
+    """Sentence id -> other entry -> the items that entry needs more than the sentence's own
+    (buying with a prescription, where its own is buying without one) and that no sentence
+    before it in its story may have gained (none had the gaining entry within
+    :data:`CONTEXT_MARGIN` of its nearest); only entries lacking some."""
+    gains: tuple[frozenset[str], ...] = ()
+    """Entry -> the items it gains (a prescription, money)."""
+
+    def apart(self, sentence_id: str, entry: int, margin: float,
+              gained: frozenset[str] = frozenset()) -> bool:
+        """Whether the world tells the sentence's own entry apart from ``entry``: it does not
+        allow ``entry`` where the sentence is told (:attr:`ruled_out`, or :attr:`lacking`
+        items that neither an earlier sentence nor ``gained``, what its story's events before
+        it gain, gave), or the sentence is at least ``margin`` nearer its own entry's words.
+        A sentence near no step (under :data:`VOTE_FLOOR`, told as ``nothing``) tells too
+        little to be apart ("He said no.")."""
+        own = self.entry[sentence_id]
+        if own == entry:
+            return False
+        if self._not_allowed(sentence_id, entry, gained):
+            return True
+        near = self.cosines.get(sentence_id)
+        if not near or self.cosine[sentence_id] < VOTE_FLOOR:
+            return False
+        return near[own] - near[entry] >= margin
+
+    def clear(self, sentence_id: str, margin: float,
+              gained: frozenset[str] = frozenset()) -> bool:
+        """Whether the sentence's own entry is at least ``margin`` nearer than every other
+        entry the world allows where it is told (``gained`` as in :meth:`apart`)."""
+        near = self.cosines.get(sentence_id)
+        if not near:
+            return False
+        own = self.entry[sentence_id]
+        others = [c for e, c in enumerate(near)
+                  if e != own and not self._not_allowed(sentence_id, e, gained)]
+        return not others or near[own] - max(others) >= margin
+
+    def _not_allowed(self, sentence_id: str, entry: int, gained: frozenset[str]) -> bool:
+        if entry in self.ruled_out.get(sentence_id, ()):
+            return True
+        lacks = self.lacking.get(sentence_id, {}).get(entry)
+        return bool(lacks) and not lacks <= gained
 
 
 _PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
@@ -163,9 +213,10 @@ story so far makes that entry the one the world's rules fit (see :func:`sentence
 
 
 def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
-                   needs: WorldNeeds | None = None) -> SentenceVotes:
+                   needs: WorldNeeds | None = None, nlp=None) -> SentenceVotes:
     """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
-    ``text``), persons made one (:func:`neutral_person`) on both sides.
+    ``text``), persons made one (:func:`neutral_person`) on both sides; with ``nlp`` (spaCy's
+    pipeline) the roles too ("the nurse", "the GP": :mod:`agents.story_learning.roles`).
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -177,20 +228,34 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     what they gained
     (money, a prescription). Among the entries within :data:`CONTEXT_MARGIN` of a sentence's
     nearest, those the world allows next win: one does not leave a building one is not in,
-    nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
+    nor go into the one one is in ("I left." in the clinic is leaving the clinic: when the
+    nearest entry leaves a building the teller is not in, leaving the one the teller is in
+    is among them however far); then those
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
     purchase; with none, the weak one)."""
     voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
     phrases = [p for i in voting for p in words.says[i]]
     owner = np.array([i for i in voting for _ in words.says[i]])
-    vectors = encoder.encode([neutral_person(t)
-                              for t in (*phrases, *(s.text for s in sentences))])
-    similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)
+    texts = [*phrases, *(s.text for s in sentences)]
+    readings = [texts]
+    if nlp is not None:
+        without = role_texts(nlp, texts)
+        if without != texts:
+            readings.append(without)
+    encoded = encoder.encode([neutral_person(t) for reading in readings for t in reading])
+    similarity = np.full((len(sentences), len(phrases)), -np.inf)
+    for k in range(len(readings)):  # a role read as the role or as a person: the nearer
+        vectors = encoded[k * len(texts):(k + 1) * len(texts)]
+        np.maximum(similarity, stable(vectors[len(phrases):] @ vectors[: len(phrases)].T),
+                   out=similarity)
     by_entry = np.full((len(sentences), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
         np.maximum(by_entry[:, entry], similarity[:, j], out=by_entry[:, entry])
     chosen = by_entry.argmax(axis=1)
+    ruled_out: dict[int, frozenset[int]] = {}
+    lacking: dict[int, dict[int, frozenset[str]]] = {}
+    gives: list[frozenset[str]] = [frozenset()] * len(words.names)
     if needs is not None:
         wants = [frozenset().union(*(needs.needs(t) for t in triggers)) if triggers
                  else frozenset() for triggers in words.triggers]
@@ -205,19 +270,35 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         for rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
+            maybe: set[str] = set(held)  # what some reading of the story so far gained
             for i in sorted(rows, key=lambda r: sentences[r].position):
                 near = [int(e) for e in np.flatnonzero(
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
+                if (where is not None and places[chosen[i]][0] == "out"
+                        and not _can_follow(places[chosen[i]], where)):
+                    near += [e for e in voting if e not in near and places[e][0] == "out"
+                             and where in places[e][1]]  # leaving: where the teller is
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
                     where in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
+                own = wants[chosen[i]]
+                ruled_out[i] = frozenset(e for e in voting if e != chosen[i]
+                                         and not _can_follow(places[e], where))
+                lacking[i] = {e: wants[e] - own - maybe for e in voting
+                              if e != chosen[i] and not wants[e] - own <= maybe}
                 held |= gives[chosen[i]]
+                maybe.update(*(gives[e] for e in near))
                 where = _after(places[chosen[i]], where)
     best = by_entry[np.arange(len(sentences)), chosen]
     chosen[best < VOTE_FLOOR] = words.names.index(NOTHING)  # near nothing the world does
-    return SentenceVotes({str(s.id): int(e) for s, e in zip(sentences, chosen, strict=True)},
-                         {str(s.id): float(c) for s, c in zip(sentences, best, strict=True)})
+    ids = [str(s.id) for s in sentences]
+    return SentenceVotes(dict(zip(ids, (int(e) for e in chosen), strict=True)),
+                         dict(zip(ids, (float(c) for c in best), strict=True)),
+                         {k: tuple(float(c) for c in row)
+                          for k, row in zip(ids, by_entry, strict=True)},
+                         {ids[i]: out for i, out in ruled_out.items()},
+                         {ids[i]: out for i, out in lacking.items() if out}, tuple(gives))
 
 
 def _tally(event: LearnedEvent, votes: SentenceVotes) -> list[tuple[int, int, float]]:
@@ -234,6 +315,16 @@ SPLIT_SHARE = 0.1
 """An event is split when another entry than its winner has at least this share of its
 sentences (and :data:`SPLIT_SENTENCES` of them): the world tells those sentences apart."""
 SPLIT_SENTENCES = 3
+SPLIT_MARGIN = 0.1
+"""A sentence of an event leaves it for its own entry, however few its like, when the
+world's rules do not allow the event's winner where the sentence is told, or the sentence
+is at least this much nearer its own entry's words than the winner's: "She refused him a
+prescription too." among the given prescriptions is a refusal."""
+RESCUE_MARGIN = 0.1
+"""A sentence the clustering discarded also joins the event of its nearest entry when that
+entry is at least this much nearer than every other the world's rules allow where it is
+told: "He would not prescribe anything either." is a refusal however little like the
+world's refusals it reads."""
 RESCUE_COSINE = 0.6
 """A sentence the clustering discarded (its cluster too small) joins the event of its
 nearest entry when its cosine to that entry's words is at least this, and an event has that
@@ -246,22 +337,29 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
 
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
-    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences (the
-    others join its winner). Then the events that one entry wins are one event (the
+    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences; a
+    sentence of a smaller part leaves too when the world tells its entry apart from the
+    winner with a clear margin (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with
+    what its story's sentences before it gain); the others join the winner. Then the events that one entry wins are one event (the
     clustering split examinations by who examines or what hurts; the world has one
     examination), named after the largest; an event that ``nothing`` wins stays as it is.
-    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`); the ``votes`` must
-    cover them too."""
+    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`);
+    the ``votes`` must cover them too."""
+    tallies = [_tally(event, votes) for event in clustering.events]
+    gained = _gained_before(clustering, [t[0][0] for t in tallies], votes)
     parts: list[tuple[int, str, list]] = []
-    for event in clustering.events:
-        tally = _tally(event, votes)
-        kept = [e for e, n, _ in tally
-                if e == tally[0][0] or (n >= SPLIT_SENTENCES
-                                        and n >= SPLIT_SHARE * len(event.sentences))]
-        groups: dict[int, list] = {e: [] for e in kept}
+    for event, tally in zip(clustering.events, tallies, strict=True):
+        winner = tally[0][0]
+        kept = {e for e, n, _ in tally
+                if e == winner or (n >= SPLIT_SENTENCES
+                                   and n >= SPLIT_SHARE * len(event.sentences))}
+        groups: dict[int, list] = {e: [] for e, _, _ in tally}
         for sentence in event.sentences:
-            own = votes.entry[str(sentence.id)]
-            groups[own if own in groups else tally[0][0]].append(sentence)
+            key = str(sentence.id)
+            own = votes.entry[key]
+            apart = own in kept or votes.apart(key, winner, SPLIT_MARGIN, gained[key])
+            groups[own if apart else winner].append(sentence)
+        groups = {e: members for e, members in groups.items() if members}
         for entry, sentences in groups.items():
             parts.append((entry, event.name, sentences))
     nothing = words.names.index(NOTHING)
@@ -282,7 +380,8 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     for dropped in clustering.discarded:
         key = str(dropped.sentence.id)
         entry = votes.entry.get(key)
-        if entry in by_entry and votes.cosine[key] >= RESCUE_COSINE:
+        if entry in by_entry and (votes.cosine[key] >= RESCUE_COSINE
+                                  or votes.clear(key, RESCUE_MARGIN, gained[key])):
             rescued.setdefault(by_entry[entry], []).append(dropped.sentence)
         else:
             discarded.append(dropped)
@@ -298,6 +397,30 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
         out.append(LearnedEvent(unique, tuple(sorted(sentences,
                                                      key=lambda s: order[str(s.id)]))))
     return EventClustering(clustering.corpus, tuple(out), tuple(discarded))
+
+
+def _gained_before(clustering: EventClustering, winners: Sequence[int],
+                   votes: SentenceVotes) -> dict[str, frozenset[str]]:
+    """Sentence id -> the items its story's sentences before it gain, each told as its
+    event's winner unless it is clearly apart from it by its own words or by where it is
+    told ("She gave me one." among prescriptions given gains the prescription, whatever its
+    own vote; "She refused me one too." among them gains none)."""
+    gains = votes.gains or (frozenset(),) * (max(winners, default=0) + 1)
+    event_of = {}
+    for winner, event in zip(winners, clustering.events, strict=True):
+        for sentence in event.sentences:
+            key = str(sentence.id)
+            event_of[key] = (votes.entry[key] if votes.apart(key, winner, SPLIT_MARGIN)
+                             else winner)
+    gained: dict[str, frozenset[str]] = {}
+    for story in clustering.corpus.stories:
+        held: frozenset[str] = frozenset()
+        for sentence in sorted(story.sentences, key=lambda s: s.position):
+            key = str(sentence.id)
+            gained[key] = held
+            if key in event_of:
+                held = held | gains[event_of[key]]
+    return gained
 
 
 def ground_events(events: Sequence[LearnedEvent], encoder, words: WorldWords | None = None,

@@ -131,7 +131,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
                              "its events in them; see docs/worlds.md")
         votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
                                 *(d.sentence for d in clustering.discarded)], encoder, words,
-                               needs)
+                               needs, parser.nlp if parser is not None else None)
         if clustered_here:
             clustering = refine_events(clustering, votes, words)
     graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
 from agents.mapping import OUTCOME_FAILURE, parse_action_label
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.grounding import (
@@ -17,19 +15,8 @@ from agents.story_learning.grounding import (
     refine_events,
     sentence_votes,
 )
-from agents.story_learning.sentence_vectors import SentenceEncoder
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.world_file import load_world
-
-
-@pytest.fixture(scope="module")
-def encoder():
-    return SentenceEncoder()
-
-
-@pytest.fixture(scope="module")
-def words():
-    return load_words()
 
 
 def _corpus(stories: list[list[str]]) -> WrittenCorpus:
