@@ -337,16 +337,17 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
 
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
-    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences; a
-    sentence of a smaller part leaves too when the world tells its entry apart from the
-    winner with a clear margin (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with
+    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences; in an
+    event that a step of the world wins (not ``nothing``), a sentence of a smaller part
+    leaves too when the world tells its step apart from the winner with a clear margin (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with
     what its story's sentences before it gain); the others join the winner. Then the events that one entry wins are one event (the
     clustering split examinations by who examines or what hurts; the world has one
     examination), named after the largest; an event that ``nothing`` wins stays as it is.
     Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`);
     the ``votes`` must cover them too."""
     tallies = [_tally(event, votes) for event in clustering.events]
-    gained = _gained_before(clustering, [t[0][0] for t in tallies], votes)
+    nothing = words.names.index(NOTHING)
+    gained = _gained_before(clustering, [t[0][0] for t in tallies], votes, nothing)
     parts: list[tuple[int, str, list]] = []
     for event, tally in zip(clustering.events, tallies, strict=True):
         winner = tally[0][0]
@@ -357,12 +358,12 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
         for sentence in event.sentences:
             key = str(sentence.id)
             own = votes.entry[key]
-            apart = own in kept or votes.apart(key, winner, SPLIT_MARGIN, gained[key])
+            apart = own in kept or (winner != nothing  # a step apart from another step
+                                    and votes.apart(key, winner, SPLIT_MARGIN, gained[key]))
             groups[own if apart else winner].append(sentence)
         groups = {e: members for e, members in groups.items() if members}
         for entry, sentences in groups.items():
             parts.append((entry, event.name, sentences))
-    nothing = words.names.index(NOTHING)
     merged: dict[int, list[tuple[str, list]]] = {}
     events = []
     for entry, name, sentences in parts:
@@ -400,7 +401,7 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
 
 
 def _gained_before(clustering: EventClustering, winners: Sequence[int],
-                   votes: SentenceVotes) -> dict[str, frozenset[str]]:
+                   votes: SentenceVotes, nothing: int) -> dict[str, frozenset[str]]:
     """Sentence id -> the items its story's sentences before it gain, each told as its
     event's winner unless it is clearly apart from it by its own words or by where it is
     told ("She gave me one." among prescriptions given gains the prescription, whatever its
@@ -410,8 +411,8 @@ def _gained_before(clustering: EventClustering, winners: Sequence[int],
     for winner, event in zip(winners, clustering.events, strict=True):
         for sentence in event.sentences:
             key = str(sentence.id)
-            event_of[key] = (votes.entry[key] if votes.apart(key, winner, SPLIT_MARGIN)
-                             else winner)
+            event_of[key] = (votes.entry[key] if winner != nothing
+                             and votes.apart(key, winner, SPLIT_MARGIN) else winner)
     gained: dict[str, frozenset[str]] = {}
     for story in clustering.corpus.stories:
         held: frozenset[str] = frozenset()
