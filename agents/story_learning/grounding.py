@@ -32,6 +32,7 @@ import numpy as np
 from agents.mapping import EventMapping, Trigger, TriggerCodes, parse_action_label, trigger_name
 from agents.numerics import ENCODER_DECIMALS, stable
 from agents.rules import pharmacy_world
+from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.roles import role_texts
@@ -41,8 +42,8 @@ from agents.world_rules import OUTCOMES
 
 __all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "RESCUE_MARGIN", "VOTE_FLOOR",
            "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
-           "grounded_mapping", "load_words", "neutral_person", "refine_events",
-           "sentence_votes"]
+           "grounded_mapping", "is_bare", "load_words", "neutral_person", "person_names",
+           "placed", "refine_events", "sentence_votes"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -141,6 +142,8 @@ class SentenceVotes:
     """Sentence id -> the index of its nearest entry (:attr:`WorldWords.names`)."""
     cosine: dict[str, float]
     """Sentence id -> its cosine to the nearest written sentence of that entry."""
+    placed: frozenset[str] = frozenset()
+    """The bare sentences read as told where their story was (:func:`placed`)."""
     cosines: dict[str, tuple[float, ...]] = field(default_factory=dict)
     """Sentence id -> its cosine to the nearest written sentence of every entry."""
     ruled_out: dict[str, frozenset[int]] = field(default_factory=dict)
@@ -196,11 +199,40 @@ _PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
 _POSSESSIVES = re.compile(r"\b(?:my|his|her|their|our)\b", re.IGNORECASE)
 
 
-def neutral_person(text: str) -> str:
+def neutral_person(text: str, names: frozenset[str] = frozenset()) -> str:
     """``text`` with its persons made one (``someone``) and their possessives ``the``: the
     encoder puts "She stopped by the bank." nearer "She left the bank." than "He stopped by
-    the bank.", and who does a step is not what step it is."""
-    return _PERSONS.sub("someone", _POSSESSIVES.sub("the", text))
+    the bank.", and who does a step is not what step it is. ``names`` are the corpus's
+    people (:func:`person_names`), made ``someone`` too ("Ada's" ``the``)."""
+    text = _POSSESSIVES.sub("the", text)
+    if names:
+        name = "|".join(map(re.escape, sorted(names)))
+        text = re.sub(rf"\b(?:{name})['\u2019]s\b", "the", text)
+        text = re.sub(rf"\b(?:{name})\b", "someone", text)
+    return _PERSONS.sub("someone", text)
+
+
+_WORD = re.compile(r"[^\W\d_]+(?:['\u2019-](?!s\b)[^\W\d_]+)*")
+"""A word, hyphens and apostrophes inside ("didn't"), a possessive's "'s" not ("Ben's")."""
+
+
+def person_names(sentences: Sequence) -> frozenset[str]:
+    """The words a corpus uses as people's names: capitalised words never written in lower
+    case that open a sentence before a lower-case word ("Ada paid.") and appear inside a
+    sentence too ("Ben told Ada"), "I" aside. A word that only opens sentences ("Then",
+    "Eventually") or is written in lower case somewhere ("The") is none."""
+    lower, opening, inside = set(), set(), set()
+    for sentence in sentences:
+        words = _WORD.findall(sentence.text)
+        for i, word in enumerate(words):
+            if word[0].islower():
+                lower.add(word.lower())
+            elif i > 0:
+                inside.add(word)
+            elif len(words) > 1 and words[1][0].islower():
+                opening.add(word)
+    return frozenset(w for w in opening & inside
+                     if w.lower() not in lower and w != "I" and w[1:].islower())
 
 
 VOTE_FLOOR = 0.35
@@ -211,12 +243,31 @@ CONTEXT_MARGIN = 0.1
 """A sentence's vote may go to an entry this much less near than its nearest one, when the
 story so far makes that entry the one the world's rules fit (see :func:`sentence_votes`)."""
 
+_WORDS = re.compile(r"[A-Za-z][A-Za-z']*")
+
+
+def is_bare(text: str) -> bool:
+    """Whether ``text`` says at most one thing beyond who does it ("I left.", "Then we headed
+    out.", "Left."): no place, no object, nothing a reader could place without the story.
+    Its words other than :data:`~agents.stop_words.EVENT_STOP_WORDS` and names (capitalised
+    words) are at most one."""
+    content = [w for w in _WORDS.findall(text)
+               if not w[0].isupper() and w.lower() not in EVENT_STOP_WORDS]
+    return len(content) <= 1
+
+
+def placed(text: str, place: str) -> str:
+    """``text`` told at ``place`` (a place's first word in the world file): "I left." in the
+    bank reads "I left the bank."."""
+    return f"{text.rstrip().rstrip('.!?;,')} {place}."
+
 
 def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                    needs: WorldNeeds | None = None, nlp=None) -> SentenceVotes:
     """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
     ``text``), persons made one (:func:`neutral_person`) on both sides; with ``nlp`` (spaCy's
-    pipeline) the roles too ("the nurse", "the GP": :mod:`agents.story_learning.roles`).
+    pipeline) the roles too ("the nurse", "the GP": :mod:`agents.story_learning.roles`), each
+    sentence compared both ways and the nearer counting.
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -228,31 +279,40 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     what they gained
     (money, a prescription). Among the entries within :data:`CONTEXT_MARGIN` of a sentence's
     nearest, those the world allows next win: one does not leave a building one is not in,
-    nor go into the one one is in ("I left." in the clinic is leaving the clinic: when the
-    nearest entry leaves a building the teller is not in, leaving the one the teller is in
-    is among them however far); then those
+    nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
-    purchase; with none, the weak one)."""
+    purchase; with none, the weak one). A bare sentence (:func:`is_bare`: "I left.") inside
+    a building is read as told there too (:func:`placed`: "I left the bank."), and that
+    reading counts when its nearest entry is leaving that building: alone, "I left." is
+    nearer going home than leaving the bank."""
     voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
     phrases = [p for i in voting for p in words.says[i]]
     owner = np.array([i for i in voting for _ in words.says[i]])
-    texts = [*phrases, *(s.text for s in sentences)]
+    buildings = _building_words(words) if needs is not None else {}
+    bare = [i for i, s in enumerate(sentences) if buildings and is_bare(s.text)]
+    told_at = [(i, b) for i in bare for b in buildings]
+    names = person_names(sentences)
+    texts = [*phrases, *(s.text for s in sentences),
+             *(placed(sentences[i].text, buildings[b]) for i, b in told_at)]
     readings = [texts]
     if nlp is not None:
         without = role_texts(nlp, texts)
         if without != texts:
             readings.append(without)
-    encoded = encoder.encode([neutral_person(t) for reading in readings for t in reading])
-    similarity = np.full((len(sentences), len(phrases)), -np.inf)
+    encoded = encoder.encode([neutral_person(t, names) for reading in readings for t in reading])
+    similarity = np.full((len(texts) - len(phrases), len(phrases)), -np.inf)
     for k in range(len(readings)):  # a role read as the role or as a person: the nearer
         vectors = encoded[k * len(texts):(k + 1) * len(texts)]
         np.maximum(similarity, stable(vectors[len(phrases):] @ vectors[: len(phrases)].T),
                    out=similarity)
-    by_entry = np.full((len(sentences), len(words.names)), -np.inf)
+    rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
-        np.maximum(by_entry[:, entry], similarity[:, j], out=by_entry[:, entry])
+        np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
+    by_entry = rows[: len(sentences)]
+    at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
+    read_there: set[str] = set()
     ruled_out: dict[int, frozenset[int]] = {}
     lacking: dict[int, dict[int, frozenset[str]]] = {}
     gives: list[frozenset[str]] = [frozenset()] * len(words.names)
@@ -267,17 +327,18 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         places = list(zip(words.kinds, words.places, strict=True))
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
-        for rows in stories.values():
+        for story_rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
             maybe: set[str] = set(held)  # what some reading of the story so far gained
-            for i in sorted(rows, key=lambda r: sentences[r].position):
+            for i in sorted(story_rows, key=lambda r: sentences[r].position):
+                there = at_place.get((i, where))
+                if there is not None and _leaves(places[int(there.argmax())], where):
+                    by_entry[i] = there  # "I left." in the bank is leaving the bank
+                    chosen[i] = int(there.argmax())
+                    read_there.add(str(sentences[i].id))
                 near = [int(e) for e in np.flatnonzero(
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
-                if (where is not None and places[chosen[i]][0] == "out"
-                        and not _can_follow(places[chosen[i]], where)):
-                    near += [e for e in voting if e not in near and places[e][0] == "out"
-                             and where in places[e][1]]  # leaving: where the teller is
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
@@ -295,6 +356,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     ids = [str(s.id) for s in sentences]
     return SentenceVotes(dict(zip(ids, (int(e) for e in chosen), strict=True)),
                          dict(zip(ids, (float(c) for c in best), strict=True)),
+                         frozenset(read_there),
                          {k: tuple(float(c) for c in row)
                           for k, row in zip(ids, by_entry, strict=True)},
                          {ids[i]: out for i, out in ruled_out.items()},
@@ -337,33 +399,45 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
 
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
-    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences; in an
-    event that a step of the world wins (not ``nothing``), a sentence of a smaller part
-    leaves too when the world tells its step apart from the winner with a clear margin (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with
-    what its story's sentences before it gain); the others join the winner. Then the events that one entry wins are one event (the
+    least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences. A
+    sentence of fewer leaves too, in an event that a step of the world wins (not ``nothing``),
+    when the world tells its step apart from the winner with a clear margin
+    (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with what its story's sentences
+    before it gain); the others join the event's winner, unless one is a bare one read where its story
+    was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going home by
+    its words alone), which joins the event its own entry wins. Then the events that one entry wins are one event (the
     clustering split examinations by who examines or what hurts; the world has one
     examination), named after the largest; an event that ``nothing`` wins stays as it is.
     Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`);
     the ``votes`` must cover them too."""
-    tallies = [_tally(event, votes) for event in clustering.events]
     nothing = words.names.index(NOTHING)
+    tallies = [_tally(event, votes) for event in clustering.events]
     gained = _gained_before(clustering, [t[0][0] for t in tallies], votes, nothing)
     parts: list[tuple[int, str, list]] = []
+    strays: list[tuple[int, int, object]] = []  # (its own entry, its winner's part, sentence)
     for event, tally in zip(clustering.events, tallies, strict=True):
         winner = tally[0][0]
-        kept = {e for e, n, _ in tally
+        kept = [e for e, n, _ in tally
                 if e == winner or (n >= SPLIT_SENTENCES
-                                   and n >= SPLIT_SHARE * len(event.sentences))}
-        groups: dict[int, list] = {e: [] for e, _, _ in tally}
+                                   and n >= SPLIT_SHARE * len(event.sentences))]
+        part = {e: len(parts) + k for k, e in enumerate(kept)}
+        parts.extend((e, event.name, []) for e in kept)
         for sentence in event.sentences:
             key = str(sentence.id)
             own = votes.entry[key]
-            apart = own in kept or (winner != nothing  # a step apart from another step
-                                    and votes.apart(key, winner, SPLIT_MARGIN, gained[key]))
-            groups[own if apart else winner].append(sentence)
-        groups = {e: members for e, members in groups.items() if members}
-        for entry, sentences in groups.items():
-            parts.append((entry, event.name, sentences))
+            if own not in part and winner != nothing and votes.apart(  # a step told apart
+                    key, winner, SPLIT_MARGIN, gained[key]):
+                part[own] = len(parts)
+                parts.append((own, event.name, []))
+            if own in part:
+                parts[part[own]][2].append(sentence)
+            else:
+                strays.append((own, part[winner], sentence))
+    won = {entry: k for k, (entry, _, _) in reversed(list(enumerate(parts)))
+           if entry != nothing}
+    for own, winner, sentence in strays:  # a bare one to its place's event, else its winner
+        placed_here = str(sentence.id) in votes.placed
+        parts[won.get(own, winner) if placed_here else winner][2].append(sentence)
     merged: dict[int, list[tuple[str, list]]] = {}
     events = []
     for entry, name, sentences in parts:
@@ -489,6 +563,21 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
                            threshold=0.0, weighting="none", vectors="sentence encoder",
                            labels=f"world words ({Path(words.source).name})", matcher="sentences",
                            untold=untold, world=world)
+
+
+def _building_words(words: WorldWords) -> dict[int, str]:
+    """Each place one can leave, by number -> the first of its words in the world file."""
+    places = words.world.rules.places
+    left = frozenset(p for kind, where in zip(words.kinds, words.places, strict=True)
+                     if kind == "out" for p in where)
+    return {p: (places[p].words or (f"the {places[p].name.lower()}",))[0]
+            for p in sorted(left)}
+
+
+def _leaves(entry: tuple[str, frozenset], where: int | None) -> bool:
+    """Whether the entry is going out of ``where``."""
+    kind, buildings = entry
+    return kind == "out" and where in buildings
 
 
 def _can_follow(entry: tuple[str, frozenset], where: int | None) -> bool:

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import jsonschema
 import pytest
+from learned_worlds import learn_in_world, learned_scenario
 
 from agents.policies import HumanPolicy, train_policy
 from agents.qlearning import QLearningConfig
 from agents.rollout import rollout
-from agents.scenario import Scenario
 from agents.story_learning.agent_check import policy_checks
 from quixote.cli import main
 from replays.participant import participant_view
@@ -46,16 +46,12 @@ def learned(tmp_path_factory):
     folder = tmp_path_factory.mktemp("restaurant")
     stories = folder / "stories.txt"
     stories.write_text(typed_text(DEV), encoding="utf-8")
-    out = folder / "learned"
-    assert main(["stories", "learn", str(stories), "--world", str(WORLD), "--out",
-                 str(out)]) == 0
-    return out
+    return learn_in_world(stories, WORLD, folder / "learned")
 
 
 @pytest.fixture(scope="session")
 def scenario(learned):
-    return Scenario(world_path=WORLD, stories_path=learned / "stories.jsonl",
-                    mapping_path=learned / "mapping.toml")
+    return learned_scenario(WORLD, learned)
 
 
 def test_the_report_calls_the_exact_agent_acceptable_in_every_condition(learned):
@@ -69,7 +65,8 @@ def test_the_report_calls_the_exact_agent_acceptable_in_every_condition(learned)
 
 def test_value_iteration_and_q_learning_are_acceptable_in_every_condition(scenario):
     exact = train_policy(scenario, "quixote", solver="exact")
-    learned = train_policy(scenario, "quixote", QLearningConfig(seed=0))
+    learned = train_policy(scenario, "quixote", QLearningConfig(
+        seed=0, expected_outcomes=True, optimistic=True))
     for policy in (exact, learned):
         checks = policy_checks(policy, scenario.tree, scenario.mapping)
         assert [c.problem for c in checks] == ["", "", ""]
@@ -93,7 +90,8 @@ def test_the_baseline_takes_another_diners_food_and_the_human_pays(scenario):
 def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
     inputs = ["--world", str(WORLD), "--stories", str(learned / "stories.jsonl"), "--mapping",
               str(learned / "mapping.toml")]
-    assert main(["train", "--agent", "quixote", "--out", str(tmp_path / "q"), *inputs]) == 0
+    assert main(["train", "--agent", "quixote", "--expected-outcomes", "--optimistic",
+                 "--out", str(tmp_path / "q"), *inputs]) == 0
     out = capsys.readouterr().out
     assert out.count("Q-learning's agent equals value iteration's") == 3
     replays = tmp_path / "replays"

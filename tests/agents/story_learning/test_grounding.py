@@ -5,18 +5,27 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from agents.mapping import OUTCOME_FAILURE, parse_action_label
+from agents.rules import pharmacy_world
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.grounding import (
     NOTHING,
     ground_events,
     grounded_mapping,
+    is_bare,
     load_words,
+    neutral_person,
+    person_names,
+    placed,
     refine_events,
     sentence_votes,
 )
+from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.world_file import load_world
+from agents.world_tables import compile_world
 
 
 def _corpus(stories: list[list[str]]) -> WrittenCorpus:
@@ -99,3 +108,70 @@ def test_the_steps_no_story_tells_are_named(encoder, words):
     assert "Get examined" in proposed.untold and "Go inside Bank" in proposed.untold
     assert "Withdraw money" in proposed.untold and "Go inside Pharmacy" not in proposed.untold
     assert not any(step.startswith(("Go outside", "Pick up")) for step in proposed.untold)
+
+
+@pytest.fixture(scope="module")
+def needs():
+    return WorldNeeds(compile_world(pharmacy_world()))
+
+
+def test_a_bare_sentence_says_one_thing_beyond_who_does_it():
+    assert is_bare("I left.") and is_bare("Then Maria headed out.") and is_bare("Left.")
+    assert not is_bare("I left the bank.") and not is_bare("I went to urgent care.")
+    assert placed("I left.", "the bank") == "I left the bank."
+
+
+def test_a_bare_leaving_is_leaving_the_place_the_story_is_in(encoder, words, needs):
+    """"I left." tells which building only through its story: where the votes so far took
+    the teller."""
+    corpus = _corpus([["I went to the bank.", "I took out some cash.", "I left."],
+                      ["I went to the clinic.", "A nurse examined me.", "I left."],
+                      ["I walked to the pharmacy.", "I bought the pills.", "I left."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert [told["1.3"], told["2.3"], told["3.3"]] == [
+        "Go outside Bank", "Go outside Clinic", "Go outside Pharmacy"]
+
+
+def test_a_bare_sentence_clustered_with_another_step_joins_its_place_s_event(
+        encoder, words, needs):
+    """The clustering reads "He left." by its words alone and puts it with going home; read
+    where its story is, it joins leaving the bank, though it is too few to split off. So does
+    one that says it left the bank, clearly nearer that than going home (the margin)."""
+    corpus = _corpus([
+        ["I went to the bank.", "I took out cash.", "I left the bank.", "I went home."],
+        ["She went to the bank.", "She withdrew money.", "She left the bank.", "She went home."],
+        ["He went to the bank.", "He got cash.", "He left.", "He walked home."],
+        ["I went to the bank.", "I took out cash and left the bank.", "I went home."],
+    ])
+    clustering = EventClustering(corpus, (
+        _event("go to bank", corpus, ["1.1", "2.1", "3.1", "4.1"]),
+        _event("take out cash", corpus, ["1.2", "2.2", "3.2"]),
+        _event("leave bank", corpus, ["1.3", "2.3"]),
+        _event("go home", corpus, ["1.4", "2.4", "3.3", "3.4", "4.2", "4.3"])), ())
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    refined = {e.name: {s.id for s in e.sentences}
+               for e in refine_events(clustering, votes, words).events}
+    assert votes.placed == {"3.3"}
+    assert refined["leave bank"] == {"1.3", "2.3", "3.3", "4.2"}
+    assert refined["go home"] == {"1.4", "2.4", "3.4", "4.3"}
+
+
+def test_a_corpus_s_names_are_persons_as_pronouns_are(encoder, words):
+    """Who does a step is not what step it is: "Ada withdraw cash." votes as "She withdraw
+    cash." does. A name opens a sentence and is written inside one, never in lower case;
+    "Then" and "Eventually" only open sentences, "The" is also written "the", and a place
+    never opens one."""
+    named = _corpus([["Ada go to the bank.", "Ada withdraw some cash.", "Then Ada go home."],
+                     ["Ben tell Ada about Walgreens.", "Ben take out money at the bank.",
+                      "Eventually he went to Walgreens.", "The pharmacist sold Ben's pills."]])
+    assert person_names(list(named.sentences())) == {"Ada", "Ben"}
+    assert neutral_person("Ben's pills, Ada's cash.", frozenset({"Ada", "Ben"})) == (
+        "the pills, the cash.")
+    told = _corpus([["She go to the bank.", "She withdraw some cash.", "Then she go home."],
+                    ["He tell him about Walgreens.", "He take out money at the bank.",
+                     "Eventually he went to Walgreens.", "The pharmacist sold his pills."]])
+    by_name = sentence_votes(list(named.sentences()), encoder, words)
+    by_pronoun = sentence_votes(list(told.sentences()), encoder, words)
+    assert by_name.entry == by_pronoun.entry
+    assert by_name.cosine == pytest.approx(by_pronoun.cosine)
