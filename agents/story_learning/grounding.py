@@ -41,9 +41,9 @@ from agents.world import World
 from agents.world_rules import OUTCOMES
 
 __all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "RESCUE_MARGIN", "VOTE_FLOOR",
-           "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
-           "grounded_mapping", "is_bare", "load_words", "neutral_person", "person_names",
-           "placed", "refine_events", "sentence_votes"]
+           "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
+           "WorldWords", "ground_events", "grounded_mapping", "is_bare", "load_words",
+           "neutral_person", "person_names", "placed", "refine_events", "sentence_votes"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -400,14 +400,14 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
     least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences. A
-    sentence of fewer leaves too, in an event that a step of the world wins (not ``nothing``),
-    when the world tells its step apart from the winner with a clear margin
+    sentence of fewer leaves too, in an event that a step of the world wins (not
+    ``nothing``), when the world tells its step apart from the winner with a clear margin
     (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with what its story's sentences
-    before it gain); the others join the event's winner, unless one is a bare one read where its story
-    was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going home by
-    its words alone), which joins the event its own entry wins. Then the events that one entry wins are one event (the
-    clustering split examinations by who examines or what hurts; the world has one
-    examination), named after the largest; an event that ``nothing`` wins stays as it is.
+    before it gain); the others join the event's winner, unless one is a bare one read where
+    its story was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going
+    home by its words alone), which joins the event its own entry wins. Then the events that
+    one entry wins are one event (the clustering split examinations by who examines or what
+    hurts; the world has one examination), named after the largest; an event that ``nothing`` wins stays as it is.
     Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`);
     the ``votes`` must cover them too."""
     nothing = words.names.index(NOTHING)
