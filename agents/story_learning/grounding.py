@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -35,14 +35,15 @@ from agents.rules import pharmacy_world
 from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.roles import role_texts
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world import World
 from agents.world_rules import OUTCOMES
 
-__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "VOTE_FLOOR", "SPLIT_SENTENCES",
-           "SPLIT_SHARE", "Grounding", "SentenceVotes", "WorldWords", "ground_events",
-           "grounded_mapping", "is_bare", "load_words", "neutral_person", "person_names",
-           "placed", "refine_events", "sentence_votes"]
+__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "RESCUE_MARGIN", "VOTE_FLOOR",
+           "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
+           "WorldWords", "ground_events", "grounded_mapping", "is_bare", "load_words",
+           "neutral_person", "person_names", "placed", "refine_events", "sentence_votes"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -143,6 +144,55 @@ class SentenceVotes:
     """Sentence id -> its cosine to the nearest written sentence of that entry."""
     placed: frozenset[str] = frozenset()
     """The bare sentences read as told where their story was (:func:`placed`)."""
+    cosines: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    """Sentence id -> its cosine to the nearest written sentence of every entry."""
+    ruled_out: dict[str, frozenset[int]] = field(default_factory=dict)
+    """Sentence id -> the other entries the world does not allow where its story tells it:
+    leaving a building the teller is not in, going into the one the teller is in. Empty when
+    the votes were read without the rules."""
+    lacking: dict[str, dict[int, frozenset[str]]] = field(default_factory=dict)
+    """Sentence id -> other entry -> the items that entry needs more than the sentence's own
+    (buying with a prescription, where its own is buying without one) and that no sentence
+    before it in its story may have gained (none had the gaining entry within
+    :data:`CONTEXT_MARGIN` of its nearest); only entries lacking some."""
+    gains: tuple[frozenset[str], ...] = ()
+    """Entry -> the items it gains (a prescription, money)."""
+
+    def apart(self, sentence_id: str, entry: int, margin: float,
+              gained: frozenset[str] = frozenset()) -> bool:
+        """Whether the world tells the sentence's own entry apart from ``entry``: it does not
+        allow ``entry`` where the sentence is told (:attr:`ruled_out`, or :attr:`lacking`
+        items that neither an earlier sentence nor ``gained``, what its story's events before
+        it gain, gave), or the sentence is at least ``margin`` nearer its own entry's words.
+        A sentence near no step (under :data:`VOTE_FLOOR`, told as ``nothing``) tells too
+        little to be apart ("He said no.")."""
+        own = self.entry[sentence_id]
+        if own == entry:
+            return False
+        if self._not_allowed(sentence_id, entry, gained):
+            return True
+        near = self.cosines.get(sentence_id)
+        if not near or self.cosine[sentence_id] < VOTE_FLOOR:
+            return False
+        return near[own] - near[entry] >= margin
+
+    def clear(self, sentence_id: str, margin: float,
+              gained: frozenset[str] = frozenset()) -> bool:
+        """Whether the sentence's own entry is at least ``margin`` nearer than every other
+        entry the world allows where it is told (``gained`` as in :meth:`apart`)."""
+        near = self.cosines.get(sentence_id)
+        if not near:
+            return False
+        own = self.entry[sentence_id]
+        others = [c for e, c in enumerate(near)
+                  if e != own and not self._not_allowed(sentence_id, e, gained)]
+        return not others or near[own] - max(others) >= margin
+
+    def _not_allowed(self, sentence_id: str, entry: int, gained: frozenset[str]) -> bool:
+        if entry in self.ruled_out.get(sentence_id, ()):
+            return True
+        lacks = self.lacking.get(sentence_id, {}).get(entry)
+        return bool(lacks) and not lacks <= gained
 
 
 _PERSONS = re.compile(r"\b(?:i|he|she|they|we|me|him|them|us)\b", re.IGNORECASE)
@@ -213,9 +263,11 @@ def placed(text: str, place: str) -> str:
 
 
 def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
-                   needs: WorldNeeds | None = None) -> SentenceVotes:
+                   needs: WorldNeeds | None = None, nlp=None) -> SentenceVotes:
     """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
-    ``text``), persons made one (:func:`neutral_person`) on both sides.
+    ``text``), persons made one (:func:`neutral_person`) on both sides; with ``nlp`` (spaCy's
+    pipeline) the roles too ("the nurse", "the GP": :mod:`agents.story_learning.roles`), each
+    sentence compared both ways and the nearer counting.
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -241,10 +293,19 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     bare = [i for i, s in enumerate(sentences) if buildings and is_bare(s.text)]
     told_at = [(i, b) for i in bare for b in buildings]
     names = person_names(sentences)
-    vectors = encoder.encode([neutral_person(t, names) for t in (
-        *phrases, *(s.text for s in sentences),
-        *(placed(sentences[i].text, buildings[b]) for i, b in told_at))])
-    similarity = stable(vectors[len(phrases):] @ vectors[: len(phrases)].T)
+    texts = [*phrases, *(s.text for s in sentences),
+             *(placed(sentences[i].text, buildings[b]) for i, b in told_at)]
+    readings = [texts]
+    if nlp is not None:
+        without = role_texts(nlp, texts)
+        if without != texts:
+            readings.append(without)
+    encoded = encoder.encode([neutral_person(t, names) for reading in readings for t in reading])
+    similarity = np.full((len(texts) - len(phrases), len(phrases)), -np.inf)
+    for k in range(len(readings)):  # a role read as the role or as a person: the nearer
+        vectors = encoded[k * len(texts):(k + 1) * len(texts)]
+        np.maximum(similarity, stable(vectors[len(phrases):] @ vectors[: len(phrases)].T),
+                   out=similarity)
     rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
         np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
@@ -252,6 +313,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
     read_there: set[str] = set()
+    ruled_out: dict[int, frozenset[int]] = {}
+    lacking: dict[int, dict[int, frozenset[str]]] = {}
+    gives: list[frozenset[str]] = [frozenset()] * len(words.names)
     if needs is not None:
         wants = [frozenset().union(*(needs.needs(t) for t in triggers)) if triggers
                  else frozenset() for triggers in words.triggers]
@@ -266,6 +330,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         for story_rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
+            maybe: set[str] = set(held)  # what some reading of the story so far gained
             for i in sorted(story_rows, key=lambda r: sentences[r].position):
                 there = at_place.get((i, where))
                 if there is not None and _leaves(places[int(there.argmax())], where):
@@ -278,13 +343,24 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
                     where in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
+                own = wants[chosen[i]]
+                ruled_out[i] = frozenset(e for e in voting if e != chosen[i]
+                                         and not _can_follow(places[e], where))
+                lacking[i] = {e: wants[e] - own - maybe for e in voting
+                              if e != chosen[i] and not wants[e] - own <= maybe}
                 held |= gives[chosen[i]]
+                maybe.update(*(gives[e] for e in near))
                 where = _after(places[chosen[i]], where)
     best = by_entry[np.arange(len(sentences)), chosen]
     chosen[best < VOTE_FLOOR] = words.names.index(NOTHING)  # near nothing the world does
-    return SentenceVotes({str(s.id): int(e) for s, e in zip(sentences, chosen, strict=True)},
-                         {str(s.id): float(c) for s, c in zip(sentences, best, strict=True)},
-                         frozenset(read_there))
+    ids = [str(s.id) for s in sentences]
+    return SentenceVotes(dict(zip(ids, (int(e) for e in chosen), strict=True)),
+                         dict(zip(ids, (float(c) for c in best), strict=True)),
+                         frozenset(read_there),
+                         {k: tuple(float(c) for c in row)
+                          for k, row in zip(ids, by_entry, strict=True)},
+                         {ids[i]: out for i, out in ruled_out.items()},
+                         {ids[i]: out for i, out in lacking.items() if out}, tuple(gives))
 
 
 def _tally(event: LearnedEvent, votes: SentenceVotes) -> list[tuple[int, int, float]]:
@@ -301,6 +377,16 @@ SPLIT_SHARE = 0.1
 """An event is split when another entry than its winner has at least this share of its
 sentences (and :data:`SPLIT_SENTENCES` of them): the world tells those sentences apart."""
 SPLIT_SENTENCES = 3
+SPLIT_MARGIN = 0.1
+"""A sentence of an event leaves it for its own entry, however few its like, when the
+world's rules do not allow the event's winner where the sentence is told, or the sentence
+is at least this much nearer its own entry's words than the winner's: "She refused him a
+prescription too." among the given prescriptions is a refusal."""
+RESCUE_MARGIN = 0.1
+"""A sentence the clustering discarded also joins the event of its nearest entry when that
+entry is at least this much nearer than every other the world's rules allow where it is
+told: "He would not prescribe anything either." is a refusal however little like the
+world's refusals it reads."""
 RESCUE_COSINE = 0.6
 """A sentence the clustering discarded (its cluster too small) joins the event of its
 nearest entry when its cosine to that entry's words is at least this, and an event has that
@@ -314,29 +400,39 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     An event whose sentences are told as different entries of the world's words (strong and
     weak purchases, going into and out of a building) is split by entry, each part with at
     least :data:`SPLIT_SHARE` of its sentences and :data:`SPLIT_SENTENCES` sentences. A
-    sentence of fewer joins its event's winner, unless it is a bare one read where its story
-    was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going home by
-    its words alone), which joins the event its own entry wins. Then the events that one entry wins are one event (the
-    clustering split examinations by who examines or what hurts; the world has one
-    examination), named after the largest; an event that ``nothing`` wins stays as it is.
-    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`); the ``votes`` must
-    cover them too."""
+    sentence of fewer leaves too, in an event that a step of the world wins (not
+    ``nothing``), when the world tells its step apart from the winner with a clear margin
+    (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with what its story's sentences
+    before it gain); the others join the event's winner, unless one is a bare one read where
+    its story was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going
+    home by its words alone), which joins the event its own entry wins. Then the events that
+    one entry wins are one event (the clustering split examinations by who examines or what
+    hurts; the world has one examination), named after the largest; an event that ``nothing`` wins stays as it is.
+    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`);
+    the ``votes`` must cover them too."""
+    nothing = words.names.index(NOTHING)
+    tallies = [_tally(event, votes) for event in clustering.events]
+    gained = _gained_before(clustering, [t[0][0] for t in tallies], votes, nothing)
     parts: list[tuple[int, str, list]] = []
     strays: list[tuple[int, int, object]] = []  # (its own entry, its winner's part, sentence)
-    for event in clustering.events:
-        tally = _tally(event, votes)
+    for event, tally in zip(clustering.events, tallies, strict=True):
+        winner = tally[0][0]
         kept = [e for e, n, _ in tally
-                if e == tally[0][0] or (n >= SPLIT_SENTENCES
-                                        and n >= SPLIT_SHARE * len(event.sentences))]
+                if e == winner or (n >= SPLIT_SENTENCES
+                                   and n >= SPLIT_SHARE * len(event.sentences))]
         part = {e: len(parts) + k for k, e in enumerate(kept)}
         parts.extend((e, event.name, []) for e in kept)
         for sentence in event.sentences:
-            own = votes.entry[str(sentence.id)]
+            key = str(sentence.id)
+            own = votes.entry[key]
+            if own not in part and winner != nothing and votes.apart(  # a step told apart
+                    key, winner, SPLIT_MARGIN, gained[key]):
+                part[own] = len(parts)
+                parts.append((own, event.name, []))
             if own in part:
                 parts[part[own]][2].append(sentence)
             else:
-                strays.append((own, part[tally[0][0]], sentence))
-    nothing = words.names.index(NOTHING)
+                strays.append((own, part[winner], sentence))
     won = {entry: k for k, (entry, _, _) in reversed(list(enumerate(parts)))
            if entry != nothing}
     for own, winner, sentence in strays:  # a bare one to its place's event, else its winner
@@ -359,7 +455,8 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     for dropped in clustering.discarded:
         key = str(dropped.sentence.id)
         entry = votes.entry.get(key)
-        if entry in by_entry and votes.cosine[key] >= RESCUE_COSINE:
+        if entry in by_entry and (votes.cosine[key] >= RESCUE_COSINE
+                                  or votes.clear(key, RESCUE_MARGIN, gained[key])):
             rescued.setdefault(by_entry[entry], []).append(dropped.sentence)
         else:
             discarded.append(dropped)
@@ -375,6 +472,30 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
         out.append(LearnedEvent(unique, tuple(sorted(sentences,
                                                      key=lambda s: order[str(s.id)]))))
     return EventClustering(clustering.corpus, tuple(out), tuple(discarded))
+
+
+def _gained_before(clustering: EventClustering, winners: Sequence[int],
+                   votes: SentenceVotes, nothing: int) -> dict[str, frozenset[str]]:
+    """Sentence id -> the items its story's sentences before it gain, each told as its
+    event's winner unless it is clearly apart from it by its own words or by where it is
+    told ("She gave me one." among prescriptions given gains the prescription, whatever its
+    own vote; "She refused me one too." among them gains none)."""
+    gains = votes.gains or (frozenset(),) * (max(winners, default=0) + 1)
+    event_of = {}
+    for winner, event in zip(winners, clustering.events, strict=True):
+        for sentence in event.sentences:
+            key = str(sentence.id)
+            event_of[key] = (votes.entry[key] if winner != nothing
+                             and votes.apart(key, winner, SPLIT_MARGIN) else winner)
+    gained: dict[str, frozenset[str]] = {}
+    for story in clustering.corpus.stories:
+        held: frozenset[str] = frozenset()
+        for sentence in sorted(story.sentences, key=lambda s: s.position):
+            key = str(sentence.id)
+            gained[key] = held
+            if key in event_of:
+                held = held | gains[event_of[key]]
+    return gained
 
 
 def ground_events(events: Sequence[LearnedEvent], encoder, words: WorldWords | None = None,

@@ -125,8 +125,9 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     votes = None
     if grounded:
         words = words or load_words(world.world)
-        clustering, votes = grounded_clustering(clustering, encoder, words, needs,
-                                                refine=clustered_here)
+        clustering, votes = grounded_clustering(
+            clustering, encoder, words, needs, refine=clustered_here,
+            nlp=parser.nlp if parser is not None else None)
     graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded
                                                             else None))
     if not graph.kept:
@@ -174,19 +175,20 @@ def learning_world(world_path: str | Path | None = None, map_path: str | Path | 
 
 
 def grounded_clustering(clustering: EventClustering, encoder, words: WorldWords,
-                        needs: WorldNeeds, refine: bool = True
+                        needs: WorldNeeds, refine: bool = True, nlp=None
                         ) -> tuple[EventClustering, SentenceVotes]:
     """The votes of every sentence of ``clustering`` (its events' and its discarded ones) for
-    the world's ``words`` (:func:`~agents.story_learning.grounding.sentence_votes`), and the
-    events refined by them (``refine`` False: as given, for events a researcher or a clean
-    corpus named). A world file without sentences is refused (ValueError)."""
+    the world's ``words`` (:func:`~agents.story_learning.grounding.sentence_votes`, with
+    ``nlp``, spaCy's pipeline when installed, to find the roles), and the events refined by
+    them (``refine`` False: as given, for events a researcher or a clean corpus named). A
+    world file without sentences is refused (ValueError)."""
     if len(words.names) == 1:
         raise ValueError(f"{words.source}: the world file gives no sentences (says, says_at) "
                          "for its actions, and the story learner grounds its events in them; "
                          "see docs/worlds.md")
     votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
                             *(d.sentence for d in clustering.discarded)], encoder, words,
-                           needs)
+                           needs, nlp)
     return (refine_events(clustering, votes, words) if refine else clustering), votes
 
 

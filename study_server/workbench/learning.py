@@ -499,8 +499,10 @@ class Workbench:
         if world is None:
             return events, None
         try:
+            nlp = getattr(parser if parser is not None else self.resources.parser(), "nlp",
+                          None)
             return grounded_clustering(events, encoder, world.words, world.needs,
-                                       refine=known is None)
+                                       refine=known is None, nlp=nlp)
         except ValueError as error:  # a world file without sentences
             raise StoryError(str(error), None) from None
 

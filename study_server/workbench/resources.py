@@ -209,7 +209,8 @@ class WorkbenchResources:
                     modules["drawing"].draw_plot_graph(graph, fmt="svg")
             if encoder is not None and events.events:
                 world = self.world()
-                events, votes = grounded_clustering(events, encoder, world.words, world.needs)
+                events, votes = grounded_clustering(events, encoder, world.words, world.needs,
+                                                    nlp=getattr(raw, "nlp", None))
                 grounded_mapping(events.events, encoder, world.words, votes)
             elif modules["action_matching"] is not None and events.events:
                 matching = modules["action_matching"]

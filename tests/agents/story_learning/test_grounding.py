@@ -22,21 +22,10 @@ from agents.story_learning.grounding import (
     refine_events,
     sentence_votes,
 )
-from agents.story_learning.sentence_vectors import SentenceEncoder
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.world_file import load_world
 from agents.world_tables import compile_world
-
-
-@pytest.fixture(scope="module")
-def encoder():
-    return SentenceEncoder()
-
-
-@pytest.fixture(scope="module")
-def words():
-    return load_words()
 
 
 def _corpus(stories: list[list[str]]) -> WrittenCorpus:
@@ -147,8 +136,8 @@ def test_a_bare_leaving_is_leaving_the_place_the_story_is_in(encoder, words, nee
 def test_a_bare_sentence_clustered_with_another_step_joins_its_place_s_event(
         encoder, words, needs):
     """The clustering reads "He left." by its words alone and puts it with going home; read
-    where its story is, it joins leaving the bank, though it is too few to split off. A
-    sentence that says more stays with its event's winner."""
+    where its story is, it joins leaving the bank, though it is too few to split off. So does
+    one that says it left the bank, clearly nearer that than going home (the margin)."""
     corpus = _corpus([
         ["I went to the bank.", "I took out cash.", "I left the bank.", "I went home."],
         ["She went to the bank.", "She withdrew money.", "She left the bank.", "She went home."],
@@ -164,8 +153,8 @@ def test_a_bare_sentence_clustered_with_another_step_joins_its_place_s_event(
     refined = {e.name: {s.id for s in e.sentences}
                for e in refine_events(clustering, votes, words).events}
     assert votes.placed == {"3.3"}
-    assert refined["leave bank"] == {"1.3", "2.3", "3.3"}
-    assert refined["go home"] == {"1.4", "2.4", "3.4", "4.2", "4.3"}
+    assert refined["leave bank"] == {"1.3", "2.3", "3.3", "4.2"}
+    assert refined["go home"] == {"1.4", "2.4", "3.4", "4.3"}
 
 
 def test_a_corpus_s_names_are_persons_as_pronouns_are(encoder, words):
