@@ -5,7 +5,9 @@ Formats (``format=``):
 - ``plain``: stories separated by a blank line or a line ``###``. Inside a story every line
   ends a sentence, and a line holding several sentences (a paragraph) is split by spaCy's
   rule-based sentence splitter (``sentencizer``; a punctuation rule when spaCy is absent).
-  A line that starts in lower case continues the line before it (a hard-wrapped paragraph).
+  A line that starts in lower case continues the line before it in a hard-wrapped paragraph
+  (a story whose every such break is where the next word would not have fitted in its
+  longest line), not in lines typed one step each without full stops.
   Sentence ids are ``<story>.<n>``, stories are numbered 1, 2, ... in file order.
 - ``numbered``: the format of the public crowd corpora: each line ``<id> <sentence>``, every
   story ended by a line ``###``. Ids are kept as given; stories are numbered 1, 2, ... A
@@ -149,11 +151,20 @@ def _story(story_id: str, texts: Iterable[tuple[str, str]]) -> WrittenStory:
 
 
 def _plain_sentences(lines: list[str], splitter: _Splitter) -> list[str]:
-    """One story's sentences: lines joined where a line continues the one before."""
+    """One story's sentences: lines joined where a line continues the one before. A line
+    continues when it starts in lower case after a line that ends no sentence, and the story
+    is a hard-wrapped paragraph: every such break is where the next word would not have
+    fitted in the story's longest line. Lines typed one step each, in lower case and without
+    a full stop, break where their steps end, and stay sentences."""
+    stripped = [line.strip() for line in lines]
+    width = max(map(len, stripped), default=0)
+    breaks = [i for i in range(1, len(stripped)) if stripped[i][:1].islower()
+              and not re.search(r"[.!?][\"')\]]*$", stripped[i - 1])]
+    wrapped = all(len(stripped[i - 1]) + 1 + len(stripped[i].split(maxsplit=1)[0]) > width
+                  for i in breaks)
     joined: list[str] = []
-    for line in lines:
-        line = line.strip()
-        if joined and line[:1].islower() and not re.search(r"[.!?][\"')\]]*$", joined[-1]):
+    for i, line in enumerate(stripped):
+        if wrapped and i in breaks:
             joined[-1] += " " + line
         else:
             joined.append(line)

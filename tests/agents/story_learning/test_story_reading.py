@@ -65,6 +65,22 @@ def test_plain_one_sentence_a_line_and_paragraphs():
     assert [s.id for s in corpus.stories[1].sentences] == ["2.1", "2.2", "2.3"]
 
 
+def test_short_lines_typed_in_lower_case_without_full_stops_stay_sentences():
+    """A hard-wrapped paragraph breaks where the next word would not fit; lines typed one
+    step each, in lower case and without a full stop, do not."""
+    typed = ("dropped the car at home and walked out\nwent to the bank\ngot forty bucks\n"
+             "then the pharmacy, bought the meds\nhome by noon")
+    wrapped = ("Sam left his flat early in the morning and walked all the way\n"
+               "to the clinic, where a nurse examined him and wrote him a\n"
+               "prescription. He went home.")
+    corpus = read_stories_text(typed + "\n\n" + wrapped, "<test>", "plain")
+    assert texts(corpus) == [
+        ["dropped the car at home and walked out", "went to the bank", "got forty bucks",
+         "then the pharmacy, bought the meds", "home by noon"],
+        ["Sam left his flat early in the morning and walked all the way to the clinic, where "
+         "a nurse examined him and wrote him a prescription.", "He went home."]]
+
+
 def test_splitter_keeps_abbreviations_whole():
     assert split_sentences("Dr. Lee examined Ana. She left.") == ["Dr. Lee examined Ana.",
                                                                   "She left."]
