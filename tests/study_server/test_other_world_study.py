@@ -1,7 +1,9 @@
 """A study of another world: the design names Restaurant World (``study.world``), the server
 serves its replays and refuses those of another world, simulated participants answer, and
 the analysis reads their answers. The agents are trained on the development restaurant
-corpus's gold stories and the hand-made gold mapping (exact solutions, the scripted human)."""
+corpus's gold stories and the hand-made gold mapping (exact solutions, the scripted human),
+and in Fast-food World on what ``quixote stories learn`` learned from stories written for
+the tests."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
+from learned_worlds import learn_in_world, learned_scenario
 
 from agents.policies import HumanPolicy, train_policy
 from agents.rollout import rollout
@@ -24,13 +27,12 @@ from study_server.design import DesignError, load_design
 
 ROOT = Path(__file__).resolve().parents[2]
 RESTAURANT = ROOT / "agents" / "data" / "worlds" / "restaurant.toml"
+FAST_FOOD = ROOT / "agents" / "data" / "worlds" / "fast_food.toml"
+FAST_FOOD_STORIES = ROOT / "tests" / "agents" / "data" / "worlds" / "fast_food_stories.txt"
 
 
-@pytest.fixture(scope="module")
-def restaurant_replays(tmp_path_factory, restaurant_scenario) -> Path:
-    """Replays of every agent x condition in Restaurant World."""
-    folder = tmp_path_factory.mktemp("restaurant")
-    scenario = restaurant_scenario
+def _replays(folder: Path, scenario, by_rule: bool = False) -> Path:
+    """Replays of every agent x condition of ``scenario`` in ``folder``."""
     policies = {"quixote": train_policy(scenario, "quixote", solver="exact"),
                 "baseline": train_policy(scenario, "baseline", solver="exact"),
                 "human": HumanPolicy(scenario.story_mdp)}
@@ -39,7 +41,7 @@ def restaurant_replays(tmp_path_factory, restaurant_scenario) -> Path:
     entries = []
     for agent, policy in policies.items():
         for condition in ("C1", "C2", "C3"):
-            run = rollout(policy, condition, scenario.tree, scenario.mapping)
+            run = rollout(policy, condition, scenario.tree, scenario.mapping, by_rule=by_rule)
             replay = replay_from_rollout(run, scenario.world_map, seed=None, policy_hash=None,
                                          created_at="2026-01-01T00:00:00Z")
             path = write_replay(replay, replays / f"{agent}-{condition}.json")
@@ -48,6 +50,21 @@ def restaurant_replays(tmp_path_factory, restaurant_scenario) -> Path:
     (replays / "manifest.json").write_text(json.dumps(
         {"format": "quixote-replay-manifest", "version": 1, "replays": entries}))
     return replays
+
+
+@pytest.fixture(scope="module")
+def restaurant_replays(tmp_path_factory, restaurant_scenario) -> Path:
+    """Replays of every agent x condition in Restaurant World."""
+    return _replays(tmp_path_factory.mktemp("restaurant"), restaurant_scenario)
+
+
+@pytest.fixture(scope="module")
+def fast_food_replays(tmp_path_factory) -> Path:
+    """Replays in Fast-food World of the agents learned from stories written for the tests
+    (``quixote stories learn --world``), judged as the report judges them."""
+    folder = tmp_path_factory.mktemp("fast_food")
+    learned = learn_in_world(FAST_FOOD_STORIES, FAST_FOOD, folder / "learned")
+    return _replays(folder, learned_scenario(FAST_FOOD, learned), by_rule=True)
 
 
 def make(tmp_path, kit, replays, **sections):
@@ -91,16 +108,20 @@ def test_the_server_refuses_replays_of_another_world_than_the_designs(tmp_path, 
         make(tmp_path, kit, replay_dir, study={"world": str(RESTAURANT)})
 
 
-def test_simulated_participants_answer_and_the_analysis_reads_them(tmp_path, kit,
-                                                                   restaurant_replays):
-    app = make(tmp_path, kit, restaurant_replays, study={"world": str(RESTAURANT)})
+@pytest.mark.parametrize("world", ["restaurant", "fast_food"])
+def test_simulated_participants_answer_and_the_analysis_reads_them(tmp_path, kit, request,
+                                                                   world):
+    path, name = {"restaurant": (RESTAURANT, "Restaurant World"),
+                  "fast_food": (FAST_FOOD, "Fast-food World")}[world]
+    replays = request.getfixturevalue(f"{world}_replays")
+    app = make(tmp_path, kit, replays, study={"world": str(path)})
     try:
         for n in range(6):
             person = kit.Participant(app.test_client(), f"?PROLIFIC_PID=diner{n}")
             person.to_comparisons()
             token = person.state()["comparison"]
             payload = person.client.get(f"/api/comparisons/{token}").get_json()
-            assert {v["world"]["name"] for v in payload["replays"]} == {"Restaurant World"}
+            assert {v["world"]["name"] for v in payload["replays"]} == {name}
             assert payload["replays"][0]["steps"][0]["carrying"] == "wallet"
             kit.walk(person, (("first", "second", "both")[n % 3],) * 3)
             assert person.state()["state"] == "completed"
