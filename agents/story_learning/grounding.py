@@ -295,16 +295,15 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     names = person_names(sentences)
     texts = [*phrases, *(s.text for s in sentences),
              *(placed(sentences[i].text, buildings[b]) for i, b in told_at)]
-    readings = [texts]
+    readings = [[neutral_person(t, names) for t in texts]]
     if nlp is not None:
-        without = role_texts(nlp, texts)
-        if without != texts:
+        without = [neutral_person(t, names) for t in role_texts(nlp, texts)]
+        if without != readings[0]:
             readings.append(without)
-    encoded = encoder.encode([neutral_person(t, names) for reading in readings for t in reading])
+    vectors = _encoded_once(encoder, readings)
     similarity = np.full((len(texts) - len(phrases), len(phrases)), -np.inf)
-    for k in range(len(readings)):  # a role read as the role or as a person: the nearer
-        vectors = encoded[k * len(texts):(k + 1) * len(texts)]
-        np.maximum(similarity, stable(vectors[len(phrases):] @ vectors[: len(phrases)].T),
+    for reading in vectors:  # a role read as the role or as a person: the nearer
+        np.maximum(similarity, stable(reading[len(phrases):] @ reading[: len(phrases)].T),
                    out=similarity)
     rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
@@ -563,6 +562,15 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
                            threshold=0.0, weighting="none", vectors="sentence encoder",
                            labels=f"world words ({Path(words.source).name})", matcher="sentences",
                            untold=untold, world=world)
+
+
+def _encoded_once(encoder, readings: Sequence[Sequence[str]]) -> list[np.ndarray]:
+    """Each reading's texts encoded, every distinct text once (a corpus tells "I left the
+    bank." many times, and a second reading changes only the texts with a role)."""
+    distinct = list(dict.fromkeys(t for reading in readings for t in reading))
+    row = {t: i for i, t in enumerate(distinct)}
+    encoded = encoder.encode(distinct)
+    return [encoded[[row[t] for t in reading]] for reading in readings]
 
 
 def _building_words(words: WorldWords) -> dict[int, str]:
