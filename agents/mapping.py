@@ -34,7 +34,7 @@ import tomlkit
 from agents.rules import MOVE_ACTIONS, Action, pharmacy_world
 from agents.text_files import read_text
 from agents.toml_lines import key_lines
-from agents.toml_schema import refusal_text
+from agents.toml_schema import field_name, refusal_text
 from agents.world_map import Building
 
 if TYPE_CHECKING:
@@ -272,10 +272,9 @@ def load_mapping(path: str | Path | None = None, world: World | None = None) -> 
         raise ValueError(f"{path}: not valid TOML: {error}") from None
     lines = key_lines(text)
 
-    def refused(key: Sequence[str], message: str) -> ValueError:
+    def refused(key: Sequence[str | int], message: str) -> ValueError:
         """``FILE: line N: FIELD: message``, as every config file of the project says it."""
-        field = ".".join(k if k.replace("_", "").isalnum() else f'"{k}"' for k in key)
-        return ValueError(refusal_text(str(path), lines.line(key), field, message))
+        return ValueError(refusal_text(str(path), lines.line(key), field_name(key), message))
 
     events = data.get("events")
     if not isinstance(events, dict) or not events:
@@ -285,7 +284,7 @@ def load_mapping(path: str | Path | None = None, world: World | None = None) -> 
         specs = spec if isinstance(spec, list) and spec else [spec]
         found: list[Trigger] = []
         for number, one in enumerate(specs):
-            key = ["events", event] + ([str(number)] if isinstance(spec, list) else [])
+            key = ["events", event] + ([number] if isinstance(spec, list) else [])
             try:
                 found += _parse_event_spec(one, world)
             except ValueError as error:

@@ -8,10 +8,26 @@ against a schema file beside their reader; a refusal names the file, the line
 
 from __future__ import annotations
 
+import json
 import math
+import re
+from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["refusal_text", "schema_validator"]
+__all__ = ["field_name", "refusal_text", "schema_validator"]
+
+
+def field_name(path: Sequence[str | int]) -> str:
+    """A key path as the file would write it: ``actions.get_examined.at."Doctor's office"``,
+    ``human[2].at``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            text = part if re.fullmatch(r"[A-Za-z0-9_-]+", part) else json.dumps(part)
+            out += f".{text}" if out else text
+    return out
 
 
 def refusal_text(source: str, line: int | None, field: str, message: str) -> str:

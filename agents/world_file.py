@@ -17,7 +17,6 @@ search over the world's states: :mod:`agents.world_check`.
 from __future__ import annotations
 
 import json
-import re
 import tomllib
 from collections.abc import Sequence
 from functools import cache
@@ -27,6 +26,7 @@ from typing import Any
 
 from agents.text_files import read_text
 from agents.toml_lines import KeyLines, key_lines
+from agents.toml_schema import field_name
 from agents.world import World, value_member_name
 from agents.world_map import load_map, parse_map
 from agents.world_rules import (
@@ -48,7 +48,7 @@ __all__ = [
     "WORLD_VERSION",
     "WorldFileError",
     "default_world_path",
-    "field_name",
+    "is_default_world",
     "grid_path",
     "load_world",
     "load_world_rules",
@@ -89,6 +89,12 @@ def default_world_path() -> Path:
     return Path(str(resources.files("agents") / "data" / "worlds" / "pharmacy.toml"))
 
 
+def is_default_world(path: str | Path) -> bool:
+    """Whether ``path`` is the shipped Pharmacy World's file (:func:`default_world_path`),
+    whose agents are also judged against its hand-made corpus and mapping."""
+    return Path(path).resolve() == default_world_path().resolve()
+
+
 @cache
 def _schema_text() -> str:
     return (resources.files("agents") / "data" / "world.schema.json").read_text(encoding="utf-8")
@@ -97,19 +103,6 @@ def _schema_text() -> str:
 def read_world_schema() -> dict[str, Any]:
     """The JSON Schema of world files (a fresh copy each call)."""
     return json.loads(_schema_text())
-
-
-def field_name(path: Sequence[str | int]) -> str:
-    """A key path as the file would write it: ``actions.get_examined.at."Doctor's office"``,
-    ``human[2].at``."""
-    out = ""
-    for part in path:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            text = part if re.fullmatch(r"[A-Za-z0-9_-]+", part) else json.dumps(part)
-            out += f".{text}" if out else text
-    return out
 
 
 def grid_path(path: str | Path) -> Path:

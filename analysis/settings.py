@@ -19,8 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.toml_lines import KeyLines, key_lines
-from agents.toml_schema import refusal_text, schema_validator
-from agents.world_file import field_name
+from agents.toml_schema import field_name, refusal_text, schema_validator
 from analysis.numeric_range import NumericRange
 
 __all__ = ["AnalysisSettings", "SCHEMA_NAME", "load_settings", "read_settings_schema",

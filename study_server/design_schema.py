@@ -16,8 +16,7 @@ from importlib import resources
 from typing import Any
 
 from agents.toml_lines import KeyLines
-from agents.toml_schema import refusal_text, schema_validator
-from agents.world_file import field_name
+from agents.toml_schema import field_name, refusal_text, schema_validator
 from analysis.answers_schema import COMPARISON_AGENTS, CONDITIONS, PUBLISHED_AGENT_PATTERN
 from study_server.journey_states import PHASES
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from agents.text_files import read_text
 from agents.toml_lines import key_lines
-from agents.toml_schema import refusal_text
+from agents.toml_schema import field_name, refusal_text
 
 __all__ = ["PlotGraph", "ToldOrdering", "default_plot_graph_path", "load_plot_graph",
            "reachability", "transitive_closure"]
@@ -172,9 +172,7 @@ def load_plot_graph(path: str | Path | None = None, check_tellings: bool = True)
 
     def refused(key: Sequence[str | int], message: str) -> ValueError:
         """``FILE: line N: FIELD: message``, as every config file of the project says it."""
-        field = ".".join(str(k) if not isinstance(k, int) else f"[{k}]" for k in key)
-        return ValueError(refusal_text(str(path), lines.line(key), field.replace(".[", "["),
-                                       message))
+        return ValueError(refusal_text(str(path), lines.line(key), field_name(key), message))
 
     scenes = {}
     for name, scene in data.get("scenes", {}).items():

@@ -111,6 +111,11 @@ def test_a_bad_mapping_is_refused_naming_the_file_the_line_and_the_field(tmp_pat
         load_mapping(path)
     assert str(refused.value) == (f"{path}: line 3: events.\"Go Home\": outcome 'maybe'; "
                                   "expected 'success' or 'failure'")
+    path.write_text('[events]\n"Go Home" = [\n  { action = "Go inside House" },\n'
+                    '  { outcome = "maybe" },\n]\n')
+    with pytest.raises(ValueError) as refused:  # an element of a list, at its own line
+        load_mapping(path)
+    assert str(refused.value).startswith(f"{path}: line 4: events.\"Go Home\"[1]: ")
     path.write_text('[events]\nA = { action = "Go inside Bank" }\n[removed]\nevents = ["A"]\n')
     with pytest.raises(ValueError, match=r"m\.toml: line 4: removed\.events: event\(s\) \['A'\]"):
         load_mapping(path)
