@@ -322,7 +322,7 @@ def _rollout(args: argparse.Namespace) -> int:
     # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.policies import HumanPolicy, load_policy
     from agents.rollout import rollout
-    from agents.world_file import default_world_path
+    from agents.world_file import is_default_world
 
     if args.policy:
         given = [flag for flag, value in (("--world", args.world), ("--map", args.map),
@@ -340,10 +340,7 @@ def _rollout(args: argparse.Namespace) -> int:
         policy = _human_policy(args, scenario) if args.agent == "human-played" else (
             HumanPolicy(scenario.story_mdp))
         scenario_tree, mapping = scenario.tree, scenario.mapping
-    source = Path(policy.mdp.world.world.rules.source)
-    # another world has no hand-made corpus: judged as the story learner's report judges
-    by_rule = not (source.is_file() and source.samefile(default_world_path()))
-    result = rollout(policy, args.condition, scenario_tree, mapping, by_rule=by_rule)
+    result = rollout(policy, args.condition, scenario_tree, mapping)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
@@ -354,20 +351,13 @@ def _rollout(args: argparse.Namespace) -> int:
           f"{'acceptable' if result.acceptable else 'NOT acceptable: ' + result.problem}")
     if result.agent != "baseline":
         what = ("a failed examination adds events, so returns under C2 and C3 exceed C1's"
-                if world.rules.source.samefile(_shipped_world()) else
+                if is_default_world(world.rules.source) else
                 "a story with more events pays more, so returns differ between conditions")
         print(f"  (the story reward pays for every event: {what})")
     for i, step in enumerate(result.steps, start=1):
         events = f"  [{', '.join(step.events)}]" if step.events else ""
         print(f"  {i:>3} {step.label}{events}")
     return 0
-
-
-def _shipped_world() -> Path:
-    # the subcommand's own stage, loaded when it runs: quixote --help stays fast
-    from agents.world_file import default_world_path
-
-    return default_world_path()
 
 
 def _human_policy(args: argparse.Namespace, scenario):
@@ -393,14 +383,14 @@ def _judging_inputs(args: argparse.Namespace, policy):
     # the subcommand's own stage, loaded when it runs: quixote --help stays fast
     from agents.mapping import default_mapping_path
     from agents.scenario import Scenario
-    from agents.world_file import default_world_path
+    from agents.world_file import is_default_world
 
     recorded = policy.metadata["scenario"]
     hand_made = Path(recorded["mapping"]["path"]).resolve() == default_mapping_path().resolve()
     kwargs = {"map_path": recorded["map"]["path"]}
     if "world" in recorded:
         kwargs["world_path"] = recorded["world"]["path"]
-    if not policy.mdp.world.world.rules.source.samefile(default_world_path()):
+    if not is_default_world(policy.mdp.world.world.rules.source):
         hand_made = True  # another world's mapping is its own: there is no other to judge by
         kwargs.setdefault("mapping_path", recorded["mapping"]["path"])
     if args.mapping:

@@ -20,10 +20,11 @@ from agents.reward import StoryReward, advance_story, node_triggers
 from agents.rules import as_world, pharmacy_world
 from agents.tree import TrajectoryTree
 from agents.world import World
+from agents.world_file import is_default_world
 from agents.world_tables import SUCCESS
 
-__all__ = ["Rollout", "RolloutStep", "judge", "judge_by_rule", "rollout", "step_triggers",
-           "translate", "walk"]
+__all__ = ["Rollout", "RolloutStep", "judge", "judge_steps", "rollout", "step_triggers",
+           "told_by_rule", "translate", "walk"]
 
 
 @dataclass(frozen=True)
@@ -97,33 +98,45 @@ def translate(mapping: EventMapping, state, action: int, world: World,
                  for e in mapping.events_of_trigger(t))
 
 
-def judge_by_rule(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
-                  mapping: EventMapping, world: World
-                  ) -> tuple[bool, str, tuple[tuple[str, ...], ...]]:
-    """Acceptable, or the first reason it is not, and each step's events, as the story
-    reward reads the steps (:func:`agents.reward.advance_story`, the paper's rule): a step
-    advances the story to the child its trigger matches, if any, and the walk must end at a
-    leaf. A learned mapping may give one action several events and leave optional events
-    untold; the strict walk of :func:`judge` suits the hand-made corpus only."""
+def told_by_rule(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
+                 mapping: EventMapping, world: World) -> tuple[tuple[str, ...], ...]:
+    """Each step's events as the story reward reads the steps (:func:`agents.reward.advance_story`,
+    the paper's rule): a step tells the child of the story so far that its trigger matches,
+    if any. A learned mapping may give one action several events and leave optional events
+    untold, which the hand-made translation (:func:`translate`) does not allow; judged by
+    :func:`judge`, these events are a walk of ``tree`` by construction."""
     triggers = node_triggers(tree, mapping)
+    reward = StoryReward()
     node, told = 0, []
     for step in steps:
         here = []
+        if step.next_state == step.state:  # changed nothing: no trigger (a play's no-op)
+            told.append(())
+            continue
         for trigger in step_triggers(mapping, step.state, step.action, world,
                                      step.examination):
-            after, _ = advance_story(tree, triggers, node, (trigger,), StoryReward())
+            after, _ = advance_story(tree, triggers, node, (trigger,), reward)
             if after != node:
                 node = after
                 here.append(tree.events[node])
         told.append(tuple(here))
-    for i, step in enumerate(steps, start=1):
-        if step.action in world.shortcut_actions:
-            return False, f"step {i}: {world.rules.shortcut_phrase} ({step.label})", tuple(told)
-    if not tree.is_leaf(node):
-        events = [e for here in told for e in here]
-        return (False, "the story is unfinished: " + " > ".join(events or ["(nothing)"]),
-                tuple(told))
-    return True, "", tuple(told)
+    return tuple(told)
+
+
+def judge_steps(steps: tuple[RolloutStep, ...], tree: TrajectoryTree, mapping: EventMapping,
+                world: World, by_rule: bool | None = None
+                ) -> tuple[tuple[RolloutStep, ...], bool, str]:
+    """``steps`` with the events they tell, acceptable, and the first reason they are not:
+    judged by :func:`judge` against ``tree``, each step's events as given (the hand-made
+    translation), or with ``by_rule`` as the story reward reads them (:func:`told_by_rule`:
+    a learned tree and mapping, where no hand-made corpus judges). By default the rule reads
+    the steps of any world but the shipped Pharmacy World, which has a hand-made corpus."""
+    if by_rule is None:
+        by_rule = not is_default_world(world.rules.source)
+    if by_rule:
+        told = told_by_rule(steps, tree, mapping, world)
+        steps = tuple(replace(step, events=here) for step, here in zip(steps, told, strict=True))
+    return (steps, *judge(steps, tree, world))
 
 
 def judge(steps: tuple[RolloutStep, ...], tree: TrajectoryTree,
@@ -181,14 +194,15 @@ def walk(policy: Policy, condition: Condition | str,
 
 def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
             mapping: EventMapping, max_steps: int = DEFAULT_STEP_LIMIT,
-            by_rule: bool = False) -> Rollout:
+            by_rule: bool | None = None) -> Rollout:
     """Run ``policy`` with examinations forced by ``condition`` (:func:`walk`); judge against
-    ``tree``: by the strict walk of :func:`judge`, or with ``by_rule`` as the story reward
-    reads the steps (:func:`judge_by_rule`: a learned tree and mapping, where no hand-made
-    corpus judges), the events then being those the rule told."""
+    ``tree`` as :func:`judge_steps` judges (``by_rule``: whether the story reward's rule
+    reads the steps, by default for any world but the shipped Pharmacy World)."""
     condition = parse_condition(condition)
     mdp = policy.mdp
     world = mdp.world
+    if by_rule is None:
+        by_rule = not is_default_world(world.world.rules.source)  # then no translation
     p = 0
     steps = []
     total = 0.0
@@ -202,18 +216,15 @@ def rollout(policy: Policy, condition: Condition | str, tree: TrajectoryTree,
             action=action,
             label=world.world.action_label(action, world.world.action_place(state, action)),
             next_state=world.states[mdp.world_state[p2]],
-            events=translate(mapping, state, action, world.world, examination),
+            events=() if by_rule else translate(mapping, state, action, world.world,
+                                                examination),
             reward=float(mdp.reward[p, action, slot]),
             examination=examination,
         ))
         total += float(mdp.reward[p, action, slot])
         p = p2
-    steps = tuple(steps)
-    if by_rule:
-        acceptable, problem, told = judge_by_rule(steps, tree, mapping, world.world)
-        steps = tuple(replace(step, events=here) for step, here in zip(steps, told, strict=True))
-    else:
-        acceptable, problem = judge(steps, tree, world.world)
+    steps, acceptable, problem = judge_steps(tuple(steps), tree, mapping, world.world,
+                                             by_rule)
     events = tuple(e for s in steps for e in s.events)
     terminated = bool(mdp.terminal[p])
     if not terminated:

@@ -21,7 +21,7 @@ from agents.stories.corpus import Story, default_corpus_path, load_corpus
 from agents.stories.plot_graph import default_plot_graph_path
 from agents.tree import TrajectoryTree, check_min_support, skipped_events
 from agents.world import World
-from agents.world_file import default_world_path, grid_path, load_world
+from agents.world_file import default_world_path, grid_path, is_default_world, load_world
 from agents.world_tables import WorldTables, compile_world
 
 __all__ = ["Scenario", "file_sha256"]
@@ -79,7 +79,7 @@ class Scenario:
     def is_shipped_world(self) -> bool:
         """Whether the world is the shipped Pharmacy World (whose file is part of the package,
         as its rules were when they were code)."""
-        return self.world_path == default_world_path().resolve()
+        return is_default_world(self.world_path)
 
     @cached_property
     def mapping(self) -> EventMapping:

@@ -23,7 +23,7 @@ from agents.policies import LEARNED_AGENTS
 from agents.qlearning import QLearningConfig
 from replays.manifest import manifest_entry, write_manifest
 from replays.recording import replay_from_rollout
-from replays.replay_format import created_at_now, is_shipped_world, replay_bytes
+from replays.replay_format import created_at_now, replay_bytes
 
 __all__ = [
     "AGENTS",
@@ -73,9 +73,9 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
     ``judge``: the scenario whose tree and mapping judge the rollouts (default:
     ``scenario``; a learned mapping may give one action several events, so replays of a
     learned corpus are judged against the hand-made one). Another world than the shipped
-    one has no hand-made corpus: its rollouts are judged against ``scenario`` as the story
-    reward reads them (:func:`agents.rollout.judge_by_rule`), as the story learner's report
-    judges its agents.
+    one has no hand-made corpus: :func:`agents.rollout.rollout` judges its rollouts against
+    ``scenario`` as the story reward reads them, as the story learner's report judges its
+    agents.
     """
     from agents.policies import obtain_policies, q_table_sha256, settings_sha256
     from agents.rollout import rollout
@@ -89,7 +89,6 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
               for agent, key in keys.items()}
     policies = obtain_policies(scenario, seed=seed, episodes=episodes, cache_dir=cache_dir)
     created_at = created_at or created_at_now()
-    by_rule = judge is None and not is_shipped_world(scenario.world_map)
     generated = []
     for agent in AGENTS:
         policy = policies[agent]
@@ -105,8 +104,7 @@ def record_replays(*, seed: int = 0, episodes: int | None = None,
                                            else ""))
         for condition in Condition:
             played = rollout(policy, condition, (judge or scenario).tree,
-                             (judge or scenario).mapping, max_steps=config.step_limit,
-                             by_rule=by_rule)
+                             (judge or scenario).mapping, max_steps=config.step_limit)
             replay = replay_from_rollout(played, scenario.world_map, created_at=created_at,
                                          **identity)
             generated.append(GeneratedReplay(agent, condition.label, replay, source))

@@ -32,7 +32,7 @@ from typing import Any
 
 from agents.conditions import parse_condition
 from agents.errands import errand_sequence, most_common_sequence, simulate_labels
-from agents.rollout import RolloutStep, judge, translate
+from agents.rollout import RolloutStep, judge_steps, translate
 from agents.scenario import Scenario
 from agents.world_tables import SUCCESS
 from replays.recording import replay_from_rollout
@@ -98,8 +98,8 @@ def replay_of_play(labels: Sequence[str], condition: str, agent: str,
         events = translate(scenario.mapping, before, action, scenario.world_map,
                            examination) if after != before else ()
         steps.append(RolloutStep(before, action, full, after, events, reward, examination))
-    steps = tuple(steps)
-    acceptable, _ = judge(steps, scenario.tree, scenario.world_map)
+    steps, acceptable, _ = judge_steps(tuple(steps), scenario.tree, scenario.mapping,
+                                       scenario.world_map)
     terminated = bool(mdp.terminal[p])
     played = PlayedRollout(agent, condition.label, steps, tuple(e for s in steps for e in s.events),
                            acceptable and terminated, sum(s.reward for s in steps))

@@ -118,12 +118,9 @@ def is_shipped_world(world) -> bool:
     """Whether ``world`` (a :class:`~agents.world.World`, or a map) is the shipped Pharmacy
     World, whose replays record no ``metadata.world``."""
     from agents.world import World
-    from agents.world_file import default_world_path
+    from agents.world_file import is_default_world
 
-    if not isinstance(world, World):
-        return True
-    source = Path(world.rules.source)
-    return source.is_file() and source.samefile(default_world_path())
+    return not isinstance(world, World) or is_default_world(world.rules.source)
 
 
 def world_record(world) -> dict[str, str]:

@@ -45,7 +45,7 @@ from agents.story_learning.sentence_vectors import load_sentence_encoder
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
 from agents.tree import TrajectoryTree, skipped_events
-from agents.world_file import default_world_path, load_world
+from agents.world_file import is_default_world, load_world
 from agents.world_map import load_map
 from agents.world_tables import WorldTables, compile_world
 
@@ -127,7 +127,7 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
         words = words or load_words(world.world)
         clustering, votes = grounded_clustering(
             clustering, encoder, words, needs, refine=clustered_here,
-            nlp=parser.nlp if parser is not None else None)
+            nlp=getattr(parser, "nlp", None))
     graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded
                                                             else None))
     if not graph.kept:
@@ -167,7 +167,7 @@ def learning_world(world_path: str | Path | None = None, map_path: str | Path | 
     """The world the events become actions of, compiled, and its file: None for the shipped
     Pharmacy World (given or not), whose agents are also judged against its hand-made corpus
     and mapping."""
-    if world_path is not None and Path(world_path).resolve() == default_world_path().resolve():
+    if world_path is not None and is_default_world(world_path):
         world_path = None  # the shipped Pharmacy World, judged by its hand-made corpus too
     world = (compile_world(pharmacy_world(load_map(map_path))) if world_path is None
              else compile_world(load_world(world_path, map_path=map_path)))

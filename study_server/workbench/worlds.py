@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.mapping import EventMapping, Trigger, TriggerCodes, action_label_triggers, trigger_name
-from agents.world_file import default_world_path
+from agents.world_file import default_world_path, is_default_world
 
 __all__ = ["DEFAULT_WORLD", "ProjectWorld", "project_world_name", "shipped_worlds",
            "world_path"]
@@ -62,7 +62,7 @@ class ProjectWorld:
     def __init__(self, name: str) -> None:
         self.name = name
         self.path = world_path(name)
-        self.is_pharmacy = self.path.resolve() == default_world_path().resolve()
+        self.is_pharmacy = is_default_world(self.path)
         """Pharmacy World: its agents are judged against its hand-made corpus and mapping,
         and its events may be matched by the word-vector matcher."""
 

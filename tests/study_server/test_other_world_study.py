@@ -31,7 +31,7 @@ FAST_FOOD = ROOT / "agents" / "data" / "worlds" / "fast_food.toml"
 FAST_FOOD_STORIES = ROOT / "tests" / "agents" / "data" / "worlds" / "fast_food_stories.txt"
 
 
-def _replays(folder: Path, scenario, by_rule: bool = False) -> Path:
+def _replays(folder: Path, scenario) -> Path:
     """Replays of every agent x condition of ``scenario`` in ``folder``."""
     policies = {"quixote": train_policy(scenario, "quixote", solver="exact"),
                 "baseline": train_policy(scenario, "baseline", solver="exact"),
@@ -41,7 +41,7 @@ def _replays(folder: Path, scenario, by_rule: bool = False) -> Path:
     entries = []
     for agent, policy in policies.items():
         for condition in ("C1", "C2", "C3"):
-            run = rollout(policy, condition, scenario.tree, scenario.mapping, by_rule=by_rule)
+            run = rollout(policy, condition, scenario.tree, scenario.mapping)
             replay = replay_from_rollout(run, scenario.world_map, seed=None, policy_hash=None,
                                          created_at="2026-01-01T00:00:00Z")
             path = write_replay(replay, replays / f"{agent}-{condition}.json")
@@ -64,7 +64,7 @@ def fast_food_replays(tmp_path_factory) -> Path:
     (``quixote stories learn --world``), judged as the report judges them."""
     folder = tmp_path_factory.mktemp("fast_food")
     learned = learn_in_world(FAST_FOOD_STORIES, FAST_FOOD, folder / "learned")
-    return _replays(folder, learned_scenario(FAST_FOOD, learned), by_rule=True)
+    return _replays(folder, learned_scenario(FAST_FOOD, learned))
 
 
 def make(tmp_path, kit, replays, **sections):
