@@ -45,6 +45,7 @@ from agents.world import World
 from study_server.journey_states import PhaseJourney
 from study_server.phases.play.storage import ENDINGS, play_steps, plays
 from study_server.phases.play.world_view import (
+    action_numbers,
     controls_view,
     decode_state,
     encode_state,
@@ -85,10 +86,11 @@ class PlayEngine:
         return tuple(self.journey.design.conditions)
 
     # -- what the player sees -------------------------------------------------------------
-    @functools.cached_property
+    @property
     def labels(self) -> dict[str, int]:
-        """The labels a client may send (the world's, without a place) -> action numbers."""
-        return {self.world.action_label(a): a for a in range(self.world.n_actions)}
+        """The labels a client may send (the world's, without a place) -> action numbers
+        (:func:`~study_server.phases.play.world_view.action_numbers`, made once a world)."""
+        return action_numbers(self.world)
 
     def map_view(self) -> dict[str, Any]:
         """The map in the participant replay's form (what the replay player draws)."""

@@ -9,6 +9,7 @@ step. Nothing names a place or an item of any world.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Any
 
 from agents.world import FAILURE, SUCCESS, World
@@ -16,6 +17,7 @@ from agents.world_drawing import PALETTE
 from agents.world_rules import OUTCOMES
 
 __all__ = [
+    "action_numbers",
     "controls_view",
     "decode_state",
     "encode_state",
@@ -45,9 +47,10 @@ def decode_state(world: World, text: str):
     return world.state_type._make(decoded)
 
 
+@cache
 def map_view(world: World) -> dict[str, Any]:
     """The map in the participant replay's form, each place with its ``colour`` (the world
-    file's, else the drawings' palette by number)."""
+    file's, else the drawings' palette by number); made once a world, read only."""
     return {"width": world.width, "height": world.height,
             "walls": [[x, y] for x, y in sorted(world.walls)],
             "buildings": [{"name": place.name, "x": world.buildings[number][0],
@@ -56,8 +59,17 @@ def map_view(world: World) -> dict[str, Any]:
                           for number, place in enumerate(world.rules.places)]}
 
 
+@cache
+def action_numbers(world: World) -> dict[str, int]:
+    """The labels a client may send (the world's, without a place) -> action numbers; made
+    once a world, read only."""
+    return {world.action_label(a): a for a in range(world.n_actions)}
+
+
+@cache
 def controls_view(world: World) -> dict[str, Any]:
-    """The controls a page draws: every move (its label and ``[dx, dy]``, y growing
+    """The controls a page draws (made once a world, read only): every move (its label and
+    ``[dx, dy]``, y growing
     southwards) and the bare labels of going inside and going outside."""
     rules = world.rules.actions
     enter = next((a.label for a in rules if a.kind == "enter"), None)
