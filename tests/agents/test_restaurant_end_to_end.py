@@ -95,7 +95,11 @@ def test_train_and_replays_take_the_learned_folder(learned, tmp_path, capsys):
                  "--out", str(tmp_path / "q"), *inputs]) == 0
     out = capsys.readouterr().out
     assert out.count("Q-learning's agent equals value iteration's") == 3
-    assert main(["rollout", "--policy", str(tmp_path / "q"), "--condition", "C2"]) == 0
+    # judged as the report judges: value iteration's agent, which the tree and mapping fix
+    assert main(["train", "--agent", "quixote", "--solver", "exact", "--out",
+                 str(tmp_path / "vi"), *inputs]) == 0
+    capsys.readouterr()
+    assert main(["rollout", "--policy", str(tmp_path / "vi"), "--condition", "C2"]) == 0
     assert "steps, return" in (told := capsys.readouterr().out) and "NOT" not in told, told
     replays = tmp_path / "replays"
     assert main(["replays", "--out", str(replays), "--episodes", "20000", "--cache",
