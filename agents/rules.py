@@ -122,7 +122,6 @@ _PHARMACY_NAMES = tuple(name for _, name in PHARMACY_PLACES)
 
 @cache
 def _pharmacy_rules():
-
     return load_world_rules()
 
 

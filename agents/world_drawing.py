@@ -36,7 +36,6 @@ class WorldFigure:
         from matplotlib.figure import Figure
         from matplotlib.patches import Circle, Rectangle
 
-
         self.world = world = as_world(world)
         w, h = world.width, world.height
         # The axes fill the figure and the figure has the data's aspect ratio, so nothing is

@@ -26,10 +26,8 @@ import time
 from pathlib import Path
 
 from machine_load import load_average
+from serve import SECRET, TOKEN, make_replays, prepare_sessions
 from sqlalchemy import event
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from serve import SECRET, TOKEN, make_replays, prepare_sessions  # noqa: E402
 
 STAGES = (
     ("the whole WSGI call", "__call__", "flask/app.py"),

@@ -49,9 +49,10 @@ _OUT = re.compile(r"\b(?:leave|away|off)\b")
 
 def opposite_moves(learned, gold: GoldClustering, world) -> list[str]:
     """Learned events mapped to the opposite of the movement most of their gold sentences
-    tell: going home ("drive home") mapped to leaving home, going into a place ("drive to
-    restaurant", "walk or go into restaurant") to going out of one, or leaving a place
-    ("leave restaurant") to going into one other than home."""
+    tell, read from the gold event's label: going home (a label naming home) mapped to
+    leaving home, going into a place (a label with "to", "into", "inside" or "enter") to
+    going out of one, or leaving a place (with "leave", "away" or "off") to going into one
+    other than home."""
     gold_of = gold.event_of()
     home = world.rules.start
     wrong = []
@@ -119,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         q = {} if args.no_agents else q_learning_verdicts(folder, args.world)
         shortcuts = baseline_shortcuts(folder, args.world)
         wrong = opposite_moves(learned, gold, world) if gold is not None else []
-        print(f"\n{stories} stories, {sum(1 for _ in corpus.sentences())} sentences; "
+        print(f"\n{stories} stories, {corpus.sentence_count} sentences; "
               f"{len(events)} events, {len(learned.graph.joined)} stories joined")
         if gold is not None:
             scores = evaluate(learned.clustering, gold)

@@ -1,16 +1,14 @@
-"""The checks of a study design's fields, each a ``(check, expected)`` pair
-(:data:`~study_server.journey_states.Validator`): the design's own sections
-(:mod:`study_server.design`) and each phase's use the same ones. Imports nothing of the
-server."""
+"""The checks of a phase's design fields, each a ``(check, expected)`` pair
+(:data:`~study_server.journey_states.Validator`); the design's own sections are checked by
+their JSON Schema (:mod:`study_server.design_schema`). Imports nothing of the server."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from study_server.journey_states import Validator
 
-__all__ = ["BOOLEAN", "TEXT", "choice", "is_text", "positive_number", "whole_number"]
+__all__ = ["TEXT", "is_text", "whole_number"]
 
 
 def is_text(value: Any) -> bool:
@@ -20,13 +18,6 @@ def is_text(value: Any) -> bool:
 
 TEXT: Validator = (is_text, "a non-empty string")
 """A non-empty string."""
-BOOLEAN: Validator = ((lambda value: isinstance(value, bool)), "true or false")
-"""true or false."""
-
-
-def choice(*options: str) -> Validator:
-    """One of ``options``."""
-    return (lambda value: value in options), "one of " + ", ".join(repr(o) for o in options)
 
 
 def whole_number(low: int, high: int, what: str = "") -> Validator:
@@ -34,9 +25,3 @@ def whole_number(low: int, high: int, what: str = "") -> Validator:
     return ((lambda value: isinstance(value, int) and not isinstance(value, bool)
              and low <= value <= high),
             f"a whole number {what + ' ' if what else ''}from {low} to {high}")
-
-
-def positive_number(what: str) -> Validator:
-    """A finite number above zero, of ``what`` ("minutes")."""
-    return ((lambda value: isinstance(value, int | float) and not isinstance(value, bool)
-             and math.isfinite(value) and value > 0), f"a positive number of {what}")

@@ -35,7 +35,8 @@ class LearnedStories:
     checks: tuple[ConditionCheck, ...]
     """The exact solver's agent in C1-C3 (empty when the tree is empty)."""
     pictures: PendingPictures | None = field(default=None, compare=False, repr=False)
-    """Pictures being drawn in drawing processes; :meth:`write` draws the others."""
+    """Pictures being drawn in drawing processes;
+    :func:`~agents.story_learning.output_folder.write_output_folder` draws the others."""
     needed_items: tuple[str, ...] = ()
     """The items some honest action of the world needs (money, a prescription)."""
 

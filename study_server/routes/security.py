@@ -63,9 +63,9 @@ VERIFIED_COOKIES = 4096
 """Most session cookies remembered as checked (all are forgotten when it is reached)."""
 _PLAIN = (str, int, float, bool, type(None))
 _CACHEABLE = ("/static/", "/assets/")
+"""Paths of scripts and styles: revalidated (ETag), not ``no-store``."""
 _SECURITY_PAIRS = tuple(SECURITY_HEADERS.items())
 _NO_STORE = ("Cache-Control", "no-store")
-"""Paths of scripts and styles: revalidated (ETag), not ``no-store``."""
 
 
 class StudySessionInterface(SecureCookieSessionInterface):
