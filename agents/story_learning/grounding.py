@@ -35,14 +35,15 @@ from agents.rules import pharmacy_world
 from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.polarity import denials
 from agents.story_learning.roles import role_texts
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world import World
 from agents.world_rules import OUTCOMES
 
-__all__ = ["CONTEXT_MARGIN", "NOTHING", "RESCUE_COSINE", "RESCUE_MARGIN", "VOTE_FLOOR",
-           "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding", "SentenceVotes",
-           "WorldWords", "ground_events", "grounded_mapping", "is_bare", "load_words",
+__all__ = ["CONTEXT_MARGIN", "NOTHING", "POLARITY_PENALTY", "RESCUE_COSINE", "RESCUE_MARGIN",
+           "VOTE_FLOOR", "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding",
+           "SentenceVotes", "WorldWords", "ground_events", "grounded_mapping", "is_bare", "load_words",
            "neutral_person", "person_names", "placed", "refine_events", "sentence_votes"]
 
 NOTHING = "nothing"
@@ -239,6 +240,10 @@ VOTE_FLOOR = 0.35
 """A sentence whose nearest entry is less near than this votes ``nothing``: it is like no
 step of the world ("I mixed the flour and the butter.")."""
 
+POLARITY_PENALTY = 0.05
+"""Taken from a sentence's cosine to each world sentence of the other polarity (one denies,
+:func:`~agents.story_learning.polarity.denies`, the other not): "He won't prescribe
+painkillers." is a refusal, however near the encoder puts it to a prescription given."""
 CONTEXT_MARGIN = 0.1
 """A sentence's vote may go to an entry this much less near than its nearest one, when the
 story so far makes that entry the one the world's rules fit (see :func:`sentence_votes`)."""
@@ -267,7 +272,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
     ``text``), persons made one (:func:`neutral_person`) on both sides; with ``nlp`` (spaCy's
     pipeline) the roles too ("the nurse", "the GP": :mod:`agents.story_learning.roles`), each
-    sentence compared both ways and the nearer counting.
+    sentence compared both ways and the nearer counting; with ``nlp`` too, a sentence that
+    denies (:func:`~agents.story_learning.polarity.denies`: "He won't prescribe anything.")
+    is :data:`POLARITY_PENALTY` less near each world sentence that does not, and one that
+    does not deny as much less near each that does.
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -305,6 +313,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     for reading in vectors:  # a role read as the role or as a person: the nearer
         np.maximum(similarity, stable(reading[len(phrases):] @ reading[: len(phrases)].T),
                    out=similarity)
+    if nlp is not None and POLARITY_PENALTY:  # a denial is read against the world's denials
+        denied = np.array(denials(nlp, texts), dtype=bool)
+        similarity -= POLARITY_PENALTY * (denied[len(phrases):, None]
+                                          != denied[None, : len(phrases)])
     rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
         np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])

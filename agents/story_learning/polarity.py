@@ -1,0 +1,36 @@
+"""Whether a sentence denies what it tells ("She would not write him a prescription.", "No
+prescription today."), read from its parse.
+
+The sentence encoder barely hears a negation: "He won't prescribe painkillers." is nearer
+"She wrote him a prescription." than "She would not write him a prescription.". Where the
+world tells a step and its refusal apart (an examination's success and failure), a sentence
+that denies is read against the world's sentences that deny, and one that affirms against
+those that affirm (:mod:`agents.story_learning.grounding`). A sentence denies when its parse
+has a ``neg`` dependent ("not", "n't", "never") or it has one of English's negative
+determiners and pronouns (:data:`NEGATIVE_WORDS`: "no prescription", "nothing for the
+pain"): grammar, no word of any world.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+__all__ = ["NEGATIVE_WORDS", "denials", "denies"]
+
+NEGATIVE_WORDS = frozenset({"no", "none", "nothing", "nobody", "neither", "nor", "never"})
+"""The closed class of English's negative determiners, pronouns and adverbs."""
+
+
+def denies(doc) -> bool:
+    """Whether spaCy ``doc`` has a negation: a ``neg`` dependent or a negative word whose
+    parse makes it a determiner, pronoun, adverb or conjunction (not "No," as an answer)."""
+    return any(t.dep_ == "neg" or (t.lower_ in NEGATIVE_WORDS and t.dep_ != "intj")
+               for t in doc)
+
+
+def denials(nlp, texts: Sequence[str]) -> list[bool]:
+    """:func:`denies` of each of ``texts``, each distinct text parsed once by ``nlp``."""
+    distinct = list(dict.fromkeys(texts))
+    said = {t: denies(doc) for t, doc in zip(distinct, nlp.pipe(distinct, disable=["ner"]),
+                                              strict=True)}
+    return [said[t] for t in texts]

@@ -1,0 +1,61 @@
+"""Whether a sentence denies what it tells (agents/story_learning/polarity.py), and how the
+grounding reads a denial (grounding.POLARITY_PENALTY), on the real parser and encoder and the
+shipped world file's words."""
+
+from __future__ import annotations
+
+import pytest
+
+from agents.rules import pharmacy_world
+from agents.story_learning import grounding
+from agents.story_learning.grounding import sentence_votes
+from agents.story_learning.parsing import load_parser
+from agents.story_learning.polarity import denials, denies
+from agents.story_learning.world_needs import WorldNeeds
+from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
+from agents.world_tables import compile_world
+
+
+@pytest.fixture(scope="module")
+def nlp():
+    return load_parser("spacy").nlp
+
+
+DENY = ["He won't prescribe painkillers.", "She would not write him a prescription.",
+        "No prescription today, the nurse says.", "I never went back.", "Nothing helped.",
+        "Neither doctor would help."]
+AFFIRM = ["She wrote me a prescription.", "The doctor gave him a prescription.",
+          "No, I said, and left.", "I went to the bank."]
+
+
+def test_a_negation_or_a_negative_word_denies_and_an_answer_does_not(nlp):
+    assert [denies(doc) for doc in nlp.pipe(DENY)] == [True] * len(DENY)
+    assert [denies(doc) for doc in nlp.pipe(AFFIRM)] == [False] * len(AFFIRM)
+    texts = [*DENY, *AFFIRM, DENY[0]]
+    assert denials(nlp, texts) == [True] * len(DENY) + [False] * len(AFFIRM) + [True]
+
+
+def _corpus(last: list[str]) -> WrittenCorpus:
+    return WrittenCorpus(tuple(
+        WrittenStory(str(i), (Sentence(f"{i}.1", str(i), 1, "I went to the clinic."),
+                              Sentence(f"{i}.2", str(i), 2, "A nurse examined me."),
+                              Sentence(f"{i}.3", str(i), 3, text)))
+        for i, text in enumerate(last, start=1)), "test")
+
+
+def test_a_denial_is_read_nearer_the_world_s_denials(encoder, words, nlp, monkeypatch):
+    """Each world sentence of the other polarity is POLARITY_PENALTY less near: a prescription
+    given ("examination succeeds": none of its sentences denies) is that much less near a
+    sentence that denies, and no less near one that does not."""
+    needs = WorldNeeds(compile_world(pharmacy_world()))
+    corpus = _corpus(["He won't prescribe painkillers.", "She wrote me a prescription."])
+    sentences = list(corpus.sentences())
+    read = sentence_votes(sentences, encoder, words, needs, nlp)
+    penalty = grounding.POLARITY_PENALTY
+    assert penalty > 0
+    monkeypatch.setattr(grounding, "POLARITY_PENALTY", 0.0)
+    unread = sentence_votes(sentences, encoder, words, needs, nlp)
+    given = words.names.index("examination succeeds")
+    assert read.cosines["1.3"][given] == pytest.approx(
+        unread.cosines["1.3"][given] - penalty, abs=1e-6)
+    assert read.cosines["2.3"][given] == pytest.approx(unread.cosines["2.3"][given], abs=1e-6)
