@@ -48,6 +48,7 @@ from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
+from machine_load import load_average
 
 from agents.story_learning.clustering import cluster_events, sentence_space
 from agents.story_learning.clustering_config import CONSENSUS, ClusteringConfig, classic, consensus
@@ -302,6 +303,7 @@ def main() -> None:
                              "the consensus grid and its cut")
     parser.add_argument("--scale", action="store_true", help="time 1k/10k/100k sentences")
     args = parser.parse_args()
+    print(f"load average {load_average()}", flush=True)
     if args.choose:
         choose(find_corpora(args.corpora), args.choose.split(","), GRIDS[args.grid])
     elif args.scale:
@@ -312,6 +314,7 @@ def main() -> None:
                                                "classic": asdict(classic(DEFAULT)),
                                                "best": asdict(BEST)}))
         table(find_corpora(args.corpora))
+        print(f"load average {load_average()}")
 
 
 if __name__ == "__main__":
