@@ -240,7 +240,7 @@ VOTE_FLOOR = 0.35
 """A sentence whose nearest entry is less near than this votes ``nothing``: it is like no
 step of the world ("I mixed the flour and the butter.")."""
 
-POLARITY_PENALTY = 0.05
+POLARITY_PENALTY = 0.1
 """Taken from a sentence's cosine to each world sentence of the other polarity (one denies,
 :func:`~agents.story_learning.polarity.denies`, the other not): "He won't prescribe
 painkillers." is a refusal, however near the encoder puts it to a prescription given."""
