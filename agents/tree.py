@@ -194,15 +194,19 @@ class TrajectoryTree:
     def _rebuilt(self, removed) -> TrajectoryTree:
         # Re-inserting every root-to-leaf path without the removed nodes joins children to
         # their grandparent and merges same-event siblings at every depth in one pass.
+        # (parent, event) -> child: a node of a large corpus has thousands of children, too
+        # many to scan for each path.
         tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
+        child: dict[tuple[int, str | None], int] = {}
         for path in self.node_paths():
             node = ROOT
             for n in path:
                 if removed(n):
                     continue
-                event = self.events[n]
-                found = tree.child(node, event)
-                node = found if found is not None else tree.add_child(node, event)
+                key = (node, self.events[n])
+                if key not in child:
+                    child[key] = tree.add_child(node, self.events[n])
+                node = child[key]
         # Merged siblings add their supports; a removed node's stories stay with its parent.
         image = {ROOT: ROOT}
         for n in range(1, len(self.events)):
@@ -210,7 +214,7 @@ class TrajectoryTree:
             if removed(n):
                 image[n] = parent
                 continue
-            image[n] = tree.child(parent, self.events[n])
+            image[n] = child[parent, self.events[n]]
             tree.support[image[n]] += self.support[n]
         return tree
 
