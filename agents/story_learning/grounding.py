@@ -35,6 +35,7 @@ from agents.rules import pharmacy_world
 from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.parsing import docs_by_text
 from agents.story_learning.polarity import denials
 from agents.story_learning.roles import role_texts
 from agents.story_learning.world_needs import WorldNeeds
@@ -43,8 +44,9 @@ from agents.world_rules import OUTCOMES
 
 __all__ = ["CONTEXT_MARGIN", "NOTHING", "POLARITY_PENALTY", "RESCUE_COSINE", "RESCUE_MARGIN",
            "VOTE_FLOOR", "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding",
-           "SentenceVotes", "WorldWords", "ground_events", "grounded_mapping", "is_bare", "load_words",
-           "neutral_person", "person_names", "placed", "refine_events", "sentence_votes"]
+           "SentenceVotes", "WorldWords", "ground_events", "grounded_mapping", "is_bare",
+           "load_words", "neutral_person", "person_names", "placed", "refine_events",
+           "sentence_votes", "vote_texts"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -268,14 +270,15 @@ def placed(text: str, place: str) -> str:
 
 
 def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
-                   needs: WorldNeeds | None = None, nlp=None) -> SentenceVotes:
+                   needs: WorldNeeds | None = None, nlp=None, parsed=None) -> SentenceVotes:
     """The vote of each of ``sentences`` (each with ``id``, ``story``, ``position`` and
     ``text``), persons made one (:func:`neutral_person`) on both sides; with ``nlp`` (spaCy's
     pipeline) the roles too ("the nurse", "the GP": :mod:`agents.story_learning.roles`), each
-    sentence compared both ways and the nearer counting; with ``nlp`` too, a sentence that
-    denies (:func:`~agents.story_learning.polarity.denies`: "He won't prescribe anything.")
-    is :data:`POLARITY_PENALTY` less near each world sentence that does not, and one that
-    does not deny as much less near each that does.
+    sentence compared both ways and the nearer counting (``parsed``: the texts ``nlp`` has
+    parsed already, by text, as :func:`~agents.story_learning.roles.role_texts` takes them);
+    with ``nlp`` too, a sentence that denies (:func:`~agents.story_learning.polarity.denies`:
+    "He won't prescribe anything.") is :data:`POLARITY_PENALTY` less near each world
+    sentence that does not, and one that does not deny as much less near each that does.
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -294,18 +297,13 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     a building is read as told there too (:func:`placed`: "I left the bank."), and that
     reading counts when its nearest entry is leaving that building: alone, "I left." is
     nearer going home than leaving the bank."""
-    voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
-    phrases = [p for i in voting for p in words.says[i]]
+    voting, phrases, told_at, texts = _texts_read(sentences, words, needs)
     owner = np.array([i for i in voting for _ in words.says[i]])
-    buildings = _building_words(words) if needs is not None else {}
-    bare = [i for i, s in enumerate(sentences) if buildings and is_bare(s.text)]
-    told_at = [(i, b) for i in bare for b in buildings]
     names = person_names(sentences)
-    texts = [*phrases, *(s.text for s in sentences),
-             *(placed(sentences[i].text, buildings[b]) for i, b in told_at)]
     readings = [[neutral_person(t, names) for t in texts]]
-    if nlp is not None:
-        without = [neutral_person(t, names) for t in role_texts(nlp, texts)]
+    if nlp is not None:  # one parse of each text, for the roles and the denials
+        parsed = docs_by_text(nlp, texts, parsed)
+        without = [neutral_person(t, names) for t in role_texts(nlp, texts, parsed=parsed)]
         if without != readings[0]:
             readings.append(without)
     vectors = _encoded_once(encoder, readings)
@@ -314,7 +312,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         np.maximum(similarity, stable(reading[len(phrases):] @ reading[: len(phrases)].T),
                    out=similarity)
     if nlp is not None and POLARITY_PENALTY:  # a denial is read against the world's denials
-        denied = np.array(denials(nlp, texts), dtype=bool)
+        denied = np.array(denials(nlp, texts, parsed), dtype=bool)
         similarity -= POLARITY_PENALTY * (denied[len(phrases):, None]
                                           != denied[None, : len(phrases)])
     rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
@@ -372,6 +370,31 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                           for k, row in zip(ids, by_entry, strict=True)},
                          {ids[i]: out for i, out in ruled_out.items()},
                          {ids[i]: out for i, out in lacking.items() if out}, tuple(gives))
+
+
+def vote_texts(sentences: Sequence, words: WorldWords, needs: WorldNeeds | None = None
+               ) -> list[str]:
+    """The texts :func:`sentence_votes` encodes for ``sentences`` (each with ``text``) when
+    no role is read: the world's words and the sentences (bare ones also told at each
+    building), persons made one. They follow from the sentences alone, before any parse
+    (:mod:`~agents.story_learning.remembered_vectors`)."""
+    names = person_names(sentences)
+    return [neutral_person(t, names) for t in _texts_read(sentences, words, needs)[3]]
+
+
+def _texts_read(sentences: Sequence, words: WorldWords, needs: WorldNeeds | None
+                ) -> tuple[list[int], list[str], list[tuple[int, int]], list[str]]:
+    """(the entries that vote, their phrases, each bare sentence's index with each building
+    it may be told at, the texts compared: the phrases, the sentences, the bare sentences
+    told at their buildings)."""
+    voting = [i for i in range(len(words.names)) if not words.shortcuts[i]]
+    phrases = [p for i in voting for p in words.says[i]]
+    buildings = _building_words(words) if needs is not None else {}
+    bare = [i for i, s in enumerate(sentences) if buildings and is_bare(s.text)]
+    told_at = [(i, b) for i in bare for b in buildings]
+    texts = [*phrases, *(s.text for s in sentences),
+             *(placed(sentences[i].text, buildings[b]) for i, b in told_at)]
+    return voting, phrases, told_at, texts
 
 
 def _tally(event: LearnedEvent, votes: SentenceVotes) -> list[tuple[int, int, float]]:

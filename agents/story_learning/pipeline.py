@@ -34,6 +34,7 @@ from agents.story_learning.grounding import (
     load_words,
     refine_events,
     sentence_votes,
+    vote_texts,
 )
 from agents.story_learning.joined_endings import joined_endings, outcome_events
 from agents.story_learning.learned_graph import DroppedStory, KeptStory, LearnedPlotGraph
@@ -41,6 +42,7 @@ from agents.story_learning.learned_stories import LearnedStories
 from agents.story_learning.ordering import learn_plot_graph
 from agents.story_learning.ordering_config import GROUNDED_ORDERING, OrderingConfig
 from agents.story_learning.parsing import RememberingParser, load_parser
+from agents.story_learning.remembered_vectors import RememberingEncoder
 from agents.story_learning.sentence_vectors import load_sentence_encoder
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
@@ -107,6 +109,13 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
         raise ValueError(f"matcher {matcher!r}; expected one of {', '.join(MATCHERS)}")
     if encoder is None and matcher != "vectors":
         encoder = load_sentence_encoder()  # None, with a warning, without the embed extra
+    needs = WorldNeeds(world)
+    if encoder is not None and matcher != "vectors":
+        # The votes' texts, asked for now: the encoder's process encodes them while this
+        # one parses and clusters, and a text the clustering reads too is encoded once.
+        words = words or load_words(world.world)
+        encoder = RememberingEncoder(encoder)
+        encoder.submit(vote_texts(list(corpus.sentences()), words, needs))
     clustered_here = clustering is None  # a researcher's own events are not refined
     if clustering is None:
         clustering = cluster_events(corpus, clustering_config, parser=parser, encoder=encoder)
@@ -121,13 +130,12 @@ def learn_stories(corpus: WrittenCorpus, *, clustering: EventClustering | None =
     if world_path is not None and not grounded:
         raise ValueError("another world's events are grounded in its sentences, with the "
                          "sentence encoder (the embed extra), which is not installed")
-    needs = WorldNeeds(world)
     votes = None
     if grounded:
         words = words or load_words(world.world)
         clustering, votes = grounded_clustering(
             clustering, encoder, words, needs, refine=clustered_here,
-            nlp=getattr(parser, "nlp", None))
+            nlp=getattr(parser, "nlp", None), parsed=getattr(parser, "docs", None))
     graph = learn_plot_graph(clustering, ordering_config or (GROUNDED_ORDERING if grounded
                                                             else None))
     if not graph.kept:
@@ -175,11 +183,12 @@ def learning_world(world_path: str | Path | None = None, map_path: str | Path | 
 
 
 def grounded_clustering(clustering: EventClustering, encoder, words: WorldWords,
-                        needs: WorldNeeds, refine: bool = True, nlp=None
+                        needs: WorldNeeds, refine: bool = True, nlp=None, parsed=None
                         ) -> tuple[EventClustering, SentenceVotes]:
     """The votes of every sentence of ``clustering`` (its events' and its discarded ones) for
     the world's ``words`` (:func:`~agents.story_learning.grounding.sentence_votes`, with
-    ``nlp``, spaCy's pipeline when installed, to find the roles), and the events refined by
+    ``nlp``, spaCy's pipeline when installed, to find the roles, in its docs ``parsed`` by
+    text when the clustering parsed them), and the events refined by
     them (``refine`` False: as given, for events a researcher or a clean corpus named). A
     world file without sentences is refused (ValueError)."""
     if len(words.names) == 1:
@@ -188,7 +197,7 @@ def grounded_clustering(clustering: EventClustering, encoder, words: WorldWords,
                          "see docs/worlds.md")
     votes = sentence_votes([*(s for e in clustering.events for s in e.sentences),
                             *(d.sentence for d in clustering.discarded)], encoder, words,
-                           needs, nlp)
+                           needs, nlp, parsed)
     return (refine_events(clustering, votes, words) if refine else clustering), votes
 
 

@@ -13,7 +13,9 @@ pain"): grammar, no word of any world.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+
+from agents.story_learning.parsing import docs_by_text
 
 __all__ = ["NEGATIVE_WORDS", "denials", "denies"]
 
@@ -28,9 +30,9 @@ def denies(doc) -> bool:
                for t in doc)
 
 
-def denials(nlp, texts: Sequence[str]) -> list[bool]:
-    """:func:`denies` of each of ``texts``, each distinct text parsed once by ``nlp``."""
-    distinct = list(dict.fromkeys(texts))
-    said = {t: denies(doc) for t, doc in zip(distinct, nlp.pipe(distinct, disable=["ner"]),
-                                              strict=True)}
-    return [said[t] for t in texts]
+def denials(nlp, texts: Sequence[str], parsed: Mapping[str, object] | None = None
+            ) -> list[bool]:
+    """:func:`denies` of each of ``texts``, each distinct text parsed once by ``nlp`` unless
+    ``parsed`` (docs by text) has it (:func:`~agents.story_learning.parsing.docs_by_text`)."""
+    docs = docs_by_text(nlp, texts, parsed)
+    return [denies(docs[t]) for t in texts]

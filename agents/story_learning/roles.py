@@ -21,7 +21,9 @@ stay).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+
+from agents.story_learning.parsing import docs_by_text
 
 __all__ = ["PERSON_OBJECTS", "find_roles", "role_texts", "without_roles"]
 
@@ -91,9 +93,14 @@ def _is_person(token, characters: frozenset[str]) -> bool:
 
 
 def role_texts(nlp, texts: Sequence[str], characters: frozenset[str] = frozenset(),
-               context: Sequence[str] = ()) -> list[str]:
+               context: Sequence[str] = (), parsed: Mapping[str, object] | None = None
+               ) -> list[str]:
     """``texts`` with their roles written ``someone``, the roles found in them and in
-    ``context`` (the world's sentences) by spaCy pipeline ``nlp``."""
-    docs = list(nlp.pipe([*texts, *context], disable=["ner"]))
-    roles = find_roles(docs, characters)
-    return [without_roles(doc, roles) for doc in docs[: len(texts)]]
+    ``context`` (the world's sentences) by spaCy pipeline ``nlp``. Each distinct text is
+    parsed once, and not at all when ``parsed`` (docs ``nlp`` made, by text:
+    :attr:`~agents.story_learning.parsing.SpacyParser.docs`) has it: the roles are sets of
+    words, which a text told twice adds nothing to."""
+    docs = docs_by_text(nlp, [*texts, *context], parsed)
+    roles = find_roles((docs[t] for t in dict.fromkeys([*texts, *context])), characters)
+    rewritten = {t: without_roles(docs[t], roles) for t in dict.fromkeys(texts)}
+    return [rewritten[t] for t in texts]

@@ -160,3 +160,16 @@ def test_roles_are_found_by_grammar_and_kept_where_they_name_a_place(parser):
         "someone examined me.", "someone examined my knee.", "someone gave me pills.",
         "I went to the chemist.", "I left my GP's office.", "The table was free.",
         "The rain stopped."]
+
+
+def test_roles_are_found_in_the_docs_the_clustering_parsed(parser):
+    """The docs a parse kept (by text) give the texts a parse of their own gives, and a
+    text told twice is rewritten alike."""
+    texts = ["The nurse examined me.", "The GP examined my knee.", "I went to the chemist.",
+             "The GP examined my knee.", "The chemist gave me pills."]
+    parser.parse(texts[:3], ["1"] * 3)
+    assert set(parser.docs) == set(texts[:3])
+    assert role_texts(parser.nlp, texts, parsed=parser.docs) \
+        == role_texts(parser.nlp, texts) == [
+        "someone examined me.", "someone examined my knee.", "I went to the chemist.",
+        "someone examined my knee.", "someone gave me pills."]
