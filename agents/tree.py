@@ -194,8 +194,7 @@ class TrajectoryTree:
     def _rebuilt(self, removed) -> TrajectoryTree:
         # Re-inserting every root-to-leaf path without the removed nodes joins children to
         # their grandparent and merges same-event siblings at every depth in one pass.
-        # (parent, event) -> child: a node of a large corpus has thousands of children, too
-        # many to scan for each path.
+        # (parent, event) -> child, looked up for each node of each path.
         tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
         child: dict[tuple[int, str | None], int] = {}
         for path in self.node_paths():
