@@ -74,6 +74,9 @@ class WorldWords:
     codes: TriggerCodes | None = None
     """How the world numbers its triggers."""
     world: World | None = None
+    actions: tuple[str, ...] = ()
+    """Each entry's action: its own name, an outcome's the action whose outcome it is
+    (``Get examined``); empty for ``nothing``."""
 
 
 def load_words(world: World | None = None) -> WorldWords:
@@ -82,7 +85,7 @@ def load_words(world: World | None = None) -> WorldWords:
     The world file's loader has checked them."""
     world = world if world is not None else pharmacy_world()
     codes = TriggerCodes.of(world)
-    names, triggers, says, kinds, places, shortcuts = [], [], [], [], [], []
+    names, triggers, says, kinds, places, shortcuts, actions = [], [], [], [], [], [], []
     for label, sentences in world.story_sentences().items():
         action_label, _, outcome = label.partition(": ")
         if outcome:
@@ -104,14 +107,17 @@ def load_words(world: World | None = None) -> WorldWords:
         kinds.append(kind)
         places.append(frozenset(world.place_names.index(p) for p in where))
         shortcuts.append(kind != "outcome" and action in world.shortcut_actions)
+        actions.append(action_label)
     names.append(NOTHING)
     triggers.append(())
     says.append(world.rules.nothing_says)
     kinds.append("none")
     places.append(frozenset())
     shortcuts.append(False)
+    actions.append("")
     return WorldWords(tuple(names), tuple(triggers), tuple(says), str(world.rules.source),
-                      tuple(kinds), tuple(places), tuple(shortcuts), codes, world)
+                      tuple(kinds), tuple(places), tuple(shortcuts), codes, world,
+                      tuple(actions))
 
 
 @dataclass(frozen=True)
@@ -589,9 +595,15 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
                             f"{stealing[0].action} ({grounding.votes[0][1]:.0%} of its "
                             "sentences): the story reward pays for stealing")
     won = {g.entry for g in groundings}
-    # Leaving a place is often untold, and a shortcut is never a step of the errand.
+    acted = {words.actions[i] for i, name in enumerate(words.names)
+             if name in won and words.kinds[i] != "outcome"}
+    # Leaving a place is often untold, and a shortcut is never a step of the errand. An
+    # outcome is told only with its action: a prescription handed over at the pharmacy in
+    # stories that never tell an examination is no examination's success.
     untold = tuple(name for i, name in enumerate(words.names)
-                   if name not in won and words.triggers[i] and not words.shortcuts[i]
+                   if (name not in won or words.kinds[i] == "outcome"
+                       and words.actions[i] not in acted)
+                   and words.triggers[i] and not words.shortcuts[i]
                    and words.kinds[i] != "out")
     return ProposedMapping(tuple(proposals), mapping, mapping.removed, tuple(warnings),
                            threshold=0.0, weighting="none", vectors="sentence encoder",

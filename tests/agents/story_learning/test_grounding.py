@@ -108,6 +108,21 @@ def test_the_steps_no_story_tells_are_named(encoder, words):
     assert "Get examined" in proposed.untold and "Go inside Bank" in proposed.untold
     assert "Withdraw money" in proposed.untold and "Go inside Pharmacy" not in proposed.untold
     assert not any(step.startswith(("Go outside", "Pick up")) for step in proposed.untold)
+    # the refusal is told, but never its examination: no story tells it as the world has it
+    assert "examination fails" in proposed.untold
+
+
+def test_an_outcome_is_told_only_with_its_action(encoder, words):
+    corpus = _corpus([["I went to the clinic.", "A nurse examined me.",
+                       "She would not prescribe anything."],
+                      ["He walked into the clinic.", "The doctor examined him.",
+                       "The doctor refused to write a prescription."]])
+    events = (_event("go", corpus, ["1.1", "2.1"]), _event("exam", corpus, ["1.2", "2.2"]),
+              _event("no", corpus, ["1.3", "2.3"]))
+    proposed = grounded_mapping(events, encoder, words)
+    assert "Get examined" not in proposed.untold
+    assert "examination fails" not in proposed.untold
+    assert "examination succeeds" in proposed.untold
 
 
 @pytest.fixture(scope="module")
