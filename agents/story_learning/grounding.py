@@ -251,7 +251,8 @@ step of the world ("I mixed the flour and the butter.")."""
 POLARITY_PENALTY = 0.1
 """Taken from a sentence's cosine to each world sentence of the other polarity (one denies,
 :func:`~agents.story_learning.polarity.denies`, the other not): "He won't prescribe
-painkillers." is a refusal, however near the encoder puts it to a prescription given."""
+painkillers for a sore throat." is a refusal, however near the encoder puts it to a
+prescription given."""
 CONTEXT_MARGIN = 0.1
 """A sentence's vote may go to an entry this much less near than its nearest one, when the
 story so far makes that entry the one the world's rules fit (see :func:`sentence_votes`)."""

@@ -111,8 +111,8 @@ class SpacyParser:
         self.docs: dict[str, object] = {}
         """spaCy's docs of the texts of the last :meth:`parse`, by text (without their named
         entities' labels but for the sample :func:`_recognize_people` reads): the grounding
-        finds the roles in them (:func:`~agents.story_learning.roles.role_texts`) instead
-        of parsing the corpus again."""
+        finds the roles and the denials in them (:func:`docs_by_text`) instead of parsing
+        the corpus again."""
 
     @cached_property
     def nlp(self):

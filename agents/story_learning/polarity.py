@@ -1,8 +1,9 @@
 """Whether a sentence denies what it tells ("She would not write him a prescription.", "No
 prescription today."), read from its parse.
 
-The sentence encoder barely hears a negation: "He won't prescribe painkillers." is nearer
-"She wrote him a prescription." than "She would not write him a prescription.". Where the
+The sentence encoder barely hears a negation: "He won't prescribe painkillers for a sore
+throat, he says." is nearer Pharmacy World's sentences of a prescription given than its
+refusals ("The doctor refused to give me a prescription.", ...). Where the
 world tells a step and its refusal apart (an examination's success and failure), a sentence
 that denies is read against the world's sentences that deny, and one that affirms against
 those that affirm (:mod:`agents.story_learning.grounding`). A sentence denies when its parse
