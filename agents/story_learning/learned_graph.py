@@ -32,8 +32,8 @@ from agents.story_learning.events import EventClustering
 if TYPE_CHECKING:
     from agents.story_learning.ordering_config import Exclusion, OrderingConfig, PrecedenceLink
 
-__all__ = ["DroppedStory", "GraphNode", "KeptStory", "LearnedPlotGraph", "Telling", "graph_nodes",
-           "tellings_of"]
+__all__ = ["DroppedStory", "GraphNode", "KeptStory", "LearnedPlotGraph", "LeftOut", "Telling",
+           "graph_nodes", "tellings_of"]
 
 
 @dataclass(frozen=True)
@@ -75,6 +75,18 @@ class DroppedStory:
 
     story: str
     reason: str
+
+
+@dataclass(frozen=True)
+class LeftOut:
+    """A telling left out of a story that the graph allows without it: the story is kept, and
+    the sentences of that telling are in its event but not in the clean corpus."""
+
+    story: str
+    node: str
+    text: str
+    reason: str
+    """Why the story was not allowed with it."""
 
 
 def tellings_of(clustering: EventClustering) -> dict[str, tuple[Telling, ...]]:
@@ -151,6 +163,9 @@ class LearnedPlotGraph:
     rare: dict[str, int]
     """Nodes told in too few stories to learn an order or exclusion from, with how many told
     them: they are nodes of the graph without links, and stay in their stories."""
+    left_out: tuple[LeftOut, ...] = ()
+    """Tellings left out of their stories, one at most a story, so that the graph allows the
+    rest (a sentence grounded as the wrong step makes an order no writer told)."""
     joined: tuple[KeptStory, ...] = ()
     """Stories joined at an uncertain outcome, one writer's beginning and another's ending
     (:mod:`agents.story_learning.joined_endings`), after the kept ones in the clean corpus;

@@ -40,6 +40,7 @@ from agents.story_learning.learned_graph import (
     DroppedStory,
     KeptStory,
     LearnedPlotGraph,
+    LeftOut,
     graph_nodes,
     tellings_of,
 )
@@ -296,6 +297,27 @@ def _story_verdict(nodes: Sequence[str], order: frozenset[tuple[str, str]],
     return ""
 
 
+def _left_out(told: Sequence, rare, order: frozenset[tuple[str, str]],
+              excluded: set[frozenset[str]]) -> int | None:
+    """The index of the one telling of a story the graph does not allow whose leaving out
+    makes the rest allowed, the one against most of the order and exclusions first (then the
+    later); None when no one telling does. Rare nodes constrain nothing and are never left
+    out."""
+    nodes = [t.node for t in told]
+    against = Counter()
+    for i, a in enumerate(nodes):
+        for j in range(i + 1, len(nodes)):
+            b = nodes[j]
+            if (b, a) in order or frozenset((a, b)) in excluded:
+                against[i] += 1
+                against[j] += 1
+    for k in sorted(against, key=lambda k: (-against[k], -k)):
+        rest = [n for i, n in enumerate(nodes) if i != k and n not in rare]
+        if nodes[k] not in rare and rest and not _story_verdict(rest, order, excluded):
+            return k
+    return None
+
+
 def learn_plot_graph(clustering: EventClustering,
                      config: OrderingConfig | None = None) -> LearnedPlotGraph:
     """The plot graph of a clustering's stories and the clean corpus it allows (see
@@ -316,10 +338,14 @@ def learn_plot_graph(clustering: EventClustering,
 
     nodes = graph_nodes(tellings)
     excluded = {ex.events for ex in exclusions}
-    kept, dropped = [], []
+    kept, dropped, left_out = [], [], []
     for story, told in tellings.items():
         reason = _story_verdict(sequences[story], order, excluded)
-        if reason:
+        out = _left_out(told, rare, order, excluded) if reason else None
+        if out is not None:
+            left_out.append(LeftOut(story, told[out].node, told[out].text, reason))
+            told = told[:out] + told[out + 1:]
+        if reason and out is None:
             dropped.append(DroppedStory(story, reason))
         else:
             kept.append(KeptStory(story, tuple(t.node for t in told),
@@ -329,4 +355,4 @@ def learn_plot_graph(clustering: EventClustering,
         precedence=transitive_reduction(links), order=order,
         evidence={pair: evidence[pair] for pair in links}, exclusions=exclusions,
         optional=optional, conditional=conditional, kept=tuple(kept), dropped=tuple(dropped),
-        rare=dict(sorted(rare.items(), key=lambda kv: (-kv[1], kv[0]))))
+        left_out=tuple(left_out), rare=dict(sorted(rare.items(), key=lambda kv: (-kv[1], kv[0]))))

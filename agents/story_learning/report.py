@@ -52,6 +52,7 @@ def report_markdown(learned: LearnedStories) -> str:
         f"| precedence links (drawn, after transitive reduction) | {len(g.precedence)} |",
         f"| mutual exclusions | {len(g.exclusions)} |",
         f"| stories the graph allows (the clean corpus) | {len(g.kept)} |",
+        f"| stories kept without one telling the graph does not allow | {len(g.left_out)} |",
         f"| stories dropped | {len(g.dropped)} |",
         f"| stories joined at an uncertain outcome (in `stories.jsonl` after the kept ones) | "
         f"{len(g.joined)} |",
@@ -97,6 +98,11 @@ def report_markdown(learned: LearnedStories) -> str:
                   "stories: too few to learn an order or an exclusion from, so the graph "
                   "leaves them unconstrained, and they stay in their stories:", ""]
     lines += [f"- {_cell(node)}: {n} stories" for node, n in g.rare.items()] or ["- none"]
+    lines += ["", f"{len(g.left_out)} stories kept without one telling, which the graph "
+                  "does not allow with the rest (its sentences stay in their event, not in the "
+                  "clean corpus):", ""]
+    lines += [f"- story {o.story}: without {_cell(o.node)} (\"{_cell(o.text)}\"), which "
+              f"{o.reason.replace('tells ', 'told ', 1)}" for o in g.left_out] or ["- none"]
     lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
     lines += ["", "## Stories joined at an uncertain outcome", "",

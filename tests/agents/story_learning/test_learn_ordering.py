@@ -13,17 +13,20 @@ from sklearn.metrics import mutual_info_score
 
 from agents.stories import load_corpus, load_plot_graph
 from agents.stories.plot_graph import reachability
+from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.ordering import (
     _path,
     _successors,
     closure,
     learn_exclusions,
     learn_optional,
+    learn_plot_graph,
     learn_precedence,
     precedence_links,
     transitive_reduction,
 )
 from agents.story_learning.ordering_config import GROUNDED_ORDERING, OrderingConfig
+from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 
 
 def _exact_confidence(k: int, n: int) -> float:
@@ -256,3 +259,28 @@ def test_csgraph_finds_the_path_the_breadth_first_walk_found_on_the_shipped_grap
                 assert _path(successors, start, end) == _walked_path(successors, start, end)
                 compared += 1
     assert compared > 200
+
+
+def _clustering(stories: list[str]) -> EventClustering:
+    """Each story a string of one-letter events, each letter a sentence of its event."""
+    corpus = WrittenCorpus(tuple(
+        WrittenStory(str(i), tuple(Sentence(f"{i}.{j}", str(i), j, f"{e} happened.")
+                                   for j, e in enumerate(story, start=1)))
+        for i, story in enumerate(stories, start=1)), "test")
+    by_event: dict[str, list[Sentence]] = {}
+    for sentence in corpus.sentences():
+        by_event.setdefault(sentence.text[0], []).append(sentence)
+    return EventClustering(corpus, tuple(LearnedEvent(e, tuple(s)) for e, s in
+                                         sorted(by_event.items())), ())
+
+
+def test_a_story_is_kept_without_the_one_telling_against_the_learned_order():
+    graph = learn_plot_graph(_clustering(["ABC"] * 6 + ["ACB", "CBA"]))
+    assert ("A", "B") in graph.order and ("B", "C") in graph.order
+    kept = {k.story: k.nodes for k in graph.kept}
+    assert kept["7"] == ("A", "C")  # B, told after C against the order, left out
+    [out] = graph.left_out
+    assert (out.story, out.node, out.text) == ("7", "B", "B happened.")
+    assert "against the learned order" in out.reason
+    # no one telling left out makes "C B A" respect the order: the story is dropped
+    assert [d.story for d in graph.dropped] == ["8"]
