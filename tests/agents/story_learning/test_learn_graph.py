@@ -54,20 +54,29 @@ def test_the_written_graph_enumerates_the_clean_corpus(shipped, tmp_path):
     assert not reread.is_legal(tuple(reversed(first)))
 
 
-def test_misordered_and_exclusive_stories_are_dropped_with_their_reason():
+def test_a_story_one_telling_breaks_is_kept_without_it_and_others_are_dropped():
     # Steal is told with Pay in 1 of its 11 stories: at most exclusion_together (0.1).
     good = [_story("Leave", "Bank", "Pay", "Home")] * 14 + [_story("Leave", "Bank", "Steal",
                                                                    "Home")] * 10
     misordered = _story("Leave", "Home", "Bank", "Pay")
     both = _story("Leave", "Bank", "Pay", "Steal", "Home")
-    graph = learn_plot_graph(clustering_of_corpus([*good, misordered, both]))
+    reversed_ = _story("Home", "Pay", "Bank", "Leave")
+    graph = learn_plot_graph(clustering_of_corpus([*good, misordered, both, reversed_]))
     assert {frozenset(("Pay", "Steal"))} == {ex.events for ex in graph.exclusions}
+    # one telling against the order or an exclusion: the story is kept without it
+    left_out = {o.story: (o.node, o.reason) for o in graph.left_out}
+    assert left_out == {
+        "25": ("Home", "tells 'Home' before 'Bank', against the learned order 'Bank' -> 'Home'"),
+        "26": ("Steal", "tells both 'Pay' and 'Steal', which exclude each other"),
+    }
+    kept = {k.story: k.nodes for k in graph.kept}
+    assert kept["25"] == ("Leave", "Bank", "Pay") and kept["26"] == ("Leave", "Bank", "Pay",
+                                                                      "Home")
+    # no one telling left out makes the reversed story respect the order
     dropped = {d.story: d.reason for d in graph.dropped}
     assert dropped == {
-        "25": "tells 'Home' before 'Bank', against the learned order 'Bank' -> 'Home'",
-        "26": "tells both 'Pay' and 'Steal', which exclude each other",
-    }
-    assert len(graph.kept) == 24
+        "27": "tells 'Home' before 'Pay', against the learned order 'Pay' -> 'Home'"}
+    assert len(graph.kept) == 26
 
 
 def test_consecutive_sentences_of_one_event_are_one_telling():
