@@ -195,6 +195,8 @@ class WorkbenchService:
             "warnings": learned.warnings,
             "dropped": [{"story": d.story, "reason": d.reason}
                         for d in getattr(graph, "dropped", ())],
+            "left_out": [{"story": o.story, "event": o.node, "text": o.text,
+                          "reason": o.reason} for o in getattr(graph, "left_out", ())],
             "joined": [j.story for j in getattr(graph, "joined", ())],
             "removed_events": learned.removed_events,
             "agent": [b.to_dict(view=replays) for b in behaviour],

@@ -54,7 +54,8 @@ def test_a_restaurant_project_learns_judges_trains_and_publishes_in_its_world(re
                              "hand_made": False}
     learned = view["learned"]
     assert [c["acceptable"] for c in learned["agent"]] == [True] * 3
-    assert learned["dropped"] and all(d["reason"] for d in learned["dropped"])
+    assert all(d["reason"] for d in learned["dropped"])
+    assert learned["left_out"] and all(o["reason"] and o["text"] for o in learned["left_out"])
     margins = [m["margin"] for m in learned["mapping"]]
     assert margins == sorted(margins) and margins[0] < 1.0  # the least sure first
     options = app.extensions["workbench"].options(project)
@@ -68,6 +69,8 @@ def test_a_restaurant_project_learns_judges_trains_and_publishes_in_its_world(re
     stories = client.get(f"/researcher/workbench/p/{project}/stories").get_data(as_text=True)
     assert 'id="world" data-world="restaurant.toml">Restaurant World' in stories
     assert all(str(escape(d["reason"])) in stories for d in learned["dropped"])
+    assert all(str(escape(o["reason"])) in stories and str(escape(o["text"])) in stories
+               for o in learned["left_out"])
     agent = client.get(f"/researcher/workbench/p/{project}/agent").get_data(as_text=True)
     assert "Restaurant World has no hand-made corpus" in agent
 
