@@ -41,6 +41,7 @@ from agents.story_learning.learned_graph import (
     KeptStory,
     LearnedPlotGraph,
     LeftOut,
+    Telling,
     graph_nodes,
     tellings_of,
 )
@@ -297,8 +298,8 @@ def _story_verdict(nodes: Sequence[str], order: frozenset[tuple[str, str]],
     return ""
 
 
-def _left_out(told: Sequence, rare, order: frozenset[tuple[str, str]],
-              excluded: set[frozenset[str]]) -> int | None:
+def _left_out(told: Sequence[Telling], rare: Mapping[str, int],
+              order: frozenset[tuple[str, str]], excluded: set[frozenset[str]]) -> int | None:
     """The index of the one telling of a story the graph does not allow whose leaving out
     makes the rest allowed, the one against most of the order and exclusions first (then the
     later); None when no one telling does. Rare nodes constrain nothing and are never left

@@ -101,8 +101,8 @@ def report_markdown(learned: LearnedStories) -> str:
     lines += ["", f"{len(g.left_out)} stories kept without one telling, which the graph "
                   "does not allow with the rest (its sentences stay in their event, not in the "
                   "clean corpus):", ""]
-    lines += [f"- story {o.story}: without {_cell(o.node)} (\"{_cell(o.text)}\"), which "
-              f"{o.reason.replace('tells ', 'told ', 1)}" for o in g.left_out] or ["- none"]
+    lines += [f"- story {o.story}: without {_cell(o.node)} (\"{_cell(o.text)}\"); with it, "
+              f"the story {o.reason}" for o in g.left_out] or ["- none"]
     lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
     lines += ["", "## Stories joined at an uncertain outcome", "",
