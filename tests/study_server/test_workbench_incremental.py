@@ -201,8 +201,8 @@ def typed(path: Path) -> str:
 def test_the_workbench_learns_what_stories_learn_writes(resources, tmp_path, corpus, world):
     """The same stories give the workbench what ``quixote stories learn --world`` writes:
     its events.json, mapping.toml and stories.jsonl (the events grounded in the world's
-    sentences and refined, the stories the world cannot act out dropped, the joined endings),
-    its warnings, and the mapping in effect is the written one; the Mapping page's margins
+    sentences and refined, the stories kept without one telling, the ones the world cannot
+    act out dropped, the joined endings), its warnings, and the mapping in effect is the written one; the Mapping page's margins
     are the grounding's."""
     from agents.mapping import load_mapping
 
@@ -221,7 +221,7 @@ def test_the_workbench_learns_what_stories_learn_writes(resources, tmp_path, cor
     assert learned.proposed.to_toml() == (learned_folder / "mapping.toml").read_text("utf-8")
     assert learned.graph.clean_corpus_jsonl() == (learned_folder / "stories.jsonl").read_text(
         "utf-8")
-    assert learned.graph.joined or learned.graph.dropped
+    assert learned.graph.joined or learned.graph.dropped or learned.graph.left_out
     written = load_mapping(learned_folder / "mapping.toml", learned.world.world)
     assert {e: [(t.trigger, t.weight) for t in ts] for e, ts in learned.mapping.triggers.items()
             } == {e: [(t.trigger, t.weight) for t in ts] for e, ts in written.triggers.items()}
