@@ -25,6 +25,7 @@ import re
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -215,10 +216,17 @@ def neutral_person(text: str, names: frozenset[str] = frozenset()) -> str:
     people (:func:`person_names`), made ``someone`` too ("Ada's" ``the``)."""
     text = _POSSESSIVES.sub("the", text)
     if names:
-        name = "|".join(map(re.escape, sorted(names)))
-        text = re.sub(rf"\b(?:{name})['\u2019]s\b", "the", text)
-        text = re.sub(rf"\b(?:{name})\b", "someone", text)
+        possessive, name = _name_patterns(names)
+        text = name.sub("someone", possessive.sub("the", text))
     return _PERSONS.sub("someone", text)
+
+
+@lru_cache(maxsize=8)
+def _name_patterns(names: frozenset[str]) -> tuple[re.Pattern, re.Pattern]:
+    """(a name's possessive, a name) of ``names``, compiled once per corpus: every sentence
+    of it is made neutral with them."""
+    name = "|".join(map(re.escape, sorted(names)))
+    return re.compile(rf"\b(?:{name})['\u2019]s\b"), re.compile(rf"\b(?:{name})\b")
 
 
 _WORD = re.compile(r"[^\W\d_]+(?:['\u2019-](?!s\b)[^\W\d_]+)*")

@@ -499,10 +499,11 @@ class Workbench:
         if world is None:
             return events, None
         try:
-            nlp = getattr(parser if parser is not None else self.resources.parser(), "nlp",
-                          None)
+            parsing = parser if parser is not None else self.resources.parser()
+            # the docs the clustering's parse kept: each text parsed once, as the CLI does
             return grounded_clustering(events, encoder, world.words, world.needs,
-                                       refine=known is None, nlp=nlp)
+                                       refine=known is None, nlp=getattr(parsing, "nlp", None),
+                                       parsed=getattr(parsing, "docs", None))
         except ValueError as error:  # a world file without sentences
             raise StoryError(str(error), None) from None
 
