@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 
 from agents.mapping import OUTCOME_FAILURE, parse_action_label
-from agents.rules import pharmacy_world
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.grounding import (
     NOTHING,
@@ -22,10 +21,8 @@ from agents.story_learning.grounding import (
     refine_events,
     sentence_votes,
 )
-from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.world_file import load_world
-from agents.world_tables import compile_world
 
 
 def _corpus(stories: list[list[str]]) -> WrittenCorpus:
@@ -123,11 +120,6 @@ def test_an_outcome_is_told_only_with_its_action(encoder, words):
     assert "Get examined" not in proposed.untold
     assert "examination fails" not in proposed.untold
     assert "examination succeeds" in proposed.untold
-
-
-@pytest.fixture(scope="module")
-def needs():
-    return WorldNeeds(compile_world(pharmacy_world()))
 
 
 def test_a_bare_sentence_says_one_thing_beyond_who_does_it():

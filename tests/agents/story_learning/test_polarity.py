@@ -6,19 +6,15 @@ from __future__ import annotations
 
 import pytest
 
-from agents.rules import pharmacy_world
 from agents.story_learning import grounding
 from agents.story_learning.grounding import sentence_votes
-from agents.story_learning.parsing import load_parser
 from agents.story_learning.polarity import denials, denies
-from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
-from agents.world_tables import compile_world
 
 
 @pytest.fixture(scope="module")
-def nlp():
-    return load_parser("spacy").nlp
+def nlp(spacy_parser):
+    return spacy_parser.nlp
 
 
 DENY = ["He won't prescribe painkillers.", "She would not write him a prescription.",
@@ -43,11 +39,10 @@ def _corpus(last: list[str]) -> WrittenCorpus:
         for i, text in enumerate(last, start=1)), "test")
 
 
-def test_a_denial_is_read_nearer_the_world_s_denials(encoder, words, nlp, monkeypatch):
+def test_a_denial_is_read_nearer_the_world_s_denials(encoder, words, needs, nlp, monkeypatch):
     """Each world sentence of the other polarity is POLARITY_PENALTY less near: a prescription
     given ("examination succeeds": none of its sentences denies) is that much less near a
     sentence that denies, and no less near one that does not."""
-    needs = WorldNeeds(compile_world(pharmacy_world()))
     corpus = _corpus(["He won't prescribe painkillers.", "She wrote me a prescription."])
     sentences = list(corpus.sentences())
     read = sentence_votes(sentences, encoder, words, needs, nlp)

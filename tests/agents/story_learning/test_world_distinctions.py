@@ -10,7 +10,6 @@ import pytest
 
 from agents.story_learning.events import DiscardedSentence, EventClustering, LearnedEvent
 from agents.story_learning.grounding import ground_events, refine_events, sentence_votes
-from agents.story_learning.parsing import load_parser
 from agents.story_learning.pipeline import learn_stories
 from agents.story_learning.reading import read_stories_text
 from agents.story_learning.roles import find_roles, role_texts
@@ -19,8 +18,8 @@ from agents.world_tables import compile_world
 
 
 @pytest.fixture(scope="module")
-def parser():
-    return load_parser("spacy")
+def parser(spacy_parser):
+    return spacy_parser
 
 
 def _story(who: str, steps: list[str]) -> str:
