@@ -14,10 +14,11 @@ stories, for corpora where single stories should not count.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 
-__all__ = ["TrajectoryTree", "check_min_support", "event_importance", "skipped_events"]
+__all__ = ["TrajectoryTree", "check_min_support", "event_importance", "skipped_events",
+           "told_events"]
 
 ROOT = 0
 
@@ -32,6 +33,17 @@ def event_importance(stories: Iterable[Sequence[str]]) -> dict[str, float]:
         for event in set(story):
             counts[event] = counts.get(event, 0) + 1
     return {event: counts[event] / len(stories) for event in sorted(counts)}
+
+
+def told_events(events: Iterable[str], removed: Collection[str] = ()) -> list[str]:
+    """A story's events as a tree without the ``removed`` ones tells them
+    (:meth:`TrajectoryTree.without_event`): those left out, and an event then told again
+    straight after itself told once."""
+    told: list[str] = []
+    for event in events:
+        if event not in removed and (not told or told[-1] != event):
+            told.append(event)
+    return told
 
 
 def skipped_events(stories: Iterable[Sequence[str]]) -> frozenset[str]:
@@ -145,9 +157,12 @@ class TrajectoryTree:
         """The tree with every node of ``event`` removed (paper 6.1).
 
         A removed node's children join its parent; siblings that then share an event merge,
-        recursively. Importance stays that of the original corpus.
+        recursively, and so does a child that then tells its parent's event (a story's
+        "left home", an unmatched "said Joe", "left home" again tells leaving home once: two
+        nodes would pay an agent for going out, in and out again). Importance stays that of
+        the original corpus.
         """
-        return self._rebuilt(lambda node: self.events[node] == event)
+        return self._rebuilt(lambda node: self.events[node] == event, join_repeats=True)
 
     def without_node(self, node: int) -> TrajectoryTree:
         """The tree with one node removed, its children joined to its parent and merged."""
@@ -191,26 +206,30 @@ class TrajectoryTree:
                 tree.support[kept[node]] = self.support[node]
         return tree
 
-    def _rebuilt(self, removed) -> TrajectoryTree:
+    def _rebuilt(self, removed, join_repeats: bool = False) -> TrajectoryTree:
         # Re-inserting every root-to-leaf path without the removed nodes joins children to
-        # their grandparent and merges same-event siblings at every depth in one pass.
+        # their grandparent and merges same-event siblings at every depth in one pass; with
+        # ``join_repeats``, a node that tells its new parent's event joins the parent.
         # (parent, event) -> child, looked up for each node of each path.
         tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
         child: dict[tuple[int, str | None], int] = {}
         for path in self.node_paths():
             node = ROOT
             for n in path:
-                if removed(n):
+                if removed(n) or (join_repeats and node != ROOT
+                                  and tree.events[node] == self.events[n]):
                     continue
                 key = (node, self.events[n])
                 if key not in child:
                     child[key] = tree.add_child(node, self.events[n])
                 node = child[key]
-        # Merged siblings add their supports; a removed node's stories stay with its parent.
+        # Merged siblings add their supports; a removed node's stories stay with its parent,
+        # as do those of a node that joined its parent (they passed through the parent).
         image = {ROOT: ROOT}
         for n in range(1, len(self.events)):
             parent = image[self.parents[n]]
-            if removed(n):
+            if removed(n) or (join_repeats and parent != ROOT
+                              and tree.events[parent] == self.events[n]):
                 image[n] = parent
                 continue
             image[n] = child[parent, self.events[n]]

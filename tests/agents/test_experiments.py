@@ -27,7 +27,7 @@ from agents.experiments.missing import (
 )
 from agents.mapping import OUTCOME_SUCCESS, load_mapping
 from agents.numerics import DECIMALS
-from agents.tree import TrajectoryTree
+from agents.tree import TrajectoryTree, told_events
 from agents.word_vectors import LexicalVectors, tokenize
 
 stories = st.lists(st.lists(st.sampled_from("ABCDE"), min_size=1, max_size=6),
@@ -44,8 +44,9 @@ def test_removing_an_event_relinks_and_merges(corpus, event):
     tree = TrajectoryTree.from_stories(corpus)
     pruned = tree.without_event(event)
     assert event not in pruned.events
-    # Every root-to-node path is an original path with the event taken out, and vice versa.
-    expected = {tuple(e for e in path if e != event) for path in node_paths_as_events(tree)}
+    # Every root-to-node path is an original path with the event taken out (an event then
+    # told twice in a row told once), and vice versa.
+    expected = {tuple(told_events(path, {event})) for path in node_paths_as_events(tree)}
     assert node_paths_as_events(pruned) == expected - {()}
     # Siblings never share an event (merged), and importance stays the corpus's.
     for children in pruned.children:
