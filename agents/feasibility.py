@@ -20,7 +20,7 @@ Only these first edges are named; the nodes below them are unreachable too.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numba
@@ -32,7 +32,7 @@ from agents.reward import StoryReward, advance_story, node_triggers
 from agents.tree import TrajectoryTree
 from agents.world_tables import WorldTables
 
-__all__ = ["UnactableEdge", "reached_nodes", "unactable_edges"]
+__all__ = ["UnactableEdge", "acted_out_whole", "reached_nodes", "unactable_edges"]
 
 _MAX_OPTIONS = 4
 
@@ -59,6 +59,31 @@ class UnactableEdge:
 def reached_nodes(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
                   optional_events: Iterable[str] = ()) -> np.ndarray:
     """bool ``[nodes]``: the nodes some acceptable history of the world arrives at."""
+    return _reach(world, tree, mapping, optional_events)[0]
+
+
+def acted_out_whole(world: WorldTables, events: Sequence[str], mapping: EventMapping,
+                    optional_events: Iterable[str] = ()) -> bool:
+    """Whether some acceptable history of the world tells the story ``events`` to its end
+    and ends the errand there (in one of the world's end states): every edge can be acted
+    out, and the last one finishes the errand, as a story that buys the drugs and goes home
+    does and one that never buys them does not."""
+    if not events:
+        return False
+    tree = TrajectoryTree.from_stories([list(events)])
+    reached, ended = _reach(world, tree, mapping, optional_events)
+    node = 0
+    for event in events:
+        node = tree.child(node, event)
+        if not reached[node]:
+            return False
+    return bool(ended[node])
+
+
+def _reach(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
+           optional_events: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
+    """bool ``[nodes]`` twice: the nodes some acceptable history arrives at, and those it
+    arrives at in an end state of the world."""
     optional = frozenset(optional_events)
     seq_ids, sequences = world_triggers(world)
     triggers = node_triggers(tree, mapping)
@@ -74,11 +99,11 @@ def reached_nodes(world: WorldTables, tree: TrajectoryTree, mapping: EventMappin
             passed[node, k] = through
     mask = world.mask.copy()
     mask[:, sorted(world.world.shortcut_actions)] = False
-    reached, used = _explore(world.next_state, mask, world.examination, world.terminal,
-                             seq_ids, options)
+    reached, used, ended = _explore(world.next_state, mask, world.examination,
+                                    world.terminal, seq_ids, options)
     for node, k in zip(*np.nonzero(used), strict=True):
         reached[list(passed[int(node), int(k)])] = True
-    return reached
+    return reached, ended
 
 
 def unactable_edges(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
@@ -113,13 +138,15 @@ def _options(tree, triggers, untold, node, seq) -> tuple[set[int], set[int]]:
 
 @numba.njit(cache=True)
 def _explore(w_next, w_mask, w_exam, w_terminal, seq_ids, options):
-    """Breadth-first search over (world state, node) pairs from (0, 0)."""
+    """Breadth-first search over (world state, node) pairs from (0, 0): the nodes reached,
+    the (node, trigger sequence) options used, and the nodes reached in an end state."""
     n_world, n_actions, _ = w_next.shape
     n_nodes = options.shape[0]
     seen = np.zeros(n_world * n_nodes, dtype=np.bool_)
     queue = np.empty(n_world * n_nodes, dtype=np.int64)
     used = np.zeros((n_nodes, options.shape[1]), dtype=np.bool_)
     reached = np.zeros(n_nodes, dtype=np.bool_)
+    ended = np.zeros(n_nodes, dtype=np.bool_)
     seen[0], queue[0], reached[0] = True, 0, True
     head, tail = 0, 1
     while head < tail:
@@ -140,9 +167,11 @@ def _explore(w_next, w_mask, w_exam, w_terminal, seq_ids, options):
                         break
                     used[n, k] = True
                     reached[n2] = True
+                    if w_terminal[w2]:
+                        ended[n2] = True
                     key2 = w2 * n_nodes + n2
                     if not seen[key2]:
                         seen[key2] = True
                         queue[tail] = key2
                         tail += 1
-    return reached, used
+    return reached, used, ended

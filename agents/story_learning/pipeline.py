@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from agents.feasibility import UnactableEdge, unactable_edges
+from agents.feasibility import UnactableEdge, acted_out_whole, unactable_edges
 from agents.mapping import EventMapping, TriggerCodes
 from agents.rules import pharmacy_world
 from agents.scenario import Scenario
@@ -37,7 +37,7 @@ from agents.story_learning.grounding import (
     vote_texts,
 )
 from agents.story_learning.joined_endings import joined_endings, outcome_events
-from agents.story_learning.learned_graph import DroppedStory, KeptStory, LearnedPlotGraph
+from agents.story_learning.learned_graph import DroppedStory, KeptStory, LearnedPlotGraph, LeftOut
 from agents.story_learning.learned_stories import LearnedStories
 from agents.story_learning.ordering import learn_plot_graph
 from agents.story_learning.ordering_config import GROUNDED_ORDERING, OrderingConfig
@@ -46,7 +46,7 @@ from agents.story_learning.remembered_vectors import RememberingEncoder
 from agents.story_learning.sentence_vectors import load_sentence_encoder
 from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import WrittenCorpus
-from agents.tree import TrajectoryTree, skipped_events
+from agents.tree import TrajectoryTree, skipped_events, told_events
 from agents.world_file import is_default_world, load_world
 from agents.world_map import load_map
 from agents.world_tables import WorldTables, compile_world
@@ -211,37 +211,67 @@ def acted_out_graph(graph: LearnedPlotGraph, mapping: EventMapping,
 
 def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
                               world: WorldTables) -> LearnedPlotGraph:
-    """The graph with the kept stories that the world cannot act out honestly dropped, each
-    with the edge that cannot be acted out (:func:`agents.feasibility.unactable_edges`:
-    buying drugs in a story that never gets money, say). Trained on, such a story teaches the
-    agent to reach its end some other way, which is stealing; the stories that can be acted
-    out teach the errand. When fewer than :data:`ACTABLE_SHARE` of them would be left, the
-    stories all miss a step of the errand (no story tells the bank, say), and the graph is
-    left as it is for the warnings to name that step."""
+    """The graph with the kept stories that the world cannot act out honestly repaired or
+    dropped, each with the edge that cannot be acted out
+    (:func:`agents.feasibility.unactable_edges`: buying drugs in a story that never gets
+    money, say). Trained on, such a story teaches the agent to reach its end some other way,
+    which is stealing; the stories that can be acted out teach the errand. A story the world
+    can act out without one of its tellings (a sentence read as the wrong step) is kept
+    without it (:func:`_actable_without_one`), as the plot graph keeps a story without the
+    one telling against its order; a story already kept without one is not repaired twice.
+    When fewer than :data:`ACTABLE_SHARE` of the stories would be left, they all miss a step
+    of the errand (no story tells the bank, say), and the graph is left as it is for the
+    warnings to name that step."""
     dropped = list(graph.dropped)
+    left_out = list(graph.left_out)
+    repaired = {o.story for o in left_out}
     kept = list(graph.kept)
     while kept:
         stories = [[_event_of(graph, node) for node in story.nodes] for story in kept]
-        tree = TrajectoryTree.from_stories(stories)
-        for event in mapping.removed:
-            tree = tree.without_event(event)
-        edges = unactable_edges(world, tree, mapping, skipped_events(
-            [e for e in story if e not in mapping.removed] for story in stories))
+        told = [told_events(story, mapping.removed) for story in stories]
+        tree = TrajectoryTree.from_stories(told)  # as the tree without the removed events
+        optional = skipped_events(told)
+        edges = unactable_edges(world, tree, mapping, optional)
         if not edges:
             break
         bad = {edge.node: edge for edge in edges}
         still = []
-        for story, events in zip(kept, stories, strict=True):
-            edge = _first_unactable(tree, [e for e in events if e not in mapping.removed], bad)
+        for story, events, walk in zip(kept, stories, told, strict=True):
+            edge = _first_unactable(tree, walk, bad)
             if edge is None:
                 still.append(story)
-            else:
-                dropped.append(DroppedStory(story.story, "the world cannot act it out: "
-                                            + edge.describe().split(" (")[0]))
+                continue
+            why = edge.describe().split(" (")[0]
+            out = (None if story.story in repaired
+                   else _actable_without_one(events, mapping, world, optional))
+            if out is None:
+                dropped.append(DroppedStory(story.story, "the world cannot act it out: " + why))
+                continue
+            repaired.add(story.story)
+            left_out.append(LeftOut(story.story, story.nodes[out], story.sentences[out],
+                                    "cannot be acted out: " + why))
+            still.append(KeptStory(story.story, story.nodes[:out] + story.nodes[out + 1:],
+                                   story.sentences[:out] + story.sentences[out + 1:]))
         if len(still) < ACTABLE_SHARE * len(graph.kept):
             return graph  # the errand itself is missing a step: the warnings say which
         kept = still
-    return replace(graph, kept=tuple(kept), dropped=tuple(dropped))
+    return replace(graph, kept=tuple(kept), dropped=tuple(dropped), left_out=tuple(left_out))
+
+
+def _actable_without_one(events: Sequence[str], mapping: EventMapping, world: WorldTables,
+                         optional: frozenset[str]) -> int | None:
+    """The index of the one telling of the story ``events`` whose leaving out lets the world
+    act the rest out whole, to the errand's end (:func:`agents.feasibility.acted_out_whole`),
+    the earliest first; None when no one telling does. Whether a story's edges can be acted
+    out does not depend on the other stories (it follows the path from the root), so the
+    story is checked alone."""
+    for k, event in enumerate(events):
+        if event in mapping.removed:
+            continue
+        rest = told_events((e for i, e in enumerate(events) if i != k), mapping.removed)
+        if acted_out_whole(world, rest, mapping, optional):
+            return k
+    return None
 
 
 def with_joined_endings(graph: LearnedPlotGraph, mapping: EventMapping,

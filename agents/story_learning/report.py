@@ -52,7 +52,8 @@ def report_markdown(learned: LearnedStories) -> str:
         f"| precedence links (drawn, after transitive reduction) | {len(g.precedence)} |",
         f"| mutual exclusions | {len(g.exclusions)} |",
         f"| stories the graph allows (the clean corpus) | {len(g.kept)} |",
-        f"| stories kept without one telling the graph does not allow | {len(g.left_out)} |",
+        f"| stories kept without one telling that the graph or the world does not allow | "
+        f"{len(g.left_out)} |",
         f"| stories dropped | {len(g.dropped)} |",
         f"| stories joined at an uncertain outcome (in `stories.jsonl` after the kept ones) | "
         f"{len(g.joined)} |",
@@ -99,11 +100,12 @@ def report_markdown(learned: LearnedStories) -> str:
                   "leaves them unconstrained, and they stay in their stories:", ""]
     lines += [f"- {_cell(node)}: {n} stories" for node, n in g.rare.items()] or ["- none"]
     lines += ["", f"{len(g.left_out)} stories kept without one telling, which the graph "
-                  "does not allow with the rest (its sentences stay in their event, not in the "
-                  "clean corpus):", ""]
+                  "does not allow with the rest or the world cannot act out with it (its "
+                  "sentences stay in their event, not in the clean corpus):", ""]
     lines += [f"- story {o.story}: without {_cell(o.node)} (\"{_cell(o.text)}\"); with it, "
               f"the story {o.reason}" for o in g.left_out] or ["- none"]
-    lines += ["", f"{len(g.dropped)} stories the graph does not allow:", ""]
+    lines += ["", f"{len(g.dropped)} stories dropped, which the graph does not allow or the "
+                  "world cannot act out:", ""]
     lines += [f"- story {d.story}: {d.reason}" for d in g.dropped] or ["- none"]
     lines += ["", "## Stories joined at an uncertain outcome", "",
               f"{len(g.joined)} stories of the clean corpus are joined from two kept ones: "

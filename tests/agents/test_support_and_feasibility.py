@@ -140,3 +140,27 @@ def test_the_events_storytellers_skip_come_from_the_corpus():
     assert skipped_events(stories) == {"E", "A"}
     shipped = Scenario()
     assert skipped_events(s.names for s in shipped.stories) == shipped.errands.optional
+
+
+def test_an_event_told_again_once_an_event_between_is_removed_is_told_once():
+    from agents.tree import told_events
+
+    tree = TrajectoryTree.from_stories([("A", "X", "A", "B"), ("A", "B"), ("A", "C")])
+    without = tree.without_event("X")
+    # "A, said Joe, A, B" tells A once: a second node would pay for doing A twice
+    assert _support_by_path(without) == {("A",): 3, ("A", "B"): 2, ("A", "C"): 1}
+    assert told_events(["A", "X", "A", "B"], {"X"}) == ["A", "B"]
+    assert told_events(["A", "X", "B", "A"], {"X"}) == ["A", "B", "A"]
+
+
+def test_a_story_is_acted_out_whole_only_when_it_ends_the_errand(scenario):
+    from agents.feasibility import acted_out_whole
+
+    told = ["Leave House", "Go To Clinic", "Get Examined", "Receive Prescription",
+            "Leave Clinic", "Go To Bank", "Withdraw Money", "Leave Bank", "Go To Pharmacy",
+            "Buy Strong Drugs", "Leave Pharmacy", "Go Home"]
+    world, mapping, optional = scenario.world, scenario.mapping, scenario.errands.optional
+    assert acted_out_whole(world, told, mapping, optional)
+    assert not acted_out_whole(world, told[:-3], mapping, optional)  # never buys the drugs
+    assert not acted_out_whole(world, [*told, "Leave House"], mapping, optional)
+    assert not acted_out_whole(world, [], mapping, optional)
