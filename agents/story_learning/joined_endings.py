@@ -8,9 +8,11 @@ and the shortest way to the goal is a shortcut (stealing the drugs). Another wri
 told, after the same action, the other outcome and what they did then. :func:`joined_endings`
 joins the two: the beginning up to the action, and the other story's ending from its outcome
 on. Only where no story goes on from that beginning with the other outcome, or without
-telling the outcome at all, and only endings told after the same event; whether the world
-can act the joined story out honestly is for :mod:`agents.feasibility` to say, as for a
-written one. Every event of a joined story keeps the sentence its writer wrote.
+telling the outcome at all, and only endings told after the same event. An ending that tells
+again a step (not an outcome) its beginning told, one no written story tells twice (a second visit to the
+bank, by a writer who had not been there yet), is joined without it. Whether the world can
+act the joined story out honestly is for :mod:`agents.feasibility` to say, as for a written
+one. Every event of a joined story keeps the sentence its writer wrote.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ class JoinedStory:
     """How many events of the beginning it keeps (up to the uncertain action)."""
     ending_from: int
     """Where in the ending story its part starts (the outcome event)."""
+    ending_kept: tuple[int, ...]
+    """The places in the ending story of the events it tells: from ``ending_from`` on,
+    without the steps (not outcomes) the beginning told that no story tells twice."""
     events: tuple[str, ...]
 
 
@@ -60,6 +65,7 @@ def joined_endings(stories: Sequence[Sequence[str]],
     """The joined stories of ``stories`` (sequences of event names), none equal to a told
     one or to another joined one, in the order of their beginnings."""
     stories = [tuple(s) for s in stories]
+    told_twice = {e for story in stories for e in story if story.count(e) > 1}
     told_next: dict[tuple[str, ...], set[str]] = {}
     endings: dict[tuple[str, str], list[tuple[int, int]]] = {}
     for t, story in enumerate(stories):
@@ -81,8 +87,11 @@ def joined_endings(stories: Sequence[Sequence[str]],
                 continue  # told here: the other outcome, or going on without telling it
             other = (outcome[0], 1 - outcome[1])
             for t, j in endings.get((beginning[-1], other), ()):
-                events = beginning + stories[t][j:]
+                kept = tuple(k for k in range(j, len(stories[t]))
+                             if stories[t][k] in told_twice or stories[t][k] in outcome_of
+                             or stories[t][k] not in beginning)
+                events = beginning + tuple(stories[t][k] for k in kept)
                 if events not in seen:
                     seen.add(events)
-                    joined.append(JoinedStory(s, t, i, j, events))
+                    joined.append(JoinedStory(s, t, i, j, kept, events))
     return joined

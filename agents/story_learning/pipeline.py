@@ -297,7 +297,7 @@ def with_joined_endings(graph: LearnedPlotGraph, mapping: EventMapping,
         joined = actable
     stories = []
     for j in joined:
-        parts = told[j.beginning][:j.joined_after] + told[j.ending][j.ending_from:]
+        parts = told[j.beginning][:j.joined_after] + [told[j.ending][k] for k in j.ending_kept]
         stories.append(KeptStory(f"{graph.kept[j.beginning].story} + "
                                  f"{graph.kept[j.ending].story}",
                                  tuple(n for n, _ in parts), tuple(t for _, t in parts)))

@@ -24,14 +24,20 @@ def test_a_beginning_that_met_one_outcome_gets_the_endings_told_after_the_other(
     ]
     joined = joined_endings(stories, OUTCOME)
     made = {j.events for j in joined}
-    # story 0's beginning, refused: the two endings told after a refusal
-    assert ("out", "clinic", "exam", "no", "clinic", "exam", "yes", "home") in made
+    # story 0's beginning, refused: the two endings told after a refusal, the second without
+    # going to the clinic again, which no story tells twice
+    assert ("out", "clinic", "exam", "no", "exam", "yes", "home") in made
     assert ("out", "clinic", "exam", "no", "pharmacy", "home") in made
     # story 1's second examination, refused, and story 2's, given a prescription
     assert ("out", "office", "exam", "no", "clinic", "exam", "no", "pharmacy", "home") in made
     assert ("out", "bank", "clinic", "exam", "yes", "pharmacy", "home") in made
     for j in joined:  # each is the beginning up to the action, then the other's ending
-        assert j.events == stories[j.beginning][:j.joined_after] + stories[j.ending][j.ending_from:]
+        ending = stories[j.ending]
+        assert j.events == stories[j.beginning][:j.joined_after] + tuple(
+            ending[k] for k in j.ending_kept)
+        assert j.ending_kept == tuple(k for k in range(j.ending_from, len(ending))
+                                      if ending[k] in {"exam", "no"}
+                                      or ending[k] not in stories[j.beginning][:j.joined_after])
         assert OUTCOME[stories[j.ending][j.ending_from]] != OUTCOME[
             stories[j.beginning][j.joined_after]]
     assert not made & set(stories)
@@ -72,6 +78,12 @@ def learned_terse(tmp_path_factory):
     return out
 
 
+def _in_order(part, whole):
+    """Whether ``part`` is ``whole`` with some of its items left out."""
+    rest = iter(whole)
+    return all(item in rest for item in part)
+
+
 def test_the_joined_stories_are_in_the_clean_corpus_in_the_writers_sentences(learned_terse):
     lines = [json.loads(line) for line in
              (learned_terse / "stories.jsonl").read_text(encoding="utf-8").splitlines()]
@@ -84,7 +96,9 @@ def test_the_joined_stories_are_in_the_clean_corpus_in_the_writers_sentences(lea
         told = [tuple(pair) for pair in line["events"]]
         head, tail = ([tuple(pair) for pair in story["events"] if pair[0] not in removed]
                       for story in (first, second))
-        assert any(told[:k] == head[:k] and told[k:] == tail[len(tail) - len(told) + k:]
+        # the beginning's first k tellings, then the ending's from the outcome on, a step the
+        # beginning told left out where no story tells it twice
+        assert any(told[:k] == head[:k] and _in_order(told[k:], tail)
                    for k in range(1, len(told)))
     report = (learned_terse / "report.md").read_text(encoding="utf-8")
     assert f"| stories joined at an uncertain outcome (in `stories.jsonl` after the kept " \
