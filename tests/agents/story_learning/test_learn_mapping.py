@@ -14,22 +14,15 @@ from agents.mapping import (
     trigger_name,
 )
 from agents.rules import Action
-from agents.scenario import Scenario
 from agents.stories import load_corpus
 from agents.story_learning.action_matching import NEGATION_CUES, propose_mapping
 from agents.story_learning.agent_check import unpaid_preconditions
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.known_events import clustering_of_corpus
-from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence
 from agents.tree import TrajectoryTree
 from agents.word_vectors import GloveVectors
 from agents.world_map import Building
-
-
-@pytest.fixture(scope="module")
-def needs():
-    return WorldNeeds(Scenario().world)
 
 
 @pytest.fixture(scope="module")

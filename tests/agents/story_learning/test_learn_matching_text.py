@@ -11,7 +11,6 @@ from agents.action_labels import ActionLabel
 from agents.experiments.matching import similarity_matrix
 from agents.mapping import OUTCOME_FAILURE, action_trigger
 from agents.rules import Action
-from agents.scenario import Scenario
 from agents.story_learning.action_matching import (
     CONTEXT_MARK,
     MARGIN,
@@ -21,7 +20,6 @@ from agents.story_learning.action_matching import (
 )
 from agents.story_learning.events import LearnedEvent
 from agents.story_learning.parsing import load_parser
-from agents.story_learning.world_needs import WorldNeeds
 from agents.story_learning.written import Sentence
 from agents.word_vectors import GloveVectors
 from agents.world_map import Building
@@ -35,11 +33,6 @@ def parser():
 @pytest.fixture(scope="module")
 def vectors():
     return GloveVectors()
-
-
-@pytest.fixture(scope="module")
-def needs():
-    return WorldNeeds(Scenario().world)
 
 
 def _event(name: str, *texts: str) -> LearnedEvent:

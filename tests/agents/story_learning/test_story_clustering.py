@@ -71,11 +71,6 @@ GOLD_EVENTS = {
 
 
 @pytest.fixture(scope="session")
-def spacy_parser():
-    return load_parser("spacy")
-
-
-@pytest.fixture(scope="session")
 def errands():
     return read_stories_text(ERRANDS, "<errands>")
 

@@ -14,7 +14,7 @@ from scipy.spatial.distance import pdist, squareform
 from agents.story_learning.clustering import cluster_events, sentence_space
 from agents.story_learning.clustering_config import ClusteringConfig
 from agents.story_learning.linkage import average_linkage_labels
-from agents.story_learning.parsing import load_parser, parse_sentences
+from agents.story_learning.parsing import parse_sentences
 from agents.story_learning.reading import read_stories_text
 
 # Every story goes into the shop and comes out of it: both sentences share "shop", so
@@ -92,11 +92,6 @@ def test_bad_constraint_arguments():
         average_linkage_labels(np.zeros((2, 2)), 1.0, max_shared_stories=0.5)
     with pytest.raises(ValueError, match="min_shared_stories"):
         ClusteringConfig(min_shared_stories=0)
-
-
-@pytest.fixture(scope="module")
-def spacy_parser():
-    return load_parser("spacy")
 
 
 def test_going_in_and_out_are_two_events(spacy_parser):
