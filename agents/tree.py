@@ -162,7 +162,7 @@ class TrajectoryTree:
         nodes would pay an agent for going out, in and out again). Importance stays that of
         the original corpus.
         """
-        return self._rebuilt(lambda node: self.events[node] == event, join_repeats=True)
+        return self._rebuilt([e == event for e in self.events], join_repeats=True)
 
     def without_node(self, node: int) -> TrajectoryTree:
         """The tree with one node removed, its children joined to its parent and merged."""
@@ -181,7 +181,7 @@ class TrajectoryTree:
         if bad:
             raise ValueError(f"nodes {', '.join(map(str, bad))} are not nodes of this tree "
                              f"(1-{self.n_nodes})")
-        return self._rebuilt(lambda n: n in nodes)
+        return self._rebuilt([n in nodes for n in range(len(self.events))])
 
     def pruned(self, min_support: int) -> TrajectoryTree:
         """The tree without the branches told by fewer than ``min_support`` stories.
@@ -206,35 +206,44 @@ class TrajectoryTree:
                 tree.support[kept[node]] = self.support[node]
         return tree
 
-    def _rebuilt(self, removed, join_repeats: bool = False) -> TrajectoryTree:
-        # Re-inserting every root-to-leaf path without the removed nodes joins children to
-        # their grandparent and merges same-event siblings at every depth in one pass; with
-        # ``join_repeats``, a node that tells its new parent's event joins the parent.
-        # (parent, event) -> child, looked up for each node of each path.
-        tree = TrajectoryTree(importance=dict(self.importance), support=[self.support[ROOT]])
+    def _rebuilt(self, removed: Sequence[bool], join_repeats: bool = False) -> TrajectoryTree:
+        """The tree without the nodes ``n`` where ``removed[n]``, their children joined to
+        their parent and same-event siblings merged; with ``join_repeats``, a node that then
+        tells its parent's event joins the parent too."""
+        # As re-inserting every root-to-leaf path (in tree order) without the removed nodes:
+        # children join their grandparent and same-event siblings merge at every depth. A
+        # path reaches a node's image from its parent's, whichever path it is, and the first
+        # path through a node is met in pre-order: so each node is visited once, in
+        # pre-order, and its image made when its (parent's image, event) is new.
+        events, parents, children, support = (self.events, self.parents, self.children,
+                                              self.support)
+        new_events: list[str | None] = [None]
+        new_parents = [-1]
+        new_children: list[list[int]] = [[]]
+        new_support = [support[ROOT]]
         child: dict[tuple[int, str | None], int] = {}
-        for path in self.node_paths():
-            node = ROOT
-            for n in path:
-                if removed(n) or (join_repeats and node != ROOT
-                                  and tree.events[node] == self.events[n]):
-                    continue
-                key = (node, self.events[n])
-                if key not in child:
-                    child[key] = tree.add_child(node, self.events[n])
-                node = child[key]
-        # Merged siblings add their supports; a removed node's stories stay with its parent,
-        # as do those of a node that joined its parent (they passed through the parent).
-        image = {ROOT: ROOT}
-        for n in range(1, len(self.events)):
-            parent = image[self.parents[n]]
-            if removed(n) or (join_repeats and parent != ROOT
-                              and tree.events[parent] == self.events[n]):
-                image[n] = parent
-                continue
-            image[n] = child[parent, self.events[n]]
-            tree.support[image[n]] += self.support[n]
-        return tree
+        image = [ROOT] * len(events)
+        stack = children[ROOT][::-1]
+        while stack:
+            n = stack.pop()
+            parent = image[parents[n]]
+            if removed[n] or (join_repeats and parent != ROOT and new_events[parent] == events[n]):
+                image[n] = parent  # its stories stay with its parent (they passed through it)
+            else:
+                key = (parent, events[n])
+                made = child.get(key)
+                if made is None:
+                    made = child[key] = len(new_events)
+                    new_events.append(events[n])
+                    new_parents.append(parent)
+                    new_children.append([])
+                    new_support.append(0)
+                    new_children[parent].append(made)
+                image[n] = made
+                new_support[made] += support[n]  # merged siblings add their supports
+            stack.extend(children[n][::-1])
+        return TrajectoryTree(new_events, new_parents, new_children, dict(self.importance),
+                              new_support)
 
     def to_dict(self) -> dict:
         """A JSON-ready nested form: ``{"event", "children": [...]}`` from the root."""

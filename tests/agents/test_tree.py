@@ -45,3 +45,38 @@ def test_exports():
     dot = tree.to_dot()
     assert dot.startswith("digraph") and 'n2 [label="Go To Doctor\'s Office"]' in dot
     assert "n1 -> n2;" in dot
+
+
+def _reinserted(tree: TrajectoryTree, removed) -> TrajectoryTree:
+    """The definition of a removal: every root-to-leaf path, in tree order, inserted again
+    without the removed nodes; each node's support added to its image's."""
+    out = TrajectoryTree(importance=dict(tree.importance), support=[tree.support[0]])
+    image = {0: 0}
+    for path in tree.node_paths():
+        node = 0
+        for n in path:
+            if not removed(n):
+                node = out.child(node, tree.events[n]) or out.add_child(node, tree.events[n])
+            image.setdefault(n, node)
+    for n in range(1, len(tree.events)):
+        if not removed(n):
+            out.support[image[n]] += tree.support[n]
+    return out
+
+
+def test_removing_events_one_after_another_is_reinserting_the_paths():
+    # Removing A merges A's children x with the root's x (their supports add up), and the
+    # merged tree's numbers follow the first path through each node: the next removal,
+    # even of an event not in the tree, numbers it again in tree order.
+    stories = [("A", "x", "y"), ("A", "z"), ("x", "w"), ("B", "A", "z"), ("x", "y", "A")]
+    tree = TrajectoryTree.from_stories(stories)
+    for event in ("A", "C", "B", "y", "x"):
+        expected = _reinserted(tree, lambda n, e=event: tree.events[n] == e)
+        tree = tree.without_event(event)
+        assert (tree.events, tree.parents, tree.children, tree.support) == (
+            expected.events, expected.parents, expected.children, expected.support)
+    assert tree.events == [None, "w", "z"] and tree.support == [5, 1, 2]
+    full = TrajectoryTree.from_stories(stories)
+    merged, expected = full.without_nodes([1, 4]), _reinserted(full, lambda n: n in (1, 4))
+    assert (merged.events, merged.parents, merged.support) == (
+        expected.events, expected.parents, expected.support) and merged.n_nodes == 7
