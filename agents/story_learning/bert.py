@@ -49,8 +49,13 @@ class BertEncoder:
                 "token_type_ids": torch.tensor([e.type_ids for e in encodings]),
                 "attention_mask": torch.tensor([e.attention_mask for e in encodings])}
 
-    def hidden_states(self, tokens: dict):
-        """The last layer's token vectors (batch x tokens x hidden size)."""
+    def hidden_states(self, tokens: dict, padded: bool = True):
+        """The last layer's token vectors (batch x tokens x hidden size). ``padded`` False:
+        the layers that read one token at a time (the linear maps, their norms) run on the
+        texts' own tokens only, and the padding's vectors come back as zeros; a text's own
+        tokens get the same vectors (attention never reads the padding, and a row of a matrix
+        product does not depend on the other rows: a test checks it), for a third less work
+        on batches of unequal texts."""
         # the embed extra, optional
         import torch
         from torch.nn import functional
@@ -77,16 +82,31 @@ class BertEncoder:
         x = norm(x, "embeddings.LayerNorm")
         attend = (None if mask.all() else  # as transformers: no mask when nothing is padded
                   mask.bool()[:, None, None, :].expand(batch, 1, length, length).contiguous())
+        own = None if padded or attend is None else mask.bool().reshape(-1)
+        if own is not None:  # the texts' own tokens, one row each
+            x = x.reshape(batch * length, size)[own]
+
+        def batched(rows):
+            """Rows of the own tokens (or batch x tokens already) as batch x tokens x width,
+            the padding zeros."""
+            if own is None:
+                return rows
+            out = rows.new_zeros(batch * length, rows.shape[-1])
+            out[own] = rows
+            return out.view(batch, length, -1)
+
         for layer in range(config["num_hidden_layers"]):
             at = f"encoder.layer.{layer}"
-            q, k, v = (linear(x, f"{at}.attention.self.{part}")
+            q, k, v = (batched(linear(x, f"{at}.attention.self.{part}"))
                        .view(batch, length, -1, head).transpose(1, 2)
                        for part in ("query", "key", "value"))
             attended = functional.scaled_dot_product_attention(
                 q, k, v, attn_mask=attend, dropout_p=0.0, scale=head ** -0.5, is_causal=False)
             attended = attended.transpose(1, 2).contiguous().reshape(batch, length, -1)
+            if own is not None:
+                attended = attended.reshape(batch * length, -1)[own]
             x = norm(linear(attended, f"{at}.attention.output.dense") + x,
                      f"{at}.attention.output.LayerNorm")
             inner = functional.gelu(linear(x, f"{at}.intermediate.dense"))
             x = norm(linear(inner, f"{at}.output.dense") + x, f"{at}.output.LayerNorm")
-        return x
+        return batched(x)

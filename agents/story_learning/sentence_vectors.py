@@ -97,7 +97,7 @@ class SentenceEncoder:
             for start in range(0, len(index), self.batch_size):
                 batch = index[start:start + self.batch_size]
                 tokens = self.model.tokens([texts[i] for i in batch])
-                vectors = self.model.hidden_states(tokens)
+                vectors = self.model.hidden_states(tokens, padded=False)
                 mask = tokens["attention_mask"].unsqueeze(-1).to(vectors.dtype)
                 mean = (vectors * mask).sum(dim=1) / mask.sum(dim=1).clamp(min=1e-9)
                 out[batch] = torch.nn.functional.normalize(mean, p=2, dim=1).numpy()

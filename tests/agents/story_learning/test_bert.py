@@ -1,5 +1,6 @@
 """BERT's forward pass in plain torch: transformers' BertModel and BertTokenizerFast, bit for
-bit, padded or not, cut at the longest input."""
+bit, padded or not, cut at the longest input; and the same vectors with the padding left
+out."""
 
 from pathlib import Path
 
@@ -49,6 +50,25 @@ def test_the_same_tokens_and_hidden_states_as_transformers(root, reference, text
     assert torch.equal(got, expected)
     if len(texts) > 1:  # the texts do differ
         assert not torch.equal(got[0], got[1])
+    with torch.inference_mode():  # the padding left out: the same vectors, zeros beside
+        own = ours.hidden_states(tokens, padded=False)
+    kept = tokens["attention_mask"].bool()
+    assert torch.equal(own[kept], expected[kept])
+    assert not own[~kept].any()
+
+
+def test_leaving_the_padding_out_changes_no_vector_of_a_long_batch(root):
+    """Many texts of many lengths (rows of the matrix products counted otherwise): a text's
+    own tokens get the same vectors, bit for bit, with the padding computed or not."""
+    ours = BertEncoder(root, MAX_TOKENS)
+    words = "someone went to the bank and then to the pharmacy for the weak drugs".split()
+    texts = [" ".join(words[: 1 + (7 * i) % len(words)]) + "." for i in range(64)]
+    tokens = ours.tokens(texts)
+    with torch.inference_mode():
+        padded, own = ours.hidden_states(tokens), ours.hidden_states(tokens, padded=False)
+    kept = tokens["attention_mask"].bool()
+    assert not kept.all()
+    assert torch.equal(own[kept], padded[kept])
 
 
 def test_a_model_it_does_not_run_is_refused(root, tmp_path):
