@@ -132,11 +132,16 @@ def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
     from agents.story_learning.encoder_process import start_sentence_encoder
 
     texts = ["Someone paid for the medicine.", "", "He walked home."]
+    # and enough texts of many lengths for several batches, dealt to the processes
+    words = "someone went to the bank and then to the pharmacy for the weak drugs".split()
+    many = [" ".join(words[: 1 + (5 * i) % len(words)]) + f" {i}." for i in range(300)]
     with start_sentence_encoder("minilm") as process:
+        assert len(process._workers) > 1
         np.testing.assert_allclose(process.encode(texts), encoder.encode(texts), atol=1e-6)
-        child = process._worker.pid
-        assert Path(f"/proc/{child}").exists()
-    assert not Path(f"/proc/{child}").exists()  # closed: the child has ended
+        assert np.array_equal(process.encode(many), encoder.encode(many))  # bit for bit
+        children = [worker.pid for worker in process._workers]
+        assert all(Path(f"/proc/{child}").exists() for child in children)
+    assert not any(Path(f"/proc/{child}").exists() for child in children)  # closed: ended
     with pytest.raises(ValueError, match="has been closed"):
         process.encode(texts)
     assert start_sentence_encoder("none") is None
@@ -154,7 +159,8 @@ def test_the_encoder_process_lets_its_threads_sleep_unless_the_environment_says(
     with EncoderProcess() as process:
         assert process.encode(["He paid."]).shape == (1, 384)  # loaded: torch has read it
         # what OpenMP read when the child's torch loaded it (the child set it before)
-        assert process._worker.submit(os.getenv, "OMP_WAIT_POLICY")() == expected
+        for worker in process._workers:
+            assert worker.submit(os.getenv, "OMP_WAIT_POLICY")() == expected
 
 
 def test_the_encoder_process_warns_like_the_encoder_when_the_extra_is_missing(monkeypatch):
