@@ -28,7 +28,7 @@ import numpy as np
 
 from agents.mapping import EventMapping
 from agents.product import world_triggers
-from agents.reward import StoryReward, advance_story, node_triggers
+from agents.reward import node_triggers
 from agents.tree import TrajectoryTree
 from agents.world_tables import WorldTables
 
@@ -86,7 +86,7 @@ def _reach(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
     arrives at in an end state of the world."""
     optional = frozenset(optional_events)
     seq_ids, sequences = world_triggers(world)
-    triggers = node_triggers(tree, mapping)
+    step = _steps(tree, node_triggers(tree, mapping))
     n_nodes = len(tree.events)
     options = np.full((n_nodes, len(sequences), _MAX_OPTIONS), -1, dtype=np.int32)
     passed: dict[tuple[int, int], set[int]] = {}
@@ -94,7 +94,7 @@ def _reach(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
               for seq in sequences for t in seq}
     for node in range(n_nodes):
         for k, seq in enumerate(sequences):
-            finals, through = _options(tree, triggers, untold, node, seq)
+            finals, through = _options(step, untold, node, seq)
             options[node, k, : len(finals)] = sorted(finals)
             passed[node, k] = through
     mask = world.mask.copy()
@@ -115,16 +115,32 @@ def unactable_edges(world: WorldTables, tree: TrajectoryTree, mapping: EventMapp
             if reached[tree.parents[node]] and not reached[node]]
 
 
-def _options(tree, triggers, untold, node, seq) -> tuple[set[int], set[int]]:
+def _steps(tree: TrajectoryTree, triggers: list) -> list[dict[int, int]]:
+    """Node -> trigger -> the child the story moves to on it, as
+    :func:`~agents.reward.advance_story` chooses (the most similar match, ties in tree
+    order); a trigger no child has is not in it."""
+    out = []
+    for children in tree.children:
+        best: dict[int, tuple[int, float]] = {}
+        for child in children:
+            for t in triggers[child]:
+                if t.trigger not in best or t.similarity > best[t.trigger][1]:
+                    best[t.trigger] = (child, t.similarity)
+        out.append({trigger: child for trigger, (child, _) in best.items()})
+    return out
+
+
+def _options(step, untold, node, seq) -> tuple[set[int], set[int]]:
     """The nodes an action of trigger sequence ``seq`` may lead to from ``node``, and every
     node it passes through; no option when it tells an event out of the story's order.
-    ``untold[trigger]``: the trigger's events are all optional (or it has none)."""
+    ``step``: :func:`_steps`; ``untold[trigger]``: the trigger's events are all optional (or
+    it has none)."""
     current, through = {node}, set()
     for trigger in seq:
         nxt = set()
         for n in current:
-            child, _ = advance_story(tree, triggers, n, (trigger,), StoryReward())
-            if child != n:
+            child = step[n].get(trigger)
+            if child is not None:
                 nxt.add(child)
             if untold[trigger]:
                 nxt.add(n)
