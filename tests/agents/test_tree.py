@@ -71,7 +71,7 @@ def test_removing_events_one_after_another_is_reinserting_the_paths():
     stories = [("A", "x", "y"), ("A", "z"), ("x", "w"), ("B", "A", "z"), ("x", "y", "A")]
     tree = TrajectoryTree.from_stories(stories)
     for event in ("A", "C", "B", "y", "x"):
-        expected = _reinserted(tree, lambda n, e=event: tree.events[n] == e)
+        expected = _reinserted(tree, lambda n, t=tree, e=event: t.events[n] == e)
         tree = tree.without_event(event)
         assert (tree.events, tree.parents, tree.children, tree.support) == (
             expected.events, expected.parents, expected.children, expected.support)

@@ -61,7 +61,8 @@ def test_leaving_the_padding_out_changes_no_vector_of_a_long_batch(root):
     """Many texts of many lengths (rows of the matrix products counted otherwise): a text's
     own tokens get the same vectors, bit for bit, with the padding computed or not."""
     ours = BertEncoder(root, MAX_TOKENS)
-    words = "someone went to the bank and then to the pharmacy for the weak drugs".split()
+    words = ["someone", "went", "to", "the", "bank", "and", "then", "to", "the", "pharmacy",
+             "for", "the", "weak", "drugs"]
     texts = [" ".join(words[: 1 + (7 * i) % len(words)]) + "." for i in range(64)]
     tokens = ours.tokens(texts)
     with torch.inference_mode():

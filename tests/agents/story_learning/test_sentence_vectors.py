@@ -133,7 +133,8 @@ def test_the_encoder_process_gives_the_same_vectors_and_ends(encoder):
 
     texts = ["Someone paid for the medicine.", "", "He walked home."]
     # and enough texts of many lengths for several batches, dealt to the processes
-    words = "someone went to the bank and then to the pharmacy for the weak drugs".split()
+    words = ["someone", "went", "to", "the", "bank", "and", "then", "to", "the", "pharmacy",
+             "for", "the", "weak", "drugs"]
     many = [" ".join(words[: 1 + (5 * i) % len(words)]) + f" {i}." for i in range(300)]
     with start_sentence_encoder("minilm") as process:
         assert len(process._workers) > 1
