@@ -28,7 +28,7 @@ import numpy as np
 
 from agents.mapping import EventMapping
 from agents.product import world_triggers
-from agents.reward import node_triggers
+from agents.reward import StoryReward, advance_story, node_triggers
 from agents.tree import TrajectoryTree
 from agents.world_tables import WorldTables
 
@@ -116,17 +116,14 @@ def unactable_edges(world: WorldTables, tree: TrajectoryTree, mapping: EventMapp
 
 
 def _steps(tree: TrajectoryTree, triggers: list) -> list[dict[int, int]]:
-    """Node -> trigger -> the child the story moves to on it, as
-    :func:`~agents.reward.advance_story` chooses (the most similar match, ties in tree
-    order); a trigger no child has is not in it."""
+    """Node -> trigger -> the child the story moves to on it, by the story reward's rule
+    (:func:`~agents.reward.advance_story`), found once for each trigger a child has; a
+    trigger no child has is not in it."""
     out = []
-    for children in tree.children:
-        best: dict[int, tuple[int, float]] = {}
-        for child in children:
-            for t in triggers[child]:
-                if t.trigger not in best or t.similarity > best[t.trigger][1]:
-                    best[t.trigger] = (child, t.similarity)
-        out.append({trigger: child for trigger, (child, _) in best.items()})
+    for node, children in enumerate(tree.children):
+        codes = {t.trigger for child in children for t in triggers[child]}
+        out.append({code: advance_story(tree, triggers, node, (code,), StoryReward())[0]
+                    for code in codes})
     return out
 
 

@@ -9,10 +9,10 @@ told, after the same action, the other outcome and what they did then. :func:`jo
 joins the two: the beginning up to the action, and the other story's ending from its outcome
 on. Only where no story goes on from that beginning with the other outcome, or without
 telling the outcome at all, and only endings told after the same event. An ending that tells
-again a step (not an outcome) its beginning told, one no written story tells twice (a second visit to the
-bank, by a writer who had not been there yet), is joined without it. Whether the world can
-act the joined story out honestly is for :mod:`agents.feasibility` to say, as for a written
-one. Every event of a joined story keeps the sentence its writer wrote.
+again a step (not an outcome) its beginning told, one no written story tells twice (a second
+visit to the bank, by a writer who had not been there yet), is joined without it. Whether
+the world can act the joined story out honestly is for :mod:`agents.feasibility` to say, as
+for a written one. Every event of a joined story keeps the sentence its writer wrote.
 """
 
 from __future__ import annotations
