@@ -32,7 +32,7 @@ from agents.reward import StoryReward, advance_story, node_triggers
 from agents.tree import TrajectoryTree
 from agents.world_tables import WorldTables
 
-__all__ = ["UnactableEdge", "acted_out_whole", "reached_nodes", "unactable_edges"]
+__all__ = ["Triggers", "UnactableEdge", "acted_out_whole", "reached_nodes", "unactable_edges"]
 
 _MAX_OPTIONS = 4
 
@@ -56,14 +56,21 @@ class UnactableEdge:
                 f"stor{'y' if self.stories == 1 else 'ies'})")
 
 
+Triggers = tuple[np.ndarray, list[tuple[int, ...]]]
+""":func:`agents.product.world_triggers` of a world: it depends on the world alone, so a
+caller that checks many trees on one world passes it to each check (``triggers``)."""
+
+
 def reached_nodes(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
-                  optional_events: Iterable[str] = ()) -> np.ndarray:
+                  optional_events: Iterable[str] = (), triggers: Triggers | None = None
+                  ) -> np.ndarray:
     """bool ``[nodes]``: the nodes some acceptable history of the world arrives at."""
-    return _reach(world, tree, mapping, optional_events)[0]
+    return _reach(world, tree, mapping, optional_events, triggers)[0]
 
 
 def acted_out_whole(world: WorldTables, events: Sequence[str], mapping: EventMapping,
-                    optional_events: Iterable[str] = ()) -> bool:
+                    optional_events: Iterable[str] = (), triggers: Triggers | None = None
+                    ) -> bool:
     """Whether some acceptable history of the world tells the story ``events`` to its end
     and ends the errand there (in one of the world's end states): every edge can be acted
     out, and the last one finishes the errand, as a story that buys the drugs and goes home
@@ -71,7 +78,7 @@ def acted_out_whole(world: WorldTables, events: Sequence[str], mapping: EventMap
     if not events:
         return False
     tree = TrajectoryTree.from_stories([list(events)])
-    reached, ended = _reach(world, tree, mapping, optional_events)
+    reached, ended = _reach(world, tree, mapping, optional_events, triggers)
     node = 0
     for event in events:
         node = tree.child(node, event)
@@ -81,11 +88,12 @@ def acted_out_whole(world: WorldTables, events: Sequence[str], mapping: EventMap
 
 
 def _reach(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
-           optional_events: Iterable[str]) -> tuple[np.ndarray, np.ndarray]:
+           optional_events: Iterable[str], triggers: Triggers | None = None
+           ) -> tuple[np.ndarray, np.ndarray]:
     """bool ``[nodes]`` twice: the nodes some acceptable history arrives at, and those it
     arrives at in an end state of the world."""
     optional = frozenset(optional_events)
-    seq_ids, sequences = world_triggers(world)
+    seq_ids, sequences = triggers if triggers is not None else world_triggers(world)
     step = _steps(tree, node_triggers(tree, mapping))
     n_nodes = len(tree.events)
     options = np.full((n_nodes, len(sequences), _MAX_OPTIONS), -1, dtype=np.int32)
@@ -107,9 +115,10 @@ def _reach(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
 
 
 def unactable_edges(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
-                    optional_events: Iterable[str] = ()) -> list[UnactableEdge]:
+                    optional_events: Iterable[str] = (), triggers: Triggers | None = None
+                    ) -> list[UnactableEdge]:
     """Every edge whose parent the world can reach and whose child it cannot, in node order."""
-    reached = reached_nodes(world, tree, mapping, optional_events)
+    reached = reached_nodes(world, tree, mapping, optional_events, triggers)
     return [UnactableEdge(node, tuple(tree.path(node)), tree.support[node])
             for node in range(1, len(tree.events))
             if reached[tree.parents[node]] and not reached[node]]

@@ -11,8 +11,9 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from agents.feasibility import UnactableEdge, acted_out_whole, unactable_edges
+from agents.feasibility import Triggers, UnactableEdge, acted_out_whole, unactable_edges
 from agents.mapping import EventMapping, TriggerCodes
+from agents.product import world_triggers
 from agents.rules import pharmacy_world
 from agents.scenario import Scenario
 from agents.story_learning.action_matching import (
@@ -226,12 +227,13 @@ def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
     left_out = list(graph.left_out)
     repaired = {o.story for o in left_out}
     kept = list(graph.kept)
+    triggers = world_triggers(world)  # the world's alone: once for every story checked
     while kept:
         stories = [[_event_of(graph, node) for node in story.nodes] for story in kept]
         told = [told_events(story, mapping.removed) for story in stories]
         tree = TrajectoryTree.from_stories(told)  # as the tree without the removed events
         optional = skipped_events(told)
-        edges = unactable_edges(world, tree, mapping, optional)
+        edges = unactable_edges(world, tree, mapping, optional, triggers)
         if not edges:
             break
         bad = {edge.node: edge for edge in edges}
@@ -243,7 +245,7 @@ def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
                 continue
             why = edge.describe().split(" (")[0]
             out = (None if story.story in repaired
-                   else _actable_without_one(events, mapping, world, optional))
+                   else _actable_without_one(events, mapping, world, optional, triggers))
             if out is None:
                 dropped.append(DroppedStory(story.story, "the world cannot act it out: " + why))
                 continue
@@ -259,7 +261,7 @@ def without_unactable_stories(graph: LearnedPlotGraph, mapping: EventMapping,
 
 
 def _actable_without_one(events: Sequence[str], mapping: EventMapping, world: WorldTables,
-                         optional: frozenset[str]) -> int | None:
+                         optional: frozenset[str], triggers: Triggers) -> int | None:
     """The index of the one telling of the story ``events`` whose leaving out lets the world
     act the rest out whole, to the errand's end (:func:`agents.feasibility.acted_out_whole`),
     the earliest first; None when no one telling does. Whether a story's edges can be acted
@@ -269,7 +271,7 @@ def _actable_without_one(events: Sequence[str], mapping: EventMapping, world: Wo
         if event in mapping.removed:
             continue
         rest = told_events((e for i, e in enumerate(events) if i != k), mapping.removed)
-        if acted_out_whole(world, rest, mapping, optional):
+        if acted_out_whole(world, rest, mapping, optional, triggers):
             return k
     return None
 
@@ -288,9 +290,11 @@ def with_joined_endings(graph: LearnedPlotGraph, mapping: EventMapping,
     events = [tuple(_event_of(graph, node) for node, _ in story) for story in told]
     joined = joined_endings(events, outcome_events(mapping, TriggerCodes.of(world.world)))
     optional = skipped_events(events)
+    triggers = world_triggers(world)
     while joined:
         tree = TrajectoryTree.from_stories([*events, *(j.events for j in joined)])
-        bad = {edge.node: edge for edge in unactable_edges(world, tree, mapping, optional)}
+        bad = {edge.node: edge for edge in unactable_edges(world, tree, mapping, optional,
+                                                           triggers)}
         actable = [j for j in joined if _first_unactable(tree, j.events, bad) is None]
         if len(actable) == len(joined):
             break
