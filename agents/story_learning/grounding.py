@@ -308,7 +308,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
-    purchase; with none, the weak one). A bare sentence (:func:`is_bare`: "I left.") inside
+    purchase; with none, the weak one). Once the votes so far have brought the teller to the
+    world's goal (home, holding the drugs), the errand is over: the world allows no step, and
+    what the story tells after it ("Love, Grandma.", "I left the house again to walk the dog.")
+    votes ``nothing``. A bare sentence (:func:`is_bare`: "I left.") inside
     a building is read as told there too (:func:`placed`: "I left the bank."), and that
     reading counts when its nearest entry is leaving that building: alone, "I left." is
     nearer going home than leaving the bank."""
@@ -336,6 +339,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     by_entry = rows[: len(sentences)]
     at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
+    nothing = words.names.index(NOTHING)
     read_there: set[str] = set()
     ruled_out: dict[int, frozenset[int]] = {}
     lacking: dict[int, dict[int, frozenset[str]]] = {}
@@ -351,11 +355,18 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         places = list(zip(words.kinds, words.places, strict=True))
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
+        rules = needs.world.world.rules
+        goal_place = needs.world.world.place_names.index(rules.goal.at)
+        goal_items = frozenset(needs.goal_items)
         for story_rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
             maybe: set[str] = set(held)  # what some reading of the story so far gained
             for i in sorted(story_rows, key=lambda r: sentences[r].position):
+                if where == goal_place and held & goal_items:  # the errand is over: the
+                    chosen[i] = nothing  # world does nothing more ("Love, Grandma.")
+                    ruled_out[i] = frozenset(e for e in voting if e != nothing)
+                    continue
                 there = at_place.get((i, where))
                 if there is not None and _leaves(places[int(there.argmax())], where):
                     by_entry[i] = there  # "I left." in the bank is leaving the bank
@@ -376,7 +387,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 maybe.update(*(gives[e] for e in near))
                 where = _after(places[chosen[i]], where)
     best = by_entry[np.arange(len(sentences)), chosen]
-    chosen[best < VOTE_FLOOR] = words.names.index(NOTHING)  # near nothing the world does
+    chosen[best < VOTE_FLOOR] = nothing  # near nothing the world does
     ids = [str(s.id) for s in sentences]
     return SentenceVotes(dict(zip(ids, (int(e) for e in chosen), strict=True)),
                          dict(zip(ids, (float(c) for c in best), strict=True)),

@@ -140,6 +140,24 @@ def test_a_bare_leaving_is_leaving_the_place_the_story_is_in(encoder, words, nee
         "Go outside Bank", "Go outside Clinic", "Go outside Pharmacy"]
 
 
+def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
+    """A story that goes on after its teller is home with the drugs (the world's goal) tells
+    no step of the world there: the same sentence that leaves the house before the end, or
+    at home without the drugs, is ``nothing`` after it, and the world allows no step."""
+    errand = ["I left the house.", "I went to the clinic.", "A nurse examined me.",
+              "She gave me a prescription.", "I went to the bank.", "I took out some cash.",
+              "I went to the pharmacy.", "I bought the strong painkillers.", "I went home."]
+    corpus = _corpus([["I left the house again.", *errand[1:]],
+                      [*errand, "I left the house again."],
+                      [*errand[:6], "I went home.", "I left the house again."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told["1.1"] == told["3.8"] == "Go outside House"
+    assert told["2.9"] == "Go inside House" and told["2.10"] == NOTHING
+    assert votes.ruled_out["2.10"] == frozenset(range(len(words.names) - 1)) - {
+        i for i, shortcut in enumerate(words.shortcuts) if shortcut}
+
+
 def test_a_bare_sentence_clustered_with_another_step_joins_its_place_s_event(
         encoder, words, needs):
     """The clustering reads "He left." by its words alone and puts it with going home; read
