@@ -36,6 +36,7 @@ from agents.rules import pharmacy_world
 from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.naming import distinct_names
 from agents.story_learning.parsing import docs_by_text
 from agents.story_learning.polarity import denials
 from agents.story_learning.roles import role_texts
@@ -524,13 +525,9 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
         events[index][1].extend(sentences)
     order = {str(s.id): i for i, s in enumerate(clustering.corpus.sentences())}
     events.sort(key=lambda e: min(order[str(s.id)] for s in e[1]))
-    used: Counter[str] = Counter()
-    out = []
-    for name, sentences in events:
-        used[name] += 1
-        unique = name if used[name] == 1 else f"{name} {used[name]}"
-        out.append(LearnedEvent(unique, tuple(sorted(sentences,
-                                                     key=lambda s: order[str(s.id)]))))
+    names = distinct_names([name for name, _ in events])  # "say", "say 2" and a new "say"
+    out = [LearnedEvent(unique, tuple(sorted(sentences, key=lambda s: order[str(s.id)])))
+           for unique, (_, sentences) in zip(names, events, strict=True)]
     return EventClustering(clustering.corpus, tuple(out), tuple(discarded))
 
 

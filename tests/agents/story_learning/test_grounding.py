@@ -140,6 +140,20 @@ def test_a_bare_leaving_is_leaving_the_place_the_story_is_in(encoder, words, nee
         "Go outside Bank", "Go outside Clinic", "Go outside Pharmacy"]
 
 
+def test_the_parts_of_a_split_event_get_names_no_other_event_has(encoder, words, needs):
+    """Going into the bank and leaving it, clustered as one event "go", are split in two;
+    the second part is not named "go 2" when another event already is."""
+    corpus = _corpus([["I went into the bank.", "I took out some cash.", "I left the bank.",
+                       "A nurse examined me."] for _ in range(4)])
+    clustering = EventClustering(corpus, (
+        _event("go", corpus, [f"{i}.{j}" for i in range(1, 5) for j in (1, 3)]),
+        _event("go 2", corpus, [f"{i}.2" for i in range(1, 5)]),
+        _event("examine", corpus, [f"{i}.4" for i in range(1, 5)])), ())
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    names = [e.name for e in refine_events(clustering, votes, words).events]
+    assert len(names) == 4 and len(set(names)) == 4 and "go 2" in names
+
+
 def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
     """A story that goes on after its teller is home with the drugs (the world's goal) tells
     no step of the world there: the same sentence that leaves the house before the end, or
