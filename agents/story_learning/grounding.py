@@ -384,6 +384,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                                          and not _can_follow(places[e], where))
                 lacking[i] = {e: wants[e] - own - maybe for e in voting
                               if e != chosen[i] and not wants[e] - own <= maybe}
+                if by_entry[i, chosen[i]] < VOTE_FLOOR:  # it votes nothing (below): it
+                    continue  # takes the teller nowhere and gains nothing
                 held |= gives[chosen[i]]
                 maybe.update(*(gives[e] for e in near))
                 where = _after(places[chosen[i]], where)

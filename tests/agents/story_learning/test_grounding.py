@@ -154,6 +154,16 @@ def test_the_parts_of_a_split_event_get_names_no_other_event_has(encoder, words,
     assert len(names) == 4 and len(set(names)) == 4 and "go 2" in names
 
 
+def test_a_sentence_near_no_step_takes_the_teller_nowhere(encoder, words, needs):
+    """An aside near no step of the world votes nothing, and the story goes on from where
+    it was: "He left the hoose." after it still leaves the house (read as moved by the
+    aside's faint nearest step, the teller was elsewhere, and it went into the house)."""
+    corpus = _corpus([["Shug fae the pub had a belter of a toothache.", "He left the hoose."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told == {"1.1": NOTHING, "1.2": "Go outside House"}
+
+
 def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
     """A story that goes on after its teller is home with the drugs (the world's goal) tells
     no step of the world there: the same sentence that leaves the house before the end, or
