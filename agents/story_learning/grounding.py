@@ -356,15 +356,12 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         places = list(zip(words.kinds, words.places, strict=True))
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
-        rules = needs.world.world.rules
-        goal_place = needs.world.world.place_names.index(rules.goal.at)
-        goal_items = frozenset(needs.goal_items)
         for story_rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
             maybe: set[str] = set(held)  # what some reading of the story so far gained
             for i in sorted(story_rows, key=lambda r: sentences[r].position):
-                if where == goal_place and held & goal_items:  # the errand is over: the
+                if needs.ends_errand(where, held):  # the errand is over: the
                     chosen[i] = nothing  # world does nothing more ("Love, Grandma.")
                     ruled_out[i] = frozenset(e for e in voting if e != nothing)
                     continue

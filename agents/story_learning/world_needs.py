@@ -71,6 +71,18 @@ class WorldNeeds:
                      for v in goal.values)
 
     @cached_property
+    def goal_place(self) -> int:
+        """The number of the place the goal is reached in (Pharmacy World: the House)."""
+        rules = self.world.world.rules
+        return rules.place_number(rules.goal.at)
+
+    def ends_errand(self, place: int | None, held: frozenset[str] | set[str]) -> bool:
+        """Whether a teller at ``place`` (a number, None outside) holding the items ``held``
+        has reached the goal: in its place, holding one of :attr:`goal_items` (never for a
+        goal that holds no item: items are all a story's reading keeps)."""
+        return place == self.goal_place and not held.isdisjoint(self.goal_items)
+
+    @cached_property
     def goal_item(self) -> str:
         """The goal's item, whatever its kind (``drugs``)."""
         goal = self.world.world.rules.goal
