@@ -309,7 +309,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
     taken where the teller is; then those whose preconditions are held, and of them the one
     that needs most of what is held ("Bought the pills." after a prescription is the strong
-    purchase; with none, the weak one). Once the votes so far have brought the teller to the
+    purchase; with none, the weak one). A sentence nearest going into a building is never
+    read as leaving it: "Her daughter got home late with a toothache." at home, before the
+    story leaves, is not leaving the house (so read, it took the teller out, and "She lef
+    her house Tuesday." went back in). Once the votes so far have brought the teller to the
     world's goal (home, holding the drugs), the errand is over: the world allows no step, and
     what the story tells after it ("Love, Grandma.", "I left the house again to walk the dog.")
     votes ``nothing``. A bare sentence (:func:`is_bare`: "I left.") inside
@@ -370,8 +373,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                     by_entry[i] = there  # "I left." in the bank is leaving the bank
                     chosen[i] = int(there.argmax())
                     read_there.add(str(sentences[i].id))
-                near = [int(e) for e in np.flatnonzero(
-                    by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)]
+                near = [int(e) for e in np.flatnonzero(  # going in is not leaving
+                    by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)
+                    if not _leaves_by(places[int(e)], places[chosen[i]])]
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
@@ -661,6 +665,11 @@ def _can_follow(entry: tuple[str, frozenset], where: int | None) -> bool:
     if kind == "outcome":
         return where in buildings
     return True  # an action in a building: its going in may be untold
+
+
+def _leaves_by(entry: tuple[str, frozenset], nearest: tuple[str, frozenset]) -> bool:
+    """Whether the entry goes out of a building that the ``nearest`` entry goes into."""
+    return entry[0] == "out" and nearest[0] == "in" and bool(entry[1] & nearest[1])
 
 
 def _after(entry: tuple[str, frozenset], where: int | None) -> int | None:

@@ -164,6 +164,19 @@ def test_a_sentence_near_no_step_takes_the_teller_nowhere(encoder, words, needs)
     assert told == {"1.1": NOTHING, "1.2": "Go outside House"}
 
 
+def test_a_sentence_nearest_going_in_is_never_read_as_leaving(encoder, words, needs):
+    """At home, where one cannot go in, an aside nearest going home is not read as leaving
+    the house: so read, it took the teller out, and the story's leaving went back in."""
+    corpus = _corpus([
+        ["Her daughter got home late with a toothache.", "She lef her house Tuesday."],
+        ["My husband got home from work with a sore tooth.", "He lef the house at nine."],
+    ])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told["1.1"] != "Go outside House" and told["2.1"] != "Go outside House"
+    assert told["1.2"] == told["2.2"] == "Go outside House"
+
+
 def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
     """A story that goes on after its teller is home with the drugs (the world's goal) tells
     no step of the world there: the same sentence that leaves the house before the end, or
