@@ -40,7 +40,7 @@ from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.text_files import byte_position
 
 __all__ = ["FORMATS", "StoryFormatError", "detect_format", "read_stories", "read_stories_text",
-           "single_sentence_stories", "split_sentences"]
+           "quotes_mended", "single_sentence_stories", "split_sentences"]
 
 FORMATS = ("auto", "plain", "numbered", "jsonl")
 """The values ``format=`` accepts."""
@@ -138,8 +138,42 @@ class _Splitter:
         if not re.search(r"[.!?][\"')\]]*\s+\S", paragraph):
             return [paragraph] if paragraph else []
         if self._nlp is None:
-            return split_at_sentence_ends(paragraph)
-        return [s.text.strip() for s in self._nlp(paragraph).sents if s.text.strip()]
+            return quotes_mended(split_at_sentence_ends(paragraph))
+        return quotes_mended([s.text.strip() for s in self._nlp(paragraph).sents
+                              if s.text.strip()])
+
+
+_OPENING = re.compile(r"(?<=[.!?,;:])\s+([\"“‘'])$")
+"""A quotation mark that opens the next sentence, left at the end of this one."""
+_CLOSED = re.compile(r"[.!?][\"”’']$")
+"""A sentence that ends where a quotation ends, in a question or an exclamation."""
+
+
+def quotes_mended(pieces: list[str]) -> list[str]:
+    """Sentences as split, with their quotation marks where they belong: a mark that opens
+    the next sentence goes to it ('He raised his axe. "' and 'I will go," he said.' are
+    'He raised his axe.' and '"I will go," he said.'), and a piece that goes on in lower case
+    after a quotation that ends in a question or an exclamation is one sentence with it
+    ('I asked "Can I have some?"' and 'and she said no.')."""
+    out: list[str] = []
+    carried = ""
+    for piece in pieces:
+        piece = carried + piece
+        carried = ""
+        opening = _OPENING.search(piece)
+        if opening:
+            carried = opening.group(1)
+            piece = piece[:opening.start()]
+        if out and piece[:1].islower() and _CLOSED.search(out[-1]):
+            out[-1] += " " + piece
+        elif piece:
+            out.append(piece)
+    if carried:  # a mark that opens nothing stays where it was
+        if out:
+            out[-1] += " " + carried
+        else:
+            out.append(carried)
+    return out
 
 
 def _story(story_id: str, texts: Iterable[tuple[str, str]]) -> WrittenStory:

@@ -10,6 +10,7 @@ from agents.story_learning.numbered_format import untagged
 from agents.story_learning.reading import (
     StoryFormatError,
     detect_format,
+    quotes_mended,
     read_stories,
     read_stories_text,
     single_sentence_stories,
@@ -84,6 +85,27 @@ def test_short_lines_typed_in_lower_case_without_full_stops_stay_sentences():
 def test_splitter_keeps_abbreviations_whole():
     assert split_sentences("Dr. Lee examined Ana. She left.") == ["Dr. Lee examined Ana.",
                                                                   "She left."]
+
+
+def test_a_quotation_mark_goes_with_the_sentence_it_opens():
+    """The sentencizer leaves a quotation's opening mark at the end of the sentence before
+    it; the sentences keep their own marks, straight or curly."""
+    assert split_sentences('He raised his axe. "I will go," he said. Then he left.') == [
+        "He raised his axe.", '"I will go," he said.', "Then he left."]
+    assert split_sentences("The nurse frowned. \u201cYou need rest.\u201d I left.") == [
+        "The nurse frowned.", "\u201cYou need rest.\u201d", "I left."]
+    assert split_sentences('She said, "No prescription." He went home.') == [
+        'She said, "No prescription."', "He went home."]
+
+
+def test_a_sentence_goes_on_after_a_quoted_question():
+    """A quoted question or exclamation ends no sentence when the words after it go on in
+    lower case."""
+    assert split_sentences('I asked "Can I have some?" and she said no. I left.') == [
+        'I asked "Can I have some?" and she said no.', "I left."]
+    assert quotes_mended(['She shouted "Stop!"', "He stopped."]) == [
+        'She shouted "Stop!"', "He stopped."]
+    assert quotes_mended(['I nodded. "']) == ['I nodded. "']
 
 
 def test_jsonl_text_and_sentences():
