@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from agents.story_learning.sentence_vectors import (
+    BATCH_SIZE,
     EXTRA_MISSING,
     EXTRA_MODULES,
     SentenceEncoder,
@@ -66,7 +67,7 @@ class EncoderProcess(ClosedOnExit):
             WorkerProcess(_load_encoder, "the sentence encoder",
                           os.environ.get("OMP_WAIT_POLICY", "PASSIVE"), threads)
             for _ in range(workers))
-        self._batch_size = SentenceEncoder().batch_size
+        self._batch_size = BATCH_SIZE
 
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """Unit vectors, one row per text (as ``SentenceEncoder.encode``)."""
