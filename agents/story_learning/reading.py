@@ -146,15 +146,16 @@ class _Splitter:
 _OPENING = re.compile(r"(?<=[.!?,;:])\s+([\"“‘'])$")
 """A quotation mark that opens the next sentence, left at the end of this one."""
 _CLOSED = re.compile(r"[.!?][\"”’']$")
-"""A sentence that ends where a quotation ends, in a question or an exclamation."""
+"""A piece that ends where a quotation ends, with the quotation's own full stop, question or
+exclamation mark."""
 
 
 def quotes_mended(pieces: list[str]) -> list[str]:
     """Sentences as split, with their quotation marks where they belong: a mark that opens
     the next sentence goes to it ('He raised his axe. "' and 'I will go," he said.' are
     'He raised his axe.' and '"I will go," he said.'), and a piece that goes on in lower case
-    after a quotation that ends in a question or an exclamation is one sentence with it
-    ('I asked "Can I have some?"' and 'and she said no.')."""
+    after a quotation that ends in its own mark is one sentence with it ('I asked "Can I
+    have some?"' and 'and she said no.')."""
     out: list[str] = []
     carried = ""
     for piece in pieces:

@@ -99,8 +99,8 @@ def test_a_quotation_mark_goes_with_the_sentence_it_opens():
 
 
 def test_a_sentence_goes_on_after_a_quoted_question():
-    """A quoted question or exclamation ends no sentence when the words after it go on in
-    lower case."""
+    """A quotation that ends in its own mark (a question, say) ends no sentence when the
+    words after it go on in lower case."""
     assert split_sentences('I asked "Can I have some?" and she said no. I left.') == [
         'I asked "Can I have some?" and she said no.', "I left."]
     assert quotes_mended(['She shouted "Stop!"', "He stopped."]) == [
