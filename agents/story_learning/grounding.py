@@ -294,7 +294,12 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     parsed already, by text, as :func:`~agents.story_learning.roles.role_texts` takes them);
     with ``nlp`` too, a sentence that denies (:func:`~agents.story_learning.polarity.denies`:
     "He won't prescribe anything.") is :data:`POLARITY_PENALTY` less near each world
-    sentence that does not, and one that does not deny as much less near each that does.
+    sentence that does not, and one that does not deny as much less near each that does;
+    and in the story's reading (``needs``, below) a sentence that denies, nearest an
+    outcome, is of the outcomes within
+    :data:`CONTEXT_MARGIN` the one whose world sentences deny most ("At the end she said she
+    could not prescribe strong painkillers." is no prescription given, however near those
+    its other words are).
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -333,10 +338,15 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     for reading in vectors:  # a role read as the role or as a person: the nearer
         np.maximum(similarity, stable(reading[len(phrases):] @ reading[: len(phrases)].T),
                    out=similarity)
+    denies: np.ndarray | None = None  # each sentence's polarity, and each entry's
+    denying: dict[int, float] = {}  # share of denials among its sentences
     if nlp is not None and POLARITY_PENALTY:  # a denial is read against the world's denials
         denied = np.array(denials(nlp, texts, parsed), dtype=bool)
         similarity -= POLARITY_PENALTY * (denied[len(phrases):, None]
                                           != denied[None, : len(phrases)])
+        denies = denied[len(phrases):]
+        denying = {int(e): float(np.mean(denied[: len(phrases)][owner == e]))
+                   for e in set(owner.tolist())}
     rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
     for j, entry in enumerate(owner):
         np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
@@ -380,6 +390,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
                     where in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
+                if denies is not None and denies[i] and places[chosen[i]][0] == "outcome":
+                    outcomes = [e for e in held_fit if places[e][0] == "outcome"]  # a denial
+                    chosen[i] = max(outcomes, key=lambda e: (  # is the outcome that denies
+                        denying[e], by_entry[i, e], -e))
                 own = wants[chosen[i]]
                 ruled_out[i] = frozenset(e for e in voting if e != chosen[i]
                                          and not _can_follow(places[e], where))

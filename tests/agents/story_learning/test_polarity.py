@@ -54,3 +54,16 @@ def test_a_denial_is_read_nearer_the_world_s_denials(encoder, words, needs, nlp,
     assert read.cosines["1.3"][given] == pytest.approx(
         unread.cosines["1.3"][given] - penalty, abs=1e-6)
     assert read.cosines["2.3"][given] == pytest.approx(unread.cosines["2.3"][given], abs=1e-6)
+
+
+def test_between_the_outcomes_a_denial_is_the_one_that_denies(encoder, words, needs, nlp):
+    """A refusal told as a denial within the context margin of a prescription given is the
+    refusal, however near the prescriptions its other words are; a refusal told without a
+    denial ("She refused ...") and a prescription given are read as before."""
+    corpus = _corpus(["At the end she said she could not prescribe strong painkillers.",
+                      "She said she did not feel comfortable prescribing strong painkillers.",
+                      "She gave me a prescription.", "She refused to give me a prescription."])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs, nlp)
+    told = [words.names[votes.entry[f"{i}.3"]] for i in range(1, 5)]
+    assert told == ["examination fails", "examination fails", "examination succeeds",
+                    "examination fails"]
