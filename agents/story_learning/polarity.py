@@ -9,7 +9,8 @@ that denies is read against the world's sentences that deny, and one that affirm
 those that affirm (:mod:`agents.story_learning.grounding`). A sentence denies when its parse
 has a ``neg`` dependent ("not", "n't", "never") or it has one of English's negative
 determiners and pronouns (:data:`NEGATIVE_WORDS`: "no prescription", "nothing for the
-pain"): grammar, no word of any world.
+pain"), outside a clause that describes a noun ("a painkiller that needs no prescription" is
+a purchase): grammar, no word of any world.
 """
 
 from __future__ import annotations
@@ -18,16 +19,23 @@ from collections.abc import Mapping, Sequence
 
 from agents.story_learning.parsing import docs_by_text
 
-__all__ = ["NEGATIVE_WORDS", "denials", "denies"]
+__all__ = ["NEGATIVE_WORDS", "NOUN_CLAUSES", "denials", "denies"]
 
 NEGATIVE_WORDS = frozenset({"no", "none", "nothing", "nobody", "neither", "nor", "never"})
 """The closed class of English's negative determiners, pronouns and adverbs."""
 
 
+NOUN_CLAUSES = frozenset({"relcl", "acl"})
+"""Dependencies of a clause that describes a noun ("a painkiller that needs no
+prescription"): a negation inside one denies the noun's kind, not what the sentence tells."""
+
+
 def denies(doc) -> bool:
     """Whether spaCy ``doc`` has a negation: a ``neg`` dependent or a negative word whose
-    parse makes it a determiner, pronoun, adverb or conjunction (not "No," as an answer)."""
-    return any(t.dep_ == "neg" or (t.lower_ in NEGATIVE_WORDS and t.dep_ != "intj")
+    parse makes it a determiner, pronoun, adverb or conjunction (not "No," as an answer),
+    outside a clause that describes a noun (:data:`NOUN_CLAUSES`)."""
+    return any((t.dep_ == "neg" or (t.lower_ in NEGATIVE_WORDS and t.dep_ != "intj"))
+               and not any(a.dep_ in NOUN_CLAUSES for a in [t, *t.ancestors])
                for t in doc)
 
 

@@ -21,10 +21,14 @@ DENY = ["He won't prescribe painkillers.", "She would not write him a prescripti
         "No prescription today, the nurse says.", "I never went back.", "Nothing helped.",
         "Neither doctor would help."]
 AFFIRM = ["She wrote me a prescription.", "The doctor gave him a prescription.",
-          "No, I said, and left.", "I went to the bank."]
+          "No, I said, and left.", "I went to the bank.",
+          "She bought a mild painkiller that needs no prescription.",
+          "The pills, which need no prescription, were cheap."]
 
 
-def test_a_negation_or_a_negative_word_denies_and_an_answer_does_not(nlp):
+def test_a_negation_or_a_negative_word_denies_and_an_answer_or_a_noun_s_clause_does_not(nlp):
+    """A negation inside a clause that describes a noun ("a painkiller that needs no
+    prescription") tells the noun's kind: the sentence still tells a purchase."""
     assert [denies(doc) for doc in nlp.pipe(DENY)] == [True] * len(DENY)
     assert [denies(doc) for doc in nlp.pipe(AFFIRM)] == [False] * len(AFFIRM)
     texts = [*DENY, *AFFIRM, DENY[0]]
