@@ -157,23 +157,15 @@ def quotes_mended(pieces: list[str]) -> list[str]:
     after a quotation that ends in its own mark is one sentence with it ('I asked "Can I
     have some?"' and 'and she said no.')."""
     out: list[str] = []
-    carried = ""
     for piece in pieces:
-        piece = carried + piece
-        carried = ""
-        opening = _OPENING.search(piece)
-        if opening:
-            carried = opening.group(1)
-            piece = piece[:opening.start()]
+        opening = _OPENING.search(out[-1]) if out else None
+        if opening:  # the mark the sentence before kept opens this one
+            out[-1] = out[-1][:opening.start()]
+            piece = opening.group(1) + piece
         if out and piece[:1].islower() and _CLOSED.search(out[-1]):
             out[-1] += " " + piece
-        elif piece:
-            out.append(piece)
-    if carried:  # a mark that opens nothing stays where it was
-        if out:
-            out[-1] += " " + carried
         else:
-            out.append(carried)
+            out.append(piece)
     return out
 
 
