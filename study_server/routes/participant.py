@@ -166,6 +166,14 @@ def player_script():
     return send_file(current_app.config["PLAYER_JS"], mimetype="text/javascript")
 
 
+@bp.get("/favicon.ico")
+def favicon():
+    """No icon, said without an error: the pages name none (``<link rel="icon"
+    href="data:,">``), but a browser asks for one on any other document it opens (a picture,
+    a JSON refusal) and logs a 404 as a failure."""
+    return "", 204, {"Cache-Control": "public, max-age=86400"}
+
+
 @bp.get("/healthz")
 def health():
     """A bare endpoint for load balancers (no database)."""

@@ -203,3 +203,12 @@ def test_an_answer_marks_the_session_active_at_most_once_a_tenth_of_the_idle_win
     assert person.answer(token, "first").status_code == 200
     (after,) = kit.rows(app, select(sessions.c.updated_at))
     assert (after.updated_at > before.updated_at) is marked_again
+
+
+def test_a_browser_asking_for_an_icon_is_told_there_is_none(app, kit):
+    """A browser asks for /favicon.ico on a picture or a JSON refusal opened alone: no
+    content, not a 404 (which it logs as a failed load), and no participant session."""
+    before = kit.snapshot(app)
+    response = app.test_client().get("/favicon.ico")
+    assert (response.status_code, response.get_data()) == (204, b"")
+    assert kit.snapshot(app) == before

@@ -143,10 +143,9 @@ class Walk:
             return
         url = message.location["url"]
         if (message.text.startswith("Failed to load resource: the server responded with a "
-                                    "status of 4") and (url in self.refused or (
-                url.endswith("/favicon.ico") and page.url in self.refused))):
-            return  # the refusal itself, and the icon a JSON refusal does not name
-        self.problems.append(f"console on {page.url}: {message.text}")
+                                    "status of 4") and url in self.refused):
+            return  # the refusal itself
+        self.problems.append(f"console on {page.url}: {message.text} ({url})")
 
     def refusal(self, name: str, url: str, page) -> None:
         """Open an address the server refuses (a 4xx page) and check it."""
