@@ -142,6 +142,26 @@ class ActionRule:
         """Whether the outcome is drawn (or fixed by a condition)."""
         return self.outcomes is not None
 
+    def told_apart_from(self, other: ActionRule) -> tuple[str, str] | None:
+        """(this action's value, ``other``'s) when the two are alike but for one value: of one
+        kind, taken at the same places, and at each the same variables set to the same
+        values but one, which each sets to a name of its own (``drug = "strong"`` against
+        ``"weak"``: buying strong drugs and buying weak ones); None otherwise."""
+        if self.kind != other.kind or [p for p, _ in self.rules] != [p for p, _ in other.rules]:
+            return None
+        told: set[tuple[str, str]] = set()
+        for (_, mine), (_, theirs) in zip(self.rules, other.rules, strict=True):
+            a, b = dict(mine.effects), dict(theirs.effects)
+            if a.keys() != b.keys():
+                return None
+            told.update((a[k], b[k]) for k in a if a[k] != b[k])
+        if len(told) != 1:
+            return None
+        value, other_value = told.pop()
+        if not isinstance(value, str) or not isinstance(other_value, str):
+            return None
+        return value, other_value
+
 
 @dataclass(frozen=True)
 class Goal:

@@ -79,6 +79,11 @@ class WorldWords:
     actions: tuple[str, ...] = ()
     """Each entry's action: its own name, an outcome's the action whose outcome it is
     (``Get examined``); empty for ``nothing``."""
+    alike: tuple[tuple[int, int, frozenset[str], frozenset[str]], ...] = ()
+    """Each two entries whose actions the world tells apart by one value alone
+    (:meth:`~agents.world_rules.ActionRule.told_apart_from`), with the words of each value
+    the other's lacks: (``Purchase strong drugs``, ``Purchase weak drugs``, {"strong"},
+    {"weak"})."""
 
 
 def load_words(world: World | None = None) -> WorldWords:
@@ -119,7 +124,26 @@ def load_words(world: World | None = None) -> WorldWords:
     actions.append("")
     return WorldWords(tuple(names), tuple(triggers), tuple(says), str(world.rules.source),
                       tuple(kinds), tuple(places), tuple(shortcuts), codes, world,
-                      tuple(actions))
+                      tuple(actions), _alike(world, kinds, actions, shortcuts))
+
+
+def _alike(world: World, kinds: Sequence[str], actions: Sequence[str],
+           shortcuts: Sequence[bool]) -> tuple[tuple[int, int, frozenset[str], frozenset[str]],
+                                               ...]:
+    """:attr:`WorldWords.alike` of the entries (actions taken inside a place, each with its
+    sentences; the shortcuts take no votes)."""
+    rules = {e: world.rules.actions[world.parse_label(actions[e])[0]]
+             for e, kind in enumerate(kinds) if kind == "at" and not shortcuts[e]}
+    alike = []
+    for a in rules:
+        for b in rules:
+            values = rules[a].told_apart_from(rules[b]) if a < b else None
+            if values is None:
+                continue
+            mine, theirs = (frozenset(re.findall(r"[a-z]+", v.lower())) for v in values)
+            if mine - theirs and theirs - mine:
+                alike.append((a, b, mine - theirs, theirs - mine))
+    return tuple(alike)
 
 
 @dataclass(frozen=True)
@@ -295,8 +319,11 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     with ``nlp`` too, a sentence that denies (:func:`~agents.story_learning.polarity.denies`:
     "He won't prescribe anything.") is :data:`POLARITY_PENALTY` less near each world
     sentence that does not, and one that does not deny as much less near each that does;
-    and in the story's reading (``needs``, below) a sentence that denies, nearest an
-    outcome, is of the outcomes within
+    with ``nlp`` too, a sentence that names the value that tells two alike actions apart
+    (:attr:`WorldWords.alike`: "I bought the strong pills.") is of the action it names,
+    and for one that names neither the story's reading may choose either
+    (:func:`_named_values`); and in the story's reading (``needs``, below) a sentence that
+    denies, nearest an outcome, is of the outcomes within
     :data:`CONTEXT_MARGIN` the one whose world sentences deny most ("At the end she said she
     could not prescribe strong painkillers." is no prescription given, however near those
     its other words are).
@@ -351,6 +378,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     for j, entry in enumerate(owner):
         np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
     by_entry = rows[: len(sentences)]
+    unnamed: list[dict[int, int]] = [{} for _ in sentences]  # "I bought the strong pills."
+    if nlp is not None and words.alike:  # buys strong ones; "the tablets", as the story holds
+        unnamed = _named_values(by_entry, [parsed[s.text] for s in sentences], words.alike)
     at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
     nothing = words.names.index(NOTHING)
@@ -386,6 +416,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 near = [int(e) for e in np.flatnonzero(  # going in is not leaving
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)
                     if not _leaves_by(places[int(e)], places[chosen[i]])]
+                near += [unnamed[i][e] for e in near if unnamed[i].get(e) not in (None, *near)]
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
@@ -414,6 +445,32 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                           for k, row in zip(ids, by_entry, strict=True)},
                          {ids[i]: out for i, out in ruled_out.items()},
                          {ids[i]: out for i, out in lacking.items() if out}, tuple(gives))
+
+
+def _named_values(by_entry: np.ndarray, docs: Sequence, alike: Sequence[tuple[
+        int, int, frozenset[str], frozenset[str]]]) -> list[dict[int, int]]:
+    """Of two entries the world tells apart by one value (:attr:`WorldWords.alike`), a
+    sentence (its row of ``by_entry`` and its parse in ``docs``) is of the value it names.
+
+    One that names one value's words (as written or as their lemma) and not the other's is,
+    in place, as near the entry it names as it is to the nearer of the two, and never of the
+    other: "I bought the strong pills." is nearer the world's "He bought some
+    over-the-counter pills." than any sentence of buying strong drugs, and tells the strong
+    purchase. Returned: for each sentence, each entry of a pair whose values it does not
+    name -> the other, which the story's reading may choose instead however much less near
+    ("He bought the tablets." after a prescription is the strong purchase)."""
+    unnamed: list[dict[int, int]] = []
+    for i, doc in enumerate(docs):
+        told = {t.lower_ for t in doc} | {t.lemma_.lower() for t in doc}
+        unnamed.append({})
+        for a, b, words_a, words_b in alike:
+            names_a, names_b = bool(words_a & told), bool(words_b & told)
+            if names_a != names_b:
+                high = max(by_entry[i, a], by_entry[i, b])
+                by_entry[i, a], by_entry[i, b] = (high, -np.inf) if names_a else (-np.inf, high)
+            elif not names_a:
+                unnamed[i].update({a: b, b: a})
+    return unnamed
 
 
 def vote_texts(sentences: Sequence, words: WorldWords, needs: WorldNeeds | None = None

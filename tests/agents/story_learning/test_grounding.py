@@ -177,6 +177,41 @@ def test_a_sentence_nearest_going_in_is_never_read_as_leaving(encoder, words, ne
     assert told["1.2"] == told["2.2"] == "Go outside House"
 
 
+def test_the_world_tells_two_purchases_apart_by_one_value_alone(words):
+    """Buying strong drugs and buying weak ones set ``drug`` to a different name and do the
+    same otherwise; withdrawing money and picking it up do the same; going in and going out
+    are of two kinds."""
+    world = load_world()
+    action = world.rules.action
+    assert action("purchase_strong_drugs").told_apart_from(action("purchase_weak_drugs")) == (
+        "strong", "weak")
+    assert action("withdraw_money").told_apart_from(action("pick_up_money")) is None
+    assert action("go_inside").told_apart_from(action("go_outside")) is None
+    strong, weak = (words.names.index(f"Purchase {kind} drugs") for kind in ("strong", "weak"))
+    assert words.alike == ((strong, weak, frozenset({"strong"}), frozenset({"weak"})),)
+
+
+def test_a_purchase_is_of_the_kind_it_names_or_else_of_what_the_story_holds(
+        encoder, words, needs, spacy_parser):
+    """"I bought the strong pills." is nearer the world's sentence of buying over-the-counter
+    pills than any of buying strong drugs, and tells the strong purchase; one that names the
+    weaker pills is the weak purchase, even with a prescription in hand; one that names
+    neither kind is the strong one after a prescription and the weak one after two
+    refusals."""
+    given = ["I went to the clinic.", "The nurse examined me.", "She gave me a prescription.",
+             "I went to the bank.", "I took out some cash.", "I went to the pharmacy."]
+    refused = ["I went to the clinic.", "The nurse refused to give me a prescription.",
+               "I went to the doctor's office.", "The doctor refused to prescribe anything.",
+               "I went to the bank.", "I took out some cash.", "I went to the pharmacy."]
+    bought = ["I bought the strong pills.", "I bought the weaker pills.", "He bought the tablets."]
+    corpus = _corpus([given + [bought[0]], given + [bought[2]], given + [bought[1]],
+                      refused + [bought[1]], refused + [bought[2]]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs, spacy_parser.nlp)
+    told = [words.names[votes.entry[i]] for i in ("1.7", "2.7", "3.7", "4.8", "5.8")]
+    assert told == ["Purchase strong drugs", "Purchase strong drugs", "Purchase weak drugs",
+                    "Purchase weak drugs", "Purchase weak drugs"]
+
+
 def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
     """A story that goes on after its teller is home with the drugs (the world's goal) tells
     no step of the world there: the same sentence that leaves the house before the end, or
