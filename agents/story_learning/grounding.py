@@ -350,7 +350,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     votes ``nothing``. A bare sentence (:func:`is_bare`: "I left.") inside
     a building is read as told there too (:func:`placed`: "I left the bank."), and that
     reading counts when its nearest entry is leaving that building: alone, "I left." is
-    nearer going home than leaving the bank."""
+    nearer going home than leaving the bank. One that alone is near no step of the world
+    (under :data:`VOTE_FLOOR`) is not made one by where it is told: a letter's "Dear Lucy,"
+    at home is no leaving of the house."""
     voting, phrases, told_at, texts = _texts_read(sentences, words, needs)
     owner = np.array([i for i in voting for _ in words.says[i]])
     names = person_names(sentences)
@@ -408,8 +410,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                     chosen[i] = nothing  # world does nothing more ("Love, Grandma.")
                     ruled_out[i] = frozenset(e for e in voting if e != nothing)
                     continue
-                there = at_place.get((i, where))
-                if there is not None and _leaves(places[int(there.argmax())], where):
+                there = at_place.get((i, where))  # a bare step, not a bare greeting
+                if (there is not None and by_entry[i].max() >= VOTE_FLOOR
+                        and _leaves(places[int(there.argmax())], where)):
                     by_entry[i] = there  # "I left." in the bank is leaving the bank
                     chosen[i] = int(there.argmax())
                     read_there.add(str(sentences[i].id))

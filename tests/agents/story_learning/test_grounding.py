@@ -212,6 +212,20 @@ def test_a_purchase_is_of_the_kind_it_names_or_else_of_what_the_story_holds(
                     "Purchase weak drugs", "Purchase weak drugs"]
 
 
+def test_a_greeting_is_no_step_wherever_it_is_written(encoder, words, needs):
+    """"Dear Lucy," says no more than "I left." does, but alone it is near no step of the
+    world: at home it is not read as leaving the house (so read, the teller was outside, and
+    the story's own leaving went back in)."""
+    corpus = _corpus([["Dear Lucy,", "I leave home at nine.", "I go to bank first."],
+                      ["Hi Emma!", "I leave home after breakfast.", "I go to the clinic."],
+                      ["I left.", "I went to the bank."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told["1.1"] == told["2.1"] == NOTHING
+    assert told["1.2"] == told["2.2"] == told["3.1"] == "Go outside House"
+    assert "3.1" in votes.placed and "1.1" not in votes.placed
+
+
 def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
     """A story that goes on after its teller is home with the drugs (the world's goal) tells
     no step of the world there: the same sentence that leaves the house before the end, or
