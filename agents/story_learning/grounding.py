@@ -26,6 +26,7 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import combinations
 from pathlib import Path
 
 import numpy as np
@@ -135,12 +136,10 @@ def _alike(world: World, kinds: Sequence[str], actions: Sequence[str],
     rules = {e: world.rules.actions[world.parse_label(actions[e])[0]]
              for e, kind in enumerate(kinds) if kind == "at" and not shortcuts[e]}
     alike = []
-    for a in rules:
-        for b in rules:
-            values = rules[a].told_apart_from(rules[b]) if a < b else None
-            if values is None:
-                continue
-            mine, theirs = (frozenset(re.findall(r"[a-z]+", v.lower())) for v in values)
+    for a, b in combinations(rules, 2):
+        values = rules[a].told_apart_from(rules[b])
+        if values is not None:
+            mine, theirs = (frozenset(_WORDS.findall(v.lower())) for v in values)
             if mine - theirs and theirs - mine:
                 alike.append((a, b, mine - theirs, theirs - mine))
     return tuple(alike)
@@ -380,8 +379,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     for j, entry in enumerate(owner):
         np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
     by_entry = rows[: len(sentences)]
-    unnamed: list[dict[int, int]] = [{} for _ in sentences]  # "I bought the strong pills."
-    if nlp is not None and words.alike:  # buys strong ones; "the tablets", as the story holds
+    # "I bought the strong pills." buys strong ones; "the tablets", as the story holds
+    unnamed: list[dict[int, int]] = [{} for _ in sentences]
+    if nlp is not None and words.alike:
         unnamed = _named_values(by_entry, [parsed[s.text] for s in sentences], words.alike)
     at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
@@ -419,7 +419,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                 near = [int(e) for e in np.flatnonzero(  # going in is not leaving
                     by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)
                     if not _leaves_by(places[int(e)], places[chosen[i]])]
-                near += [unnamed[i][e] for e in near if unnamed[i].get(e) not in (None, *near)]
+                other = [unnamed[i][e] for e in near if e in unnamed[i]]  # the kind unnamed
+                near += [e for e in other if e not in near]
                 fitting = [e for e in near if _can_follow(places[e], where)] or near
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
