@@ -198,8 +198,9 @@ def settings_sha256(scenario: Scenario, agent: str, config: QLearningConfig,
                     solver: str = "q-learning") -> str:
     """A hash of everything a trained policy depends on: the cache key of its directory."""
     described = scenario.describe()
-    for key in ("map", "stories", "mapping", "world"):
-        described[key] = described[key]["sha256"]  # the content counts, not where it lies
+    for key, value in described.items():
+        if isinstance(value, dict) and value.keys() == {"path", "sha256"}:
+            described[key] = value["sha256"]  # an input file: its content, not where it lies
     if scenario.is_shipped_world:
         # The shipped world file is part of the package, as its rules were when they were
         # code; the package version is in the key. Left out, the keys of the policies

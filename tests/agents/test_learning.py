@@ -7,9 +7,10 @@ import pytest
 from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import spsolve
 
-from agents.policies import TabularPolicy, train_policy
+from agents.policies import TabularPolicy, settings_sha256, train_policy
 from agents.qlearning import QLearningConfig, greedy_action, train_q_learning
 from agents.rollout import rollout
+from agents.scenario import Scenario
 from agents.solver import solve_exactly
 
 
@@ -20,6 +21,19 @@ def test_same_seed_same_q_table(scenario):
     q3, _ = train_q_learning(scenario.story_mdp, QLearningConfig(episodes=3000, seed=12))
     np.testing.assert_array_equal(q1, q2)
     assert not np.array_equal(np.nan_to_num(q1), np.nan_to_num(q3))
+
+
+def test_a_policy_s_settings_hash_is_the_same_wherever_its_inputs_lie(tmp_path):
+    """The policy cache's key, and each replay's ``settings_hash``, hash the inputs' content:
+    the same files in another folder (another clone) give the same key."""
+    here = Scenario()
+    files = {"map_path": here.map_path, "stories_path": here.stories_path,
+             "mapping_path": here.mapping_path, "plot_graph_path": here.plot_graph_path}
+    for path in files.values():
+        (tmp_path / path.name).write_bytes(path.read_bytes())
+    there = Scenario(**{k: tmp_path / path.name for k, path in files.items()})
+    config = QLearningConfig(episodes=1000, seed=0)
+    assert settings_sha256(there, "quixote", config) == settings_sha256(here, "quixote", config)
 
 
 def test_bad_settings_are_refused():
