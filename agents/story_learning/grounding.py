@@ -191,6 +191,11 @@ class SentenceVotes:
     :data:`CONTEXT_MARGIN` of its nearest); only entries lacking some."""
     gains: tuple[frozenset[str], ...] = ()
     """Entry -> the items it gains (a prescription, money)."""
+    kinds: tuple[str, ...] = ()
+    """Entry -> its kind (:attr:`WorldWords.kinds`)."""
+    unfit: frozenset[str] = frozenset()
+    """The sentences whose own entry the world does not allow where they are told (at a
+    place the teller is not in, or needing what the story has not gained)."""
 
     def apart(self, sentence_id: str, entry: int, margin: float,
               gained: frozenset[str] = frozenset()) -> bool:
@@ -387,6 +392,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     chosen = by_entry.argmax(axis=1)
     nothing = words.names.index(NOTHING)
     read_there: set[str] = set()
+    unfit: set[str] = set()
     ruled_out: dict[int, frozenset[int]] = {}
     lacking: dict[int, dict[int, frozenset[str]]] = {}
     gives: list[frozenset[str]] = [frozenset()] * len(words.names)
@@ -430,6 +436,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                     chosen[i] = max(outcomes, key=lambda e: (  # is the outcome that denies
                         denying[e], by_entry[i, e], -e))
                 own = wants[chosen[i]]
+                if not _can_follow(places[chosen[i]], where) or not own <= maybe:
+                    unfit.add(str(sentences[i].id))
                 ruled_out[i] = frozenset(e for e in voting if e != chosen[i]
                                          and not _can_follow(places[e], where))
                 lacking[i] = {e: wants[e] - own - maybe for e in voting
@@ -448,7 +456,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                          {k: tuple(float(c) for c in row)
                           for k, row in zip(ids, by_entry, strict=True)},
                          {ids[i]: out for i, out in ruled_out.items()},
-                         {ids[i]: out for i, out in lacking.items() if out}, tuple(gives))
+                         {ids[i]: out for i, out in lacking.items() if out}, tuple(gives),
+                         tuple(words.kinds), frozenset(unfit))
 
 
 def _named_values(by_entry: np.ndarray, docs: Sequence, alike: Sequence[tuple[
@@ -547,8 +556,9 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     home by its words alone), which joins the event its own entry wins. Then the events that
     one entry wins are one event (the clustering split examinations by who examines or what
     hurts; the world has one examination), named after the largest; an event that ``nothing`` wins stays as it is.
-    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`);
-    the ``votes`` must cover them too."""
+    Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`),
+    and so is one that is the only sentence of its story to tell its nearest step
+    (:func:`_fills_gap`); the ``votes`` must cover them too."""
     nothing = words.names.index(NOTHING)
     tallies = [_tally(event, votes) for event in clustering.events]
     gained = _gained_before(clustering, [t[0][0] for t in tallies], votes, nothing)
@@ -590,12 +600,15 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
         events.append((name, [s for _, ss in members for s in ss]))
     first = len(events) - len(merged)
     by_entry = {entry: first + i for i, entry in enumerate(merged)}
+    told = {(s.story, entry) for entry, members in merged.items()
+            for _, ss in members for s in ss}
     discarded = []
     for dropped in clustering.discarded:
         key = str(dropped.sentence.id)
         entry = votes.entry.get(key)
         if entry in by_entry and (votes.cosine[key] >= RESCUE_COSINE
-                                  or votes.clear(key, RESCUE_MARGIN, gained[key])):
+                                  or votes.clear(key, RESCUE_MARGIN, gained[key])
+                                  or _fills_gap(dropped.sentence, entry, told, votes)):
             rescued.setdefault(by_entry[entry], []).append(dropped.sentence)
         else:
             discarded.append(dropped)
@@ -607,6 +620,21 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     out = [LearnedEvent(unique, tuple(sorted(sentences, key=lambda s: order[str(s.id)])))
            for unique, (_, sentences) in zip(names, events, strict=True)]
     return EventClustering(clustering.corpus, tuple(out), tuple(discarded))
+
+
+def _fills_gap(sentence, entry: int, told: set[tuple[str, int]], votes: SentenceVotes) -> bool:
+    """Whether a discarded sentence is the one place its story tells its nearest step: an
+    action taken in a building (an examination, a withdrawal, a purchase), that no
+    other sentence of its story is in the event of (``told``: (story, entry) pairs), and that
+    the world allows where the sentence is told (not :attr:`SentenceVotes.unfit`). "A
+    physician looked at the rash for a long time." between the clinic and the prescription,
+    in a story that tells no other examination, is its examination. Movement and outcomes
+    are left out: a story may skip telling a movement, and an aside about a place ("The bank
+    was nearly empty.") is as near going into it; an aside after an examination ("Ah hadnae,
+    obviously.") is as near its outcome, and the outcome decides the condition."""
+    return ((sentence.story, entry) not in told
+            and votes.kinds[entry] == "at"
+            and str(sentence.id) not in votes.unfit)
 
 
 def _gained_before(clustering: EventClustering, winners: Sequence[int],

@@ -132,6 +132,29 @@ def test_one_sentence_told_apart_leaves_its_event_however_few_its_like(encoder, 
     assert told["5.7"][1] == "Go outside Doctor's office"
     assert told["5.5"] == told["1.2"] and told["1.2"][1] == "Get examined"  # the GP, rescued
 
+def test_a_discarded_sentence_tells_the_step_its_story_tells_nowhere_else(encoder, parser,
+                                                                          words):
+    """"A physician looked at the rash for a long time." is less near the world's
+    examinations than a rescue needs on its own (0.57) and as near going into the doctor's
+    office. In a story that tells no other examination it is that story's examination, and
+    joins the event; in a story that tells one already it stays discarded."""
+    text = "\n\n".join([
+        *(f"{who} went into the clinic.\nThe nurse examined {whom}.\n"
+          f"The nurse gave {whom} a prescription."
+          for who, whom in (("I", "me"), ("She", "her"), ("He", "him"), ("We", "us"))),
+        "I went into the clinic.\nA physician looked at the rash for a long time.\n"
+        "The nurse gave me a prescription.",
+        "She went into the clinic.\nThe nurse examined her.\n"
+        "A physician looked at the rash for a long time.\nThe nurse gave her a prescription.",
+    ]) + "\n"
+    told = _refined(text, {"go into": ["1.1", "2.1", "3.1", "4.1", "5.1", "6.1"],
+                           "examine": ["1.2", "2.2", "3.2", "4.2", "6.2"],
+                           "give": ["1.3", "2.3", "3.3", "4.3", "5.3", "6.4"]},
+                    ["5.2", "6.3"], encoder, parser, words)
+    assert told["5.2"] == told["1.2"] and told["1.2"][1] == "Get examined"
+    assert "6.3" not in told
+
+
 
 def test_a_sentence_near_two_steps_stays_with_its_event(encoder, parser, words):
     """A sentence that is not clearly nearer its own step than its event's keeps its event:
