@@ -132,6 +132,7 @@ def test_one_sentence_told_apart_leaves_its_event_however_few_its_like(encoder, 
     assert told["5.7"][1] == "Go outside Doctor's office"
     assert told["5.5"] == told["1.2"] and told["1.2"][1] == "Get examined"  # the GP, rescued
 
+
 def test_a_discarded_sentence_tells_the_step_its_story_tells_nowhere_else(encoder, parser,
                                                                           words):
     """"A physician looked at the rash for a long time." is less near the world's
@@ -153,7 +154,6 @@ def test_a_discarded_sentence_tells_the_step_its_story_tells_nowhere_else(encode
                     ["5.2", "6.3"], encoder, parser, words)
     assert told["5.2"] == told["1.2"] and told["1.2"][1] == "Get examined"
     assert "6.3" not in told
-
 
 
 def test_a_sentence_near_two_steps_stays_with_its_event(encoder, parser, words):
