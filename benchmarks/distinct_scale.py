@@ -13,7 +13,9 @@ the errand's, and the clustering cannot merge the copies before it parses them.
 
 It prints the corpus's sentence and distinct-text counts, then the whole command's wall time
 and the largest process's peak memory (``/usr/bin/time -v``'s figure, read from the child's
-resource usage), with the load average before and after.
+resource usage), with the load average before and after; and, on Linux, the processor time
+of the command's own process and of each process it started, largest first (the two
+largest are the sentence encoder's, :mod:`process_cpu`).
 """
 
 from __future__ import annotations
@@ -21,13 +23,12 @@ from __future__ import annotations
 import argparse
 import json
 import resource
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from machine_load import load_average
+from process_cpu import run_sampled
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = (ROOT / "agents" / "data" / "pharmacy_world_stories.txt",)
@@ -114,11 +115,9 @@ def main() -> int:
         print(f"{len(sentences):,} sentences, {len(set(sentences)):,} distinct texts, "
               f"{len(stories):,} stories")
         print(f"load average before: {load_average()}")
-        start = time.perf_counter()
-        run = subprocess.run([sys.executable, "-m", "quixote", "stories", "learn", str(path),
-                              "--out", str(folder / "learned")], capture_output=True, text=True,
-                             cwd=ROOT)
-        wall = time.perf_counter() - start
+        run = run_sampled([sys.executable, "-m", "quixote", "stories", "learn", str(path),
+                           "--out", str(folder / "learned")], cwd=ROOT)
+        wall = run.wall
         peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
         print(f"load average after: {load_average()}")
         if run.returncode != 0:
@@ -128,6 +127,12 @@ def main() -> int:
             encoding="utf-8"))["events"])
         print(f"quixote stories learn: {wall:.1f} s, peak memory {peak / 1024:,.0f} MB "
               f"(largest process), {events} events")
+        if run.cpu:
+            others = sorted((s for pid, s in run.cpu.items()  # not the idle fork server
+                             if pid != run.root and s >= 0.5), reverse=True)
+            print(f"processor time: {sum(run.cpu.values()):.0f} s in all, "
+                  f"{run.cpu.get(run.root, 0.0):.0f} s in the command's own process, "
+                  + ", ".join(f"{s:.0f} s" for s in others) + " in the processes it started")
     return 0
 
 
