@@ -191,8 +191,6 @@ class SentenceVotes:
     :data:`CONTEXT_MARGIN` of its nearest); only entries lacking some."""
     gains: tuple[frozenset[str], ...] = ()
     """Entry -> the items it gains (a prescription, money)."""
-    kinds: tuple[str, ...] = ()
-    """Entry -> its kind (:attr:`WorldWords.kinds`)."""
     unfit: frozenset[str] = frozenset()
     """The sentences whose own entry the world does not allow where they are told (at a
     place the teller is not in, or needing what the story has not gained)."""
@@ -457,7 +455,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                           for k, row in zip(ids, by_entry, strict=True)},
                          {ids[i]: out for i, out in ruled_out.items()},
                          {ids[i]: out for i, out in lacking.items() if out}, tuple(gives),
-                         tuple(words.kinds), frozenset(unfit))
+                         unfit=frozenset(unfit))
 
 
 def _named_values(by_entry: np.ndarray, docs: Sequence, alike: Sequence[tuple[
@@ -608,7 +606,8 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
         entry = votes.entry.get(key)
         if entry in by_entry and (votes.cosine[key] >= RESCUE_COSINE
                                   or votes.clear(key, RESCUE_MARGIN, gained[key])
-                                  or _fills_gap(dropped.sentence, entry, told, votes)):
+                                  or _fills_gap(dropped.sentence, entry, told, votes,
+                                                words)):
             rescued.setdefault(by_entry[entry], []).append(dropped.sentence)
         else:
             discarded.append(dropped)
@@ -622,7 +621,8 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     return EventClustering(clustering.corpus, tuple(out), tuple(discarded))
 
 
-def _fills_gap(sentence, entry: int, told: set[tuple[str, int]], votes: SentenceVotes) -> bool:
+def _fills_gap(sentence, entry: int, told: set[tuple[str, int]], votes: SentenceVotes,
+               words: WorldWords) -> bool:
     """Whether a discarded sentence is the one place its story tells its nearest step: an
     action taken in a building (an examination, a withdrawal, a purchase), that no
     other sentence of its story is in the event of (``told``: (story, entry) pairs), and that
@@ -633,7 +633,7 @@ def _fills_gap(sentence, entry: int, told: set[tuple[str, int]], votes: Sentence
     was nearly empty.") is as near going into it; an aside after an examination ("Ah hadnae,
     obviously.") is as near its outcome, and the outcome decides the condition."""
     return ((sentence.story, entry) not in told
-            and votes.kinds[entry] == "at"
+            and words.kinds[entry] == "at"
             and str(sentence.id) not in votes.unfit)
 
 
