@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import os
 import subprocess
-import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["SampledRun", "run_sampled"]
+__all__ = ["SampledRun", "process_seconds", "run_sampled"]
 
 PROC = Path("/proc")
 
@@ -40,52 +39,48 @@ class SampledRun:
 def run_sampled(command: Sequence[str], cwd: Path | None = None,
                 interval: float = 0.5) -> SampledRun:
     """Run ``command`` to its end, reading the processor time of its process tree."""
-    ticks = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
     cpu: dict[int, float] = {}
     start = time.perf_counter()
     with subprocess.Popen(list(command), cwd=cwd, stdout=subprocess.PIPE,
                           stderr=subprocess.PIPE, text=True) as process:
-        out: list[str] = []
-        err: list[str] = []
-        readers = _drained(process, out, err)
-        while process.poll() is None:
+        while True:
             if PROC.is_dir():
-                cpu.update(_tree_cpu(process.pid, ticks))
-            time.sleep(interval)
-        for reader in readers:
-            reader.join()
+                cpu.update(_tree_cpu(process.pid))
+            try:  # waiting this way loses no output (subprocess's documentation)
+                stdout, stderr = process.communicate(timeout=interval)
+                break
+            except subprocess.TimeoutExpired:
+                continue
     wall = time.perf_counter() - start
-    return SampledRun(process.returncode, "".join(out), "".join(err), wall, cpu, process.pid)
+    return SampledRun(process.returncode, stdout, stderr, wall, cpu, process.pid)
 
 
-def _drained(process: subprocess.Popen, out: list[str], err: list[str]):
-    """Threads that read the command's output as it comes (a full pipe would stop it)."""
-    readers = [threading.Thread(target=lambda s=stream, into=into: into.append(s.read()))
-               for stream, into in ((process.stdout, out), (process.stderr, err))]
-    for reader in readers:
-        reader.start()
-    return readers
+def process_seconds(pid: int | str) -> float:
+    """The processor time (user and system, in seconds) process ``pid`` has used so far;
+    OSError once it has ended."""
+    fields = (PROC / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()  # after "(name)"
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _tree_cpu(root: int, ticks: int) -> dict[int, float]:
+def _tree_cpu(root: int) -> dict[int, float]:
     """Processor seconds of ``root`` and every process under it, now."""
     parent: dict[int, int] = {}
-    seconds: dict[int, float] = {}
     for entry in PROC.iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-        except OSError:  # ended meanwhile
-            continue
-        fields = stat.rsplit(")", 1)[1].split()  # after "pid (name)"
-        pid = int(entry.name)
-        parent[pid] = int(fields[1])
-        seconds[pid] = (int(fields[11]) + int(fields[12])) / ticks
+        if entry.name.isdigit():
+            try:
+                parent[int(entry.name)] = int((entry / "stat").read_text()
+                                              .rsplit(")", 1)[1].split()[1])
+            except OSError:  # ended meanwhile
+                continue
     tree = {root}
-    grew = True
-    while grew:
-        below = {pid for pid, ppid in parent.items() if ppid in tree} - tree
-        grew = bool(below)
+    below = {pid for pid, ppid in parent.items() if ppid in tree}
+    while below - tree:
         tree |= below
-    return {pid: seconds[pid] for pid in tree if pid in seconds}
+        below = {pid for pid, ppid in parent.items() if ppid in tree}
+    seconds = {}
+    for pid in tree:
+        try:
+            seconds[pid] = process_seconds(pid)
+        except OSError:
+            continue
+    return seconds

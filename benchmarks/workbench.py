@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import os
 import socket
 import statistics
 import sys
@@ -38,6 +37,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine_load import load_average  # noqa: E402 - beside this script
+from process_cpu import process_seconds  # noqa: E402
 from serve import (  # noqa: E402 - the study benchmark's helpers
     SECRET,
     TOKEN,
@@ -264,15 +264,11 @@ def _api(port: int, method: str, path: str, body: dict | None = None) -> dict:
 
 def _wait_idle(pid: int, timeout: float = 60.0) -> None:
     """Wait until process ``pid`` uses under 5 % of a core over half a second."""
-    def cpu() -> float:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        before = cpu()
+        before = process_seconds(pid)
         time.sleep(0.5)
-        if cpu() - before < 0.025:
+        if process_seconds(pid) - before < 0.025:
             return
 
 
