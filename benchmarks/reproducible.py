@@ -6,7 +6,8 @@ the environment that changes which compiled code does the arithmetic:
 
 - ``default``: the machine as it is;
 - ``numba-generic``: ``NUMBA_CPU_NAME=generic`` (Q-learning and value iteration compiled
-  for no particular processor, with a cache of its own);
+  for no particular processor, with a cache of its own: each variant that names numba's
+  processor compiles afresh, the others use the machine's compiled loops);
 - ``aten-default``: ``ATEN_CPU_CAPABILITY=default`` (torch's kernels without AVX);
 - ``one-thread`` / ``two-threads``: every thread pool (OpenMP, OpenBLAS, MKL, numba) at 1 or 2;
 - ``blas-prescott`` / ``blas-sandybridge``: ``OPENBLAS_CORETYPE`` set to an older processor,
@@ -56,7 +57,9 @@ def sha256(path: Path) -> str:
 def run_variant(name: str, stories: Path, episodes: int, work: Path) -> dict[str, str]:
     """Learn and train under variant ``name``; file name -> SHA-256."""
     folder = work / name
-    env = {**os.environ, **VARIANTS[name], "NUMBA_CACHE_DIR": str(folder / "numba-cache")}
+    env = {**os.environ, **VARIANTS[name]}
+    if "NUMBA_CPU_NAME" in VARIANTS[name]:  # compiled for another processor, kept apart
+        env["NUMBA_CACHE_DIR"] = str(folder / "numba-cache")
     quixote = [sys.executable, "-m", "quixote"]
     learned, policy = folder / "learned", folder / "policy"
     for command in (

@@ -14,6 +14,14 @@ from agents.world_map import load_map  # noqa: E402
 from agents.world_tables import compile_world  # noqa: E402
 
 
+def pytest_collection_modifyitems(items):
+    """The modules with a long-running test (marked ``slow``) first, each module's tests in
+    their own order: the test command's two workers take whole modules in this order as they
+    come free, and a long one taken last would leave one worker running it alone."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow)
+
+
 @pytest.fixture(scope="session")
 def world():
     """The default map (the paper's layout)."""

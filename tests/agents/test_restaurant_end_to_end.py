@@ -28,7 +28,8 @@ DEV = ROOT / "benchmarks" / "corpora" / "restaurant" / "dev" / "plain" / "storie
 
 # A few learned stories tell steps in an order the world cannot act out (the report names
 # them); training says so and goes on.
-pytestmark = pytest.mark.filterwarnings("ignore::agents.policies.UnactableStoriesWarning")
+pytestmark = [pytest.mark.filterwarnings("ignore::agents.policies.UnactableStoriesWarning"),
+              pytest.mark.slow]
 
 
 def typed_text(path: Path) -> str:

@@ -16,7 +16,7 @@ import pytest
 
 from study_server.workbench.learning import pipeline_modules
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
 FREE_TEXT_READY = all(pipeline_modules()[m] for m in ("reading", "clustering", "drawing"))

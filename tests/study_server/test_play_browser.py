@@ -14,7 +14,7 @@ from agents.rules import Action, actions_at
 from agents.scenario import Scenario
 from study_server.design import load_design
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 KEYS = {Action.MOVE_NORTH: "ArrowUp", Action.MOVE_SOUTH: "ArrowDown",
         Action.MOVE_EAST: "ArrowRight", Action.MOVE_WEST: "ArrowLeft",

@@ -19,6 +19,8 @@ from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.project import apply_edit, empty_state
 from study_server.workbench.store import Conflict, WorkbenchStore
 
+pytestmark = pytest.mark.slow
+
 DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
 CLEAN = (DATA / "stories.jsonl").read_text()
 

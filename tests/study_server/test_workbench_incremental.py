@@ -16,6 +16,8 @@ from study_server.workbench.learning import StoryError, Workbench
 from study_server.workbench.project import apply_edit, empty_state
 from study_server.workbench.resources import WorkbenchResources
 
+pytestmark = pytest.mark.slow
+
 DATA = Path(__file__).resolve().parents[2] / "agents" / "data"
 RESTAURANT_DEV = (Path(__file__).resolve().parents[2] / "benchmarks" / "corpora" / "restaurant"
                   / "dev" / "plain" / "stories.jsonl")
@@ -105,9 +107,10 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
     incremental = Workbench(resources=resources)
     state = apply_edit(empty_state(), stories(corpus))[0]
     first = observed(incremental, state)
-    assert first == observed(Workbench(resources=resources), state)
-    states, previous = [state], first
-    mapped = decisive_event(Workbench(resources=resources), state)
+    reference = Workbench(resources=resources)  # a second full learn, then the mapping edits
+    assert first == observed(reference, state)
+    states, seen, previous = [state], [(first, True)], first
+    mapped = decisive_event(reference, state)
     for kind, edit in edits_of(incremental, state, mapped):
         incremental.cache.misses.clear()
         state = apply_edit(state, edit)[0]
@@ -129,6 +132,7 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
             assert ([tuple(v["errands"]) for v in found["verdicts"]]
                     != [tuple(v["errands"]) for v in first["verdicts"]])
         states.append(state)
+        seen.append((found, drawn))
         previous = found
     assert found["thresholds"]["min_event_size"] == first["thresholds"]["min_event_size"] + 1
     assert found != first
@@ -138,9 +142,10 @@ def test_every_edit_derives_what_a_full_relearn_derives(resources, corpus):
         other = apply_edit(state, text)[0]
         assert (observed(incremental, other, False)
                 == observed(Workbench(resources=resources), other, False))
-    for old in (states[5], states[0]):
+    for back in (5, 0):  # each as a full re-learn of it gave, above
         incremental.cache.misses.clear()
-        assert observed(incremental, old) == observed(Workbench(resources=resources), old)
+        full, drawn = seen[back]
+        assert observed(incremental, states[back], drawn) == full
         assert incremental.cache.misses == []
 
 

@@ -14,6 +14,8 @@ from markupsafe import escape
 
 from study_server.workbench.resources import WorkbenchResources
 
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 RESTAURANT = ROOT / "agents" / "data" / "worlds" / "restaurant.toml"
 DEV = ROOT / "benchmarks" / "corpora" / "restaurant" / "dev" / "plain" / "stories.jsonl"

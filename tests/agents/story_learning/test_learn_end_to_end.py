@@ -32,6 +32,8 @@ from agents.story_learning.pipeline import learn_stories
 from agents.story_learning.reading import read_stories
 from quixote.cli import main
 
+pytestmark = pytest.mark.slow
+
 STORIES = Path(__file__).parents[3] / "agents" / "data" / "pharmacy_world_stories.txt"
 GOLD = Path(__file__).parent / "data" / "pharmacy_world_gold.txt"
 CONDITIONS = ("C1", "C2", "C3")
