@@ -49,7 +49,7 @@ __all__ = ["CONTEXT_MARGIN", "NOTHING", "POLARITY_PENALTY", "RESCUE_COSINE", "RE
            "VOTE_FLOOR", "SPLIT_MARGIN", "SPLIT_SENTENCES", "SPLIT_SHARE", "Grounding",
            "SentenceVotes", "WorldWords", "ground_events", "grounded_mapping", "is_bare",
            "load_words", "neutral_person", "person_names", "placed", "refine_events",
-           "sentence_votes", "vote_texts"]
+           "sentence_votes", "vote_texts", "world_vocabulary"]
 
 NOTHING = "nothing"
 """The entry of what is no action of the world."""
@@ -260,11 +260,15 @@ _WORD = re.compile(r"[^\W\d_]+(?:['\u2019-](?!s\b)[^\W\d_]+)*")
 """A word, hyphens and apostrophes inside ("didn't"), a possessive's "'s" not ("Ben's")."""
 
 
-def person_names(sentences: Sequence) -> frozenset[str]:
+def person_names(sentences: Sequence, world_words: frozenset[str] = frozenset()
+                 ) -> frozenset[str]:
     """The words a corpus uses as people's names: capitalised words never written in lower
     case that open a sentence before a lower-case word ("Ada paid.") and appear inside a
     sentence too ("Ben told Ada"), "I" aside. A word that only opens sentences ("Then",
-    "Eventually") or is written in lower case somewhere ("The") is none."""
+    "Eventually") or is written in lower case somewhere ("The") is none, and so is one of
+    ``world_words`` (lower case: :func:`world_vocabulary`), the words the world's own
+    sentences tell its steps with: a to-do list that writes "Home by noon." and "[x] Home."
+    but never "home" names a place, not a person."""
     lower, opening, inside = set(), set(), set()
     for sentence in sentences:
         words = _WORD.findall(sentence.text)
@@ -276,7 +280,14 @@ def person_names(sentences: Sequence) -> frozenset[str]:
             elif len(words) > 1 and words[1][0].islower():
                 opening.add(word)
     return frozenset(w for w in opening & inside
-                     if w.lower() not in lower and w != "I" and w[1:].islower())
+                     if w.lower() not in lower and w.lower() not in world_words
+                     and w != "I" and w[1:].islower())
+
+
+def world_vocabulary(words: WorldWords) -> frozenset[str]:
+    """Every word (lower case) of the world's sentences (:attr:`WorldWords.says`)."""
+    return frozenset(w.lower() for says in words.says for text in says
+                     for w in _WORD.findall(text))
 
 
 VOTE_FLOOR = 0.35
@@ -357,7 +368,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     at home is no leaving of the house."""
     voting, phrases, told_at, texts = _texts_read(sentences, words, needs)
     owner = np.array([i for i in voting for _ in words.says[i]])
-    names = person_names(sentences)
+    names = person_names(sentences, world_vocabulary(words))
     readings = [[neutral_person(t, names) for t in texts]]
     if nlp is not None:  # one parse of each text, for the roles and the denials
         parsed = docs_by_text(nlp, texts, parsed)
@@ -490,7 +501,7 @@ def vote_texts(sentences: Sequence, words: WorldWords, needs: WorldNeeds | None 
     no role is read: the world's words and the sentences (bare ones also told at each
     building), persons made one. They follow from the sentences alone, before any parse
     (:mod:`~agents.story_learning.remembered_vectors`)."""
-    names = person_names(sentences)
+    names = person_names(sentences, world_vocabulary(words))
     return [neutral_person(t, names) for t in _texts_read(sentences, words, needs)[3]]
 
 

@@ -20,6 +20,7 @@ from agents.story_learning.grounding import (
     placed,
     refine_events,
     sentence_votes,
+    world_vocabulary,
 )
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 from agents.world_file import load_world
@@ -286,3 +287,20 @@ def test_a_corpus_s_names_are_persons_as_pronouns_are(encoder, words):
     by_pronoun = sentence_votes(list(told.sentences()), encoder, words)
     assert by_name.entry == by_pronoun.entry
     assert by_name.cosine == pytest.approx(by_pronoun.cosine)
+
+
+def test_a_word_of_the_world_s_sentences_is_no_person_s_name(encoder, spacy_parser, words,
+                                                             needs):
+    """A to-do list writes "Home by noon." and "[x] Home." and never "home": by the corpus
+    alone "Home" is a name, and made ``someone``, "Home." would vote as "Someone." does (for
+    going into the doctor's office, once the roles are read). The world's own sentences of
+    going home say "home": it is a place."""
+    ticked = _corpus([["Bank.", "Withdrew cash - check.", "Pharmacy.", "Pills bought.",
+                       "Home by noon."],
+                      ["Clinic at 9.", "Examined.", "Pharmacy.", "Paid.", "[x] Home."],
+                      ["Bank.", "Cash.", "Pharmacy.", "Strong painkillers - done.", "Home."]])
+    sentences = list(ticked.sentences())
+    assert person_names(sentences) == {"Home"}  # the corpus alone
+    assert person_names(sentences, world_vocabulary(words)) == frozenset()
+    votes = sentence_votes(sentences, encoder, words, needs, spacy_parser.nlp)
+    assert [words.names[votes.entry[f"{i}.5"]] for i in (1, 2, 3)] == ["Go inside House"] * 3
