@@ -19,11 +19,16 @@ from collections.abc import Mapping, Sequence
 
 from agents.story_learning.parsing import docs_by_text
 
-__all__ = ["NEGATIVE_WORDS", "NOUN_CLAUSES", "denials", "denies"]
+__all__ = ["NEGATIVE_WORDS", "NOUN_CLAUSES", "REFUSING_VERBS", "denials", "denies", "refusals",
+           "refuses"]
 
 NEGATIVE_WORDS = frozenset({"no", "none", "nothing", "nobody", "neither", "nor", "never"})
 """The closed class of English's negative determiners, pronouns and adverbs."""
 
+
+REFUSING_VERBS = frozenset({"refuse", "decline", "deny"})
+"""English's verbs of refusal, by lemma: "She refuses to prescribe painkillers." denies the
+prescription, however near the encoder puts it to one given (:func:`refuses`)."""
 
 NOUN_CLAUSES = frozenset({"relcl", "acl"})
 """Dependencies of a clause that describes a noun ("a painkiller that needs no
@@ -45,3 +50,18 @@ def denials(nlp, texts: Sequence[str], parsed: Mapping[str, object] | None = Non
     ``parsed`` (docs by text) has it (:func:`~agents.story_learning.parsing.docs_by_text`)."""
     docs = docs_by_text(nlp, texts, parsed)
     return [denies(docs[t]) for t in texts]
+
+
+def refuses(doc) -> bool:
+    """Whether spaCy ``doc`` has a verb of refusal (:data:`REFUSING_VERBS`) outside a clause
+    that describes a noun (:data:`NOUN_CLAUSES`)."""
+    return any(t.pos_ == "VERB" and t.lemma_.lower() in REFUSING_VERBS
+               and not any(a.dep_ in NOUN_CLAUSES for a in [t, *t.ancestors])
+               for t in doc)
+
+
+def refusals(nlp, texts: Sequence[str], parsed: Mapping[str, object] | None = None
+             ) -> list[bool]:
+    """:func:`refuses` of each of ``texts``, parsed as :func:`denials` parses them."""
+    docs = docs_by_text(nlp, texts, parsed)
+    return [refuses(docs[t]) for t in texts]

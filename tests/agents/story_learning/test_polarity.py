@@ -8,7 +8,7 @@ import pytest
 
 from agents.story_learning import grounding
 from agents.story_learning.grounding import sentence_votes
-from agents.story_learning.polarity import denials, denies
+from agents.story_learning.polarity import denials, denies, refusals, refuses
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 
 
@@ -33,6 +33,18 @@ def test_a_negation_or_a_negative_word_denies_and_an_answer_or_a_noun_s_clause_d
     assert [denies(doc) for doc in nlp.pipe(AFFIRM)] == [False] * len(AFFIRM)
     texts = [*DENY, *AFFIRM, DENY[0]]
     assert denials(nlp, texts) == [True] * len(DENY) + [False] * len(AFFIRM) + [True]
+
+
+REFUSE = ["She refuses to prescribe painkillers.", "The GP declined to write one.",
+          "He denied me a prescription."]
+
+
+def test_a_verb_of_refusal_refuses_and_is_no_negation_of_the_grammar(nlp):
+    """"Refuses to prescribe" is "would not prescribe" said with a verb: it refuses, and the
+    grammar's negation (:func:`denies`) does not see it."""
+    assert [refuses(doc) for doc in nlp.pipe(REFUSE)] == [True] * len(REFUSE)
+    assert [denies(doc) for doc in nlp.pipe(REFUSE)] == [False] * len(REFUSE)
+    assert refusals(nlp, [*AFFIRM, *DENY]) == [False] * (len(AFFIRM) + len(DENY))
 
 
 def _corpus(last: list[str]) -> WrittenCorpus:
@@ -62,12 +74,17 @@ def test_a_denial_is_read_nearer_the_world_s_denials(encoder, words, needs, nlp,
 
 def test_between_the_outcomes_a_denial_is_the_one_that_denies(encoder, words, needs, nlp):
     """A refusal told as a denial within the context margin of a prescription given is the
-    refusal, however near the prescriptions its other words are; a refusal told without a
-    denial ("She refused ...") and a prescription given are read as before."""
+    refusal, however near the prescriptions its other words are, and so is one told with a
+    verb of refusal ("She refuses to prescribe painkillers."); the world's own sentences of
+    refusal ("The doctor refused to give me a prescription.") are read against either
+    polarity alike, so that a refusal told with neither ("He turned down her request ...")
+    and a prescription given are read as before."""
     corpus = _corpus(["At the end she said she could not prescribe strong painkillers.",
                       "She said she did not feel comfortable prescribing strong painkillers.",
-                      "She gave me a prescription.", "She refused to give me a prescription."])
+                      "She gave me a prescription.", "She refused to give me a prescription.",
+                      "She refuses to prescribe painkillers.",
+                      "He turned down her request for a prescription."])
     votes = sentence_votes(list(corpus.sentences()), encoder, words, needs, nlp)
-    told = [words.names[votes.entry[f"{i}.3"]] for i in range(1, 5)]
+    told = [words.names[votes.entry[f"{i}.3"]] for i in range(1, 7)]
     assert told == ["examination fails", "examination fails", "examination succeeds",
-                    "examination fails"]
+                    "examination fails", "examination fails", "examination fails"]
