@@ -39,7 +39,7 @@ from agents.story_learning.action_matching import Candidate, EventProposal, Prop
 from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.naming import distinct_names
 from agents.story_learning.parsing import docs_by_text
-from agents.story_learning.polarity import denials, refusals
+from agents.story_learning.polarity import denials, refuses
 from agents.story_learning.roles import role_texts
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world import World
@@ -384,7 +384,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     denying: dict[int, float] = {}  # share of denials among its sentences
     if nlp is not None and POLARITY_PENALTY:  # a denial is read against the world's denials
         denied = np.array(denials(nlp, texts, parsed), dtype=bool)
-        refusing = np.array(refusals(nlp, texts, parsed), dtype=bool)
+        refusing = np.array([refuses(parsed[t]) for t in texts], dtype=bool)
         world = denied[: len(phrases)]
         denies = denied[len(phrases):] | refusing[len(phrases):]  # "She refuses to ..."
         either = refusing[: len(phrases)] & ~world  # "The doctor refused to give me one."

@@ -10,7 +10,9 @@ those that affirm (:mod:`agents.story_learning.grounding`). A sentence denies wh
 has a ``neg`` dependent ("not", "n't", "never") or it has one of English's negative
 determiners and pronouns (:data:`NEGATIVE_WORDS`: "no prescription", "nothing for the
 pain"), outside a clause that describes a noun ("a painkiller that needs no prescription" is
-a purchase): grammar, no word of any world.
+a purchase): grammar, no word of any world. A verb of refusal (:func:`refuses`: "She refuses
+to prescribe painkillers.") is told apart too; the grounding reads a corpus sentence with one
+as a denial and a world sentence with one against either polarity.
 """
 
 from __future__ import annotations
@@ -19,8 +21,7 @@ from collections.abc import Mapping, Sequence
 
 from agents.story_learning.parsing import docs_by_text
 
-__all__ = ["NEGATIVE_WORDS", "NOUN_CLAUSES", "REFUSING_VERBS", "denials", "denies", "refusals",
-           "refuses"]
+__all__ = ["NEGATIVE_WORDS", "NOUN_CLAUSES", "REFUSING_VERBS", "denials", "denies", "refuses"]
 
 NEGATIVE_WORDS = frozenset({"no", "none", "nothing", "nobody", "neither", "nor", "never"})
 """The closed class of English's negative determiners, pronouns and adverbs."""
@@ -40,8 +41,7 @@ def denies(doc) -> bool:
     parse makes it a determiner, pronoun, adverb or conjunction (not "No," as an answer),
     outside a clause that describes a noun (:data:`NOUN_CLAUSES`)."""
     return any((t.dep_ == "neg" or (t.lower_ in NEGATIVE_WORDS and t.dep_ != "intj"))
-               and not any(a.dep_ in NOUN_CLAUSES for a in [t, *t.ancestors])
-               for t in doc)
+               and not _describes_a_noun(t) for t in doc)
 
 
 def denials(nlp, texts: Sequence[str], parsed: Mapping[str, object] | None = None
@@ -56,12 +56,9 @@ def refuses(doc) -> bool:
     """Whether spaCy ``doc`` has a verb of refusal (:data:`REFUSING_VERBS`) outside a clause
     that describes a noun (:data:`NOUN_CLAUSES`)."""
     return any(t.pos_ == "VERB" and t.lemma_.lower() in REFUSING_VERBS
-               and not any(a.dep_ in NOUN_CLAUSES for a in [t, *t.ancestors])
-               for t in doc)
+               and not _describes_a_noun(t) for t in doc)
 
 
-def refusals(nlp, texts: Sequence[str], parsed: Mapping[str, object] | None = None
-             ) -> list[bool]:
-    """:func:`refuses` of each of ``texts``, parsed as :func:`denials` parses them."""
-    docs = docs_by_text(nlp, texts, parsed)
-    return [refuses(docs[t]) for t in texts]
+def _describes_a_noun(token) -> bool:
+    """Whether ``token`` is inside a clause that describes a noun (:data:`NOUN_CLAUSES`)."""
+    return any(a.dep_ in NOUN_CLAUSES for a in [token, *token.ancestors])

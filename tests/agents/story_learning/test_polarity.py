@@ -8,7 +8,7 @@ import pytest
 
 from agents.story_learning import grounding
 from agents.story_learning.grounding import sentence_votes
-from agents.story_learning.polarity import denials, denies, refusals, refuses
+from agents.story_learning.polarity import denials, denies, refuses
 from agents.story_learning.written import Sentence, WrittenCorpus, WrittenStory
 
 
@@ -44,7 +44,8 @@ def test_a_verb_of_refusal_refuses_and_is_no_negation_of_the_grammar(nlp):
     grammar's negation (:func:`denies`) does not see it."""
     assert [refuses(doc) for doc in nlp.pipe(REFUSE)] == [True] * len(REFUSE)
     assert [denies(doc) for doc in nlp.pipe(REFUSE)] == [False] * len(REFUSE)
-    assert refusals(nlp, [*AFFIRM, *DENY]) == [False] * (len(AFFIRM) + len(DENY))
+    assert [refuses(doc) for doc in nlp.pipe([*AFFIRM, *DENY])] == [False] * (
+        len(AFFIRM) + len(DENY))
 
 
 def _corpus(last: list[str]) -> WrittenCorpus:
