@@ -95,22 +95,34 @@ def _reach(world: WorldTables, tree: TrajectoryTree, mapping: EventMapping,
     optional = frozenset(optional_events)
     seq_ids, sequences = triggers if triggers is not None else world_triggers(world)
     step = _steps(tree, node_triggers(tree, mapping))
-    n_nodes = len(tree.events)
-    options = np.full((n_nodes, len(sequences), _MAX_OPTIONS), -1, dtype=np.int32)
-    passed: dict[tuple[int, int], set[int]] = {}
-    untold = {t: all(e in optional for e in mapping.events_of_trigger(t))
-              for seq in sequences for t in seq}
-    for node in range(n_nodes):
-        for k, seq in enumerate(sequences):
-            finals, through = _options(step, untold, node, seq)
-            options[node, k, : len(finals)] = sorted(finals)
-            passed[node, k] = through
+    events_of: dict[int, set[str]] = {}
+    for event, event_triggers in mapping.triggers.items():
+        for trigger in event_triggers:
+            events_of.setdefault(trigger.trigger, set()).add(event)
+    told = sorted({trigger for moves in step for trigger in moves})  # some child's trigger
+    column = {trigger: c for c, trigger in enumerate(told)}
+    moves = np.full((len(tree.events), max(len(told), 1)), -1, dtype=np.int32)
+    for node, children in enumerate(step):
+        for trigger, child in children.items():
+            moves[node, column[trigger]] = child
+    length = max((len(seq) for seq in sequences), default=0)
+    codes = np.full((len(sequences), max(length, 1)), -1, dtype=np.int32)
+    untold = np.zeros(codes.shape, dtype=np.bool_)
+    for k, seq in enumerate(sequences):
+        for i, trigger in enumerate(seq):
+            codes[k, i] = column.get(trigger, -1)
+            untold[k, i] = events_of.get(trigger, set()) <= optional
+    lengths = np.array([len(seq) for seq in sequences], dtype=np.int32)
+    options, through, too_many = _options(moves, codes, untold, lengths, _MAX_OPTIONS)
+    if too_many >= 0:
+        raise ValueError(f"node {too_many}: more than {_MAX_OPTIONS} ways to tell one "
+                         f"action; at most {_MAX_OPTIONS} are tracked")
     mask = world.mask.copy()
     mask[:, sorted(world.world.shortcut_actions)] = False
     reached, used, ended = _explore(world.next_state, mask, world.examination,
                                     world.terminal, seq_ids, options)
-    for node, k in zip(*np.nonzero(used), strict=True):
-        reached[list(passed[int(node), int(k)])] = True
+    passed = through[used].ravel()
+    reached[passed[passed >= 0]] = True
     return reached, ended
 
 
@@ -136,26 +148,55 @@ def _steps(tree: TrajectoryTree, triggers: list) -> list[dict[int, int]]:
     return out
 
 
-def _options(step, untold, node, seq) -> tuple[set[int], set[int]]:
-    """The nodes an action of trigger sequence ``seq`` may lead to from ``node``, and every
-    node it passes through; no option when it tells an event out of the story's order.
-    ``step``: :func:`_steps`; ``untold[trigger]``: the trigger's events are all optional (or
-    it has none)."""
-    current, through = {node}, set()
-    for trigger in seq:
-        nxt = set()
-        for n in current:
-            child = step[n].get(trigger)
-            if child is not None:
-                nxt.add(child)
-            if untold[trigger]:
-                nxt.add(n)
-        current = nxt
-        through |= nxt
-    if len(current) > _MAX_OPTIONS:
-        raise ValueError(f"node {node}: {len(current)} ways to tell one action; at most "
-                         f"{_MAX_OPTIONS} are tracked")
-    return current, through if current else set()
+@numba.njit(cache=True)
+def _options(moves, codes, untold, lengths, most):
+    """For each node and trigger sequence: the nodes an action of that sequence may lead to
+    (sorted, ``-1`` after them), every node it passes through, and the first node with more
+    than ``most`` of them (``-1``: none). No option when it tells an event out of the story's
+    order. ``moves[node, c]``: the child the story moves to on told trigger ``c``
+    (:func:`_steps`; ``-1``: none); ``codes[k, i]``: the ``i``-th trigger of sequence ``k``
+    as a column of ``moves`` (``-1``: no child has it); ``untold[k, i]``: its events are
+    all optional (or it has none), so the action may also keep the node."""
+    n_nodes, n_seq = moves.shape[0], codes.shape[0]
+    width = 2 ** (codes.shape[1] + 1)
+    options = np.full((n_nodes, n_seq, most), -1, dtype=np.int32)
+    through = np.full((n_nodes, n_seq, width * codes.shape[1]), -1, dtype=np.int32)
+    current = np.empty(width, dtype=np.int32)
+    nxt = np.empty(width, dtype=np.int32)
+    for node in range(n_nodes):
+        for k in range(n_seq):
+            current[0], size, passed = node, 1, 0
+            for i in range(lengths[k]):
+                c, keep, count = codes[k, i], untold[k, i], 0
+                for j in range(size):
+                    here = current[j]
+                    child = moves[here, c] if c >= 0 else -1
+                    for candidate in (child, here if keep else -1):
+                        if candidate < 0:
+                            continue
+                        new = True
+                        for m in range(count):
+                            if nxt[m] == candidate:
+                                new = False
+                        if new:
+                            nxt[count] = candidate
+                            count += 1
+                for m in range(count):
+                    current[m] = nxt[m]
+                    seen = False
+                    for q in range(passed):
+                        if through[node, k, q] == nxt[m]:
+                            seen = True
+                    if not seen:
+                        through[node, k, passed] = nxt[m]
+                        passed += 1
+                size = count
+            if size > most:
+                return options, through, node
+            options[node, k, :size] = np.sort(current[:size])
+            if size == 0:
+                through[node, k, :] = -1
+    return options, through, -1
 
 
 @numba.njit(cache=True)
