@@ -352,9 +352,13 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     (money, a prescription). Among the entries within :data:`CONTEXT_MARGIN` of a sentence's
     nearest, those the world allows next win: one does not leave a building one is not in,
     nor go into the one one is in ("I left." in the clinic is leaving the clinic); then those
-    taken where the teller is; then those whose preconditions are held, and of them the one
-    that needs most of what is held ("Bought the pills." after a prescription is the strong
-    purchase; with none, the weak one). A sentence nearest going into a building is never
+    taken where the teller is, or where the sentence says it is told, by a word of the world
+    for a building after "at", "in", "into" or "inside" (:func:`_told_in`: "At the pharmacy,
+    Ruben buys his medication." after the doctor's prescription, its going in untold, is a
+    purchase, not a prescription, and the world allows no prescription there); then those
+    whose preconditions are held, and of them the one that needs most of what is held
+    ("Bought the pills." after a prescription is the strong purchase; with none, the weak
+    one). A sentence nearest going into a building is never
     read as leaving it: "Her daughter got home late with a toothache." at home, before the
     story leaves, is not leaving the house (so read, it took the teller out, and "She lef
     her house Tuesday." went back in). Once the votes so far have brought the teller to the
@@ -418,6 +422,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         places = list(zip(words.kinds, words.places, strict=True))
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
+        told_in = _told_in(sentences, words)
         for story_rows in stories.values():
             held: set[str] = set(needs.start_held)  # what the world's errand starts with
             where = start  # and where
@@ -427,6 +432,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                     chosen[i] = nothing  # world does nothing more ("Love, Grandma.")
                     ruled_out[i] = frozenset(e for e in voting if e != nothing)
                     continue
+                here = where if told_in[i] is None else told_in[i]  # where it is told
                 there = at_place.get((i, where))  # a bare step, not a bare greeting
                 if (there is not None and by_entry[i].max() >= VOTE_FLOOR
                         and _leaves(places[int(there.argmax())], where)):
@@ -438,19 +444,19 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                     if not _leaves_by(places[int(e)], places[chosen[i]])]
                 other = [unnamed[i][e] for e in near if e in unnamed[i]]  # the kind unnamed
                 near += [e for e in other if e not in near]
-                fitting = [e for e in near if _can_follow(places[e], where)] or near
+                fitting = [e for e in near if _told_after(places[e], where, here)] or near
                 held_fit = [e for e in fitting if wants[e] <= held] or fitting
                 chosen[i] = max(held_fit, key=lambda e: (
-                    where in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
+                    here in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
                 if denies is not None and denies[i] and places[chosen[i]][0] == "outcome":
                     outcomes = [e for e in held_fit if places[e][0] == "outcome"]  # a denial
                     chosen[i] = max(outcomes, key=lambda e: (  # is the outcome that denies
                         denying[e], by_entry[i, e], -e))
                 own = wants[chosen[i]]
-                if not _can_follow(places[chosen[i]], where) or not own <= maybe:
+                if not _told_after(places[chosen[i]], where, here) or not own <= maybe:
                     unfit.add(str(sentences[i].id))
                 ruled_out[i] = frozenset(e for e in voting if e != chosen[i]
-                                         and not _can_follow(places[e], where))
+                                         and not _told_after(places[e], where, here))
                 lacking[i] = {e: wants[e] - own - maybe for e in voting
                               if e != chosen[i] and not wants[e] - own <= maybe}
                 if by_entry[i, chosen[i]] < VOTE_FLOOR:  # it votes nothing (below): it
@@ -765,6 +771,25 @@ def _building_words(words: WorldWords) -> dict[int, str]:
             for p in sorted(left)}
 
 
+_LOCATIVE = r"\b(?:at|in|into|inside)\s+(?:(?:the|a|my|his|her|their|our|your)\s+)?"
+
+
+def _told_in(sentences: Sequence, words: WorldWords) -> list[int | None]:
+    """Each sentence's building when it says it is told in one, by a word of the world for
+    it after "at", "in", "into" or "inside" ("At the pharmacy, ..."); None when it names none
+    or several."""
+    places = words.world.rules.places
+    patterns = {p: re.compile(_LOCATIVE + "(?:" + "|".join(
+        re.escape(w.removeprefix("the ")) for w in sorted(
+            places[p].words or (places[p].name.lower(),), key=len, reverse=True))
+        + r")(?!\w)", re.IGNORECASE) for p in _building_words(words)}
+    out: list[int | None] = []
+    for sentence in sentences:
+        named = [p for p, pattern in patterns.items() if pattern.search(sentence.text)]
+        out.append(named[0] if len(named) == 1 else None)
+    return out
+
+
 def _leaves(entry: tuple[str, frozenset], where: int | None) -> bool:
     """Whether the entry is going out of ``where``."""
     kind, buildings = entry
@@ -781,6 +806,14 @@ def _can_follow(entry: tuple[str, frozenset], where: int | None) -> bool:
     if kind == "outcome":
         return where in buildings
     return True  # an action in a building: its going in may be untold
+
+
+def _told_after(entry: tuple[str, frozenset], where: int | None, here: int | None) -> bool:
+    """Whether the world allows the entry in a sentence told in building ``here`` while the
+    story had the teller at ``where`` (:func:`_can_follow`): "At the pharmacy, Ruben buys his
+    medication." right after the doctor's prescription is told in the pharmacy, its going in
+    untold, and is no prescription; going into a building is read from ``where``."""
+    return _can_follow(entry, where if entry[0] == "in" else here)
 
 
 def _leaves_by(entry: tuple[str, frozenset], nearest: tuple[str, frozenset]) -> bool:

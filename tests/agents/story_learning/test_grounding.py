@@ -304,3 +304,21 @@ def test_a_word_of_the_world_s_sentences_is_no_person_s_name(encoder, spacy_pars
     assert person_names(sentences, world_vocabulary(words)) == frozenset()
     votes = sentence_votes(sentences, encoder, words, needs, spacy_parser.nlp)
     assert [words.names[votes.entry[f"{i}.5"]] for i in (1, 2, 3)] == ["Go inside House"] * 3
+
+
+def test_a_sentence_told_at_a_building_it_names_is_read_there(encoder, words, needs):
+    """A story that skips going into the pharmacy and says where it is ("At the pharmacy,
+    ...") is read there: right after the doctor's prescription, its purchase is no second
+    prescription (the doctor's office, where the story had the teller, would allow one, and
+    its going in is nearer still), and the world allows no prescription there; then leaving
+    the pharmacy is leaving the pharmacy, not going in."""
+    corpus = _corpus([["I left the house.", "I took out cash at the bank.",
+                       "I went to my doctor's office.", "The doctor examined my knee.",
+                       "She wrote me a prescription.", "At the pharmacy I pay for my medication.",
+                       "I walked out of the pharmacy.", "I went home."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told["1.5"] == "examination succeeds"
+    assert told["1.6"] == "Purchase strong drugs" and told["1.7"] == "Go outside Pharmacy"
+    prescription = words.names.index("examination succeeds")
+    assert prescription in votes.ruled_out["1.6"]
