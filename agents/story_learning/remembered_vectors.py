@@ -7,15 +7,25 @@ parses: the encoder's process encodes them while this one parses and clusters, a
 grounding asks, they are there. :class:`RememberingEncoder` keeps every vector it was given,
 by text: a text two stages read (a sentence whose masked and neutral texts are the same) is
 encoded once, and only the texts never asked for before are sent.
+
+The workbench, a long-lived server whose threads relearn a project after every edit, keeps
+vectors across learns with :class:`KeptVectors`: a corpus edited in one story encodes that
+story's sentences, not the corpus, and a bounded number of texts is kept.
 """
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["RememberingEncoder"]
+__all__ = ["KEPT_TEXTS", "KeptVectors", "RememberingEncoder"]
+
+KEPT_TEXTS = 200_000
+"""How many distinct texts' vectors :class:`KeptVectors` keeps by default (384 float32 each:
+about 300 MB at most)."""
 
 
 class RememberingEncoder:
@@ -57,3 +67,39 @@ class RememberingEncoder:
             width = next((len(v) for v in self._known.values()), 0)
             return np.zeros((0, width))
         return np.stack([self._known[t] for t in texts])
+
+
+class KeptVectors:
+    """A sentence encoder (``encode``) shared by threads that encodes only the texts whose
+    vectors it does not keep, and keeps those of the ``most`` texts used last. One thread
+    encodes at a time (the encoder uses every core it is given)."""
+
+    def __init__(self, encoder, most: int = KEPT_TEXTS) -> None:
+        if most < 1:
+            raise ValueError(f"most must be at least 1, got {most}")
+        self.encoder = encoder
+        self.most = most
+        self._known: OrderedDict[str, np.ndarray] = OrderedDict()
+        self._lock = threading.Lock()
+
+    @property
+    def name(self) -> str:
+        return self.encoder.name
+
+    def encode(self, texts: Sequence[str]) -> np.ndarray:
+        """The vectors of ``texts``, one row per text, as the wrapped encoder gives them."""
+        texts = list(texts)
+        with self._lock:
+            new = [t for t in dict.fromkeys(texts) if t not in self._known]
+            found = dict(zip(new, self.encoder.encode(new), strict=True)) if new else {}
+            for text in dict.fromkeys(texts):
+                if text in found:
+                    self._known[text] = found[text]
+                else:
+                    found[text] = self._known[text]
+                self._known.move_to_end(text)
+            while len(self._known) > self.most:
+                self._known.popitem(last=False)
+        if not texts:
+            return self.encoder.encode([])
+        return np.stack([found[t] for t in texts])

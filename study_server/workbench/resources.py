@@ -102,6 +102,7 @@ class WorkbenchResources:
         ``embed`` extra), loaded once; None without the extra (or with ``sentences="none"``),
         with the warning ``quixote stories learn`` gives."""
         # made when first asked (the class's doc): not at the server's start
+        from agents.story_learning.remembered_vectors import KeptVectors
         from agents.story_learning.sentence_vectors import (
             SentenceEncoder,
             without_encoder_warning,
@@ -117,7 +118,7 @@ class WorkbenchResources:
                 self._missing["encoder"] = without_encoder_warning(error)
                 warnings.warn(self._missing["encoder"], stacklevel=2)
                 return None
-            return encoder
+            return KeptVectors(encoder)  # every learn of every project reuses its vectors
 
         return self._once("encoder", load)
 
