@@ -169,27 +169,13 @@ def _options(moves, codes, untold, lengths, most):
             for i in range(lengths[k]):
                 c, keep, count = codes[k, i], untold[k, i], 0
                 for j in range(size):
-                    here = current[j]
-                    child = moves[here, c] if c >= 0 else -1
-                    for candidate in (child, here if keep else -1):
-                        if candidate < 0:
-                            continue
-                        new = True
-                        for m in range(count):
-                            if nxt[m] == candidate:
-                                new = False
-                        if new:
-                            nxt[count] = candidate
-                            count += 1
+                    if c >= 0:
+                        count = _add_new(nxt, count, moves[current[j], c])
+                    if keep:
+                        count = _add_new(nxt, count, current[j])
                 for m in range(count):
                     current[m] = nxt[m]
-                    seen = False
-                    for q in range(passed):
-                        if through[node, k, q] == nxt[m]:
-                            seen = True
-                    if not seen:
-                        through[node, k, passed] = nxt[m]
-                        passed += 1
+                    passed = _add_new(through[node, k], passed, nxt[m])
                 size = count
             if size > most:
                 return options, through, node
@@ -197,6 +183,19 @@ def _options(moves, codes, untold, lengths, most):
             if size == 0:
                 through[node, k, :] = -1
     return options, through, -1
+
+
+@numba.njit(cache=True)
+def _add_new(values, count, value):
+    """``values[:count]`` with ``value`` added at the end when it is a node (not ``-1``) and
+    not among them; the new count."""
+    if value < 0:
+        return count
+    for m in range(count):
+        if values[m] == value:
+            return count
+    values[count] = value
+    return count + 1
 
 
 @numba.njit(cache=True)

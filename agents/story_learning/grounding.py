@@ -358,8 +358,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     purchase, not a prescription, and the world allows no prescription there); then those
     whose preconditions are held, and of them the one that needs most of what is held
     ("Bought the pills." after a prescription is the strong purchase; with none, the weak
-    one). A sentence nearest going into a building is never
-    read as leaving it: "Her daughter got home late with a toothache." at home, before the
+    one). A sentence nearest going into a building is never read as leaving it: "Her
+    daughter got home late with a toothache." at home, before the
     story leaves, is not leaving the house (so read, it took the teller out, and "She lef
     her house Tuesday." went back in). Once the votes so far have brought the teller to the
     world's goal (home, holding the drugs), the errand is over: the world allows no step, and
@@ -767,8 +767,12 @@ def _building_words(words: WorldWords) -> dict[int, str]:
     places = words.world.rules.places
     left = frozenset(p for kind, where in zip(words.kinds, words.places, strict=True)
                      if kind == "out" for p in where)
-    return {p: (places[p].words or (f"the {places[p].name.lower()}",))[0]
-            for p in sorted(left)}
+    return {p: _place_words(places[p])[0] for p in sorted(left)}
+
+
+def _place_words(place) -> tuple[str, ...]:
+    """A place's words in the world file, or "the <its name>" when it gives none."""
+    return place.words or (f"the {place.name.lower()}",)
 
 
 _LOCATIVE = r"\b(?:at|in|into|inside)\s+(?:(?:the|a|my|his|her|their|our|your)\s+)?"
@@ -781,7 +785,7 @@ def _told_in(sentences: Sequence, words: WorldWords) -> list[int | None]:
     places = words.world.rules.places
     patterns = {p: re.compile(_LOCATIVE + "(?:" + "|".join(
         re.escape(w.removeprefix("the ")) for w in sorted(
-            places[p].words or (places[p].name.lower(),), key=len, reverse=True))
+            _place_words(places[p]), key=len, reverse=True))
         + r")(?!\w)", re.IGNORECASE) for p in _building_words(words)}
     out: list[int | None] = []
     for sentence in sentences:

@@ -23,9 +23,9 @@ import numpy as np
 
 __all__ = ["KEPT_TEXTS", "KeptVectors", "RememberingEncoder"]
 
-KEPT_TEXTS = 200_000
-"""How many distinct texts' vectors :class:`KeptVectors` keeps by default (384 float32 each:
-about 300 MB at most)."""
+KEPT_TEXTS = 100_000
+"""How many distinct texts' vectors :class:`KeptVectors` keeps by default (384 float64 each:
+about 310 MB at most)."""
 
 
 class RememberingEncoder:
@@ -91,7 +91,8 @@ class KeptVectors:
         texts = list(texts)
         with self._lock:
             new = [t for t in dict.fromkeys(texts) if t not in self._known]
-            found = dict(zip(new, self.encoder.encode(new), strict=True)) if new else {}
+            found = ({text: row.copy() for text, row in zip(  # a row of its own: one
+                new, self.encoder.encode(new), strict=True)} if new else {})  # dropped frees it
             for text in dict.fromkeys(texts):
                 if text in found:
                     self._known[text] = found[text]
