@@ -36,6 +36,7 @@ from agents.numerics import ENCODER_DECIMALS, stable
 from agents.rules import pharmacy_world
 from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
+from agents.story_learning.clauses import clauses
 from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.naming import distinct_names
 from agents.story_learning.parsing import docs_by_text
@@ -194,6 +195,10 @@ class SentenceVotes:
     unfit: frozenset[str] = frozenset()
     """The sentences whose own entry the world does not allow where they are told (at a
     place the teller is not in, or needing what the story has not gained)."""
+    two_steps: frozenset[str] = frozenset()
+    """The sentences that tell going into or out of a building and a step taken there, read
+    as that step (:func:`_two_steps`: "I went to the pharmacy and bought the strong
+    medicine.")."""
 
     def apart(self, sentence_id: str, entry: int, margin: float,
               gained: frozenset[str] = frozenset()) -> bool:
@@ -339,7 +344,10 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     denies, nearest an outcome, is of the outcomes within
     :data:`CONTEXT_MARGIN` the one whose world sentences deny most ("At the end she said she
     could not prescribe strong painkillers." is no prescription given, however near those
-    its other words are).
+    its other words are); with ``nlp`` too, a sentence that reads as movement and whose
+    clauses (:func:`~agents.story_learning.clauses.clauses`) tell going into or out of a
+    building and a step taken there is read as that step, told in that building
+    (:func:`_two_steps`: "I went to the pharmacy and bought the strong medicine.").
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -380,25 +388,23 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         if without != readings[0]:
             readings.append(without)
     vectors = _encoded_once(encoder, readings)
-    similarity = np.full((len(texts) - len(phrases), len(phrases)), -np.inf)
-    for reading in vectors:  # a role read as the role or as a person: the nearer
-        np.maximum(similarity, stable(reading[len(phrases):] @ reading[: len(phrases)].T),
-                   out=similarity)
+    world = _WorldSide(tuple(v[: len(phrases)] for v in vectors), owner, len(words.names))
     denies: np.ndarray | None = None  # each sentence's polarity, and each entry's
     denying: dict[int, float] = {}  # share of denials among its sentences
     if nlp is not None and POLARITY_PENALTY:  # a denial is read against the world's denials
-        denied = np.array(denials(nlp, texts, parsed), dtype=bool)
-        refusing = np.array([refuses(parsed[t]) for t in texts], dtype=bool)
-        world = denied[: len(phrases)]
+        denied, refusing = _polarity(nlp, texts, parsed)
+        world = _WorldSide(world.vectors, owner, len(words.names), denied[: len(phrases)],
+                           refusing[: len(phrases)] & ~denied[: len(phrases)])
         denies = denied[len(phrases):] | refusing[len(phrases):]  # "She refuses to ..."
-        either = refusing[: len(phrases)] & ~world  # "The doctor refused to give me one."
-        similarity -= POLARITY_PENALTY * ((denies[:, None] != world[None, :])
-                                          & ~either[None, :])
-        denying = {int(e): float(np.mean(world[owner == e])) for e in set(owner.tolist())}
-    rows = np.full((len(sentences) + len(told_at), len(words.names)), -np.inf)
-    for j, entry in enumerate(owner):
-        np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
+        denying = {int(e): float(np.mean(world.denies[owner == e]))
+                   for e in set(owner.tolist())}
+    rows = world.rows([v[len(phrases):] for v in vectors], denies)
     by_entry = rows[: len(sentences)]
+    places = list(zip(words.kinds, words.places, strict=True))
+    two_steps: dict[int, int] = {}
+    if nlp is not None:  # "I went to the pharmacy and bought the strong medicine."
+        two_steps = _two_steps(by_entry, sentences, places, world, encoder,
+                               (nlp, parsed, texts, names))
     # "I bought the strong pills." buys strong ones; "the tablets", as the story holds
     unnamed: list[dict[int, int]] = [{} for _ in sentences]
     if nlp is not None and words.alike:
@@ -419,7 +425,6 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
         stories: dict[str, list[int]] = {}
         for i, sentence in enumerate(sentences):
             stories.setdefault(str(sentence.story), []).append(i)
-        places = list(zip(words.kinds, words.places, strict=True))
         inside = int(needs.world.states[0].inside)
         start: int | None = None if inside < 0 else inside
         told_in = _told_in(sentences, words)
@@ -432,7 +437,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                     chosen[i] = nothing  # world does nothing more ("Love, Grandma.")
                     ruled_out[i] = frozenset(e for e in voting if e != nothing)
                     continue
-                here = where if told_in[i] is None else told_in[i]  # where it is told
+                here = two_steps.get(i, where if told_in[i] is None else told_in[i])
                 there = at_place.get((i, where))  # a bare step, not a bare greeting
                 if (there is not None and by_entry[i].max() >= VOTE_FLOOR
                         and _leaves(places[int(there.argmax())], where)):
@@ -474,7 +479,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                           for k, row in zip(ids, by_entry, strict=True)},
                          {ids[i]: out for i, out in ruled_out.items()},
                          {ids[i]: out for i, out in lacking.items() if out}, tuple(gives),
-                         unfit=frozenset(unfit))
+                         unfit=frozenset(unfit), two_steps=frozenset(ids[i] for i in two_steps))
 
 
 def _named_values(by_entry: np.ndarray, docs: Sequence, alike: Sequence[tuple[
@@ -570,9 +575,12 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
     (:meth:`SentenceVotes.apart`, :data:`SPLIT_MARGIN`, with what its story's sentences
     before it gain); the others join the event's winner, unless one is a bare one read where
     its story was (:attr:`SentenceVotes.placed`: "I left." in the bank, clustered with going
-    home by its words alone), which joins the event its own entry wins. Then the events that
-    one entry wins are one event (the clustering split examinations by who examines or what
-    hurts; the world has one examination), named after the largest; an event that ``nothing`` wins stays as it is.
+    home by its words alone) or one read as the step of two it tells
+    (:attr:`SentenceVotes.two_steps`: "I went to the pharmacy and bought the strong
+    medicine." among going into the pharmacy), which joins the event its own entry wins. Then
+    the events that one entry wins are one event (the clustering split examinations by who
+    examines or what hurts; the world has one examination), named after the largest; an
+    event that ``nothing`` wins stays as it is.
     Last, discarded sentences are rescued (:data:`RESCUE_COSINE`, :data:`RESCUE_MARGIN`),
     and so is one that is the only sentence of its story to tell its nearest step
     (:func:`_fills_gap`); the ``votes`` must cover them too."""
@@ -601,9 +609,10 @@ def refine_events(clustering: EventClustering, votes: SentenceVotes,
                 strays.append((own, part[winner], sentence))
     won = {entry: k for k, (entry, _, _) in reversed(list(enumerate(parts)))
            if entry != nothing}
-    for own, winner, sentence in strays:  # a bare one to its place's event, else its winner
-        placed_here = str(sentence.id) in votes.placed
-        parts[won.get(own, winner) if placed_here else winner][2].append(sentence)
+    for own, winner, sentence in strays:  # a bare one or one of two steps to its own
+        key = str(sentence.id)  # entry's event, else its winner's
+        own_event = key in votes.placed or key in votes.two_steps
+        parts[won.get(own, winner) if own_event else winner][2].append(sentence)
     merged: dict[int, list[tuple[str, list]]] = {}
     events = []
     for entry, name, sentences in parts:
@@ -753,6 +762,42 @@ def grounded_mapping(events: Sequence[LearnedEvent], encoder, words: WorldWords 
                            untold=untold, world=world)
 
 
+@dataclass(frozen=True)
+class _WorldSide:
+    """The world's sentences as the corpus's are compared with them: their vectors in each
+    reading (roles as roles, roles as persons), each one's entry (``owner``), and, when
+    denials are read, which deny and which refuse (compared with either polarity)."""
+
+    vectors: tuple[np.ndarray, ...]
+    owner: np.ndarray
+    entries: int
+    denies: np.ndarray | None = None
+    either: np.ndarray | None = None
+
+    def rows(self, vectors: Sequence[np.ndarray], denies: np.ndarray | None) -> np.ndarray:
+        """Each text's cosine to the nearest world sentence of every entry, the nearer of
+        its readings (``vectors``, paired with the world's; a reading the world lacks is
+        paired with its first), :data:`POLARITY_PENALTY` less where the text and the world
+        sentence differ in polarity (``denies``: the texts that deny)."""
+        similarity = np.full((len(vectors[0]), len(self.owner)), -np.inf)
+        for k, reading in enumerate(vectors):  # a role read as the role or as a person
+            world = self.vectors[min(k, len(self.vectors) - 1)]
+            np.maximum(similarity, stable(reading @ world.T), out=similarity)
+        if denies is not None and self.denies is not None:
+            similarity -= POLARITY_PENALTY * ((denies[:, None] != self.denies[None, :])
+                                              & ~self.either[None, :])
+        rows = np.full((len(similarity), self.entries), -np.inf)
+        for j, entry in enumerate(self.owner):
+            np.maximum(rows[:, entry], similarity[:, j], out=rows[:, entry])
+        return rows
+
+
+def _polarity(nlp, texts: Sequence[str], parsed: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(whether each of ``texts`` denies, whether it has a verb of refusal)."""
+    return (np.array(denials(nlp, texts, parsed), dtype=bool),
+            np.array([refuses(parsed[t]) for t in texts], dtype=bool))
+
+
 def _encoded_once(encoder, readings: Sequence[Sequence[str]]) -> list[np.ndarray]:
     """Each reading's texts encoded, every distinct text once (a corpus tells "I left the
     bank." many times, and a second reading changes only the texts with a role)."""
@@ -792,6 +837,57 @@ def _told_in(sentences: Sequence, words: WorldWords) -> list[int | None]:
         named = [p for p, pattern in patterns.items() if pattern.search(sentence.text)]
         out.append(named[0] if len(named) == 1 else None)
     return out
+
+
+def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple[str, frozenset]],
+               world: _WorldSide, encoder, reading: tuple) -> dict[int, int]:
+    """The sentences that read as movement (their row of ``by_entry`` nearest going into or
+    out of a building) and whose clauses (:func:`~agents.story_learning.clauses.clauses`),
+    each nearest its entry (at least :data:`VOTE_FLOOR`), tell going into or out of a
+    building and a step taken there: such a sentence -> that building. Its row becomes the
+    step's clause's, the step that is not just movement: "I went to the pharmacy and bought
+    the strong medicine." is the purchase, told in the pharmacy. A step of another building
+    ("I paid and went home.") leaves the sentence as it reads whole, and so does a sentence
+    that reads as a step ("She paid for the pills and tucked them in her pocket." is no
+    movement, however near one its second clause reads). The clauses are read as the
+    sentences are (``reading``: spaCy's pipeline, its docs by text, the texts whose roles
+    count and the corpus's names), and only those of sentences that read as movement are
+    encoded."""
+    nlp, parsed, texts, names = reading
+    split: dict[int, range] = {}
+    parts: list[str] = []
+    for i, sentence in enumerate(sentences):
+        told = clauses(parsed[sentence.text])
+        if told and places[int(by_entry[i].argmax())][0] in ("in", "out"):
+            split[i] = range(len(parts), len(parts) + len(told))
+            parts.extend(told)
+    if not parts:
+        return {}
+    parsed = parsed | docs_by_text(nlp, parts, parsed)
+    without = role_texts(nlp, texts, parsed=parsed, parts=parts)[len(texts):]
+    readings = [[neutral_person(t, names) for t in parts],
+                [neutral_person(t, names) for t in without]]
+    denies = None
+    if world.denies is not None:
+        denied, refusing = _polarity(nlp, parts, parsed)
+        denies = denied | refusing
+    rows = world.rows(_encoded_once(encoder, readings), denies)
+    found: dict[int, int] = {}
+    for i, told in split.items():
+        nearest = [(int(rows[r].argmax()), r) for r in told if rows[r].max() >= VOTE_FLOOR]
+        moved = {kind: frozenset(b for e, _ in nearest if places[e][0] == kind
+                                 for b in places[e][1]) for kind in ("in", "out")}
+        steps = []
+        for e, r in nearest:  # taken in the building gone into, else in the one left
+            there = [places[e][1] & moved[kind] for kind in ("in", "out")]
+            building = next((b for b in there if b), frozenset())
+            if places[e][0] in ("at", "outcome") and len(building) == 1:
+                steps.append((float(rows[r, e]), r, min(building)))
+        if steps:
+            _, r, building = max(steps)
+            by_entry[i] = rows[r]
+            found[i] = building
+    return found
 
 
 def _leaves(entry: tuple[str, frozenset], where: int | None) -> bool:
