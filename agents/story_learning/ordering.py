@@ -301,10 +301,13 @@ def _story_verdict(nodes: Sequence[str], order: frozenset[tuple[str, str]],
 def _left_out(told: Sequence[Telling], rare: Mapping[str, int],
               order: frozenset[tuple[str, str]], excluded: set[frozenset[str]]) -> int | None:
     """The index of the one telling of a story the graph does not allow whose leaving out
-    makes the rest allowed, the one against most of the order and exclusions first (then the
-    later); None when no one telling does. Rare nodes constrain nothing and are never left
-    out."""
+    makes the rest allowed, the one against most of the order and exclusions first, then one
+    of an event the story tells again (leaving it out loses no step the story tells: "Bank
+    was not open yet, so I waited outside." read as leaving the bank, before the withdrawal
+    and the leaving told after it), then the later; None when no one telling does. Rare
+    nodes constrain nothing and are never left out."""
     nodes = [t.node for t in told]
+    told_again = Counter(t.event for t in told)
     against = Counter()
     for i, a in enumerate(nodes):
         for j in range(i + 1, len(nodes)):
@@ -312,7 +315,7 @@ def _left_out(told: Sequence[Telling], rare: Mapping[str, int],
             if (b, a) in order or frozenset((a, b)) in excluded:
                 against[i] += 1
                 against[j] += 1
-    for k in sorted(against, key=lambda k: (-against[k], -k)):
+    for k in sorted(against, key=lambda k: (-against[k], told_again[told[k].event] < 2, -k)):
         rest = [n for i, n in enumerate(nodes) if i != k and n not in rare]
         if nodes[k] not in rare and rest and not _story_verdict(rest, order, excluded):
             return k

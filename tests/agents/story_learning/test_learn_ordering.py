@@ -284,3 +284,16 @@ def test_a_story_is_kept_without_the_one_telling_against_the_learned_order():
     assert "against the learned order" in out.reason
     # no one telling left out makes "C B A" respect the order: the story is dropped
     assert [d.story for d in graph.dropped] == ["8"]
+
+
+def test_of_two_tellings_against_the_order_one_of_an_event_told_again_is_left_out():
+    """"Bank was not open yet, so I waited outside." read as leaving the bank (L), before the
+    withdrawal (W) and the leaving told after it: L and W are each against the order W -> L
+    once, and leaving out the withdrawal, the later, would keep a story that goes to the bank
+    and gains nothing there. The story tells L again: that telling is left out, and the
+    story keeps every step it tells."""
+    graph = learn_plot_graph(_clustering(["GWLH"] * 6 + ["GLWLH"]))
+    assert ("W", "L") in graph.order
+    [out] = graph.left_out
+    assert (out.story, out.node) == ("7", "L")
+    assert {k.story: k.nodes for k in graph.kept}["7"] == ("G", "W", "L (2)", "H")
