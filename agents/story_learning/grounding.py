@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from itertools import combinations
 from pathlib import Path
@@ -393,8 +393,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     denying: dict[int, float] = {}  # share of denials among its sentences
     if nlp is not None and POLARITY_PENALTY:  # a denial is read against the world's denials
         denied, refusing = _polarity(nlp, texts, parsed)
-        world = _WorldSide(world.vectors, owner, len(words.names), denied[: len(phrases)],
-                           refusing[: len(phrases)] & ~denied[: len(phrases)])
+        world = replace(world, denies=denied[: len(phrases)],
+                        either=refusing[: len(phrases)] & ~denied[: len(phrases)])
         denies = denied[len(phrases):] | refusing[len(phrases):]  # "She refuses to ..."
         denying = {int(e): float(np.mean(world.denies[owner == e]))
                    for e in set(owner.tolist())}
@@ -403,8 +403,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     places = list(zip(words.kinds, words.places, strict=True))
     two_steps: dict[int, int] = {}
     if nlp is not None:  # "I went to the pharmacy and bought the strong medicine."
-        two_steps = _two_steps(by_entry, sentences, places, world, encoder,
-                               (nlp, parsed, texts, names))
+        two_steps = _two_steps(by_entry, sentences, places, world, encoder, nlp=nlp,
+                               parsed=parsed, texts=texts, names=names)
     # "I bought the strong pills." buys strong ones; "the tablets", as the story holds
     unnamed: list[dict[int, int]] = [{} for _ in sentences]
     if nlp is not None and words.alike:
@@ -840,7 +840,8 @@ def _told_in(sentences: Sequence, words: WorldWords) -> list[int | None]:
 
 
 def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple[str, frozenset]],
-               world: _WorldSide, encoder, reading: tuple) -> dict[int, int]:
+               world: _WorldSide, encoder, *, nlp, parsed: dict, texts: Sequence[str],
+               names: frozenset[str]) -> dict[int, int]:
     """The sentences that read as movement (their row of ``by_entry`` nearest going into or
     out of a building) and whose clauses (:func:`~agents.story_learning.clauses.clauses`),
     each nearest its entry (at least :data:`VOTE_FLOOR`), tell going into or out of a
@@ -850,10 +851,9 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
     ("I paid and went home.") leaves the sentence as it reads whole, and so does a sentence
     that reads as a step ("She paid for the pills and tucked them in her pocket." is no
     movement, however near one its second clause reads). The clauses are read as the
-    sentences are (``reading``: spaCy's pipeline, its docs by text, the texts whose roles
-    count and the corpus's names), and only those of sentences that read as movement are
-    encoded."""
-    nlp, parsed, texts, names = reading
+    sentences are (by spaCy pipeline ``nlp``, ``parsed`` its docs by text, with the roles of
+    ``texts`` and the corpus's ``names``), and only those of sentences that read as movement
+    are encoded."""
     split: dict[int, range] = {}
     parts: list[str] = []
     for i, sentence in enumerate(sentences):
