@@ -41,7 +41,7 @@ from agents.story_learning.events import EventClustering, LearnedEvent
 from agents.story_learning.naming import distinct_names
 from agents.story_learning.parsing import docs_by_text
 from agents.story_learning.polarity import denials, refuses
-from agents.story_learning.roles import role_texts
+from agents.story_learning.roles import find_roles, role_texts
 from agents.story_learning.world_needs import WorldNeeds
 from agents.world import World
 from agents.world_rules import OUTCOMES
@@ -384,7 +384,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     readings = [[neutral_person(t, names) for t in texts]]
     if nlp is not None:  # one parse of each text, for the roles and the denials
         parsed = docs_by_text(nlp, texts, parsed)
-        without = [neutral_person(t, names) for t in role_texts(nlp, texts, parsed=parsed)]
+        roles = find_roles(parsed[t] for t in dict.fromkeys(texts))  # the clauses' too
+        without = [neutral_person(t, names)
+                   for t in role_texts(nlp, texts, parsed=parsed, roles=roles)]
         if without != readings[0]:
             readings.append(without)
     vectors = _encoded_once(encoder, readings)
@@ -404,7 +406,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     two_steps: dict[int, int] = {}
     if nlp is not None:  # "I went to the pharmacy and bought the strong medicine."
         two_steps = _two_steps(by_entry, sentences, places, world, encoder, nlp=nlp,
-                               parsed=parsed, texts=texts, names=names)
+                               parsed=parsed, roles=roles, names=names)
     # "I bought the strong pills." buys strong ones; "the tablets", as the story holds
     unnamed: list[dict[int, int]] = [{} for _ in sentences]
     if nlp is not None and words.alike:
@@ -840,7 +842,7 @@ def _told_in(sentences: Sequence, words: WorldWords) -> list[int | None]:
 
 
 def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple[str, frozenset]],
-               world: _WorldSide, encoder, *, nlp, parsed: dict, texts: Sequence[str],
+               world: _WorldSide, encoder, *, nlp, parsed: dict, roles: frozenset[str],
                names: frozenset[str]) -> dict[int, int]:
     """The sentences that read as movement (their row of ``by_entry`` nearest going into or
     out of a building) and whose clauses (:func:`~agents.story_learning.clauses.clauses`),
@@ -851,20 +853,22 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
     ("I paid and went home.") leaves the sentence as it reads whole, and so does a sentence
     that reads as a step ("She paid for the pills and tucked them in her pocket." is no
     movement, however near one its second clause reads). The clauses are read as the
-    sentences are (by spaCy pipeline ``nlp``, ``parsed`` its docs by text, with the roles of
-    ``texts`` and the corpus's ``names``), and only those of sentences that read as movement
-    are encoded."""
+    sentences are (by spaCy pipeline ``nlp``, ``parsed`` its docs by text, with the
+    sentences' ``roles`` and the corpus's ``names``), and only those of sentences that read
+    as movement are parsed into clauses and encoded."""
     split: dict[int, range] = {}
     parts: list[str] = []
     for i, sentence in enumerate(sentences):
+        if places[int(by_entry[i].argmax())][0] not in ("in", "out"):
+            continue
         told = clauses(parsed[sentence.text])
-        if told and places[int(by_entry[i].argmax())][0] in ("in", "out"):
+        if told:
             split[i] = range(len(parts), len(parts) + len(told))
             parts.extend(told)
     if not parts:
         return {}
     parsed = parsed | docs_by_text(nlp, parts, parsed)
-    without = role_texts(nlp, texts, parsed=parsed, parts=parts)[len(texts):]
+    without = role_texts(nlp, parts, parsed=parsed, roles=roles)
     readings = [[neutral_person(t, names) for t in parts],
                 [neutral_person(t, names) for t in without]]
     denies = None

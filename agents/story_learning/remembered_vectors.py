@@ -89,11 +89,12 @@ class KeptVectors:
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """The vectors of ``texts``, one row per text, as the wrapped encoder gives them."""
         texts = list(texts)
+        distinct = list(dict.fromkeys(texts))
         with self._lock:
-            new = [t for t in dict.fromkeys(texts) if t not in self._known]
+            new = [t for t in distinct if t not in self._known]
             found = ({text: row.copy() for text, row in zip(  # a row of its own: one
                 new, self.encoder.encode(new), strict=True)} if new else {})  # dropped frees it
-            for text in dict.fromkeys(texts):
+            for text in distinct:
                 if text in found:
                     self._known[text] = found[text]
                 else:

@@ -94,16 +94,17 @@ def _is_person(token, characters: frozenset[str]) -> bool:
 
 def role_texts(nlp, texts: Sequence[str], characters: frozenset[str] = frozenset(),
                context: Sequence[str] = (), parsed: Mapping[str, object] | None = None,
-               parts: Sequence[str] = ()) -> list[str]:
-    """``texts`` and then ``parts`` with their roles written ``someone``, the roles found in
-    ``texts`` and in ``context`` (the world's sentences) by spaCy pipeline ``nlp``. Each
-    distinct text is parsed once, and not at all when ``parsed`` (docs ``nlp`` made, by text:
-    :attr:`~agents.story_learning.parsing.SpacyParser.docs`) has it: the roles are sets of
-    words, which a text told twice adds nothing to. ``parts`` (a sentence's clauses) take
-    the roles of the texts and add none: "My granddaughter told me to see somebody." alone
-    makes a person of a noun that its sentence, "My granddaughter rang and told me to see
-    somebody.", does not."""
-    docs = docs_by_text(nlp, [*texts, *context, *parts], parsed)
-    roles = find_roles((docs[t] for t in dict.fromkeys([*texts, *context])), characters)
-    rewritten = {t: without_roles(docs[t], roles) for t in dict.fromkeys([*texts, *parts])}
-    return [rewritten[t] for t in [*texts, *parts]]
+               roles: frozenset[str] | None = None) -> list[str]:
+    """``texts`` with their roles written ``someone``, the roles found in them and in
+    ``context`` (the world's sentences) by spaCy pipeline ``nlp``, or ``roles`` when given
+    (:func:`find_roles` of other texts: a sentence's clauses take their sentence's roles and
+    add none, since "My granddaughter told me to see somebody." alone makes a person of a
+    noun that its sentence, "My granddaughter rang and told me to see somebody.", does not).
+    Each distinct text is parsed once, and not at all when ``parsed`` (docs ``nlp`` made, by
+    text: :attr:`~agents.story_learning.parsing.SpacyParser.docs`) has it: the roles are sets
+    of words, which a text told twice adds nothing to."""
+    docs = docs_by_text(nlp, [*texts, *(context if roles is None else ())], parsed)
+    if roles is None:
+        roles = find_roles((docs[t] for t in dict.fromkeys([*texts, *context])), characters)
+    rewritten = {t: without_roles(docs[t], roles) for t in dict.fromkeys(texts)}
+    return [rewritten[t] for t in texts]
