@@ -198,7 +198,8 @@ class SentenceVotes:
     two_steps: frozenset[str] = frozenset()
     """The sentences that tell going into or out of a building and a step taken there, read
     as that step (:func:`_two_steps`: "I went to the pharmacy and bought the strong
-    medicine.")."""
+    medicine."), and those that tell leaving one building and going into another, read as
+    going into it ("I left the clinic and went to the doctor's office.")."""
 
     def apart(self, sentence_id: str, entry: int, margin: float,
               gained: frozenset[str] = frozenset()) -> bool:
@@ -347,7 +348,9 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     its other words are); with ``nlp`` too, a sentence that reads as movement and whose
     clauses (:func:`~agents.story_learning.clauses.clauses`) tell going into or out of a
     building and a step taken there is read as that step, told in that building
-    (:func:`_two_steps`: "I went to the pharmacy and bought the strong medicine.").
+    (:func:`_two_steps`: "I went to the pharmacy and bought the strong medicine."), and one
+    whose clauses tell leaving a building and, more clearly, going into another is going into
+    it ("I left the clinic and went to the doctor's office.").
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -852,10 +855,14 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
     the strong medicine." is the purchase, told in the pharmacy. A step of another building
     ("I paid and went home.") leaves the sentence as it reads whole, and so does a sentence
     that reads as a step ("She paid for the pills and tucked them in her pocket." is no
-    movement, however near one its second clause reads). The clauses are read as the
-    sentences are (by spaCy pipeline ``nlp``, ``parsed`` its docs by text, with the
-    sentences' ``roles`` and the corpus's ``names``), and only those of sentences that read
-    as movement are parsed into clauses and encoded."""
+    movement, however near one its second clause reads). A sentence that reads as leaving a
+    building and whose clauses tell leaving it and going into another, more clearly than the
+    sentence reads as leaving, is going into the other: "I left the clinic and went to the
+    doctor's office." (leaving goes without saying once the teller is elsewhere; "She left the
+    bank and looked at her watch." stays leaving, its aside no clear movement). The clauses
+    are read as the sentences are (by spaCy pipeline ``nlp``, ``parsed`` its docs by text,
+    with the sentences' ``roles`` and the corpus's ``names``), and only those of sentences
+    that read as movement are parsed into clauses and encoded."""
     split: dict[int, range] = {}
     parts: list[str] = []
     for i, sentence in enumerate(sentences):
@@ -887,6 +894,12 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
             building = next((b for b in there if b), frozenset())
             if places[e][0] in ("at", "outcome") and len(building) == 1:
                 steps.append((float(rows[r, e]), r, min(building)))
+        whole = int(by_entry[i].argmax())
+        left = places[whole][1] if places[whole][0] == "out" else frozenset()
+        if not steps and left & moved["out"]:  # leaving, and going into another more clearly
+            steps = [(float(rows[r, e]), r, min(places[e][1])) for e, r in nearest
+                     if places[e][0] == "in" and len(places[e][1]) == 1
+                     and not places[e][1] & left and rows[r, e] >= by_entry[i, whole]]
         if steps:
             _, r, building = max(steps)
             by_entry[i] = rows[r]

@@ -70,3 +70,24 @@ def test_going_into_a_building_and_a_step_there_in_one_sentence_is_that_step(
                for e in refine_events(clustering, votes, words).events}
     assert refined["go to pharmacy"] == {"2.1", "3.1", "4.1", "5.1"}
     assert refined["buy drugs"] == {"1.3", "2.2", "3.2", "4.2", "5.2"}
+
+
+def test_leaving_a_building_and_going_into_another_in_one_sentence_is_going_into_it(
+        encoder, words, needs, spacy_parser):
+    """"I left the clinic and went to the doctor's office." reads whole as leaving the clinic,
+    and the story's next examination is then told outside every building. Its clauses tell
+    leaving the clinic and, more clearly than the whole sentence tells that, going into the
+    doctor's office: it is going into the doctor's office (leaving the clinic goes without
+    saying). A clause that reads nearest going into a building less clearly than the sentence
+    reads as leaving is an aside, and the sentence stays leaving ("She left the bank and looked
+    at her watch.")."""
+    corpus = _story(["I went to the clinic.", "A nurse examined me.",
+                     "She would not give me a prescription.",
+                     "I left the clinic and went to the doctor's office.",
+                     "The doctor examined me.", "She left the bank and looked at her watch."])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs, spacy_parser.nlp)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told["1.4"] == "Go inside Doctor's office"
+    assert told["1.5"] == "Get examined"
+    assert "1.4" in votes.two_steps
+    assert "1.6" not in votes.two_steps
