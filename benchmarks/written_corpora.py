@@ -40,6 +40,7 @@ from machine_load import load_average
 
 from agents.story_learning.evaluation import GoldClustering, evaluate
 from agents.story_learning.reading import read_stories_text
+from agents.story_learning.sentence_text import normalise_sentence
 from agents.story_learning.written import WrittenCorpus
 
 CORPORA = Path(__file__).resolve().parent / "corpora"
@@ -81,7 +82,7 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
     for story, read in zip(stories, corpus.stories, strict=True):
         spans, at, whole = [], 0, ""
         for sentence in story["sentences"]:
-            piece = _normal(sentence["text"])
+            piece = normalise_sentence(sentence["text"])  # as the reader has it
             spans.append((len(whole), len(whole) + len(piece), sentence["event"]))
             whole += piece + " "
         for sentence in read.sentences:
