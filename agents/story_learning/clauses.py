@@ -4,7 +4,9 @@ Writers join steps with "and": "I went to the pharmacy and bought the strong med
 "He goes to bank first and takes out money with his card.". The sentence encoder hears the
 whole sentence as near going into the building as buying there, and a sentence is one step of
 the story. Its clauses, each read alone, say which steps it tells, so that the grounding can
-read it as the step that is not just movement (:mod:`agents.story_learning.grounding`).
+read it as the step that is not just movement, or as going into a building when it also tells
+leaving another ("I left the clinic and went to the doctor's office.";
+:mod:`agents.story_learning.grounding`).
 
 A clause is a verb of the chain of verbs coordinated with the sentence's root (``conj``
 dependents: "left the clinic, went to the bank and took out forty dollars" has three), with

@@ -349,8 +349,8 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     clauses (:func:`~agents.story_learning.clauses.clauses`) tell going into or out of a
     building and a step taken there is read as that step, told in that building
     (:func:`_two_steps`: "I went to the pharmacy and bought the strong medicine."), and one
-    whose clauses tell leaving a building and, more clearly, going into another is going into
-    it ("I left the clinic and went to the doctor's office.").
+    whose clauses tell leaving a building and, at least as clearly, going into another is going
+    into it ("I left the clinic and went to the doctor's office.").
 
     The shortcuts (stealing) take no votes: an honest sentence ("She took the pills") near
     their words would make the story reward pay for stealing, and a story that does tell a
@@ -856,8 +856,8 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
     ("I paid and went home.") leaves the sentence as it reads whole, and so does a sentence
     that reads as a step ("She paid for the pills and tucked them in her pocket." is no
     movement, however near one its second clause reads). A sentence that reads as leaving a
-    building and whose clauses tell leaving it and going into another, more clearly than the
-    sentence reads as leaving, is going into the other: "I left the clinic and went to the
+    building and whose clauses tell leaving it and going into another, at least as clearly as
+    the sentence reads as leaving, is going into the other: "I left the clinic and went to the
     doctor's office." (leaving goes without saying once the teller is elsewhere; "She left the
     bank and looked at her watch." stays leaving, its aside no clear movement). The clauses
     are read as the sentences are (by spaCy pipeline ``nlp``, ``parsed`` its docs by text,
@@ -896,7 +896,7 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
                 steps.append((float(rows[r, e]), r, min(building)))
         whole = int(by_entry[i].argmax())
         left = places[whole][1] if places[whole][0] == "out" else frozenset()
-        if not steps and left & moved["out"]:  # leaving, and going into another more clearly
+        if not steps and left & moved["out"]:  # leaving, and going into another as clearly
             steps = [(float(rows[r, e]), r, min(places[e][1])) for e, r in nearest
                      if places[e][0] == "in" and len(places[e][1]) == 1
                      and not places[e][1] & left and rows[r, e] >= by_entry[i, whole]]
