@@ -76,8 +76,8 @@ def test_leaving_a_building_and_going_into_another_in_one_sentence_is_going_into
         encoder, words, needs, spacy_parser):
     """"I left the clinic and went to the doctor's office." reads whole as leaving the clinic,
     and the story's next examination is then told outside every building. Its clauses tell
-    leaving the clinic and, more clearly than the whole sentence tells that, going into the
-    doctor's office: it is going into the doctor's office (leaving the clinic goes without
+    leaving the clinic and, at least as clearly as the whole sentence tells that, going into
+    the doctor's office: it is going into the doctor's office (leaving the clinic goes without
     saying). A clause that reads nearest going into a building less clearly than the sentence
     reads as leaving is an aside, and the sentence stays leaving ("She left the bank and looked
     at her watch.")."""
