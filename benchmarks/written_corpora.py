@@ -47,6 +47,10 @@ CORPORA = Path(__file__).resolve().parent / "corpora"
 OTHER = "Other"
 
 
+class UnreadableCorpus(ValueError):
+    """A corpus whose stories the reader does not give back as the writer wrote them."""
+
+
 @dataclass(frozen=True)
 class LabelledCorpus:
     """A writer's corpus: the text a person would type, and the gold events of its sentences."""
@@ -77,7 +81,8 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
     name = f"{path.parent.parent.name}/{path.parent.name}"
     corpus = read_stories_text(text, name, "plain")
     if len(corpus.stories) != len(stories):
-        raise SystemExit(f"{path}: {len(stories)} stories written, {len(corpus.stories)} read")
+        raise UnreadableCorpus(f"{path}: {len(stories)} stories written, "
+                               f"{len(corpus.stories)} read")
     events: dict[str, list[str]] = {}
     for story, read in zip(stories, corpus.stories, strict=True):
         spans, at, whole = [], 0, ""
@@ -89,7 +94,8 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
             piece = _normal(sentence.text)
             start = whole.find(piece, at)
             if start < 0:
-                raise SystemExit(f"{path}: story {story['story']}: cannot place {piece!r}")
+                raise UnreadableCorpus(f"{path}: story {story['story']}: "
+                                       f"cannot place {piece!r}")
             end, at = start + len(piece), start + len(piece)
             overlap = Counter()
             for lo, hi, event in spans:
@@ -205,12 +211,17 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average {load_average()}; "
           f"{len(paths)} corpora ({', '.join(splits)})"
           + (f", without {', '.join(sorted(without))}" if without else ""), flush=True)
-    rows = []
+    rows, unreadable = [], []
     encoder = load_sentence_encoder()
     with tempfile.TemporaryDirectory() as work:
         for path in paths:
             started = time.perf_counter()
-            labelled = read_labelled(path, without)
+            try:
+                labelled = read_labelled(path, without)
+            except UnreadableCorpus as error:  # reported, and the other corpora still run
+                print(f"\nUNREADABLE: {error}", flush=True)
+                unreadable.append(path)
+                continue
             learned = learn_stories(labelled.corpus, encoder=encoder, matcher=args.matcher,
                                     world_path=args.world)
             folder = (args.out or Path(work)) / labelled.name.replace("/", "-")
@@ -263,7 +274,9 @@ def main(argv: list[str] | None = None) -> int:
         qv = "/".join("yes" if q.get(c) else "no" for c in ("C1", "C2", "C3")) if q else "-"
         print(f"| {name} | {scores.clusters.bcubed_f1:.3f} | {scores.ordering.precision:.3f} | "
               f"{kept}/{stories} | {mapped}/{events} | {len(wrong)} | {verdict} | {qv} |")
-    return 0
+    for path in unreadable:
+        print(f"| {path.parent.parent.name}/{path.parent.name} | unreadable | | | | | | |")
+    return 1 if unreadable else 0
 
 
 if __name__ == "__main__":
