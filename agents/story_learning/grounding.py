@@ -38,6 +38,7 @@ from agents.stop_words import EVENT_STOP_WORDS
 from agents.story_learning.action_matching import Candidate, EventProposal, ProposedMapping
 from agents.story_learning.clauses import clauses
 from agents.story_learning.events import EventClustering, LearnedEvent
+from agents.story_learning.in_order import StoryRules, read_story
 from agents.story_learning.naming import distinct_names
 from agents.story_learning.parsing import docs_by_text
 from agents.story_learning.polarity import denials, refuses
@@ -380,7 +381,12 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     reading counts when its nearest entry is leaving that building: alone, "I left." is
     nearer going home than leaving the bank. One that alone is near no step of the world
     (under :data:`VOTE_FLOOR`) is not made one by where it is told: a letter's "Dear Lucy,"
-    at home is no leaving of the house."""
+    at home is no leaving of the house. A sentence under the floor, or read as a step the
+    world does not allow where it is told, takes the teller nowhere and gains nothing: a
+    purchase "at home" gives no drugs. The reading is
+    :func:`~agents.story_learning.in_order.read_story`'s, which also reads a weaker step as
+    nothing when a clearer telling after it overrules it ("So, Tomek, story of my Friday."
+    before "I leave house early.")."""
     voting, phrases, told_at, texts = _texts_read(sentences, words, needs)
     owner = np.array([i for i in voting for _ in words.says[i]])
     names = person_names(sentences, world_vocabulary(words))
@@ -417,6 +423,7 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
     at_place = {key: rows[len(sentences) + k] for k, key in enumerate(told_at)}
     chosen = by_entry.argmax(axis=1)
     nothing = words.names.index(NOTHING)
+    ids = [str(s.id) for s in sentences]
     read_there: set[str] = set()
     unfit: set[str] = set()
     ruled_out: dict[int, frozenset[int]] = {}
@@ -427,56 +434,25 @@ def sentence_votes(sentences: Sequence, encoder, words: WorldWords,
                  else frozenset() for triggers in words.triggers]
         gives = [frozenset().union(*(needs.gains(t) for t in triggers)) if triggers
                  else frozenset() for triggers in words.triggers]
+        rules = StoryRules(by_entry.copy(), at_place, places, voting, nothing, wants, gives,
+                           needs, _told_in(sentences, words), two_steps, unnamed, denies,
+                           denying, floor=VOTE_FLOOR, margin=CONTEXT_MARGIN)
         stories: dict[str, list[int]] = {}
         for i, sentence in enumerate(sentences):
             stories.setdefault(str(sentence.story), []).append(i)
-        inside = int(needs.world.states[0].inside)
-        start: int | None = None if inside < 0 else inside
-        told_in = _told_in(sentences, words)
         for story_rows in stories.values():
-            held: set[str] = set(needs.start_held)  # what the world's errand starts with
-            where = start  # and where
-            maybe: set[str] = set(held)  # what some reading of the story so far gained
-            for i in sorted(story_rows, key=lambda r: sentences[r].position):
-                if needs.ends_errand(where, held):  # the errand is over: the
-                    chosen[i] = nothing  # world does nothing more ("Love, Grandma.")
-                    ruled_out[i] = frozenset(e for e in voting if e != nothing)
-                    continue
-                here = two_steps.get(i, where if told_in[i] is None else told_in[i])
-                there = at_place.get((i, where))  # a bare step, not a bare greeting
-                if (there is not None and by_entry[i].max() >= VOTE_FLOOR
-                        and _leaves(places[int(there.argmax())], where)):
-                    by_entry[i] = there  # "I left." in the bank is leaving the bank
-                    chosen[i] = int(there.argmax())
-                    read_there.add(str(sentences[i].id))
-                near = [int(e) for e in np.flatnonzero(  # going in is not leaving
-                    by_entry[i] >= by_entry[i, chosen[i]] - CONTEXT_MARGIN)
-                    if not _leaves_by(places[int(e)], places[chosen[i]])]
-                other = [unnamed[i][e] for e in near if e in unnamed[i]]  # the kind unnamed
-                near += [e for e in other if e not in near]
-                fitting = [e for e in near if _told_after(places[e], where, here)] or near
-                held_fit = [e for e in fitting if wants[e] <= held] or fitting
-                chosen[i] = max(held_fit, key=lambda e: (
-                    here in places[e][1], len(wants[e] & held), by_entry[i, e], -e))
-                if denies is not None and denies[i] and places[chosen[i]][0] == "outcome":
-                    outcomes = [e for e in held_fit if places[e][0] == "outcome"]  # a denial
-                    chosen[i] = max(outcomes, key=lambda e: (  # is the outcome that denies
-                        denying[e], by_entry[i, e], -e))
-                own = wants[chosen[i]]
-                if not _told_after(places[chosen[i]], where, here) or not own <= maybe:
-                    unfit.add(str(sentences[i].id))
-                ruled_out[i] = frozenset(e for e in voting if e != chosen[i]
-                                         and not _told_after(places[e], where, here))
-                lacking[i] = {e: wants[e] - own - maybe for e in voting
-                              if e != chosen[i] and not wants[e] - own <= maybe}
-                if by_entry[i, chosen[i]] < VOTE_FLOOR:  # it votes nothing (below): it
-                    continue  # takes the teller nowhere and gains nothing
-                held |= gives[chosen[i]]
-                maybe.update(*(gives[e] for e in near))
-                where = _after(places[chosen[i]], where)
+            reading = read_story(sorted(story_rows, key=lambda r: sentences[r].position),
+                                 rules)
+            for i, entry in reading.chosen.items():
+                chosen[i] = entry
+            for i, row in reading.rows.items():
+                by_entry[i] = row
+            read_there.update(ids[i] for i in reading.rows)
+            unfit.update(ids[i] for i in reading.unfit)
+            ruled_out.update(reading.ruled_out)
+            lacking.update(reading.lacking)
     best = by_entry[np.arange(len(sentences)), chosen]
     chosen[best < VOTE_FLOOR] = nothing  # near nothing the world does
-    ids = [str(s.id) for s in sentences]
     return SentenceVotes(dict(zip(ids, (int(e) for e in chosen), strict=True)),
                          dict(zip(ids, (float(c) for c in best), strict=True)),
                          frozenset(read_there),
@@ -905,44 +881,3 @@ def _two_steps(by_entry: np.ndarray, sentences: Sequence, places: Sequence[tuple
             by_entry[i] = rows[r]
             found[i] = building
     return found
-
-
-def _leaves(entry: tuple[str, frozenset], where: int | None) -> bool:
-    """Whether the entry is going out of ``where``."""
-    kind, buildings = entry
-    return kind == "out" and where in buildings
-
-
-def _can_follow(entry: tuple[str, frozenset], where: int | None) -> bool:
-    """Whether the world allows the entry where the teller is (``None``: outside)."""
-    kind, buildings = entry
-    if kind == "in":
-        return where not in buildings
-    if kind == "out":
-        return where in buildings
-    if kind == "outcome":
-        return where in buildings
-    return True  # an action in a building: its going in may be untold
-
-
-def _told_after(entry: tuple[str, frozenset], where: int | None, here: int | None) -> bool:
-    """Whether the world allows the entry in a sentence told in building ``here`` while the
-    story had the teller at ``where`` (:func:`_can_follow`): "At the pharmacy, Ruben buys his
-    medication." right after the doctor's prescription is told in the pharmacy, its going in
-    untold, and is no prescription; going into a building is read from ``where``."""
-    return _can_follow(entry, where if entry[0] == "in" else here)
-
-
-def _leaves_by(entry: tuple[str, frozenset], nearest: tuple[str, frozenset]) -> bool:
-    """Whether the entry goes out of a building that the ``nearest`` entry goes into."""
-    return entry[0] == "out" and nearest[0] == "in" and bool(entry[1] & nearest[1])
-
-
-def _after(entry: tuple[str, frozenset], where: int | None) -> int | None:
-    """Where the teller is after the entry."""
-    kind, buildings = entry
-    if kind == "out":
-        return None
-    if kind in ("in", "at") and where not in buildings:
-        return min(buildings, key=int) if buildings else where
-    return where

@@ -227,6 +227,29 @@ def test_a_greeting_is_no_step_wherever_it_is_written(encoder, words, needs):
     assert "3.1" in votes.placed and "1.1" not in votes.placed
 
 
+def test_a_clearer_telling_overrules_the_weaker_step_before_it(encoder, words, needs,
+                                                              spacy_parser):
+    """A greeting can be nearest a step by a little: so read, "So, Tomek, story of my
+    Friday." took the teller out of the house, and "I leave house early, ..." after it, the
+    world not allowing a second leaving, was going into the house; "Tomek, listen what
+    happen to me yesterday." took the teller into the doctor's office. The clearer leaving
+    overrules the step before it, which reads as nothing. A sentence the story reads as
+    another step it fits ("The doctor twisted it this way and that." after going into the
+    doctor's office, an examination) overrules nothing, however near going in it is."""
+    corpus = _corpus([
+        ["So, Tomek, story of my Friday.", "I leave house early, back like plank of wood.",
+         "I go to urgent care first."],
+        ["Tomek, listen what happen to me yesterday.",
+         "I go out from house at eight, knee on fire.", "First bank, then chemist."],
+        ["Ah left the hoose.", "Went tae the doctor's first, cause it's just round the corner.",
+         "The doctor twisted it this way and that."]])
+    votes = sentence_votes(list(corpus.sentences()), encoder, words, needs, spacy_parser.nlp)
+    told = {i: words.names[e] for i, e in votes.entry.items()}
+    assert told["1.1"] == told["2.1"] == NOTHING
+    assert told["1.2"] == told["2.2"] == "Go outside House"
+    assert told["3.2"] == "Go inside Doctor's office" and told["3.3"] == "Get examined"
+
+
 def test_once_the_errand_is_over_the_world_does_nothing_more(encoder, words, needs):
     """A story that goes on after its teller is home with the drugs (the world's goal) tells
     no step of the world there: the same sentence that leaves the house before the end, or
