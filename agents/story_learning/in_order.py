@@ -27,8 +27,8 @@ from agents.story_learning.world_needs import WorldNeeds
 __all__ = ["Step", "StoryReading", "StoryRules", "overruled", "read_in_order", "read_story"]
 
 Place = tuple[str, frozenset]
-"""An entry's kind ("in", "out", "at" a building, "outcome", or "" for none) and its
-buildings."""
+"""An entry's kind (:attr:`~agents.story_learning.grounding.WorldWords.kinds`: ``in``,
+``out``, ``at``, ``outcome`` or ``none``) and its buildings."""
 
 
 @dataclass(frozen=True)
@@ -178,7 +178,7 @@ def read_in_order(order: Sequence[int], rules: StoryRules,
     is over: every later sentence is read as nothing. A sentence under the floor, or read as
     a step the world does not allow where it is told, takes the teller nowhere and gains
     nothing."""
-    places, nothing = rules.places, rules.nothing
+    places, nothing, wants = rules.places, rules.nothing, rules.wants
     chosen: dict[int, int] = {}
     rows: dict[int, np.ndarray] = {}
     unfit: set[int] = set()
@@ -209,7 +209,6 @@ def read_in_order(order: Sequence[int], rules: StoryRules,
         other = [rules.unnamed[i][e] for e in near if e in rules.unnamed[i]]  # kind unnamed
         near += [e for e in other if e not in near]
         fitting = [e for e in near if told_after(places[e], where, here)] or near
-        wants = rules.wants
         held_fit = [e for e in fitting if wants[e] <= held] or fitting
         pick = max(held_fit, key=lambda e: (
             here in places[e][1], len(wants[e] & held), row[e], -e))
