@@ -4,19 +4,23 @@ Events are boxes (an optional event's box is dashed and says so; a node told in 
 stories to place is grey and says so), precedence links are arrows
 (the transitive reduction), mutual exclusions are dashed red lines. A node's layer is the
 length of the longest precedence path that reaches it; within a layer, nodes are ordered by
-the mean height of their predecessors (one barycentre sweep), then by first appearance.
+the mean height of their predecessors (one barycentre sweep), then by first appearance. A
+character of an event's name that the font cannot draw (an emoji) is spelled by its Unicode
+name (:func:`spelled_out`).
 """
 
 from __future__ import annotations
 
 import io
 import textwrap
+import unicodedata
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from agents.story_learning.learned_graph import LearnedPlotGraph
 
 __all__ = ["GraphOutline", "draw_outline", "draw_plot_graph", "draw_plot_graph_formats",
-           "layers"]
+           "layers", "spelled_out"]
 
 FORMATS = ("png", "svg")
 DPI = 110
@@ -73,6 +77,20 @@ def draw_plot_graph_formats(graph: LearnedPlotGraph, formats=FORMATS) -> dict[st
     return draw_outline(GraphOutline.of(graph), formats)
 
 
+def spelled_out(text: str, has_glyph: Callable[[int], bool]) -> str:
+    """``text`` with each character the picture's font has no glyph for (``has_glyph`` of its
+    code point false) spelled by its Unicode name, and an invisible one (a variation selector,
+    a zero-width joiner) left out: a font draws an empty box for either. An event named from
+    emoji, "🏥 2", is drawn "[hospital] 2"."""
+    out = []
+    for char in text:
+        if char.isspace() or has_glyph(ord(char)):
+            out.append(char)
+        elif unicodedata.category(char) not in ("Mn", "Me", "Cf"):
+            out.append(f"[{unicodedata.name(char, 'symbol').lower()}]")
+    return "".join(out)
+
+
 def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
     """The outlined graph drawn once and saved in each of ``formats``: format -> bytes.
 
@@ -84,9 +102,13 @@ def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
         if fmt not in FORMATS:
             raise ValueError(f"picture format {fmt!r}; expected 'png' or 'svg'")
     import matplotlib
+    from matplotlib import font_manager
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure  # not pyplot: no global figure, no backend switch
+    from matplotlib.ft2font import FT2Font
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+    glyphs = FT2Font(font_manager.findfont(font_manager.FontProperties())).get_charmap()
 
     names = list(graph.names)
     layer = layers(names, graph.precedence)
@@ -114,7 +136,7 @@ def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
     ax = fig.subplots()
     box_w, box_h = 2.3, 0.62
     for name in names:
-        label = "\n".join(textwrap.wrap(name, 18))
+        label = "\n".join(textwrap.wrap(spelled_out(name, glyphs.__contains__), 18))
         rare = name in graph.rare
         if name in graph.optional:
             label += "\n(optional)"
