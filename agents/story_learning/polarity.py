@@ -7,7 +7,8 @@ refusals ("The doctor refused to give me a prescription.", ...). Where the
 world tells a step and its refusal apart (an examination's success and failure), a sentence
 that denies is read against the world's sentences that deny, and one that affirms against
 those that affirm (:mod:`agents.story_learning.grounding`). A sentence denies when its parse
-has a ``neg`` dependent ("not", "n't", "never") or it has one of English's negative
+has a ``neg`` dependent ("not", "n't", "never"), one of Scots English's negative
+auxiliaries (:data:`NEGATIVE_AUXILIARIES`: "wasnae") or one of English's negative
 determiners and pronouns (:data:`NEGATIVE_WORDS`: "no prescription", "nothing for the
 pain"), outside a clause that describes a noun ("a painkiller that needs no prescription" is
 a purchase): grammar, no word of any world. A verb of refusal (:func:`refuses`: "She refuses
@@ -21,10 +22,18 @@ from collections.abc import Mapping, Sequence
 
 from agents.story_learning.parsing import docs_by_text
 
-__all__ = ["NEGATIVE_WORDS", "NOUN_CLAUSES", "REFUSING_VERBS", "denials", "denies", "refuses"]
+__all__ = ["NEGATIVE_AUXILIARIES", "NEGATIVE_WORDS", "NOUN_CLAUSES", "REFUSING_VERBS",
+           "denials", "denies", "refuses"]
 
 NEGATIVE_WORDS = frozenset({"no", "none", "nothing", "nobody", "neither", "nor", "never"})
 """The closed class of English's negative determiners, pronouns and adverbs."""
+
+NEGATIVE_AUXILIARIES = frozenset({
+    "arenae", "cannae", "couldnae", "didnae", "dinnae", "disnae", "doesnae", "hadnae",
+    "hasnae", "havenae", "huvnae", "isnae", "mightnae", "mustnae", "shouldnae", "wasnae",
+    "werenae", "widnae", "willnae", "wouldnae", "wullnae"})
+"""Scots English's negative auxiliaries, the auxiliary and its "-nae" written as one word
+("he wasnae givin her a prescription"): the parser reads no negation in them."""
 
 
 REFUSING_VERBS = frozenset({"refuse", "decline", "deny"})
@@ -37,10 +46,12 @@ prescription"): a negation inside one denies the noun's kind, not what the sente
 
 
 def denies(doc) -> bool:
-    """Whether spaCy ``doc`` has a negation: a ``neg`` dependent or a negative word whose
-    parse makes it a determiner, pronoun, adverb or conjunction (not "No," as an answer),
-    outside a clause that describes a noun (:data:`NOUN_CLAUSES`)."""
-    return any((t.dep_ == "neg" or (t.lower_ in NEGATIVE_WORDS and t.dep_ != "intj"))
+    """Whether spaCy ``doc`` has a negation: a ``neg`` dependent, a negative auxiliary
+    (:data:`NEGATIVE_AUXILIARIES`) or a negative word whose parse makes it a determiner,
+    pronoun, adverb or conjunction (not "No," as an answer), outside a clause that describes a
+    noun (:data:`NOUN_CLAUSES`)."""
+    return any((t.dep_ == "neg" or t.lower_ in NEGATIVE_AUXILIARIES
+                or (t.lower_ in NEGATIVE_WORDS and t.dep_ != "intj"))
                and not _describes_a_noun(t) for t in doc)
 
 

@@ -35,6 +35,18 @@ def test_a_negation_or_a_negative_word_denies_and_an_answer_or_a_noun_s_clause_d
     assert denials(nlp, texts) == [True] * len(DENY) + [False] * len(AFFIRM) + [True]
 
 
+def test_a_scots_negative_auxiliary_denies(encoder, words, needs, nlp):
+    """"He wasnae givin her a prescription." is one word where English writes two: the parser
+    reads no negation in "wasnae", and without the closed class of Scots English's negative
+    auxiliaries the sentence was a prescription given."""
+    scots = ["Said naw, he wasnae givin her a prescription.", "The doctor couldnae help him.",
+             "She cannae wait for the bus."]
+    assert [denies(doc) for doc in nlp.pipe(scots)] == [True, True, True]
+    assert not denies(nlp("He gave her a prescription and a leaflet."))
+    votes = sentence_votes(list(_corpus(scots[:1]).sentences()), encoder, words, needs, nlp)
+    assert words.names[votes.entry["1.3"]] == "examination fails"
+
+
 REFUSE = ["She refuses to prescribe painkillers.", "The GP declined to write one.",
           "He denied me a prescription."]
 
