@@ -66,6 +66,11 @@ def _normal(text: str) -> str:
     return re.sub(r"\s+", " ", text).strip()
 
 
+def corpus_name(path: Path) -> str:
+    """A corpus by its split and folder ("dev/terse"), from its ``stories.jsonl``."""
+    return f"{path.parent.parent.name}/{path.parent.name}"
+
+
 def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> LabelledCorpus:
     """Render ``path``'s stories as typed text, read it as the pipeline does, and carry the
     writer's labels over to the sentences the reader made. ``without``: gold events whose
@@ -78,7 +83,7 @@ def read_labelled(path: Path, without: frozenset[str] = frozenset()) -> Labelled
         texts = [_normal(s["text"]) for s in story["sentences"]]
         blocks.append("\n".join(texts) if story["layout"] == "lines" else " ".join(texts))
     text = "\n\n".join(blocks) + "\n"
-    name = f"{path.parent.parent.name}/{path.parent.name}"
+    name = corpus_name(path)
     corpus = read_stories_text(text, name, "plain")
     if len(corpus.stories) != len(stories):
         raise UnreadableCorpus(f"{path}: {len(stories)} stories written, "
@@ -275,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"| {name} | {scores.clusters.bcubed_f1:.3f} | {scores.ordering.precision:.3f} | "
               f"{kept}/{stories} | {mapped}/{events} | {len(wrong)} | {verdict} | {qv} |")
     for path in unreadable:
-        print(f"| {path.parent.parent.name}/{path.parent.name} | unreadable | | | | | | |")
+        print(f"| {corpus_name(path)} | unreadable | | | | | | |")
     return 1 if unreadable else 0
 
 

@@ -16,6 +16,7 @@ import textwrap
 import unicodedata
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 from agents.story_learning.learned_graph import LearnedPlotGraph
 
@@ -91,6 +92,14 @@ def spelled_out(text: str, has_glyph: Callable[[int], bool]) -> str:
     return "".join(out)
 
 
+@lru_cache(maxsize=4)
+def _glyphs(font_path: str) -> frozenset[int]:
+    """The code points the font file at ``font_path`` has glyphs for, read once per file."""
+    from matplotlib.ft2font import FT2Font
+
+    return frozenset(FT2Font(font_path).get_charmap())
+
+
 def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
     """The outlined graph drawn once and saved in each of ``formats``: format -> bytes.
 
@@ -105,10 +114,9 @@ def draw_outline(graph: GraphOutline, formats=FORMATS) -> dict[str, bytes]:
     from matplotlib import font_manager
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure  # not pyplot: no global figure, no backend switch
-    from matplotlib.ft2font import FT2Font
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
-    glyphs = FT2Font(font_manager.findfont(font_manager.FontProperties())).get_charmap()
+    glyphs = _glyphs(font_manager.findfont(font_manager.FontProperties()))
 
     names = list(graph.names)
     layer = layers(names, graph.precedence)
