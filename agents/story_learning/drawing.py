@@ -95,7 +95,7 @@ def spelled_out(text: str, has_glyph: Callable[[int], bool]) -> str:
 @lru_cache(maxsize=4)
 def _glyphs(font_path: str) -> frozenset[int]:
     """The code points the font file at ``font_path`` has glyphs for, read once per file."""
-    from matplotlib.ft2font import FT2Font
+    from matplotlib.ft2font import FT2Font  # matplotlib is loaded only to draw
 
     return frozenset(FT2Font(font_path).get_charmap())
 
